@@ -1,0 +1,167 @@
+"""Parameter descriptors and the one place where parameter values are validated.
+
+Every node parameter is declared once as a :class:`ParamSpec` (in ``params/<node>.py``). The ROS
+nodes turn the specs into ``ParameterDescriptor`` s; the CLI and the tests load the same YAML file
+through :func:`load_params_file`. Both paths validate with :func:`validate_value`, so a value is
+judged the same way whether it comes from a file, the command line or ``ros2 param set``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from conveyor_twin.errors import ConfigError
+
+_TYPE_NAMES = {float: "double", int: "integer", bool: "bool", str: "string", list: "double array"}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: name (with its unit), default, meaning and what is allowed."""
+
+    name: str
+    default: Any
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple | None = None
+    #: may change while the node runs (through the parameter services)
+    dynamic: bool = False
+    #: the symbol of the paper's Table 1, where there is one
+    symbol: str = ""
+
+    @property
+    def kind(self) -> type:
+        return type(self.default)
+
+    def allowed(self) -> str:
+        """What is allowed, in words, for error messages and descriptors."""
+        kind = _TYPE_NAMES[self.kind]
+        if self.choices is not None:
+            return f"one of {', '.join(repr(c) for c in self.choices)}"
+        if self.minimum is not None and self.maximum is not None:
+            return f"a finite {kind} in [{self.minimum:g}, {self.maximum:g}]"
+        if self.minimum is not None:
+            return f"a finite {kind} >= {self.minimum:g}"
+        if self.maximum is not None:
+            return f"a finite {kind} <= {self.maximum:g}"
+        return f"a {kind}"
+
+
+def _check_number(spec: ParamSpec, value: Any, where: str) -> None:
+    if not math.isfinite(value):
+        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is not finite; allowed: {spec.allowed()}")
+    if spec.minimum is not None and value < spec.minimum:
+        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is below the minimum; allowed: {spec.allowed()}")
+    if spec.maximum is not None and value > spec.maximum:
+        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is above the maximum; allowed: {spec.allowed()}")
+
+
+def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
+    """Return ``value`` if ``spec`` allows it, else raise :class:`ConfigError` naming both.
+
+    Types are strict in the way rclpy is: an integer literal is refused for a double parameter
+    (write ``71040.0``), and a bool is never taken for a number.
+    """
+    kind = spec.kind
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, float):
+            hint = f" (write {float(value)!r}, not {value!r})" if isinstance(value, int) and not isinstance(value, bool) else ""
+            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be a double{hint}; allowed: {spec.allowed()}")
+        _check_number(spec, value, where)
+    elif kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be an integer; allowed: {spec.allowed()}")
+        _check_number(spec, value, where)
+    elif kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be true or false")
+    elif kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be a string; allowed: {spec.allowed()}")
+    elif kind is list:
+        if not isinstance(value, (list, tuple)) or any(isinstance(v, bool) or not isinstance(v, float) for v in value):
+            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be a list of doubles")
+        for v in value:
+            _check_number(spec, v, where)
+        value = list(value)
+    if spec.choices is not None and value not in spec.choices:
+        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is not allowed; allowed: {spec.allowed()}")
+    return value
+
+
+def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], where: str = "") -> dict[str, Any]:
+    """Defaults overlaid with ``values``; unknown names and bad values raise :class:`ConfigError`."""
+    by_name = {s.name: s for s in specs}
+    unknown = sorted(set(values) - set(by_name))
+    if unknown:
+        raise ConfigError(
+            f"{where}unknown parameter '{unknown[0]}'; known: {', '.join(sorted(by_name))}")
+    out = {name: spec.default for name, spec in by_name.items()}
+    for name, value in values.items():
+        out[name] = validate_value(by_name[name], value, where)
+    return out
+
+
+def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
+    """The ``ros__parameters`` of ``node_name`` (and of ``/**``) in a ROS 2 parameters file.
+
+    Raises :class:`ConfigError` with the file and the problem on one line.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read parameters file '{path}': {exc.strerror or exc}") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"parameters file '{path}' is not valid YAML{at}") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(f"parameters file '{path}' must map node names to 'ros__parameters'")
+    values: dict[str, Any] = {}
+    for key in ("/**", node_name, "/" + node_name):
+        section = doc.get(key)
+        if section is None:
+            continue
+        if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
+            raise ConfigError(f"parameters file '{path}': section '{key}' must contain a 'ros__parameters' mapping")
+        values.update(section["ros__parameters"])
+    return values
+
+
+def default_params_path() -> Path:
+    """The shipped ``config/conveyor_twin.yaml`` (source tree, or installed share directory)."""
+    here = Path(__file__).resolve().parent.parent
+    candidates = [here.parent / "config" / "conveyor_twin.yaml"]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("conveyor_twin")) / "config" / "conveyor_twin.yaml")
+    except Exception:  # noqa: BLE001 - no ament index in a plain checkout is normal
+        pass
+    import sys
+
+    candidates.append(Path(sys.prefix) / "share" / "conveyor_twin" / "config" / "conveyor_twin.yaml")
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise ConfigError("the shipped parameters file config/conveyor_twin.yaml was not found; pass --params FILE")
+
+
+def load_node_params(specs: Iterable[ParamSpec], node_name: str, path: str | Path | None = None,
+                     overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Validated parameters of one node: shipped (or given) file, then ``overrides``."""
+    specs = list(specs)
+    file_path = Path(path) if path is not None else default_params_path()
+    values = load_params_file(file_path, node_name)
+    merged = validate(specs, values, where=f"{file_path.name}: ")
+    if overrides:
+        merged.update(validate(specs, {**{k: merged[k] for k in merged}, **overrides}))
+    return merged
