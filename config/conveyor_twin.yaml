@@ -58,3 +58,63 @@ sim_node:
     clock_rate_hz: 1000.0  # rate (simulation time) of /clock
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
+drive_node:
+  ros__parameters:
+    # --- The drive (VFD) feeding both vibrator motors
+    max_frequency_hz: 60.0  # maximum output frequency; also the end point of the ramp times
+    min_frequency_hz: 0.0  # minimum output frequency while running (a lower reference is raised to it)
+    accel_time_s: 10.0  # acceleration ramp: time from 0 Hz to max_frequency_hz
+    decel_time_s: 10.0  # deceleration ramp: time from max_frequency_hz to 0 Hz
+    skip_bands_hz: [11.4, 16.3]  # bands never dwelt in, [lo1, hi1, ...]; this one is the first resonance zone (36-51 rad/s synchronous with 2 pole pairs)
+    pole_pairs: 2  # pole pairs of the vibrator motors: synchronous speed = 2*pi*f/pole_pairs
+    breakdown_slip: 0.1  # [s_k] break-down slip: breakdown speed = (1 - s_k) * synchronous speed
+    stall_trip_time_s: 5.0  # trip 'motor stalled' when the slip stays above breakdown_slip this long (0 = off)
+    setpoint_timeout_s: 0.0  # setpoint watchdog: trip when no valid setpoint arrived for this long while running (0 = off)
+    speed_timeout_s: 0.5  # a measured vibrator speed older than this suspends stall supervision
+    # --- Node
+    update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
+    diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+analysis_node:
+  ros__parameters:
+    # --- The camera (paper section 5: markers filmed at 100 Hz)
+    camera_rate_hz: 100.0  # frame rate of the camera (the lab's GOM camera recorded at 100 Hz)
+    camera_sampling: "nearest"  # what a frame shows: the input sample nearest to the shutter instant, or the last one at or before it
+    noise_std_m: 5.0e-05  # standard deviation of the Gaussian noise added to every marker coordinate of every frame (marker-tracking uncertainty; an assumption, the paper gives none)
+    noise_seed: 1  # seed of the measurement noise (-1: a fresh seed from the operating system)
+    max_gap_s: 0.025  # an input stream silent for longer than this (simulation time) restarts the record: no frame is invented inside a gap
+    # --- FFT of the record
+    window_s: 2.0  # length of the FFT / transport window (simulation time)
+    window_overlap: 0.5  # fraction by which successive windows overlap
+    taper: "hann"  # taper of the FFT window (the peak is located on a Hann taper in any case)
+    min_frequency_hz: 1.0  # lowest frequency searched for the dominant line (keeps drift and DC out)
+    nyquist_reference_rate_hz: 1000.0  # rate at which the raw trough stream is also sampled, noise-free, to find the true vibration frequency for the Nyquist check (0: no check)
+    # --- Amplitude-frequency characteristic from a ramp-down (Fig. 8)
+    characteristic_bin_hz: 0.1  # width of the frequency bins of the amplitude-frequency characteristic
+    characteristic_min_snr: 10.0  # a window adds a point only if its line stands this many times above the median of its spectrum
+    ramp_end_hold_s: 2.0  # a ramp-down is over when the drive's output frequency has not fallen for this long (simulation time)
+    standstill_frequency_hz: 0.1  # drive output frequency at or below which the drive stands still
+    # --- Node
+    diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+viz_node:
+  ros__parameters:
+    # --- Outputs (see docs/rerun.md)
+    rerun_mode: "auto"  # comma-separated: spawn, serve, connect[=URL], save=PATH, off; auto = spawn with a display, else serve
+    bind_host: "127.0.0.1"  # address the serve-mode gRPC server and web viewer and a spawned viewer listen on
+    serve_grpc_port: 9876  # TCP port of the serve-mode gRPC server (viewers connect here)
+    serve_web_port: 9090  # TCP port of the serve-mode web viewer (open it in a browser)
+    spawn_port: 9876  # TCP port the spawned native viewer listens on
+    server_memory_limit: "1GiB"  # memory the serve-mode gRPC server may use to buffer the recording for late viewers
+    sim_node_name: "sim_node"  # node whose parameters give the machine geometry and feed_mass_kg
+    # --- Logging rates (simulation time)
+    series_rate_hz: 250.0  # trough x/z, tau, feed velocity, vibrator speeds
+    schematic_rate_hz: 50.0  # animated machine schematic
+    held_rate_hz: 10.0  # repetition of slowly changing values (drive, synchronous speed, feed mass, real-time factor)
+    analysis_rate_hz: 5.0  # highest rate of the spectrum and characteristic charts
+    status_rate_hz: 2.0  # status text
+    flush_period_s: 0.1  # wall-clock period at which buffered samples are sent to Rerun
+    velocity_average_window_s: 1.0  # window of the moving average of the instantaneous feed velocity
+    # --- Look
+    displacement_magnification: 20.0  # factor on the vibration displacements in the schematic (shown on screen)
+    trough_length_m: 0.0  # drawn trough length, feed wrapped over it; 0 = five column spacings
+    fast_plot_window_s: 0.5  # time window of the trough and tau plots in the default layout
+    trend_plot_window_s: 60.0  # time window of the trend plots in the default layout

@@ -15,6 +15,13 @@ _ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETE
               list: ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
+def _from_ros(spec: ParamSpec, value: Any) -> Any:
+    """rclpy hands an empty YAML list over untyped (None) and arrays as array('d')."""
+    if spec.kind is list:
+        return [] if value is None else [float(v) for v in value]
+    return value
+
+
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.kind],
                             description=spec.description + (f" [{spec.symbol}]" if spec.symbol else ""),
@@ -45,10 +52,7 @@ def declare_and_read(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
             param = node.declare_parameter(spec.name, spec.default, d)
         except Exception as exc:  # noqa: BLE001 - rclpy raises several types for a wrongly typed override
             raise ConfigError(f"parameter '{spec.name}': {exc}; allowed: {spec.allowed()}") from None
-        value = param.value
-        if spec.kind is list and value is not None:
-            value = [float(v) for v in value]
-        values[spec.name] = validate_value(spec, value)
+        values[spec.name] = validate_value(spec, _from_ros(spec, param.value))
     return values
 
 
@@ -69,11 +73,8 @@ def on_change(node: Node, specs: Iterable[ParamSpec],
             if not spec.dynamic:
                 return SetParametersResult(successful=False,
                                            reason=f"parameter '{p.name}' cannot change while the node runs")
-            value = p.value
-            if spec.kind is list and value is not None:
-                value = [float(v) for v in value]
             try:
-                changes[p.name] = validate_value(spec, value)
+                changes[p.name] = validate_value(spec, _from_ros(spec, p.value))
             except ConfigError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
         if changes:

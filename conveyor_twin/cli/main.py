@@ -1,0 +1,71 @@
+"""``conveyor-twin``: one command for the twin, its clients, steady-state runs, sweeps, benchmarks.
+
+A thin layer over the library: each subcommand lives in its own module under ``cli/`` with
+``add_parser(subparsers)`` and ``run(args) -> int``. Importing them is cheap (no JIT, no rclpy):
+the heavy imports happen inside ``run``, so ``--help`` answers at once. Typed core errors become
+one line on stderr and exit status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from conveyor_twin.errors import ConveyorTwinError
+
+#: subcommand -> module under conveyor_twin.cli
+COMMANDS = {
+    "steady": "steady_cmd",
+    "modes": "modes_cmd",
+    "bench": "bench_cmd",
+    "sweep": "sweep_cmd",
+    "report": "report_cmd",
+    "up": "up_cmd",
+    "set-frequency": "client_cmd",
+    "start": "client_cmd",
+    "stop": "client_cmd",
+    "reset-fault": "client_cmd",
+    "set-feed-mass": "client_cmd",
+    "status": "client_cmd",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, as every other user error
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="conveyor-twin", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    loaded = {}
+    for name, module in COMMANDS.items():
+        if module in loaded:
+            continue
+        try:
+            mod = importlib.import_module(f"conveyor_twin.cli.{module}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"conveyor_twin.cli.{module}":
+                raise
+            continue  # not built yet
+        loaded[module] = mod
+        mod.add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except ConveyorTwinError as exc:
+        print(f"conveyor-twin {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"conveyor-twin {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

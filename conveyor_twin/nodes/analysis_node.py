@@ -1,0 +1,290 @@
+"""analysis_node: the lab's high-speed camera and its FFT analysis (thin wrapper around ``analysis.pipeline``).
+
+Subscribes ``trough/displacement`` and ``feed/particles`` (sensor-data QoS) and
+``drive/output_frequency``; publishes ``analysis/vibration``, ``analysis/transport_velocity``,
+``analysis/spectrum`` after every window, ``analysis/characteristic`` while a ramp-down is being
+measured (latched), and ``/diagnostics``. Outputs are stamped with the node clock (simulation time
+under use_sim_time). Interfaces: docs/architecture.md.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point32, PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64
+
+from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.params.analysis import ANALYSIS_PARAMS
+from conveyor_twin.params.spec import default_params_path, load_params_file, validate
+
+NODE_NAME = "analysis_node"
+FRAME_ID = "conveyor_base"
+#: rclpy-owned parameters a parameters file may set for any node
+_ROS_OWNED = ("use_sim_time",)
+#: input samples handed to the pipeline at once: the camera is vectorised, and a batch of 20 costs
+#: about a tenth per sample of one-by-one (the latency, 20 ms at 1 kHz, is far below a window hop)
+_BATCH = 20
+#: wall-clock period at which a partial batch is processed anyway (a paused stream must not hold it)
+_FLUSH_PERIOD_S = 0.1
+
+# Sensor-data reliability (best effort, volatile), but deep: sim_node publishes a whole integration
+# chunk of samples at once, and the stock depth of 5 would drop most of a burst.
+_SENSOR = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
+                     history=HistoryPolicy.KEEP_LAST)
+# The characteristic is a result, not a stream: a late subscriber gets the last one.
+_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _stamp_s(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class AnalysisNode(Node):
+    def __init__(self, defaults: dict[str, Any] | None = None):
+        super().__init__(NODE_NAME)
+        specs = [dataclasses.replace(s, default=defaults[s.name]) if defaults and s.name in defaults else s
+                 for s in ANALYSIS_PARAMS]
+        self._values = declare_and_read(self, specs)
+        self._pipeline = AnalysisPipeline(AnalysisConfig.from_params(self._values))
+        on_change(self, ANALYSIS_PARAMS, self._reconfigure)
+
+        self._pub_vibration = self.create_publisher(Vector3Stamped, "analysis/vibration", 10)
+        self._pub_transport = self.create_publisher(TwistStamped, "analysis/transport_velocity", 10)
+        self._pub_spectrum = self.create_publisher(PolygonStamped, "analysis/spectrum", 10)
+        self._pub_characteristic = self.create_publisher(PolygonStamped, "analysis/characteristic", _LATCHED)
+        self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(Vector3Stamped, "trough/displacement", self._on_displacement, _SENSOR)
+        self.create_subscription(PoseArray, "feed/particles", self._on_particles, _SENSOR)
+        self.create_subscription(Float64, "drive/output_frequency", self._on_drive_frequency, 10)
+
+        self._trough_batch: list[tuple[float, float, float]] = []
+        self._feed_batch: list[tuple[float, list[float]]] = []
+        self._published_characteristic = self._pipeline.characteristic_version
+        self._nyquist_warned = False
+        self._last_error = ""
+        # Wall clock: processing and health reports must go on when simulation time stalls.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(_FLUSH_PERIOD_S, self._flush, clock=steady)
+        self.create_timer(self._values["diagnostics_period_s"], self._publish_diagnostics, clock=steady)
+        c = self._pipeline.config
+        self.get_logger().info(
+            f"camera {c.camera_rate_hz:g} Hz ({c.camera_sampling}, noise {c.noise_std_m:g} m), "
+            f"{c.window_s:g} s windows with {c.window_overlap:g} overlap, {c.taper} taper")
+
+    def _reconfigure(self, changes: dict[str, Any]) -> None:
+        values = {**self._values, **changes}
+        config = AnalysisConfig.from_params(values)  # a ConfigError refuses the change with its message
+        self._flush()
+        self._pipeline.configure(config)
+        self._values = values
+        self.get_logger().info(f"reconfigured ({', '.join(sorted(changes))}); the camera records restart")
+
+    # --- inputs -----------------------------------------------------------------------------------
+    def _on_displacement(self, msg: Vector3Stamped) -> None:
+        self._trough_batch.append((_stamp_s(msg.header.stamp), msg.vector.x, msg.vector.z))
+        if len(self._trough_batch) >= _BATCH:
+            self._flush_trough()
+
+    def _on_particles(self, msg: PoseArray) -> None:
+        if not msg.poses:
+            return
+        if self._feed_batch and len(self._feed_batch[-1][1]) != len(msg.poses):
+            self._flush_feed()  # a new marker set starts a new record; keep the batches rectangular
+        self._feed_batch.append((_stamp_s(msg.header.stamp), [p.position.x for p in msg.poses]))
+        if len(self._feed_batch) >= _BATCH:
+            self._flush_feed()
+
+    def _on_drive_frequency(self, msg: Float64) -> None:
+        event = self._guarded(self._pipeline.add_drive_frequency, self._now_s(), msg.data)
+        if event:
+            self.get_logger().info(f"ramp-down {event} at {msg.data:.3f} Hz output; characteristic has "
+                                   f"{self._pipeline.characteristic.points} points")
+        self._publish_characteristic_if_changed()
+
+    def _flush(self) -> None:
+        self._flush_trough()
+        self._flush_feed()
+
+    def _flush_trough(self) -> None:
+        if not self._trough_batch:
+            return
+        t, x, z = np.array(self._trough_batch, dtype=float).T
+        self._trough_batch.clear()
+        estimates = self._guarded(self._pipeline.add_trough, t, x, z) or []
+        if estimates:
+            self._publish_vibration(estimates)
+        self._publish_characteristic_if_changed()
+        self._check_nyquist()
+
+    def _flush_feed(self) -> None:
+        if not self._feed_batch:
+            return
+        t = np.array([s for s, _ in self._feed_batch], dtype=float)
+        positions = np.array([p for _, p in self._feed_batch], dtype=float)
+        self._feed_batch.clear()
+        for estimate in self._guarded(self._pipeline.add_particles, t, positions) or []:
+            msg = TwistStamped()
+            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.frame_id = FRAME_ID
+            msg.twist.linear.x = estimate.velocity_m_s
+            self._pub_transport.publish(msg)
+
+    def _guarded(self, call, *args):
+        """Run a pipeline call; bad input is logged once per distinct message and the last good state kept."""
+        try:
+            return call(*args)
+        except (ConfigError, ValueError, FloatingPointError) as exc:
+            text = f"{call.__name__}: {exc}"
+            if text != self._last_error:
+                self.get_logger().error(f"{text}; input ignored, last results kept")
+            self._last_error = text
+            return None
+
+    # --- outputs ----------------------------------------------------------------------------------
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _publish_vibration(self, estimates) -> None:
+        stamp = self.get_clock().now().to_msg()
+        for e in estimates:
+            msg = Vector3Stamped()
+            msg.header.stamp = stamp
+            msg.vector.x, msg.vector.y, msg.vector.z = e.frequency_hz, e.amplitude_m, e.direction_deg
+            self._pub_vibration.publish(msg)
+        last = estimates[-1]
+        spectrum = PolygonStamped()
+        spectrum.header.stamp = stamp
+        spectrum.polygon.points = [Point32(x=float(f), y=float(a), z=0.0)
+                                   for f, a in zip(last.spectrum_frequencies_hz, last.spectrum_amplitude_m)]
+        self._pub_spectrum.publish(spectrum)
+
+    def _publish_characteristic_if_changed(self) -> None:
+        if self._pipeline.characteristic_version == self._published_characteristic:
+            return
+        self._published_characteristic = self._pipeline.characteristic_version
+        curve = self._pipeline.curve()
+        msg = PolygonStamped()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.polygon.points = [Point32(x=float(w), y=float(a), z=0.0)
+                              for w, a in zip(curve.speed_rad_s, curve.amplitude_m)]
+        self._pub_characteristic.publish(msg)
+
+    def _check_nyquist(self) -> None:
+        check = self._pipeline.nyquist()
+        if check is None:
+            return
+        if not check.ok and not self._nyquist_warned:
+            self.get_logger().warn(check.message())
+        elif check.ok and self._nyquist_warned:
+            self.get_logger().info(check.message())
+        self._nyquist_warned = not check.ok
+
+    def _publish_diagnostics(self) -> None:
+        p = self._pipeline
+        values = p.status()
+        status = DiagnosticStatus(name=f"{self.get_name()}: camera", hardware_id="camera")
+        check = p.nyquist()
+        sweep = p.ramp_sweep_hz()
+        if check is not None and not check.ok:
+            status.level, status.message = DiagnosticStatus.WARN, check.message()
+        elif sweep is not None and sweep > p.frequency_resolution_hz:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f"ramp too fast for the window: {sweep:.3g} Hz swept per window, resolution "
+                              f"{p.frequency_resolution_hz:.3g} Hz (slow the drive's deceleration)")
+        elif p.trough.camera.frames_taken == 0:
+            status.level, status.message = DiagnosticStatus.OK, "waiting for trough/displacement"
+        elif values["window_state"] == "filling":
+            status.level = DiagnosticStatus.OK
+            status.message = f"window filling ({100 * p.trough.fill_fraction:.0f} %)"
+        else:
+            v = p.last_vibration
+            status.level = DiagnosticStatus.OK
+            status.message = (f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
+                              f"{v.direction_deg:.1f} deg" if v else "ready")
+        values["last_error"] = self._last_error
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._pub_diagnostics.publish(msg)
+
+
+def _params_files(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file`` arguments inside ``--ros-args`` sections of ``argv``."""
+    files, in_ros, it = [], False, iter(argv)
+    for token in it:
+        if token == "--ros-args":
+            in_ros = True
+        elif token == "--":
+            in_ros = False
+        elif in_ros and token == "--params-file":
+            files.append(next(it, ""))
+    return files
+
+
+def _analysis_values(path: str | Path) -> dict[str, Any]:
+    """The validated analysis_node values a parameters file sets (rclpy-owned ones left out)."""
+    where = f"{Path(path).name}: "
+    values = {k: v for k, v in load_params_file(path, NODE_NAME).items() if k not in _ROS_OWNED}
+    validated = validate(ANALYSIS_PARAMS, values, where=where)
+    try:
+        AnalysisConfig.from_params(validated)
+    except ConfigError as exc:
+        raise ConfigError(where + str(exc)) from None
+    return {k: validated[k] for k in values}
+
+
+def _shipped_defaults() -> dict[str, Any]:
+    try:
+        path = default_params_path()
+    except ConfigError:
+        return {}  # no shipped file installed: the ParamSpec defaults are the same values
+    return _analysis_values(path)
+
+
+def _fail(message: str) -> None:
+    print(f"{NODE_NAME}: error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def main(args=None):
+    argv = sys.argv if args is None else args
+    try:
+        defaults = _shipped_defaults()
+        # rcl would report a bad file with a multi-line log and a traceback; check it first.
+        for path in _params_files(argv):
+            _analysis_values(path)
+    except ConfigError as exc:
+        _fail(str(exc))
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
+        _fail(str(exc).splitlines()[0])
+    node = None
+    try:
+        node = AnalysisNode(defaults)
+        rclpy.spin(node)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

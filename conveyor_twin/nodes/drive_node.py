@@ -1,0 +1,227 @@
+"""drive_node: the variable-frequency drive of the twin (thin ROS wrapper around ``drive.vfd.Vfd``).
+
+Subscribes ``drive/frequency_setpoint`` (Hz) and ``joint_states`` (vibrator speeds, for stall
+supervision); publishes ``drive/output_frequency`` and ``drive/motor_supply`` (w_ss, w_ut) at
+``update_rate_hz`` on the node clock, and ``/diagnostics``; serves ``drive/start``, ``drive/stop``,
+``drive/reset_fault``. Interfaces: docs/architecture.md.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.params.drive import DRIVE_PARAMS
+from conveyor_twin.params.spec import default_params_path, load_params_file, validate
+
+NODE_NAME = "drive_node"
+VIBRATOR_JOINTS = ("vibrator_1", "vibrator_2")
+#: rclpy-owned parameters a parameters file may set for any node
+_ROS_OWNED = ("use_sim_time",)
+
+_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class DriveNode(Node):
+    def __init__(self, defaults: dict[str, Any] | None = None):
+        super().__init__(NODE_NAME)
+        specs = [dataclasses.replace(s, default=defaults[s.name]) if defaults and s.name in defaults else s
+                 for s in DRIVE_PARAMS]
+        values = declare_and_read(self, specs)
+        self._vfd = Vfd(VfdConfig.from_params(values))
+        on_change(self, DRIVE_PARAMS, lambda changes: self._vfd.reconfigure(**changes))
+        self._last_tick = None
+        self._reference_band = None
+
+        self._pub_frequency = self.create_publisher(Float64, "drive/output_frequency", 10)
+        self._pub_supply = self.create_publisher(JointState, "drive/motor_supply", _LATCHED)
+        self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(Float64, "drive/frequency_setpoint", self._on_setpoint, _LATCHED)
+        self.create_subscription(JointState, "joint_states", self._on_joint_states, 10)
+        self.create_service(Trigger, "drive/start", self._service(self._vfd.start))
+        self.create_service(Trigger, "drive/stop", self._service(self._vfd.stop))
+        self.create_service(Trigger, "drive/reset_fault", self._service(self._vfd.reset_fault))
+
+        self.create_timer(1.0 / values["update_rate_hz"], self._tick)
+        # Wall clock: health reports must keep coming when simulation time stalls.
+        self.create_timer(values["diagnostics_period_s"], self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        c = self._vfd.config
+        self.get_logger().info(
+            f"VFD ready: {c.min_frequency_hz:g}-{c.max_frequency_hz:g} Hz, accel {c.accel_time_s:g} s, "
+            f"decel {c.decel_time_s:g} s, skip bands {[list(b) for b in c.bands]} Hz, {c.pole_pairs} pole pairs; "
+            "stopped (call drive/start)")
+
+    # --- inputs -----------------------------------------------------------------------------------
+    def _on_setpoint(self, msg: Float64) -> None:
+        try:
+            result = self._vfd.set_reference(msg.data)
+        except SetpointError as exc:
+            self.get_logger().warn(str(exc))
+            return
+        c = self._vfd.config
+        if result.clamped:
+            self.get_logger().warn(f"frequency setpoint {result.requested_hz:g} Hz is above max_frequency_hz "
+                                   f"{c.max_frequency_hz:g} Hz; clamped to {result.reference_hz:g} Hz")
+        band = c.skip_band_containing(result.reference_hz)
+        # Once per band entered: a slow sweep sends many references through the same band.
+        if band is not None and band != self._reference_band:
+            self.get_logger().info(f"frequency setpoint {result.reference_hz:g} Hz lies in the skip band "
+                                   f"[{band[0]:g}, {band[1]:g}] Hz; the output is held at the band edge")
+        self._reference_band = band
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        speeds = [abs(msg.velocity[i]) for i, name in enumerate(msg.name)
+                  if name in VIBRATOR_JOINTS and i < len(msg.velocity) and math.isfinite(msg.velocity[i])]
+        if speeds:
+            # The slower motor is the one nearer to stalling.
+            self._vfd.measure_speed(min(speeds))
+
+    def _service(self, command):
+        def callback(request, response):
+            outcome = command()
+            response.success = outcome.success
+            response.message = outcome.message
+            # Two call sites: rclpy refuses one call site logging at different severities.
+            if outcome.success:
+                self.get_logger().info(f"{command.__name__}: {outcome.message}")
+            else:
+                self.get_logger().warn(f"{command.__name__}: {outcome.message}")
+            return response
+        return callback
+
+    # --- outputs ----------------------------------------------------------------------------------
+    def _tick(self) -> None:
+        now = self.get_clock().now()
+        if now.nanoseconds == 0:
+            return  # use_sim_time and no /clock yet: there is no time to ramp over
+        last, self._last_tick = self._last_tick, now
+        # First tick, or simulation time went backwards (sim reset): no interval to integrate.
+        dt = 0.0 if last is None or now < last else (now - last).nanoseconds * 1e-9
+        fault_before = self._vfd.fault
+        self._vfd.step(dt)
+        if self._vfd.fault is not None and fault_before is None:
+            self.get_logger().error(f"fault '{self._vfd.fault.value}': {self._vfd.fault_detail}; output off "
+                                    "(motors coast), call drive/reset_fault")
+        self._pub_frequency.publish(Float64(data=self._vfd.output_frequency_hz))
+        supply = JointState()
+        supply.header.stamp = now.to_msg()
+        supply.name = ["synchronous_speed", "breakdown_speed"]
+        supply.velocity = [self._vfd.synchronous_speed_rad_s, self._vfd.breakdown_speed_rad_s]
+        self._pub_supply.publish(supply)
+
+    def _publish_diagnostics(self) -> None:
+        v = self._vfd
+        status = DiagnosticStatus(name=f"{self.get_name()}: VFD", hardware_id="vfd")
+        state = v.state
+        if state is DriveState.FAULT:
+            status.level, status.message = DiagnosticStatus.ERROR, f"fault: {v.fault.value}"
+        elif v.running and v.reference_hz > v.config.max_frequency_hz:
+            status.level, status.message = DiagnosticStatus.WARN, f"{state.value}, reference clamped to maximum"
+        elif v.held_at_skip_band:
+            status.level, status.message = DiagnosticStatus.WARN, f"{state.value}, held at a skip band edge"
+        elif v.running and v.output_frequency_hz > 0.0 and v.measured_speed_rad_s is None:
+            status.level, status.message = DiagnosticStatus.WARN, f"{state.value}, no vibrator speed: stall " \
+                                                                  "supervision suspended"
+        else:
+            status.level, status.message = DiagnosticStatus.OK, state.value
+        speed, slip = v.measured_speed_rad_s, v.slip
+        status.values = [KeyValue(key=k, value=val) for k, val in (
+            ("state", state.value),
+            ("fault", v.fault.value if v.fault is not None else ""),
+            ("fault_detail", v.fault_detail),
+            ("reference_hz", f"{v.reference_hz:.6g}"),
+            ("effective_reference_hz", f"{v.effective_reference_hz:.6g}"),
+            ("output_frequency_hz", f"{v.output_frequency_hz:.6g}"),
+            ("synchronous_speed_rad_s", f"{v.synchronous_speed_rad_s:.6g}"),
+            ("breakdown_speed_rad_s", f"{v.breakdown_speed_rad_s:.6g}"),
+            ("measured_speed_rad_s", "" if speed is None else f"{speed:.6g}"),
+            ("slip", "" if slip is None else f"{slip:.4f}"),
+        )]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._pub_diagnostics.publish(msg)
+
+
+def _params_files(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file`` arguments inside ``--ros-args`` sections of ``argv``."""
+    files, in_ros, it = [], False, iter(argv)
+    for token in it:
+        if token == "--ros-args":
+            in_ros = True
+        elif token == "--":
+            in_ros = False
+        elif in_ros and token == "--params-file":
+            files.append(next(it, ""))
+    return files
+
+
+def _drive_values(path: str | Path) -> dict[str, Any]:
+    """The validated drive_node values a parameters file sets (rclpy-owned ones left out)."""
+    where = f"{Path(path).name}: "
+    values = {k: v for k, v in load_params_file(path, NODE_NAME).items() if k not in _ROS_OWNED}
+    validated = validate(DRIVE_PARAMS, values, where=where)
+    try:
+        VfdConfig.from_params(validated)
+    except ConfigError as exc:
+        raise ConfigError(where + str(exc)) from None
+    return {k: validated[k] for k in values}
+
+
+def _shipped_defaults() -> dict[str, Any]:
+    try:
+        path = default_params_path()
+    except ConfigError:
+        return {}  # no shipped file installed: the ParamSpec defaults are the same values
+    return _drive_values(path)
+
+
+def _fail(message: str) -> None:
+    print(f"{NODE_NAME}: error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def main(args=None):
+    argv = sys.argv if args is None else args
+    try:
+        defaults = _shipped_defaults()
+        # rcl would report a bad file with a multi-line log and a traceback; check it first.
+        for path in _params_files(argv):
+            _drive_values(path)
+    except ConfigError as exc:
+        _fail(str(exc))
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
+        _fail(str(exc).splitlines()[0])
+    node = None
+    try:
+        node = DriveNode(defaults)
+        rclpy.spin(node)
+    except ConfigError as exc:
+        _fail(str(exc))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

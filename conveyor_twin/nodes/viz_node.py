@@ -1,0 +1,225 @@
+"""viz_node: the twin in Rerun (schematic, time series, analysis), fed from the twin's topics.
+
+Thin on purpose: messages -> plain numbers -> ``conveyor_twin.viz.recorder.TwinRecorder``. All
+high-rate subscriptions use sensor-data QoS (best effort), so a busy viewer drops samples here
+instead of back-pressuring the sim; the recorder then decimates in simulation time.
+"""
+from __future__ import annotations
+
+import sys
+import uuid
+from typing import Any, Callable, Mapping
+
+import rclpy
+import rerun as rr
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
+from rcl_interfaces.msg import ParameterEvent
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_parameter_events,
+                       qos_profile_sensor_data)
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.params.viz import VIZ_PARAMS
+from conveyor_twin.viz import entities as E
+from conveyor_twin.viz.blueprint import build_blueprint
+from conveyor_twin.viz.recorder import TwinRecorder
+from conveyor_twin.viz.schematic import Geometry
+from conveyor_twin.viz.sinks import open_outputs, parse_mode
+
+NODE_NAME = "viz_node"
+_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_SIM_PARAM_POLL_S = 1.0
+_WARN_THROTTLE_S = 10.0
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class VizNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        self._p = declare_and_read(self, VIZ_PARAMS)
+        outputs = parse_mode(self._p["rerun_mode"])
+        self._recorder: TwinRecorder | None = None
+        self._outputs = None
+        if outputs.off:
+            self.get_logger().info("rerun_mode is 'off': nothing is recorded")
+            return
+        name = self._p["sim_node_name"]
+        ns = self.get_namespace().rstrip("/")
+        self._sim_fqn = name if name.startswith("/") else f"{ns}/{name}"
+        self._sim_status = f"{self._sim_fqn.rsplit('/', 1)[-1]}: simulation"
+
+        geometry = self._shipped_geometry()
+        rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=str(uuid.uuid4()))
+        self._outputs = open_outputs(
+            rec, outputs, bind_host=self._p["bind_host"], serve_grpc_port=self._p["serve_grpc_port"],
+            serve_web_port=self._p["serve_web_port"], spawn_port=self._p["spawn_port"],
+            server_memory_limit=self._p["server_memory_limit"], blueprint=self._blueprint(geometry))
+        for message in self._outputs.messages:
+            self.get_logger().info(message)
+        self._recorder = TwinRecorder(rec, self._p, geometry)
+        self._rec = rec
+        on_change(self, VIZ_PARAMS, self._recorder.update_params)
+
+        r = self._recorder
+        sensor = qos_profile_sensor_data
+        self._subscribe(Vector3Stamped, "trough/displacement", sensor,
+                        lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
+        self._subscribe(JointState, "eliminator/tau", sensor, self._on_tau)
+        self._subscribe(TwistStamped, "feed/velocity", sensor,
+                        lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
+        self._subscribe(PoseArray, "feed/particles", sensor,
+                        lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
+                                                 [p.position.z for p in m.poses]))
+        self._subscribe(JointState, "joint_states", sensor,
+                        lambda m: r.on_joints(_seconds(m.header.stamp), dict(zip(m.name, m.position)),
+                                              dict(zip(m.name, m.velocity))))
+        self._subscribe(Float64, "drive/frequency_setpoint", _LATCHED, lambda m: r.on_frequency_setpoint(m.data))
+        self._subscribe(Float64, "drive/output_frequency", sensor, lambda m: r.on_output_frequency(m.data))
+        self._subscribe(JointState, "drive/motor_supply", _LATCHED, self._on_motor_supply)
+        self._subscribe(Vector3Stamped, "analysis/vibration", sensor,
+                        lambda m: r.on_vibration(_seconds(m.header.stamp), m.vector.x, m.vector.y, m.vector.z))
+        self._subscribe(TwistStamped, "analysis/transport_velocity", sensor,
+                        lambda m: r.on_transport_velocity(_seconds(m.header.stamp), m.twist.linear.x))
+        self._subscribe(PolygonStamped, "analysis/spectrum", sensor,
+                        lambda m: r.on_spectrum(_seconds(m.header.stamp), [p.x for p in m.polygon.points],
+                                                [p.y for p in m.polygon.points]))
+        self._subscribe(PolygonStamped, "analysis/characteristic", sensor,
+                        lambda m: r.on_characteristic(_seconds(m.header.stamp), [p.x for p in m.polygon.points],
+                                                      [p.y for p in m.polygon.points]))
+        self._subscribe(DiagnosticArray, "/diagnostics", sensor, self._on_diagnostics)
+        self._subscribe(ParameterEvent, "/parameter_events", qos_profile_parameter_events, self._on_parameter_event)
+
+        steady = Clock(clock_type=ClockType.STEADY_TIME)  # flush on wall time, whatever the node's clock
+        self.create_timer(self._p["flush_period_s"], self._guard("flush", r.flush), clock=steady)
+        self._sim_params = AsyncParameterClient(self, self._sim_fqn)
+        self._sim_params_pending = False
+        self._sim_params_timer = self.create_timer(_SIM_PARAM_POLL_S, self._ask_sim_params, clock=steady)
+
+    # ------------------------------------------------------------------ helpers
+    def _guard(self, what: str, fn: Callable) -> Callable:
+        """Run ``fn``; a malformed message is dropped with a (throttled) warning, never a traceback."""
+        logger = self.get_logger()
+
+        def guarded(*args):
+            try:
+                fn(*args)
+            except Exception as exc:  # noqa: BLE001 - bad input must not take the node down
+                logger.warning(f"{what}: dropped ({type(exc).__name__}: {exc})",
+                               throttle_duration_sec=_WARN_THROTTLE_S)
+        return guarded
+
+    def _subscribe(self, msg_type, topic: str, qos, callback: Callable) -> None:
+        self.create_subscription(msg_type, topic, self._guard(topic, callback), qos)
+
+    def _blueprint(self, geometry: Geometry):
+        return build_blueprint(geometry, self._p["fast_plot_window_s"], self._p["trend_plot_window_s"])
+
+    def _shipped_geometry(self) -> Geometry:
+        """Geometry from the shipped parameters file, until the running sim tells its own."""
+        try:
+            sim = load_node_params(SIM_PARAMS, "sim_node")
+        except ConfigError as exc:
+            self.get_logger().warning(f"{exc}; drawing with the built-in defaults until {self._sim_fqn} answers")
+            sim = {s.name: s.default for s in SIM_PARAMS}
+        return Geometry.from_sim_params(sim, self._p["trough_length_m"])
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_tau(self, m: JointState) -> None:
+        i = list(m.name).index("eliminator_tau") if "eliminator_tau" in m.name else 0
+        self._recorder.on_tau(_seconds(m.header.stamp), m.position[i])
+
+    def _on_motor_supply(self, m: JointState) -> None:
+        speeds = dict(zip(m.name, m.velocity))
+        self._recorder.on_motor_supply(_seconds(m.header.stamp), speeds.get("synchronous_speed"),
+                                       speeds.get("breakdown_speed"))
+
+    def _on_diagnostics(self, m: DiagnosticArray) -> None:
+        for status in m.status:
+            if status.name == self._sim_status:
+                for kv in status.values:
+                    if kv.key == "real_time_factor":
+                        self._recorder.on_real_time_factor(_seconds(m.header.stamp), float(kv.value))
+
+    def _on_parameter_event(self, m: ParameterEvent) -> None:
+        if m.node != self._sim_fqn:
+            return
+        for p in (*m.new_parameters, *m.changed_parameters):
+            if p.name == "feed_mass_kg":
+                self._recorder.on_feed_mass(float(parameter_value_to_python(p.value)))
+
+    def _ask_sim_params(self) -> None:
+        if self._sim_params_pending or not self._sim_params.services_are_ready():
+            return
+        self._sim_params_pending = True
+        names = [*Geometry.SIM_PARAMETERS, "feed_mass_kg"]
+        self._sim_params.get_parameters(names).add_done_callback(
+            self._guard("sim parameters", lambda future: self._got_sim_params(names, future)))
+
+    def _got_sim_params(self, names: list[str], future) -> None:
+        self._sim_params_pending = False
+        result = future.result()
+        if result is None:
+            return
+        values: dict[str, Any] = {n: parameter_value_to_python(v) for n, v in zip(names, result.values)}
+        feed = values.pop("feed_mass_kg", None)
+        if feed is not None:
+            self._recorder.on_feed_mass(float(feed))
+        if all(values.get(n) is not None for n in Geometry.SIM_PARAMETERS):
+            self._use_geometry(values)
+        self._sim_params_timer.cancel()  # the geometry is read-only on the sim: once is enough
+
+    def _use_geometry(self, sim: Mapping[str, Any]) -> None:
+        geometry = Geometry.from_sim_params(sim, self._p["trough_length_m"])
+        old_bounds = self._recorder.geometry.view_bounds()
+        if self._recorder.set_geometry(geometry):
+            self.get_logger().info(f"schematic redrawn with the geometry of {self._sim_fqn}")
+            if geometry.view_bounds() != old_bounds:
+                self._rec.send_blueprint(self._blueprint(geometry), make_active=True, make_default=True)
+
+    def destroy_node(self) -> None:
+        if self._recorder is not None:
+            self._recorder.close()
+            self._rec.disconnect()  # closes the sinks: the .rrd gets its footer, the gRPC server stops
+            self._recorder = None
+        if self._outputs is not None:
+            self._outputs.close()
+            self._outputs = None
+        super().destroy_node()
+
+
+def main(args=None):
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # noqa: BLE001 - rcl reports a broken parameters file this way
+        print(f"{NODE_NAME}: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
+        sys.exit(2)
+    try:
+        node = VizNode()
+    except ConfigError as exc:
+        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

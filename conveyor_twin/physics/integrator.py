@@ -1,0 +1,193 @@
+"""Fixed-step classical RK4 over the 92 states, in chunks, with decimated records.
+
+Two schemes (``integrator`` parameter):
+
+* ``monolithic`` — one RK4 over all 92 states at ``dt``: the paper's plain setting at
+  dt = 1e-5 s. It under-resolves the feed contacts (contact period ~1e-4 s for particles of a few
+  grams), which the convergence study quantifies.
+* ``multirate`` (default) — the machine (12 states) takes an RK4 step of ``dt`` with the feed's
+  reaction held at its mean over the previous step; the particles then take ``n_sub`` RK4
+  sub-steps across the same interval on the trough surface, interpolated by cubic Hermite from the
+  machine's start and end states. The impulse they exchange with the trough is accumulated with the
+  RK4 weights, so the momentum the machine receives equals what the feed received, one step
+  (1e-5 s) later.
+
+Both kernels release the GIL, stop at the first non-finite state and leave the last good state in
+``s`` (the return value is the number of steps done).
+"""
+import numpy as np
+from numba import njit
+
+from conveyor_twin.physics.layout import (
+    ALPHA, ETA, N_COLUMNS, N_MACHINE, N_PARTICLES, N_REC, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
+    V_Y, X, XI, XI_DOT, Y)
+from conveyor_twin.physics.model import (
+    N_FEED_ROWS, N_SURF, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, feed_derivative,
+    full_derivative, machine_acceleration, surface_kinematics)
+
+_KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
+N_FEED = N_STATE - XI  # the 80 particle states, a (4, 20) block
+
+
+@njit(**_KERNEL)
+def _record(s, out, row):
+    for i in range(N_MACHINE):
+        out[row, i] = s[i]
+    v = 0.0
+    for i in range(N_PARTICLES):
+        v += s[XI_DOT + i]
+        out[row, REC_XI + i] = s[XI + i]
+        out[row, REC_ETA + i] = s[ETA + i]
+    out[row, REC_FEED_V] = v / N_PARTICLES
+
+
+@njit(**_KERNEL)
+def _all_finite(s):
+    total = 0.0
+    for i in range(N_STATE):
+        total += s[i]
+    return np.isfinite(total)
+
+
+@njit(**_KERNEL)
+def run_monolithic(s, p, n_steps, dt, decimation, out):
+    """``n_steps`` RK4 steps of all 92 states; a record every ``decimation`` steps into ``out``."""
+    M = np.empty((6, 6))
+    rhs = np.empty(6)
+    qdd = np.empty(6)
+    surf = np.empty((N_SURF, N_COLUMNS))
+    lower = np.empty((3, N_PARTICLES))
+    F = np.empty(N_PARTICLES)
+    T = np.empty(N_PARTICLES)
+    q_feed = np.empty(3)
+    k = np.empty((4, N_STATE))
+    stage = np.empty(N_STATE)
+    last = s.copy()
+    for step in range(n_steps):
+        stage[:] = s
+        for r in range(4):
+            full_derivative(stage, p, M, rhs, qdd, surf, lower, F, T, q_feed, k[r])
+            if r < 3:
+                h = 0.5 * dt if r < 2 else dt
+                for i in range(N_STATE):
+                    stage[i] = s[i] + h * k[r, i]
+        for i in range(N_STATE):
+            s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+        if not _all_finite(s):
+            s[:] = last
+            return step
+        last[:] = s
+        if (step + 1) % decimation == 0:
+            _record(s, out, (step + 1) // decimation - 1)
+    return n_steps
+
+
+@njit(**_KERNEL)
+def _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, k, stage):
+    """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant."""
+    for i in range(N_MACHINE):
+        stage[i] = s[i]
+    for r in range(4):
+        machine_acceleration(stage, p, q_feed, M, rhs, qdd)
+        for i in range(6):
+            k[r, i] = stage[6 + i]
+            k[r, 6 + i] = qdd[i]
+        if r < 3:
+            h = 0.5 * dt if r < 2 else dt
+            for i in range(N_MACHINE):
+                stage[i] = s[i] + h * k[r, i]
+    for i in range(N_MACHINE):
+        s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+
+
+@njit(**_KERNEL)
+def _interpolate_surface(s0, s1, dt, n_sub, eta, eta_d, xi_d):
+    """The surface under each column at the 2*n_sub + 1 half-sub-step times of one machine step.
+
+    Cubic Hermite in time of the surface trajectory itself, from its displacement and velocity at
+    the start (``s0``) and end (``s1``) of the step.
+    """
+    for j in range(2 * n_sub + 1):
+        th = j / (2.0 * n_sub)
+        th2 = th * th
+        th3 = th2 * th
+        h00 = 2.0 * th3 - 3.0 * th2 + 1.0
+        h10 = (th3 - 2.0 * th2 + th) * dt
+        h01 = -2.0 * th3 + 3.0 * th2
+        h11 = (th3 - th2) * dt
+        d00 = (6.0 * th2 - 6.0 * th) / dt
+        d10 = 3.0 * th2 - 4.0 * th + 1.0
+        d01 = -d00
+        d11 = 3.0 * th2 - 2.0 * th
+        for k in range(N_COLUMNS):
+            eta[j, k] = h00 * s0[SURF_ETA, k] + h10 * s0[SURF_ETA_D, k] + h01 * s1[SURF_ETA, k] + h11 * s1[SURF_ETA_D, k]
+            eta_d[j, k] = (d00 * s0[SURF_ETA, k] + d10 * s0[SURF_ETA_D, k] + d01 * s1[SURF_ETA, k]
+                           + d11 * s1[SURF_ETA_D, k])
+            xi_d[j, k] = d00 * s0[SURF_XI, k] + d10 * s0[SURF_XI_D, k] + d01 * s1[SURF_XI, k] + d11 * s1[SURF_XI_D, k]
+
+
+@njit(**_KERNEL)
+def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
+    """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps.
+
+    ``q_feed`` (length 3) is the feed reaction carried from step to step (integrator state).
+    """
+    M = np.empty((6, 6))
+    rhs = np.empty(6)
+    qdd = np.empty(6)
+    km = np.empty((4, N_MACHINE))
+    stage_m = np.empty(N_MACHINE)
+    surf0 = np.empty((N_SURF, N_COLUMNS))
+    surf1 = np.empty((N_SURF, N_COLUMNS))
+    n_times = 2 * n_sub + 1
+    s_eta = np.empty((n_times, N_COLUMNS))
+    s_eta_d = np.empty((n_times, N_COLUMNS))
+    s_xi_d = np.empty((n_times, N_COLUMNS))
+    f = s[XI:]  # view: the particles are integrated in place
+    kf = np.empty((4, N_FEED))
+    stage_f = np.empty(N_FEED)
+    stage_2d = stage_f.reshape((N_FEED_ROWS, N_PARTICLES))
+    lower = np.empty((3, N_PARTICLES))
+    F = np.empty(N_PARTICLES)
+    T = np.empty(N_PARTICLES)
+    qf = np.empty(3)
+    impulse = np.empty(3)
+    last = s.copy()
+    last_q_feed = q_feed.copy()
+    h = dt / n_sub
+    surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf0)
+    for step in range(n_steps):
+        _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, km, stage_m)
+        surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf1)
+        _interpolate_surface(surf0, surf1, dt, n_sub, s_eta, s_eta_d, s_xi_d)
+        arm_x = surf1[SURF_ARM_X]
+        arm_y = surf1[SURF_ARM_Y]
+        impulse[:] = 0.0
+        for sub in range(n_sub):
+            stage_f[:] = f
+            for r in range(4):
+                j = 2 * sub + (r + 1) // 2  # stage time: start, middle, middle, end of the sub-step
+                feed_derivative(stage_2d, s_eta[j], s_eta_d[j], s_xi_d[j], arm_x, arm_y, p, lower, F, T,
+                                kf[r].reshape((N_FEED_ROWS, N_PARTICLES)), qf)
+                w = h / 6.0 if (r == 0 or r == 3) else h / 3.0
+                impulse[0] += w * qf[0]
+                impulse[1] += w * qf[1]
+                impulse[2] += w * qf[2]
+                if r < 3:
+                    c = 0.5 * h if r < 2 else h
+                    for i in range(N_FEED):
+                        stage_f[i] = f[i] + c * kf[r, i]
+            for i in range(N_FEED):
+                f[i] += h / 6.0 * (kf[0, i] + 2.0 * kf[1, i] + 2.0 * kf[2, i] + kf[3, i])
+        for i in range(3):
+            q_feed[i] = impulse[i] / dt
+        if not _all_finite(s):
+            s[:] = last
+            q_feed[:] = last_q_feed
+            return step
+        last[:] = s
+        last_q_feed[:] = q_feed
+        surf0[:, :] = surf1
+        if (step + 1) % decimation == 0:
+            _record(s, out, (step + 1) // decimation - 1)
+    return n_steps

@@ -1,0 +1,366 @@
+"""The 46-DOF model of the paper (§3, eqs. 3-11) as numba kernels over plain arrays.
+
+Derivation (reproduced symbolically by ``tools/derive_eom.py``, which the tests compare with
+these kernels): Lagrange's equations of the second kind for the machine q = [x, y, alpha, phi1,
+phi2, tau], written per mass point as M(q) = sum m J^T J + rotational inertias and
+h(q, q_dot) = sum m J^T (J_dot q_dot), so that M q_ddot = Q - h (eq. 3). Points:
+
+* trough centre (m_r) and the rotational inertias J_r, J_e (pitch), J_1 (alpha + phi1),
+  J_2 (alpha - phi2);
+* unbalance i (m_i) at w_i = R(alpha) (s_i + e_i u_i), s_i = (a_i, h_i), u_1 = (cos phi1, sin phi1),
+  u_2 = (cos phi2, -sin phi2) (counter-rotation);
+* eliminator (m_e) at R(alpha) n tau, n = (cos beta, sin beta), on a line through the mass centre.
+
+No small-angle approximation is made. Q holds the suspension springs and dampers at (l_1, -h)
+and (-l_2, -h), the eliminator spring/damper (and optional end stop), the motors (eq. 11) minus
+linear bearing resistance, the weight of the unbalances' eccentricity, and the feed's reaction.
+Gravity on the rigid parts is carried by the preloaded suspension: coordinates are measured from
+static equilibrium, as in the paper's eq. 6.
+
+The feed particles obey eqs. 7-10 on the trough surface of column k at body point (c_k, H).
+"""
+import math
+
+from numba import njit
+
+from conveyor_twin.physics.layout import (
+    ALPHA, ETA, ETA_DOT, N_COLUMNS, N_PARTICLES, P_A1, P_A2, P_B_TAU_NUM, P_B_X_NUM, P_B_Y_NUM, P_BETA,
+    P_BS1, P_BS2, P_D, P_E1, P_E2, P_FEED_ON, P_G, P_H, P_H1, P_H2, P_H_SURF, P_J1, P_J2, P_J_E, P_J_R, P_K_S,
+    P_K_STOP, P_K_TAU, P_K_X, P_K_Y, P_L1, P_L2, P_M1, P_M2, P_M_E, P_M_N, P_M_R, P_M_UT, P_MU, P_OMEGA_SS,
+    P_OMEGA_UT, P_P_EXP, P_R, P_SPEED_FLOOR, P_STOP_ON, P_STROKE, P_V_REG, PHI1, PHI2, TAU, V_ALPHA, V_PHI1,
+    V_PHI2, V_TAU, V_X, V_Y, X, XI, XI_DOT, Y)
+
+_KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
+
+
+@njit(**_KERNEL)
+def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
+    """Kloss torque of an induction motor, eq. 11 (zero when the drive supplies nothing)."""
+    slip = omega_ss - phi_dot
+    s_k = omega_ss - omega_ut
+    den = s_k * s_k + slip * slip
+    if den == 0.0:
+        return 0.0
+    return 2.0 * M_ut * slip * s_k / den
+
+
+@njit(**_KERNEL)
+def column_offset(p, k):
+    """Horizontal position c_k of feed column k: -2d, -d, 0, d, 2d."""
+    return (k - (N_COLUMNS - 1) * 0.5) * p[P_D]
+
+
+@njit(**_KERNEL)
+def mass_matrix_and_forces(s, p, q_feed, M, rhs):
+    """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``.
+
+    ``q_feed`` is the feed's generalised reaction on (x, y, alpha).
+    """
+    m_r = p[P_M_R]
+    m_e = p[P_M_E]
+    m_1 = p[P_M1]
+    m_2 = p[P_M2]
+    e_1 = p[P_E1]
+    e_2 = p[P_E2]
+    J_1 = p[P_J1]
+    J_2 = p[P_J2]
+    g = p[P_G]
+
+    alpha = s[ALPHA]
+    tau = s[TAU]
+    alpha_d = s[V_ALPHA]
+    phi1_d = s[V_PHI1]
+    phi2_d = s[V_PHI2]
+    tau_d = s[V_TAU]
+    ca = math.cos(alpha)
+    sa = math.sin(alpha)
+
+    # world-frame arms: r_i unbalance about its shaft, w_i unbalance about the mass centre
+    cp1 = math.cos(s[PHI1])
+    sp1 = math.sin(s[PHI1])
+    cp2 = math.cos(s[PHI2])
+    sp2 = math.sin(s[PHI2])
+    r1x = e_1 * (ca * cp1 - sa * sp1)
+    r1y = e_1 * (sa * cp1 + ca * sp1)
+    r2x = e_2 * (ca * cp2 + sa * sp2)
+    r2y = e_2 * (sa * cp2 - ca * sp2)
+    w1x = ca * p[P_A1] - sa * p[P_H1] + r1x
+    w1y = sa * p[P_A1] + ca * p[P_H1] + r1y
+    w2x = ca * p[P_A2] - sa * p[P_H2] + r2x
+    w2y = sa * p[P_A2] + ca * p[P_H2] + r2y
+    cb = math.cos(p[P_BETA])
+    sb = math.sin(p[P_BETA])
+    nx = ca * cb - sa * sb  # eliminator direction R(alpha) n
+    ny = sa * cb + ca * sb
+    wex = tau * nx
+    wey = tau * ny
+
+    m_tot = m_r + m_e + m_1 + m_2
+    for i in range(6):
+        for j in range(6):
+            M[i, j] = 0.0
+    M[X, X] = m_tot
+    M[Y, Y] = m_tot
+    M[X, ALPHA] = -(m_1 * w1y + m_2 * w2y + m_e * wey)
+    M[Y, ALPHA] = m_1 * w1x + m_2 * w2x + m_e * wex
+    M[ALPHA, ALPHA] = (p[P_J_R] + p[P_J_E] + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
+                       + m_2 * (w2x * w2x + w2y * w2y) + m_e * tau * tau)
+    M[X, PHI1] = -m_1 * r1y
+    M[Y, PHI1] = m_1 * r1x
+    M[X, PHI2] = m_2 * r2y
+    M[Y, PHI2] = -m_2 * r2x
+    M[ALPHA, PHI1] = J_1 + m_1 * (w1x * r1x + w1y * r1y)
+    M[ALPHA, PHI2] = -J_2 - m_2 * (w2x * r2x + w2y * r2y)
+    M[PHI1, PHI1] = J_1 + m_1 * e_1 * e_1
+    M[PHI2, PHI2] = J_2 + m_2 * e_2 * e_2
+    M[X, TAU] = m_e * nx
+    M[Y, TAU] = m_e * ny
+    M[TAU, TAU] = m_e
+    for i in range(6):
+        for j in range(i):
+            M[i, j] = M[j, i]
+
+    # velocity-product terms h = sum m J^T (J_dot q_dot); convective accelerations a_c
+    th1 = 2.0 * alpha_d * phi1_d + phi1_d * phi1_d
+    th2 = phi2_d * phi2_d - 2.0 * alpha_d * phi2_d
+    a2 = alpha_d * alpha_d
+    ac1x = -a2 * w1x - th1 * r1x
+    ac1y = -a2 * w1y - th1 * r1y
+    ac2x = -a2 * w2x - th2 * r2x
+    ac2y = -a2 * w2y - th2 * r2y
+    acex = -a2 * wex - 2.0 * alpha_d * tau_d * ny
+    acey = -a2 * wey + 2.0 * alpha_d * tau_d * nx
+    h_x = m_1 * ac1x + m_2 * ac2x + m_e * acex
+    h_y = m_1 * ac1y + m_2 * ac2y + m_e * acey
+    h_alpha = (m_1 * (w1x * ac1y - w1y * ac1x) + m_2 * (w2x * ac2y - w2y * ac2x)
+               + m_e * 2.0 * alpha_d * tau_d * tau)
+    h_phi1 = -m_1 * a2 * (r1x * w1y - r1y * w1x)
+    h_phi2 = m_2 * a2 * (r2x * w2y - r2y * w2x)
+    h_tau = -m_e * a2 * tau
+
+    # suspension: springs and dampers (b = numerator / |phi1_dot|) at (l_1, -h) and (-l_2, -h)
+    speed = max(abs(phi1_d), p[P_SPEED_FLOOR])
+    b_x = p[P_B_X_NUM] / speed
+    b_y = p[P_B_Y_NUM] / speed
+    b_tau = p[P_B_TAU_NUM] / speed
+    Q_x = q_feed[0]
+    Q_y = q_feed[1]
+    Q_alpha = q_feed[2]
+    for side in range(2):
+        if side == 0:
+            Px = p[P_L1]
+        else:
+            Px = -p[P_L2]
+        Py = -p[P_H]
+        wPx = ca * Px - sa * Py
+        wPy = sa * Px + ca * Py
+        dx = s[X] + wPx - Px
+        dy = s[Y] + wPy - Py
+        ddx = s[V_X] - alpha_d * wPy
+        ddy = s[V_Y] + alpha_d * wPx
+        fx = -p[P_K_X] * dx - b_x * ddx
+        fy = -p[P_K_Y] * dy - b_y * ddy
+        Q_x += fx
+        Q_y += fy
+        Q_alpha += wPx * fy - wPy * fx
+
+    # weight of the eccentric masses (potential m_i g r_iy)
+    Q_alpha -= g * (m_1 * r1x + m_2 * r2x)
+    Q_phi1 = -m_1 * g * r1x
+    Q_phi2 = m_2 * g * r2x
+
+    # motors (eq. 11) and linear bearing resistance
+    Q_phi1 += motor_torque(p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], phi1_d) - p[P_BS1] * phi1_d
+    Q_phi2 += motor_torque(p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], phi2_d) - p[P_BS2] * phi2_d
+
+    # eliminator suspension and its optional end stop
+    Q_tau = -p[P_K_TAU] * tau - b_tau * tau_d
+    if p[P_STOP_ON] != 0.0:
+        over = abs(tau) - p[P_STROKE]
+        if over > 0.0:
+            Q_tau -= math.copysign(p[P_K_STOP] * over, tau)
+
+    rhs[X] = Q_x - h_x
+    rhs[Y] = Q_y - h_y
+    rhs[ALPHA] = Q_alpha - h_alpha
+    rhs[PHI1] = Q_phi1 - h_phi1
+    rhs[PHI2] = Q_phi2 - h_phi2
+    rhs[TAU] = Q_tau - h_tau
+
+
+@njit(**_KERNEL)
+def machine_acceleration(s, p, q_feed, M, rhs, qdd):
+    """q_ddot of the machine: solve M q_ddot = Q - h.
+
+    phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
+    complement) and a 3x3 symmetric system remains — no general 6x6 solve.
+    """
+    mass_matrix_and_forces(s, p, q_feed, M, rhs)
+    # reduced 3x3 system S a = b on (x, y, alpha)
+    S00 = M[0, 0]
+    S01 = M[0, 1]
+    S02 = M[0, 2]
+    S11 = M[1, 1]
+    S12 = M[1, 2]
+    S22 = M[2, 2]
+    b0 = rhs[0]
+    b1 = rhs[1]
+    b2 = rhs[2]
+    for k in (PHI1, PHI2, TAU):
+        inv = 1.0 / M[k, k]
+        c0 = M[0, k]
+        c1 = M[1, k]
+        c2 = M[2, k]
+        S00 -= c0 * c0 * inv
+        S01 -= c0 * c1 * inv
+        S02 -= c0 * c2 * inv
+        S11 -= c1 * c1 * inv
+        S12 -= c1 * c2 * inv
+        S22 -= c2 * c2 * inv
+        rk = rhs[k] * inv
+        b0 -= c0 * rk
+        b1 -= c1 * rk
+        b2 -= c2 * rk
+    # symmetric 3x3 by cofactors
+    C00 = S11 * S22 - S12 * S12
+    C01 = S02 * S12 - S01 * S22
+    C02 = S01 * S12 - S02 * S11
+    C11 = S00 * S22 - S02 * S02
+    C12 = S01 * S02 - S00 * S12
+    C22 = S00 * S11 - S01 * S01
+    inv_det = 1.0 / (S00 * C00 + S01 * C01 + S02 * C02)
+    a0 = (C00 * b0 + C01 * b1 + C02 * b2) * inv_det
+    a1 = (C01 * b0 + C11 * b1 + C12 * b2) * inv_det
+    a2 = (C02 * b0 + C12 * b1 + C22 * b2) * inv_det
+    qdd[X] = a0
+    qdd[Y] = a1
+    qdd[ALPHA] = a2
+    for k in (PHI1, PHI2, TAU):
+        qdd[k] = (rhs[k] - M[0, k] * a0 - M[1, k] * a1 - M[2, k] * a2) / M[k, k]
+
+
+# rows of a surface array (shape (N_SURF, N_COLUMNS)): the trough surface under each column
+SURF_XI, SURF_ETA, SURF_XI_D, SURF_ETA_D, SURF_ARM_X, SURF_ARM_Y = range(6)
+N_SURF = 6
+
+
+@njit(**_KERNEL)
+def surface_kinematics(x, y, alpha, x_d, y_d, alpha_d, p, surf):
+    """Trough surface under each column (the 'layer 0' of eqs. 7-8), from the machine motion.
+
+    Displacement and velocity of body point (c_k, H), and its world arm from the mass centre
+    (the lever of the feed's reaction).
+    """
+    ca = math.cos(alpha)
+    sa = math.sin(alpha)
+    H = p[P_H_SURF]
+    for k in range(N_COLUMNS):
+        c_k = column_offset(p, k)
+        wx = ca * c_k - sa * H
+        wy = sa * c_k + ca * H
+        surf[SURF_XI, k] = x + wx - c_k
+        surf[SURF_ETA, k] = y + wy - H
+        surf[SURF_XI_D, k] = x_d - alpha_d * wy
+        surf[SURF_ETA_D, k] = y_d + alpha_d * wx
+        surf[SURF_ARM_X, k] = wx
+        surf[SURF_ARM_Y, k] = wy
+
+
+@njit(**_KERNEL)
+def contact_force(delta, delta_d, k_s, p_exp, R):
+    """Normal force of eq. 7: k delta^p compressing, k R^2 delta^p restituting, 0 apart.
+
+    Written without branches (selects only) so that the loops over particles vectorise.
+    """
+    pen = max(delta, 0.0)
+    if p_exp != 1.0:
+        pen = pen ** p_exp
+    factor = 1.0 if delta_d > 0.0 else (R * R if delta_d < 0.0 else 0.5 * (1.0 + R * R))
+    return k_s * pen * factor
+
+
+@njit(**_KERNEL)
+def smooth_sign(v, inv_v_reg):
+    """sgn(v) of eq. 8, replaced by a linear ramp for |v| < v_reg (regularised Coulomb)."""
+    return min(max(v * inv_v_reg, -1.0), 1.0)
+
+
+# rows of the feed block s[XI:].reshape(N_FEED_ROWS, N_PARTICLES), and of its derivative
+FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = range(4)
+N_FEED_ROWS = 4
+
+
+@njit(**_KERNEL)
+def feed_acceleration(feed, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, lower, F, T, acc_xi, acc_eta,
+                      q_feed):
+    """Eqs. 7-10 for the 20 particles on the trough surface.
+
+    ``feed`` is the (4, 20) feed block. Contact i is particle i on the one below it
+    (i - N_COLUMNS), or on the trough surface for layer 0. Writes the accelerations, the contact
+    forces F, T on the upper body of each contact, and the feed's generalised reaction on the
+    machine's (x, y, alpha) into ``q_feed``. ``lower`` (3, 20) is scratch. Every loop runs over
+    contiguous rows without branches, so that it vectorises.
+    """
+    k_s = p[P_K_S] if p[P_FEED_ON] != 0.0 else 0.0
+    p_exp = p[P_P_EXP]
+    R = p[P_R]
+    mu = p[P_MU]
+    inv_v_reg = 1.0 / p[P_V_REG]
+    inv_m = 1.0 / p[P_M_N]
+    g = p[P_G]
+    eta = feed[FEED_ETA]
+    eta_d = feed[FEED_ETA_D]
+    xi_d = feed[FEED_XI_D]
+    # what each particle rests on: the trough surface (layer 0) or the particle below
+    for i in range(N_COLUMNS):
+        lower[0, i] = surf_eta[i]
+        lower[1, i] = surf_eta_d[i]
+        lower[2, i] = surf_xi_d[i]
+    for i in range(N_PARTICLES - N_COLUMNS):
+        lower[0, i + N_COLUMNS] = eta[i]
+        lower[1, i + N_COLUMNS] = eta_d[i]
+        lower[2, i + N_COLUMNS] = xi_d[i]
+    for i in range(N_PARTICLES):
+        f = contact_force(lower[0, i] - eta[i], lower[1, i] - eta_d[i], k_s, p_exp, R)
+        F[i] = f
+        T[i] = -mu * f * smooth_sign(xi_d[i] - lower[2, i], inv_v_reg)
+    top = N_PARTICLES - N_COLUMNS
+    for i in range(top):
+        acc_xi[i] = (T[i] - T[i + N_COLUMNS]) * inv_m
+        acc_eta[i] = (F[i] - F[i + N_COLUMNS]) * inv_m - g
+    for i in range(top, N_PARTICLES):
+        acc_xi[i] = T[i] * inv_m
+        acc_eta[i] = F[i] * inv_m - g
+    qx = 0.0
+    qy = 0.0
+    qa = 0.0
+    for k in range(N_COLUMNS):
+        qx -= T[k]
+        qy -= F[k]
+        qa += arm_y[k] * T[k] - arm_x[k] * F[k]
+    q_feed[0] = qx
+    q_feed[1] = qy
+    q_feed[2] = qa
+
+
+@njit(**_KERNEL)
+def feed_derivative(feed, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, lower, F, T, dfeed, q_feed):
+    """d/dt of the (4, 20) feed block into ``dfeed``; the feed's reaction into ``q_feed``."""
+    for i in range(N_PARTICLES):
+        dfeed[FEED_XI, i] = feed[FEED_XI_D, i]
+        dfeed[FEED_ETA, i] = feed[FEED_ETA_D, i]
+    feed_acceleration(feed, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, lower, F, T,
+                      dfeed[FEED_XI_D], dfeed[FEED_ETA_D], q_feed)
+
+
+@njit(**_KERNEL)
+def full_derivative(s, p, M, rhs, qdd, surf, lower, F, T, q_feed, ds):
+    """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4)."""
+    surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf)
+    feed_derivative(s[XI:].reshape((N_FEED_ROWS, N_PARTICLES)), surf[SURF_ETA], surf[SURF_ETA_D],
+                    surf[SURF_XI_D], surf[SURF_ARM_X], surf[SURF_ARM_Y], p, lower, F, T,
+                    ds[XI:].reshape((N_FEED_ROWS, N_PARTICLES)), q_feed)
+    machine_acceleration(s, p, q_feed, M, rhs, qdd)
+    for i in range(6):
+        ds[i] = s[6 + i]
+        ds[6 + i] = qdd[i]

@@ -1,0 +1,225 @@
+"""A running instance of the model: state, time, inputs, and chunked integration.
+
+This is the ROS-free object that sim_node, the CLI and the sweeps drive. Inputs (synchronous
+and break-down speed from the drive, feed mass, excitation) change between chunks without any
+jump in the machine state.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from conveyor_twin.errors import ConfigError, DivergenceError
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import validate, validate_value
+from conveyor_twin.physics import layout as L
+
+_SPECS = {s.name: s for s in SIM_PARAMS}
+
+
+def pack_parameters(values: Mapping[str, Any]) -> np.ndarray:
+    """The kernels' parameter vector from validated sim parameters (SI; beta in rad)."""
+    p = np.zeros(L.N_P)
+    for name, slot in L.MODEL_SLOTS.items():
+        p[slot] = float(values[name])
+    p[L.P_BETA] = math.radians(values["vibration_angle_deg"])
+    p[L.P_STOP_ON] = 1.0 if values["eliminator_stop_enabled"] else 0.0
+    p[L.P_FEED_ON] = 1.0
+    set_excitation(p, values, values["excitation_n"])
+    p[L.P_M_N] = values["feed_mass_kg"] / L.N_PARTICLES
+    return p
+
+
+def set_excitation(p: np.ndarray, values: Mapping[str, Any], excitation_n: int) -> None:
+    m_u = values["unbalance_mass_40n_kg"] if excitation_n == 40 else values["unbalance_mass_80n_kg"]
+    p[L.P_M1] = m_u
+    p[L.P_M2] = m_u
+
+
+def rest_state(p: np.ndarray) -> np.ndarray:
+    """The machine at static equilibrium, motors still, feed stacked at rest on the trough."""
+    s = np.zeros(L.N_STATE)
+    seat_feed(s, p)
+    return s
+
+
+def seat_feed(s: np.ndarray, p: np.ndarray) -> None:
+    """Put the particles at rest on the trough surface, each contact compressed by its load."""
+    from conveyor_twin.physics import model
+
+    surf = np.zeros((model.N_SURF, L.N_COLUMNS))
+    model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
+    weight = p[L.P_M_N] * p[L.P_G]
+    for k in range(L.N_COLUMNS):
+        eta = surf[model.SURF_ETA, k]
+        for j in range(L.N_LAYERS):
+            i = L.particle_index(k, j)
+            load = weight * (L.N_LAYERS - j)
+            eta -= (load / p[L.P_K_S]) ** (1.0 / p[L.P_P_EXP])
+            s[L.XI + i] = surf[model.SURF_XI, k]
+            s[L.ETA + i] = eta
+            s[L.XI_DOT + i] = surf[model.SURF_XI_D, k]
+            s[L.ETA_DOT + i] = surf[model.SURF_ETA_D, k]
+
+
+def static_feed_reaction(p: np.ndarray) -> np.ndarray:
+    """The feed's reaction on (x, y, alpha) at rest: its weight (symmetric columns: no moment)."""
+    return np.array([0.0, -L.N_PARTICLES * p[L.P_M_N] * p[L.P_G] * p[L.P_FEED_ON], 0.0])
+
+
+@dataclass
+class Record:
+    """Decimated samples of a stretch of simulation: ``t`` (n,) and ``data`` (n, N_REC)."""
+
+    t: np.ndarray
+    data: np.ndarray
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.data[:, L.REC_Q:L.REC_Q + L.N_Q]
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self.data[:, L.REC_QD:L.REC_QD + L.N_Q]
+
+    @property
+    def feed_velocity(self) -> np.ndarray:
+        return self.data[:, L.REC_FEED_V]
+
+    @property
+    def xi(self) -> np.ndarray:
+        return self.data[:, L.REC_XI:L.REC_XI + L.N_PARTICLES]
+
+    @property
+    def eta(self) -> np.ndarray:
+        return self.data[:, L.REC_ETA:L.REC_ETA + L.N_PARTICLES]
+
+    @staticmethod
+    def concatenate(records: list["Record"]) -> "Record":
+        return Record(np.concatenate([r.t for r in records]), np.concatenate([r.data for r in records]))
+
+
+class Simulation:
+    """The 46-DOF conveyor, integrated with fixed-step RK4 in chunks.
+
+    ``values`` are sim parameters (names of ``params/sim.py``); missing ones take their defaults.
+    """
+
+    def __init__(self, values: Mapping[str, Any] | None = None, feed: bool = True):
+        self.values = validate(SIM_PARAMS, dict(values or {}))
+        self.p = pack_parameters(self.values)
+        # feed=False: the empty machine (the particles exist but touch nothing)
+        self.p[L.P_FEED_ON] = 1.0 if feed else 0.0
+        self.dt = self.values["time_step_s"]
+        self.n_sub = self.values["contact_substeps"]
+        self.scheme = self.values["integrator"]
+        self.reset()
+
+    # --- state
+    def reset(self) -> None:
+        """Back to the machine at rest with the feed seated (the initial state)."""
+        self.state = rest_state(self.p)
+        self.q_feed = static_feed_reaction(self.p)
+        self.time_s = 0.0
+
+    @property
+    def feed_mass_kg(self) -> float:
+        return self.p[L.P_M_N] * L.N_PARTICLES
+
+    @property
+    def omega_ss(self) -> float:
+        return self.p[L.P_OMEGA_SS]
+
+    # --- inputs
+    def set_supply(self, omega_ss: float, omega_ut: float) -> None:
+        """Synchronous and break-down speed from the drive, rad/s (0, 0 = unpowered)."""
+        for name, v in (("synchronous speed", omega_ss), ("break-down speed", omega_ut)):
+            if not math.isfinite(v) or v < 0.0:
+                raise ConfigError(f"{name} {v!r} rad/s is not allowed; allowed: a finite value >= 0")
+        if omega_ut > omega_ss:
+            raise ConfigError(f"break-down speed {omega_ut!r} rad/s is above the synchronous speed {omega_ss!r}")
+        self.p[L.P_OMEGA_SS] = omega_ss
+        self.p[L.P_OMEGA_UT] = omega_ut
+
+    def set_feed_mass(self, feed_mass_kg: float) -> None:
+        """Change the feed mass now: particle masses change, positions and velocities do not."""
+        validate_value(_SPECS["feed_mass_kg"], feed_mass_kg)
+        self.values["feed_mass_kg"] = feed_mass_kg
+        self.p[L.P_M_N] = feed_mass_kg / L.N_PARTICLES
+
+    def set_excitation(self, excitation_n: int) -> None:
+        validate_value(_SPECS["excitation_n"], excitation_n)
+        self.values["excitation_n"] = excitation_n
+        set_excitation(self.p, self.values, excitation_n)
+
+    def presynchronise(self, omega_ss: float, omega_ut: float) -> None:
+        """Start at speed and in phase instead of from rest (what ``steady`` does, and says so).
+
+        Both vibrators turn at the synchronous speed less the slip that the bearing resistance
+        needs, phased so that their resultant force acts along beta; the machine starts on its
+        linear harmonic response at that speed (feed coupled vertically), the feed seated on it.
+        From rest, the stiff motors take minutes to pull the phases together.
+        """
+        from conveyor_twin.physics.modes import harmonic_response
+
+        self.reset()
+        self.set_supply(omega_ss, omega_ut)
+        s_k = omega_ss - omega_ut
+        bearing = self.p[L.P_BS1] * omega_ss
+        slip = bearing * s_k / (2.0 * self.p[L.P_M_UT]) if self.p[L.P_M_UT] > 0 else 0.0
+        omega = omega_ss - slip
+        s = self.state
+        s[L.PHI1] = 0.0
+        s[L.PHI2] = -2.0 * self.p[L.P_BETA]
+        s[L.V_PHI1] = omega
+        s[L.V_PHI2] = omega
+        z = harmonic_response(self.p, omega, s[L.PHI1], s[L.PHI2])  # complex amplitudes of x, y, alpha, tau
+        for idx, vidx, zi in ((L.X, L.V_X, z[0]), (L.Y, L.V_Y, z[1]), (L.ALPHA, L.V_ALPHA, z[2]),
+                              (L.TAU, L.V_TAU, z[3])):
+            s[idx] = zi.real
+            s[vidx] = (1j * omega * zi).real
+        seat_feed(s, self.p)
+
+    # --- integration
+    def advance(self, duration_s: float, record_every_s: float | None = None) -> Record:
+        """Integrate ``duration_s`` (rounded to whole steps); samples every ``record_every_s``.
+
+        Raises :class:`DivergenceError` if the state stops being finite; the state and time then
+        stay at the last good step.
+        """
+        from conveyor_twin.physics.integrator import run_monolithic, run_multirate
+
+        n_steps = int(round(duration_s / self.dt))
+        decimation = max(1, int(round((record_every_s or self.dt) / self.dt)))
+        n_steps -= n_steps % decimation
+        out = np.empty((n_steps // decimation, L.N_REC))
+        if self.scheme == "monolithic":
+            done = run_monolithic(self.state, self.p, n_steps, self.dt, decimation, out)
+        else:
+            done = run_multirate(self.state, self.q_feed, self.p, n_steps, self.dt, self.n_sub, decimation, out)
+        t0 = self.time_s
+        self.time_s = t0 + done * self.dt
+        n_rec = done // decimation
+        t = t0 + self.dt * decimation * np.arange(1, n_rec + 1)
+        if done < n_steps:
+            raise DivergenceError(
+                f"the simulation diverged (non-finite state) after t = {self.time_s:.6f} s; "
+                "the last good state is kept; reset to continue", self.time_s)
+        return Record(t, out[:n_rec])
+
+
+def surface_under_columns(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Height and vertical velocity of the trough surface under each column, (n, 5) each."""
+    from conveyor_twin.physics import model
+
+    surf = np.zeros((model.N_SURF, L.N_COLUMNS))
+    eta = np.empty((len(record.t), L.N_COLUMNS))
+    eta_d = np.empty_like(eta)
+    for n, (q, qd) in enumerate(zip(record.q, record.qd)):
+        model.surface_kinematics(q[L.X], q[L.Y], q[L.ALPHA], qd[L.X], qd[L.Y], qd[L.ALPHA], p, surf)
+        eta[n] = surf[model.SURF_ETA]
+        eta_d[n] = surf[model.SURF_ETA_D]
+    return eta, eta_d

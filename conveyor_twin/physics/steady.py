@@ -1,0 +1,184 @@
+"""Steady-state runs: settle until the machine is detectably steady, then measure.
+
+Near the second resonance the machine is very lightly damped (damping ratio ~0.002, time
+constant of seconds), so a fixed settling time is a guess. Instead the run advances in blocks and
+extrapolates each block-to-block change as a geometric series (Aitken): it is steady when the change
+still to come is below the tolerance for the trough amplitude, the eliminator amplitude and the
+speed, twice in a row. Measurements are taken over whole vibration periods.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Record, Simulation
+
+
+@dataclass
+class Vibration:
+    """Fundamental harmonic of the trough's planar motion (x horizontal, z vertical)."""
+
+    amplitude_m: float        # major semi-axis of the motion ellipse
+    direction_deg: float      # angle of the major axis from the horizontal, in (-90, 90]
+    minor_to_major: float     # 0 = rectilinear
+    x_amplitude_m: float
+    z_amplitude_m: float
+
+
+def whole_periods(t: np.ndarray, omega: float) -> slice:
+    """The longest tail of ``t`` that spans a whole number of periods of ``omega``."""
+    period = 2.0 * math.pi / omega
+    n = int((t[-1] - t[0]) / period)
+    if n < 1:
+        raise ConfigError("the measurement window is shorter than one vibration period")
+    start = np.searchsorted(t, t[-1] - n * period)
+    return slice(int(start), len(t))
+
+
+def harmonic(t: np.ndarray, signal: np.ndarray, omega: float) -> complex:
+    """Complex amplitude c of the fundamental, signal ~ Re(c e^{i omega t}) + const (least squares)."""
+    A = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+    a, b, _ = np.linalg.lstsq(A, signal, rcond=None)[0]
+    return complex(a, -b)
+
+
+def motion_ellipse(cx: complex, cz: complex) -> Vibration:
+    """Ellipse traced by (Re(cx e^{iwt}), Re(cz e^{iwt})): semi-axes and the major axis' angle."""
+    u = np.array([cx.real, cz.real])
+    w = np.array([-cx.imag, -cz.imag])
+    G = np.outer(u, u) + np.outer(w, w)
+    lam, vec = np.linalg.eigh(G)
+    major = math.sqrt(max(lam[1], 0.0))
+    minor = math.sqrt(max(lam[0], 0.0))
+    angle = math.degrees(math.atan2(vec[1, 1], vec[0, 1]))
+    if angle <= -90.0:
+        angle += 180.0
+    elif angle > 90.0:
+        angle -= 180.0
+    return Vibration(major, angle, minor / major if major > 0 else 0.0, abs(cx), abs(cz))
+
+
+@dataclass
+class Window:
+    """What one stretch of simulation shows (whole periods)."""
+
+    speed_rad_s: float
+    speed_difference_rad_s: float
+    phase_swing_rad: float          # peak-to-peak of phi1 - phi2 over the window: small = locked
+    force_direction_deg: float      # direction of the resultant unbalance force, from the phases
+    trough: Vibration
+    tau_amplitude_m: float
+    transport_velocity_m_s: float
+
+    @staticmethod
+    def of(record: Record, beta_rad: float) -> "Window":
+        qd = record.qd
+        omega = float(np.mean(qd[:, L.PHI1]))
+        sl = whole_periods(record.t, omega)
+        t = record.t[sl]
+        q = record.q[sl]
+        qd = qd[sl]
+        w1 = float(np.mean(qd[:, L.PHI1]))
+        w2 = float(np.mean(qd[:, L.PHI2]))
+        speed = 0.5 * (w1 + w2)
+        trough = motion_ellipse(harmonic(t, q[:, L.X], speed), harmonic(t, q[:, L.Y], speed))
+        psi = q[:, L.PHI1] - q[:, L.PHI2]
+        # resultant unbalance force along alpha + (phi1 - phi2)/2 (mod 180 deg)
+        force_dir = math.degrees(0.5 * float(np.mean(psi))) % 180.0
+        if force_dir > 90.0:
+            force_dir -= 180.0
+        return Window(speed_rad_s=speed, speed_difference_rad_s=w1 - w2, phase_swing_rad=float(np.ptp(psi)),
+                      force_direction_deg=force_dir, trough=trough,
+                      tau_amplitude_m=abs(harmonic(t, q[:, L.TAU], speed)),
+                      transport_velocity_m_s=float(np.mean(record.feed_velocity[sl])))
+
+    def synchronised(self) -> bool:
+        """Both vibrators at one speed with a bounded phase difference (no slipping)."""
+        return abs(self.speed_difference_rad_s) < 1e-3 * self.speed_rad_s and self.phase_swing_rad < math.pi / 2
+
+
+class _Settling:
+    """Aitken extrapolation of a block-to-block sequence: how much change is still to come."""
+
+    def __init__(self):
+        self.values: list[float] = []
+
+    def add(self, v: float) -> None:
+        self.values.append(v)
+
+    def remaining(self) -> float:
+        if len(self.values) < 3:
+            return math.inf
+        d1 = self.values[-1] - self.values[-2]
+        d0 = self.values[-2] - self.values[-3]
+        if d1 == 0.0:
+            return 0.0
+        ratio = min(abs(d1 / d0), 0.95) if d0 != 0.0 else 0.95
+        return abs(d1) * ratio / (1.0 - ratio)
+
+
+def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
+               measure_s: float = 2.0, block_s: float = 0.5, tolerance: float = 0.005,
+               record_every_s: float = 1e-4) -> dict:
+    """One steady-state run (pre-synchronised start); returns the measured operating point."""
+    for name, v, lo in (("omega_ss", omega_ss, 1.0), ("settle", settle_max_s, 0.0), ("measure", measure_s, 0.1),
+                        ("block", block_s, 0.05)):
+        if not math.isfinite(v) or v < lo:
+            raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
+    if not 0.0 < breakdown_slip < 1.0:
+        raise ConfigError(f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
+    wall0 = time.perf_counter()
+    sim = Simulation(values)
+    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
+    beta = sim.p[L.P_BETA]
+    checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
+    steady_blocks = 0
+    settled = False
+    while sim.time_s < settle_max_s - 1e-9:
+        w = Window.of(sim.advance(min(block_s, settle_max_s - sim.time_s), record_every_s), beta)
+        checks["trough"].add(w.trough.amplitude_m)
+        checks["tau"].add(w.tau_amplitude_m)
+        checks["speed"].add(w.speed_rad_s)
+        ok = (checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
+              and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
+              and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s)
+        steady_blocks = steady_blocks + 1 if ok else 0
+        if steady_blocks >= 2:
+            settled = True
+            break
+    settle_time = sim.time_s
+    w = Window.of(sim.advance(measure_s, record_every_s), beta)
+    return {
+        "omega_ss_rad_s": omega_ss,
+        "breakdown_speed_rad_s": (1.0 - breakdown_slip) * omega_ss,
+        "feed_mass_kg": sim.feed_mass_kg,
+        "excitation_n": values.get("excitation_n", 40),
+        "speed_rad_s": w.speed_rad_s,
+        "transport_velocity_m_s": w.transport_velocity_m_s,
+        "trough_amplitude_m": w.trough.amplitude_m,
+        "trough_direction_deg": w.trough.direction_deg,
+        "trough_minor_to_major": w.trough.minor_to_major,
+        "trough_x_amplitude_m": w.trough.x_amplitude_m,
+        "trough_z_amplitude_m": w.trough.z_amplitude_m,
+        "tau_amplitude_m": w.tau_amplitude_m,
+        "synchronised": w.synchronised(),
+        "speed_difference_rad_s": w.speed_difference_rad_s,
+        "phase_swing_rad": w.phase_swing_rad,
+        "force_direction_deg": w.force_direction_deg,
+        "settled": settled,
+        "settle_time_s": settle_time,
+        "measure_s": measure_s,
+        "presynchronised": True,
+        "integrator": sim.scheme,
+        "time_step_s": sim.dt,
+        "contact_substeps": sim.n_sub,
+        "wall_time_s": time.perf_counter() - wall0,
+    }
+
+
+

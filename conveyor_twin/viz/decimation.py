@@ -1,0 +1,65 @@
+"""Decimation in simulation time and a moving average (plain Python, no Rerun, no ROS)."""
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from conveyor_twin.errors import ConfigError
+
+# Stamps are k / f_pub in float seconds; a sample that lands a rounding error below a slot
+# boundary must still open the new slot, or the decimated counts would depend on float noise.
+_SLOT_EPS = 1e-6
+
+
+class Decimator:
+    """Keeps the first sample of each 1/rate slot of simulation time.
+
+    Over a duration D of input faster than ``rate_hz`` it keeps D * rate_hz (+1) samples; slower
+    input passes untouched. A jump back in time (a sim reset) opens a new slot at once.
+    """
+
+    def __init__(self, rate_hz: float):
+        self.set_rate(rate_hz)
+
+    def set_rate(self, rate_hz: float) -> None:
+        if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
+            raise ConfigError(f"decimation rate {rate_hz!r} Hz must be a positive finite number")
+        self.rate_hz = float(rate_hz)
+        self._slot: int | None = None
+
+    def accept(self, t: float) -> bool:
+        slot = math.floor(t * self.rate_hz + _SLOT_EPS)
+        if slot == self._slot:
+            return False
+        self._slot = slot
+        return True
+
+
+class MovingAverage:
+    """Mean of the samples of the last ``window_s`` of simulation time (every sample, not decimated)."""
+
+    def __init__(self, window_s: float):
+        self.set_window(window_s)
+
+    def set_window(self, window_s: float) -> None:
+        if not (window_s > 0.0 and math.isfinite(window_s)):
+            raise ConfigError(f"averaging window {window_s!r} s must be a positive finite number")
+        self.window_s = float(window_s)
+        self._samples: deque[tuple[float, float]] = deque()
+        self._sum = 0.0
+
+    def add(self, t: float, value: float) -> float:
+        """Add one sample; return the mean over the window ending at ``t``."""
+        if self._samples and t < self._samples[-1][0]:
+            self.set_window(self.window_s)  # time went back: a reset, start over
+        self._samples.append((t, value))
+        self._sum += value
+        while self._samples[0][0] <= t - self.window_s:
+            _, old = self._samples.popleft()
+            self._sum -= old
+        return self._sum / len(self._samples)
+
+    @property
+    def full(self) -> bool:
+        """True once the samples span the whole window."""
+        return bool(self._samples) and self._samples[-1][0] - self._samples[0][0] >= self.window_s * 0.999

@@ -1,0 +1,223 @@
+"""Where the recording goes: parse ``rerun_mode`` and open the Rerun sinks it names.
+
+Rerun's own serve helpers bind every interface (``rr.serve_web_viewer`` takes no address and
+``GrpcServerSink`` defaults to 0.0.0.0), so serve mode here binds explicitly: the gRPC server is a
+``GrpcServerSink`` on ``bind_host``, and the web viewer is the Rerun CLI started with ``--bind``.
+A spawned native viewer is started the same way, so it too listens on ``bind_host`` only.
+"""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from urllib.parse import quote
+
+import rerun as rr
+
+from conveyor_twin.errors import ConfigError
+
+_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
+_PORT_WAIT_S = 10.0
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """The outputs ``rerun_mode`` asks for."""
+
+    spawn: bool = False
+    serve: bool = False
+    connect: tuple[str, ...] = ()
+    save: tuple[str, ...] = ()
+
+    @property
+    def off(self) -> bool:
+        return not (self.spawn or self.serve or self.connect or self.save)
+
+
+def display_available() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def parse_mode(text: str, display: bool | None = None) -> Outputs:
+    """``rerun_mode`` -> :class:`Outputs`; :class:`ConfigError` names a bad item."""
+    if display is None:
+        display = display_available()
+    spawn = serve = off = False
+    connect: list[str] = []
+    save: list[str] = []
+    items = [item.strip() for item in text.split(",") if item.strip()]
+    if not items:
+        raise ConfigError("parameter 'rerun_mode' is empty; allowed: spawn, serve, connect[=URL], save=PATH, off, auto")
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip().lower()
+        value = value.strip()
+        if key in ("spawn", "serve", "off", "auto") and sep:
+            raise ConfigError(f"rerun_mode item '{item}' takes no value")
+        if key == "auto":
+            spawn, serve = (spawn or display), (serve or not display)
+        elif key == "spawn":
+            spawn = True
+        elif key == "serve":
+            serve = True
+        elif key == "off":
+            off = True
+        elif key == "connect":
+            url = value or DEFAULT_CONNECT_URL
+            if not url.startswith(_URL_SCHEMES) or not url.rstrip("/").endswith("/proxy"):
+                raise ConfigError(f"rerun_mode item '{item}': the URL must start with one of "
+                                  f"{', '.join(_URL_SCHEMES)} and end with /proxy")
+            if url in connect:
+                raise ConfigError(f"rerun_mode names '{item}' twice")
+            connect.append(url)
+        elif key == "save":
+            if not value:
+                raise ConfigError(f"rerun_mode item '{item}' needs a path: save=PATH.rrd")
+            if value in save:
+                raise ConfigError(f"rerun_mode names '{item}' twice")
+            save.append(value)
+        else:
+            raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: spawn, serve, connect[=URL], "
+                              "save=PATH, off, auto")
+    outputs = Outputs(spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save))
+    if off and not outputs.off:
+        raise ConfigError("rerun_mode 'off' cannot be combined with other outputs")
+    return outputs
+
+
+def rerun_executable() -> str:
+    """The Rerun CLI/viewer binary shipped with rerun-sdk (as ``python -m rerun_cli`` finds it)."""
+    if os.environ.get("RERUN_CLI_PATH"):
+        return os.environ["RERUN_CLI_PATH"]
+    try:
+        import rerun_cli
+    except ImportError:
+        rerun_cli = None
+    if rerun_cli is not None:
+        path = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform.startswith("win") else "rerun")
+        if path.is_file():
+            return str(path)
+    from shutil import which
+
+    found = which("rerun")
+    if found is None:
+        raise ConfigError("the Rerun viewer executable was not found (install rerun-sdk, or set RERUN_CLI_PATH)")
+    return found
+
+
+def _client_host(host: str) -> str:
+    """An address a local client can reach a server on that is bound to ``host``."""
+    return "127.0.0.1" if host in ("0.0.0.0", "") else ("::1" if host == "::" else host)
+
+
+def _url_host(host: str) -> str:
+    return f"[{host}]" if ":" in host else host
+
+
+def _accepting(host: str, port: int) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=0.2):
+            return True
+    except OSError:
+        return False
+
+
+def _check_free(host: str, port: int, what: str) -> None:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError as exc:
+            raise ConfigError(f"{what} {host}:{port} cannot be used: {exc.strerror or exc}") from None
+
+
+def _wait_listening(proc: subprocess.Popen, host: str, port: int, what: str) -> None:
+    deadline = time.monotonic() + _PORT_WAIT_S
+    while time.monotonic() < deadline:
+        if _accepting(host, port):
+            return
+        if proc.poll() is not None:
+            raise ConfigError(f"{what} exited with status {proc.returncode} before listening on {host}:{port}")
+        time.sleep(0.05)
+    raise ConfigError(f"{what} did not listen on {host}:{port} within {_PORT_WAIT_S:g} s")
+
+
+@dataclass
+class OpenOutputs:
+    """Sinks attached to a recording, the processes started for them, and what to tell the user."""
+
+    messages: list[str] = field(default_factory=list)
+    grpc_url: str | None = None
+    web_url: str | None = None
+    _owned: list[subprocess.Popen] = field(default_factory=list)
+
+    def close(self) -> None:
+        """Stop the processes this node owns (the web viewer); a spawned viewer stays open for the user."""
+        for proc in self._owned:
+            if proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(timeout=5.0)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+        self._owned.clear()
+
+
+def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, serve_grpc_port: int,
+                 serve_web_port: int, spawn_port: int, server_memory_limit: str,
+                 blueprint=None) -> OpenOutputs:
+    """Attach every sink ``outputs`` names to ``rec`` (replacing its sinks); raise :class:`ConfigError`."""
+    if outputs.off:
+        raise ConfigError("rerun_mode is 'off': there is nothing to open")
+    if outputs.spawn and outputs.serve and spawn_port == serve_grpc_port:
+        raise ConfigError(f"spawn and serve need different ports (spawn_port = serve_grpc_port = {spawn_port})")
+    opened = OpenOutputs()
+    sinks: list = []
+    client_host = _client_host(bind_host)
+    try:
+        if outputs.serve:
+            _check_free(bind_host, serve_grpc_port, "serve_grpc_port")
+            _check_free(bind_host, serve_web_port, "serve_web_port")
+            server = rr.GrpcServerSink(bind_ip=bind_host, port=serve_grpc_port, server_memory_limit=server_memory_limit)
+            sinks.append(server)
+            opened.grpc_url = f"rerun+http://{_url_host(client_host)}:{serve_grpc_port}/proxy"
+        if outputs.spawn:
+            if not _accepting(client_host, spawn_port):
+                # Detached like rr.spawn(): the viewer outlives the node, for the user to close.
+                proc = subprocess.Popen([rerun_executable(), "--bind", bind_host, "--port", str(spawn_port),
+                                         "--expect-data-soon"], stdin=subprocess.DEVNULL,
+                                        start_new_session=True)
+                _wait_listening(proc, client_host, spawn_port, "the spawned Rerun viewer")
+            url = f"rerun+http://{_url_host(client_host)}:{spawn_port}/proxy"
+            sinks.append(rr.GrpcSink(url))
+            opened.messages.append(f"streaming to the native Rerun viewer at {url}")
+        for url in outputs.connect:
+            sinks.append(rr.GrpcSink(url))
+            opened.messages.append(f"streaming to the Rerun viewer at {url}")
+        for path in outputs.save:
+            sinks.append(rr.FileSink(path))
+            opened.messages.append(f"saving the recording to {path}")
+        rec.set_sinks(*sinks, default_blueprint=blueprint)
+        if outputs.serve:
+            proc = subprocess.Popen([rerun_executable(), "--serve-web", "--bind", bind_host, "--web-viewer-port",
+                                     str(serve_web_port), opened.grpc_url],
+                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+            opened._owned.append(proc)
+            _wait_listening(proc, client_host, serve_web_port, "the Rerun web viewer")
+            opened.web_url = f"http://{_url_host(client_host)}:{serve_web_port}/?url={quote(opened.grpc_url, safe='')}"
+            opened.messages.append(f"open {opened.web_url} in a browser (web viewer), or run "
+                                   f"'rerun {opened.grpc_url}' (native viewer)")
+    except RuntimeError as exc:  # Rerun reports bad URLs and unwritable files this way
+        opened.close()
+        raise ConfigError(f"cannot open the Rerun output: {exc}") from None
+    except ConfigError:
+        opened.close()
+        raise
+    return opened

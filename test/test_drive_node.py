@@ -1,0 +1,263 @@
+"""drive_node as a real process, talked to over DDS by the test's own rclpy node.
+
+Ramp rates are measured against the stamps of drive/motor_supply (the drive's own clock), so the
+checks do not depend on how fast this machine runs.
+"""
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DOMAIN = random.randint(1, 200)
+# Before rclpy.init: the test's node must be on the same isolated graph as the drive.
+os.environ["ROS_DOMAIN_ID"] = str(DOMAIN)
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+POLE_PAIRS = 2
+MAX_HZ = 60.0
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED_HISTORY = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class Probe:
+    """The test's side of the graph: publishers, recorders and service clients for one drive."""
+
+    def __init__(self, name):
+        self.node = rclpy.create_node(name)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.output = []  # drive/output_frequency values
+        self.supply = []  # (stamp s, w_ss, w_ut)
+        self.warnings = []
+        self.diagnostics = []
+        n = self.node
+        n.create_subscription(Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 100)
+        n.create_subscription(JointState, "drive/motor_supply", self._on_supply, LATCHED_HISTORY)
+        n.create_subscription(Log, "/rosout", self._on_log, 100)
+        n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
+        self.setpoint = n.create_publisher(Float64, "drive/frequency_setpoint", LATCHED)
+        self.clock = n.create_publisher(Clock, "/clock", 10)
+        self.joint_states = n.create_publisher(JointState, "joint_states", 10)
+        self.clients = {s: n.create_client(Trigger, f"drive/{s}") for s in ("start", "stop", "reset_fault")}
+        self.set_parameters = n.create_client(SetParameters, "drive_node/set_parameters")
+
+    def _on_supply(self, msg):
+        self.supply.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, *msg.velocity))
+        assert list(msg.name) == ["synchronous_speed", "breakdown_speed"]
+
+    def _on_log(self, msg):
+        if msg.name == "drive_node" and msg.level >= Log.WARN:
+            self.warnings.append(msg.msg)
+
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name.startswith("drive_node"):
+                self.diagnostics.append({kv.key: kv.value for kv in status.values})
+
+    def spin_until(self, condition, timeout_s=10.0, what="condition"):
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def call(self, client, request):
+        assert client.wait_for_service(timeout_sec=15.0), f"service {client.srv_name} not available"
+        future = client.call_async(request)
+        self.spin_until(future.done, what=client.srv_name)
+        return future.result()
+
+    def trigger(self, service):
+        return self.call(self.clients[service], Trigger.Request())
+
+    def publish_setpoint(self, value):
+        self.setpoint.publish(Float64(data=value))
+
+    def wait_output(self, condition, what, timeout_s=15.0):
+        self.spin_until(lambda: self.output and condition(self.output[-1]), timeout_s, what)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ros():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def start_drive(tmp_path, *overrides):
+    log = open(tmp_path / "drive_node.log", "w")
+    args = [sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args"]
+    for o in overrides:
+        args += ["-p", o]
+    proc = subprocess.Popen(args, cwd=ROOT, env=dict(os.environ), stdout=log, stderr=subprocess.STDOUT)
+    return proc, log
+
+
+def stop_drive(proc, log, tmp_path):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    log.close()
+    return (tmp_path / "drive_node.log").read_text()
+
+
+def ramp_rate_hz_s(supply, lo_hz, hi_hz):
+    """Slope of the output frequency (from w_ss) against the drive's stamps, between lo and hi."""
+    pts = [(t, w * POLE_PAIRS / (2 * math.pi)) for t, w, _ in supply]
+    pts = [(t, f) for t, f in pts if lo_hz < f < hi_hz]
+    assert len(pts) >= 5, f"only {len(pts)} samples on the ramp"
+    t, f = np.array(pts).T
+    return np.polyfit(t - t[0], f, 1)[0]
+
+
+@pytest.fixture
+def drive(tmp_path):
+    # 3 s to 60 Hz: 20 Hz/s. The default skip band stays in: the ramp crosses it at the same rate.
+    proc, log = start_drive(tmp_path, "accel_time_s:=3.0", "decel_time_s:=3.0", f"max_frequency_hz:={MAX_HZ}",
+                            "stall_trip_time_s:=0.5")
+    probe = Probe("drive_probe")
+    yield probe
+    probe.close()
+    text = stop_drive(proc, log, tmp_path)
+    assert "Traceback" not in text, text
+
+
+def test_drive_ramps_at_the_configured_rate_refuses_bad_setpoints_and_stops(drive):
+    reply = drive.trigger("start")
+    assert reply.success, reply.message
+    drive.publish_setpoint(20.0)
+    drive.wait_output(lambda f: f == 20.0, "the output to reach 20 Hz")
+    # The two topics arrive independently: wait for the supply sample of the same tick.
+    w_expected = 2 * math.pi * 20.0 / POLE_PAIRS  # 62.83 rad/s
+    drive.spin_until(lambda: drive.supply and drive.supply[-1][1] == pytest.approx(w_expected, rel=1e-12),
+                     what="motor_supply at 20 Hz")
+    assert ramp_rate_hz_s(drive.supply, 1.0, 19.0) == pytest.approx(20.0, rel=0.10)
+    _, w_ss, w_ut = drive.supply[-1]
+    assert w_ut == pytest.approx(0.9 * w_ss, rel=1e-12)
+
+    for bad, shown in ((math.nan, "nan"), (-5.0, "-5.0")):
+        drive.publish_setpoint(bad)
+        drive.spin_until(lambda: any(shown in w and "refused" in w for w in drive.warnings),
+                         what=f"the WARN refusing {shown}")
+        seen = len(drive.output)
+        drive.spin_until(lambda: len(drive.output) >= seen + 20, what="more output samples")
+        assert drive.output[seen:] == [20.0] * (len(drive.output) - seen)
+
+    drive.publish_setpoint(75.0)
+    drive.spin_until(lambda: any("75" in w and "clamped" in w for w in drive.warnings), what="the clamp WARN")
+    drive.wait_output(lambda f: f == MAX_HZ, "the output to reach the maximum")
+
+    reply = drive.trigger("stop")
+    assert reply.success, reply.message
+    start = len(drive.supply)
+    drive.wait_output(lambda f: f == 0.0, "the output to ramp down to 0")
+    assert ramp_rate_hz_s(drive.supply[start:], 1.0, MAX_HZ - 1.0) == pytest.approx(-20.0, rel=0.10)
+    drive.diagnostics.clear()
+    drive.spin_until(lambda: drive.diagnostics, what="/diagnostics")
+    diag = drive.diagnostics[-1]
+    assert diag["state"] == "stopped" and diag["fault"] == ""
+    assert float(diag["output_frequency_hz"]) == 0.0 and float(diag["synchronous_speed_rad_s"]) == 0.0
+    assert float(diag["reference_hz"]) == 75.0
+
+
+def test_drive_trips_on_stalled_vibrators_and_resets(drive):
+    reply = drive.trigger("reset_fault")
+    assert reply.success and "no fault" in reply.message
+    assert drive.trigger("start").success
+    drive.publish_setpoint(20.0)
+    drive.wait_output(lambda f: f == 20.0, "the output to reach 20 Hz")
+    w_ss = 2 * math.pi * 20.0 / POLE_PAIRS
+    stalled = JointState(name=["trough_x", "vibrator_1", "vibrator_2"], velocity=[0.0, 0.5 * w_ss, -0.5 * w_ss])
+
+    def feed_until_tripped():
+        drive.joint_states.publish(stalled)
+        return drive.output[-1] == 0.0
+
+    drive.spin_until(feed_until_tripped, what="the stall trip")  # slip 0.5 for stall_trip_time_s 0.5 s
+    drive.spin_until(lambda: any("motor stalled" in w for w in drive.warnings), what="the fault ERROR")
+    drive.spin_until(lambda: drive.supply[-1][1:] == (0.0, 0.0), what="the motors to be switched off")
+    reply = drive.trigger("start")
+    assert not reply.success and "reset_fault" in reply.message
+    reply = drive.trigger("reset_fault")
+    assert reply.success, reply.message
+    drive.diagnostics.clear()
+    drive.spin_until(lambda: drive.diagnostics, what="/diagnostics")
+    assert drive.diagnostics[-1]["state"] == "stopped"
+
+
+def test_drive_refuses_a_bad_runtime_parameter_with_the_reason(drive):
+    value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
+    result = drive.call(drive.set_parameters,
+                        SetParameters.Request(parameters=[Parameter(name="accel_time_s", value=value)])).results[0]
+    assert not result.successful and "accel_time_s" in result.reason and "-1.0" in result.reason
+
+
+def test_drive_with_sim_time_ramps_in_simulation_time(tmp_path):
+    proc, log = start_drive(tmp_path, "use_sim_time:=true", "accel_time_s:=6.0", f"max_frequency_hz:={MAX_HZ}")
+    probe = Probe("drive_sim_probe")
+    try:
+        assert probe.trigger("start").success
+        probe.publish_setpoint(5.0)  # 10 Hz/s, so 0.5 s of simulation time
+        t0 = 1000.0  # a clock that starts far from zero: the first tick must not integrate the jump
+        sim_t = t0
+        while not (probe.output and probe.output[-1] == 5.0):
+            assert sim_t < t0 + 30.0, "no ramp in simulation time"
+            sim_t += 0.005
+            probe.clock.publish(Clock(clock=rclpy.time.Time(seconds=sim_t).to_msg()))
+            probe.executor.spin_once(timeout_sec=0.005)
+        stamps = [t for t, w, _ in probe.supply if w > 0.0]
+        assert t0 <= stamps[0] <= sim_t  # stamped with simulation time
+        assert ramp_rate_hz_s(probe.supply, 0.5, 4.5) == pytest.approx(10.0, rel=0.10)
+    finally:
+        probe.close()
+        text = stop_drive(proc, log, tmp_path)
+    assert "Traceback" not in text, text
+
+
+@pytest.mark.parametrize("override, expected", [
+    ("accel_time_s:=-1.0", "accel_time_s"),
+    ("skip_bands_hz:=[20.0,10.0]", "skip band"),
+])
+def test_bad_parameter_is_one_line_on_stderr_and_exit_2(override, expected):
+    run = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args", "-p", override],
+                         cwd=ROOT, env=dict(os.environ), capture_output=True, text=True, timeout=30)
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drive_node: error: ") and expected in lines[0], run.stderr
+
+
+def test_bad_parameters_file_is_one_line_on_stderr_and_exit_2(tmp_path):
+    path = tmp_path / "drive.yaml"
+    path.write_text("drive_node:\n  ros__parameters:\n    accel_time_s: 10\n")
+    run = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args", "--params-file",
+                          str(path)], cwd=ROOT, env=dict(os.environ), capture_output=True, text=True, timeout=30)
+    assert run.returncode == 2
+    assert run.stderr.strip() == ("drive_node: error: drive.yaml: parameter 'accel_time_s' = 10 must be a double "
+                                  "(write 10.0, not 10); allowed: a finite double in [0.01, 3600]")
