@@ -102,6 +102,8 @@ class Camera:
         self.frames_taken = 0
         self.restarts = 0
         self.rejected = 0
+        #: why the record last restarted (for diagnostics)
+        self.last_restart = ""
 
     @property
     def period_s(self) -> float:
@@ -134,11 +136,21 @@ class Camera:
         start = 0
         while start < len(times):
             restarted = False
-            if self._src is not None and self._src.value.shape != values.shape[1:]:
-                self._src = None  # the marker set changed (e.g. another particle count)
-            if self._src is None or times[start] < self._src.t - _TIME_EPS_S \
-                    or times[start] - self._src.t > self.max_gap_s:
+            t0 = float(times[start])
+            if self._src is None:
+                reason = "the stream (re)started"
+            elif self._src.value.shape != values.shape[1:]:
+                reason = f"the marker count changed from {self._src.value.size} to {values[0].size}"
+            elif t0 < self._src.t - _TIME_EPS_S:
+                reason = f"time went back from {self._src.t:.6f} s to {t0:.6f} s"
+            elif t0 - self._src.t > self.max_gap_s:
+                reason = f"no sample from {self._src.t:.6f} s to {t0:.6f} s"
+            else:
+                reason = ""
+            if reason:
                 restarted = self._src is not None or self.frames_taken > 0
+                if restarted:
+                    self.last_restart = reason
                 self._src = _Source(times[start], values[start].copy(),
                                     math.ceil((times[start] - _TIME_EPS_S) * self.rate_hz))
             # the continuous run: stamps non-decreasing and no gap above max_gap_s

@@ -235,6 +235,8 @@ class AnalysisPipeline:
             "transport_velocity_m_s": num(tr.velocity_m_s if tr else math.nan),
             "frames": str(self.trough.camera.frames_taken),
             "record_restarts": str(self.trough.camera.restarts + self.feed.camera.restarts),
+            "last_restart": "; ".join(f"{name}: {c.last_restart}" for name, c in
+                                      (("trough", self.trough.camera), ("feed", self.feed.camera)) if c.last_restart),
             "rejected_samples": str(self.trough.camera.rejected + self.feed.camera.rejected),
             "ramp_state": self.ramp.state,
             "ramp_sweep_per_window_hz": num(math.nan if sweep is None else sweep),

@@ -74,6 +74,7 @@ class AnalysisNode(Node):
         self._feed_batch: list[tuple[float, list[float]]] = []
         self._published_characteristic = self._pipeline.characteristic_version
         self._nyquist_warned = False
+        self._restarts_reported: dict[str, int] = {}
         self._last_error = ""
         # Wall clock: processing and health reports must go on when simulation time stalls.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -89,6 +90,7 @@ class AnalysisNode(Node):
         config = AnalysisConfig.from_params(values)  # a ConfigError refuses the change with its message
         self._flush()
         self._pipeline.configure(config)
+        self._restarts_reported.clear()
         self._values = values
         self.get_logger().info(f"reconfigured ({', '.join(sorted(changes))}); the camera records restart")
 
@@ -124,6 +126,7 @@ class AnalysisNode(Node):
         t, x, z = np.array(self._trough_batch, dtype=float).T
         self._trough_batch.clear()
         estimates = self._guarded(self._pipeline.add_trough, t, x, z) or []
+        self._report_restart("trough/displacement", self._pipeline.trough.camera)
         if estimates:
             self._publish_vibration(estimates)
         self._publish_characteristic_if_changed()
@@ -135,12 +138,19 @@ class AnalysisNode(Node):
         t = np.array([s for s, _ in self._feed_batch], dtype=float)
         positions = np.array([p for _, p in self._feed_batch], dtype=float)
         self._feed_batch.clear()
-        for estimate in self._guarded(self._pipeline.add_particles, t, positions) or []:
+        estimates = self._guarded(self._pipeline.add_particles, t, positions) or []
+        self._report_restart("feed/particles", self._pipeline.feed.camera)
+        for estimate in estimates:
             msg = TwistStamped()
             msg.header.stamp = self.get_clock().now().to_msg()
             msg.header.frame_id = FRAME_ID
             msg.twist.linear.x = estimate.velocity_m_s
             self._pub_transport.publish(msg)
+
+    def _report_restart(self, topic: str, camera) -> None:
+        if camera.restarts != self._restarts_reported.get(topic, 0):
+            self._restarts_reported[topic] = camera.restarts
+            self.get_logger().warn(f"{topic}: the camera record restarts, {camera.last_restart}")
 
     def _guarded(self, call, *args):
         """Run a pipeline call; bad input is logged once per distinct message and the last good state kept."""

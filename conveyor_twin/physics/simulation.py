@@ -40,8 +40,13 @@ def set_excitation(p: np.ndarray, values: Mapping[str, Any], excitation_n: int) 
 
 
 def rest_state(p: np.ndarray) -> np.ndarray:
-    """The machine at static equilibrium, motors still, feed stacked at rest on the trough."""
+    """The machine at static equilibrium, motors still, feed stacked at rest on the trough.
+
+    The unbalances are mounted in phase for a resultant force along beta (phi2 = phi1 - 2 beta),
+    so that a start from rest vibrates along beta at once.
+    """
     s = np.zeros(L.N_STATE)
+    s[L.PHI2] = -2.0 * p[L.P_BETA]
     seat_feed(s, p)
     return s
 
@@ -172,8 +177,6 @@ class Simulation:
         slip = bearing * s_k / (2.0 * self.p[L.P_M_UT]) if self.p[L.P_M_UT] > 0 else 0.0
         omega = omega_ss - slip
         s = self.state
-        s[L.PHI1] = 0.0
-        s[L.PHI2] = -2.0 * self.p[L.P_BETA]
         s[L.V_PHI1] = omega
         s[L.V_PHI2] = omega
         z = harmonic_response(self.p, omega, s[L.PHI1], s[L.PHI2])  # complex amplitudes of x, y, alpha, tau

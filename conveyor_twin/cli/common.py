@@ -1,0 +1,70 @@
+"""Argument helpers shared by the subcommands: parameters file, numeric checks, JSON output."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = finite_float(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    value = finite_float(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return value
+
+
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    """Options that select the machine and the numerics (defaults: the parameters file)."""
+    p.add_argument("--params", metavar="FILE", help="ROS 2 parameters file (default: the shipped config)")
+    p.add_argument("--excitation", type=int, choices=(40, 80), help="nominal excitation, N (default: file)")
+    p.add_argument("--dt", type=positive_float, metavar="S", help="machine time step, s (default: file)")
+    p.add_argument("--substeps", type=int, metavar="N", help="particle sub-steps per machine step")
+    p.add_argument("--integrator", choices=("multirate", "monolithic"), help="integration scheme")
+    p.add_argument("--plain", action="store_true",
+                   help="the paper's plain setting: one monolithic RK4 at dt = 1e-5 s, no sub-steps")
+
+
+def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:
+    """Validated sim_node parameters: file, then the command-line options, then ``overrides``."""
+    from conveyor_twin.params.sim import SIM_PARAMS
+    from conveyor_twin.params.spec import load_node_params
+
+    given = {"excitation_n": args.excitation, "time_step_s": args.dt, "contact_substeps": args.substeps,
+             "integrator": args.integrator}
+    if args.plain:
+        given.update(time_step_s=1.0e-5, contact_substeps=1, integrator="monolithic")
+    given.update(overrides)
+    return load_node_params(SIM_PARAMS, "sim_node", args.params, {k: v for k, v in given.items() if v is not None})
+
+
+def breakdown_slip(args: argparse.Namespace) -> float:
+    """The drive's break-down slip (drive_node section of the same parameters file)."""
+    from conveyor_twin.params.drive import DRIVE_PARAMS
+    from conveyor_twin.params.spec import load_node_params
+
+    values = load_node_params(DRIVE_PARAMS, "drive_node", args.params)
+    return values["breakdown_slip"]
+
+
+def emit_json(obj: Any) -> None:
+    json.dump(obj, sys.stdout, indent=None, sort_keys=False)
+    sys.stdout.write("\n")
