@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from conveyor_twin.analysis.camera import sample_record
-from conveyor_twin.analysis.characteristic import (FINISHED, IDLE, RAMPING_DOWN, Characteristic, RampDownDetector,
+from conveyor_twin.analysis.characteristic import (FINISHED, IDLE, Characteristic, RampDownDetector,
                                                    characteristic_from_record)
 from conveyor_twin.analysis.pipeline import AnalysisConfig
 from conveyor_twin.analysis.spectrum import Ellipse, VibrationEstimate

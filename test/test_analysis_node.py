@@ -44,11 +44,10 @@ FREQUENCY_HZ, AMPLITUDE_M, DIRECTION_DEG = 26.0, 1.5e-3, 30.0
 POLE_PAIRS = 2  # the test's "drive": vibration frequency = output frequency / 2
 VELOCITIES = np.linspace(0.25, 0.45, 20)  # mean 0.35 m/s
 STEADY_S = 4.0
-RAMP_RATE_HZ_S = 0.5  # of the drive output: 0.25 Hz/s of vibration, 0.5 Hz per 2 s window
-RAMP_END_HZ = 48.0
+RAMP_RATE_HZ_S = 0.4  # of the drive output: 0.2 Hz/s of vibration, 0.4 Hz per 2 s window (< 0.5 Hz bins)
+RAMP_END_HZ = 48.8
 HOLD_S = 3.0  # > ramp_end_hold_s (2 s): the ramp counts as finished
 ABOVE_NYQUIST_HZ = 60.0
-ABOVE_S = 3.0
 
 SENSOR = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -168,10 +167,15 @@ def scenario(tmp_path_factory):
                                 lambda ti: max(f_drive - RAMP_RATE_HZ_S * (ti - ramp_start), RAMP_END_HZ))
         rig.spin_until(lambda: any("finished" in m for _, m in rig.got["log"]), 10.0, "the ramp-down to finish")
         rig.phase = "above_nyquist"
-        t = rig.publish_segment(t, ABOVE_S, lambda _: ABOVE_NYQUIST_HZ * POLE_PAIRS)
+
+        def warned():
+            return any(s.level == DiagnosticStatus.WARN for p, s, _ in rig.got["diagnostics"] if p == "above_nyquist")
+
+        above_start = t
+        while not warned():  # the reference window needs 2 s of the new vibration, then a report
+            assert t < above_start + 10.0, "no Nyquist WARN"
+            t = rig.publish_segment(t, 0.5, lambda _: ABOVE_NYQUIST_HZ * POLE_PAIRS)
         rig.t_end = t
-        rig.spin_until(lambda: any(s.level == DiagnosticStatus.WARN for p, s, _ in rig.got["diagnostics"]
-                                   if p == "above_nyquist"), 10.0, "the Nyquist WARN")
         yield rig
     finally:
         rig.node.destroy_node()
@@ -193,10 +197,11 @@ def in_phase(rig, key, phase):
 
 
 def test_vibration_of_the_steady_trough_is_measured_within_the_targets(scenario):
-    # the first window (2 s) is ready after 2 s, then one every 1 s: 3 in 4 s of simulation
-    vib = in_phase(scenario, "vibration", "steady") + in_phase(scenario, "vibration", "ramp")[:1]
-    assert len(vib) >= 3
-    for msg in vib[:3]:
+    # the first window (2 s) is ready after 2 s, then one every 1 s: 3 within the 4 s of steady running
+    # (the node may publish the last of them after the rig has moved on to the ramp)
+    vib = [m for _, m in scenario.got["vibration"]][:3]
+    assert len(vib) == 3
+    for msg in vib:
         assert msg.vector.x == pytest.approx(FREQUENCY_HZ, rel=0.005)
         assert msg.vector.y == pytest.approx(AMPLITUDE_M, rel=0.05)
         assert msg.vector.z == pytest.approx(DIRECTION_DEG, abs=2.0)
@@ -230,7 +235,7 @@ def test_ramp_down_is_collected_into_the_characteristic_and_latched(scenario):
     w = np.array([p.x for p in points])
     a = np.array([p.y for p in points])
     lo, hi = 2 * math.pi * RAMP_END_HZ / POLE_PAIRS, 2 * math.pi * FREQUENCY_HZ
-    assert len(points) >= 4  # 0.1 Hz bins over the 2 Hz swept, one point a second
+    assert len(points) >= 6  # 0.1 Hz bins over the 1.6 Hz swept in 8 s, one point a second
     assert np.all(w > lo - 1.0) and np.all(w < hi + 1.0) and np.all(np.diff(w) > 0)
     np.testing.assert_allclose(a, AMPLITUDE_M, rtol=0.05)
     # a subscriber that joins later still gets it (transient local)
@@ -250,6 +255,8 @@ def test_diagnostics_report_the_window_state_and_the_nyquist_warning(scenario):
     assert ready and ready[-1]["nyquist_ok"] == "true"
     assert float(ready[-1]["frequency_hz"]) == pytest.approx(FREQUENCY_HZ, rel=0.005)
     assert steady[-1][0].level == DiagnosticStatus.OK and steady[-1][0].name == "analysis_node: camera"
+    # the ramp is slow enough for the window: no "ramp too fast" warning
+    assert all(s.level == DiagnosticStatus.OK for p, s, _ in scenario.got["diagnostics"] if p == "ramp")
     warn = [s for p, s, _ in scenario.got["diagnostics"] if p == "above_nyquist" and s.level == DiagnosticStatus.WARN]
     assert "Nyquist" in warn[-1].message
     assert {kv.key: kv.value for kv in warn[-1].values}["nyquist_ok"] == "false"

@@ -64,7 +64,8 @@ def test_without_a_reference_the_nyquist_check_is_unknown():
 
 
 def drive_ramp(p, t_start, f_start_hz, f_end_hz, rate_hz_s, hold_s=0.0, amplitude=lambda f: 1.5e-3):
-    """Drive output ramps f_start -> f_end (electrical Hz, 100 Hz updates), vibrators follow at f/pole_pairs."""
+    """Drive output ramps f_start -> f_end (electrical Hz, 20 Hz updates), vibrators follow at f/pole_pairs;
+    the trough is streamed at 1 kHz in chunks of 50 ms."""
     dt = 1e-3
     duration = (f_start_hz - f_end_hz) / rate_hz_s + hold_s
     t = t_start + np.arange(0.0, duration, dt)
@@ -72,11 +73,11 @@ def drive_ramp(p, t_start, f_start_hz, f_end_hz, rate_hz_s, hold_s=0.0, amplitud
     f_mech = f_el / POLE_PAIRS
     s = amplitude(f_mech) * np.sin(2 * np.pi * np.cumsum(f_mech) * dt)
     events = []
-    for i in range(0, len(t), 10):
+    for i in range(0, len(t), 50):
         e = p.add_drive_frequency(t[i], f_el[i])
         if e:
             events.append(e)
-        p.add_trough(t[i:i + 10], s[i:i + 10] * math.cos(BETA), s[i:i + 10] * math.sin(BETA))
+        p.add_trough(t[i:i + 50], s[i:i + 50] * math.cos(BETA), s[i:i + 50] * math.sin(BETA))
     return events, t[-1]
 
 

@@ -4,6 +4,7 @@ The package is built and installed the way `colcon build` does it, the environme
 `source install/setup.bash` gives, and each executable is found the way `ros2 run` finds it
 (the package's prefix from the ament index, then <prefix>/lib/<package>/<executable>) and run.
 """
+import contextlib
 import os
 import signal
 import subprocess
@@ -112,7 +113,7 @@ def test_installed_node_stays_up_and_exits_0_on_sigint(executable, run_env, pack
     out_file, err_file = tmp_path / "stdout", tmp_path / "stderr"
     with out_file.open("w") as out, err_file.open("w") as err:
         proc = subprocess.Popen([str(ros2_run_path(package_prefix, executable))], env=run_env, cwd=tmp_path,
-                                stdout=out, stderr=err)
+                                stdout=out, stderr=err, start_new_session=True)
     try:
         # Interrupting a node before it is up would test Python's start-up, not the node.
         deadline = time.monotonic() + JOIN_GRAPH_LIMIT_S
@@ -124,12 +125,14 @@ def test_installed_node_stays_up_and_exits_0_on_sigint(executable, run_env, pack
             time.sleep(0.1)
         if proc.poll() is not None:
             pytest.fail(f"{executable} exited by itself with status {proc.returncode}:\n{err_file.read_text()}")
-        proc.send_signal(signal.SIGINT)
+        # Ctrl-C in the terminal of `ros2 run` signals the whole process group.
+        os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=EXIT_LIMIT_S)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        # Nothing the node started may outlive the test.
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
     out, err = out_file.read_text(), err_file.read_text()
     assert proc.returncode == 0, f"{executable} exited with {proc.returncode} on SIGINT:\n{err}"
     assert "Traceback" not in err, err

@@ -12,7 +12,7 @@ alias. :func:`nyquist_check` says whether a frequency is measurable and where it
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -71,7 +71,7 @@ class _Source:
 
     t: float
     value: np.ndarray
-    next_tick: int = field(default=0)
+    next_tick: int = 0
 
 
 class Camera:
@@ -105,13 +105,6 @@ class Camera:
         #: why the record last restarted (for diagnostics)
         self.last_restart = ""
 
-    @property
-    def period_s(self) -> float:
-        return 1.0 / self.rate_hz
-
-    def reset(self) -> None:
-        self._src = None
-
     def feed(self, times, values) -> list[Frames]:
         single = np.ndim(times) == 0
         times = np.atleast_1d(np.asarray(times, dtype=float))
@@ -126,8 +119,7 @@ class Camera:
         self.rejected += int((~finite).sum())
         times, values = times[finite], values[finite]
         src = self._src
-        if (len(times) == 1 and src is not None and src.value.shape == values.shape[1:]
-                and src.t - _TIME_EPS_S <= times[0] <= src.t + self.max_gap_s
+        if (len(times) == 1 and src is not None and not self._discontinuity(float(times[0]), values.shape[1:])
                 and times[0] + _TIME_EPS_S < src.next_tick / self.rate_hz):
             # the common case of a fast stream: no tick due yet, only remember the sample
             src.t, src.value = float(times[0]), values[0].copy()
@@ -135,24 +127,13 @@ class Camera:
         out: list[Frames] = []
         start = 0
         while start < len(times):
-            restarted = False
             t0 = float(times[start])
-            if self._src is None:
-                reason = "the stream (re)started"
-            elif self._src.value.shape != values.shape[1:]:
-                reason = f"the marker count changed from {self._src.value.size} to {values[0].size}"
-            elif t0 < self._src.t - _TIME_EPS_S:
-                reason = f"time went back from {self._src.t:.6f} s to {t0:.6f} s"
-            elif t0 - self._src.t > self.max_gap_s:
-                reason = f"no sample from {self._src.t:.6f} s to {t0:.6f} s"
-            else:
-                reason = ""
-            if reason:
-                restarted = self._src is not None or self.frames_taken > 0
-                if restarted:
-                    self.last_restart = reason
-                self._src = _Source(times[start], values[start].copy(),
-                                    math.ceil((times[start] - _TIME_EPS_S) * self.rate_hz))
+            reason = self._discontinuity(t0, values.shape[1:])
+            restarted = bool(reason)
+            if restarted:
+                self.last_restart = reason
+            if self._src is None or restarted:
+                self._src = _Source(t0, values[start].copy(), math.ceil((t0 - _TIME_EPS_S) * self.rate_hz))
             # the continuous run: stamps non-decreasing and no gap above max_gap_s
             seg_t = times[start:]
             steps = np.diff(np.r_[self._src.t, seg_t])
@@ -168,6 +149,19 @@ class Camera:
                 out.append(frames)
             start = stop
         return out
+
+    def _discontinuity(self, t: float, shape: tuple) -> str:
+        """Why a sample at ``t`` cannot continue the current record ('' if it can, or if there is none)."""
+        src = self._src
+        if src is None:
+            return ""
+        if src.value.shape != shape:
+            return f"the marker count changed from {src.value.size} to {int(np.prod(shape))}"
+        if t < src.t - _TIME_EPS_S:
+            return f"time went back from {src.t:.6f} s to {t:.6f} s"
+        if t - src.t > self.max_gap_s:
+            return f"no sample from {src.t:.6f} s to {t:.6f} s"
+        return ""
 
     def _sample(self, t: np.ndarray, v: np.ndarray) -> Frames:
         src = self._src

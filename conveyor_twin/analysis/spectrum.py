@@ -142,20 +142,21 @@ def _peak(a: np.ndarray, rate_hz: float, min_frequency_hz: float) -> float:
     def p(f: float) -> float:
         return float(np.sum(np.abs(_dtft(aw, w_sum, rate_hz, f)) ** 2))
 
-    a, b = centre - 0.5 * df, centre + 0.5 * df
-    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-    pc, pd = p(c), p(d)
+    # golden-section search for the maximum of p on [left, right]; inner points f1 < f2
+    left, right = centre - 0.5 * df, centre + 0.5 * df
+    f1, f2 = right - _GOLDEN * (right - left), left + _GOLDEN * (right - left)
+    p1, p2 = p(f1), p(f2)
     for _ in range(_REFINE_STEPS):
-        if pc > pd:
-            b, d, pd = d, c, pc
-            c = b - _GOLDEN * (b - a)
-            pc = p(c)
+        if p1 > p2:
+            right, f2, p2 = f2, f1, p1
+            f1 = right - _GOLDEN * (right - left)
+            p1 = p(f1)
         else:
-            a, c, pc = c, d, pd
-            d = a + _GOLDEN * (b - a)
-            pd = p(d)
+            left, f1, p1 = f1, f2, p2
+            f2 = left + _GOLDEN * (right - left)
+            p2 = p(f2)
     # A line the search pulled below the band edge lies in what the caller asked to ignore.
-    return float(np.clip(0.5 * (a + b), lo * df, hi * df))
+    return float(np.clip(0.5 * (left + right), lo * df, hi * df))
 
 
 def dominant_frequency(signal, rate_hz: float, min_frequency_hz: float = 0.0) -> float:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -41,8 +42,9 @@ _BATCH = 20
 _FLUSH_PERIOD_S = 0.1
 
 # Sensor-data reliability (best effort, volatile), but deep: sim_node publishes a whole integration
-# chunk of samples at once, and the stock depth of 5 would drop most of a burst.
-_SENSOR = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
+# chunk of samples at once, and the stock depth of 5 would drop most of a burst; 1000 samples also
+# ride out a second of this process being starved of CPU at 1 kHz.
+_SENSOR = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
                      history=HistoryPolicy.KEEP_LAST)
 # The characteristic is a result, not a stream: a late subscriber gets the last one.
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -76,6 +78,7 @@ class AnalysisNode(Node):
         self._nyquist_warned = False
         self._restarts_reported: dict[str, int] = {}
         self._last_error = ""
+        self._last_input_wall_s = math.nan
         # Wall clock: processing and health reports must go on when simulation time stalls.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(_FLUSH_PERIOD_S, self._flush, clock=steady)
@@ -96,6 +99,7 @@ class AnalysisNode(Node):
 
     # --- inputs -----------------------------------------------------------------------------------
     def _on_displacement(self, msg: Vector3Stamped) -> None:
+        self._last_input_wall_s = time.monotonic()
         self._trough_batch.append((_stamp_s(msg.header.stamp), msg.vector.x, msg.vector.z))
         if len(self._trough_batch) >= _BATCH:
             self._flush_trough()
@@ -224,6 +228,7 @@ class AnalysisNode(Node):
             status.level = DiagnosticStatus.OK
             status.message = (f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
                               f"{v.direction_deg:.1f} deg" if v else "ready")
+        values["trough_input_age_s"] = f"{time.monotonic() - self._last_input_wall_s:.3f}"  # wall clock; nan: never
         values["last_error"] = self._last_error
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

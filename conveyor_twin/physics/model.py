@@ -270,12 +270,15 @@ def surface_kinematics(x, y, alpha, x_d, y_d, alpha_d, p, surf):
 def contact_force(delta, delta_d, k_s, p_exp, R):
     """Normal force of eq. 7: k delta^p compressing, k R^2 delta^p restituting, 0 apart.
 
+    At exactly zero relative velocity eq. 7's sgn(0) = 0 would give the mean of the two branches,
+    so a contact at rest would carry only (1 + R^2)/2 of its load and sink; a resting contact is
+    taken as loaded instead, which makes delta = weight/k its static equilibrium.
     Written without branches (selects only) so that the loops over particles vectorise.
     """
     pen = max(delta, 0.0)
     if p_exp != 1.0:
         pen = pen ** p_exp
-    factor = 1.0 if delta_d > 0.0 else (R * R if delta_d < 0.0 else 0.5 * (1.0 + R * R))
+    factor = R * R if delta_d < 0.0 else 1.0
     return k_s * pen * factor
 
 

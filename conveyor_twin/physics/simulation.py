@@ -40,15 +40,28 @@ def set_excitation(p: np.ndarray, values: Mapping[str, Any], excitation_n: int) 
 
 
 def rest_state(p: np.ndarray) -> np.ndarray:
-    """The machine at static equilibrium, motors still, feed stacked at rest on the trough.
+    """The machine at static equilibrium: motors still with both unbalances hanging down, the
+    trough sagged under the feed's weight, the feed stacked at rest on it.
 
-    The unbalances are mounted in phase for a resultant force along beta (phi2 = phi1 - 2 beta),
-    so that a start from rest vibrates along beta at once.
+    Hanging unbalances put their resultant force vertical (phi1 - phi2 = -pi), 60 deg away from
+    the synchronous phase along beta; after a start from rest the vibrators pull into that phase
+    slowly (see ``presynchronise``).
     """
     s = np.zeros(L.N_STATE)
-    s[L.PHI2] = -2.0 * p[L.P_BETA]
+    s[[L.X, L.Y, L.ALPHA]] = static_sag(p)
+    s[L.PHI1] = -0.5 * math.pi - s[L.ALPHA]  # u_1 = (cos phi1, sin phi1) turned by alpha points down
+    s[L.PHI2] = 0.5 * math.pi + s[L.ALPHA]   # u_2 = (cos phi2, -sin phi2) likewise
     seat_feed(s, p)
     return s
+
+
+def static_sag(p: np.ndarray) -> np.ndarray:
+    """(x, y, alpha) of static equilibrium under the feed's weight (the suspension carries the rest)."""
+    from conveyor_twin.physics.modes import linear_matrices
+
+    _, _, K = linear_matrices(p, 1.0, "none")
+    weight = static_feed_reaction(p)
+    return np.linalg.solve(K[:3, :3], weight)
 
 
 def seat_feed(s: np.ndarray, p: np.ndarray) -> None:
@@ -177,13 +190,15 @@ class Simulation:
         slip = bearing * s_k / (2.0 * self.p[L.P_M_UT]) if self.p[L.P_M_UT] > 0 else 0.0
         omega = omega_ss - slip
         s = self.state
+        s[L.PHI1] = 0.0
+        s[L.PHI2] = -2.0 * self.p[L.P_BETA]
         s[L.V_PHI1] = omega
         s[L.V_PHI2] = omega
         z = harmonic_response(self.p, omega, s[L.PHI1], s[L.PHI2])  # complex amplitudes of x, y, alpha, tau
-        for idx, vidx, zi in ((L.X, L.V_X, z[0]), (L.Y, L.V_Y, z[1]), (L.ALPHA, L.V_ALPHA, z[2]),
-                              (L.TAU, L.V_TAU, z[3])):
-            s[idx] = zi.real
-            s[vidx] = (1j * omega * zi).real
+        sag = np.append(static_sag(self.p), 0.0)
+        for n, (idx, vidx) in enumerate(((L.X, L.V_X), (L.Y, L.V_Y), (L.ALPHA, L.V_ALPHA), (L.TAU, L.V_TAU))):
+            s[idx] = sag[n] + z[n].real
+            s[vidx] = (1j * omega * z[n]).real
         seat_feed(s, self.p)
 
     # --- integration

@@ -1,0 +1,95 @@
+"""Feed contact (eqs. 7-8) on a still trough: static deflection and restitution."""
+import math
+
+import numpy as np
+import pytest
+
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Simulation, surface_under_columns
+
+G, K, R = 9.81, 1.0e8, 0.13
+STILL = {"breakdown_torque_n_m": 0.0}  # motors unpowered: the trough only moves under the feed
+
+
+def _compressions(sim, record):
+    """Contact compression of every particle on the body below it, (n, 20)."""
+    surface, _ = surface_under_columns(record, sim.p)
+    below = np.concatenate([surface, record.eta[:, :L.N_PARTICLES - L.N_COLUMNS]], axis=1)
+    return below - record.eta
+
+
+def _load_over_k(feed_mass):
+    layer = np.arange(L.N_PARTICLES) // L.N_COLUMNS
+    return feed_mass / L.N_PARTICLES * G * (L.N_LAYERS - layer) / K
+
+
+@pytest.mark.parametrize("feed_mass", [0.3, 1.0, 4.0])
+def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_its_load_over_k(feed_mass):
+    from conveyor_twin.physics import model
+
+    sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
+    s, p = sim.state, sim.p
+    surf = np.zeros((model.N_SURF, L.N_COLUMNS))
+    model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
+    feed = s[L.XI:].reshape(4, -1).copy()
+    lower = np.zeros((3, L.N_PARTICLES))
+    d = np.zeros((4, L.N_PARTICLES))
+    model.feed_derivative(feed, surf[model.SURF_ETA], surf[model.SURF_ETA_D], surf[model.SURF_XI_D],
+                          surf[model.SURF_ARM_X], surf[model.SURF_ARM_Y], p, lower, np.zeros(L.N_PARTICLES),
+                          np.zeros(L.N_PARTICLES), d, np.zeros(3))
+    np.testing.assert_allclose(lower[0] - feed[1], _load_over_k(feed_mass), rtol=1e-6)
+    assert np.abs(d[3]).max() < 1e-9 * G  # vertical accelerations: round-off only
+
+
+@pytest.mark.parametrize("feed_mass", [0.3, 4.0])
+def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
+    """Eq. 7 unloads along k R^2: round-off alone lets a resting contact creep deeper, but only within
+    its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest."""
+    sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
+    record = sim.advance(0.2, 1e-4)
+    load_over_k = _load_over_k(feed_mass)
+    c = _compressions(sim, record)[-1]
+    assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R ** 2)
+    # at rest: what remains is sub-nanometre chatter at the contact frequency
+    assert np.ptp(record.eta[-500:], axis=0).max() < 1e-8
+
+
+def _drop(feed_mass, height, values):
+    """Drop column 0's bottom particle from ``height`` onto the still trough; return v_out / v_in."""
+    sim = Simulation({**STILL, "feed_mass_kg": feed_mass, **values})
+    s = sim.state
+    for j in range(1, L.N_LAYERS):  # upper layers far above: they fall freely, out of the way
+        for c in range(L.N_COLUMNS):
+            s[L.ETA + L.particle_index(c, j)] = 10.0 * j
+    s[L.ETA + L.particle_index(0, 0)] += height
+    sim.q_feed[1] = -(L.N_COLUMNS - 1) * feed_mass / L.N_PARTICLES * G
+    record = sim.advance(0.06, 1e-6 if values.get("time_step_s", 1e-5) < 1e-5 else 1e-5)
+    surface, surface_d = surface_under_columns(record, sim.p)
+    rel_v = np.gradient(record.eta[:, 0], record.t) - surface_d[:, 0]
+    hit = int(np.argmax(surface[:, 0] - record.eta[:, 0] > 0.0))
+    return rel_v[hit:].max() / -rel_v[hit - 2]
+
+
+def _bilinear_rebound_ratio(m, v_in):
+    """Exact rebound of eq. 7 with gravity: compress with k, restitute with k R^2."""
+    d_max = (m * G + math.sqrt((m * G) ** 2 + K * m * v_in ** 2)) / K
+    return math.sqrt(max(K * R * R * d_max ** 2 - 2 * m * G * d_max, 0.0) / m) / v_in
+
+
+@pytest.mark.parametrize("feed_mass", [0.3, 1.0])
+def test_dropped_particle_rebounds_with_the_restitution_of_eq_7_at_default_settings(feed_mass):
+    height = 0.005
+    expected = _bilinear_rebound_ratio(feed_mass / L.N_PARTICLES, math.sqrt(2 * G * height))
+    assert expected == pytest.approx(R, rel=0.06)  # gravity during the ~0.3 ms contact lowers it a little
+    ratio = _drop(feed_mass, height, {})
+    assert ratio == pytest.approx(expected, rel=0.08)
+
+
+def test_plain_paper_step_overestimates_the_rebound_of_light_particles():
+    """dt = 1e-5 s under-resolves a contact period of ~1e-4 s: the effective restitution is far off."""
+    m = 0.3 / L.N_PARTICLES
+    expected = _bilinear_rebound_ratio(m, math.sqrt(2 * G * 0.005))
+    plain = _drop(0.3, 0.005, {"integrator": "monolithic", "contact_substeps": 1})
+    default = _drop(0.3, 0.005, {})
+    assert abs(plain / expected - 1) > 0.5
+    assert abs(default / expected - 1) < abs(plain / expected - 1) / 5
