@@ -48,10 +48,11 @@ def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     record = sim.advance(0.2, 1e-4)
     load_over_k = _load_over_k(feed_mass)
-    c = _compressions(sim, record)[-1]
+    compressions = _compressions(sim, record)
+    c = compressions[-1]
     assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R ** 2)
     # at rest: what remains is sub-nanometre chatter at the contact frequency
-    assert np.ptp(record.eta[-500:], axis=0).max() < 1e-8
+    assert np.ptp(compressions[-500:], axis=0).max() < 1e-8
 
 
 def _drop(feed_mass, height, values):
