@@ -20,7 +20,7 @@ CAMERA_PARAMS = (
       "standard deviation of the Gaussian noise added to every marker coordinate of every frame "
       "(marker-tracking uncertainty; an assumption, the paper gives none)", 0.0, 0.01, dynamic=True),
     P("noise_seed", 1, "seed of the measurement noise (-1: a fresh seed from the operating system)",
-      -1, 2147483647, dynamic=True),
+      -1, 1000000000, dynamic=True),
     P("max_gap_s", 0.025,
       "an input stream silent for longer than this (simulation time) restarts the record: no frame is "
       "invented inside a gap", 1e-4, 10.0, dynamic=True),

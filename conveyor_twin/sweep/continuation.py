@@ -1,0 +1,181 @@
+"""One sweep point: a steady state reached fresh (pre-synchronised) or from a previous end state.
+
+Independent points are exactly ``physics.steady.run_steady`` (what ``conveyor-twin steady``
+prints). Continuation points need the same settle-then-measure on an existing
+:class:`~conveyor_twin.physics.simulation.Simulation`, which ``run_steady`` does not expose; the
+:func:`settle` / :func:`measure` / :func:`operating_point` here are a local adapter built from
+``physics.steady``'s pieces (``Window``, ``_Settling``) with the same rules. They go once
+``physics.steady`` offers ``settle(sim, ...)`` and ``measure(sim, ...)`` itself; until then
+test_sweep_continuation checks that a pre-synchronised adapter run equals ``run_steady`` exactly.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from conveyor_twin.errors import ConfigError, ConveyorTwinError
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.steady import Window, _Settling, run_steady
+from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
+
+
+@dataclass(frozen=True)
+class SteadySettings:
+    """How each point is settled and measured (the arguments of ``run_steady``)."""
+
+    breakdown_slip: float = 0.1
+    settle_max_s: float = 60.0
+    measure_s: float = 2.0
+    block_s: float = 0.5
+    tolerance: float = 0.005
+    record_every_s: float = 1e-4
+
+    def __post_init__(self):
+        for name, v, lo in (("settle", self.settle_max_s, 0.0), ("measure", self.measure_s, 0.1),
+                            ("block", self.block_s, 0.05), ("tolerance", self.tolerance, 1e-12),
+                            ("record interval", self.record_every_s, 1e-7)):
+            if not (math.isfinite(v) and v >= lo):
+                raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
+        if not 0.0 < self.breakdown_slip < 1.0:
+            raise ConfigError(f"breakdown slip {self.breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
+
+
+def physics_fingerprint(values: Mapping[str, Any], settings: SteadySettings) -> str:
+    """Short hash of everything that decides a point's result except its grid coordinates.
+
+    Model and numerics parameters plus the steady settings; feed mass and excitation are grid
+    coordinates, and the node-only parameters (rates, real-time factor) change nothing.
+    """
+    from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
+
+    physics = {s.name: values[s.name] for s in MODEL_PARAMS + NUMERICS_PARAMS}
+    text = json.dumps({"physics": physics, "steady": asdict(settings)}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def settle(sim, settle_max_s: float, block_s: float, tolerance: float, record_every_s: float) -> tuple[bool, float]:
+    """Advance ``sim`` in blocks until steady (the rule of ``run_steady``); returns (settled, seconds spent)."""
+    beta = sim.p[L.P_BETA]
+    checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
+    t0 = sim.time_s
+    steady_blocks = 0
+    while sim.time_s - t0 < settle_max_s - 1e-9:
+        w = Window.of(sim.advance(min(block_s, settle_max_s - (sim.time_s - t0)), record_every_s), beta)
+        checks["trough"].add(w.trough.amplitude_m)
+        checks["tau"].add(w.tau_amplitude_m)
+        checks["speed"].add(w.speed_rad_s)
+        ok = (checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
+              and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
+              and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s)
+        steady_blocks = steady_blocks + 1 if ok else 0
+        if steady_blocks >= 2:
+            return True, sim.time_s - t0
+    return False, sim.time_s - t0
+
+
+def measure(sim, measure_s: float, record_every_s: float) -> Window:
+    return Window.of(sim.advance(measure_s, record_every_s), sim.p[L.P_BETA])
+
+
+def operating_point(sim, omega_ss: float, breakdown_slip: float, w: Window, settled: bool, settle_time_s: float,
+                    measure_s: float, presynchronised: bool, wall_time_s: float) -> dict:
+    """The measured point, with the keys of ``run_steady``'s result."""
+    return {
+        "omega_ss_rad_s": omega_ss,
+        "breakdown_speed_rad_s": (1.0 - breakdown_slip) * omega_ss,
+        "feed_mass_kg": sim.feed_mass_kg,
+        "excitation_n": sim.values.get("excitation_n", 40),
+        "speed_rad_s": w.speed_rad_s,
+        "transport_velocity_m_s": w.transport_velocity_m_s,
+        "trough_amplitude_m": w.trough.amplitude_m,
+        "trough_direction_deg": w.trough.direction_deg,
+        "trough_minor_to_major": w.trough.minor_to_major,
+        "trough_x_amplitude_m": w.trough.x_amplitude_m,
+        "trough_z_amplitude_m": w.trough.z_amplitude_m,
+        "tau_amplitude_m": w.tau_amplitude_m,
+        "synchronised": w.synchronised(),
+        "speed_difference_rad_s": w.speed_difference_rad_s,
+        "phase_swing_rad": w.phase_swing_rad,
+        "force_direction_deg": w.force_direction_deg,
+        "settled": settled,
+        "settle_time_s": settle_time_s,
+        "measure_s": measure_s,
+        "presynchronised": presynchronised,
+        "integrator": sim.scheme,
+        "time_step_s": sim.dt,
+        "contact_substeps": sim.n_sub,
+        "wall_time_s": wall_time_s,
+    }
+
+
+def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchronise: bool) -> dict:
+    """Set the supply to ``omega_ss`` (pre-synchronising first if asked), settle, measure."""
+    wall0 = time.perf_counter()
+    omega_ut = (1.0 - settings.breakdown_slip) * omega_ss
+    if presynchronise:
+        sim.presynchronise(omega_ss, omega_ut)
+    else:
+        sim.set_supply(omega_ss, omega_ut)
+    settled, settle_time = settle(sim, settings.settle_max_s, settings.block_s, settings.tolerance,
+                                  settings.record_every_s)
+    w = measure(sim, settings.measure_s, settings.record_every_s)
+    return operating_point(sim, omega_ss, settings.breakdown_slip, w, settled, settle_time, settings.measure_s,
+                           presynchronise, time.perf_counter() - wall0)
+
+
+@dataclass(frozen=True)
+class PointJob:
+    """Everything a worker needs for one point (plain data, so it pickles to any worker)."""
+
+    values: dict
+    settings: SteadySettings
+    spec: PointSpec
+    fingerprint: str
+    #: end state of the chain's previous point: {"state", "q_feed", "time_s"}; None = start fresh
+    start: dict | None = None
+
+
+def run_point(job: PointJob) -> dict:
+    """One point's record: the operating point, the point's identity, and (chains) the end state.
+
+    A typed core error (divergence, refused input) becomes a record with ``error`` set, so one bad
+    point does not end the sweep; anything else is a bug and propagates.
+    """
+    from conveyor_twin.physics.simulation import Simulation
+
+    spec, s = job.spec, job.settings
+    values = dict(job.values, feed_mass_kg=float(spec.feed_mass_kg), excitation_n=int(spec.excitation_n))
+    record = {"key": spec.key, "fingerprint": job.fingerprint, "continuation": spec.continuation,
+              "previous_omega_ss_rad_s": spec.previous_omega_ss_rad_s, "error": ""}
+    wall0 = time.perf_counter()
+    try:
+        if spec.continuation == INDEPENDENT:
+            result = run_steady(values, spec.omega_ss_rad_s, s.breakdown_slip, settle_max_s=s.settle_max_s,
+                                measure_s=s.measure_s, block_s=s.block_s, tolerance=s.tolerance,
+                                record_every_s=s.record_every_s)
+        else:
+            sim = Simulation(values)
+            if job.start is not None:
+                sim.state = np.array(job.start["state"], dtype=float)
+                sim.q_feed = np.array(job.start["q_feed"], dtype=float)
+                sim.time_s = float(job.start["time_s"])
+            result = continue_steady(sim, spec.omega_ss_rad_s, s, presynchronise=job.start is None)
+            record["end_state"] = {"state": sim.state.tolist(), "q_feed": sim.q_feed.tolist(), "time_s": sim.time_s}
+    except ConveyorTwinError as exc:
+        nan = math.nan
+        result = {"omega_ss_rad_s": spec.omega_ss_rad_s, "feed_mass_kg": spec.feed_mass_kg,
+                  "excitation_n": spec.excitation_n, "speed_rad_s": nan, "transport_velocity_m_s": nan,
+                  "trough_amplitude_m": nan, "trough_direction_deg": nan, "tau_amplitude_m": nan,
+                  "synchronised": False, "settled": False, "settle_time_s": nan,
+                  "presynchronised": job.start is None, "wall_time_s": time.perf_counter() - wall0}
+        record["error"] = str(exc)
+    record.update(result)
+    # the grid coordinates exactly as named (the simulation reports the feed mass via 20 particles)
+    record.update(feed_mass_kg=spec.feed_mass_kg, excitation_n=spec.excitation_n, omega_ss_rad_s=spec.omega_ss_rad_s)
+    return record

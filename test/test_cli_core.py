@@ -1,0 +1,75 @@
+"""conveyor-twin steady / modes / bench: output, errors (stdout/stderr, exit status)."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conveyor_twin.cli.main import main
+
+
+def _run(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "conveyor_twin.cli.main", *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_help_is_fast_because_it_compiles_nothing():
+    code = ("import sys, conveyor_twin.cli.main as m; m.build_parser(); "
+            "print(sorted(k for k in ('numba', 'rclpy', 'rerun', 'matplotlib') if k in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+    assert _run("--help").returncode == 0
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["steady", "--omega-ss", "nan"], "--omega-ss: 'nan' is not finite"),
+    (["steady", "--omega-ss", "160", "--feed-mass", "-1"], "--feed-mass: '-1' must be > 0"),
+    (["steady", "--omega-ss", "160", "--excitation", "50"], "invalid choice: 50"),
+    (["steady", "--omega-ss", "160", "--feed-mass", "80"], "feed_mass_kg' = 80.0 is above the maximum"),
+    (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
+])
+def test_bad_arguments_exit_2_with_one_line_naming_the_problem(args, fragment):
+    r = _run(*args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_wrong_parameters_file_names_the_parameter_and_what_is_allowed(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sim_node:\n  ros__parameters:\n    eliminator_stiffness_n_m: 320002\n")
+    assert main(["modes", "--params", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "eliminator_stiffness_n_m" in err and "write 320002.0" in err
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("sim_node: [unclosed\n")
+    assert main(["modes", "--params", str(broken)]) == 2
+    assert "not valid YAML" in capsys.readouterr().err
+
+
+def test_modes_json_gives_the_natural_frequencies_and_frahm(capsys):
+    assert main(["modes", "--feed-coupling", "none", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["frahm_frequency_rad_s"] == pytest.approx(110.94, abs=0.01)
+    assert out["second_resonance_rad_s"] == pytest.approx(162.49, abs=0.05)
+    assert len(out["natural_frequencies_rad_s"]) == 4
+
+
+def test_steady_json_reports_the_specified_fields(capsys):
+    assert main(["steady", "--omega-ss", "150", "--feed-mass", "1", "--settle", "1", "--measure", "0.5",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
+                "tau_amplitude_m", "synchronised"):
+        assert key in out
+    assert isinstance(out["synchronised"], bool)
+    assert out["presynchronised"] is True
+    assert 149.0 < out["speed_rad_s"] < 150.0
+
+
+def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):
+    assert main(["bench", "--duration", "0.05", "--repeats", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["real_time_factor"] > 0 and out["steps_per_second"] > 0
+    assert out["plain"]["integrator"] == "monolithic" and out["plain"]["time_step_s"] == 1e-5
