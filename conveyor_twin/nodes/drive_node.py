@@ -7,16 +7,11 @@ supervision); publishes ``drive/output_frequency`` and ``drive/motor_supply`` (w
 """
 from __future__ import annotations
 
-import dataclasses
 import math
-import sys
-from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -24,15 +19,12 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
-from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.drive import DRIVE_PARAMS
-from conveyor_twin.params.spec import default_params_path, load_params_file, validate
 
 NODE_NAME = "drive_node"
 VIBRATOR_JOINTS = ("vibrator_1", "vibrator_2")
-#: rclpy-owned parameters a parameters file may set for any node
-_ROS_OWNED = ("use_sim_time",)
 
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -40,9 +32,7 @@ _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durabilit
 class DriveNode(Node):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
-        specs = [dataclasses.replace(s, default=defaults[s.name]) if defaults and s.name in defaults else s
-                 for s in DRIVE_PARAMS]
-        values = declare_and_read(self, specs)
+        values = declare_and_read(self, node_main.with_defaults(DRIVE_PARAMS, defaults))
         self._vfd = Vfd(VfdConfig.from_params(values))
         on_change(self, DRIVE_PARAMS, lambda changes: self._vfd.reconfigure(**changes))
         self._last_tick = None
@@ -158,69 +148,8 @@ class DriveNode(Node):
         self._pub_diagnostics.publish(msg)
 
 
-def _params_files(argv: Sequence[str]) -> list[str]:
-    """The ``--params-file`` arguments inside ``--ros-args`` sections of ``argv``."""
-    files, in_ros, it = [], False, iter(argv)
-    for token in it:
-        if token == "--ros-args":
-            in_ros = True
-        elif token == "--":
-            in_ros = False
-        elif in_ros and token == "--params-file":
-            files.append(next(it, ""))
-    return files
-
-
-def _drive_values(path: str | Path) -> dict[str, Any]:
-    """The validated drive_node values a parameters file sets (rclpy-owned ones left out)."""
-    where = f"{Path(path).name}: "
-    values = {k: v for k, v in load_params_file(path, NODE_NAME).items() if k not in _ROS_OWNED}
-    validated = validate(DRIVE_PARAMS, values, where=where)
-    try:
-        VfdConfig.from_params(validated)
-    except ConfigError as exc:
-        raise ConfigError(where + str(exc)) from None
-    return {k: validated[k] for k in values}
-
-
-def _shipped_defaults() -> dict[str, Any]:
-    try:
-        path = default_params_path()
-    except ConfigError:
-        return {}  # no shipped file installed: the ParamSpec defaults are the same values
-    return _drive_values(path)
-
-
-def _fail(message: str) -> None:
-    print(f"{NODE_NAME}: error: {message}", file=sys.stderr)
-    sys.exit(2)
-
-
 def main(args=None):
-    argv = sys.argv if args is None else args
-    try:
-        defaults = _shipped_defaults()
-        # rcl would report a bad file with a multi-line log and a traceback; check it first.
-        for path in _params_files(argv):
-            _drive_values(path)
-    except ConfigError as exc:
-        _fail(str(exc))
-    try:
-        rclpy.init(args=args)
-    except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
-        _fail(str(exc).splitlines()[0])
-    node = None
-    try:
-        node = DriveNode(defaults)
-        rclpy.spin(node)
-    except ConfigError as exc:
-        _fail(str(exc))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    node_main.run(NODE_NAME, DRIVE_PARAMS, DriveNode, args, check=VfdConfig.from_params)
 
 
 if __name__ == "__main__":

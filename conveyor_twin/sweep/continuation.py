@@ -14,7 +14,7 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
@@ -46,16 +46,17 @@ class SteadySettings:
             raise ConfigError(f"breakdown slip {self.breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
 
 
-def physics_fingerprint(values: Mapping[str, Any], settings: SteadySettings) -> str:
-    """Short hash of everything that decides a point's result except its grid coordinates.
+def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:
+    """Short hash of everything that decides a result except its grid coordinates.
 
-    Model and numerics parameters plus the steady settings; feed mass and excitation are grid
-    coordinates, and the node-only parameters (rates, real-time factor) change nothing.
+    Model and numerics parameters plus the run's ``settings`` (plain data); feed mass and
+    excitation are grid coordinates, and the node-only parameters (rates, real-time factor)
+    change nothing.
     """
     from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
 
     physics = {s.name: values[s.name] for s in MODEL_PARAMS + NUMERICS_PARAMS}
-    text = json.dumps({"physics": physics, "steady": asdict(settings)}, sort_keys=True)
+    text = json.dumps({"physics": physics, **settings}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -115,9 +115,12 @@ def _note(rec: dict) -> str:
 
 
 def run_grid(store: PointStore, chains: list[list[PointSpec]], values: dict, settings: SteadySettings,
-             fingerprint: str, backend, progress_stream=None, show_progress: bool = True,
+             fingerprint: str, make_backend: Callable[[int], Any], progress_stream=None, show_progress: bool = True,
              extras: list[Extra] = ()) -> RunStats:
-    """Compute every point of ``chains`` not yet in ``store`` (and the ``extras``), storing as they finish."""
+    """Compute every point of ``chains`` not yet in ``store`` (and the ``extras``), storing as they finish.
+
+    ``make_backend(n)`` is called only if there is work, with the number of jobs that can run at once.
+    """
     store.check_fingerprint(fingerprint)
     state = []
     for specs in chains:
@@ -142,7 +145,12 @@ def run_grid(store: PointStore, chains: list[list[PointSpec]], values: dict, set
             in_flight[i] = c
             backend.submit(run_point, job, lambda outcome, _i=i: results.put((_i, outcome)))
 
+    parallel = sum(c.pos < len(c.specs) for c in state) + len(extras)
     progress.start()
+    if parallel == 0:
+        progress.finish()
+        return stats
+    backend = make_backend(parallel)
     try:
         for i in range(len(state)):
             submit_next(i)

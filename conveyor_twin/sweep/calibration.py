@@ -1,0 +1,286 @@
+"""Explicit calibration of chosen parameters on the linear model (nothing is tuned silently).
+
+Table 1 as printed puts the twin's second natural frequency at ~162.4 rad/s with light feed; the
+paper's curves peak at ~167 rad/s. The twin keeps Table 1 as its default. This module fits chosen
+parameters of the linearised machine (``physics.modes``) to targets the user names:
+
+- second-resonance frequencies at given feed masses (e.g. 167 rad/s at 0.3 kg, paper Fig. 4),
+- amplitude-frequency points (trough amplitude along the vibration direction at a speed, feed mass
+  and excitation, e.g. read from a measured characteristic),
+
+and writes the result as a complete, separately named parameters file (the shipped file with the
+fitted lines changed and marked), e.g. ``config/calibrated_resonance.yaml``. One parameter and one
+resonance target is solved exactly (bracketing in log space); anything else is a least-squares fit
+(Levenberg-Marquardt on the logarithms of the parameters, relative residuals).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from conveyor_twin.errors import ConfigError
+
+#: parameters worth fitting to the second resonance (the rest barely move it)
+RESONANCE_PARAMETERS = ("eliminator_stiffness_n_m", "eliminator_mass_kg", "trough_mass_kg")
+
+
+def packed_parameters(values: Mapping[str, Any], feed_mass_kg: float | None = None, excitation_n: int | None = None):
+    """The kernels' parameter vector of ``values`` with the feed mass / excitation replaced."""
+    from conveyor_twin.params.sim import SIM_PARAMS
+    from conveyor_twin.params.spec import validate
+    from conveyor_twin.physics.simulation import pack_parameters
+
+    v = dict(values)
+    if feed_mass_kg is not None:
+        v["feed_mass_kg"] = float(feed_mass_kg)
+    if excitation_n is not None:
+        v["excitation_n"] = int(excitation_n)
+    return pack_parameters(validate(SIM_PARAMS, v))
+
+
+def second_resonance(values: Mapping[str, Any], feed_mass_kg: float, coupling: str = "vertical") -> float:
+    """Linear second natural frequency (rad/s) with ``feed_mass_kg`` of feed coupled as ``coupling``."""
+    from conveyor_twin.physics.modes import natural_modes
+
+    return natural_modes(packed_parameters(values, feed_mass_kg), coupling)[-1].natural_frequency_rad_s
+
+
+def frahm(values: Mapping[str, Any]) -> float:
+    from conveyor_twin.physics.modes import frahm_frequency
+
+    return frahm_frequency(packed_parameters(values))
+
+
+def linear_trough_amplitude(values: Mapping[str, Any], omega_rad_s: float, feed_mass_kg: float,
+                            excitation_n: int) -> float:
+    """Major semi-axis of the trough's linear harmonic response (vibrators phased as in a steady run), m."""
+    from conveyor_twin.physics import layout as L
+    from conveyor_twin.physics.modes import harmonic_response
+    from conveyor_twin.physics.steady import motion_ellipse
+
+    p = packed_parameters(values, feed_mass_kg, excitation_n)
+    z = harmonic_response(p, omega_rad_s, 0.0, -2.0 * p[L.P_BETA])
+    return motion_ellipse(complex(z[0]), complex(z[1])).amplitude_m
+
+
+@dataclass(frozen=True)
+class ResonanceTarget:
+    feed_mass_kg: float
+    frequency_rad_s: float
+
+
+@dataclass(frozen=True)
+class AmplitudeTarget:
+    omega_rad_s: float
+    amplitude_m: float
+    feed_mass_kg: float
+    excitation_n: int
+
+
+@dataclass
+class Calibration:
+    parameters: dict[str, float]          # fitted values
+    original: dict[str, float]            # the values before
+    resonance_targets: list[ResonanceTarget] = field(default_factory=list)
+    amplitude_targets: list[AmplitudeTarget] = field(default_factory=list)
+    #: model values at the targets after the fit (same order as the targets)
+    resonance_fitted_rad_s: list[float] = field(default_factory=list)
+    amplitude_fitted_m: list[float] = field(default_factory=list)
+    rms_relative_residual: float = 0.0
+
+    def values(self, base: Mapping[str, Any]) -> dict[str, Any]:
+        return {**base, **self.parameters}
+
+    def describe(self) -> str:
+        changes = ", ".join(f"{k} {self.original[k]:.7g} -> {v:.7g} ({(v / self.original[k] - 1) * 100:+.2f} %)"
+                            for k, v in self.parameters.items())
+        targets = [f"2nd resonance {t.frequency_rad_s:g} rad/s at {t.feed_mass_kg:g} kg feed"
+                   for t in self.resonance_targets]
+        if self.amplitude_targets:
+            targets.append(f"{len(self.amplitude_targets)} amplitude-frequency points")
+        return f"{changes}; fitted to {', '.join(targets)} (linear model, feed coupled vertically)"
+
+
+def _specs():
+    from conveyor_twin.params.sim import MODEL_PARAMS
+
+    return {s.name: s for s in MODEL_PARAMS}
+
+
+def _check_parameters(names: Sequence[str]) -> None:
+    specs = _specs()
+    for n in names:
+        if n not in specs or specs[n].kind is not float:
+            raise ConfigError(f"cannot calibrate {n!r}: not a numeric model parameter; "
+                              f"e.g. {', '.join(RESONANCE_PARAMETERS)}")
+    if len(set(names)) != len(names) or not names:
+        raise ConfigError("name each parameter to calibrate once, at least one")
+
+
+def _residuals(values, names, x, res_t, amp_t) -> np.ndarray:
+    v = {**values, **{n: float(math.exp(xi)) for n, xi in zip(names, x)}}
+    r = [second_resonance(v, t.feed_mass_kg) / t.frequency_rad_s - 1.0 for t in res_t]
+    r += [math.log(linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n) / t.amplitude_m)
+          for t in amp_t]
+    return np.array(r)
+
+
+def _bounds(names) -> tuple[np.ndarray, np.ndarray]:
+    specs = _specs()
+    lo = np.array([math.log(max(specs[n].minimum or 1e-12, 1e-12)) for n in names])
+    hi = np.array([math.log(specs[n].maximum or 1e12) for n in names])
+    return lo, hi
+
+
+def _solve_one(values, name, target: ResonanceTarget) -> float:
+    """The value of ``name`` that puts the second resonance on ``target`` (bracket, then bisect in log)."""
+    def f(logv):
+        return second_resonance({**values, name: float(math.exp(logv))}, target.feed_mass_kg) - target.frequency_rad_s
+
+    lo_b, hi_b = (b[0] for b in _bounds([name]))
+    x0 = math.log(values[name])
+    a, b = x0 - 0.05, x0 + 0.05
+    fa, fb = f(a), f(b)
+    while fa * fb > 0.0:
+        a, b = max(lo_b, a - 2 * (b - a)), min(hi_b, b + 2 * (b - a))
+        fa, fb = f(a), f(b)
+        if (a <= lo_b and b >= hi_b) and fa * fb > 0.0:
+            raise ConfigError(f"no value of {name} within its range puts the second resonance at "
+                              f"{target.frequency_rad_s:g} rad/s")
+    for _ in range(80):
+        m = 0.5 * (a + b)
+        fm = f(m)
+        if fa * fm <= 0.0:
+            b, fb = m, fm
+        else:
+            a, fa = m, fm
+        if b - a < 1e-13:
+            break
+    return float(math.exp(0.5 * (a + b)))
+
+
+def calibrate(values: Mapping[str, Any], parameters: Sequence[str],
+              resonance_targets: Sequence[ResonanceTarget] = (),
+              amplitude_targets: Sequence[AmplitudeTarget] = ()) -> Calibration:
+    """Fit ``parameters`` of ``values`` to the targets with the linear model."""
+    names = list(parameters)
+    _check_parameters(names)
+    res_t, amp_t = list(resonance_targets), list(amplitude_targets)
+    if len(res_t) + len(amp_t) < len(names):
+        raise ConfigError(f"{len(names)} parameters need at least as many targets, got {len(res_t) + len(amp_t)}")
+    for t in res_t:
+        if not (t.frequency_rad_s > 0.0 and t.feed_mass_kg > 0.0):
+            raise ConfigError(f"resonance target {t} needs a positive frequency and feed mass")
+    for t in amp_t:
+        if not (t.omega_rad_s > 0.0 and t.amplitude_m > 0.0 and t.feed_mass_kg > 0.0):
+            raise ConfigError(f"amplitude target {t} needs a positive speed, amplitude and feed mass")
+    values = dict(values)
+    original = {n: float(values[n]) for n in names}
+    if len(names) == 1 and len(res_t) == 1 and not amp_t:
+        fitted = {names[0]: _solve_one(values, names[0], res_t[0])}
+    else:
+        fitted = _levenberg_marquardt(values, names, res_t, amp_t)
+    v = {**values, **fitted}
+    r = _residuals(values, names, [math.log(fitted[n]) for n in names], res_t, amp_t)
+    return Calibration(fitted, original, res_t, amp_t,
+                       [second_resonance(v, t.feed_mass_kg) for t in res_t],
+                       [linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n) for t in amp_t],
+                       float(np.sqrt(np.mean(r ** 2))) if len(r) else 0.0)
+
+
+def _levenberg_marquardt(values, names, res_t, amp_t, iterations: int = 100) -> dict[str, float]:
+    lo, hi = _bounds(names)
+    x = np.array([math.log(values[n]) for n in names])
+    r = _residuals(values, names, x, res_t, amp_t)
+    lam = 1e-3
+    for _ in range(iterations):
+        J = np.empty((len(r), len(x)))
+        for j in range(len(x)):
+            h = 1e-6
+            xp = x.copy()
+            xp[j] += h
+            J[:, j] = (_residuals(values, names, xp, res_t, amp_t) - r) / h
+        g = J.T @ r
+        A = J.T @ J
+        improved = False
+        while lam < 1e12:
+            step = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
+            xn = np.clip(x + step, lo, hi)
+            rn = _residuals(values, names, xn, res_t, amp_t)
+            if rn @ rn < r @ r:
+                x, r, lam, improved = xn, rn, max(lam / 10.0, 1e-12), True
+                break
+            lam *= 10.0
+        if not improved or np.max(np.abs(step)) < 1e-12:
+            break
+    return {n: float(math.exp(xi)) for n, xi in zip(names, x)}
+
+
+def resonance_candidates(values: Mapping[str, Any], target: ResonanceTarget, check_feed_mass_kg: float = 4.0,
+                         parameters: Sequence[str] = RESONANCE_PARAMETERS) -> list[dict]:
+    """What each single parameter would have to be to hit ``target``, and what else that moves."""
+    out = []
+    for name in parameters:
+        cal = calibrate(values, [name], [target])
+        v = cal.values(values)
+        out.append({"parameter": name, "table1": cal.original[name], "value": cal.parameters[name],
+                    "change_percent": (cal.parameters[name] / cal.original[name] - 1.0) * 100.0,
+                    "frahm_rad_s": frahm(v),
+                    "second_resonance_at_check_rad_s": second_resonance(v, check_feed_mass_kg),
+                    "check_feed_mass_kg": check_feed_mass_kg})
+    return out
+
+
+def _yaml_double(v: float) -> str:
+    text = repr(float(f"{v:.9g}"))
+    if "e" in text and "." not in text.split("e")[0]:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}.0e{exponent}"  # YAML 1.1 reads 1e-05 as a string
+    return text
+
+
+def write_calibrated_params(source: str | Path, out: str | Path, calibration: Calibration, command: str = "") -> Path:
+    """A copy of the parameters file ``source`` with the calibrated sim_node lines changed and marked."""
+    src = Path(source)
+    lines = src.read_text().splitlines()
+    section = None
+    pending = dict(calibration.parameters)
+    for i, line in enumerate(lines):
+        top = re.match(r"^(\S[^:]*):\s*$", line)
+        if top:
+            section = top.group(1).strip().strip("/")
+            continue
+        m = re.match(r"^(\s+)([A-Za-z0-9_]+):\s*([^#]*?)\s*(#.*)?$", line)
+        if section == "sim_node" and m and m.group(2) in pending:
+            name = m.group(2)
+            comment = (m.group(4) or "#").rstrip()
+            lines[i] = (f"{m.group(1)}{name}: {_yaml_double(pending.pop(name))}  {comment} "
+                        f"[CALIBRATED; Table 1: {calibration.original[name]:.9g}]")
+    if pending:
+        raise ConfigError(f"{src}: no sim_node line for {', '.join(pending)} to calibrate")
+    header = ["# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",
+              f"# Made from {src.name} by the explicit calibration (conveyor_twin.sweep.calibration)"
+              + (f": {command}" if command else "") + ".",
+              "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' parameters file."]
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(header + lines) + "\n")
+    from conveyor_twin.params.sim import SIM_PARAMS
+    from conveyor_twin.params.spec import load_node_params
+
+    load_node_params(SIM_PARAMS, "sim_node", out)  # the file must load as any parameters file does
+    return out
+
+
+def calibration_note(path: str | Path) -> str:
+    """The ``# CALIBRATED ...`` header line of a calibrated parameters file ('' if it has none)."""
+    try:
+        first = Path(path).read_text().splitlines()[:1]
+    except OSError:
+        return ""
+    return first[0][2:] if first and first[0].startswith("# CALIBRATED") else ""
