@@ -31,14 +31,14 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
     s, p = sim.state, sim.p
     surf = np.zeros((model.N_SURF, L.N_COLUMNS))
     model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
-    feed = s[L.XI:].reshape(4, -1).copy()
-    lower = np.zeros((3, L.N_PARTICLES))
-    d = np.zeros((4, L.N_PARTICLES))
-    model.feed_derivative(feed, surf[model.SURF_ETA], surf[model.SURF_ETA_D], surf[model.SURF_XI_D],
-                          surf[model.SURF_ARM_X], surf[model.SURF_ARM_Y], p, lower, np.zeros(L.N_PARTICLES),
-                          np.zeros(L.N_PARTICLES), d, np.zeros(3))
-    np.testing.assert_allclose(lower[0] - feed[1], _load_over_k(feed_mass), rtol=1e-6)
-    assert np.abs(d[3]).max() < 1e-9 * G  # vertical accelerations: round-off only
+    W = np.zeros(model.N_W)
+    W[model.W_STAGE:model.W_STAGE + model.N_FEED] = s[L.XI:]
+    model.feed_derivative(W, model.W_STAGE, model.W_K, surf[model.SURF_ETA], surf[model.SURF_ETA_D],
+                          surf[model.SURF_XI_D], surf[model.SURF_ARM_X], surf[model.SURF_ARM_Y], p, np.zeros(3))
+    compression = W[model.W_LOWER_ETA:model.W_LOWER_ETA + L.N_PARTICLES] - s[L.ETA:L.ETA + L.N_PARTICLES]
+    np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)
+    acc_eta = W[model.W_K + model.FEED_ETA_D:model.W_K + model.FEED_ETA_D + L.N_PARTICLES]
+    assert np.abs(acc_eta).max() < 1e-9 * G  # vertical accelerations: round-off only
 
 
 @pytest.mark.parametrize("feed_mass", [0.3, 4.0])

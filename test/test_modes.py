@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics.modes import frahm_frequency, harmonic_response, linear_matrices, natural_modes
+from conveyor_twin.physics.layout import P_BETA
 from conveyor_twin.physics.simulation import Simulation
 
 
@@ -40,8 +41,8 @@ def test_feed_pulls_the_second_resonance_down_and_rigid_coupling_pulls_harder():
 def test_harmonic_response_vanishes_for_the_trough_at_the_frahm_frequency():
     sim = Simulation()
     p = sim.p
-    z = harmonic_response(p, frahm_frequency(p), 0.0, -2 * p[27])  # P_BETA
-    z_work = harmonic_response(p, 160.0, 0.0, -2 * p[27])
+    z = harmonic_response(p, frahm_frequency(p), 0.0, -2 * p[P_BETA])
+    z_work = harmonic_response(p, 160.0, 0.0, -2 * p[P_BETA])
     assert abs(z[0]) < 0.02 * abs(z_work[0]) and abs(z[1]) < 0.02 * abs(z_work[1])
     M, C, K = linear_matrices(p, 160.0)
     assert np.allclose(M, M.T) and np.allclose(K, K.T)

@@ -22,11 +22,10 @@ from conveyor_twin.physics.layout import (
     ALPHA, ETA, N_COLUMNS, N_MACHINE, N_PARTICLES, N_REC, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
     V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
-    N_FEED_ROWS, N_SURF, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, feed_derivative,
-    full_derivative, machine_acceleration, surface_kinematics)
+    N_FEED, N_SURF, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_K, W_STAGE,
+    feed_derivative, full_derivative, machine_acceleration, surface_kinematics)
 
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
-N_FEED = N_STATE - XI  # the 80 particle states, a (4, 20) block
 
 
 @njit(**_KERNEL)
@@ -56,9 +55,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     rhs = np.empty(6)
     qdd = np.empty(6)
     surf = np.empty((N_SURF, N_COLUMNS))
-    lower = np.empty((3, N_PARTICLES))
-    F = np.empty(N_PARTICLES)
-    T = np.empty(N_PARTICLES)
+    W = np.zeros(N_W)
     q_feed = np.empty(3)
     k = np.empty((4, N_STATE))
     stage = np.empty(N_STATE)
@@ -66,7 +63,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     for step in range(n_steps):
         stage[:] = s
         for r in range(4):
-            full_derivative(stage, p, M, rhs, qdd, surf, lower, F, T, q_feed, k[r])
+            full_derivative(stage, p, M, rhs, qdd, surf, W, q_feed, k[r])
             if r < 3:
                 h = 0.5 * dt if r < 2 else dt
                 for i in range(N_STATE):
@@ -144,12 +141,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
     s_eta_d = np.empty((n_times, N_COLUMNS))
     s_xi_d = np.empty((n_times, N_COLUMNS))
     f = s[XI:]  # view: the particles are integrated in place
-    kf = np.empty((4, N_FEED))
-    stage_f = np.empty(N_FEED)
-    stage_2d = stage_f.reshape((N_FEED_ROWS, N_PARTICLES))
-    lower = np.empty((3, N_PARTICLES))
-    F = np.empty(N_PARTICLES)
-    T = np.empty(N_PARTICLES)
+    W = np.zeros(N_W)
     qf = np.empty(3)
     impulse = np.empty(3)
     last = s.copy()
@@ -164,11 +156,12 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
         arm_y = surf1[SURF_ARM_Y]
         impulse[:] = 0.0
         for sub in range(n_sub):
-            stage_f[:] = f
+            for i in range(N_FEED):
+                W[W_STAGE + i] = f[i]
             for r in range(4):
                 j = 2 * sub + (r + 1) // 2  # stage time: start, middle, middle, end of the sub-step
-                feed_derivative(stage_2d, s_eta[j], s_eta_d[j], s_xi_d[j], arm_x, arm_y, p, lower, F, T,
-                                kf[r].reshape((N_FEED_ROWS, N_PARTICLES)), qf)
+                kr = W_K + r * N_FEED
+                feed_derivative(W, W_STAGE, kr, s_eta[j], s_eta_d[j], s_xi_d[j], arm_x, arm_y, p, qf)
                 w = h / 6.0 if (r == 0 or r == 3) else h / 3.0
                 impulse[0] += w * qf[0]
                 impulse[1] += w * qf[1]
@@ -176,9 +169,10 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
                 if r < 3:
                     c = 0.5 * h if r < 2 else h
                     for i in range(N_FEED):
-                        stage_f[i] = f[i] + c * kf[r, i]
+                        W[W_STAGE + i] = f[i] + c * W[kr + i]
             for i in range(N_FEED):
-                f[i] += h / 6.0 * (kf[0, i] + 2.0 * kf[1, i] + 2.0 * kf[2, i] + kf[3, i])
+                f[i] += h / 6.0 * (W[W_K + i] + 2.0 * W[W_K + N_FEED + i] + 2.0 * W[W_K + 2 * N_FEED + i]
+                                   + W[W_K + 3 * N_FEED + i])
         for i in range(3):
             q_feed[i] = impulse[i] / dt
         if not _all_finite(s):

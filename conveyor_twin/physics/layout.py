@@ -51,8 +51,8 @@ def particle_index(column: int, layer: int) -> int:
 (P_M_R, P_J_R, P_M_E, P_J_E, P_K_TAU, P_B_TAU_NUM, P_K_X, P_K_Y, P_B_X_NUM, P_B_Y_NUM, P_SPEED_FLOOR,
  P_L1, P_L2, P_H, P_A1, P_H1, P_A2, P_H2, P_E1, P_E2, P_M1, P_M2, P_J1, P_J2, P_BS1, P_BS2, P_M_UT,
  P_BETA, P_D, P_H_SURF, P_K_S, P_P_EXP, P_R, P_MU, P_V_REG, P_G, P_STOP_ON, P_STROKE, P_K_STOP,
- P_M_N, P_FEED_ON, P_OMEGA_SS, P_OMEGA_UT) = range(43)
-N_P = 43
+ P_M_N, P_FEED_ON, P_OMEGA_SS, P_OMEGA_UT, P_COS_BETA, P_SIN_BETA) = range(45)
+N_P = 45
 
 #: Parameter-vector slot of each model parameter (its name in config/conveyor_twin.yaml).
 MODEL_SLOTS = {

@@ -24,10 +24,10 @@ import math
 from numba import njit
 
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, ETA_DOT, N_COLUMNS, N_PARTICLES, P_A1, P_A2, P_B_TAU_NUM, P_B_X_NUM, P_B_Y_NUM, P_BETA,
+    ALPHA, N_COLUMNS, N_PARTICLES, P_A1, P_A2, P_B_TAU_NUM, P_B_X_NUM, P_B_Y_NUM, P_COS_BETA,
     P_BS1, P_BS2, P_D, P_E1, P_E2, P_FEED_ON, P_G, P_H, P_H1, P_H2, P_H_SURF, P_J1, P_J2, P_J_E, P_J_R, P_K_S,
     P_K_STOP, P_K_TAU, P_K_X, P_K_Y, P_L1, P_L2, P_M1, P_M2, P_M_E, P_M_N, P_M_R, P_M_UT, P_MU, P_OMEGA_SS,
-    P_OMEGA_UT, P_P_EXP, P_R, P_SPEED_FLOOR, P_STOP_ON, P_STROKE, P_V_REG, PHI1, PHI2, TAU, V_ALPHA, V_PHI1,
+    P_OMEGA_UT, P_P_EXP, P_R, P_SIN_BETA, P_SPEED_FLOOR, P_STOP_ON, P_STROKE, P_V_REG, PHI1, PHI2, TAU, V_ALPHA, V_PHI1,
     V_PHI2, V_TAU, V_X, V_Y, X, XI, XI_DOT, Y)
 
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
@@ -88,8 +88,8 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs):
     w1y = sa * p[P_A1] + ca * p[P_H1] + r1y
     w2x = ca * p[P_A2] - sa * p[P_H2] + r2x
     w2y = sa * p[P_A2] + ca * p[P_H2] + r2y
-    cb = math.cos(p[P_BETA])
-    sb = math.sin(p[P_BETA])
+    cb = p[P_COS_BETA]
+    sb = p[P_SIN_BETA]
     nx = ca * cb - sa * sb  # eliminator direction R(alpha) n
     ny = sa * cb + ca * sb
     wex = tau * nx
@@ -267,7 +267,7 @@ def surface_kinematics(x, y, alpha, x_d, y_d, alpha_d, p, surf):
 
 
 @njit(**_KERNEL)
-def contact_force(delta, delta_d, k_s, p_exp, R):
+def contact_force(delta, delta_d, k_s, p_exp, R2):
     """Normal force of eq. 7: k delta^p compressing, k R^2 delta^p restituting, 0 apart.
 
     At exactly zero relative velocity eq. 7's sgn(0) = 0 would give the mean of the two branches,
@@ -278,7 +278,7 @@ def contact_force(delta, delta_d, k_s, p_exp, R):
     pen = max(delta, 0.0)
     if p_exp != 1.0:
         pen = pen ** p_exp
-    factor = R * R if delta_d < 0.0 else 1.0
+    factor = R2 if delta_d < 0.0 else 1.0
     return k_s * pen * factor
 
 
@@ -288,81 +288,88 @@ def smooth_sign(v, inv_v_reg):
     return min(max(v * inv_v_reg, -1.0), 1.0)
 
 
-# rows of the feed block s[XI:].reshape(N_FEED_ROWS, N_PARTICLES), and of its derivative
-FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = range(4)
-N_FEED_ROWS = 4
+# The feed kernels work on one flat array W with these fixed offsets: with compile-time offsets
+# LLVM can prove that the pieces do not overlap, and the particle loops vectorise (5x faster than
+# separate arrays). A feed block is the 80 particle states [xi, eta, xi_dot, eta_dot] x 20.
+FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = 0, N_PARTICLES, 2 * N_PARTICLES, 3 * N_PARTICLES
+N_FEED = 4 * N_PARTICLES
+W_STAGE = 0                          # a feed block: the state a derivative is taken of
+W_K = W_STAGE + N_FEED               # four feed blocks: the RK4 stage derivatives
+W_LOWER_ETA = W_K + 4 * N_FEED       # what each particle rests on (trough surface or particle below)
+W_LOWER_ETA_D = W_LOWER_ETA + N_PARTICLES
+W_LOWER_XI_D = W_LOWER_ETA_D + N_PARTICLES
+W_F = W_LOWER_XI_D + N_PARTICLES     # normal force of each contact on its upper body
+W_T = W_F + N_PARTICLES              # tangential force, likewise
+N_W = W_T + N_PARTICLES
 
 
 @njit(**_KERNEL)
-def feed_acceleration(feed, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, lower, F, T, acc_xi, acc_eta,
-                      q_feed):
-    """Eqs. 7-10 for the 20 particles on the trough surface.
+def feed_derivative(W, src, dst, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, q_feed):
+    """Eqs. 7-10: d/dt of the feed block W[src:src+80] into W[dst:dst+80].
 
-    ``feed`` is the (4, 20) feed block. Contact i is particle i on the one below it
-    (i - N_COLUMNS), or on the trough surface for layer 0. Writes the accelerations, the contact
-    forces F, T on the upper body of each contact, and the feed's generalised reaction on the
-    machine's (x, y, alpha) into ``q_feed``. ``lower`` (3, 20) is scratch. Every loop runs over
-    contiguous rows without branches, so that it vectorises.
+    Contact i is particle i on the one below it (i - N_COLUMNS), or on the trough surface for
+    layer 0. The contact forces are left in W[W_F:], W[W_T:]; the feed's generalised reaction on
+    the machine's (x, y, alpha) goes to ``q_feed``.
     """
     k_s = p[P_K_S] if p[P_FEED_ON] != 0.0 else 0.0
     p_exp = p[P_P_EXP]
-    R = p[P_R]
+    R2 = p[P_R] * p[P_R]
     mu = p[P_MU]
     inv_v_reg = 1.0 / p[P_V_REG]
     inv_m = 1.0 / p[P_M_N]
     g = p[P_G]
-    eta = feed[FEED_ETA]
-    eta_d = feed[FEED_ETA_D]
-    xi_d = feed[FEED_XI_D]
-    # what each particle rests on: the trough surface (layer 0) or the particle below
     for i in range(N_COLUMNS):
-        lower[0, i] = surf_eta[i]
-        lower[1, i] = surf_eta_d[i]
-        lower[2, i] = surf_xi_d[i]
+        W[W_LOWER_ETA + i] = surf_eta[i]
+        W[W_LOWER_ETA_D + i] = surf_eta_d[i]
+        W[W_LOWER_XI_D + i] = surf_xi_d[i]
     for i in range(N_PARTICLES - N_COLUMNS):
-        lower[0, i + N_COLUMNS] = eta[i]
-        lower[1, i + N_COLUMNS] = eta_d[i]
-        lower[2, i + N_COLUMNS] = xi_d[i]
+        W[W_LOWER_ETA + N_COLUMNS + i] = W[src + FEED_ETA + i]
+        W[W_LOWER_ETA_D + N_COLUMNS + i] = W[src + FEED_ETA_D + i]
+        W[W_LOWER_XI_D + N_COLUMNS + i] = W[src + FEED_XI_D + i]
+    if p_exp == 1.0:
+        for i in range(N_PARTICLES):
+            f = contact_force(W[W_LOWER_ETA + i] - W[src + FEED_ETA + i],
+                              W[W_LOWER_ETA_D + i] - W[src + FEED_ETA_D + i], k_s, 1.0, R2)
+            W[W_F + i] = f
+            W[W_T + i] = -mu * f * smooth_sign(W[src + FEED_XI_D + i] - W[W_LOWER_XI_D + i], inv_v_reg)
+    else:
+        for i in range(N_PARTICLES):
+            f = contact_force(W[W_LOWER_ETA + i] - W[src + FEED_ETA + i],
+                              W[W_LOWER_ETA_D + i] - W[src + FEED_ETA_D + i], k_s, p_exp, R2)
+            W[W_F + i] = f
+            W[W_T + i] = -mu * f * smooth_sign(W[src + FEED_XI_D + i] - W[W_LOWER_XI_D + i], inv_v_reg)
     for i in range(N_PARTICLES):
-        f = contact_force(lower[0, i] - eta[i], lower[1, i] - eta_d[i], k_s, p_exp, R)
-        F[i] = f
-        T[i] = -mu * f * smooth_sign(xi_d[i] - lower[2, i], inv_v_reg)
+        W[dst + FEED_XI + i] = W[src + FEED_XI_D + i]
+        W[dst + FEED_ETA + i] = W[src + FEED_ETA_D + i]
     top = N_PARTICLES - N_COLUMNS
     for i in range(top):
-        acc_xi[i] = (T[i] - T[i + N_COLUMNS]) * inv_m
-        acc_eta[i] = (F[i] - F[i + N_COLUMNS]) * inv_m - g
+        W[dst + FEED_XI_D + i] = (W[W_T + i] - W[W_T + N_COLUMNS + i]) * inv_m
+        W[dst + FEED_ETA_D + i] = (W[W_F + i] - W[W_F + N_COLUMNS + i]) * inv_m - g
     for i in range(top, N_PARTICLES):
-        acc_xi[i] = T[i] * inv_m
-        acc_eta[i] = F[i] * inv_m - g
+        W[dst + FEED_XI_D + i] = W[W_T + i] * inv_m
+        W[dst + FEED_ETA_D + i] = W[W_F + i] * inv_m - g
     qx = 0.0
     qy = 0.0
     qa = 0.0
     for k in range(N_COLUMNS):
-        qx -= T[k]
-        qy -= F[k]
-        qa += arm_y[k] * T[k] - arm_x[k] * F[k]
+        qx -= W[W_T + k]
+        qy -= W[W_F + k]
+        qa += arm_y[k] * W[W_T + k] - arm_x[k] * W[W_F + k]
     q_feed[0] = qx
     q_feed[1] = qy
     q_feed[2] = qa
 
 
 @njit(**_KERNEL)
-def feed_derivative(feed, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, lower, F, T, dfeed, q_feed):
-    """d/dt of the (4, 20) feed block into ``dfeed``; the feed's reaction into ``q_feed``."""
-    for i in range(N_PARTICLES):
-        dfeed[FEED_XI, i] = feed[FEED_XI_D, i]
-        dfeed[FEED_ETA, i] = feed[FEED_ETA_D, i]
-    feed_acceleration(feed, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, lower, F, T,
-                      dfeed[FEED_XI_D], dfeed[FEED_ETA_D], q_feed)
-
-
-@njit(**_KERNEL)
-def full_derivative(s, p, M, rhs, qdd, surf, lower, F, T, q_feed, ds):
+def full_derivative(s, p, M, rhs, qdd, surf, W, q_feed, ds):
     """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4)."""
     surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf)
-    feed_derivative(s[XI:].reshape((N_FEED_ROWS, N_PARTICLES)), surf[SURF_ETA], surf[SURF_ETA_D],
-                    surf[SURF_XI_D], surf[SURF_ARM_X], surf[SURF_ARM_Y], p, lower, F, T,
-                    ds[XI:].reshape((N_FEED_ROWS, N_PARTICLES)), q_feed)
+    for i in range(N_FEED):
+        W[W_STAGE + i] = s[XI + i]
+    feed_derivative(W, W_STAGE, W_K, surf[SURF_ETA], surf[SURF_ETA_D], surf[SURF_XI_D], surf[SURF_ARM_X],
+                    surf[SURF_ARM_Y], p, q_feed)
+    for i in range(N_FEED):
+        ds[XI + i] = W[W_K + i]
     machine_acceleration(s, p, q_feed, M, rhs, qdd)
     for i in range(6):
         ds[i] = s[6 + i]

@@ -26,6 +26,8 @@ def pack_parameters(values: Mapping[str, Any]) -> np.ndarray:
     for name, slot in L.MODEL_SLOTS.items():
         p[slot] = float(values[name])
     p[L.P_BETA] = math.radians(values["vibration_angle_deg"])
+    p[L.P_COS_BETA] = math.cos(p[L.P_BETA])  # derived once: the kernels need them every evaluation
+    p[L.P_SIN_BETA] = math.sin(p[L.P_BETA])
     p[L.P_STOP_ON] = 1.0 if values["eliminator_stop_enabled"] else 0.0
     p[L.P_FEED_ON] = 1.0
     set_excitation(p, values, values["excitation_n"])

@@ -73,11 +73,13 @@ def zoom_range(records, excitation_n, fraction: float = 0.25, pad_rad_s: float =
 
 
 def _marks(ax, marks):
+    """Vertical lines at named speeds, only those within the plotted range (they must not widen it)."""
+    lo, hi = ax.get_xlim()
     for x, label, style in marks:
-        if x is not None and math.isfinite(x):
+        if x is not None and math.isfinite(x) and lo <= x <= hi:
             ax.axvline(x, color="0.4", ls=style, lw=0.8)
-            ax.annotate(label, (x, 1.0), xycoords=("data", "axes fraction"), rotation=90, va="top", ha="right",
-                        fontsize=7, color="0.3")
+            ax.annotate(label, (x, 0.99), xycoords=("data", "axes fraction"), rotation=90, va="top", ha="right",
+                        fontsize=7, color="0.3", annotation_clip=True)
 
 
 def velocity_figure(records, excitation_n: int, path: str | Path, title: str = "", marks=(),
@@ -95,12 +97,13 @@ def velocity_figure(records, excitation_n: int, path: str | Path, title: str = "
         ax.set_xlabel("speed of the vibrators (measured), rad/s")
         ax.set_ylabel("transport velocity, m/s")
         ax.grid(True, alpha=0.3)
-        _marks(ax, marks)
         if meeting is not None:
             ax.plot([meeting["speed_rad_s"]], [meeting["velocity_m_s"]], marker="*", ms=12, color="crimson",
                     zorder=4, label="twin's self-attuning point" if i == 0 else None)
-    if zoom is not None:
-        axes[1].set_xlim(*zoom)
+        if i == 1 and zoom is not None:
+            ax.set_xlim(*zoom)
+        ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+        _marks(ax, marks)
     axes[1].set_title("resonance zone magnified", fontsize=10)
     axes[0].legend(fontsize=8, loc="upper left")
     fig.suptitle(title or f"Transport velocity vs speed, {excitation_n} N")

@@ -50,7 +50,7 @@ class Progress:
 
     def start(self) -> None:
         if self.enabled:
-            self._emit(self.line(f"({self.reused} taken over from {'an earlier run' if self.reused else 'nothing'})"))
+            self._emit(self.line(f"({self.reused} taken over from an earlier run)" if self.reused else ""))
 
     def advance(self, note: str = "") -> None:
         self.done += 1
