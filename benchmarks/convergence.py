@@ -13,7 +13,6 @@ import time
 
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
-from conveyor_twin.physics.layout import P_BETA
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.steady import Window
 
@@ -46,7 +45,7 @@ def run(values, omega_ss, settle, measure):
     sim.presynchronise(omega_ss, 0.9 * omega_ss)
     t0 = time.perf_counter()
     sim.advance(settle, 1e-3)
-    w = Window.of(sim.advance(measure, 1e-4), sim.p[P_BETA])
+    w = Window.of(sim.advance(measure, 1e-4))
     return {"transport_velocity_m_s": w.transport_velocity_m_s, "trough_amplitude_m": w.trough.amplitude_m,
             "tau_amplitude_m": w.tau_amplitude_m, "speed_rad_s": w.speed_rad_s,
             "wall_s": time.perf_counter() - t0}

@@ -47,7 +47,7 @@ sim_node:
     excitation_n: 40  # nominal excitation (selects the unbalance mass)
     # --- Numerics
     time_step_s: 1.0e-05  # fixed RK4 step of the machine (the paper's 1e-5 s)
-    contact_substeps: 8  # RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain setting)
+    contact_substeps: 4  # RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain setting)
     integrator: "multirate"  # 'multirate': machine RK4 + particle sub-steps; 'monolithic': one RK4 over all 92 states
     # --- Node
     real_time_factor: 1.0  # target simulated seconds per wall second (0 = as fast as possible)
@@ -105,6 +105,9 @@ viz_node:
     spawn_port: 9876  # TCP port the spawned native viewer listens on
     server_memory_limit: "1GiB"  # memory the serve-mode gRPC server may use to buffer the recording for late viewers
     sim_node_name: "sim_node"  # node whose parameters give the machine geometry and feed_mass_kg
+    # --- Inputs
+    fast_trough_topics: false  # trough and tau plots from the 1000 Hz topics instead of joint_states (200 Hz); more than doubles this node's CPU
+    queue_depth: 50  # history depth of the best-effort subscriptions (must hold one burst of the sim)
     # --- Logging rates (simulation time)
     series_rate_hz: 250.0  # trough x/z, tau, feed velocity, vibrator speeds
     schematic_rate_hz: 50.0  # animated machine schematic

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.model import machine_acceleration, mass_matrix_and_forces, motor_torque
+from conveyor_twin.physics.model import (N_TRIG, exact_trig, machine_acceleration, mass_matrix_and_forces,
+                                         motor_torque, shifted_trig)
 from conveyor_twin.physics.simulation import Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
@@ -17,6 +18,27 @@ derive_eom = pytest.importorskip("derive_eom")
 @pytest.fixture(scope="module")
 def symbolic():
     return derive_eom.lambdified()
+
+
+def _trig(s):
+    trig = np.zeros(N_TRIG)
+    exact_trig(s, trig)
+    return trig
+
+
+def test_shifted_trig_equals_exact_cos_sin_for_small_increments():
+    rng = np.random.default_rng(1)
+    s = np.zeros(L.N_STATE)
+    for _ in range(100):
+        s[L.ALPHA], s[L.PHI1], s[L.PHI2] = rng.uniform(-50, 50, 3)
+        d = rng.uniform(-1e-2, 1e-2, 3)
+        shifted = np.zeros(N_TRIG)
+        shifted_trig(_trig(s), d[0], d[1], d[2], shifted)
+        s[L.ALPHA] += d[0]
+        s[L.PHI1] += d[1]
+        s[L.PHI2] += d[2]
+        # the reference itself carries the round-off of the shifted angle (ulp(50 rad) = 7e-15)
+        np.testing.assert_allclose(shifted, _trig(s), rtol=0, atol=1e-14)
 
 
 def _random_state(rng, p):
@@ -54,7 +76,7 @@ def test_mass_matrix_and_forces_equal_the_symbolic_derivation_at_random_states(s
         s = _random_state(rng, p)
         M = np.zeros((6, 6))
         rhs = np.zeros(6)
-        mass_matrix_and_forces(s, p, np.zeros(3), M, rhs)
+        mass_matrix_and_forces(s, p, np.zeros(3), M, rhs, _trig(s))
         args = _symbolic_params(p, s)
         q, qd = s[:L.N_Q], s[L.N_Q:L.N_MACHINE]
         M_ref = np.array(M_sym(q, args), dtype=float)
@@ -71,11 +93,11 @@ def test_mass_matrix_is_symmetric_positive_definite_and_the_reduced_solve_matche
         s = _random_state(rng, sim.p)
         M = np.zeros((6, 6))
         rhs = np.zeros(6)
-        mass_matrix_and_forces(s, sim.p, np.zeros(3), M, rhs)
+        mass_matrix_and_forces(s, sim.p, np.zeros(3), M, rhs, _trig(s))
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0.0
         qdd = np.zeros(6)
-        machine_acceleration(s, sim.p, np.zeros(3), M, rhs, qdd)
+        machine_acceleration(s, sim.p, np.zeros(3), M, rhs, qdd, _trig(s))
         np.testing.assert_allclose(qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max())
 
 
@@ -101,6 +123,6 @@ def test_eliminator_stop_pushes_back_only_beyond_the_stroke():
     s = np.zeros(L.N_STATE)
     for tau, extra in ((0.011, 0.0), (0.013, -1.0e7 * 0.001), (-0.014, 1.0e7 * 0.002)):
         s[L.TAU] = tau
-        mass_matrix_and_forces(s, p, np.zeros(3), M, rhs)
+        mass_matrix_and_forces(s, p, np.zeros(3), M, rhs, _trig(s))
         assert rhs[L.TAU] == pytest.approx(-p[L.P_K_TAU] * tau + extra, rel=1e-12)
     assert math.isclose(sim.values["eliminator_stroke_m"], 0.012)

@@ -1,8 +1,11 @@
 """viz_node: the twin in Rerun (schematic, time series, analysis), fed from the twin's topics.
 
 Thin on purpose: messages -> plain numbers -> ``conveyor_twin.viz.recorder.TwinRecorder``. All
-high-rate subscriptions use sensor-data QoS (best effort), so a busy viewer drops samples here
-instead of back-pressuring the sim; the recorder then decimates in simulation time.
+high-rate subscriptions use sensor-data QoS (best effort, with a queue deep enough for one burst
+of the sim), so a busy viewer drops samples here instead of back-pressuring the sim; the recorder
+then decimates in simulation time. Each message costs rclpy some 0.1-0.3 ms of CPU whatever is
+done with it, so by default the trough and tau plots come from joint_states (200 Hz) rather
+than the 1000 Hz topics (``fast_trough_topics``).
 """
 from __future__ import annotations
 
@@ -20,8 +23,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_parameter_events,
-                       qos_profile_sensor_data)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_parameter_events
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -74,18 +76,18 @@ class VizNode(Node):
         on_change(self, VIZ_PARAMS, self._recorder.update_params)
 
         r = self._recorder
-        sensor = qos_profile_sensor_data
-        self._subscribe(Vector3Stamped, "trough/displacement", sensor,
-                        lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
-        self._subscribe(JointState, "eliminator/tau", sensor, self._on_tau)
+        sensor = QoSProfile(depth=self._p["queue_depth"], history=HistoryPolicy.KEEP_LAST,
+                            reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+        if self._p["fast_trough_topics"]:
+            self._subscribe(Vector3Stamped, "trough/displacement", sensor,
+                            lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
+            self._subscribe(JointState, "eliminator/tau", sensor, self._on_tau)
         self._subscribe(TwistStamped, "feed/velocity", sensor,
                         lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
         self._subscribe(PoseArray, "feed/particles", sensor,
                         lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
                                                  [p.position.z for p in m.poses]))
-        self._subscribe(JointState, "joint_states", sensor,
-                        lambda m: r.on_joints(_seconds(m.header.stamp), dict(zip(m.name, m.position)),
-                                              dict(zip(m.name, m.velocity))))
+        self._subscribe(JointState, "joint_states", sensor, self._on_joints)
         self._subscribe(Float64, "drive/frequency_setpoint", _LATCHED, lambda m: r.on_frequency_setpoint(m.data))
         self._subscribe(Float64, "drive/output_frequency", sensor, lambda m: r.on_output_frequency(m.data))
         self._subscribe(JointState, "drive/motor_supply", _LATCHED, self._on_motor_supply)
@@ -137,6 +139,16 @@ class VizNode(Node):
         return Geometry.from_sim_params(sim, self._p["trough_length_m"])
 
     # ------------------------------------------------------------------ callbacks
+    def _on_joints(self, m: JointState) -> None:
+        t = _seconds(m.header.stamp)
+        positions = dict(zip(m.name, m.position))
+        self._recorder.on_joints(t, positions, dict(zip(m.name, m.velocity)))
+        if not self._p["fast_trough_topics"]:
+            if "trough_x" in positions and "trough_z" in positions:
+                self._recorder.on_trough(t, positions["trough_x"], positions["trough_z"])
+            if "eliminator_tau" in positions:
+                self._recorder.on_tau(t, positions["eliminator_tau"])
+
     def _on_tau(self, m: JointState) -> None:
         i = list(m.name).index("eliminator_tau") if "eliminator_tau" in m.name else 0
         self._recorder.on_tau(_seconds(m.header.stamp), m.position[i])

@@ -83,7 +83,7 @@ OPERATION_PARAMS = (
 #: Numerics of the integrator.
 NUMERICS_PARAMS = (
     P("time_step_s", 1.0e-5, "fixed RK4 step of the machine (the paper's 1e-5 s)", 1e-8, 1e-3),
-    P("contact_substeps", 8,
+    P("contact_substeps", 4,
       "RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain "
       "setting)", 1, 1000),
     P("integrator", "multirate",

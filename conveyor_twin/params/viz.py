@@ -26,10 +26,21 @@ OUTPUT_PARAMS = (
       "node whose parameters give the machine geometry and feed_mass_kg (relative to this node's namespace)"),
 )
 
+#: What is read.
+INPUT_PARAMS = (
+    P("fast_trough_topics", False,
+      "take the trough and tau plots from trough/displacement and eliminator/tau (1000 Hz) instead of "
+      "joint_states (200 Hz); every message costs this node CPU, and these two topics more than double it"),
+    P("queue_depth", 50,
+      "history depth of the best-effort (sensor-data) subscriptions; it must hold one burst of the sim, which "
+      "publishes a chunk of samples at once", 1, 10000),
+)
+
 #: What is logged, and how often.
 RATE_PARAMS = (
     P("series_rate_hz", 250.0,
-      "rate (simulation time) of the fast time series: trough x/z, tau, feed velocity, vibrator speeds",
+      "rate (simulation time) of the fast time series: trough x/z, tau, feed velocity, vibrator speeds (at most "
+      "the rate of their topic)",
       0.1, 100000.0, dynamic=True),
     P("schematic_rate_hz", 50.0, "rate (simulation time) of the animated machine schematic",
       0.1, 100000.0, dynamic=True),
@@ -58,4 +69,4 @@ LOOK_PARAMS = (
       "layout", 0.01, 1.0e9),
 )
 
-VIZ_PARAMS = OUTPUT_PARAMS + RATE_PARAMS + LOOK_PARAMS
+VIZ_PARAMS = OUTPUT_PARAMS + INPUT_PARAMS + RATE_PARAMS + LOOK_PARAMS

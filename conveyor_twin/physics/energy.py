@@ -5,12 +5,14 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.model import mass_matrix_and_forces
+from conveyor_twin.physics.model import N_TRIG, exact_trig, mass_matrix_and_forces
 
 
 def machine_energy(s: np.ndarray, p: np.ndarray) -> float:
     M = np.zeros((6, 6))
-    mass_matrix_and_forces(s, p, np.zeros(3), M, np.zeros(6))
+    trig = np.zeros(N_TRIG)
+    exact_trig(s, trig)
+    mass_matrix_and_forces(s, p, np.zeros(3), M, np.zeros(6), trig)
     qd = s[L.N_Q:L.N_MACHINE]
     kinetic = 0.5 * qd @ M @ qd
     ca, sa = math.cos(s[L.ALPHA]), math.sin(s[L.ALPHA])

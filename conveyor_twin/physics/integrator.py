@@ -19,11 +19,11 @@ import numpy as np
 from numba import njit
 
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, N_COLUMNS, N_MACHINE, N_PARTICLES, N_REC, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
+    ALPHA, ETA, N_COLUMNS, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_REC, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
     V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
-    N_FEED, N_SURF, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_K, W_STAGE,
-    feed_derivative, full_derivative, machine_acceleration, surface_kinematics)
+    N_FEED, N_SURF, N_TRIG, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_K, W_STAGE,
+    exact_trig, feed_derivative, full_derivative, machine_acceleration, shifted_trig, surface_kinematics)
 
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
 
@@ -54,6 +54,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     M = np.empty((6, 6))
     rhs = np.empty(6)
     qdd = np.empty(6)
+    trig = np.empty(N_TRIG)
     surf = np.empty((N_SURF, N_COLUMNS))
     W = np.zeros(N_W)
     q_feed = np.empty(3)
@@ -63,7 +64,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     for step in range(n_steps):
         stage[:] = s
         for r in range(4):
-            full_derivative(stage, p, M, rhs, qdd, surf, W, q_feed, k[r])
+            full_derivative(stage, p, M, rhs, qdd, trig, surf, W, q_feed, k[r])
             if r < 3:
                 h = 0.5 * dt if r < 2 else dt
                 for i in range(N_STATE):
@@ -80,12 +81,17 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
 
 
 @njit(**_KERNEL)
-def _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, k, stage):
+def _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, k, stage, trig0, trig):
     """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant."""
     for i in range(N_MACHINE):
         stage[i] = s[i]
+    exact_trig(s, trig0)
     for r in range(4):
-        machine_acceleration(stage, p, q_feed, M, rhs, qdd)
+        if r == 0:
+            trig[:] = trig0
+        else:
+            shifted_trig(trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1], stage[PHI2] - s[PHI2], trig)
+        machine_acceleration(stage, p, q_feed, M, rhs, qdd, trig)
         for i in range(6):
             k[r, i] = stage[6 + i]
             k[r, 6 + i] = qdd[i]
@@ -134,6 +140,8 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
     qdd = np.empty(6)
     km = np.empty((4, N_MACHINE))
     stage_m = np.empty(N_MACHINE)
+    trig0 = np.empty(N_TRIG)
+    trig = np.empty(N_TRIG)
     surf0 = np.empty((N_SURF, N_COLUMNS))
     surf1 = np.empty((N_SURF, N_COLUMNS))
     n_times = 2 * n_sub + 1
@@ -149,7 +157,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
     h = dt / n_sub
     surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf0)
     for step in range(n_steps):
-        _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, km, stage_m)
+        _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, km, stage_m, trig0, trig)
         surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf1)
         _interpolate_surface(surf0, surf1, dt, n_sub, s_eta, s_eta_d, s_xi_d)
         arm_x = surf1[SURF_ARM_X]

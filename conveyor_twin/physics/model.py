@@ -50,11 +50,44 @@ def column_offset(p, k):
     return (k - (N_COLUMNS - 1) * 0.5) * p[P_D]
 
 
+# cos and sin of the three angles of the machine, as the kernels receive them
+TRIG_C_ALPHA, TRIG_S_ALPHA, TRIG_C_PHI1, TRIG_S_PHI1, TRIG_C_PHI2, TRIG_S_PHI2 = range(6)
+N_TRIG = 6
+
+
 @njit(**_KERNEL)
-def mass_matrix_and_forces(s, p, q_feed, M, rhs):
+def exact_trig(s, trig):
+    trig[TRIG_C_ALPHA] = math.cos(s[ALPHA])
+    trig[TRIG_S_ALPHA] = math.sin(s[ALPHA])
+    trig[TRIG_C_PHI1] = math.cos(s[PHI1])
+    trig[TRIG_S_PHI1] = math.sin(s[PHI1])
+    trig[TRIG_C_PHI2] = math.cos(s[PHI2])
+    trig[TRIG_S_PHI2] = math.sin(s[PHI2])
+
+
+@njit(**_KERNEL)
+def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
+    """cos/sin of the angles moved by small increments (|d| < ~1e-2 rad), by angle addition.
+
+    Within one RK4 step the angles move by < 2e-3 rad; the series below is then exact to
+    round-off, and the step needs 3 sin/cos pairs instead of 12.
+    """
+    for base, d in ((TRIG_C_ALPHA, d_alpha), (TRIG_C_PHI1, d_phi1), (TRIG_C_PHI2, d_phi2)):
+        d2 = d * d
+        cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
+        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
+        c0 = trig0[base]
+        s0 = trig0[base + 1]
+        trig[base] = c0 * cd - s0 * sd
+        trig[base + 1] = s0 * cd + c0 * sd
+
+
+@njit(**_KERNEL)
+def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``.
 
-    ``q_feed`` is the feed's generalised reaction on (x, y, alpha).
+    ``q_feed`` is the feed's generalised reaction on (x, y, alpha); ``trig`` the cos/sin of
+    alpha, phi1, phi2 in ``s`` (``exact_trig`` or ``shifted_trig``).
     """
     m_r = p[P_M_R]
     m_e = p[P_M_E]
@@ -72,14 +105,14 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs):
     phi1_d = s[V_PHI1]
     phi2_d = s[V_PHI2]
     tau_d = s[V_TAU]
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
+    ca = trig[TRIG_C_ALPHA]
+    sa = trig[TRIG_S_ALPHA]
 
     # world-frame arms: r_i unbalance about its shaft, w_i unbalance about the mass centre
-    cp1 = math.cos(s[PHI1])
-    sp1 = math.sin(s[PHI1])
-    cp2 = math.cos(s[PHI2])
-    sp2 = math.sin(s[PHI2])
+    cp1 = trig[TRIG_C_PHI1]
+    sp1 = trig[TRIG_S_PHI1]
+    cp2 = trig[TRIG_C_PHI2]
+    sp2 = trig[TRIG_S_PHI2]
     r1x = e_1 * (ca * cp1 - sa * sp1)
     r1y = e_1 * (sa * cp1 + ca * sp1)
     r2x = e_2 * (ca * cp2 + sa * sp2)
@@ -189,13 +222,13 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs):
 
 
 @njit(**_KERNEL)
-def machine_acceleration(s, p, q_feed, M, rhs, qdd):
+def machine_acceleration(s, p, q_feed, M, rhs, qdd, trig):
     """q_ddot of the machine: solve M q_ddot = Q - h.
 
     phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
     complement) and a 3x3 symmetric system remains — no general 6x6 solve.
     """
-    mass_matrix_and_forces(s, p, q_feed, M, rhs)
+    mass_matrix_and_forces(s, p, q_feed, M, rhs, trig)
     # reduced 3x3 system S a = b on (x, y, alpha)
     S00 = M[0, 0]
     S01 = M[0, 1]
@@ -361,7 +394,7 @@ def feed_derivative(W, src, dst, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, 
 
 
 @njit(**_KERNEL)
-def full_derivative(s, p, M, rhs, qdd, surf, W, q_feed, ds):
+def full_derivative(s, p, M, rhs, qdd, trig, surf, W, q_feed, ds):
     """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4)."""
     surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf)
     for i in range(N_FEED):
@@ -370,7 +403,8 @@ def full_derivative(s, p, M, rhs, qdd, surf, W, q_feed, ds):
                     surf[SURF_ARM_Y], p, q_feed)
     for i in range(N_FEED):
         ds[XI + i] = W[W_K + i]
-    machine_acceleration(s, p, q_feed, M, rhs, qdd)
+    exact_trig(s, trig)
+    machine_acceleration(s, p, q_feed, M, rhs, qdd, trig)
     for i in range(6):
         ds[i] = s[6 + i]
         ds[6 + i] = qdd[i]

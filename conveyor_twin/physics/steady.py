@@ -74,9 +74,10 @@ class Window:
     trough: Vibration
     tau_amplitude_m: float
     transport_velocity_m_s: float
+    duration_s: float
 
     @staticmethod
-    def of(record: Record, beta_rad: float) -> "Window":
+    def of(record: Record) -> "Window":
         qd = record.qd
         omega = float(np.mean(qd[:, L.PHI1]))
         sl = whole_periods(record.t, omega)
@@ -95,7 +96,8 @@ class Window:
         return Window(speed_rad_s=speed, speed_difference_rad_s=w1 - w2, phase_swing_rad=float(np.ptp(psi)),
                       force_direction_deg=force_dir, trough=trough,
                       tau_amplitude_m=abs(harmonic(t, q[:, L.TAU], speed)),
-                      transport_velocity_m_s=float(np.mean(record.feed_velocity[sl])))
+                      transport_velocity_m_s=float(np.mean(record.feed_velocity[sl])),
+                      duration_s=float(t[-1] - t[0]))
 
     def synchronised(self) -> bool:
         """Both vibrators at one speed with a bounded phase difference (no slipping)."""
@@ -122,25 +124,15 @@ class _Settling:
         return abs(d1) * ratio / (1.0 - ratio)
 
 
-def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
-               measure_s: float = 2.0, block_s: float = 0.5, tolerance: float = 0.005,
-               record_every_s: float = 1e-4) -> dict:
-    """One steady-state run (pre-synchronised start); returns the measured operating point."""
-    for name, v, lo in (("omega_ss", omega_ss, 1.0), ("settle", settle_max_s, 0.0), ("measure", measure_s, 0.1),
-                        ("block", block_s, 0.05)):
-        if not math.isfinite(v) or v < lo:
-            raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
-    if not 0.0 < breakdown_slip < 1.0:
-        raise ConfigError(f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
-    wall0 = time.perf_counter()
-    sim = Simulation(values)
-    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
-    beta = sim.p[L.P_BETA]
+def settle(sim: Simulation, settle_max_s: float = 60.0, block_s: float = 0.5, tolerance: float = 0.005,
+           record_every_s: float = 1e-4) -> bool:
+    """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
+    passed (False). Works from any state: a fresh start or the end of a previous operating point."""
     checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
     steady_blocks = 0
-    settled = False
-    while sim.time_s < settle_max_s - 1e-9:
-        w = Window.of(sim.advance(min(block_s, settle_max_s - sim.time_s), record_every_s), beta)
+    end = sim.time_s + settle_max_s
+    while sim.time_s < end - 1e-9:
+        w = Window.of(sim.advance(min(block_s, end - sim.time_s), record_every_s))
         checks["trough"].add(w.trough.amplitude_m)
         checks["tau"].add(w.tau_amplitude_m)
         checks["speed"].add(w.speed_rad_s)
@@ -149,15 +141,18 @@ def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settl
               and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s)
         steady_blocks = steady_blocks + 1 if ok else 0
         if steady_blocks >= 2:
-            settled = True
-            break
-    settle_time = sim.time_s
-    w = Window.of(sim.advance(measure_s, record_every_s), beta)
+            return True
+    return False
+
+
+def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_s: float) -> dict:
+    """The measured operating point as a flat dict (the JSON of ``conveyor-twin steady``)."""
+    w = window
     return {
-        "omega_ss_rad_s": omega_ss,
-        "breakdown_speed_rad_s": (1.0 - breakdown_slip) * omega_ss,
+        "omega_ss_rad_s": sim.omega_ss,
+        "breakdown_speed_rad_s": float(sim.p[L.P_OMEGA_UT]),
         "feed_mass_kg": sim.feed_mass_kg,
-        "excitation_n": values.get("excitation_n", 40),
+        "excitation_n": sim.values["excitation_n"],
         "speed_rad_s": w.speed_rad_s,
         "transport_velocity_m_s": w.transport_velocity_m_s,
         "trough_amplitude_m": w.trough.amplitude_m,
@@ -171,14 +166,31 @@ def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settl
         "phase_swing_rad": w.phase_swing_rad,
         "force_direction_deg": w.force_direction_deg,
         "settled": settled,
-        "settle_time_s": settle_time,
-        "measure_s": measure_s,
-        "presynchronised": True,
+        "settle_time_s": settle_time_s,
+        "measure_s": w.duration_s,
         "integrator": sim.scheme,
         "time_step_s": sim.dt,
         "contact_substeps": sim.n_sub,
-        "wall_time_s": time.perf_counter() - wall0,
     }
 
 
-
+def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
+               measure_s: float = 2.0, block_s: float = 0.5, tolerance: float = 0.005,
+               record_every_s: float = 1e-4) -> dict:
+    """One steady-state run (pre-synchronised start); returns the measured operating point."""
+    for name, v, lo in (("omega_ss", omega_ss, 1.0), ("settle", settle_max_s, 0.0), ("measure", measure_s, 0.1),
+                        ("block", block_s, 0.05)):
+        if not math.isfinite(v) or v < lo:
+            raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
+    if not 0.0 < breakdown_slip < 1.0:
+        raise ConfigError(f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
+    wall0 = time.perf_counter()
+    sim = Simulation(values)
+    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
+    settled = settle(sim, settle_max_s, block_s, tolerance, record_every_s)
+    settle_time = sim.time_s
+    window = Window.of(sim.advance(measure_s, record_every_s))
+    result = operating_point(sim, window, settled, settle_time)
+    result["presynchronised"] = True
+    result["wall_time_s"] = time.perf_counter() - wall0
+    return result

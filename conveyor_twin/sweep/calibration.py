@@ -260,7 +260,7 @@ def write_calibrated_params(source: str | Path, out: str | Path, calibration: Ca
             name = m.group(2)
             comment = (m.group(4) or "#").rstrip()
             lines[i] = (f"{m.group(1)}{name}: {_yaml_double(pending.pop(name))}  {comment} "
-                        f"[CALIBRATED; Table 1: {calibration.original[name]:.9g}]")
+                        f"[CALIBRATED; was {calibration.original[name]:.9g} in {src.name}]")
     if pending:
         raise ConfigError(f"{src}: no sim_node line for {', '.join(pending)} to calibrate")
     header = ["# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",

@@ -1,0 +1,146 @@
+"""conveyor-twin up: the whole twin (sim, drive, analysis, visualisation), one process a node, as ros2 launch would.
+
+sim_node publishes /clock; the other nodes run with use_sim_time. Ctrl-C, SIGTERM or --duration stop
+all nodes (SIGINT, then SIGTERM, then SIGKILL for one that hangs); a node that ends on its own stops
+the twin. The exit status is 0 only if every node ended cleanly.
+"""
+from __future__ import annotations
+
+import importlib.util
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+from conveyor_twin.cli.common import positive_float
+
+#: (executable module under conveyor_twin.nodes, runs on simulation time)
+NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("viz_node", True))
+_POLL_S = 0.2
+#: per stage of the shutdown (SIGINT, then SIGTERM)
+_STOP_GRACE_S = 10.0
+
+_HINTS = """\
+talk to it from another shell (same ROS_DOMAIN_ID={domain}):
+  conveyor-twin start                        run the drive
+  conveyor-twin set-frequency 50.9           frequency setpoint, Hz (--unit rad_s: synchronous speed)
+  conveyor-twin stop                         ramp the drive down to standstill
+  conveyor-twin reset-fault                  clear a drive fault
+  conveyor-twin set-feed-mass 2.0            feed mass, kg
+  conveyor-twin status [--watch]             time, real-time factor, drive, speeds, amplitude, transport
+Ctrl-C stops the twin."""
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("up", help="run the whole twin (sim, drive, analysis, visualisation)",
+                       description=__doc__.splitlines()[0].split(": ", 1)[1])
+    p.add_argument("--duration", type=positive_float, metavar="S", help="stop after S wall seconds")
+    p.add_argument("--params", metavar="FILE", help="ROS 2 parameters file for all nodes (default: the shipped one)")
+    p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
+                                                   "save=PATH, off; comma-separated)")
+    p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
+    p.set_defaults(run=run)
+
+
+@dataclass
+class _Child:
+    name: str
+    process: subprocess.Popen
+
+
+def _yaml_string(text: str) -> str:
+    """A -p value rcl reads as a string (a bare 'off' would be YAML's false)."""
+    return "'" + text.replace("'", "''") + "'"
+
+
+def node_command(name: str, sim_time: bool, params: str | None, rerun: str | None) -> list[str]:
+    cmd = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
+    if params is not None:
+        cmd += ["--params-file", params]
+    if sim_time:
+        cmd += ["-p", "use_sim_time:=true"]
+    if name == "viz_node" and rerun is not None:
+        cmd += ["-p", f"rerun_mode:={_yaml_string(rerun)}"]
+    return cmd
+
+
+def _child_setup() -> None:
+    """In the child before exec: own process group (Ctrl-C is ours to pass on), die with this process."""
+    os.setpgid(0, 0)
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: no orphaned sim
+    except (OSError, AttributeError):
+        pass  # not Linux: an orphan is possible if this process is killed outright
+
+
+def _stop(children: list[_Child]) -> list[str]:
+    """Stop every running child; the names of those that needed SIGKILL."""
+    killed = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        running = [c for c in children if c.process.poll() is None]
+        for c in running:
+            c.process.send_signal(sig)
+        deadline = time.monotonic() + _STOP_GRACE_S
+        while any(c.process.poll() is None for c in running) and time.monotonic() < deadline:
+            time.sleep(0.05)
+    for c in children:
+        if c.process.poll() is None:
+            c.process.kill()
+            c.process.wait()
+            killed.append(c.name)
+    return killed
+
+
+def run(args) -> int:
+    if args.params is not None and not os.path.isfile(args.params):
+        print(f"conveyor-twin up: error: parameters file '{args.params}' not found", file=sys.stderr)
+        return 2
+    params = os.path.abspath(args.params) if args.params is not None else None
+    stop_requested: list[str] = []
+
+    def on_signal(signum, frame):
+        stop_requested.append(signal.Signals(signum).name)
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    children: list[_Child] = []
+    failed = None
+    killed: list[str] = []
+    try:
+        for name, sim_time in NODES:
+            if name == "viz_node" and args.no_viz:
+                continue
+            if importlib.util.find_spec(f"conveyor_twin.nodes.{name}") is None:
+                print(f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
+                      file=sys.stderr)
+                continue
+            process = subprocess.Popen(node_command(name, sim_time, params, args.rerun), preexec_fn=_child_setup)
+            children.append(_Child(name, process))
+        print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
+        print(_HINTS.format(domain=os.environ.get("ROS_DOMAIN_ID", "0")), flush=True)
+        deadline = None if args.duration is None else time.monotonic() + args.duration
+        while not stop_requested and failed is None:
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            failed = next((c for c in children if c.process.poll() is not None), None)
+            time.sleep(_POLL_S)
+        if failed is not None:
+            print(f"conveyor-twin up: error: {failed.name} exited with status {failed.process.returncode}; "
+                  "stopping the twin", file=sys.stderr)
+        killed = _stop(children)
+    finally:
+        _stop(children)  # also after an unexpected error: never leave a node running
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    for name in killed:
+        print(f"conveyor-twin up: {name} did not stop and was killed", file=sys.stderr)
+    bad = [f"{c.name} ({c.process.returncode})" for c in children if c.process.returncode != 0]
+    if bad:
+        print(f"conveyor-twin up: error: nodes that did not end cleanly: {', '.join(bad)}", file=sys.stderr)
+    if bad or failed is not None:
+        return 1
+    print("conveyor-twin up: all nodes stopped")
+    return 0
