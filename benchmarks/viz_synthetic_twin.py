@@ -11,7 +11,8 @@ all stamped with simulation time, which advances at ``--rtf`` times wall time:
     feed    v = V_MEAN + V_SWING sin(w t);  particles x = column x + V_MEAN t
     feed_mass_kg: --feed-mass, changed to --feed-mass-2 at --change-at (a real parameter change)
 
-It waits until viz_node subscribes to every topic before simulation time starts, prints one JSON
+It waits until viz_node subscribes to every topic (the 1000 Hz topics only with
+``--wait-fast-topics``) before simulation time starts, prints one JSON
 line (what it published) on stdout at the end, and exits 0.
 
     python benchmarks/viz_synthetic_twin.py --duration 4 --rtf 0.5
@@ -51,6 +52,8 @@ ANALYSIS_DIVIDER = 100  # analysis/vibration, analysis/transport_velocity: 10 Hz
 CHART_DIVIDER = 250  # analysis/spectrum, analysis/characteristic: 4 Hz
 POLE_PAIRS = 1
 SPECTRUM_BINS = 64
+#: viz_node reads these only with fast_topics
+OPTIONAL_TOPICS = ("trough/displacement", "eliminator/tau", "feed/velocity")
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -101,7 +104,8 @@ class SyntheticTwin(Node):
         self.counts[name] += 1
 
     def subscribed(self) -> bool:
-        return all(p.get_subscription_count() > 0 for p in self.pubs.values())
+        optional = () if self.a.wait_fast_topics else OPTIONAL_TOPICS
+        return all(p.get_subscription_count() > 0 for name, p in self.pubs.items() if name not in optional)
 
     def tick(self) -> None:
         if self.done:
@@ -203,29 +207,37 @@ def main(argv=None) -> int:
     parser.add_argument("--feed-mass-2", type=float, default=2.0)
     parser.add_argument("--change-at", type=float, default=2.0, help="simulation time of the feed mass change, s")
     parser.add_argument("--wait-subscribers", type=float, default=30.0, help="give up after this many wall seconds")
+    parser.add_argument("--wait-fast-topics", action="store_true",
+                        help="also wait for subscribers of " + " and ".join(OPTIONAL_TOPICS))
     parser.add_argument("--hold", type=float, default=1.0, help="wall seconds to stay up after the last sample")
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])
     node = SyntheticTwin(args)
     deadline = time.monotonic() + args.wait_subscribers
     try:
-        while not node.done:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if node.start_wall is None and time.monotonic() > deadline:
-                print("viz_synthetic_twin: error: viz_node did not subscribe to every topic", file=sys.stderr)
-                return 1
-        end = time.monotonic() + args.hold
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        print(json.dumps({"duration_s": args.duration, "amplitude_m": args.amplitude, "omega_rad_s": args.omega,
-                          "beta_rad": BETA, "tau_ratio": TAU_RATIO, "tau_phase_rad": TAU_PHASE,
-                          "v_mean_m_s": V_MEAN, "v_swing_m_s": V_SWING, "pitch_amplitude_rad": PITCH_AMPLITUDE,
-                          "frequency_hz": node.frequency_hz, "rtf": args.rtf, "feed_mass_kg": args.feed_mass,
-                          "feed_mass_2_kg": args.feed_mass_2, "change_at_s": args.change_at,
-                          "characteristic_points": len(node.characteristic), "counts": node.counts}), flush=True)
+        return _run(node, args, deadline)
+    except KeyboardInterrupt:
+        return 0
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _run(node: SyntheticTwin, args, deadline: float) -> int:
+    while not node.done:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if node.start_wall is None and time.monotonic() > deadline:
+            print("viz_synthetic_twin: error: viz_node did not subscribe to every topic", file=sys.stderr)
+            return 1
+    end = time.monotonic() + args.hold
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({"duration_s": args.duration, "amplitude_m": args.amplitude, "omega_rad_s": args.omega,
+                      "beta_rad": BETA, "tau_ratio": TAU_RATIO, "tau_phase_rad": TAU_PHASE,
+                      "v_mean_m_s": V_MEAN, "v_swing_m_s": V_SWING, "pitch_amplitude_rad": PITCH_AMPLITUDE,
+                      "frequency_hz": node.frequency_hz, "rtf": args.rtf, "feed_mass_kg": args.feed_mass,
+                      "feed_mass_2_kg": args.feed_mass_2, "change_at_s": args.change_at,
+                      "characteristic_points": len(node.characteristic), "counts": node.counts}), flush=True)
     return 0
 
 

@@ -106,7 +106,7 @@ viz_node:
     server_memory_limit: "1GiB"  # memory the serve-mode gRPC server may use to buffer the recording for late viewers
     sim_node_name: "sim_node"  # node whose parameters give the machine geometry and feed_mass_kg
     # --- Inputs
-    fast_trough_topics: false  # trough and tau plots from the 1000 Hz topics instead of joint_states (200 Hz); more than doubles this node's CPU
+    fast_topics: false  # read the 1000 Hz topics (trough/displacement, eliminator/tau, feed/velocity); false: joint_states and feed/particles (200 Hz), a third of the messages
     queue_depth: 50  # history depth of the best-effort subscriptions (must hold one burst of the sim)
     # --- Logging rates (simulation time)
     series_rate_hz: 250.0  # trough x/z, tau, feed velocity, vibrator speeds
@@ -114,10 +114,10 @@ viz_node:
     held_rate_hz: 10.0  # repetition of slowly changing values (drive, synchronous speed, feed mass, real-time factor)
     analysis_rate_hz: 5.0  # highest rate of the spectrum and characteristic charts
     status_rate_hz: 2.0  # status text
-    flush_period_s: 0.1  # wall-clock period at which buffered samples are sent to Rerun
+    flush_period_s: 0.2  # wall-clock period at which buffered samples are sent to Rerun
     velocity_average_window_s: 1.0  # window of the moving average of the instantaneous feed velocity
     # --- Look
     displacement_magnification: 20.0  # factor on the vibration displacements in the schematic (shown on screen)
     trough_length_m: 0.0  # drawn trough length, feed wrapped over it; 0 = five column spacings
     fast_plot_window_s: 0.5  # time window of the trough and tau plots in the default layout
-    trend_plot_window_s: 60.0  # time window of the trend plots in the default layout
+    trend_plot_window_s: 30.0  # time window of the trend plots in the default layout

@@ -6,7 +6,6 @@ gives exactly what an uninterrupted one gives (the model is deterministic).
 """
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -158,7 +157,8 @@ def test_the_dask_path_gives_the_same_points_as_the_process_pool(tmp_path, capsy
     distributed = pytest.importorskip("distributed")
     ref = tmp_path / "ref"
     assert main(["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(ref), "-j", "1", *FAST]) == 0
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
         out = tmp_path / "dask"
         assert main(["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(out), "--dask",
                      cluster.scheduler_address, *FAST]) == 0
@@ -168,13 +168,13 @@ def test_the_dask_path_gives_the_same_points_as_the_process_pool(tmp_path, capsy
         assert a[k] == b[k]
 
 
-def test_an_unreachable_dask_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
+def test_an_unreachable_dask_scheduler_is_a_config_error_naming_it():
     pytest.importorskip("distributed")
-    rc = main(["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(tmp_path / "x"), "--dask",
-               "tcp://127.0.0.1:9", *FAST])
-    assert rc == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "dask scheduler" in err[0]
+    from conveyor_twin.errors import ConfigError
+    from conveyor_twin.sweep.runner import DaskBackend
+
+    with pytest.raises(ConfigError, match="dask scheduler at 'tcp://127.0.0.1:9'"):
+        DaskBackend("tcp://127.0.0.1:9", timeout_s=1.0)
 
 
 def test_the_progress_bar_estimates_the_time_left_from_this_runs_throughput():

@@ -308,7 +308,9 @@ def status_screen(obs: _Observer) -> str:
 
 def _status(args, client: TwinClient) -> int:
     obs = _Observer(client.node)
-    if not client.spin_until(lambda: "sim" in obs.status or "drive" in obs.status):
+    # Both report once per second or so; a missing one is shown as missing after the timeout.
+    client.spin_until(lambda: "sim" in obs.status and "drive" in obs.status)
+    if not obs.status:
         raise TwinUnreachable(f"no /diagnostics from {SIM_NODE} or {DRIVE_NODE} within {args.timeout:g} s")
     try:
         while True:

@@ -20,6 +20,7 @@ COMMANDS = {
     "bench": "bench_cmd",
     "sweep": "sweep_cmd",
     "report": "report_cmd",
+    "calibrate": "calibrate_cmd",
     "up": "up_cmd",
     "set-frequency": "client_cmd",
     "start": "client_cmd",

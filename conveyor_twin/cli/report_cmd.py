@@ -10,7 +10,8 @@ def add_parser(sub) -> None:
                                    "writes the claims of SPEC §3 beside the twin's numbers, the linear modal "
                                    "analysis and the calibration options.")
     p.add_argument("--sweep", action="append", required=True, metavar="DIR", help="a sweep directory (repeatable)")
-    p.add_argument("--out", default="docs/validation.md", metavar="FILE", help="report file (default docs/validation.md)")
+    p.add_argument("--out", default="docs/validation.md", metavar="FILE",
+                   help="report file (default docs/validation.md)")
     p.add_argument("--figures", metavar="DIR", help="where the PNGs go (default: figures/ beside the report)")
     p.add_argument("--calibrated", metavar="FILE",
                    help="an alternative (calibrated) parameters file to include in the linear analysis")

@@ -113,7 +113,7 @@ def run(args) -> int:
         "grid": {"excitation_n": excitation, "feed_masses_kg": masses, "omega_ss_rad_s": speeds},
         "run": {"total": stats.total, "reused": stats.reused, "computed": stats.computed, "errors": stats.errors,
                 "wall_time_s": stats.wall_time_s, "backend": f"dask {args.dask}" if args.dask else "processes",
-                "jobs": args.jobs or os.cpu_count()},
+                "workers": stats.workers},
     }
     doc = write_outputs(out, store.sorted_records(), values, meta, draw=not args.no_figures)
     if args.json:
@@ -144,6 +144,8 @@ def _describe(args) -> list[str]:
 
 
 def _print_summary(doc: dict, out) -> None:
+    from conveyor_twin.sweep.summary import COARSE_SPEEDS
+
     run = doc["run"]
     print(f"sweep: {doc['points']} points in {out} ({run['computed']} computed now, {run['reused']} taken over, "
           f"{len(run['errors'])} failed) in {run['wall_time_s']:.1f} s")
@@ -153,5 +155,7 @@ def _print_summary(doc: dict, out) -> None:
             where = (f"curves closest at {mp['speed_rad_s']:.2f} rad/s: {mp['velocity_m_s']:.3f} m/s, spread "
                      f"{mp['spread_m_s']:.3f} m/s over {', '.join(f'{m:g}' for m in mp['feed_masses_kg'])} kg"
                      if mp else f"no self-attuning point ({a.get('meeting_point_error', '')})")
+            if mp and a["band_speeds_per_mass"] < COARSE_SPEEDS:
+                where += f" (coarse: {a['band_speeds_per_mass']} speeds per mass near resonance, indicative only)"
             print(f"  {exc} N {cont}: {a['synchronised']}/{a['points']} synchronised, {a['settled']} settled; {where}")
     print(f"  files: {', '.join(['sweep.csv', 'summary.json', *doc['figures']])}")

@@ -1,8 +1,10 @@
 """conveyor-twin up: the whole twin (sim, drive, analysis, visualisation), one process a node, as ros2 launch would.
 
 sim_node publishes /clock; the other nodes run with use_sim_time. Ctrl-C, SIGTERM or --duration stop
-all nodes (SIGINT, then SIGTERM, then SIGKILL for one that hangs); a node that ends on its own stops
-the twin. The exit status is 0 only if every node ended cleanly.
+all nodes, sim_node first: SIGINT, as ros2 launch sends, to a node whose rclpy is up; SIGTERM to one
+still starting (a SIGINT there is a KeyboardInterrupt traceback from the middle of its imports);
+SIGKILL for one that hangs. A node that ends on its own stops the twin. The exit status is 0 only if every node
+ended cleanly.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from conveyor_twin.cli.common import positive_float
 #: (executable module under conveyor_twin.nodes, runs on simulation time)
 NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("viz_node", True))
 _POLL_S = 0.2
-#: per stage of the shutdown (SIGINT, then SIGTERM)
+#: how long a node may take to stop
 _STOP_GRACE_S = 10.0
 
 _HINTS = """\
@@ -48,6 +50,22 @@ def add_parser(sub) -> None:
 class _Child:
     name: str
     process: subprocess.Popen
+    stopped: bool = False  # stopped while still starting (SIGTERM's default action ends it)
+
+    @property
+    def clean(self) -> bool:
+        code = self.process.returncode
+        return code == 0 or (self.stopped and code == -signal.SIGTERM)
+
+
+def _rclpy_handles_signals(pid: int) -> bool:
+    """Whether the process catches SIGTERM: rclpy.init installs that handler, Python alone does not."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            caught = next(int(line.split()[1], 16) for line in f if line.startswith("SigCgt:"))
+    except (OSError, StopIteration, ValueError):
+        return True  # no /proc: assume a running node
+    return bool(caught & (1 << (signal.SIGTERM - 1)))
 
 
 def _yaml_string(text: str) -> str:
@@ -78,20 +96,30 @@ def _child_setup() -> None:
 
 
 def _stop(children: list[_Child]) -> list[str]:
-    """Stop every running child; the names of those that needed SIGKILL."""
+    """Stop every running child, the sim first; the names of those that needed SIGKILL.
+
+    With the sim gone no sample (and, on simulation time, no drive tick) is in flight, so the
+    others are stopped idle: a signal during a busy rclpy message take can end a node with a
+    RuntimeError instead of a clean exit.
+    """
     killed = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        running = [c for c in children if c.process.poll() is None]
+    first = [c for c in children if c.name == NODES[0][0]]
+    for stage in (first, [c for c in children if c not in first]):
+        running = [c for c in stage if c.process.poll() is None]
         for c in running:
-            c.process.send_signal(sig)
+            if _rclpy_handles_signals(c.process.pid):
+                c.process.send_signal(signal.SIGINT)
+            else:
+                c.stopped = True
+                c.process.send_signal(signal.SIGTERM)
         deadline = time.monotonic() + _STOP_GRACE_S
         while any(c.process.poll() is None for c in running) and time.monotonic() < deadline:
             time.sleep(0.05)
-    for c in children:
-        if c.process.poll() is None:
-            c.process.kill()
-            c.process.wait()
-            killed.append(c.name)
+        for c in running:
+            if c.process.poll() is None:
+                c.process.kill()
+                c.process.wait()
+                killed.append(c.name)
     return killed
 
 
@@ -137,7 +165,7 @@ def run(args) -> int:
             signal.signal(s, handler)
     for name in killed:
         print(f"conveyor-twin up: {name} did not stop and was killed", file=sys.stderr)
-    bad = [f"{c.name} ({c.process.returncode})" for c in children if c.process.returncode != 0]
+    bad = [f"{c.name} ({c.process.returncode})" for c in children if not c.clean]
     if bad:
         print(f"conveyor-twin up: error: nodes that did not end cleanly: {', '.join(bad)}", file=sys.stderr)
     if bad or failed is not None:

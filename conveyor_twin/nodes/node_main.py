@@ -103,6 +103,12 @@ def run(node_name: str, specs: Sequence[ParamSpec], make_node: Callable[[dict[st
         fail(node_name, str(exc))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A shutdown by signal (SIGTERM, SIGINT) can race a message take inside rclpy and surface as
+        # a RuntimeError from spin (seen under load; cf. ros/joint_state_publisher#117): the node is
+        # stopping anyway. With the context still up it is a real error and keeps its traceback.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -15,6 +15,7 @@ through a queue and it runs them between chunks. Interfaces: docs/architecture.m
 """
 from __future__ import annotations
 
+import collections
 import math
 import queue
 import threading
@@ -179,8 +180,9 @@ class SimNode(Node):
         self._paused = False
         self._diverged_at: float | None = None
         self._worker_error = ""
-        self._supply_in: tuple[float, float] | None = None  # the drive's latest, applied at the next chunk
-        self._supply_applied: tuple[float, float] | None = None
+        # the drive's supplies since the last chunk, judged in order at the next one (deque: thread-safe)
+        self._supply_in: collections.deque[tuple[float, float]] = collections.deque(maxlen=100)  # bounded: paused
+        self._drive_supply: tuple[float, float] | None = None  # the last good one the drive sent
         self._integrated_s = 0.0  # simulated seconds integrated since start (never goes back)
         self._stopping = threading.Event()
 
@@ -233,15 +235,15 @@ class SimNode(Node):
         self._equilibrium = static_equilibrium(self._sim.p)
 
     def _apply_supply(self) -> None:
-        supply = self._supply_in
-        if supply is None or supply == self._supply_applied:
-            return
-        self._supply_applied = supply
-        try:
-            self._sim.set_supply(*supply)
-        except ConfigError as exc:
-            self.get_logger().warning(f"drive/motor_supply refused: {exc}; the last good supply is kept",
-                                      throttle_duration_sec=5.0)
+        while self._supply_in:
+            supply = self._supply_in.popleft()
+            try:
+                self._sim.set_supply(*supply)
+            except ConfigError as exc:
+                self.get_logger().warning(f"drive/motor_supply refused: {exc}; the last good supply is kept",
+                                          throttle_duration_sec=5.0)
+                continue
+            self._drive_supply = supply
 
     def _chunk(self) -> None:
         """Integrate one chunk and publish it (worker thread)."""
@@ -332,7 +334,8 @@ class SimNode(Node):
 
     def _reset(self) -> tuple[bool, str]:
         self._start_state()
-        self._supply_applied = None  # the drive's latest supply applies again from the initial state
+        if self._drive_supply is not None:  # the drive has spoken: its supply, not the presynchronised one
+            self._sim.set_supply(*self._drive_supply)
         cleared = self._diverged_at is not None
         self._diverged_at = None
         self._pacer.restart()
@@ -368,7 +371,7 @@ class SimNode(Node):
                                       f"{len(msg.velocity)} velocities; expected {list(SUPPLY_NAMES)}",
                                       throttle_duration_sec=5.0)
             return
-        self._supply_in = (float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]]))
+        self._supply_in.append((float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]])))
 
     def _on_parameters(self, changes: Mapping[str, Any]) -> None:
         def apply() -> tuple[bool, str]:
@@ -492,8 +495,9 @@ class SimNode(Node):
         elif target > 0.0 and (slipped > slipped0 or pacer.lag_s > 0.5 * Pacer.MAX_LAG_S):
             state = "running"
             status.level = DiagnosticStatus.WARN
-            status.message = (f"cannot keep pace: real-time factor {achieved:.3f} of {target:g} "
-                              f"({slipped - slipped0:.2f} s behind schedule in the last {now - wall0:.1f} s)")
+            status.message = (f"cannot keep pace: real-time factor {achieved:.3f} of {target:g} (lag "
+                              f"{pacer.lag_s:.2f} s; schedule moved {slipped - slipped0:.2f} s in the last "
+                              f"{now - wall0:.1f} s)")
         else:
             state = "running"
             status.level = DiagnosticStatus.OK

@@ -3,31 +3,30 @@
 Thin on purpose: messages -> plain numbers -> ``conveyor_twin.viz.recorder.TwinRecorder``. All
 high-rate subscriptions use sensor-data QoS (best effort, with a queue deep enough for one burst
 of the sim), so a busy viewer drops samples here instead of back-pressuring the sim; the recorder
-then decimates in simulation time. Each message costs rclpy some 0.1-0.3 ms of CPU whatever is
-done with it, so by default the trough and tau plots come from joint_states (200 Hz) rather
-than the 1000 Hz topics (``fast_trough_topics``).
+then decimates in simulation time. Each message costs this process some 0.1-0.4 ms of CPU
+(rclpy executor and DDS) whatever is done with it, so by default the node reads only the 200 Hz
+topics: trough x/z and tau from joint_states, the feed velocity from the motion of
+feed/particles; ``fast_topics`` adds the sim's 1000 Hz topics instead.
 """
 from __future__ import annotations
 
-import sys
 import uuid
 from typing import Any, Callable, Mapping
 
-import rclpy
 import rerun as rr
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterEvent
+from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
-from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_parameter_events
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -49,9 +48,10 @@ def _seconds(stamp) -> float:
 
 
 class VizNode(Node):
-    def __init__(self):
+    def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
-        self._p = declare_and_read(self, VIZ_PARAMS)
+        self._p = declare_and_read(self, node_main.with_defaults(VIZ_PARAMS, defaults))
+        check(self._p)  # -p overrides have not been through node_main's check
         outputs = parse_mode(self._p["rerun_mode"])
         self._recorder: TwinRecorder | None = None
         self._outputs = None
@@ -71,19 +71,19 @@ class VizNode(Node):
             server_memory_limit=self._p["server_memory_limit"], blueprint=self._blueprint(geometry))
         for message in self._outputs.messages:
             self.get_logger().info(message)
-        self._recorder = TwinRecorder(rec, self._p, geometry)
+        self._recorder = TwinRecorder(rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
         self._rec = rec
         on_change(self, VIZ_PARAMS, self._recorder.update_params)
 
         r = self._recorder
         sensor = QoSProfile(depth=self._p["queue_depth"], history=HistoryPolicy.KEEP_LAST,
                             reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
-        if self._p["fast_trough_topics"]:
+        if self._p["fast_topics"]:
             self._subscribe(Vector3Stamped, "trough/displacement", sensor,
                             lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
             self._subscribe(JointState, "eliminator/tau", sensor, self._on_tau)
-        self._subscribe(TwistStamped, "feed/velocity", sensor,
-                        lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
+            self._subscribe(TwistStamped, "feed/velocity", sensor,
+                            lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
         self._subscribe(PoseArray, "feed/particles", sensor,
                         lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
                                                  [p.position.z for p in m.poses]))
@@ -106,7 +106,8 @@ class VizNode(Node):
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # flush on wall time, whatever the node's clock
         self.create_timer(self._p["flush_period_s"], self._guard("flush", r.flush), clock=steady)
-        self._sim_params = AsyncParameterClient(self, self._sim_fqn)
+        # One client, dropped once answered: every entity makes each executor wait dearer.
+        self._sim_params = self.create_client(GetParameters, f"{self._sim_fqn}/get_parameters")
         self._sim_params_pending = False
         self._sim_params_timer = self.create_timer(_SIM_PARAM_POLL_S, self._ask_sim_params, clock=steady)
 
@@ -143,7 +144,7 @@ class VizNode(Node):
         t = _seconds(m.header.stamp)
         positions = dict(zip(m.name, m.position))
         self._recorder.on_joints(t, positions, dict(zip(m.name, m.velocity)))
-        if not self._p["fast_trough_topics"]:
+        if not self._p["fast_topics"]:
             if "trough_x" in positions and "trough_z" in positions:
                 self._recorder.on_trough(t, positions["trough_x"], positions["trough_z"])
             if "eliminator_tau" in positions:
@@ -173,17 +174,17 @@ class VizNode(Node):
                 self._recorder.on_feed_mass(float(parameter_value_to_python(p.value)))
 
     def _ask_sim_params(self) -> None:
-        if self._sim_params_pending or not self._sim_params.services_are_ready():
+        if self._sim_params_pending or not self._sim_params.service_is_ready():
             return
         self._sim_params_pending = True
         names = [*Geometry.SIM_PARAMETERS, "feed_mass_kg"]
-        self._sim_params.get_parameters(names).add_done_callback(
+        self._sim_params.call_async(GetParameters.Request(names=names)).add_done_callback(
             self._guard("sim parameters", lambda future: self._got_sim_params(names, future)))
 
     def _got_sim_params(self, names: list[str], future) -> None:
         self._sim_params_pending = False
         result = future.result()
-        if result is None:
+        if result is None or len(result.values) != len(names):
             return
         values: dict[str, Any] = {n: parameter_value_to_python(v) for n, v in zip(names, result.values)}
         feed = values.pop("feed_mass_kg", None)
@@ -191,7 +192,11 @@ class VizNode(Node):
             self._recorder.on_feed_mass(float(feed))
         if all(values.get(n) is not None for n in Geometry.SIM_PARAMETERS):
             self._use_geometry(values)
-        self._sim_params_timer.cancel()  # the geometry is read-only on the sim: once is enough
+        # The geometry is read-only on the sim (asking once is enough); later feed mass changes
+        # come as parameter events.
+        self._sim_params_timer.cancel()
+        self.destroy_timer(self._sim_params_timer)
+        self.destroy_client(self._sim_params)
 
     def _use_geometry(self, sim: Mapping[str, Any]) -> None:
         geometry = Geometry.from_sim_params(sim, self._p["trough_length_m"])
@@ -212,25 +217,16 @@ class VizNode(Node):
         super().destroy_node()
 
 
+def check(values: Mapping[str, Any]) -> None:
+    """The combinations single-value ranges let through (run before rclpy, so a bad file fails fast)."""
+    outputs = parse_mode(values["rerun_mode"])
+    if outputs.spawn and outputs.serve and values["spawn_port"] == values["serve_grpc_port"]:
+        raise ConfigError(f"spawn and serve need different ports (spawn_port = serve_grpc_port = "
+                          f"{values['spawn_port']})")
+
+
 def main(args=None):
-    try:
-        rclpy.init(args=args)
-    except Exception as exc:  # noqa: BLE001 - rcl reports a broken parameters file this way
-        print(f"{NODE_NAME}: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
-        sys.exit(2)
-    try:
-        node = VizNode()
-    except ConfigError as exc:
-        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    node_main.run(NODE_NAME, VIZ_PARAMS, VizNode, args, check=check)
 
 
 if __name__ == "__main__":

@@ -28,9 +28,10 @@ OUTPUT_PARAMS = (
 
 #: What is read.
 INPUT_PARAMS = (
-    P("fast_trough_topics", False,
-      "take the trough and tau plots from trough/displacement and eliminator/tau (1000 Hz) instead of "
-      "joint_states (200 Hz); every message costs this node CPU, and these two topics more than double it"),
+    P("fast_topics", False,
+      "read the sim's 1000 Hz topics trough/displacement, eliminator/tau and feed/velocity; false takes trough "
+      "x/z and tau from joint_states and the feed velocity from the motion of feed/particles (200 Hz), a third "
+      "of the messages (each one costs this node CPU, whatever is done with it)"),
     P("queue_depth", 50,
       "history depth of the best-effort (sensor-data) subscriptions; it must hold one burst of the sim, which "
       "publishes a chunk of samples at once", 1, 10000),
@@ -50,7 +51,7 @@ RATE_PARAMS = (
     P("analysis_rate_hz", 5.0, "highest rate (simulation time) of the spectrum and characteristic charts",
       0.1, 10000.0, dynamic=True),
     P("status_rate_hz", 2.0, "rate (simulation time) of the status text", 0.1, 1000.0, dynamic=True),
-    P("flush_period_s", 0.1, "wall-clock period at which buffered samples are sent to Rerun", 0.01, 10.0),
+    P("flush_period_s", 0.2, "wall-clock period at which buffered samples are sent to Rerun", 0.01, 10.0),
     P("velocity_average_window_s", 1.0,
       "window of the moving average of the instantaneous feed velocity (whole vibration periods fit in it)",
       0.001, 1000.0, dynamic=True),
@@ -65,7 +66,7 @@ LOOK_PARAMS = (
       "length of the drawn trough, over which the feed's horizontal position is wrapped (the model's trough is "
       "endless); 0 = five column spacings, which keeps the columns evenly spaced across the wrap", 0.0, 100.0),
     P("fast_plot_window_s", 0.5, "time window of the trough and tau plots in the default layout", 0.001, 1.0e6),
-    P("trend_plot_window_s", 60.0, "time window of the trend plots (speeds, velocity, drive, feed) in the default "
+    P("trend_plot_window_s", 30.0, "time window of the trend plots (speeds, velocity, drive, feed) in the default "
       "layout", 0.01, 1.0e9),
 )
 

@@ -40,12 +40,12 @@ def _record(s, out, row):
     out[row, REC_FEED_V] = v / N_PARTICLES
 
 
-@njit(**_KERNEL)
+@njit(cache=True, nogil=True)  # no fastmath here: under reassoc/arcp LLVM may fold a NaN test away
 def _all_finite(s):
-    total = 0.0
     for i in range(N_STATE):
-        total += s[i]
-    return np.isfinite(total)
+        if not np.isfinite(s[i]):
+            return False
+    return True
 
 
 @njit(**_KERNEL)

@@ -11,7 +11,8 @@ parameters of the linearised machine (``physics.modes``) to targets the user nam
 and writes the result as a complete, separately named parameters file (the shipped file with the
 fitted lines changed and marked), e.g. ``config/calibrated_resonance.yaml``. One parameter and one
 resonance target is solved exactly (bracketing in log space); anything else is a least-squares fit
-(Levenberg-Marquardt on the logarithms of the parameters, relative residuals).
+(Levenberg-Marquardt on the logarithms of the parameters, relative residuals, started from the best
+point of a coarse scan of +-30 % per parameter).
 """
 from __future__ import annotations
 
@@ -193,9 +194,29 @@ def calibrate(values: Mapping[str, Any], parameters: Sequence[str],
                        float(np.sqrt(np.mean(r ** 2))) if len(r) else 0.0)
 
 
+def _coarse_start(values, names, res_t, amp_t, lo, hi, span: float = 0.3, n: int = 61, rounds: int = 2):
+    """Best point of a coordinate-wise scan over +-``span`` (log) of each parameter.
+
+    Amplitude residuals near a sharp resonance have a local minimum wherever a point sits on the
+    model's peak, so the local fit starts from here rather than from the given values.
+    """
+    x = np.array([math.log(values[n]) for n in names])
+    best = float(np.sum(_residuals(values, names, x, res_t, amp_t) ** 2))
+    centre = x.copy()
+    for _ in range(rounds):
+        for j in range(len(x)):
+            for xj in np.linspace(centre[j] - span, centre[j] + span, n):
+                trial = x.copy()
+                trial[j] = float(np.clip(xj, lo[j], hi[j]))
+                cost = float(np.sum(_residuals(values, names, trial, res_t, amp_t) ** 2))
+                if cost < best:
+                    best, x = cost, trial
+    return x
+
+
 def _levenberg_marquardt(values, names, res_t, amp_t, iterations: int = 100) -> dict[str, float]:
     lo, hi = _bounds(names)
-    x = np.array([math.log(values[n]) for n in names])
+    x = _coarse_start(values, names, res_t, amp_t, lo, hi)
     r = _residuals(values, names, x, res_t, amp_t)
     lam = 1e-3
     for _ in range(iterations):
@@ -266,7 +287,8 @@ def write_calibrated_params(source: str | Path, out: str | Path, calibration: Ca
     header = ["# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",
               f"# Made from {src.name} by the explicit calibration (conveyor_twin.sweep.calibration)"
               + (f": {command}" if command else "") + ".",
-              "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' parameters file."]
+              "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' "
+              "parameters file."]
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(header + lines) + "\n")
@@ -283,4 +305,4 @@ def calibration_note(path: str | Path) -> str:
         first = Path(path).read_text().splitlines()[:1]
     except OSError:
         return ""
-    return first[0][2:] if first and first[0].startswith("# CALIBRATED") else ""
+    return first[0][2:].rstrip(".") if first and first[0].startswith("# CALIBRATED") else ""

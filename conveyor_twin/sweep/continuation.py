@@ -1,12 +1,9 @@
 """One sweep point: a steady state reached fresh (pre-synchronised) or from a previous end state.
 
 Independent points are exactly ``physics.steady.run_steady`` (what ``conveyor-twin steady``
-prints). Continuation points need the same settle-then-measure on an existing
-:class:`~conveyor_twin.physics.simulation.Simulation`, which ``run_steady`` does not expose; the
-:func:`settle` / :func:`measure` / :func:`operating_point` here are a local adapter built from
-``physics.steady``'s pieces (``Window``, ``_Settling``) with the same rules. They go once
-``physics.steady`` offers ``settle(sim, ...)`` and ``measure(sim, ...)`` itself; until then
-test_sweep_continuation checks that a pre-synchronised adapter run equals ``run_steady`` exactly.
+prints). Continuation points use the same ``physics.steady.settle`` / ``operating_point`` on a
+Simulation that starts from the previous point's end state, only the supply changed, so that a
+chain over speed shows hysteresis the way a slowly turned drive would.
 """
 from __future__ import annotations
 
@@ -20,8 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from conveyor_twin.errors import ConfigError, ConveyorTwinError
-from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.steady import Window, _Settling, run_steady
+from conveyor_twin.physics.steady import Window, operating_point, run_steady, settle
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
 
 
@@ -60,74 +56,25 @@ def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def settle(sim, settle_max_s: float, block_s: float, tolerance: float, record_every_s: float) -> tuple[bool, float]:
-    """Advance ``sim`` in blocks until steady (the rule of ``run_steady``); returns (settled, seconds spent)."""
-    beta = sim.p[L.P_BETA]
-    checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
-    t0 = sim.time_s
-    steady_blocks = 0
-    while sim.time_s - t0 < settle_max_s - 1e-9:
-        w = Window.of(sim.advance(min(block_s, settle_max_s - (sim.time_s - t0)), record_every_s), beta)
-        checks["trough"].add(w.trough.amplitude_m)
-        checks["tau"].add(w.tau_amplitude_m)
-        checks["speed"].add(w.speed_rad_s)
-        ok = (checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
-              and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
-              and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s)
-        steady_blocks = steady_blocks + 1 if ok else 0
-        if steady_blocks >= 2:
-            return True, sim.time_s - t0
-    return False, sim.time_s - t0
-
-
-def measure(sim, measure_s: float, record_every_s: float) -> Window:
-    return Window.of(sim.advance(measure_s, record_every_s), sim.p[L.P_BETA])
-
-
-def operating_point(sim, omega_ss: float, breakdown_slip: float, w: Window, settled: bool, settle_time_s: float,
-                    measure_s: float, presynchronised: bool, wall_time_s: float) -> dict:
-    """The measured point, with the keys of ``run_steady``'s result."""
-    return {
-        "omega_ss_rad_s": omega_ss,
-        "breakdown_speed_rad_s": (1.0 - breakdown_slip) * omega_ss,
-        "feed_mass_kg": sim.feed_mass_kg,
-        "excitation_n": sim.values.get("excitation_n", 40),
-        "speed_rad_s": w.speed_rad_s,
-        "transport_velocity_m_s": w.transport_velocity_m_s,
-        "trough_amplitude_m": w.trough.amplitude_m,
-        "trough_direction_deg": w.trough.direction_deg,
-        "trough_minor_to_major": w.trough.minor_to_major,
-        "trough_x_amplitude_m": w.trough.x_amplitude_m,
-        "trough_z_amplitude_m": w.trough.z_amplitude_m,
-        "tau_amplitude_m": w.tau_amplitude_m,
-        "synchronised": w.synchronised(),
-        "speed_difference_rad_s": w.speed_difference_rad_s,
-        "phase_swing_rad": w.phase_swing_rad,
-        "force_direction_deg": w.force_direction_deg,
-        "settled": settled,
-        "settle_time_s": settle_time_s,
-        "measure_s": measure_s,
-        "presynchronised": presynchronised,
-        "integrator": sim.scheme,
-        "time_step_s": sim.dt,
-        "contact_substeps": sim.n_sub,
-        "wall_time_s": wall_time_s,
-    }
-
-
 def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchronise: bool) -> dict:
-    """Set the supply to ``omega_ss`` (pre-synchronising first if asked), settle, measure."""
+    """Set the supply to ``omega_ss`` (pre-synchronising first if asked), settle, measure.
+
+    With ``presynchronise`` this is ``run_steady`` on a Simulation the caller keeps (for its end state).
+    """
     wall0 = time.perf_counter()
     omega_ut = (1.0 - settings.breakdown_slip) * omega_ss
     if presynchronise:
         sim.presynchronise(omega_ss, omega_ut)
     else:
         sim.set_supply(omega_ss, omega_ut)
-    settled, settle_time = settle(sim, settings.settle_max_s, settings.block_s, settings.tolerance,
-                                  settings.record_every_s)
-    w = measure(sim, settings.measure_s, settings.record_every_s)
-    return operating_point(sim, omega_ss, settings.breakdown_slip, w, settled, settle_time, settings.measure_s,
-                           presynchronise, time.perf_counter() - wall0)
+    t0 = sim.time_s
+    settled = settle(sim, settings.settle_max_s, settings.block_s, settings.tolerance, settings.record_every_s)
+    settle_time = sim.time_s - t0
+    window = Window.of(sim.advance(settings.measure_s, settings.record_every_s))
+    result = operating_point(sim, window, settled, settle_time)
+    result["presynchronised"] = presynchronise
+    result["wall_time_s"] = time.perf_counter() - wall0
+    return result
 
 
 @dataclass(frozen=True)

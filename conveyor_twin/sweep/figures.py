@@ -178,7 +178,7 @@ def characteristic_figure(ramp: dict, steady_curve, linear_curve, path: str | Pa
     ax.set_ylabel("trough amplitude along the vibration direction, mm")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(title or f"Amplitude-frequency characteristic, {s['excitation_n']} N, {s['feed_mass_kg']:g} kg (Fig. 8)")
+    ax.set_title(title or f"Amplitude-frequency characteristic, {s['excitation_n']} N, {s['feed_mass_kg']:g} kg")
     fig.tight_layout()
     return _save(fig, path)
 

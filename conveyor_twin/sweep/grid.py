@@ -85,7 +85,8 @@ class PointSpec:
 
 
 def point_key(excitation_n: int, feed_mass_kg: float, omega_ss_rad_s: float, continuation: str) -> str:
-    return f"{int(excitation_n)}N/{round(feed_mass_kg, _DECIMALS):g}kg/{round(omega_ss_rad_s, _DECIMALS):.9g}/{continuation}"
+    m, w = round(feed_mass_kg, _DECIMALS), round(omega_ss_rad_s, _DECIMALS)
+    return f"{int(excitation_n)}N/{m:g}kg/{w:.9g}/{continuation}"
 
 
 def build_chains(excitations, masses, speeds, mode: str) -> list[list[PointSpec]]:

@@ -77,7 +77,9 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
     for exc_s, per_exc in analysis["excitations"].items():
         exc = int(exc_s)
         cont = summary.preferred_continuation(per_exc)
-        meeting = per_exc[cont].get("meeting_point") if cont else None
+        # a meeting point of curves too coarse near the resonance is no point to mark
+        meeting = (per_exc[cont].get("meeting_point")
+                   if cont and per_exc[cont]["band_speeds_per_mass"] >= summary.COARSE_SPEEDS else None)
         w2 = lin["by_feed_mass"][0]["second_resonance_rad_s"] if lin["by_feed_mass"] else math.nan
         marks = [(frahm_w, "Frahm", ":"), (w2, f"linear 2nd resonance ({lin['by_feed_mass'][0]['feed_mass_kg']:g} kg)"
                                            if lin["by_feed_mass"] else "", "--"),
@@ -100,14 +102,17 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
                                        f"Transport velocity vs load at fixed speed (paper Fig. 9){suffix}"))
     for ramp in ramps:
         s = ramp["settings"]
-        ch = ramp["characteristic"]["speed_rad_s"]
-        lo = min(ch) if ch else s["stop_rad_s"]
-        hi = max(ch) if ch else s["start_rad_s"]
         steady = steady_amplitude_curve(records, s["excitation_n"], s["feed_mass_kg"], analysis)
+        # the linear response over everything shown: the ramp's range and the steady curve's
+        speeds = [s["stop_rad_s"], s["start_rad_s"], *ramp["characteristic"]["speed_rad_s"],
+                  *(steady[0] if steady is not None else [])]
+        lo, hi = min(speeds), max(speeds)
         linear = linear_amplitude_curve(values, s["excitation_n"], s["feed_mass_kg"], lo, hi)
+        where = f"{s['excitation_n']}N_{s['feed_mass_kg']:g}kg"
         out.append(figures.characteristic_figure(
-            ramp, steady, linear, fig_dir / f"fig8_characteristic_{s['excitation_n']}N_{s['feed_mass_kg']:g}kg{tag}.png",
-            f"Amplitude-frequency characteristic, {s['excitation_n']} N, {s['feed_mass_kg']:g} kg (paper Fig. 8){suffix}"))
+            ramp, steady, linear, fig_dir / f"fig8_characteristic_{where}{tag}.png",
+            f"Amplitude-frequency characteristic, {s['excitation_n']} N, {s['feed_mass_kg']:g} kg "
+            f"(paper Fig. 8){suffix}"))
     return out
 
 

@@ -24,7 +24,7 @@ from conveyor_twin.analysis.characteristic import Characteristic
 from conveyor_twin.analysis.spectrum import sliding_analysis
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
-from conveyor_twin.sweep.continuation import settle
+from conveyor_twin.physics.steady import settle
 
 
 @dataclass(frozen=True)
@@ -73,8 +73,8 @@ def run_ramp(job: tuple[dict, dict, RampSettings]) -> dict:
     wall0 = time.perf_counter()
     sim = Simulation(dict(values, feed_mass_kg=float(rs.feed_mass_kg), excitation_n=int(rs.excitation_n)))
     sim.presynchronise(rs.start_rad_s, (1.0 - rs.breakdown_slip) * rs.start_rad_s)
-    settled, settle_time = settle(sim, rs.settle_max_s, 0.5, 0.005, 1e-4)
-    t0 = sim.time_s
+    settled = settle(sim, rs.settle_max_s)
+    t0 = settle_time = sim.time_s
     duration = (rs.start_rad_s - rs.stop_rad_s) / rs.rate_rad_s2
     n_chunks = int(math.ceil(duration / rs.chunk_s))
     records, supply = [], []

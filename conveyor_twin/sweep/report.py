@@ -14,7 +14,6 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.sweep import summary as S
@@ -28,6 +27,20 @@ PAPER_PEAK_LIGHT_RAD_S = 167.0
 PAPER_PEAK_4KG_RAD_S = 163.0
 #: SPEC §3: the linear analysis of Table 1 for the empty machine
 SPEC_LINEAR_EMPTY_RAD_S = 162.5
+#: the sweeps behind a complete report (hours of CPU on 2 cores; minutes on a cluster with --dask)
+FULL_RUN = (
+    "conveyor-twin sweep --excitation 40 --feed-mass 0.3,1,2,3,4 --omega-ss 100:150:5,151:170:0.5,172 --out sweeps/40N",
+    "conveyor-twin sweep --excitation 80 --feed-mass 0.3,1,2,3,4,5 --omega-ss 100:150:5,151:170:0.5,172 "
+    "--ramp-down 172:100:0.25 --out sweeps/80N",
+    "conveyor-twin sweep --excitation 40 --feed-mass 0.3,1,2,3,4 --omega-ss 155:170:0.5 --mode both "
+    "--out sweeps/40N_hysteresis",
+    "conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167 --feed-mass 0.3 "
+    "--out config/calibrated_resonance.yaml",
+    "conveyor-twin sweep --params config/calibrated_resonance.yaml --excitation 40 --feed-mass 0.3,1,2,3,4 "
+    "--omega-ss 100:150:5,151:175:0.5 --out sweeps/40N_calibrated",
+    "conveyor-twin report --sweep sweeps/40N --sweep sweeps/80N --sweep sweeps/40N_hysteresis "
+    "--sweep sweeps/40N_calibrated --calibrated config/calibrated_resonance.yaml --out docs/validation.md",
+)
 
 
 @dataclass
@@ -98,6 +111,16 @@ def _peak_of(a: dict, mass: float) -> dict | None:
     return None
 
 
+def _coarse(a: dict) -> bool:
+    return a["band_speeds_per_mass"] < S.COARSE_SPEEDS
+
+
+def _coarse_note(a: dict) -> str:
+    n = a["band_speeds_per_mass"]
+    return (f"— COARSE: only {n} speed{'s' if n != 1 else ''} per mass in {S.ATTUNE_BAND_RAD_S[0]:g}-"
+            f"{S.ATTUNE_BAND_RAD_S[1]:g} rad/s, indicative only")
+
+
 def _linear_w2(ps: ParameterSet, mass: float) -> float:
     return second_resonance(ps.values, mass)
 
@@ -119,35 +142,46 @@ def _claims(ps: ParameterSet) -> list[tuple[str, str, str, str, str]]:
             continue
         mp = a.get("meeting_point")
         if not mp:
-            rows.append((claim, "166 rad/s, 0.35 m/s", f"no meeting point ({a.get('meeting_point_error', '')})", "", ""))
+            rows.append((claim, "166 rad/s, 0.35 m/s", f"no meeting point ({a.get('meeting_point_error', '')})",
+                         "", ""))
             continue
         twin = (f"curves of {', '.join(f'{m:g}' for m in mp['feed_masses_kg'])} kg closest at "
                 f"**{mp['speed_rad_s']:.2f} rad/s**: **{mp['velocity_m_s']:.3f} m/s**, spread (max-min) "
                 f"{mp['spread_m_s']:.3f} m/s, CV {mp['coefficient_of_variation'] * 100:.1f} % ({cont})")
         diff = (f"{mp['speed_rad_s'] - S.PAPER_ATTUNE_SPEED_RAD_S:+.2f} rad/s; velocity "
                 f"{_pct(mp['velocity_m_s'], S.PAPER_ATTUNE_VELOCITY_M_S)}")
-        why = resonance_reason if abs(mp["speed_rad_s"] - S.PAPER_ATTUNE_SPEED_RAD_S) > 1.0 else "agrees in speed"
-        if abs(mp["velocity_m_s"] / S.PAPER_ATTUNE_VELOCITY_M_S - 1.0) > 0.15:
-            why += ("; the common velocity follows the trough amplitude there, which Table 1's damping and the "
-                    "feed model set (nothing was tuned to 0.35 m/s)")
+        if _coarse(a):
+            twin += " " + _coarse_note(a)
+            why = "the sweep is too coarse near the resonance to locate the meeting point"
+        else:
+            why = resonance_reason if abs(mp["speed_rad_s"] - S.PAPER_ATTUNE_SPEED_RAD_S) > 1.0 else "agrees in speed"
+            if abs(mp["velocity_m_s"] / S.PAPER_ATTUNE_VELOCITY_M_S - 1.0) > 0.15:
+                why += ("; the common velocity follows the trough amplitude there, which Table 1's damping and "
+                        "the feed model set (nothing was tuned to 0.35 m/s)")
         rows.append((claim + f" [masses {masses_text}]", "166 rad/s, 0.35 m/s", twin, diff, why))
     cont, a = _main(ps, 40)
-    if a is not None:
-        light = min(a["peaks"], key=lambda p: p["feed_mass_kg"]) if a["peaks"] else None
-        heavy = _peak_of(a, 4.0) or (max(a["peaks"], key=lambda p: p["feed_mass_kg"]) if a["peaks"] else None)
-        if light and heavy:
-            twin = (f"velocity peak {light['velocity_peak_speed_rad_s']:.2f} rad/s at {light['feed_mass_kg']:g} kg, "
-                    f"{heavy['velocity_peak_speed_rad_s']:.2f} rad/s at {heavy['feed_mass_kg']:g} kg "
-                    f"(linear: {_linear_w2(ps, light['feed_mass_kg']):.2f} / {_linear_w2(ps, heavy['feed_mass_kg']):.2f})")
-            shift = light["velocity_peak_speed_rad_s"] - heavy["velocity_peak_speed_rad_s"]
-            diff = (f"light {light['velocity_peak_speed_rad_s'] - PAPER_PEAK_LIGHT_RAD_S:+.2f} rad/s; "
-                    f"shift {shift:.2f} rad/s vs the paper's {PAPER_PEAK_LIGHT_RAD_S - PAPER_PEAK_4KG_RAD_S:g}")
-            why = (resonance_reason + "; with 1/4 of the feed joining the resonating mass (SPEC §2 coupling) Table 1 "
-                   f"moves the linear resonance by only {_linear_w2(ps, 0.3) - _linear_w2(ps, 4.0):.2f} rad/s from "
-                   "0.3 to 4 kg, so the paper's 4 rad/s shift is larger than the model's mass ratios give "
-                   "(see the calibration section)")
-            rows.append(("Peak at ~167 rad/s for small feed, moving down to ~163 rad/s at 4 kg (Fig. 4)",
-                         "167 -> 163 rad/s", twin, diff, why))
+    if a is not None and len(a["peaks"]) >= 2:
+        light = min(a["peaks"], key=lambda p: p["feed_mass_kg"])
+        heavy = _peak_of(a, 4.0) or max(a["peaks"], key=lambda p: p["feed_mass_kg"])
+        twin = (f"velocity peak {light['velocity_peak_speed_rad_s']:.2f} rad/s at {light['feed_mass_kg']:g} kg, "
+                f"{heavy['velocity_peak_speed_rad_s']:.2f} rad/s at {heavy['feed_mass_kg']:g} kg "
+                f"(linear: {_linear_w2(ps, light['feed_mass_kg']):.2f} / {_linear_w2(ps, heavy['feed_mass_kg']):.2f})")
+        shift = light["velocity_peak_speed_rad_s"] - heavy["velocity_peak_speed_rad_s"]
+        diff = (f"light {light['velocity_peak_speed_rad_s'] - PAPER_PEAK_LIGHT_RAD_S:+.2f} rad/s; "
+                f"shift {shift:.2f} rad/s vs the paper's {PAPER_PEAK_LIGHT_RAD_S - PAPER_PEAK_4KG_RAD_S:g}")
+        why = (resonance_reason + "; with 1/4 of the feed joining the resonating mass (SPEC §2 coupling) Table 1 "
+               f"moves the linear resonance by only {_linear_w2(ps, 0.3) - _linear_w2(ps, 4.0):.2f} rad/s from "
+               "0.3 to 4 kg, so the paper's 4 rad/s shift is larger than the model's mass ratios give "
+               "(see the calibration section)")
+        stroke = ps.values["eliminator_stroke_m"]
+        if light["tau_peak_m"] > stroke and not ps.values["eliminator_stop_enabled"]:
+            why += (f"; at the peak the eliminator swings {light['tau_peak_m'] * 1e3:.1f} mm, beyond the real "
+                    f"{stroke * 1e3:g} mm stroke: the end stop (sweep --eliminator-stop) is off here, and the paper "
+                    "notes that the stop flattens the light-feed resonance")
+        if _coarse(a):
+            twin += " " + _coarse_note(a)
+        rows.append(("Peak at ~167 rad/s for small feed, moving down to ~163 rad/s at 4 kg (Fig. 4)",
+                     "167 -> 163 rad/s", twin, diff, why))
     lin = ps.analysis["linear"]
     empty = lin["empty_machine"][-1]["natural_frequency_rad_s"]
     rows.append(("Linear analysis of Table 1: second natural frequency of the empty machine ~162.5 rad/s",
@@ -175,7 +209,8 @@ def _claims(ps: ParameterSet) -> list[tuple[str, str, str, str, str]]:
             ok = a["points"] - a["errors"]
             d = a.get("direction_deg") or {}
             sync.append(f"{exc} N {cont}: {a['synchronised']}/{ok} synchronised, direction "
-                        f"{_f(d.get('min'), '.1f')}-{_f(d.get('max'), '.1f')} deg (median {_f(d.get('median'), '.1f')}), "
+                        f"{_f(d.get('min'), '.1f')}-{_f(d.get('max'), '.1f')} deg "
+                        f"(median {_f(d.get('median'), '.1f')}), "
                         f"minor/major <= {_f(a.get('max_minor_to_major'), '.3f')}")
     if sync:
         rows.append(("The vibrators self-synchronise; the trough moves rectilinearly at ~30 deg (§5)",
@@ -190,7 +225,8 @@ def _claims(ps: ParameterSet) -> list[tuple[str, str, str, str, str]]:
             if f:
                 frahm_txt.append(f"{exc} N {cont}: at {f['speed_rad_s']:.1f} rad/s trough "
                                  f"{f['trough_amplitude_m'] * 1e3:.4f} mm (max of the sweep "
-                                 f"{f['max_trough_amplitude_m'] * 1e3:.3f} mm), velocity {f['transport_velocity_m_s']:.4f} m/s")
+                                 f"{f['max_trough_amplitude_m'] * 1e3:.3f} mm), velocity "
+                                 f"{f['transport_velocity_m_s']:.4f} m/s")
     rows.append(("At ~110.9 rad/s (Frahm) trough amplitude and transport velocity fall to ~0", "110.9 rad/s, ~0",
                  f"Frahm sqrt(k_tau/m_e) = {fr:.2f} rad/s; " + ("; ".join(frahm_txt) if frahm_txt else
                                                                   "no swept point within 3 rad/s of it"),
@@ -207,8 +243,9 @@ def _claims(ps: ParameterSet) -> list[tuple[str, str, str, str, str]]:
         if steady:
             twin += (f"; steady-state peak {steady['amplitude_peak_m'] * 1e3:.2f} mm at "
                      f"{steady['amplitude_peak_speed_rad_s']:.2f} rad/s")
-            diff = (f"ramp vs steady: {_f(rsum.get('peak_speed_rad_s', math.nan) - steady['amplitude_peak_speed_rad_s'], '+.2f')} "
-                    f"rad/s, amplitude {_pct(rsum.get('peak_amplitude_m'), steady['amplitude_peak_m'])}")
+            dw = rsum.get("peak_speed_rad_s", math.nan) - steady["amplitude_peak_speed_rad_s"]
+            diff = (f"ramp vs steady: {_f(dw, '+.2f')} rad/s, amplitude "
+                    f"{_pct(rsum.get('peak_amplitude_m'), steady['amplitude_peak_m'])}")
         why = (f"the frequency moves {rsum['sweep_per_window_hz']:.3f} Hz per FFT window against a resolution of "
                f"{rsum['fft_resolution_hz']:.2f} Hz; a ramp faster than the resonance's time constant lags and "
                "lowers the peak. The lab's amplitude was limited to 3 mm")
@@ -229,20 +266,24 @@ def _rel(path: Path, start: Path) -> str:
     return os.path.relpath(path, start).replace(os.sep, "/")
 
 
-def _sweep_table(sets, out_dir: Path) -> list[str]:
+def _sweep_table(sets) -> list[str]:
     rows = []
     for ps in sets:
         for d, doc in zip(ps.directories, ps.sweeps):
             g, st = doc["grid"], doc["settings"]
             sp = g["omega_ss_rad_s"]
             num = doc["parameter_set"]["numerics"]
-            rows.append((ps.label, f"`{_rel(d, out_dir)}`", g["excitation_n"], ", ".join(f"{m:g}" for m in g["feed_masses_kg"]),
+            rows.append((ps.label, f"`{d}`", g["excitation_n"], ", ".join(f"{m:g}" for m in g["feed_masses_kg"]),
                          f"{min(sp):g}-{max(sp):g} ({len(sp)})", doc["mode"],
                          f"{st['settle_max_s']:g} / {st['measure_s']:g} / {st['tolerance']:g}",
                          f"{num['integrator']}, dt {num['time_step_s']:g} s, {num['contact_substeps']} sub-steps",
-                         doc["points"], f"{doc['run']['wall_time_s']:.0f} s"))
+                         doc["points"], f"{_compute_time(d):.0f} s"))
     return _md_table(("parameters", "directory", "N", "feed masses kg", "omega_ss rad/s (points)", "mode",
-                      "settle max / measure s / tol", "numerics", "points", "wall time (last run)"), rows)
+                      "settle max / measure s / tol", "numerics", "points", "compute time (sum over points)"), rows)
+
+
+def _compute_time(d: Path) -> float:
+    return sum(r.get("wall_time_s") or 0.0 for r in PointStore(d).records.values())
 
 
 def _modes_section(sets) -> list[str]:
@@ -300,7 +341,8 @@ def _hysteresis(ps: ParameterSet) -> list[str]:
                                  f"{pu['velocity_peak_m_s']:.3f}", f"{pd['velocity_peak_speed_rad_s']:.2f}",
                                  f"{pd['velocity_peak_m_s']:.3f}"))
             lines += [f"Hysteresis at {exc_s} N (continuation up vs down, each from the previous point's state):", ""]
-            lines += _md_table(("feed kg", "up: peak rad/s", "up: peak m/s", "down: peak rad/s", "down: peak m/s"), rows)
+            lines += _md_table(("feed kg", "up: peak rad/s", "up: peak m/s", "down: peak rad/s", "down: peak m/s"),
+                               rows)
             lines.append("")
     return lines
 
@@ -336,7 +378,8 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
                      [t, ResonanceTarget(4.0, PAPER_PEAK_4KG_RAD_S)])
     lines += ["", "Fitting both of the paper's resonance positions (167 rad/s at 0.3 kg and 163 rad/s at 4 kg) needs "
               + both.describe() + ": far from the built machine, so the paper's 4 rad/s shift is not what "
-              "the linear model with 1/4 of the feed joining gives; the twin does not try to reproduce it by tuning.", ""]
+              "the linear model with 1/4 of the feed joining gives; the twin does not try to reproduce it by "
+              "tuning.", ""]
     cal = [ps for ps in sets if ps.label != "Table 1"]
     if calibrated_file and not any(ps.params_file == calibrated_file for ps in cal):
         from conveyor_twin.params.sim import SIM_PARAMS
@@ -345,11 +388,13 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
         values = load_node_params(SIM_PARAMS, "sim_node", calibrated_file)
         note = calibration_note(calibrated_file)
         lines += [f"Alternative parameter set `{calibrated_file}`" + (f" ({note})" if note else "") + ": Frahm "
-                  f"{frahm(values):.2f} rad/s, linear 2nd resonance {second_resonance(values, 0.3):.2f} rad/s at 0.3 kg, "
+                  f"{frahm(values):.2f} rad/s, linear 2nd resonance {second_resonance(values, 0.3):.2f} rad/s "
+                  "at 0.3 kg, "
                   f"{second_resonance(values, 4.0):.2f} at 4 kg. No sweep of it was given to this report.", ""]
     for ps in cal:
         lines += [f"Alternative parameter set **{ps.label}** (`{ps.params_file}`)"
-                  + (f": {ps.note}" if ps.note else "") + ". Its claims table and figures are in its own section below.",
+                  + (f": {ps.note}" if ps.note else "")
+                  + ". Its claims table and figures are in its own section below.",
                   ""]
     lines += ["Make one: `conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167 "
               "--feed-mass 0.3 --out config/calibrated_resonance.yaml` (or with `--points FILE` of measured "
@@ -388,8 +433,16 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
          "(Aitken extrapolation of block-to-block changes of trough amplitude, eliminator amplitude and speed) is "
          "below the tolerance, then is measured over whole vibration periods. The x-axis is the measured speed of "
          "the synchronised vibrators, as in the paper. Transport velocity = mean horizontal velocity of the 20 "
-         "particles.", "", "## Sweeps", ""]
-    L += _sweep_table(sets, out_dir)
+         "particles.", ""]
+    coarse = [f"{ps.label} {exc} N {cont} ({a['band_speeds_per_mass']} per mass)" for ps in sets
+              for exc, per in ps.analysis["excitations"].items() for cont, a in per.items() if _coarse(a)]
+    if coarse:
+        L += [f"> **Preliminary.** These sweeps sample the resonance zone ({S.ATTUNE_BAND_RAD_S[0]:g}-"
+              f"{S.ATTUNE_BAND_RAD_S[1]:g} rad/s) too coarsely for the self-attuning point and the peaks: "
+              + ", ".join(coarse) + f" (at least {S.COARSE_SPEEDS} needed). Run the sweeps listed under "
+              "*Regenerate* with the grids given there and regenerate this report.", ""]
+    L += ["## Sweeps", ""]
+    L += _sweep_table(sets)
     L += ["", "## Claims at a glance", ""]
     figs_by_set = {}
     for ps in sets:
@@ -430,7 +483,9 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
     for ps in sets:
         for doc in ps.sweeps:
             L.append(doc.get("command", "conveyor-twin sweep ..."))
-    L += [command or "conveyor-twin report --sweep DIR ... --out docs/validation.md", "```", ""]
+    L += [command or "conveyor-twin report --sweep DIR ... --out docs/validation.md", "```", "",
+          "The complete validation run (every claim, hysteresis, Fig. 8 and the calibrated set):", "", "```",
+          *FULL_RUN, "```", ""]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(L))
     return out

@@ -52,13 +52,13 @@ class ProcessBackend:
 class DaskBackend:
     """The points as tasks on an existing dask.distributed cluster (the scheduler's address)."""
 
-    def __init__(self, address: str):
+    def __init__(self, address: str, timeout_s: float = 10.0):
         from distributed import Client
 
         from conveyor_twin.errors import ConfigError
 
         try:
-            self.client = Client(address, timeout="10s")
+            self.client = Client(address, timeout=f"{timeout_s}s")
         except (OSError, TimeoutError) as exc:
             raise ConfigError(f"cannot reach the dask scheduler at {address!r}: {exc}") from None
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
@@ -101,6 +101,7 @@ class RunStats:
     computed: int = 0
     errors: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
+    workers: int = 0
 
 
 def _note(rec: dict) -> str:
@@ -151,6 +152,7 @@ def run_grid(store: PointStore, chains: list[list[PointSpec]], values: dict, set
         progress.finish()
         return stats
     backend = make_backend(parallel)
+    stats.workers = backend.workers
     try:
         for i in range(len(state)):
             submit_next(i)

@@ -25,6 +25,8 @@ PAPER_ATTUNE_VELOCITY_M_S = 0.35
 ATTUNE_BAND_RAD_S = (140.0, 190.0)
 #: masses counted for the self-attuning claim at 40 N (the paper: "up to a mass exceeding 2 kg")
 ATTUNE_MAX_MASS_KG = {40: 3.0, 80: 5.0}
+#: fewer speeds than this per mass in the band: the curves are too coarse for a reliable meeting point
+COARSE_SPEEDS = 8
 #: a point this close to the Frahm frequency counts as "at Frahm"
 FRAHM_TOLERANCE_RAD_S = 3.0
 
@@ -68,6 +70,9 @@ def analyse_continuation(records, excitation_n: int, continuation: str, frahm_ra
         "synchronised": sum(bool(r.get("synchronised")) for r in ok),
         "settled": sum(bool(r.get("settled")) for r in ok),
         "feed_masses_kg": [c.feed_mass_kg for c in vel],
+        # how finely the resonance zone was sampled: the fewest speeds any mass has in the band
+        "band_speeds_per_mass": min((int(np.sum((c.speed_rad_s >= ATTUNE_BAND_RAD_S[0])
+                                                & (c.speed_rad_s <= ATTUNE_BAND_RAD_S[1]))) for c in vel), default=0),
         "peaks": [], "meeting_point": None, "meeting_point_error": "",
         "at_paper_speed": {"speed_rad_s": PAPER_FIG9_SPEED_RAD_S,
                            "velocity_m_s": [_finite(c.at(PAPER_FIG9_SPEED_RAD_S)) for c in vel]},
@@ -99,8 +104,8 @@ def analyse_continuation(records, excitation_n: int, continuation: str, frahm_ra
         dirs = [r["trough_direction_deg"] for r in ok if r.get("synchronised") and r["trough_amplitude_m"] > 1e-5]
         ratios = [r["trough_minor_to_major"] for r in ok
                   if r.get("synchronised") and r["trough_amplitude_m"] > 1e-5 and "trough_minor_to_major" in r]
-        out["direction_deg"] = {"min": _finite(min(dirs)) if dirs else None, "max": _finite(max(dirs)) if dirs else None,
-                                "median": _finite(float(np.median(dirs))) if dirs else None}
+        out["direction_deg"] = ({"min": _finite(min(dirs)), "max": _finite(max(dirs)),
+                                 "median": _finite(float(np.median(dirs)))} if dirs else {})
         out["max_minor_to_major"] = _finite(max(ratios)) if ratios else None
         near = [r for r in ok if abs(r["speed_rad_s"] - frahm_rad_s) <= FRAHM_TOLERANCE_RAD_S]
         if near:

@@ -57,5 +57,6 @@ def build_blueprint(geometry: Geometry, fast_window_s: float, trend_window_s: fl
         rrb.Horizontal(left, right, column_shares=[3, 2]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=E.TIMELINE, state="collapsed"),
+        # a live twin: follow the newest data (scrub back any time)
+        rrb.TimePanel(timeline=E.TIMELINE, state="collapsed", play_state="following"),
     )

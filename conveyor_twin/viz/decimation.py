@@ -10,12 +10,21 @@ from conveyor_twin.errors import ConfigError
 # boundary must still open the new slot, or the decimated counts would depend on float noise.
 _SLOT_EPS = 1e-6
 
+#: Simulation time that goes back by more than this is a sim reset; less is only messages of
+#: different topics arriving out of order.
+RESET_JUMP_S = 1.0
+
+
+def is_reset(t: float, latest: float) -> bool:
+    return t < latest - RESET_JUMP_S
+
 
 class Decimator:
     """Keeps the first sample of each 1/rate slot of simulation time.
 
     Over a duration D of input faster than ``rate_hz`` it keeps D * rate_hz (+1) samples; slower
-    input passes untouched. A jump back in time (a sim reset) opens a new slot at once.
+    input passes untouched. Samples from an earlier slot are refused, unless time went back by
+    more than :data:`RESET_JUMP_S` (a sim reset), which starts over.
     """
 
     def __init__(self, rate_hz: float):
@@ -29,7 +38,7 @@ class Decimator:
 
     def accept(self, t: float) -> bool:
         slot = math.floor(t * self.rate_hz + _SLOT_EPS)
-        if slot == self._slot:
+        if self._slot is not None and slot <= self._slot and not is_reset(t, self._slot / self.rate_hz):
             return False
         self._slot = slot
         return True
@@ -51,15 +60,12 @@ class MovingAverage:
     def add(self, t: float, value: float) -> float:
         """Add one sample; return the mean over the window ending at ``t``."""
         if self._samples and t < self._samples[-1][0]:
-            self.set_window(self.window_s)  # time went back: a reset, start over
+            if not is_reset(t, self._samples[-1][0]):
+                return self._sum / len(self._samples)  # out of order: the window has moved past it
+            self.set_window(self.window_s)
         self._samples.append((t, value))
         self._sum += value
         while self._samples[0][0] <= t - self.window_s:
             _, old = self._samples.popleft()
             self._sum -= old
         return self._sum / len(self._samples)
-
-    @property
-    def full(self) -> bool:
-        """True once the samples span the whole window."""
-        return bool(self._samples) and self._samples[-1][0] - self._samples[0][0] >= self.window_s * 0.999

@@ -18,8 +18,8 @@ import numpy as np
 import rerun as rr
 
 from conveyor_twin.viz import entities as E
-from conveyor_twin.viz.decimation import Decimator, MovingAverage
-from conveyor_twin.viz.schematic import N_FEED_COLUMNS, N_FEED_LAYERS, Geometry
+from conveyor_twin.viz.decimation import RESET_JUMP_S, Decimator, MovingAverage, is_reset
+from conveyor_twin.viz.schematic import ARM_SCALE, N_FEED_COLUMNS, N_FEED_LAYERS, Geometry
 
 #: Display style of each time series: entity -> (legend name, RGB).
 SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
@@ -93,7 +93,11 @@ class _Frames:
 class TwinRecorder:
     """The twin's recording: call the ``on_*`` methods with samples, :meth:`flush` periodically."""
 
-    def __init__(self, rec: rr.RecordingStream, params: Mapping[str, Any], geometry: Geometry):
+    def __init__(self, rec: rr.RecordingStream, params: Mapping[str, Any], geometry: Geometry, *,
+                 velocity_from_particles: bool = False):
+        """``velocity_from_particles``: derive the feed velocity from :meth:`on_particles` (when the
+        feed/velocity topic is not read): the mean of the particles' displacements over the time
+        between two samples, at the midpoint of that time."""
         self._rec = rec
         rec.set_log_tick_enabled(False)
         rec.set_log_time_enabled(False)  # sim_time is the one timeline
@@ -103,6 +107,8 @@ class TwinRecorder:
         self._dec = {name: Decimator(float(params[rate])) for name, rate in _DECIMATORS.items()}
         self._average = MovingAverage(float(params["velocity_average_window_s"]))
         self._frames = _Frames()
+        self._velocity_from_particles = velocity_from_particles
+        self._previous_particles: tuple[float, np.ndarray] | None = None
         self._feed_t: list[float] = []
         self._feed_xy: list[np.ndarray] = []
         self._now = 0.0
@@ -122,7 +128,7 @@ class TwinRecorder:
             self._average.set_window(float(changes["velocity_average_window_s"]))
         if "displacement_magnification" in changes:
             self._mag = float(changes["displacement_magnification"])
-            self._log_note()
+            self._log_scaled()
 
     def set_geometry(self, geometry: Geometry) -> bool:
         """Redraw the static parts for a new geometry; True if it differed."""
@@ -141,10 +147,8 @@ class TwinRecorder:
         rec.log(E.GROUND, rr.LineStrips2D(g.ground_outline(), colors=[_TROUGH_COLOR], radii=0.004), static=True)
         rec.log(E.TROUGH, rr.LineStrips2D(g.trough_outline(), colors=[_TROUGH_COLOR], radii=[0.004, 0.007, 0.004]),
                 static=True)
-        rec.log(E.ELIMINATOR_GUIDE, rr.LineStrips2D(g.eliminator_guide(), colors=[(120, 170, 120)], radii=0.003),
+        rec.log(E.ELIMINATOR, rr.LineStrips2D([g.eliminator_outline()], colors=[_ELIMINATOR_COLOR], radii=0.005),
                 static=True)
-        rec.log(E.ELIMINATOR, rr.LineStrips2D([g.eliminator_outline()], colors=[_ELIMINATOR_COLOR], radii=0.005,
-                                              labels=["eliminator"], show_labels=False), static=True)
         rec.log(E.SPRINGS, rr.LineStrips2D.from_fields(colors=[_SPRING_COLOR], radii=0.003), static=True)
         for i, (vib, unb) in enumerate(zip(E.VIBRATORS, E.UNBALANCES)):
             color = _VIBRATOR_COLORS[i]
@@ -158,19 +162,24 @@ class TwinRecorder:
                                                 radii=[_FEED_RADIUS_M] * len(layers)), static=True)
         for path, (name, color) in SERIES_STYLE.items():
             rec.log(path, rr.SeriesLines(names=name, colors=[color], widths=1.5), static=True)
-        self._log_note()
+        self._log_scaled()
 
-    def _log_note(self) -> None:
+    def _log_scaled(self) -> None:
+        """The static parts that depend on the magnification: the note and the eliminator's stops."""
         g = self.geometry
+        self._rec.log(E.ELIMINATOR_GUIDE, rr.LineStrips2D(g.eliminator_guide(self._mag), colors=[(120, 170, 120)],
+                                                          radii=0.003), static=True)
         _, (_, z1) = g.view_bounds()
-        text = (f"displacements x{self._mag:g} (not to scale); unbalance arms x{g.arm_length_m(0) / g.unbalance_radii_m[0]:g}; "
+        text = (f"displacements x{self._mag:g} (not to scale); unbalance arms x{ARM_SCALE:g}; "
                 f"feed wrapped over {g.length_m:g} m of trough")
         self._rec.log(E.NOTE, rr.Points2D([[0.0, z1 - 0.03]], radii=0.001, labels=[text], show_labels=True,
                                           colors=[(0, 0, 0)]), static=True)
 
     # ------------------------------------------------------------------ inputs
     def _advance(self, t: float) -> None:
-        """Simulation time moved on (a sim topic arrived): repeat held values, refresh the status."""
+        """A sim topic arrived: repeat held values, refresh the status (topics may arrive slightly out of order)."""
+        if t <= self._now and not is_reset(t, self._now):
+            return
         self._now = t
         if self._dec["held"].accept(t):
             for path, value in self._held.items():
@@ -223,13 +232,19 @@ class TwinRecorder:
             f.trough.append((m * x, m * z, m * pitch))
             f.tau.append(m * tau)
             f.phi.append(phi)
-            f.springs.extend(self.geometry.springs(m * x, m * z, m * pitch, m * tau))
+            f.springs.extend(self.geometry.springs(m * x, m * z, m * pitch))
 
     def on_particles(self, t: float, xs: Iterable[float], zs: Iterable[float]) -> None:
+        xs = np.asarray(xs, dtype=float)
+        if self._velocity_from_particles:
+            previous, self._previous_particles = self._previous_particles, (t, xs)
+            if previous is not None and previous[1].shape == xs.shape and 0.0 < t - previous[0] < RESET_JUMP_S:
+                dt = t - previous[0]
+                self.on_feed_velocity(t - 0.5 * dt, float(np.mean(xs - previous[1])) / dt)
         self._advance(t)
         if self._dec["feed"].accept(t):
             self._feed_t.append(t)
-            self._feed_xy.append(self.geometry.feed_positions(np.asarray(xs), np.asarray(zs), self._trough_x,
+            self._feed_xy.append(self.geometry.feed_positions(xs, np.asarray(zs, dtype=float), self._trough_x,
                                                               self._mag))
 
     def _set_held(self, path: str, t: float, value: float) -> None:

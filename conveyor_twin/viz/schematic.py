@@ -32,12 +32,10 @@ _SPRING_LENGTH_M = 0.2
 _SPRING_COILS = 6
 _SPRING_HALF_WIDTH_M = 0.025
 _ELIMINATOR_SIZE_M = (0.12, 0.07)  # along beta, across beta
-# The eliminator spring's seat on the trough, this far along -beta; short enough to stay clear of
-# the rear suspension spring in the drawing.
-_ELIMINATOR_SEAT_M = 0.15
-_SEAT_HALF_WIDTH_M = 0.03
+_STOP_HALF_WIDTH_M = 0.03
 _HOUSING_RADIUS_M = 0.04
-_ARM_SCALE = 2.0  # unbalance arm drawn this many times the real radius e
+#: the unbalance arms are drawn this many times the real radius e
+ARM_SCALE = 2.0
 
 
 @dataclass(frozen=True)
@@ -51,12 +49,14 @@ class Geometry:
     vibration_angle_rad: float  # beta
     feed_surface_height_m: float  # H
     column_spacing_m: float  # d
+    eliminator_stroke_m: float  # free stroke each side (drawn as the guide's end stops)
     trough_length_m: float = 0.0  # drawn length; 0 = N_FEED_COLUMNS * column spacing
 
     #: sim parameter names this geometry is read from
     SIM_PARAMETERS = ("vibrator1_offset_a_m", "vibrator1_height_h_m", "vibrator2_offset_a_m", "vibrator2_height_h_m",
                       "unbalance_radius_1_m", "unbalance_radius_2_m", "spring_offset_l1_m", "spring_offset_l2_m",
-                      "spring_depth_h_m", "vibration_angle_deg", "feed_surface_height_m", "column_spacing_m")
+                      "spring_depth_h_m", "vibration_angle_deg", "feed_surface_height_m", "column_spacing_m",
+                      "eliminator_stroke_m")
 
     @classmethod
     def from_sim_params(cls, p: Mapping[str, Any], trough_length_m: float = 0.0) -> "Geometry":
@@ -69,6 +69,7 @@ class Geometry:
             vibration_angle_rad=math.radians(float(p["vibration_angle_deg"])),
             feed_surface_height_m=float(p["feed_surface_height_m"]),
             column_spacing_m=float(p["column_spacing_m"]),
+            eliminator_stroke_m=float(p["eliminator_stroke_m"]),
             trough_length_m=float(trough_length_m),
         )
 
@@ -93,7 +94,7 @@ class Geometry:
         return -self.spring_depth_m - _SPRING_LENGTH_M
 
     def arm_length_m(self, i: int) -> float:
-        return _ARM_SCALE * self.unbalance_radii_m[i]
+        return ARM_SCALE * self.unbalance_radii_m[i]
 
     def view_bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """(x range, z range) that frames the machine with room for magnified motion."""
@@ -132,15 +133,17 @@ class Geometry:
         corners = [a * n + b * m, -a * n + b * m, -a * n - b * m, a * n - b * m, a * n + b * m]
         return np.array(corners)
 
-    def eliminator_guide(self) -> list[np.ndarray]:
-        """The line through the mass centre along which the eliminator slides, and the spring's seat
-        (a bar across beta, held from the body)."""
+    def eliminator_guide(self, magnification: float) -> list[np.ndarray]:
+        """The line through the mass centre along which the eliminator slides, with its end stops
+        where the block's ends are at the free stroke (magnified like the travel)."""
         n = self.direction
         m = np.array([-n[1], n[0]])
-        seat = -_ELIMINATOR_SEAT_M * n
-        bar = np.array([seat - _SEAT_HALF_WIDTH_M * m, seat + _SEAT_HALF_WIDTH_M * m])
-        bracket = np.array([seat, [seat[0], -self.spring_depth_m]])
-        return [np.array([seat, _ELIMINATOR_SEAT_M * n]), bar, bracket]
+        reach = 0.5 * _ELIMINATOR_SIZE_M[0] + magnification * self.eliminator_stroke_m
+        strips = [np.array([-reach * n, reach * n])]
+        for side in (-1.0, 1.0):
+            centre = side * reach * n
+            strips.append(np.array([centre - _STOP_HALF_WIDTH_M * m, centre + _STOP_HALF_WIDTH_M * m]))
+        return strips
 
     def housing(self) -> np.ndarray:
         """A vibrator housing (circle about its shaft), in the vibrator's frame."""
@@ -148,19 +151,10 @@ class Geometry:
         return _HOUSING_RADIUS_M * np.c_[np.cos(a), np.sin(a)]
 
     # --- moving parts
-    def springs(self, x: float, z: float, pitch: float, tau: float) -> list[np.ndarray]:
-        """The two suspension springs and the eliminator spring for an (already magnified) pose.
-
-        ``x, z, pitch`` place the trough in conveyor_base; ``tau`` is the eliminator's travel along beta.
-        """
-        out = []
-        for px, pz in self.spring_points_m:
-            top = _to_base(np.array([[px, pz]]), x, z, pitch)[0]
-            out.append(_zigzag(np.array([px, self.ground_z_m]), top))
-        n = self.direction
-        block_end = (tau - 0.5 * _ELIMINATOR_SIZE_M[0]) * n
-        out.append(_to_base(_zigzag(-_ELIMINATOR_SEAT_M * n, block_end, coils=3, half_width=0.015), x, z, pitch))
-        return out
+    def springs(self, x: float, z: float, pitch: float) -> list[np.ndarray]:
+        """The two suspension springs, ground to trough, for the trough at an (already magnified) pose."""
+        tops = _to_base(self.spring_points_m, x, z, pitch)
+        return [_zigzag(np.array([px, self.ground_z_m]), top) for (px, _), top in zip(self.spring_points_m, tops)]
 
     def feed_positions(self, px: np.ndarray, pz: np.ndarray, trough_x: float, magnification: float) -> np.ndarray:
         """Display positions (N x 2, conveyor_base) of the published feed particles.
@@ -181,9 +175,8 @@ def _rectangle(x0: float, x1: float, z0: float, z1: float) -> np.ndarray:
     return np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1], [x0, z0]])
 
 
-def _zigzag(start: np.ndarray, end: np.ndarray, coils: int = _SPRING_COILS,
-            half_width: float = _SPRING_HALF_WIDTH_M) -> np.ndarray:
-    """A coil spring from ``start`` to ``end``: straight ends, ``coils`` zigzags."""
+def _zigzag(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """A coil spring from ``start`` to ``end``: straight ends, ``_SPRING_COILS`` zigzags."""
     start = np.asarray(start, dtype=float)
     end = np.asarray(end, dtype=float)
     d = end - start
@@ -192,10 +185,10 @@ def _zigzag(start: np.ndarray, end: np.ndarray, coils: int = _SPRING_COILS,
         return np.array([start, end])
     u = d / length
     w = np.array([-u[1], u[0]])
-    k = 2 * coils
+    k = 2 * _SPRING_COILS
     s = np.linspace(0.15, 0.85, k + 1)
     side = np.r_[0.0, (-1.0) ** np.arange(k - 1), 0.0]
-    mid = start + np.outer(s * length, u) + np.outer(side * half_width, w)
+    mid = start + np.outer(s * length, u) + np.outer(side * _SPRING_HALF_WIDTH_M, w)
     return np.vstack([start, mid, end])
 
 

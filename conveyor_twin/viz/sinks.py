@@ -176,8 +176,6 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
     """Attach every sink ``outputs`` names to ``rec`` (replacing its sinks); raise :class:`ConfigError`."""
     if outputs.off:
         raise ConfigError("rerun_mode is 'off': there is nothing to open")
-    if outputs.spawn and outputs.serve and spawn_port == serve_grpc_port:
-        raise ConfigError(f"spawn and serve need different ports (spawn_port = serve_grpc_port = {spawn_port})")
     opened = OpenOutputs()
     sinks: list = []
     client_host = _client_host(bind_host)

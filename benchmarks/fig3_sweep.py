@@ -1,0 +1,93 @@
+"""Wall time of the paper's Fig. 3 sweep on this machine: 5 feed masses x 51 speeds at 40 N.
+
+Every point settles until detectably steady (at most --settle simulated s) and is measured over
+--measure s, on all cores, exactly as `conveyor-twin sweep` does it (this script calls it). The
+51 speeds are dense in the resonance zone and sparse below it, down past the Frahm frequency:
+
+    100:150:5 (11) + 151:170:0.5 (39) + 172 (1)
+
+Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
+the throughput, the machine's load, and whether the 5-minute target was met.
+
+    python benchmarks/fig3_sweep.py                      # the full sweep (minutes to tens of minutes)
+    python benchmarks/fig3_sweep.py --smoke              # 2 points, to check that it runs
+    python benchmarks/fig3_sweep.py --mode down --out /tmp/fig3_down
+
+An existing --out directory is resumed (then the wall time covers only the points still missing);
+the default is a fresh temporary directory.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+FIG3_SPEEDS = "100:150:5,151:170:0.5,172"
+FIG3_MASSES = "0.3,1,2,3,4"
+TARGET_S = 300.0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", help="sweep directory (default: a new temporary directory)")
+    ap.add_argument("--speeds", default=FIG3_SPEEDS, help=f"synchronous speeds (default {FIG3_SPEEDS})")
+    ap.add_argument("--masses", default=FIG3_MASSES, help=f"feed masses (default {FIG3_MASSES})")
+    ap.add_argument("--mode", default="independent", choices=("independent", "up", "down", "both"))
+    ap.add_argument("--settle", default="60", help="longest settling time per point, s (default 60)")
+    ap.add_argument("--measure", default="2", help="measurement window per point, s (default 2)")
+    ap.add_argument("-j", "--jobs", type=int, help="worker processes (default: all cores)")
+    ap.add_argument("--smoke", action="store_true", help="2 points with short settling: checks that it runs")
+    args = ap.parse_args(argv)
+    if args.smoke:
+        args.speeds, args.masses, args.settle, args.measure = "160", "0.3,1", "1", "0.5"
+    out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="fig3_sweep_"))
+
+    from conveyor_twin.cli.main import main as cli
+
+    cmd = ["sweep", "--excitation", "40", "--feed-mass", args.masses, "--omega-ss", args.speeds, "--mode", args.mode,
+           "--settle", args.settle, "--measure", args.measure, "--out", str(out)]
+    if args.jobs:
+        cmd += ["-j", str(args.jobs)]
+    load0 = os.getloadavg()
+    t0 = time.perf_counter()
+    rc = cli(cmd)
+    wall = time.perf_counter() - t0
+    if rc != 0:
+        return rc
+    summary = json.loads((out / "summary.json").read_text())
+    records = [json.loads(line) for line in (out / "points.jsonl").read_text().splitlines() if line.strip()]
+    simulated = sum((r.get("settle_time_s") or 0.0) + (r.get("measure_s") or 0.0) for r in records)
+    run = summary["run"]
+    result = {
+        "wall_time_s": wall,
+        "sweep_wall_time_s": run["wall_time_s"],
+        "points": summary["points"],
+        "computed": run["computed"],
+        "reused": run["reused"],
+        "settled": sum(bool(r.get("settled")) for r in records),
+        "simulated_s": simulated,
+        "simulated_s_per_point": simulated / max(1, len(records)),
+        "simulated_s_per_wall_s": simulated / wall if run["reused"] == 0 else None,
+        "workers": run["workers"],
+        "cpu_count": os.cpu_count(),
+        "load_average_before": load0[0],
+        "load_average_after": os.getloadavg()[0],
+        "target_s": TARGET_S,
+        "target_met": None if args.smoke else wall < TARGET_S,
+        "out": str(out),
+    }
+    verdict = ("smoke run" if args.smoke
+               else ("meets" if result["target_met"] else "misses") + f" the {TARGET_S:.0f} s target")
+    print(f"fig3 sweep: {result['points']} points in {wall:.1f} s wall ({verdict}), "
+          f"{simulated:.0f} simulated s, load {load0[0]:.1f} -> {result['load_average_after']:.1f}", file=sys.stderr)
+    json.dump(result, sys.stdout)
+    sys.stdout.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,183 @@
+"""Screenshot of the Rerun web viewer showing a live twin: viz_node in serve mode + headless Chromium.
+
+By default the twin is benchmarks/viz_synthetic_twin.py (known signals); ``--sim`` runs the real
+``sim_node`` (and the drive) instead, when they exist. Everything binds to loopback and runs in a
+random ROS domain limited to localhost.
+
+    python benchmarks/viz_screenshot.py --out docs/rerun_screenshot.png
+
+Needs Debian's ``chromium`` (apt-get install chromium). Chromium is driven over the DevTools
+protocol on a pipe (``--remote-debugging-pipe``), so no extra Python package and no debugging port.
+Slow (about a minute); not part of the test suite.
+"""
+from __future__ import annotations
+
+import argparse
+import base64
+import json
+import os
+import random
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-extensions", "--disable-sync", "--no-first-run", "--mute-audio",
+                  # WebGL on the CPU: the viewer renders with wgpu on WebGL2
+                  "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Chromium:
+    """Headless Chromium driven over the DevTools protocol on fds 3/4 (``--remote-debugging-pipe``)."""
+
+    def __init__(self, width: int, height: int):
+        exe = shutil.which("chromium") or shutil.which("chromium-browser")
+        if exe is None:
+            raise SystemExit("viz_screenshot: error: chromium not found (apt-get install -y chromium)")
+        to_child_r, self._to_child_w = os.pipe()
+        self._from_child_r, from_child_w = os.pipe()
+
+        def fds_3_4():
+            a, b = os.dup(to_child_r), os.dup(from_child_w)
+            os.dup2(a, 3)
+            os.dup2(b, 4)
+
+        self._proc = subprocess.Popen(
+            [exe, *CHROMIUM_FLAGS, f"--window-size={width},{height}", "--remote-debugging-pipe",
+             f"--user-data-dir={Path(os.environ.get('TMPDIR', '/tmp')) / f'viz_screenshot_{os.getpid()}'}",
+             "about:blank"], close_fds=False, preexec_fn=fds_3_4,
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        os.close(to_child_r)
+        os.close(from_child_w)
+        self._buffer = b""
+        self._id = 0
+        self._size = (width, height)
+
+    def call(self, method: str, params: dict | None = None, session: str | None = None) -> dict:
+        self._id += 1
+        message = {"id": self._id, "method": method, "params": params or {}}
+        if session:
+            message["sessionId"] = session
+        os.write(self._to_child_w, json.dumps(message).encode() + b"\0")
+        while True:
+            while b"\0" in self._buffer:
+                raw, self._buffer = self._buffer.split(b"\0", 1)
+                reply = json.loads(raw)
+                if reply.get("id") == self._id:
+                    if "error" in reply:
+                        raise RuntimeError(f"{method}: {reply['error']}")
+                    return reply.get("result", {})
+            chunk = os.read(self._from_child_r, 1 << 20)
+            if not chunk:
+                raise RuntimeError("chromium closed the DevTools pipe")
+            self._buffer += chunk
+
+    def open(self, url: str) -> str:
+        target = self.call("Target.createTarget", {"url": url})["targetId"]
+        session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        width, height = self._size
+        self.call("Emulation.setDeviceMetricsOverride",
+                  {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False}, session)
+        return session
+
+    def screenshot(self, session: str, path: Path) -> None:
+        data = self.call("Page.captureScreenshot", {"format": "png"}, session)["data"]
+        path.write_bytes(base64.b64decode(data))
+
+    def close(self) -> None:
+        try:
+            self.call("Browser.close")
+        except (RuntimeError, OSError):
+            pass
+        try:
+            self._proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()
+
+
+def stop(proc: subprocess.Popen, timeout: float = 15.0) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
+    parser.add_argument("--sim", action="store_true", help="use the real sim_node and drive_node")
+    parser.add_argument("--frequency-hz", type=float, default=26.4, help="with --sim: drive frequency setpoint")
+    parser.add_argument("--duration", type=float, default=30.0, help="synthetic twin: simulated seconds")
+    parser.add_argument("--rtf", type=float, default=1.0, help="synthetic twin: real-time factor")
+    parser.add_argument("--wait", type=float, default=30.0, help="seconds between starting the twin and the shot")
+    parser.add_argument("--size", default="1600x1000", help="viewport, WIDTHxHEIGHT")
+    parser.add_argument("--save", type=Path, help="also save the recording to this .rrd")
+    args = parser.parse_args(argv)
+    width, height = (int(v) for v in args.size.split("x"))
+
+    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    grpc_port, web_port = free_port(), free_port()
+    mode = "serve" + (f",save={args.save}" if args.save else "")
+    viz = subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.viz_node", "--ros-args",
+                            "-p", f"rerun_mode:={mode}", "-p", "bind_host:=127.0.0.1",
+                            "-p", f"serve_grpc_port:={grpc_port}", "-p", f"serve_web_port:={web_port}"],
+                           cwd=REPO, env=env, stderr=subprocess.PIPE, text=True)
+    twin: list[subprocess.Popen] = []
+    browser = None
+    try:
+        url = None
+        deadline = time.monotonic() + 60.0
+        while url is None and time.monotonic() < deadline:
+            line = viz.stderr.readline()
+            if not line:
+                raise SystemExit(f"viz_screenshot: error: viz_node exited ({viz.poll()})")
+            found = re.search(r"open (http://\S+) in a browser", line)
+            url = found.group(1) if found else None
+        if url is None:
+            raise SystemExit("viz_screenshot: error: viz_node did not report the web viewer's URL")
+        print(f"web viewer: {url}", file=sys.stderr)
+        # keep draining the node's log, or a full pipe would stall it
+        threading.Thread(target=shutil.copyfileobj, args=(viz.stderr, sys.stderr), daemon=True).start()
+        browser = Chromium(width, height)
+        session = browser.open(url)
+        if args.sim:
+            twin.append(subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.sim_node"], cwd=REPO, env=env))
+            twin.append(subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args",
+                                          "-p", f"initial_frequency_hz:={args.frequency_hz}"], cwd=REPO, env=env))
+        else:
+            twin.append(subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
+                                          "--duration", str(args.duration), "--rtf", str(args.rtf)],
+                                         cwd=REPO, env=env, stdout=subprocess.DEVNULL))
+        time.sleep(args.wait)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        browser.screenshot(session, args.out)
+        print(f"screenshot: {args.out}", file=sys.stderr)
+    finally:
+        if browser is not None:
+            browser.close()
+        for proc in twin:
+            stop(proc)
+        stop(viz)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

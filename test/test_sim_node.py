@@ -1,0 +1,391 @@
+"""sim_node as a real process, observed and driven over DDS by the test's own rclpy node.
+
+One node for the module: presynchronised at 160 rad/s with 1.0 kg of feed, default rates and chunks
+(shipped config). The first seconds of simulation are recorded once and compared with the ROS-free
+core run in this process with the same parameters; the later tests change the running node
+(pacing, feed mass, pause/step, divergence and reset) in file order.
+"""
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray, TwistStamped, Vector3Stamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from conveyor_twin.cli.client_cmd import TwinClient
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
+
+ROOT = Path(__file__).resolve().parent.parent
+SPEED = 160.0
+FEED_KG = 1.0
+RATES = {"displacement": 1000.0, "joint_states": 200.0, "particles": 200.0, "clock": 1000.0}  # shipped config
+CHUNK_S = 0.01
+RECORD_UNTIL_S = 2.5  # simulation time recorded for the comparison with the core
+SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def stamp_s(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class Probe:
+    """Recorders for everything sim_node publishes, and the client side of its services."""
+
+    def __init__(self):
+        self.node = rclpy.create_node("sim_probe")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.client = TwinClient(self.node, self.executor, timeout_s=40.0)
+        self.clock = []  # (wall s, sim s)
+        self.displacement = []  # (stamp, x, z, frame)
+        self.tau = []  # (stamp, position, velocity, effort)
+        self.feed_velocity = []  # (stamp, v)
+        self.joints = []  # (stamp, names, positions, velocities)
+        self.particles = []  # (stamp, n poses, frame, xs, zs)
+        self.diagnostics = []  # (wall s, level, message, values)
+        n = self.node
+        n.create_subscription(Clock, "/clock", lambda m: self.clock.append((time.monotonic(), stamp_s(m.clock))), 5000)
+        n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        self._streams = []
+
+    def record_streams(self, names=("displacement", "tau", "feed_velocity", "joints", "particles")):
+        """Subscribe the sample streams (a Python executor cannot take all of them for long on a busy machine)."""
+        n = self.node
+        subscriptions = {
+            "displacement": (Vector3Stamped, "trough/displacement", lambda m: self.displacement.append(
+                (stamp_s(m.header.stamp), m.vector.x, m.vector.z, m.header.frame_id))),
+            "tau": (JointState, "eliminator/tau", lambda m: self.tau.append(
+                (stamp_s(m.header.stamp), m.position[0], m.velocity[0], m.effort[0]))),
+            "feed_velocity": (TwistStamped, "feed/velocity", lambda m: self.feed_velocity.append(
+                (stamp_s(m.header.stamp), m.twist.linear.x))),
+            "joints": (JointState, "joint_states", lambda m: self.joints.append(
+                (stamp_s(m.header.stamp), list(m.name), list(m.position), list(m.velocity)))),
+            "particles": (PoseArray, "feed/particles", lambda m: self.particles.append(
+                (stamp_s(m.header.stamp), len(m.poses), m.header.frame_id, [p.position.x for p in m.poses],
+                 [p.position.z for p in m.poses]))),
+        }
+        for name in names:
+            self._streams.append(n.create_subscription(*subscriptions[name], SENSOR))
+
+    def stop_streams(self):
+        for subscription in self._streams:
+            self.node.destroy_subscription(subscription)
+        self._streams = []
+
+    def _on_diagnostics(self, msg):
+        for s in msg.status:
+            if s.name == "sim_node: simulation":
+                self.diagnostics.append((time.monotonic(), ord(s.level), s.message,
+                                         {kv.key: kv.value for kv in s.values}))
+
+    def spin_until(self, condition, timeout_s=40.0, what="condition"):
+        assert self.client.spin_until(condition, timeout_s), f"timed out after {timeout_s} s waiting for {what}"
+
+    def spin_for(self, seconds):
+        self.client.spin_until(lambda: False, seconds)
+
+    def sim_time(self):
+        return self.clock[-1][1] if self.clock else 0.0
+
+    def next_diagnostics(self, what="/diagnostics"):
+        seen = len(self.diagnostics)
+        self.spin_until(lambda: len(self.diagnostics) > seen, what=what)
+        return self.diagnostics[-1]
+
+    def trigger(self, name):
+        return self.client.trigger(f"sim/{name}")
+
+    def set(self, name, value):
+        return self.client.set_parameter("sim_node", name, value)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+@pytest.fixture(scope="module")
+def graph():
+    """An isolated ROS graph for this module: the test's own rclpy context and the environment of its processes."""
+    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    os.environ["ROS_DOMAIN_ID"] = str(random.randint(1, 200))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    rclpy.init()
+    yield dict(os.environ)
+    rclpy.try_shutdown()
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+def stop_process(proc, timeout_s=20.0):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def core_reference(until_s):
+    """The ROS-free core with the node's parameters over the recorded stretch (runs while the test spins)."""
+    values = load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": FEED_KG})
+    sim = Simulation(values)
+    sim.presynchronise(SPEED, 0.9 * SPEED)
+    return sim, sim.advance(until_s, 1.0 / RATES["displacement"])
+
+
+@pytest.fixture(scope="module")
+def sim(graph, tmp_path_factory):
+    log_path = tmp_path_factory.mktemp("sim") / "sim_node.log"
+    log = open(log_path, "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args",
+         "-p", f"initial_synchronous_speed_rad_s:={SPEED}", "-p", f"feed_mass_kg:={FEED_KG}",
+         "-p", "diagnostics_period_s:=0.5"],
+        cwd=ROOT, env=graph, stdout=log, stderr=subprocess.STDOUT)
+    probe = Probe()
+    probe.record_streams()
+    reference = {}
+    # The numba kernels release the GIL: the core integrates while this thread receives.
+    worker = threading.Thread(target=lambda: reference.update(zip(("sim", "record"), core_reference(RECORD_UNTIL_S))))
+    worker.start()
+    try:
+        probe.spin_until(lambda: probe.sim_time() >= RECORD_UNTIL_S + 0.05, timeout_s=90.0,
+                         what=f"{RECORD_UNTIL_S} s of simulation time")
+        worker.join()
+        probe.reference = reference
+        probe.stop_streams()
+        probe.recorded = {name: list(getattr(probe, name)) for name in
+                          ("clock", "displacement", "tau", "feed_velocity", "joints", "particles")}
+        yield probe
+    finally:
+        worker.join()
+        probe.close()
+        code = stop_process(proc)
+        log.close()
+        text = log_path.read_text()
+        assert "Traceback" not in text, text
+        assert code == 0, text
+
+
+def sim_stamps(samples, until_s=RECORD_UNTIL_S):
+    return np.array(sorted({s[0] for s in samples if s[0] <= until_s}))
+
+
+@pytest.mark.parametrize("stream, attr", [("displacement", "displacement"), ("displacement", "tau"),
+                                          ("displacement", "feed_velocity"), ("joint_states", "joints"),
+                                          ("particles", "particles"), ("clock", "clock")])
+def test_every_topic_arrives_with_simulation_stamps_at_its_configured_rate(sim, stream, attr):
+    samples = sim.recorded[attr]
+    t = np.array(sorted(s[1] for s in samples)) if attr == "clock" else sim_stamps(samples)
+    t = t[t <= RECORD_UNTIL_S]
+    rate = RATES[stream]
+    # own stamps on the simulation grid: multiples of the period (whole chunks are published at once)
+    assert np.allclose(t * rate, np.rint(t * rate), atol=1e-6)
+    # sensor-data QoS may lose a sample; the node sends them all, so nearly all arrive
+    expected = round(RECORD_UNTIL_S * rate)
+    assert 0.9 * expected <= len(t) <= expected + 1, (len(t), expected)
+    measured_rate = (len(t) - 1) / (t[-1] - t[0])
+    assert measured_rate == pytest.approx(rate, rel=0.10)
+    assert np.median(np.diff(t)) == pytest.approx(1.0 / rate, rel=1e-6)
+
+
+def test_messages_carry_the_documented_frames_names_and_force(sim):
+    assert {s[3] for s in sim.recorded["displacement"]} == {"conveyor_base"}
+    stamp, names, positions, velocities = sim.recorded["joints"][-1]
+    assert tuple(names) == L.JOINT_NAMES and len(positions) == len(velocities) == 6
+    k_tau = load_node_params(SIM_PARAMS, "sim_node")["eliminator_stiffness_n_m"]
+    for _, tau, _, effort in sim.recorded["tau"][-20:]:
+        assert effort == pytest.approx(-k_tau * tau, rel=1e-12, abs=1e-12)
+    _, n, frame, xs, zs = sim.recorded["particles"][-1]
+    assert n == 20 and frame == "conveyor_base"
+    # index = column * 4 + layer, column 0 at x = -2d: columns 0.35 m apart, layers drawn 0.01 m apart
+    assert np.allclose(np.diff(np.array(xs).reshape(5, 4).mean(axis=1)), 0.35, atol=0.05)
+    assert np.allclose(np.diff(np.array(zs).reshape(5, 4), axis=1), 0.01, atol=2e-3)
+    # vibrator angles wrapped to [-pi, pi), both speeds near 160 rad/s less the slip
+    angles = np.array([p[3:5] for _, _, p, _ in sim.recorded["joints"]])
+    assert angles.min() >= -math.pi and angles.max() < math.pi
+    speeds = np.array([v[3:5] for _, _, _, v in sim.recorded["joints"]])
+    assert np.all((speeds > 0.9 * SPEED) & (speeds < SPEED))
+
+
+def test_published_motion_is_the_cores_from_static_equilibrium(sim):
+    ref_sim, record = sim.reference["sim"], sim.reference["record"]
+    sag = -FEED_KG * ref_sim.p[L.P_G] / (2 * ref_sim.p[L.P_K_Y])  # y at rest under the feed: -m g / (2 k_y)
+    by_time = {round(t * 1000): i for i, t in enumerate(record.t)}
+    pairs = [(by_time[round(t * 1000)], x, z) for t, x, z, _ in sim.recorded["displacement"]
+             if round(t * 1000) in by_time]
+    assert len(pairs) > 0.9 * len(record.t)
+    i, x, z = (np.array(c) for c in zip(*pairs))
+    assert np.allclose(x, record.q[i, L.X], rtol=0, atol=1e-12)
+    assert np.allclose(z, record.q[i, L.Y] - sag, rtol=0, atol=1e-12)
+
+    # The trough amplitude over whole periods after 0.5 s, from the topic and from the core.
+    speed = float(np.mean(record.qd[:, L.PHI1]))
+    t, x, z = (np.array(c) for c in zip(*[(s[0], s[1], s[2]) for s in sim.recorded["displacement"]
+                                           if 0.5 <= s[0] <= RECORD_UNTIL_S]))
+    window = whole_periods(t, speed)
+    amplitude = motion_ellipse(harmonic(t[window], x[window], speed), harmonic(t[window], z[window], speed))
+    core = record.t >= 0.5
+    core_t = record.t[core]
+    cw = whole_periods(core_t, speed)
+    core_amplitude = motion_ellipse(harmonic(core_t[cw], record.q[core, L.X][cw], speed),
+                                    harmonic(core_t[cw], record.q[core, L.Y][cw], speed))
+    assert amplitude.amplitude_m == pytest.approx(core_amplitude.amplitude_m, rel=1e-3)
+    # about 1.09 mm at 29.5 deg near 160 rad/s with 1 kg (conveyor-twin steady: 1.06-1.13 mm while it beats)
+    assert amplitude.amplitude_m == pytest.approx(1.09e-3, rel=0.07)
+    assert amplitude.direction_deg == pytest.approx(29.5, abs=1.0)
+
+
+def pacing(sim, seconds=3.0):
+    """Simulation seconds per wall second over ``seconds`` and the diagnostics seen meanwhile."""
+    first_diag = len(sim.diagnostics)
+    start = len(sim.clock)
+    sim.spin_for(seconds)
+    (w0, t0), (w1, t1) = sim.clock[start], sim.clock[-1]
+    return (t1 - t0) / (w1 - w0), sim.diagnostics[first_diag:], np.array([c[1] for c in sim.clock[start:]])
+
+
+@pytest.mark.parametrize("factor", [1.0, 0.25])
+def test_clock_follows_the_wall_clock_at_the_real_time_factor_or_says_it_cannot(sim, factor):
+    if factor != 1.0:
+        assert sim.set("real_time_factor", factor).successful
+    sim.spin_for(1.0)  # the new schedule starts at the next chunk
+    ratio, diags, clock = pacing(sim)
+    assert np.all(np.diff(clock) > 0) and np.diff(clock).max() <= CHUNK_S + 1e-9  # continuous: no time dropped
+    slipped = {d[3]["slipped_s"] for d in diags}
+    kept_pace = len(slipped) == 1 and all(d[1] == 0 for d in diags)
+    print(f"real_time_factor {factor}: /clock advanced {ratio:.4f} s per wall s; diagnostics "
+          f"{[d[2] for d in diags]}")
+    if kept_pace:
+        assert ratio == pytest.approx(factor, rel=0.05)
+    else:  # a machine too busy for the target: the node says so and runs slower, never jumps
+        assert any(d[1] == 1 and "cannot keep pace" in d[2] for d in diags), diags
+    if factor != 1.0:
+        assert sim.set("real_time_factor", 1.0).successful
+
+
+def test_feed_mass_changes_at_run_time_and_bad_values_are_refused_with_the_reason(sim):
+    result = sim.set("feed_mass_kg", 2.0)
+    assert result.successful, result.reason
+    sim.spin_until(lambda: sim.diagnostics and float(sim.diagnostics[-1][3]["feed_mass_kg"]) == 2.0,
+                   what="diagnostics with 2 kg")
+    assert sim.client.get_parameters("sim_node", ["feed_mass_kg"])["feed_mass_kg"] == 2.0
+    for bad, shown in ((-1.0, "-1.0"), (math.nan, "nan")):
+        result = sim.set("feed_mass_kg", bad)
+        assert not result.successful
+        assert "feed_mass_kg" in result.reason and shown in result.reason and "allowed" in result.reason
+    result = sim.set("excitation_n", 50)
+    assert not result.successful and "excitation_n" in result.reason and "40, 80" in result.reason
+    result = sim.set("time_step_s", 1e-6)
+    assert not result.successful and "read-only" in result.reason and "time_step_s" in result.reason
+    assert sim.client.get_parameters("sim_node", ["feed_mass_kg"])["feed_mass_kg"] == 2.0
+    t_before = sim.sim_time()
+    sim.spin_until(lambda: sim.sim_time() > t_before + 0.1, what="the simulation to keep running")
+    assert float(sim.next_diagnostics()[3]["feed_mass_kg"]) == 2.0
+    assert sim.set("feed_mass_kg", FEED_KG).successful
+
+
+def test_pause_step_and_resume(sim):
+    reply = sim.trigger("step")
+    assert not reply.success and "sim/pause" in reply.message
+    reply = sim.trigger("pause")
+    assert reply.success and "paused at t =" in reply.message
+    paused_at = float(reply.message.split("t = ")[1].split()[0])
+    sim.spin_for(0.5)
+    assert sim.sim_time() == pytest.approx(paused_at, abs=1e-9)
+    assert sim.next_diagnostics()[3]["state"] == "paused"
+    sim.record_streams(["displacement"])
+    seen = len(sim.displacement)
+    for n in (1, 2):
+        reply = sim.trigger("step")
+        assert reply.success, reply.message
+        sim.spin_until(lambda: sim.sim_time() >= paused_at + n * CHUNK_S - 1e-9, what=f"step {n}")
+        sim.spin_for(0.2)
+        assert sim.sim_time() == pytest.approx(paused_at + n * CHUNK_S, abs=1e-9)
+    stamps = sorted(s[0] for s in sim.displacement[seen:])
+    assert stamps[-1] == pytest.approx(paused_at + 2 * CHUNK_S, abs=1e-9)
+    assert len(stamps) >= 18  # 10 a step at 1 kHz, sensor-data QoS
+    sim.stop_streams()
+    reply = sim.trigger("resume")
+    assert reply.success, reply.message
+    sim.spin_until(lambda: sim.sim_time() > paused_at + 0.2, what="time to run on after resume")
+
+
+def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
+    # 0.1 g of feed is allowed but far too light for the contact at the default numerics: the
+    # particles' contact frequency is beyond the stability of the RK4 sub-steps.
+    sim.record_streams(["displacement"])
+    seen = len(sim.displacement)
+    assert sim.set("feed_mass_kg", 1e-4).successful
+    sim.spin_until(lambda: sim.diagnostics and sim.diagnostics[-1][1] == 2, what="ERROR diagnostics")
+    _, level, message, values = sim.diagnostics[-1]
+    assert "diverged" in message and values["state"] == "diverged"
+    last_good = float(values["last_good_time_s"])
+    assert last_good > 0
+    sim.spin_for(0.5)
+    stopped_at = sim.sim_time()
+    sim.spin_for(0.5)
+    assert sim.sim_time() == stopped_at and stopped_at <= last_good + CHUNK_S  # integration stopped
+    sim.stop_streams()
+    published = np.array([s[1:3] for s in sim.displacement[seen:]])
+    assert len(published) > 0 and np.isfinite(published).all()  # nothing non-finite was handed on
+    reply = sim.trigger("resume")
+    assert not reply.success and "sim/reset" in reply.message
+    assert sim.set("feed_mass_kg", FEED_KG).successful
+    reply = sim.trigger("reset")
+    assert reply.success and "divergence cleared" in reply.message, reply.message
+    sim.spin_until(lambda: 0.0 < sim.sim_time() < stopped_at, what="the clock to restart from 0")
+    restarted = sim.sim_time()
+    sim.spin_until(lambda: sim.sim_time() > restarted + 0.1, what="time to run after the reset")
+    _, level, message, values = sim.next_diagnostics()
+    assert level != 2 and values["state"] == "running" and values["last_good_time_s"] == "", message
+
+
+def run_node(*ros_args, timeout=60):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args", *ros_args],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("section, expected", [
+    ("time_step_s: 1", "sim.yaml: parameter 'time_step_s' = 1 must be a double (write 1.0, not 1)"),
+    ("time_step_s: 0.001\n    displacement_rate_hz: 2000.0",
+     "sim.yaml: parameter 'displacement_rate_hz' = 2000.0 is above the integration rate 1/time_step_s = 1000 Hz"),
+    ("no_such_parameter: 1.0", "sim.yaml: unknown parameter 'no_such_parameter'"),
+])
+def test_bad_parameters_file_is_one_line_on_stderr_and_exit_2(tmp_path, section, expected):
+    path = tmp_path / "sim.yaml"
+    path.write_text(f"sim_node:\n  ros__parameters:\n    {section}\n")
+    run = run_node("--params-file", str(path))
+    assert run.returncode == 2, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"sim_node: error: {expected}"), run.stderr
+
+
+def test_bad_override_is_one_line_on_stderr_and_exit_2():
+    run = run_node("-p", "feed_mass_kg:=-1.0")
+    assert run.returncode == 2
+    assert run.stderr.strip() == ("sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum; "
+                                  "allowed: a finite double in [0.0001, 50]")
