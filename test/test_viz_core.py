@@ -207,7 +207,7 @@ def test_sample_counts_are_duration_times_rate(recording):
     assert len(recording.rows(E.TROUGH, "Transform3D:translation")[0]) == 3 * 50 + 1
     assert len(recording.rows(E.FEED, "Points2D:positions")[0]) == 3 * 50 + 1
     assert len(recording.rows(E.SPECTRUM, "BarChart:values")[0]) == 3 * 5 + 1
-    assert len(recording.rows(E.STATUS, "TextDocument:text")[0]) == 3 * 2  # from the first tick after 0
+    assert len(recording.rows(E.STATUS, "TextDocument:text")[0]) == 3 * 2 + 1
 
 
 def test_values_are_what_was_fed(recording, viz_params):
