@@ -224,16 +224,20 @@ def test_values_are_what_was_fed(recording, viz_params):
     assert set(m[t < 1.5]) == {1.0} and set(m[t > 1.5]) == {2.0}
     mag = viz_params["displacement_magnification"]
     t, moves = recording.rows(E.TROUGH, "Transform3D:translation")
-    moves = np.array(moves)
+    moves = np.array(moves)[:, 0, :]  # one translation a row
     assert np.allclose(moves[:, 0], mag * A * math.cos(BETA) * np.sin(W * t), atol=1e-7)  # float32
     t, q = recording.rows(E.UNBALANCES[0], "Transform3D:quaternion")
-    angle = 2 * np.arctan2(np.array(q)[:, 2], np.array(q)[:, 3])
+    q = np.array(q)[:, 0, :]
+    angle = 2 * np.arctan2(q[:, 2], q[:, 3])
     assert np.allclose(np.mod(angle - W * t + math.pi, 2 * math.pi) - math.pi, 0.0, atol=1e-5)
-    _, bars = recording.rows(E.CHARACTERISTIC, "BarChart:values")
-    assert len(bars[-1]["buffer"]) == 3000 // 1000 * 10 + 1 if isinstance(bars[-1], dict) else True
+    t, charts = recording.bars(E.CHARACTERISTIC)
+    speeds, amplitudes = charts[-1]  # logged at 3.0 s: the 31 points fed so far, sorted by speed
+    assert np.array_equal(speeds, W - np.arange(31)[::-1]) and np.all(amplitudes == A)
+    _, spectra = recording.bars(E.SPECTRUM)
+    f, a = spectra[-1]
+    assert np.allclose(a, A * np.exp(-(f - 26.4) ** 2), rtol=1e-12)
 
 
 def test_status_names_the_current_values(recording):
-    _, texts = recording.rows(E.STATUS, "TextDocument:text")
-    last = texts[-1][0] if isinstance(texts[-1], list) else texts[-1]
-    assert "2 kg" in last and "166.0 rad/s" in last and "x20" in last
+    _, texts = recording.texts(E.STATUS)
+    assert "| feed mass | 2 kg |" in texts[-1] and "166.0 / 166.0 rad/s" in texts[-1] and "x20" in texts[-1]

@@ -10,6 +10,11 @@ each stamped with its own simulation time: ``/clock``, ``trough/displacement``, 
 ``sim/pause``, ``sim/resume``, ``sim/step`` and ``sim/reset``. ``/diagnostics`` (wall clock) reports
 the achieved real-time factor, the lag behind the schedule and divergence.
 
+Conventions: positions are displacements from the static equilibrium under the current feed (the
+trough's sag subtracted, also from the particles' z), in frame ``conveyor_base`` (model y = ROS z);
+vibrator angles in joint_states are wrapped to [-pi, pi) (phi2 counts clockwise, so both speeds are
+positive in operation), their velocities are the true speeds.
+
 Only the worker thread touches the Simulation: service and parameter callbacks hand it requests
 through a queue and it runs them between chunks. Interfaces: docs/architecture.md.
 """
@@ -250,22 +255,22 @@ class SimNode(Node):
         self._apply_supply()
         sim, plan = self._sim, self._plan
         t0 = sim.time_s
+        diverged_at = None
         try:
             record = sim.advance(plan.chunk_s, plan.period_s)
         except DivergenceError as exc:
-            self._integrated_s += sim.time_s - t0
-            self._diverge(exc.last_good_time_s)
-            return
-        finite = np.isfinite(record.data).all(axis=1)
-        if not finite.all():  # never hand a non-finite sample on, whatever the integrator reported
-            n = int(np.argmin(finite))
-            record = Record(record.t[:n], record.data[:n])
-            self._publish(record)
-            self._integrated_s += sim.time_s - t0
-            self._diverge(float(record.t[-1]) if n else t0)
-            return
+            record, diverged_at = None, exc.last_good_time_s
+        else:
+            finite = np.isfinite(record.data).all(axis=1)
+            if not finite.all():  # never hand a non-finite sample on, whatever the integrator reported
+                n = int(np.argmin(finite))
+                record = Record(record.t[:n], record.data[:n])
+                diverged_at = float(record.t[-1]) if n else t0
         self._integrated_s += sim.time_s - t0
-        self._publish(record)
+        if record is not None:
+            self._publish(record)
+        if diverged_at is not None:
+            self._diverge(diverged_at)
 
     def _diverge(self, last_good_s: float) -> None:
         self._diverged_at = last_good_s
@@ -302,7 +307,11 @@ class SimNode(Node):
                 request.result = request.run()
             except ConfigError as exc:
                 request.result = (False, str(exc))
-            request.done.set()
+            except Exception as exc:
+                request.result = (False, f"the simulation worker failed: {type(exc).__name__}: {exc}")
+                raise
+            finally:
+                request.done.set()
             try:
                 request = self._requests.get_nowait()
             except queue.Empty:
@@ -349,6 +358,8 @@ class SimNode(Node):
 
     # --- callbacks (executor thread) -------------------------------------------------------------------
     def _ask(self, run: Callable[[], tuple[bool, str]], wait: bool = True) -> tuple[bool, str]:
+        if self._worker_error:
+            return False, f"the simulation worker stopped: {self._worker_error}"
         request = _Request(run, threading.Event())
         self._requests.put(request)
         if not wait:

@@ -12,8 +12,9 @@ Two schemes (``integrator`` parameter):
   RK4 weights, so the momentum the machine receives equals what the feed received, one step
   (1e-5 s) later.
 
-Both kernels release the GIL, stop at the first non-finite state and leave the last good state in
-``s`` (the return value is the number of steps done).
+Both kernels release the GIL and check the state every ``CHECK_EVERY`` steps; at the first
+non-finite state they restore the last checked (good) state in ``s`` and return the number of steps
+up to it (otherwise ``n_steps``).
 """
 import numpy as np
 from numba import njit
@@ -26,6 +27,8 @@ from conveyor_twin.physics.model import (
     exact_trig, feed_derivative, full_derivative, machine_acceleration, shifted_trig, surface_kinematics)
 
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
+#: steps between checks for a non-finite state (a checkpoint copy each time)
+CHECK_EVERY = 16
 
 
 @njit(**_KERNEL)
@@ -61,6 +64,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     k = np.empty((4, N_STATE))
     stage = np.empty(N_STATE)
     last = s.copy()
+    good = 0
     for step in range(n_steps):
         stage[:] = s
         for r in range(4):
@@ -71,10 +75,12 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
                     stage[i] = s[i] + h * k[r, i]
         for i in range(N_STATE):
             s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
-        if not _all_finite(s):
-            s[:] = last
-            return step
-        last[:] = s
+        if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
+            if not _all_finite(s):
+                s[:] = last
+                return good
+            last[:] = s
+            good = step + 1
         if (step + 1) % decimation == 0:
             _record(s, out, (step + 1) // decimation - 1)
     return n_steps
@@ -154,6 +160,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
     impulse = np.empty(3)
     last = s.copy()
     last_q_feed = q_feed.copy()
+    good = 0
     h = dt / n_sub
     surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf0)
     for step in range(n_steps):
@@ -183,12 +190,14 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
                                    + W[W_K + 3 * N_FEED + i])
         for i in range(3):
             q_feed[i] = impulse[i] / dt
-        if not _all_finite(s):
-            s[:] = last
-            q_feed[:] = last_q_feed
-            return step
-        last[:] = s
-        last_q_feed[:] = q_feed
+        if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
+            if not _all_finite(s):
+                s[:] = last
+                q_feed[:] = last_q_feed
+                return good
+            last[:] = s
+            last_q_feed[:] = q_feed
+            good = step + 1
         surf0[:, :] = surf1
         if (step + 1) % decimation == 0:
             _record(s, out, (step + 1) // decimation - 1)

@@ -55,6 +55,19 @@ class Recording:
         t, cells = self.rows(entity, "Scalars:scalars")
         return t, np.array([c[0] for c in cells], dtype=float)
 
+    def bars(self, entity: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        """(sim times, [(abscissa, values)]) of a BarChart entity."""
+        t, values = self.rows(entity, "BarChart:values")
+        t_x, abscissa = self.rows(entity, "BarChart:abscissa")
+        if not np.array_equal(t, t_x):
+            raise ValueError(f"{entity}: values and abscissa are logged at different times")
+        return t, [(np.array(x[0]["buffer"]), np.array(v[0]["buffer"])) for x, v in zip(abscissa, values)]
+
+    def texts(self, entity: str) -> tuple[np.ndarray, list[str]]:
+        """(sim times, texts) of a TextDocument entity."""
+        t, cells = self.rows(entity, "TextDocument:text")
+        return t, [c[0] for c in cells]
+
     def static(self, entity: str, component: str):
         """The latest static value of ``component`` on ``entity``, or None."""
         for batch in reversed(self._static.get(entity, [])):
