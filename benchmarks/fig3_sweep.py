@@ -4,7 +4,7 @@ Every point settles until detectably steady (at most --settle simulated s) and i
 --measure s, on all cores, exactly as `conveyor-twin sweep` does it (this script calls it). The
 51 speeds are dense in the resonance zone and sparse below it, down past the Frahm frequency:
 
-    100:150:5 (11) + 151:170:0.5 (39) + 172 (1)
+    100:145:5 (10) + 111 (Frahm) + 146:158:1 (13) + 158.5:166:0.5 (16) + 167:175:1 (9) + 177.5, 180
 
 Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
 the throughput, the machine's load, and whether the 5-minute target was met.
@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-FIG3_SPEEDS = "100:150:5,151:170:0.5,172"
+FIG3_SPEEDS = "100:145:5,111,146:158:1,158.5:166:0.5,167:175:1,177.5,180"
 FIG3_MASSES = "0.3,1,2,3,4"
 TARGET_S = 300.0
 

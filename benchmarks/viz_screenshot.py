@@ -1,8 +1,9 @@
 """Screenshot of the Rerun web viewer showing a live twin: viz_node in serve mode + headless Chromium.
 
 By default the twin is benchmarks/viz_synthetic_twin.py (known signals); ``--sim`` runs the real
-``sim_node`` (and the drive) instead, when they exist. Everything binds to loopback and runs in a
-random ROS domain limited to localhost.
+sim_node (presynchronised), drive_node and analysis_node instead, the drive set and started with
+the ``conveyor-twin`` clients. Everything binds to loopback and runs in a random ROS domain
+limited to localhost.
 
     python benchmarks/viz_screenshot.py --out docs/rerun_screenshot.png
 
@@ -119,14 +120,34 @@ def stop(proc: subprocess.Popen, timeout: float = 15.0) -> None:
             proc.wait()
 
 
+def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
+    """sim_node (presynchronised at omega), drive_node and analysis_node; the drive set to omega and started."""
+    def node(name: str, *params: str) -> subprocess.Popen:
+        args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
+        for p in params:
+            args += ["-p", p]
+        return subprocess.Popen(args, cwd=REPO, env=env)
+
+    procs = [node("sim_node", f"initial_synchronous_speed_rad_s:={omega_rad_s}"),
+             node("drive_node", "use_sim_time:=true"), node("analysis_node", "use_sim_time:=true")]
+    cli = [sys.executable, "-m", "conveyor_twin.cli.main"]
+    for command in (["set-frequency", "--unit", "rad_s", "--timeout", "60", str(omega_rad_s)],
+                    ["start", "--timeout", "60"]):
+        subprocess.run([*cli, *command], cwd=REPO, env=env, check=True)
+    return procs
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
-    parser.add_argument("--sim", action="store_true", help="use the real sim_node and drive_node")
-    parser.add_argument("--frequency-hz", type=float, default=26.4, help="with --sim: drive frequency setpoint")
-    parser.add_argument("--duration", type=float, default=30.0, help="synthetic twin: simulated seconds")
+    parser.add_argument("--sim", action="store_true", help="the real sim_node, drive_node and analysis_node")
+    parser.add_argument("--omega", type=float, default=166.0, help="vibrator speed, rad/s")
+    parser.add_argument("--duration", type=float, default=10.0,
+                        help="synthetic twin: simulated seconds; --sim: wall seconds the twin runs")
     parser.add_argument("--rtf", type=float, default=1.0, help="synthetic twin: real-time factor")
-    parser.add_argument("--wait", type=float, default=30.0, help="seconds between starting the twin and the shot")
+    parser.add_argument("--settle", type=float, default=60.0,
+                        help="seconds between the end of the twin's data and the shot (the software-rendered "
+                             "viewer lags behind)")
     parser.add_argument("--size", default="1600x1000", help="viewport, WIDTHxHEIGHT")
     parser.add_argument("--save", type=Path, help="also save the recording to this .rrd")
     args = parser.parse_args(argv)
@@ -159,14 +180,15 @@ def main(argv=None) -> int:
         browser = Chromium(width, height)
         session = browser.open(url)
         if args.sim:
-            twin.append(subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.sim_node"], cwd=REPO, env=env))
-            twin.append(subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args",
-                                          "-p", f"initial_frequency_hz:={args.frequency_hz}"], cwd=REPO, env=env))
+            twin = start_real_twin(env, args.omega)
+            time.sleep(args.duration)
         else:
-            twin.append(subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
-                                          "--duration", str(args.duration), "--rtf", str(args.rtf)],
-                                         cwd=REPO, env=env, stdout=subprocess.DEVNULL))
-        time.sleep(args.wait)
+            synthetic = subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
+                                          "--duration", str(args.duration), "--rtf", str(args.rtf),
+                                          "--omega", str(args.omega)], cwd=REPO, env=env, stdout=subprocess.DEVNULL)
+            twin = [synthetic]
+            synthetic.wait(timeout=args.duration / args.rtf + 120.0)
+        time.sleep(args.settle)
         args.out.parent.mkdir(parents=True, exist_ok=True)
         browser.screenshot(session, args.out)
         print(f"screenshot: {args.out}", file=sys.stderr)

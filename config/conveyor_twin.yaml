@@ -107,7 +107,7 @@ viz_node:
     sim_node_name: "sim_node"  # node whose parameters give the machine geometry and feed_mass_kg
     # --- Inputs
     fast_topics: false  # read the 1000 Hz topics (trough/displacement, eliminator/tau, feed/velocity); false: joint_states and feed/particles (200 Hz), a third of the messages
-    queue_depth: 50  # history depth of the best-effort subscriptions (must hold one burst of the sim)
+    queue_depth: 100  # history depth of the best-effort subscriptions (must hold one burst of the sim)
     # --- Logging rates (simulation time)
     series_rate_hz: 250.0  # trough x/z, tau, feed velocity, vibrator speeds
     schematic_rate_hz: 50.0  # animated machine schematic

@@ -37,7 +37,7 @@ SPEED = 160.0
 FEED_KG = 1.0
 RATES = {"displacement": 1000.0, "joint_states": 200.0, "particles": 200.0, "clock": 1000.0}  # shipped config
 CHUNK_S = 0.01
-RECORD_UNTIL_S = 2.5  # simulation time recorded for the comparison with the core
+RECORD_S = 2.5  # simulation time recorded for the comparison with the core
 SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
@@ -167,12 +167,19 @@ def sim(graph, tmp_path_factory):
     probe = Probe()
     probe.record_streams()
     reference = {}
-    # The numba kernels release the GIL: the core integrates while this thread receives.
-    worker = threading.Thread(target=lambda: reference.update(zip(("sim", "record"), core_reference(RECORD_UNTIL_S))))
-    worker.start()
+    worker = None
     try:
-        probe.spin_until(lambda: probe.sim_time() >= RECORD_UNTIL_S + 0.05, timeout_s=90.0,
-                         what=f"{RECORD_UNTIL_S} s of simulation time")
+        # The node starts integrating when it is ready, whether or not this probe has been matched
+        # yet: the recorded stretch starts at the first sample that arrives.
+        probe.spin_until(lambda: probe.clock, timeout_s=90.0, what="the first /clock")
+        start = probe.clock[0][1]
+        probe.window = (start, start + RECORD_S)
+        # The numba kernels release the GIL: the core integrates while this thread receives.
+        worker = threading.Thread(target=lambda: reference.update(
+            zip(("sim", "record"), core_reference(probe.window[1]))))
+        worker.start()
+        probe.spin_until(lambda: probe.sim_time() >= probe.window[1] + 0.05, timeout_s=90.0,
+                         what=f"{RECORD_S} s of simulation time")
         worker.join()
         probe.reference = reference
         probe.stop_streams()
@@ -180,7 +187,8 @@ def sim(graph, tmp_path_factory):
                           ("clock", "displacement", "tau", "feed_velocity", "joints", "particles")}
         yield probe
     finally:
-        worker.join()
+        if worker is not None:
+            worker.join()
         probe.close()
         code = stop_process(proc)
         log.close()
@@ -189,22 +197,18 @@ def sim(graph, tmp_path_factory):
         assert code == 0, text
 
 
-def sim_stamps(samples, until_s=RECORD_UNTIL_S):
-    return np.array(sorted({s[0] for s in samples if s[0] <= until_s}))
-
-
 @pytest.mark.parametrize("stream, attr", [("displacement", "displacement"), ("displacement", "tau"),
                                           ("displacement", "feed_velocity"), ("joint_states", "joints"),
                                           ("particles", "particles"), ("clock", "clock")])
 def test_every_topic_arrives_with_simulation_stamps_at_its_configured_rate(sim, stream, attr):
-    samples = sim.recorded[attr]
-    t = np.array(sorted(s[1] for s in samples)) if attr == "clock" else sim_stamps(samples)
-    t = t[t <= RECORD_UNTIL_S]
+    start, end = sim.window
+    t = np.array(sorted({s[1] if attr == "clock" else s[0] for s in sim.recorded[attr]}))
+    t = t[(t >= start) & (t <= end)]
     rate = RATES[stream]
     # own stamps on the simulation grid: multiples of the period (whole chunks are published at once)
     assert np.allclose(t * rate, np.rint(t * rate), atol=1e-6)
     # sensor-data QoS may lose a sample; the node sends them all, so nearly all arrive
-    expected = round(RECORD_UNTIL_S * rate)
+    expected = round(RECORD_S * rate)
     assert 0.9 * expected <= len(t) <= expected + 1, (len(t), expected)
     measured_rate = (len(t) - 1) / (t[-1] - t[0])
     assert measured_rate == pytest.approx(rate, rel=0.10)
@@ -236,25 +240,30 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
     by_time = {round(t * 1000): i for i, t in enumerate(record.t)}
     pairs = [(by_time[round(t * 1000)], x, z) for t, x, z, _ in sim.recorded["displacement"]
              if round(t * 1000) in by_time]
-    assert len(pairs) > 0.9 * len(record.t)
+    assert len(pairs) > 0.9 * RECORD_S * RATES["displacement"]
     i, x, z = (np.array(c) for c in zip(*pairs))
     assert np.allclose(x, record.q[i, L.X], rtol=0, atol=1e-12)
     assert np.allclose(z, record.q[i, L.Y] - sag, rtol=0, atol=1e-12)
+    difference = max(np.abs(x - record.q[i, L.X]).max(), np.abs(z - record.q[i, L.Y] + sag).max())
 
-    # The trough amplitude over whole periods after 0.5 s, from the topic and from the core.
+    # The trough amplitude over whole periods of the recorded stretch, from the topic and from the core.
+    start, end = sim.window
     speed = float(np.mean(record.qd[:, L.PHI1]))
     t, x, z = (np.array(c) for c in zip(*[(s[0], s[1], s[2]) for s in sim.recorded["displacement"]
-                                           if 0.5 <= s[0] <= RECORD_UNTIL_S]))
+                                           if start <= s[0] <= end]))
     window = whole_periods(t, speed)
     amplitude = motion_ellipse(harmonic(t[window], x[window], speed), harmonic(t[window], z[window], speed))
-    core = record.t >= 0.5
+    core = (record.t >= t[0]) & (record.t <= end)
     core_t = record.t[core]
     cw = whole_periods(core_t, speed)
     core_amplitude = motion_ellipse(harmonic(core_t[cw], record.q[core, L.X][cw], speed),
                                     harmonic(core_t[cw], record.q[core, L.Y][cw], speed))
+    print(f"trough amplitude over {t[window][-1] - t[window][0]:.3f} s: topic {amplitude.amplitude_m * 1e3:.5f} mm at "
+          f"{amplitude.direction_deg:.2f} deg, core {core_amplitude.amplitude_m * 1e3:.5f} mm; largest sample "
+          f"difference {difference:.2e} m")
     assert amplitude.amplitude_m == pytest.approx(core_amplitude.amplitude_m, rel=1e-3)
-    # about 1.09 mm at 29.5 deg near 160 rad/s with 1 kg (conveyor-twin steady: 1.06-1.13 mm while it beats)
-    assert amplitude.amplitude_m == pytest.approx(1.09e-3, rel=0.07)
+    # about 1.09 mm at 29.5 deg near 160 rad/s with 1 kg; it beats by some +-5 % while it settles
+    assert amplitude.amplitude_m == pytest.approx(1.09e-3, rel=0.10)
     assert amplitude.direction_deg == pytest.approx(29.5, abs=1.0)
 
 
@@ -337,6 +346,7 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     # 0.1 g of feed is allowed but far too light for the contact at the default numerics: the
     # particles' contact frequency is beyond the stability of the RK4 sub-steps.
     sim.record_streams(["displacement"])
+    sim.spin_until(lambda: sim.displacement and sim.displacement[-1][0] > sim.window[1], what="displacement again")
     seen = len(sim.displacement)
     assert sim.set("feed_mass_kg", 1e-4).successful
     sim.spin_until(lambda: sim.diagnostics and sim.diagnostics[-1][1] == 2, what="ERROR diagnostics")

@@ -165,10 +165,15 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
             ("sim_node", "contact_stiffness_n_m", 1.0, ("read-only", "contact_stiffness_n_m"))):
         result = client.set_parameter(node, name, value)
         assert not result.successful and all(w in result.reason for w in words), (name, result.reason)
-    # A supply the motors cannot have: break-down above synchronous, and not a number.
-    for velocity in ([100.0, 150.0], [math.nan, 0.0]):
-        probe.bad_supply.publish(JointState(name=["synchronous_speed", "breakdown_speed"], velocity=velocity))
-    probe.spin_until(lambda: probe.warned("sim_node", "drive/motor_supply refused"), what="the sim refusing a supply")
+    # A supply the motors cannot have: break-down above synchronous, and not a number. The sim reads
+    # the topic at depth 1, so the drive's next supply (100 Hz) may overwrite one before it is taken:
+    # sent until refused.
+    for velocity, shown in (([100.0, 150.0], "above the synchronous speed"), ([math.nan, 0.0], "nan")):
+        def refused():
+            probe.bad_supply.publish(JointState(name=["synchronous_speed", "breakdown_speed"], velocity=velocity))
+            probe.spin_for(0.2)
+            return probe.warned("sim_node", "drive/motor_supply refused", shown)
+        probe.spin_until(refused, what=f"the sim refusing a supply ({shown})")
     reply = client.trigger("sim/step")
     assert not reply.success and "sim/pause" in reply.message
     reply = client.trigger("drive/reset_fault")

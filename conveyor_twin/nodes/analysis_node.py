@@ -8,33 +8,27 @@ under use_sim_time). Interfaces: docs/architecture.md.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
-import sys
 import time
-from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
-from conveyor_twin.params.spec import default_params_path, load_params_file, validate
 
 NODE_NAME = "analysis_node"
 FRAME_ID = "conveyor_base"
 #: rclpy-owned parameters a parameters file may set for any node
-_ROS_OWNED = ("use_sim_time",)
 #: input samples handed to the pipeline at once: the camera is vectorised, and a batch of 20 costs
 #: about a tenth per sample of one-by-one (the latency, 20 ms at 1 kHz, is far below a window hop)
 _BATCH = 20
@@ -57,8 +51,7 @@ def _stamp_s(stamp) -> float:
 class AnalysisNode(Node):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
-        specs = [dataclasses.replace(s, default=defaults[s.name]) if defaults and s.name in defaults else s
-                 for s in ANALYSIS_PARAMS]
+        specs = node_main.with_defaults(ANALYSIS_PARAMS, defaults)
         self._values = declare_and_read(self, specs)
         self._pipeline = AnalysisPipeline(AnalysisConfig.from_params(self._values))
         on_change(self, ANALYSIS_PARAMS, self._reconfigure)
@@ -236,69 +229,8 @@ class AnalysisNode(Node):
         self._pub_diagnostics.publish(msg)
 
 
-def _params_files(argv: Sequence[str]) -> list[str]:
-    """The ``--params-file`` arguments inside ``--ros-args`` sections of ``argv``."""
-    files, in_ros, it = [], False, iter(argv)
-    for token in it:
-        if token == "--ros-args":
-            in_ros = True
-        elif token == "--":
-            in_ros = False
-        elif in_ros and token == "--params-file":
-            files.append(next(it, ""))
-    return files
-
-
-def _analysis_values(path: str | Path) -> dict[str, Any]:
-    """The validated analysis_node values a parameters file sets (rclpy-owned ones left out)."""
-    where = f"{Path(path).name}: "
-    values = {k: v for k, v in load_params_file(path, NODE_NAME).items() if k not in _ROS_OWNED}
-    validated = validate(ANALYSIS_PARAMS, values, where=where)
-    try:
-        AnalysisConfig.from_params(validated)
-    except ConfigError as exc:
-        raise ConfigError(where + str(exc)) from None
-    return {k: validated[k] for k in values}
-
-
-def _shipped_defaults() -> dict[str, Any]:
-    try:
-        path = default_params_path()
-    except ConfigError:
-        return {}  # no shipped file installed: the ParamSpec defaults are the same values
-    return _analysis_values(path)
-
-
-def _fail(message: str) -> None:
-    print(f"{NODE_NAME}: error: {message}", file=sys.stderr)
-    sys.exit(2)
-
-
 def main(args=None):
-    argv = sys.argv if args is None else args
-    try:
-        defaults = _shipped_defaults()
-        # rcl would report a bad file with a multi-line log and a traceback; check it first.
-        for path in _params_files(argv):
-            _analysis_values(path)
-    except ConfigError as exc:
-        _fail(str(exc))
-    try:
-        rclpy.init(args=args)
-    except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
-        _fail(str(exc).splitlines()[0])
-    node = None
-    try:
-        node = AnalysisNode(defaults)
-        rclpy.spin(node)
-    except ConfigError as exc:
-        _fail(str(exc))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    node_main.run(NODE_NAME, ANALYSIS_PARAMS, AnalysisNode, args, check=AnalysisConfig.from_params)
 
 
 if __name__ == "__main__":

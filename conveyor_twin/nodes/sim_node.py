@@ -255,22 +255,14 @@ class SimNode(Node):
         self._apply_supply()
         sim, plan = self._sim, self._plan
         t0 = sim.time_s
-        diverged_at = None
         try:
             record = sim.advance(plan.chunk_s, plan.period_s)
         except DivergenceError as exc:
-            record, diverged_at = None, exc.last_good_time_s
-        else:
-            finite = np.isfinite(record.data).all(axis=1)
-            if not finite.all():  # never hand a non-finite sample on, whatever the integrator reported
-                n = int(np.argmin(finite))
-                record = Record(record.t[:n], record.data[:n])
-                diverged_at = float(record.t[-1]) if n else t0
+            self._integrated_s += sim.time_s - t0
+            self._diverge(exc.last_good_time_s)
+            return
         self._integrated_s += sim.time_s - t0
-        if record is not None:
-            self._publish(record)
-        if diverged_at is not None:
-            self._diverge(diverged_at)
+        self._publish(record)
 
     def _diverge(self, last_good_s: float) -> None:
         self._diverged_at = last_good_s
@@ -292,7 +284,8 @@ class SimNode(Node):
                 self._chunk()
                 self._pacer.chunk_done(self._plan.chunk_s, self._sim.time_s, started, time.monotonic())
         except Exception as exc:  # noqa: BLE001 - reported in /diagnostics; the node stays up
-            if not self._stopping.is_set():
+            # a signal shuts the context down before destroy_node stops the worker: not a failure
+            if not self._stopping.is_set() and self.context.ok():
                 self._worker_error = f"{type(exc).__name__}: {exc}"
                 self.get_logger().error(f"the simulation worker stopped: {self._worker_error}")
 

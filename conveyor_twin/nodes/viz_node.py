@@ -39,7 +39,7 @@ from conveyor_twin.viz.sinks import open_outputs, parse_mode
 
 NODE_NAME = "viz_node"
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-_SIM_PARAM_POLL_S = 1.0
+_SIM_PARAM_POLL_S = 0.5
 _WARN_THROTTLE_S = 10.0
 
 
@@ -64,17 +64,23 @@ class VizNode(Node):
         self._sim_status = f"{self._sim_fqn.rsplit('/', 1)[-1]}: simulation"
 
         geometry = self._shipped_geometry()
-        rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=str(uuid.uuid4()))
+        self._rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=str(uuid.uuid4()))
         self._outputs = open_outputs(
-            rec, outputs, bind_host=self._p["bind_host"], serve_grpc_port=self._p["serve_grpc_port"],
+            self._rec, outputs, bind_host=self._p["bind_host"], serve_grpc_port=self._p["serve_grpc_port"],
             serve_web_port=self._p["serve_web_port"], spawn_port=self._p["spawn_port"],
             server_memory_limit=self._p["server_memory_limit"], blueprint=self._blueprint(geometry))
+        try:
+            self._start(geometry)
+        except BaseException:  # also Ctrl-C while starting: the web viewer process is ours to stop
+            self._close()
+            raise
         for message in self._outputs.messages:
             self.get_logger().info(message)
-        self._recorder = TwinRecorder(rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
-        self._rec = rec
-        on_change(self, VIZ_PARAMS, self._recorder.update_params)
 
+    def _start(self, geometry: Geometry) -> None:
+        """Recorder, subscriptions and timers, once the outputs are open."""
+        self._recorder = TwinRecorder(self._rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
+        on_change(self, VIZ_PARAMS, self._recorder.update_params)
         r = self._recorder
         sensor = QoSProfile(depth=self._p["queue_depth"], history=HistoryPolicy.KEEP_LAST,
                             reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
@@ -206,14 +212,20 @@ class VizNode(Node):
             if geometry.view_bounds() != old_bounds:
                 self._rec.send_blueprint(self._blueprint(geometry), make_active=True, make_default=True)
 
+    def _close(self) -> None:
+        try:
+            if self._recorder is not None:
+                self._recorder.close()
+                self._recorder = None
+            if self._outputs is not None:
+                self._rec.disconnect()  # closes the sinks: the .rrd gets its footer, the gRPC server stops
+        finally:
+            if self._outputs is not None:
+                self._outputs.close()
+                self._outputs = None
+
     def destroy_node(self) -> None:
-        if self._recorder is not None:
-            self._recorder.close()
-            self._rec.disconnect()  # closes the sinks: the .rrd gets its footer, the gRPC server stops
-            self._recorder = None
-        if self._outputs is not None:
-            self._outputs.close()
-            self._outputs = None
+        self._close()
         super().destroy_node()
 
 

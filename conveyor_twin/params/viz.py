@@ -32,7 +32,7 @@ INPUT_PARAMS = (
       "read the sim's 1000 Hz topics trough/displacement, eliminator/tau and feed/velocity; false takes trough "
       "x/z and tau from joint_states and the feed velocity from the motion of feed/particles (200 Hz), a third "
       "of the messages (each one costs this node CPU, whatever is done with it)"),
-    P("queue_depth", 50,
+    P("queue_depth", 100,
       "history depth of the best-effort (sensor-data) subscriptions; it must hold one burst of the sim, which "
       "publishes a chunk of samples at once", 1, 10000),
 )

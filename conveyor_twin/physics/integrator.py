@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, N_COLUMNS, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_REC, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
+    ALPHA, ETA, N_COLUMNS, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
     V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
     N_FEED, N_SURF, N_TRIG, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_K, W_STAGE,

@@ -28,7 +28,7 @@ from conveyor_twin.physics.layout import (
     P_BS1, P_BS2, P_D, P_E1, P_E2, P_FEED_ON, P_G, P_H, P_H1, P_H2, P_H_SURF, P_J1, P_J2, P_J_E, P_J_R, P_K_S,
     P_K_STOP, P_K_TAU, P_K_X, P_K_Y, P_L1, P_L2, P_M1, P_M2, P_M_E, P_M_N, P_M_R, P_M_UT, P_MU, P_OMEGA_SS,
     P_OMEGA_UT, P_P_EXP, P_R, P_SIN_BETA, P_SPEED_FLOOR, P_STOP_ON, P_STROKE, P_V_REG, PHI1, PHI2, TAU, V_ALPHA, V_PHI1,
-    V_PHI2, V_TAU, V_X, V_Y, X, XI, XI_DOT, Y)
+    V_PHI2, V_TAU, V_X, V_Y, X, XI, Y)
 
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
 
@@ -99,7 +99,6 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     J_2 = p[P_J2]
     g = p[P_G]
 
-    alpha = s[ALPHA]
     tau = s[TAU]
     alpha_d = s[V_ALPHA]
     phi1_d = s[V_PHI1]

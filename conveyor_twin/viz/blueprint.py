@@ -37,7 +37,7 @@ def build_blueprint(geometry: Geometry, fast_window_s: float, trend_window_s: fl
         rrb.BarChartView(name="Amplitude-frequency characteristic (m vs rad/s)", origin=E.CHARACTERISTIC),
     )
     left = rrb.Vertical(schematic, charts, rrb.TextDocumentView(name="Status", origin=E.STATUS),
-                        row_shares=[5, 3, 2])
+                        row_shares=[4, 3, 3])
     right = rrb.Vertical(
         _series("Trough displacement (m)", [E.TROUGH_X, E.TROUGH_Z], fast_window_s),
         _series("Eliminator tau (m)", [E.TAU], fast_window_s),

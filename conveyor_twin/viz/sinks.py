@@ -215,7 +215,7 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
     except RuntimeError as exc:  # Rerun reports bad URLs and unwritable files this way
         opened.close()
         raise ConfigError(f"cannot open the Rerun output: {exc}") from None
-    except ConfigError:
+    except BaseException:  # a ConfigError, or Ctrl-C while starting: stop what was started
         opened.close()
         raise
     return opened
