@@ -129,8 +129,9 @@ def main(argv=None) -> int:
         r = result
         print(f"{r['duration_s']:.0f} s wall, {r['sim_time_advanced_s']:.2f} s simulated: real-time factor "
               f"{r['real_time_factor']:.4f} (per 10 s: {', '.join(f'{v:.3f}' for v in r['real_time_factor_per_10s'])})")
-        print(f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend {r['lag_trend_s_per_s']:+.5f} s/s;"
-              f" sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule slipped {r['sim_schedule_slipped_s']:.2f} s")
+        print(f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend "
+              f"{r['lag_trend_s_per_s']:+.5f} s/s; sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule "
+              f"slipped {r['sim_schedule_slipped_s']:.2f} s")
         print("CPU (cores): " + ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_cores"].items())
               + f"; machine {r['machine_cores']} cores, load average {r['load_average_1min']}")
     return 0

@@ -128,8 +128,9 @@ def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
             args += ["-p", p]
         return subprocess.Popen(args, cwd=REPO, env=env)
 
+    # a short ramp, so that the drive does not first pull the presynchronised machine down to 0 Hz
     procs = [node("sim_node", f"initial_synchronous_speed_rad_s:={omega_rad_s}"),
-             node("drive_node", "use_sim_time:=true"), node("analysis_node", "use_sim_time:=true")]
+             node("drive_node", "use_sim_time:=true", "accel_time_s:=1.0"), node("analysis_node", "use_sim_time:=true")]
     cli = [sys.executable, "-m", "conveyor_twin.cli.main"]
     for command in (["set-frequency", "--unit", "rad_s", "--timeout", "60", str(omega_rad_s)],
                     ["start", "--timeout", "60"]):

@@ -8,7 +8,8 @@ all stamped with simulation time, which advances at ``--rtf`` times wall time:
 
     trough  x = A cos(beta) sin(w t),  z = A sin(beta) sin(w t)      (A, w: --amplitude, --omega)
     tau     = TAU_RATIO * A sin(w t - TAU_PHASE)
-    feed    v = V_MEAN + V_SWING sin(w t);  particles x = column x + V_MEAN t
+    feed    v = V_MEAN + V_SWING sin(w t), the particles' common velocity:
+            particles x = column x + V_MEAN t + V_SWING (1 - cos(w t)) / w
     feed_mass_kg: --feed-mass, changed to --feed-mass-2 at --change-at (a real parameter change)
 
 It waits until viz_node subscribes to every topic (the 1000 Hz topics only with
@@ -152,7 +153,7 @@ class SyntheticTwin(Node):
             for column in range(5):
                 for layer in range(4):
                     p = Pose()
-                    p.position.x = (column - 2) * self.d + V_MEAN * t
+                    p.position.x = (column - 2) * self.d + V_MEAN * t + V_SWING * (1.0 - c) / w
                     p.position.z = self.H + layer * 0.01 + (0.002 * max(0.0, s) if layer == 3 else 0.0)
                     poses.poses.append(p)
             self.publish("feed/particles", poses)

@@ -399,3 +399,46 @@ def test_bad_override_is_one_line_on_stderr_and_exit_2():
     assert run.returncode == 2
     assert run.stderr.strip() == ("sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum; "
                                   "allowed: a finite double in [0.0001, 50]")
+
+
+# --- the node's ROS-free helpers --------------------------------------------------------------------
+
+def plan(**overrides):
+    from conveyor_twin.nodes.sim_node import SamplingPlan
+
+    return SamplingPlan({**load_node_params(SIM_PARAMS, "sim_node"), **overrides})
+
+
+def test_sampling_plan_records_on_the_fastest_grid_and_each_stream_keeps_its_average_rate():
+    p = plan(time_step_s=1e-5, displacement_rate_hz=1000.0, joint_state_rate_hz=300.0, particles_rate_hz=200.0,
+             clock_rate_hz=1000.0, chunk_duration_s=0.01)
+    assert p.decimation == 100 and p.chunk_s == pytest.approx(0.01)
+    t = np.arange(1, 1001) * 1e-3  # one second of grid samples
+    assert len(p.select("displacement", t)) == 1000
+    assert len(p.select("joint_state", t)) == 300  # 3.33 grid periods apart on average
+    assert np.all(np.diff(t[p.select("particles", t)]) == pytest.approx(5e-3))
+    # a chunk shorter than the grid period is one grid period: no simulated time between chunks
+    assert plan(chunk_duration_s=1e-4).chunk_s == pytest.approx(1e-3)
+
+
+def test_pacer_keeps_the_schedule_counts_overruns_and_moves_the_schedule_when_far_behind():
+    from conveyor_twin.nodes.sim_node import Pacer
+
+    pacer = Pacer(0.5)
+    assert pacer.delay_s(0.01, now=100.0) == 0.0  # no schedule before the first chunk
+    pacer.chunk_done(0.01, 0.01, started=99.0, now=100.0)  # the first chunk (JIT compile) sets the schedule
+    assert pacer.delay_s(0.02, now=100.0) == pytest.approx(0.02)  # 0.01 s simulated = 0.02 s wall at 0.5
+    pacer.chunk_done(0.01, 0.02, started=100.02, now=100.05)  # took 0.03 s of a 0.02 s budget
+    assert pacer.overruns == 1 and pacer.lag_s == pytest.approx(0.03)
+    pacer.chunk_done(0.01, 0.03, started=100.05, now=100.05 + 1.0)  # a stall: 1 s late
+    assert pacer.slipped_s == pytest.approx(1.01) and pacer.lag_s == 0.0
+    assert pacer.delay_s(0.04, now=101.05) == pytest.approx(0.02)  # the new schedule starts from here
+
+
+def test_static_equilibrium_is_the_sag_under_the_feed():
+    from conveyor_twin.nodes.sim_node import static_equilibrium
+
+    sim = Simulation(load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": 2.0}))
+    x, y, alpha, tau = static_equilibrium(sim.p)
+    assert y == pytest.approx(-2.0 * sim.p[L.P_G] / (2 * sim.p[L.P_K_Y]), rel=1e-12)
+    assert x == pytest.approx(0.0, abs=1e-15) and alpha == pytest.approx(0.0, abs=1e-15) and tau == 0.0

@@ -238,6 +238,18 @@ def test_values_are_what_was_fed(recording, viz_params):
     assert np.allclose(a, A * np.exp(-(f - 26.4) ** 2), rtol=1e-12)
 
 
+def test_the_newest_chart_is_logged_even_inside_a_decimation_slot(tmp_path, geometry, viz_params):
+    stream = rr.RecordingStream(E.APPLICATION_ID)
+    stream.set_sinks(rr.FileSink(str(tmp_path / "charts.rrd")))
+    rec = TwinRecorder(stream, viz_params, geometry)
+    for i in range(3):  # three characteristics 10 ms apart: one 5 Hz slot
+        rec.on_characteristic(1.0 + 0.01 * i, [160.0 - j for j in range(i + 1)], [A] * (i + 1))
+    rec.close()
+    stream.disconnect()
+    t, charts = Recording(tmp_path / "charts.rrd").bars(E.CHARACTERISTIC)
+    assert list(t) == [1.0, 1.02] and len(charts[-1][0]) == 3
+
+
 def test_status_names_the_current_values(recording):
     _, texts = recording.texts(E.STATUS)
     assert "| feed mass | 2 kg |" in texts[-1] and "166.0 / 166.0 rad/s" in texts[-1] and "x20" in texts[-1]

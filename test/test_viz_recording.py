@@ -21,15 +21,15 @@ from conveyor_twin.viz.readback import Recording
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION_S = 4.0
-RTF = 0.5  # simulated seconds per wall second: keeps three processes on two cores from dropping samples
+RTF = 0.25  # simulated seconds per wall second: three processes on two (shared) cores must keep up
 #: best-effort DDS may drop samples under load; at most this fraction (or one sample) may be missing
 LOSS = 0.03
 MAGNIFICATION = 20.0
 
 
-def _expect(count: int, expected: int) -> None:
+def _expect(count: int, expected: int, what: str) -> None:
     allowed = max(1, math.ceil(LOSS * expected))
-    assert expected - allowed <= count <= expected, f"{count} samples, expected {expected} (at most {allowed} lost)"
+    assert expected - allowed <= count <= expected, f"{what}: {count} samples, expected {expected} (<= {allowed} lost)"
 
 
 def _viz(env, name: str, path: Path, *extra: str) -> subprocess.Popen:
@@ -102,16 +102,16 @@ def test_sample_counts_are_duration_times_rate(run):
     default, fast = recordings["default"], recordings["fast"]
     # default: 200 Hz topics (series rate 250 Hz does not decimate them)
     for path in (E.TROUGH_X, E.TAU, E.SPEED_VIBRATORS[0]):
-        _expect(len(default.scalars(path)[0]), round(D * 200) + 1)
-    _expect(len(default.scalars(E.VELOCITY_INSTANT)[0]), round(D * 200))  # differences of particle samples
+        _expect(len(default.scalars(path)[0]), round(D * 200) + 1, path)
+    _expect(len(default.scalars(E.VELOCITY_INSTANT)[0]), round(D * 200), "particle velocity")  # differences
     # fast_topics: 1000 Hz topics decimated to 250 Hz
     for path in (E.TROUGH_X, E.TAU, E.VELOCITY_INSTANT):
-        _expect(len(fast.scalars(path)[0]), round(D * 250) + 1)
-    for rec in (default, fast):
-        _expect(len(rec.rows(E.TROUGH, "Transform3D:translation")[0]), round(D * 50) + 1)  # schematic 50 Hz
-        _expect(len(rec.rows(E.FEED, "Points2D:positions")[0]), round(D * 50) + 1)
-        _expect(len(rec.scalars(E.DOMINANT_FREQUENCY)[0]), round(D * 10) + 1)  # published at 10 Hz
-        _expect(len(rec.bars(E.SPECTRUM)[0]), truth["counts"]["analysis/spectrum"])  # 4 Hz, under the 5 Hz cap
+        _expect(len(fast.scalars(path)[0]), round(D * 250) + 1, "fast " + path)
+    for name, rec in recordings.items():
+        _expect(len(rec.rows(E.TROUGH, "Transform3D:translation")[0]), round(D * 50) + 1, name)  # schematic 50 Hz
+        _expect(len(rec.rows(E.FEED, "Points2D:positions")[0]), round(D * 50) + 1, name)
+        _expect(len(rec.scalars(E.DOMINANT_FREQUENCY)[0]), round(D * 10) + 1, name)  # published at 10 Hz
+        _expect(len(rec.bars(E.SPECTRUM)[0]), truth["counts"]["analysis/spectrum"], name)  # 4 Hz, under the cap
         # held values: repeated at 10 Hz from their first arrival, plus each change
         t, _ = rec.scalars(E.DRIVE_OUTPUT)
         assert abs(len(t) - (t[-1] - t[0]) * 10) <= 2
@@ -152,16 +152,24 @@ def test_schematic_moves_the_trough_by_the_magnified_displacement(run):
 def test_feed_velocity_instantaneous_and_averaged(run):
     truth, recordings = run
     v_mean, v_swing, w = truth["v_mean_m_s"], truth["v_swing_m_s"], truth["omega_rad_s"]
-    # default: from the particles' motion (they move at v_mean exactly)
-    _, v = recordings["default"].scalars(E.VELOCITY_INSTANT)
-    assert np.allclose(v, v_mean, atol=1e-9)
-    # fast: feed/velocity as published; its 1 s moving average holds v_mean to within the part period
+    # default: from the particles' motion, x = v_mean t + v_swing (1 - cos wt) / w: between samples
+    # dt apart the mean velocity at the midpoint t is v_mean + v_swing sin(wt) sin(w dt/2) / (w dt/2)
+    t, v = recordings["default"].scalars(E.VELOCITY_INSTANT)
+    dt = 1.0 / 200.0
+    consecutive = np.isclose(np.mod(t, dt), dt / 2, atol=1e-7)  # a lost sample widens dt (and moves t)
+    assert consecutive.mean() >= 1.0 - LOSS
+    u = w * dt / 2
+    expected = v_mean + v_swing * np.sin(w * t) * math.sin(u) / u
+    # stamps carry whole nanoseconds: dt may be off by 2 ns, 4e-7 of 5 ms
+    assert np.max(np.abs(v - expected)[consecutive]) < 1e-6
+    for which in ("default", "fast"):
+        # the 1 s moving average removes the swing: what is left is the part period in the window,
+        # at most 2 v_swing / (w * 1 s) = 0.0024 m/s, plus what lost samples bias (a few per mille)
+        t, avg = recordings[which].scalars(E.VELOCITY_AVERAGE)
+        assert np.max(np.abs(avg[t > 1.0] - v_mean)) < 0.01
+    # fast_topics: feed/velocity as published
     t, v = recordings["fast"].scalars(E.VELOCITY_INSTANT)
     assert np.max(np.abs(v - (v_mean + v_swing * np.sin(w * t)))) < w * v_swing * 2e-9
-    # the 1 s moving average removes the swing: what is left is the part period in the window,
-    # at most 2 v_swing / (w * 1 s) = 0.0024 m/s, plus what dropped samples bias (a few per mille)
-    t, avg = recordings["fast"].scalars(E.VELOCITY_AVERAGE)
-    assert np.max(np.abs(avg[t > 1.0] - v_mean)) < 0.01
     for rec in recordings.values():
         _, est = rec.scalars(E.VELOCITY_ANALYSIS)
         assert np.all(est == v_mean)
@@ -197,4 +205,4 @@ def test_analysis_charts_are_the_published_ones(run):
         _, freq = rec.scalars(E.DOMINANT_FREQUENCY)
         assert np.allclose(freq, truth["omega_rad_s"] / (2 * math.pi))
         _, texts = rec.texts(E.STATUS)
-        assert "| real-time factor | 0.50 |" in texts[-1]
+        assert f"| real-time factor | {RTF:.2f} |" in texts[-1]

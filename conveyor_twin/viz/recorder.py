@@ -115,6 +115,7 @@ class TwinRecorder:
         self._trough_x = 0.0  # latest trough x (m, not magnified), to place the feed relative to the trough
         #: last value of the slowly changing signals, repeated at held_rate_hz
         self._held: dict[str, float] = {}
+        self._pending_charts: dict[str, tuple] = {}
         self._latest: dict[str, float] = {}
         self.log_static()
 
@@ -161,6 +162,8 @@ class TwinRecorder:
         rec.log(E.FEED, rr.Points2D.from_fields(colors=[_FEED_LAYER_COLORS[k] for k in layers],
                                                 radii=[_FEED_RADIUS_M] * len(layers)), static=True)
         for path, (name, color) in SERIES_STYLE.items():
+            if path == E.VELOCITY_INSTANT and self._velocity_from_particles:
+                name = "mean of the 20 particles between two samples"
             rec.log(path, rr.SeriesLines(names=name, colors=[color], widths=1.5), static=True)
         self._log_scaled()
 
@@ -286,14 +289,18 @@ class TwinRecorder:
             self._series[E.VELOCITY_ANALYSIS].add(t, v)
 
     def on_spectrum(self, t: float, frequency_hz, amplitude_m) -> None:
-        t = self._stamp(t)
-        if self._dec["spectrum"].accept(t):
-            self._log_bars(E.SPECTRUM, t, frequency_hz, amplitude_m)
+        self._chart("spectrum", E.SPECTRUM, self._stamp(t), frequency_hz, amplitude_m)
 
     def on_characteristic(self, t: float, speed_rad_s, amplitude_m) -> None:
-        t = self._stamp(t)
-        if self._dec["characteristic"].accept(t):
-            self._log_bars(E.CHARACTERISTIC, t, speed_rad_s, amplitude_m)
+        self._chart("characteristic", E.CHARACTERISTIC, self._stamp(t), speed_rad_s, amplitude_m)
+
+    def _chart(self, name: str, path: str, t: float, x, y) -> None:
+        if self._dec[name].accept(t):
+            self._pending_charts.pop(path, None)
+            self._log_bars(path, t, x, y)
+        else:
+            # the newest chart matters most (the characteristic is cumulative): it goes out at the next flush
+            self._pending_charts[path] = (t, x, y)
 
     def _log_bars(self, path: str, t: float, x, y) -> None:
         x = np.asarray(x, dtype=float)
@@ -361,6 +368,9 @@ class TwinRecorder:
         for series in self._series.values():
             series.send(rec)
         self._send_frames()
+        for path, chart in self._pending_charts.items():
+            self._log_bars(path, *chart)
+        self._pending_charts.clear()
         if self._feed_t:
             xy = self._feed_xy
             rec.send_columns(E.FEED, indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self._feed_t))],
