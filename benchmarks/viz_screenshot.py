@@ -183,6 +183,8 @@ def main(argv=None) -> int:
         if args.sim:
             twin = start_real_twin(env, args.omega)
             time.sleep(args.duration)
+            for proc in twin:  # the sim first: no more data, so the viewer can catch up
+                stop(proc)
         else:
             synthetic = subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
                                           "--duration", str(args.duration), "--rtf", str(args.rtf),

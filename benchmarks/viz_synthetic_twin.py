@@ -13,7 +13,7 @@ all stamped with simulation time, which advances at ``--rtf`` times wall time:
     feed_mass_kg: --feed-mass, changed to --feed-mass-2 at --change-at (a real parameter change)
 
 It waits until viz_node subscribes to every topic (the 1000 Hz topics only with
-``--wait-fast-topics``) before simulation time starts, prints one JSON
+``--wait-fast-topics``), and ``--match-delay`` more, before simulation time starts, prints one JSON
 line (what it published) on stdout at the end, and exits 0.
 
     python benchmarks/viz_synthetic_twin.py --duration 4 --rtf 0.5
@@ -93,6 +93,7 @@ class SyntheticTwin(Node):
         self.k = 0
         self.n_end = round(args.duration * FAST_HZ)
         self.start_wall: float | None = None
+        self.matched_wall: float | None = None
         self.changed = False
         self.characteristic: list[Point32] = []
         self.counts = {name: 0 for name in self.pubs}
@@ -113,6 +114,13 @@ class SyntheticTwin(Node):
             return
         if self.start_wall is None:
             if not self.subscribed():
+                self.matched_wall = None
+                return
+            # A writer sees the reader before the reader sees the writer: a best-effort reader
+            # would lose the first samples, so give discovery a moment to finish both ways.
+            if self.matched_wall is None:
+                self.matched_wall = time.monotonic()
+            if time.monotonic() - self.matched_wall < self.a.match_delay:
                 return
             self.start_wall = time.monotonic()
             self.publish("drive/frequency_setpoint", Float64(data=self.frequency_hz))
@@ -210,6 +218,8 @@ def main(argv=None) -> int:
     parser.add_argument("--wait-subscribers", type=float, default=30.0, help="give up after this many wall seconds")
     parser.add_argument("--wait-fast-topics", action="store_true",
                         help="also wait for subscribers of " + " and ".join(OPTIONAL_TOPICS))
+    parser.add_argument("--match-delay", type=float, default=1.0,
+                        help="wall seconds between every topic having its subscriber and the first sample")
     parser.add_argument("--hold", type=float, default=1.0, help="wall seconds to stay up after the last sample")
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])

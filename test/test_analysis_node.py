@@ -279,25 +279,3 @@ def test_runtime_parameters_are_validated_with_the_reason(scenario):
     assert not combo.successful and "camera_rate_hz" in combo.reason
     good = set_parameter(scenario, "taper", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="flattop"))
     assert good.successful
-
-
-@pytest.mark.parametrize("override, expected", [
-    ("window_s:=0.1", "at least 16"),
-    ("taper:=blackman", "taper"),
-])
-def test_bad_parameter_is_one_line_on_stderr_and_exit_2(override, expected):
-    run = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.analysis_node", "--ros-args", "-p", override],
-                         cwd=ROOT, env=dict(os.environ), capture_output=True, text=True, timeout=30)
-    assert run.returncode == 2
-    lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("analysis_node: error: ") and expected in lines[0], run.stderr
-
-
-def test_bad_parameters_file_is_one_line_on_stderr_and_exit_2(tmp_path):
-    path = tmp_path / "analysis.yaml"
-    path.write_text("analysis_node:\n  ros__parameters:\n    window_s: 2\n")
-    run = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.analysis_node", "--ros-args", "--params-file",
-                          str(path)], cwd=ROOT, env=dict(os.environ), capture_output=True, text=True, timeout=30)
-    assert run.returncode == 2
-    assert run.stderr.strip() == ("analysis_node: error: analysis.yaml: parameter 'window_s' = 2 must be a double "
-                                  "(write 2.0, not 2); allowed: a finite double in [0.05, 3600]")

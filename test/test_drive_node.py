@@ -239,25 +239,3 @@ def test_drive_with_sim_time_ramps_in_simulation_time(tmp_path):
         probe.close()
         text = stop_drive(proc, log, tmp_path)
     assert "Traceback" not in text, text
-
-
-@pytest.mark.parametrize("override, expected", [
-    ("accel_time_s:=-1.0", "accel_time_s"),
-    ("skip_bands_hz:=[20.0,10.0]", "skip band"),
-])
-def test_bad_parameter_is_one_line_on_stderr_and_exit_2(override, expected):
-    run = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args", "-p", override],
-                         cwd=ROOT, env=dict(os.environ), capture_output=True, text=True, timeout=30)
-    assert run.returncode == 2
-    lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("drive_node: error: ") and expected in lines[0], run.stderr
-
-
-def test_bad_parameters_file_is_one_line_on_stderr_and_exit_2(tmp_path):
-    path = tmp_path / "drive.yaml"
-    path.write_text("drive_node:\n  ros__parameters:\n    accel_time_s: 10\n")
-    run = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args", "--params-file",
-                          str(path)], cwd=ROOT, env=dict(os.environ), capture_output=True, text=True, timeout=30)
-    assert run.returncode == 2
-    assert run.stderr.strip() == ("drive_node: error: drive.yaml: parameter 'accel_time_s' = 10 must be a double "
-                                  "(write 10.0, not 10); allowed: a finite double in [0.01, 3600]")

@@ -102,7 +102,8 @@ def test_sample_counts_are_duration_times_rate(run):
     default, fast = recordings["default"], recordings["fast"]
     # default: 200 Hz topics (series rate 250 Hz does not decimate them)
     for path in (E.TROUGH_X, E.TAU, E.SPEED_VIBRATORS[0]):
-        _expect(len(default.scalars(path)[0]), round(D * 200) + 1, path)
+        t = default.scalars(path)[0]
+        _expect(len(t), round(D * 200) + 1, f"{path} ({t[0]:.3f}..{t[-1]:.3f} s)")
     _expect(len(default.scalars(E.VELOCITY_INSTANT)[0]), round(D * 200), "particle velocity")  # differences
     # fast_topics: 1000 Hz topics decimated to 250 Hz
     for path in (E.TROUGH_X, E.TAU, E.VELOCITY_INSTANT):
