@@ -39,7 +39,7 @@ T0 = 1000.0
 DISPLACEMENT_HZ = 500.0
 PARTICLES_HZ = 200.0
 CHUNK_S = 0.01  # simulation time published per step
-REAL_TIME_FACTOR = 2.0
+REAL_TIME_FACTOR = 1.0  # as the sim publishes; faster starves the node on a loaded 2-core machine
 FREQUENCY_HZ, AMPLITUDE_M, DIRECTION_DEG = 26.0, 1.5e-3, 30.0
 POLE_PAIRS = 2  # the test's "drive": vibration frequency = output frequency / 2
 VELOCITIES = np.linspace(0.25, 0.45, 20)  # mean 0.35 m/s
