@@ -55,7 +55,7 @@ sim_node:
     displacement_rate_hz: 1000.0  # rate (simulation time) of trough/displacement, eliminator/tau, feed/velocity
     joint_state_rate_hz: 200.0  # rate (simulation time) of joint_states
     particles_rate_hz: 200.0  # rate (simulation time) of feed/particles
-    clock_rate_hz: 1000.0  # rate (simulation time) of /clock
+    clock_rate_hz: 100.0  # rate (simulation time) of /clock
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
 drive_node:

@@ -35,7 +35,9 @@ from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
 ROOT = Path(__file__).resolve().parent.parent
 SPEED = 160.0
 FEED_KG = 1.0
-RATES = {"displacement": 1000.0, "joint_states": 200.0, "particles": 200.0, "clock": 1000.0}  # shipped config
+_SHIPPED = load_node_params(SIM_PARAMS, "sim_node")
+RATES = {"displacement": _SHIPPED["displacement_rate_hz"], "joint_states": _SHIPPED["joint_state_rate_hz"],
+         "particles": _SHIPPED["particles_rate_hz"], "clock": _SHIPPED["clock_rate_hz"]}
 CHUNK_S = 0.01
 RECORD_S = 2.5  # simulation time recorded for the comparison with the core
 SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -253,11 +255,10 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
                                            if start <= s[0] <= end]))
     window = whole_periods(t, speed)
     amplitude = motion_ellipse(harmonic(t[window], x[window], speed), harmonic(t[window], z[window], speed))
-    core = (record.t >= t[0]) & (record.t <= end)
-    core_t = record.t[core]
-    cw = whole_periods(core_t, speed)
-    core_amplitude = motion_ellipse(harmonic(core_t[cw], record.q[core, L.X][cw], speed),
-                                    harmonic(core_t[cw], record.q[core, L.Y][cw], speed))
+    # the core over exactly the same sample times (the motion still settles: another window differs)
+    core = np.array([by_time[round(ti * 1000)] for ti in t[window]])
+    core_amplitude = motion_ellipse(harmonic(record.t[core], record.q[core, L.X], speed),
+                                    harmonic(record.t[core], record.q[core, L.Y], speed))
     print(f"trough amplitude over {t[window][-1] - t[window][0]:.3f} s: topic {amplitude.amplitude_m * 1e3:.5f} mm at "
           f"{amplitude.direction_deg:.2f} deg, core {core_amplitude.amplitude_m * 1e3:.5f} mm; largest sample "
           f"difference {difference:.2e} m")

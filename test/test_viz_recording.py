@@ -27,9 +27,20 @@ LOSS = 0.03
 MAGNIFICATION = 20.0
 
 
-def _expect(count: int, expected: int, what: str) -> None:
+def _expect(times, rate_hz: float, what: str, end_s: float, offset: int = 1) -> None:
+    """``times`` hold one sample per 1/rate from the first received one to ``end_s``.
+
+    The count is taken over the span actually received: a best-effort reader that matches the
+    writer a moment after the writer matched it misses the first samples (DDS discovery runs both
+    ways, at its own pace on a loaded machine), which says nothing about this node. That span must
+    start within the first simulated second and end at the last sample.
+    """
+    assert times[0] <= 1.0 and times[-1] == pytest.approx(end_s, abs=1.0 / rate_hz), \
+        f"{what}: received {times[0]:.3f}..{times[-1]:.3f} s"
+    expected = math.floor(times[-1] * rate_hz + 1e-6) - math.floor(times[0] * rate_hz + 1e-6) + offset  # slots
     allowed = max(1, math.ceil(LOSS * expected))
-    assert expected - allowed <= count <= expected, f"{what}: {count} samples, expected {expected} (<= {allowed} lost)"
+    assert expected - allowed <= len(times) <= expected, \
+        f"{what}: {len(times)} samples, expected {expected} (<= {allowed} lost)"
 
 
 def _viz(env, name: str, path: Path, *extra: str) -> subprocess.Popen:
@@ -102,21 +113,19 @@ def test_sample_counts_are_duration_times_rate(run):
     default, fast = recordings["default"], recordings["fast"]
     # default: 200 Hz topics (series rate 250 Hz does not decimate them)
     for path in (E.TROUGH_X, E.TAU, E.SPEED_VIBRATORS[0]):
-        t = default.scalars(path)[0]
-        _expect(len(t), round(D * 200) + 1, f"{path} ({t[0]:.3f}..{t[-1]:.3f} s)")
-    _expect(len(default.scalars(E.VELOCITY_INSTANT)[0]), round(D * 200), "particle velocity")  # differences
+        _expect(default.scalars(path)[0], 200.0, path, D)
+    # differences of particle samples, at the midpoints
+    _expect(default.scalars(E.VELOCITY_INSTANT)[0], 200.0, "particle velocity", D - 0.0025)
     # fast_topics: 1000 Hz topics decimated to 250 Hz
     for path in (E.TROUGH_X, E.TAU, E.VELOCITY_INSTANT):
-        _expect(len(fast.scalars(path)[0]), round(D * 250) + 1, "fast " + path)
+        _expect(fast.scalars(path)[0], 250.0, "fast " + path, D)
     for name, rec in recordings.items():
-        _expect(len(rec.rows(E.TROUGH, "Transform3D:translation")[0]), round(D * 50) + 1, name)  # schematic 50 Hz
-        _expect(len(rec.rows(E.FEED, "Points2D:positions")[0]), round(D * 50) + 1, name)
-        _expect(len(rec.scalars(E.DOMINANT_FREQUENCY)[0]), round(D * 10) + 1, name)  # published at 10 Hz
-        _expect(len(rec.bars(E.SPECTRUM)[0]), truth["counts"]["analysis/spectrum"], name)  # 4 Hz, under the cap
-        # held values: repeated at 10 Hz from their first arrival, plus each change
-        t, _ = rec.scalars(E.DRIVE_OUTPUT)
-        assert abs(len(t) - (t[-1] - t[0]) * 10) <= 2
-        assert t[-1] == pytest.approx(D, abs=0.1)
+        _expect(rec.rows(E.TROUGH, "Transform3D:translation")[0], 50.0, name + " schematic", D)
+        _expect(rec.rows(E.FEED, "Points2D:positions")[0], 50.0, name + " feed", D)
+        _expect(rec.scalars(E.DOMINANT_FREQUENCY)[0], 10.0, name + " analysis", D)  # published at 10 Hz
+        _expect(rec.bars(E.SPECTRUM)[0], 4.0, name + " spectrum", D)  # published at 4 Hz, under the 5 Hz cap
+        # held values: logged when they arrive (change), then repeated once per 10 Hz slot
+        _expect(rec.scalars(E.DRIVE_OUTPUT)[0], 10.0, name + " drive output", D, offset=2)
 
 
 def test_trough_and_tau_are_the_published_sinusoids(run):

@@ -45,8 +45,7 @@ from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.modes import linear_matrices
-from conveyor_twin.physics.simulation import Record, Simulation, static_feed_reaction
+from conveyor_twin.physics.simulation import Record, Simulation, static_sag
 
 NODE_NAME = "sim_node"
 FRAME_ID = "conveyor_base"
@@ -154,11 +153,9 @@ class Pacer:
 
 
 def static_equilibrium(p: np.ndarray) -> np.ndarray:
-    """(x, y, alpha, tau) of the machine at rest under the feed's weight (the trough sags)."""
-    K = linear_matrices(p, 0.0)[2]
-    load = np.append(static_feed_reaction(p), 0.0)
-    # least squares: a direction without a spring (k = 0) has no equilibrium to subtract; it stays 0
-    return np.linalg.lstsq(K, load, rcond=None)[0]
+    """(x, y, alpha, tau) of the machine at rest under the feed's weight: what displacements are
+    published from."""
+    return np.append(static_sag(p), 0.0)
 
 
 @dataclass

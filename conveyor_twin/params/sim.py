@@ -100,7 +100,7 @@ NODE_PARAMS = (
       "feed/velocity", 1.0, 100000.0),
     P("joint_state_rate_hz", 200.0, "rate (simulation time) of joint_states", 1.0, 100000.0),
     P("particles_rate_hz", 200.0, "rate (simulation time) of feed/particles", 1.0, 100000.0),
-    P("clock_rate_hz", 1000.0, "rate (simulation time) of /clock", 1.0, 100000.0),
+    P("clock_rate_hz", 100.0, "rate (simulation time) of /clock", 1.0, 100000.0),
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
     P("initial_synchronous_speed_rad_s", 0.0,
       "synchronous speed until the drive sends one (0 = motors unpowered)", 0.0, 1000.0),

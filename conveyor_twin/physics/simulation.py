@@ -63,7 +63,8 @@ def static_sag(p: np.ndarray) -> np.ndarray:
 
     _, _, K = linear_matrices(p, 1.0, "none")
     weight = static_feed_reaction(p)
-    return np.linalg.solve(K[:3, :3], weight)
+    # least squares: a direction without a spring (k = 0 is allowed) has no sag; it stays 0
+    return np.linalg.lstsq(K[:3, :3], weight, rcond=None)[0]
 
 
 def seat_feed(s: np.ndarray, p: np.ndarray) -> None:

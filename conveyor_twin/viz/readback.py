@@ -33,7 +33,10 @@ class Recording:
         return set(self._static)
 
     def rows(self, entity: str, component: str) -> tuple[np.ndarray, list]:
-        """(sim times in s, values) of ``component`` (e.g. 'Scalars:scalars'), sorted by time; rows without it left out."""
+        """(sim times in s, values) of ``component`` (e.g. 'Scalars:scalars'), sorted by time.
+
+        Rows without the component are left out; each value is the row's component batch (a list).
+        """
         times: list[np.ndarray] = []
         values: list = []
         for batch in self._temporal.get(entity, []):
