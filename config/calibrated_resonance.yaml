@@ -58,7 +58,7 @@ sim_node:
     displacement_rate_hz: 1000.0  # rate (simulation time) of trough/displacement, eliminator/tau, feed/velocity
     joint_state_rate_hz: 200.0  # rate (simulation time) of joint_states
     particles_rate_hz: 200.0  # rate (simulation time) of feed/particles
-    clock_rate_hz: 1000.0  # rate (simulation time) of /clock
+    clock_rate_hz: 100.0  # rate (simulation time) of /clock
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
 drive_node:
@@ -110,7 +110,7 @@ viz_node:
     sim_node_name: "sim_node"  # node whose parameters give the machine geometry and feed_mass_kg
     # --- Inputs
     fast_topics: false  # read the 1000 Hz topics (trough/displacement, eliminator/tau, feed/velocity); false: joint_states and feed/particles (200 Hz), a third of the messages
-    queue_depth: 50  # history depth of the best-effort subscriptions (must hold one burst of the sim)
+    queue_depth: 100  # history depth of the best-effort subscriptions (must hold one burst of the sim)
     # --- Logging rates (simulation time)
     series_rate_hz: 250.0  # trough x/z, tau, feed velocity, vibrator speeds
     schematic_rate_hz: 50.0  # animated machine schematic
