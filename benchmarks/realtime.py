@@ -1,6 +1,9 @@
 """Does the live twin keep real time? sim + drive + analysis, as `conveyor-twin up --no-viz` starts them.
 
-    .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--json]
+    .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--with-viz] [--json]
+
+``--with-viz`` adds the visualisation node, recording to a temporary .rrd file (its default
+decimation), to measure what the viewer costs the twin.
 
 Starts the twin on a private ROS domain (localhost), starts the drive and sends 50.93 Hz (160 rad/s
 synchronous with 2 pole pairs; the shipped 10 s ramp, so most of the run is at the working point),
@@ -33,6 +36,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0, help="measured wall seconds (default 60)")
     parser.add_argument("--params", metavar="FILE", help="parameters file passed to `conveyor-twin up`")
+    parser.add_argument("--with-viz", action="store_true", help="also run viz_node (saving to a temporary .rrd)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
 
@@ -49,7 +53,12 @@ def main(argv=None) -> int:
 
     log = open(os.devnull, "w")
     params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
-    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--no-viz", *params], cwd=ROOT,
+    import tempfile
+
+    viz = (["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")] if args.with_viz
+           else ["--no-viz"])
+    nodes = NODES + (("viz_node",) if args.with_viz else ())
+    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", *viz, *params], cwd=ROOT,
                           stdout=log, stderr=subprocess.STDOUT)
     rclpy.init()
     node = rclpy.create_node("realtime_benchmark")
@@ -74,7 +83,7 @@ def main(argv=None) -> int:
         client.send_setpoint(SETPOINT_HZ)
         children = {}
         for child in psutil.Process(up.pid).children():
-            for name in NODES:
+            for name in nodes:
                 if f"conveyor_twin.nodes.{name}" in " ".join(child.cmdline()):
                     children[name] = child
         client.spin_until(lambda: False, WARM_UP_S)

@@ -68,6 +68,10 @@ def load_sweeps(directories) -> list[ParameterSet]:
                               "run `conveyor-twin sweep --out DIR` first") from None
         table1 = doc["parameter_set"]["table1"]
         label = "Table 1" if table1 else Path(doc["params_file"]).stem
+        if not table1 and Path(doc["params_file"]).name == "conveyor_twin.yaml":
+            # the shipped file with options changed on the command line (e.g. --eliminator-stop)
+            changed = doc["parameter_set"].get("differences", {})
+            label = "Table 1 with " + ", ".join(f"{k} = {v['value']}" for k, v in changed.items())
         if label not in sets:
             sets[label] = ParameterSet(label, "" if table1 else _tag(label), dict(doc["sim_values"]),
                                        doc["params_file"], doc.get("calibration_note", ""))
