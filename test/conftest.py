@@ -4,6 +4,11 @@ import random
 
 import pytest
 
+# One private ROS graph for the session, set before any test module imports rclpy: every test's own
+# node and every process a test starts with env=os.environ land on it, off other sessions' graphs.
+os.environ["ROS_DOMAIN_ID"] = str(random.randint(1, 200))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "slow: takes more than about 30 s (deselect with -m 'not slow')")

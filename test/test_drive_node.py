@@ -5,7 +5,6 @@ checks do not depend on how fast this machine runs.
 """
 import math
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -16,10 +15,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-DOMAIN = random.randint(1, 200)
-# Before rclpy.init: the test's node must be on the same isolated graph as the drive.
-os.environ["ROS_DOMAIN_ID"] = str(DOMAIN)
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+# the private ROS graph (ROS_DOMAIN_ID, LOCALHOST) is set by conftest.py before rclpy is imported
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
