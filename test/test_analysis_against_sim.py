@@ -1,0 +1,74 @@
+"""The camera's measurement of the live twin against the simulation's own ground truth.
+
+sim_node starts pre-synchronised at the working point (1 kg, 40 N, 160 rad/s) and analysis_node
+films it with the shipped camera settings (100 Hz, default noise). The truth is what the sim itself
+publishes at 1 kHz over the same stretch: the vibrators' speed, the trough's fundamental along its
+major axis, the mean horizontal velocity of the 20 particles.
+"""
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import TwistStamped, Vector3Stamped
+
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
+from test_sim_node import Probe, graph, stamp_s, stop_process  # noqa: F401 - graph is a fixture
+from test_twin_integration import start
+
+SPEED_RAD_S = 160.0
+SETTLE_S = 14.0   # simulated s: the working point is steady after ~9 s (see test_steady_state)
+WINDOW_S = 2.0    # the camera's shipped FFT window
+
+
+@pytest.fixture(scope="module")
+def filmed(graph, tmp_path_factory):
+    log_dir = tmp_path_factory.mktemp("filmed")
+    nodes = [start("sim_node", log_dir, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"),
+             start("analysis_node", log_dir, graph, "use_sim_time:=true")]
+    probe = Probe()
+    probe.record_streams(["displacement", "feed_velocity", "joints"])
+    vibration, transport = [], []
+    probe.node.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: vibration.append(
+        (stamp_s(m.header.stamp), m.vector.x, m.vector.y, m.vector.z)), 100)
+    probe.node.create_subscription(TwistStamped, "analysis/transport_velocity", lambda m: transport.append(
+        (stamp_s(m.header.stamp), m.twist.linear.x)), 100)
+    try:
+        probe.spin_until(lambda: probe.sim_time() > SETTLE_S and vibration and vibration[-1][0] > SETTLE_S
+                         and transport and transport[-1][0] > SETTLE_S, timeout_s=180.0,
+                         what="the camera's estimates after the settling time")
+        yield probe, vibration[-1], transport[-1]
+    finally:
+        probe.close()
+        codes = {name: stop_process(proc) for name, proc, _ in nodes}
+        for name, _, log in nodes:
+            log.close()
+            assert "Traceback" not in (log_dir / f"{name}.log").read_text()
+        assert all(code == 0 for code in codes.values()), codes
+
+
+def _truth_window(samples, t_end):
+    return [s for s in samples if t_end - WINDOW_S <= s[0] <= t_end]
+
+
+def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(filmed):
+    probe, (t_v, frequency_hz, amplitude_m, direction_deg), (t_t, velocity_m_s) = filmed
+    joints = _truth_window(probe.joints, t_v)
+    speed = float(np.mean([v[L.PHI1] for _, _, _, v in joints]))
+    disp = _truth_window(probe.displacement, t_v)
+    t = np.array([d[0] for d in disp])
+    window = whole_periods(t, speed)
+    x = np.array([d[1] for d in disp])[window]
+    z = np.array([d[2] for d in disp])[window]
+    truth = motion_ellipse(harmonic(t[window], x, speed), harmonic(t[window], z, speed))
+    feed = _truth_window(probe.feed_velocity, t_t)
+    true_velocity = float(np.mean([v for _, v in feed]))
+    print(f"camera: {frequency_hz:.4f} Hz, {amplitude_m * 1e3:.4f} mm at {direction_deg:.2f} deg, "
+          f"{velocity_m_s:.4f} m/s; sim: {speed / (2 * math.pi):.4f} Hz, {truth.amplitude_m * 1e3:.4f} mm at "
+          f"{truth.direction_deg:.2f} deg, {true_velocity:.4f} m/s")
+    assert len(disp) > 0.9 * WINDOW_S * 1000.0  # the truth itself is complete (1 kHz)
+    assert frequency_hz == pytest.approx(speed / (2 * math.pi), rel=0.005)
+    assert amplitude_m == pytest.approx(truth.amplitude_m, rel=0.05)
+    assert direction_deg == pytest.approx(truth.direction_deg, abs=2.0)
+    assert true_velocity > 0.03  # the feed really moves at this working point
+    assert velocity_m_s == pytest.approx(true_velocity, rel=0.05)
