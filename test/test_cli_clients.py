@@ -111,7 +111,7 @@ def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env, tmp_path):
 
 
 def test_up_with_a_duration_ends_by_itself(ros_env):
-    run = subprocess.run([*CLI, "up", "--no-viz", "--duration", "3"], cwd=ROOT, env=ros_env,
+    run = subprocess.run([*CLI, "up", "--no-viz", "--duration", "6"], cwd=ROOT, env=ros_env,
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "all nodes stopped" in run.stdout and "Traceback" not in run.stderr

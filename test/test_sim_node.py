@@ -349,6 +349,8 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     sim.record_streams(["displacement"])
     sim.spin_until(lambda: sim.displacement and sim.displacement[-1][0] > sim.window[1], what="displacement again")
     seen = len(sim.displacement)
+    # at least one sample after the snapshot, so the finiteness check below has something to check
+    sim.spin_until(lambda: len(sim.displacement) > seen, what="a displacement sample before the change")
     assert sim.set("feed_mass_kg", 1e-4).successful
     sim.spin_until(lambda: sim.diagnostics and sim.diagnostics[-1][1] == 2, what="ERROR diagnostics")
     _, level, message, values = sim.diagnostics[-1]

@@ -112,15 +112,25 @@ def _stop(children: list[_Child]) -> list[str]:
             else:
                 c.stopped = True
                 c.process.send_signal(signal.SIGTERM)
-        deadline = time.monotonic() + _STOP_GRACE_S
-        while any(c.process.poll() is None for c in running) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        for c in running:
+        _wait(running)
+        # a SIGINT that lands while a node is still setting up rclpy can be lost; rclpy handles SIGTERM too
+        late = [c for c in running if c.process.poll() is None]
+        for c in late:
+            c.stopped = True
+            c.process.send_signal(signal.SIGTERM)
+        _wait(late)
+        for c in late:
             if c.process.poll() is None:
                 c.process.kill()
                 c.process.wait()
                 killed.append(c.name)
     return killed
+
+
+def _wait(children: list[_Child]) -> None:
+    deadline = time.monotonic() + _STOP_GRACE_S
+    while any(c.process.poll() is None for c in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
 
 
 def run(args) -> int:
