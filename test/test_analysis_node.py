@@ -9,7 +9,6 @@ runs once (module fixture); the tests check what the node published. Default nod
 """
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -20,6 +19,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 # the private ROS graph (ROS_DOMAIN_ID, LOCALHOST) is set by conftest.py before rclpy is imported
+
+from processes import stop_process  # noqa: E402
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
@@ -175,13 +176,7 @@ def scenario(tmp_path_factory):
         yield rig
     finally:
         rig.node.destroy_node()
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_process(proc, timeout_s=10)
         log.close()
         text = log_path.read_text()
         rclpy.try_shutdown()

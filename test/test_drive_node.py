@@ -5,7 +5,6 @@ checks do not depend on how fast this machine runs.
 """
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -16,6 +15,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 # the private ROS graph (ROS_DOMAIN_ID, LOCALHOST) is set by conftest.py before rclpy is imported
+
+from processes import stop_process  # noqa: E402
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -113,13 +114,7 @@ def start_drive(tmp_path, *overrides):
 
 
 def stop_drive(proc, log, tmp_path):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    stop_process(proc, timeout_s=10)
     log.close()
     return (tmp_path / "drive_node.log").read_text()
 

@@ -8,7 +8,6 @@ core run in this process with the same parameters; the later tests change the ru
 import math
 import os
 import random
-import signal
 import subprocess
 import sys
 import threading
@@ -26,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.cli.client_cmd import TwinClient
+from processes import stop_process  # noqa: F401 - also used by the modules that import this one
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
@@ -136,17 +136,6 @@ def graph():
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
-
-
-def stop_process(proc, timeout_s=20.0):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
 
 
 def core_reference(until_s):
