@@ -51,6 +51,7 @@ sim_node:
     # --- Numerics
     time_step_s: 1.0e-05  # fixed RK4 step of the machine (the paper's 1e-5 s)
     contact_substeps: 4  # RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain setting)
+    exact_free_flight: true  # multirate: in a machine step where no contact can close, move the feed by its exact free flight instead of the sub-steps (same result, fewer evaluations)
     integrator: "multirate"  # 'multirate': machine RK4 + particle sub-steps; 'monolithic': one RK4 over all 92 states
     # --- Node
     real_time_factor: 1.0  # target simulated seconds per wall second (0 = as fast as possible)

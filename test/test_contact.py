@@ -29,15 +29,16 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
 
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     s, p = sim.state, sim.p
-    surf = np.zeros((model.N_SURF, L.N_COLUMNS))
-    model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
+    samples = np.zeros((1, model.N_SURF, L.N_COLUMNS))
+    model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0])
     W = np.zeros(model.N_W)
-    W[model.W_STAGE:model.W_STAGE + model.N_FEED] = s[L.XI:]
-    model.feed_derivative(W, model.W_STAGE, model.W_K, surf[model.SURF_ETA], surf[model.SURF_ETA_D],
-                          surf[model.SURF_XI_D], surf[model.SURF_ARM_X], surf[model.SURF_ARM_Y], p, np.zeros(3))
-    compression = W[model.W_LOWER_ETA:model.W_LOWER_ETA + L.N_PARTICLES] - s[L.ETA:L.ETA + L.N_PARTICLES]
+    model.load_stage(W, model.W_S, s, L.XI)
+    model.set_surface(W, model.W_S, samples, 0)
+    model.feed_acceleration(W, model.W_S, model.W_A, samples[0], model.feed_constants(p), np.zeros(3))
+    padded_eta = W[model.W_S + model.B_ETA:model.W_S + model.B_ETA + model.N_PADDED]
+    compression = padded_eta[:L.N_PARTICLES] - padded_eta[L.N_COLUMNS:]  # body below minus particle
     np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)
-    acc_eta = W[model.W_K + model.FEED_ETA_D:model.W_K + model.FEED_ETA_D + L.N_PARTICLES]
+    acc_eta = W[model.W_A + model.A_ETA:model.W_A + model.A_ETA + L.N_PARTICLES]
     assert np.abs(acc_eta).max() < 1e-9 * G  # vertical accelerations: round-off only
 
 

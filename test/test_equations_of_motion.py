@@ -97,7 +97,7 @@ def test_mass_matrix_is_symmetric_positive_definite_and_the_reduced_solve_matche
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0.0
         qdd = np.zeros(6)
-        machine_acceleration(s, sim.p, np.zeros(3), M, rhs, qdd, _trig(s))
+        machine_acceleration(s, sim.p, np.zeros(3), _trig(s), qdd)
         np.testing.assert_allclose(qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max())
 
 

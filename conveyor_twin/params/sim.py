@@ -86,6 +86,9 @@ NUMERICS_PARAMS = (
     P("contact_substeps", 4,
       "RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain "
       "setting)", 1, 1000),
+    P("exact_free_flight", True,
+      "multirate: in a machine step where no contact can close, move the feed by its exact free flight "
+      "instead of the sub-steps (same result, fewer evaluations)"),
     P("integrator", "multirate",
       "'multirate': machine RK4 + particle sub-steps; 'monolithic': one RK4 over all 92 states",
       choices=("multirate", "monolithic")),

@@ -20,13 +20,15 @@ import numpy as np
 from numba import njit
 
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, N_COLUMNS, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
+    ALPHA, ETA, N_COLUMNS, P_G, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
     V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
-    N_FEED, N_SURF, N_TRIG, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_K, W_STAGE,
-    exact_trig, feed_derivative, full_derivative, machine_acceleration, shifted_trig, surface_kinematics)
+    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK, N_FEED,
+    N_SURF, N_TRIG, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_S, W_Y,
+    exact_trig, feed_acceleration, feed_constants, full_derivative, load_stage, machine_acceleration,
+    set_surface, shifted_trig, surface_kinematics)
 
-_KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
+_KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
 #: steps between checks for a non-finite state (a checkpoint copy each time)
 CHECK_EVERY = 16
 
@@ -54,11 +56,11 @@ def _all_finite(s):
 @njit(**_KERNEL)
 def run_monolithic(s, p, n_steps, dt, decimation, out):
     """``n_steps`` RK4 steps of all 92 states; a record every ``decimation`` steps into ``out``."""
-    M = np.empty((6, 6))
-    rhs = np.empty(6)
     qdd = np.empty(6)
     trig = np.empty(N_TRIG)
-    surf = np.empty((N_SURF, N_COLUMNS))
+    samples = np.empty((1, N_SURF, N_COLUMNS))
+    surf = samples[0]
+    fc = feed_constants(p)
     W = np.zeros(N_W)
     q_feed = np.empty(3)
     k = np.empty((4, N_STATE))
@@ -68,7 +70,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     for step in range(n_steps):
         stage[:] = s
         for r in range(4):
-            full_derivative(stage, p, M, rhs, qdd, trig, surf, W, q_feed, k[r])
+            full_derivative(stage, p, fc, qdd, trig, samples, surf, W, q_feed, k[r])
             if r < 3:
                 h = 0.5 * dt if r < 2 else dt
                 for i in range(N_STATE):
@@ -87,17 +89,18 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
 
 
 @njit(**_KERNEL)
-def _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, k, stage, trig0, trig):
-    """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant."""
+def _machine_rk4(s, p, q_feed, dt, qdd, k, stage, trig0, trig):
+    """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
+    ``trig0`` holds cos/sin of the angles at the step's start (``exact_trig``)."""
     for i in range(N_MACHINE):
         stage[i] = s[i]
-    exact_trig(s, trig0)
     for r in range(4):
         if r == 0:
-            trig[:] = trig0
+            for i in range(N_TRIG):
+                trig[i] = trig0[i]
         else:
             shifted_trig(trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1], stage[PHI2] - s[PHI2], trig)
-        machine_acceleration(stage, p, q_feed, M, rhs, qdd, trig)
+        machine_acceleration(stage, p, q_feed, trig, qdd)
         for i in range(6):
             k[r, i] = stage[6 + i]
             k[r, 6 + i] = qdd[i]
@@ -110,8 +113,16 @@ def _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, k, stage, trig0, trig):
 
 
 @njit(**_KERNEL)
-def _interpolate_surface(s0, s1, dt, n_sub, eta, eta_d, xi_d):
-    """The surface under each column at the 2*n_sub + 1 half-sub-step times of one machine step.
+def _copy_surface(src, dst):
+    for r in range(N_SURF):
+        for k in range(N_COLUMNS):
+            dst[r, k] = src[r, k]
+
+
+@njit(**_KERNEL)
+def _interpolate_surface(s0, s1, dt, n_sub, samples):
+    """The surface under each column at the 2*n_sub + 1 half-sub-step times of one machine step,
+    into ``samples[j]`` (rows SURF_ETA, SURF_ETA_D, SURF_XI_D).
 
     Cubic Hermite in time of the surface trajectory itself, from its displacement and velocity at
     the start (``s0``) and end (``s1``) of the step.
@@ -129,20 +140,118 @@ def _interpolate_surface(s0, s1, dt, n_sub, eta, eta_d, xi_d):
         d01 = -d00
         d11 = 3.0 * th2 - 2.0 * th
         for k in range(N_COLUMNS):
-            eta[j, k] = h00 * s0[SURF_ETA, k] + h10 * s0[SURF_ETA_D, k] + h01 * s1[SURF_ETA, k] + h11 * s1[SURF_ETA_D, k]
-            eta_d[j, k] = (d00 * s0[SURF_ETA, k] + d10 * s0[SURF_ETA_D, k] + d01 * s1[SURF_ETA, k]
-                           + d11 * s1[SURF_ETA_D, k])
-            xi_d[j, k] = d00 * s0[SURF_XI, k] + d10 * s0[SURF_XI_D, k] + d01 * s1[SURF_XI, k] + d11 * s1[SURF_XI_D, k]
+            samples[j, SURF_ETA, k] = (h00 * s0[SURF_ETA, k] + h10 * s0[SURF_ETA_D, k] + h01 * s1[SURF_ETA, k]
+                                       + h11 * s1[SURF_ETA_D, k])
+            samples[j, SURF_ETA_D, k] = (d00 * s0[SURF_ETA, k] + d10 * s0[SURF_ETA_D, k] + d01 * s1[SURF_ETA, k]
+                                         + d11 * s1[SURF_ETA_D, k])
+            samples[j, SURF_XI_D, k] = (d00 * s0[SURF_XI, k] + d10 * s0[SURF_XI_D, k] + d01 * s1[SURF_XI, k]
+                                        + d11 * s1[SURF_XI_D, k])
 
 
 @njit(**_KERNEL)
-def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
-    """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps.
+def _feed_stage(W, blk, acc, samples, j, surf, fc, qf, impulse, w):
+    """Evaluate one RK4 stage of the feed (block ``blk`` on surface sample ``j``) into ``acc``, and
+    add its impulse on the trough with the RK4 weight ``w`` (levers: the arms in ``surf``)."""
+    set_surface(W, blk, samples, j)
+    feed_acceleration(W, blk, acc, surf, fc, qf)
+    impulse[0] += w * qf[0]
+    impulse[1] += w * qf[1]
+    impulse[2] += w * qf[2]
+
+
+@njit(**_KERNEL)
+def _next_stage(W, blk, acc, nxt, c):
+    """Stage block ``nxt`` = the feed state W[W_Y:] + c * (derivative of stage ``blk``)."""
+    up = N_COLUMNS
+    for i in range(N_PARTICLES):
+        W[nxt + B_XI + i] = W[W_Y + FEED_XI + i] + c * W[blk + B_XI_D + up + i]
+        W[nxt + B_ETA + up + i] = W[W_Y + FEED_ETA + i] + c * W[blk + B_ETA_D + up + i]
+        W[nxt + B_XI_D + up + i] = W[W_Y + FEED_XI_D + i] + c * W[acc + A_XI + i]
+        W[nxt + B_ETA_D + up + i] = W[W_Y + FEED_ETA_D + i] + c * W[acc + A_ETA + i]
+
+
+@njit(**_KERNEL)
+def _feed_rk4(W, samples, j0, surf, fc, h, qf, impulse):
+    """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples j0 .. j0 + 2.
+
+    The stages are written out so that every block offset is a compile-time constant (the loops
+    then vectorise); the derivative of a stage's positions is its velocities, read where they are.
+    The impulse the feed exchanges with the trough is summed with the RK4 weights.
+    """
+    S0, S1, S2, S3 = W_S, W_S + N_BLOCK, W_S + 2 * N_BLOCK, W_S + 3 * N_BLOCK
+    A0, A1, A2, A3 = W_A, W_A + N_ACC, W_A + 2 * N_ACC, W_A + 3 * N_ACC
+    load_stage(W, S0, W, W_Y)
+    _feed_stage(W, S0, A0, samples, j0, surf, fc, qf, impulse, h / 6.0)
+    _next_stage(W, S0, A0, S1, 0.5 * h)
+    _feed_stage(W, S1, A1, samples, j0 + 1, surf, fc, qf, impulse, h / 3.0)
+    _next_stage(W, S1, A1, S2, 0.5 * h)
+    _feed_stage(W, S2, A2, samples, j0 + 1, surf, fc, qf, impulse, h / 3.0)
+    _next_stage(W, S2, A2, S3, h)
+    _feed_stage(W, S3, A3, samples, j0 + 2, surf, fc, qf, impulse, h / 6.0)
+    up = N_COLUMNS
+    w = h / 6.0
+    for i in range(N_PARTICLES):
+        W[W_Y + FEED_XI + i] += w * (W[S0 + B_XI_D + up + i] + 2.0 * W[S1 + B_XI_D + up + i]
+                                     + 2.0 * W[S2 + B_XI_D + up + i] + W[S3 + B_XI_D + up + i])
+        W[W_Y + FEED_ETA + i] += w * (W[S0 + B_ETA_D + up + i] + 2.0 * W[S1 + B_ETA_D + up + i]
+                                      + 2.0 * W[S2 + B_ETA_D + up + i] + W[S3 + B_ETA_D + up + i])
+        W[W_Y + FEED_XI_D + i] += w * (W[A0 + A_XI + i] + 2.0 * W[A1 + A_XI + i] + 2.0 * W[A2 + A_XI + i]
+                                       + W[A3 + A_XI + i])
+        W[W_Y + FEED_ETA_D + i] += w * (W[A0 + A_ETA + i] + 2.0 * W[A1 + A_ETA + i] + 2.0 * W[A2 + A_ETA + i]
+                                        + W[A3 + A_ETA + i])
+
+
+@njit(**_KERNEL)
+def _feed_stays_free(f, samples, dt, n_sub, g):
+    """True if, moving freely (gravity only), no particle touches another or the trough during the
+    step: then free flight *is* the feed's motion over the step, and exact.
+
+    Particle on particle: both fall with g, the gap is linear in time, so its two ends decide.
+    Particle on trough: the gap (a parabola minus the surface's Hermite cubic) is checked at the
+    2 n_sub + 1 surface samples, with a margin ``dts^2 (g + |a_surface|)`` (dts = sample spacing)
+    that covers its curvature between samples and the offset of the RK4 stage states the sub-steps
+    would have evaluated the contacts at — so those would all have found zero force too.
+    """
+    top = N_PARTICLES - N_COLUMNS
+    free = True
+    for i in range(top):
+        gap = f[FEED_ETA + N_COLUMNS + i] - f[FEED_ETA + i]
+        end = gap + dt * (f[FEED_ETA_D + N_COLUMNS + i] - f[FEED_ETA_D + i])
+        free = free & (gap > 0.0) & (end > 0.0)
+    n_times = 2 * n_sub + 1
+    dts = dt / (n_times - 1)
+    for k in range(N_COLUMNS):
+        # the Hermite cubic's acceleration is linear in time: its largest magnitude is at an end
+        end = n_times - 1
+        rise = (samples[end, SURF_ETA, k] - samples[0, SURF_ETA, k]) / dt
+        a0 = (6.0 * rise - 4.0 * samples[0, SURF_ETA_D, k] - 2.0 * samples[end, SURF_ETA_D, k]) / dt
+        a1 = (-6.0 * rise + 2.0 * samples[0, SURF_ETA_D, k] + 4.0 * samples[end, SURF_ETA_D, k]) / dt
+        margin = dts * dts * (g + max(abs(a0), abs(a1)))
+        eta0 = f[FEED_ETA + k]
+        v0 = f[FEED_ETA_D + k]
+        for j in range(n_times):
+            t = j * dts
+            free = free & (eta0 + t * (v0 - 0.5 * g * t) - samples[j, SURF_ETA, k] > margin)
+    return free
+
+
+@njit(**_KERNEL)
+def _free_flight(f, dt, g):
+    """The feed's exact motion over ``dt`` under gravity alone (what RK4 gives for it, too)."""
+    for i in range(N_PARTICLES):
+        f[FEED_XI + i] += dt * f[FEED_XI_D + i]
+        f[FEED_ETA + i] += dt * (f[FEED_ETA_D + i] - 0.5 * g * dt)
+        f[FEED_ETA_D + i] -= g * dt
+
+
+@njit(**_KERNEL)
+def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, out):
+    """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — or, with
+    ``exact_flight``, in one exact free-flight step where no contact can be active (see
+    :func:`_feed_stays_free`).
 
     ``q_feed`` (length 3) is the feed reaction carried from step to step (integrator state).
     """
-    M = np.empty((6, 6))
-    rhs = np.empty(6)
     qdd = np.empty(6)
     km = np.empty((4, N_MACHINE))
     stage_m = np.empty(N_MACHINE)
@@ -150,10 +259,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
     trig = np.empty(N_TRIG)
     surf0 = np.empty((N_SURF, N_COLUMNS))
     surf1 = np.empty((N_SURF, N_COLUMNS))
-    n_times = 2 * n_sub + 1
-    s_eta = np.empty((n_times, N_COLUMNS))
-    s_eta_d = np.empty((n_times, N_COLUMNS))
-    s_xi_d = np.empty((n_times, N_COLUMNS))
+    samples = np.empty((2 * n_sub + 1, N_SURF, N_COLUMNS))
     f = s[XI:]  # view: the particles are integrated in place
     W = np.zeros(N_W)
     qf = np.empty(3)
@@ -162,32 +268,32 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
     last_q_feed = q_feed.copy()
     good = 0
     h = dt / n_sub
-    surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf0)
-    for step in range(n_steps):
-        _machine_rk4(s, p, q_feed, dt, M, rhs, qdd, km, stage_m, trig0, trig)
+    fc = feed_constants(p)
+    g = p[P_G]
+    for step in range(-1, n_steps):
+        # The surface is evaluated at one place only, at the end of each step (step -1: the start
+        # of the chunk): inlined copies of it could round differently, and a run split into chunks
+        # would then not repeat the unsplit run bit for bit.
+        if step >= 0:
+            exact_trig(s, trig0)
+            _machine_rk4(s, p, q_feed, dt, qdd, km, stage_m, trig0, trig)
         surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf1)
-        _interpolate_surface(surf0, surf1, dt, n_sub, s_eta, s_eta_d, s_xi_d)
-        arm_x = surf1[SURF_ARM_X]
-        arm_y = surf1[SURF_ARM_Y]
-        impulse[:] = 0.0
-        for sub in range(n_sub):
+        if step < 0:
+            _copy_surface(surf1, surf0)
+            continue
+        _interpolate_surface(surf0, surf1, dt, n_sub, samples)
+        impulse[0] = 0.0
+        impulse[1] = 0.0
+        impulse[2] = 0.0
+        if exact_flight and _feed_stays_free(f, samples, dt, n_sub, g):
+            _free_flight(f, dt, g)
+        else:
             for i in range(N_FEED):
-                W[W_STAGE + i] = f[i]
-            for r in range(4):
-                j = 2 * sub + (r + 1) // 2  # stage time: start, middle, middle, end of the sub-step
-                kr = W_K + r * N_FEED
-                feed_derivative(W, W_STAGE, kr, s_eta[j], s_eta_d[j], s_xi_d[j], arm_x, arm_y, p, qf)
-                w = h / 6.0 if (r == 0 or r == 3) else h / 3.0
-                impulse[0] += w * qf[0]
-                impulse[1] += w * qf[1]
-                impulse[2] += w * qf[2]
-                if r < 3:
-                    c = 0.5 * h if r < 2 else h
-                    for i in range(N_FEED):
-                        W[W_STAGE + i] = f[i] + c * W[kr + i]
+                W[W_Y + i] = f[i]
+            for sub in range(n_sub):
+                _feed_rk4(W, samples, 2 * sub, surf1, fc, h, qf, impulse)
             for i in range(N_FEED):
-                f[i] += h / 6.0 * (W[W_K + i] + 2.0 * W[W_K + N_FEED + i] + 2.0 * W[W_K + 2 * N_FEED + i]
-                                   + W[W_K + 3 * N_FEED + i])
+                f[i] = W[W_Y + i]
         for i in range(3):
             q_feed[i] = impulse[i] / dt
         if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
@@ -198,7 +304,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, decimation, out):
             last[:] = s
             last_q_feed[:] = q_feed
             good = step + 1
-        surf0[:, :] = surf1
+        _copy_surface(surf1, surf0)
         if (step + 1) % decimation == 0:
             _record(s, out, (step + 1) // decimation - 1)
     return n_steps

@@ -30,7 +30,9 @@ from conveyor_twin.physics.layout import (
     P_OMEGA_UT, P_P_EXP, P_R, P_SIN_BETA, P_SPEED_FLOOR, P_STOP_ON, P_STROKE, P_V_REG, PHI1, PHI2, TAU, V_ALPHA, V_PHI1,
     V_PHI2, V_TAU, V_X, V_Y, X, XI, Y)
 
-_KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
+# inlined into the integrators: no call and no reference counting of array arguments per evaluation
+_KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy",
+               fastmath={"nsz", "arcp", "contract", "reassoc"})
 
 
 @njit(**_KERNEL)
@@ -83,13 +85,26 @@ def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
 
 
 @njit(**_KERNEL)
-def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
-    """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``.
+def _suspension_spring(s, p, Px, ca, sa, alpha_d, b_x, b_y):
+    """Force (x, y) and moment of the spring-damper attached at body point (Px, -h)."""
+    Py = -p[P_H]
+    wPx = ca * Px - sa * Py
+    wPy = sa * Px + ca * Py
+    fx = -p[P_K_X] * (s[X] + wPx - Px) - b_x * (s[V_X] - alpha_d * wPy)
+    fy = -p[P_K_Y] * (s[Y] + wPy - Py) - b_y * (s[V_Y] + alpha_d * wPx)
+    return fx, fy, wPx * fy - wPy * fx
 
-    ``q_feed`` is the feed's generalised reaction on (x, y, alpha); ``trig`` the cos/sin of
-    alpha, phi1, phi2 in ``s`` (``exact_trig`` or ``shifted_trig``).
+
+@njit(**_KERNEL)
+def machine_terms(s, p, q_feed, trig):
+    """The state-dependent entries of M (eq. 4) and rhs = Q - h (eqs. 3, 6) as scalars.
+
+    Returns ``(M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt, rhs_x, rhs_y,
+    rhs_a, rhs_1, rhs_2, rhs_t)`` (a = alpha, 1/2 = phi1/phi2, t = tau); the rest of M is constant
+    (:func:`constant_diagonal`) or zero. Scalars, not an array, so that the inlined solve keeps
+    them in registers. ``q_feed`` is the feed's generalised reaction on (x, y, alpha); ``trig``
+    the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig`` or ``shifted_trig``).
     """
-    m_r = p[P_M_R]
     m_e = p[P_M_E]
     m_1 = p[P_M1]
     m_2 = p[P_M2]
@@ -127,30 +142,18 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     wex = tau * nx
     wey = tau * ny
 
-    m_tot = m_r + m_e + m_1 + m_2
-    for i in range(6):
-        for j in range(6):
-            M[i, j] = 0.0
-    M[X, X] = m_tot
-    M[Y, Y] = m_tot
-    M[X, ALPHA] = -(m_1 * w1y + m_2 * w2y + m_e * wey)
-    M[Y, ALPHA] = m_1 * w1x + m_2 * w2x + m_e * wex
-    M[ALPHA, ALPHA] = (p[P_J_R] + p[P_J_E] + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
-                       + m_2 * (w2x * w2x + w2y * w2y) + m_e * tau * tau)
-    M[X, PHI1] = -m_1 * r1y
-    M[Y, PHI1] = m_1 * r1x
-    M[X, PHI2] = m_2 * r2y
-    M[Y, PHI2] = -m_2 * r2x
-    M[ALPHA, PHI1] = J_1 + m_1 * (w1x * r1x + w1y * r1y)
-    M[ALPHA, PHI2] = -J_2 - m_2 * (w2x * r2x + w2y * r2y)
-    M[PHI1, PHI1] = J_1 + m_1 * e_1 * e_1
-    M[PHI2, PHI2] = J_2 + m_2 * e_2 * e_2
-    M[X, TAU] = m_e * nx
-    M[Y, TAU] = m_e * ny
-    M[TAU, TAU] = m_e
-    for i in range(6):
-        for j in range(i):
-            M[i, j] = M[j, i]
+    M_xa = -(m_1 * w1y + m_2 * w2y + m_e * wey)
+    M_ya = m_1 * w1x + m_2 * w2x + m_e * wex
+    M_aa = (p[P_J_R] + p[P_J_E] + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
+            + m_2 * (w2x * w2x + w2y * w2y) + m_e * tau * tau)
+    M_x1 = -m_1 * r1y
+    M_y1 = m_1 * r1x
+    M_x2 = m_2 * r2y
+    M_y2 = -m_2 * r2x
+    M_a1 = J_1 + m_1 * (w1x * r1x + w1y * r1y)
+    M_a2 = -J_2 - m_2 * (w2x * r2x + w2y * r2y)
+    M_xt = m_e * nx
+    M_yt = m_e * ny
 
     # velocity-product terms h = sum m J^T (J_dot q_dot); convective accelerations a_c
     th1 = 2.0 * alpha_d * phi1_d + phi1_d * phi1_d
@@ -175,26 +178,11 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     b_x = p[P_B_X_NUM] / speed
     b_y = p[P_B_Y_NUM] / speed
     b_tau = p[P_B_TAU_NUM] / speed
-    Q_x = q_feed[0]
-    Q_y = q_feed[1]
-    Q_alpha = q_feed[2]
-    for side in range(2):
-        if side == 0:
-            Px = p[P_L1]
-        else:
-            Px = -p[P_L2]
-        Py = -p[P_H]
-        wPx = ca * Px - sa * Py
-        wPy = sa * Px + ca * Py
-        dx = s[X] + wPx - Px
-        dy = s[Y] + wPy - Py
-        ddx = s[V_X] - alpha_d * wPy
-        ddy = s[V_Y] + alpha_d * wPx
-        fx = -p[P_K_X] * dx - b_x * ddx
-        fy = -p[P_K_Y] * dy - b_y * ddy
-        Q_x += fx
-        Q_y += fy
-        Q_alpha += wPx * fy - wPy * fx
+    f1x, f1y, m1 = _suspension_spring(s, p, p[P_L1], ca, sa, alpha_d, b_x, b_y)
+    f2x, f2y, m2 = _suspension_spring(s, p, -p[P_L2], ca, sa, alpha_d, b_x, b_y)
+    Q_x = q_feed[0] + f1x + f2x
+    Q_y = q_feed[1] + f1y + f2y
+    Q_alpha = q_feed[2] + m1 + m2
 
     # weight of the eccentric masses (potential m_i g r_iy)
     Q_alpha -= g * (m_1 * r1x + m_2 * r2x)
@@ -212,47 +200,79 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
         if over > 0.0:
             Q_tau -= math.copysign(p[P_K_STOP] * over, tau)
 
-    rhs[X] = Q_x - h_x
-    rhs[Y] = Q_y - h_y
-    rhs[ALPHA] = Q_alpha - h_alpha
-    rhs[PHI1] = Q_phi1 - h_phi1
-    rhs[PHI2] = Q_phi2 - h_phi2
-    rhs[TAU] = Q_tau - h_tau
+    return (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
+            Q_x - h_x, Q_y - h_y, Q_alpha - h_alpha, Q_phi1 - h_phi1, Q_phi2 - h_phi2, Q_tau - h_tau)
 
 
 @njit(**_KERNEL)
-def machine_acceleration(s, p, q_feed, M, rhs, qdd, trig):
-    """q_ddot of the machine: solve M q_ddot = Q - h.
+def constant_diagonal(p):
+    """The constant diagonal of M: (M_xx = M_yy, M_11, M_22, M_tt); M_xy = M_at = M_12 = 0."""
+    m_tot = p[P_M_R] + p[P_M_E] + p[P_M1] + p[P_M2]
+    return m_tot, p[P_J1] + p[P_M1] * p[P_E1] * p[P_E1], p[P_J2] + p[P_M2] * p[P_E2] * p[P_E2], p[P_M_E]
+
+
+@njit(**_KERNEL)
+def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
+    """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``."""
+    (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
+     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, p, q_feed, trig)
+    rhs[X] = r_x
+    rhs[Y] = r_y
+    rhs[ALPHA] = r_a
+    rhs[PHI1] = r_1
+    rhs[PHI2] = r_2
+    rhs[TAU] = r_t
+    m_tot, M_11, M_22, M_tt = constant_diagonal(p)
+    for i in range(6):
+        for j in range(6):
+            M[i, j] = 0.0
+    M[X, X] = m_tot
+    M[Y, Y] = m_tot
+    M[ALPHA, ALPHA] = M_aa
+    M[PHI1, PHI1] = M_11
+    M[PHI2, PHI2] = M_22
+    M[TAU, TAU] = M_tt
+    M[X, ALPHA] = M_xa
+    M[Y, ALPHA] = M_ya
+    M[X, PHI1] = M_x1
+    M[Y, PHI1] = M_y1
+    M[ALPHA, PHI1] = M_a1
+    M[X, PHI2] = M_x2
+    M[Y, PHI2] = M_y2
+    M[ALPHA, PHI2] = M_a2
+    M[X, TAU] = M_xt
+    M[Y, TAU] = M_yt
+    for i in range(6):
+        for j in range(i):
+            M[i, j] = M[j, i]
+
+
+@njit(**_KERNEL)
+def machine_acceleration(s, p, q_feed, trig, qdd):
+    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h.
 
     phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
     complement) and a 3x3 symmetric system remains — no general 6x6 solve.
     """
-    mass_matrix_and_forces(s, p, q_feed, M, rhs, trig)
-    # reduced 3x3 system S a = b on (x, y, alpha)
-    S00 = M[0, 0]
-    S01 = M[0, 1]
-    S02 = M[0, 2]
-    S11 = M[1, 1]
-    S12 = M[1, 2]
-    S22 = M[2, 2]
-    b0 = rhs[0]
-    b1 = rhs[1]
-    b2 = rhs[2]
-    for k in (PHI1, PHI2, TAU):
-        inv = 1.0 / M[k, k]
-        c0 = M[0, k]
-        c1 = M[1, k]
-        c2 = M[2, k]
-        S00 -= c0 * c0 * inv
-        S01 -= c0 * c1 * inv
-        S02 -= c0 * c2 * inv
-        S11 -= c1 * c1 * inv
-        S12 -= c1 * c2 * inv
-        S22 -= c2 * c2 * inv
-        rk = rhs[k] * inv
-        b0 -= c0 * rk
-        b1 -= c1 * rk
-        b2 -= c2 * rk
+    (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
+     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, p, q_feed, trig)
+    m_tot, M_11, M_22, M_tt = constant_diagonal(p)
+    i_1 = 1.0 / M_11
+    i_2 = 1.0 / M_22
+    i_t = 1.0 / M_tt
+    # reduced 3x3 system S a = b on (x, y, alpha): S = M_qq - sum_k c_k c_k^T / M_kk
+    S00 = m_tot - M_x1 * M_x1 * i_1 - M_x2 * M_x2 * i_2 - M_xt * M_xt * i_t
+    S01 = -M_x1 * M_y1 * i_1 - M_x2 * M_y2 * i_2 - M_xt * M_yt * i_t
+    S02 = M_xa - M_x1 * M_a1 * i_1 - M_x2 * M_a2 * i_2
+    S11 = m_tot - M_y1 * M_y1 * i_1 - M_y2 * M_y2 * i_2 - M_yt * M_yt * i_t
+    S12 = M_ya - M_y1 * M_a1 * i_1 - M_y2 * M_a2 * i_2
+    S22 = M_aa - M_a1 * M_a1 * i_1 - M_a2 * M_a2 * i_2
+    g_1 = r_1 * i_1
+    g_2 = r_2 * i_2
+    g_t = r_t * i_t
+    b0 = r_x - M_x1 * g_1 - M_x2 * g_2 - M_xt * g_t
+    b1 = r_y - M_y1 * g_1 - M_y2 * g_2 - M_yt * g_t
+    b2 = r_a - M_a1 * g_1 - M_a2 * g_2
     # symmetric 3x3 by cofactors
     C00 = S11 * S22 - S12 * S12
     C01 = S02 * S12 - S01 * S22
@@ -267,8 +287,9 @@ def machine_acceleration(s, p, q_feed, M, rhs, qdd, trig):
     qdd[X] = a0
     qdd[Y] = a1
     qdd[ALPHA] = a2
-    for k in (PHI1, PHI2, TAU):
-        qdd[k] = (rhs[k] - M[0, k] * a0 - M[1, k] * a1 - M[2, k] * a2) / M[k, k]
+    qdd[PHI1] = (r_1 - M_x1 * a0 - M_y1 * a1 - M_a1 * a2) * i_1
+    qdd[PHI2] = (r_2 - M_x2 * a0 - M_y2 * a1 - M_a2 * a2) * i_2
+    qdd[TAU] = (r_t - M_xt * a0 - M_yt * a1) * i_t
 
 
 # rows of a surface array (shape (N_SURF, N_COLUMNS)): the trough surface under each column
@@ -283,8 +304,12 @@ def surface_kinematics(x, y, alpha, x_d, y_d, alpha_d, p, surf):
     Displacement and velocity of body point (c_k, H), and its world arm from the mass centre
     (the lever of the feed's reaction).
     """
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
+    surface_from_trig(x, y, math.cos(alpha), math.sin(alpha), x_d, y_d, alpha_d, p, surf)
+
+
+@njit(**_KERNEL)
+def surface_from_trig(x, y, ca, sa, x_d, y_d, alpha_d, p, surf):
+    """:func:`surface_kinematics` with cos and sin of the pitch already known."""
     H = p[P_H_SURF]
     for k in range(N_COLUMNS):
         c_k = column_offset(p, k)
@@ -321,89 +346,122 @@ def smooth_sign(v, inv_v_reg):
 
 
 # The feed kernels work on one flat array W with these fixed offsets: with compile-time offsets
-# LLVM can prove that the pieces do not overlap, and the particle loops vectorise (5x faster than
-# separate arrays). A feed block is the 80 particle states [xi, eta, xi_dot, eta_dot] x 20.
+# LLVM can prove that the pieces do not overlap, and the particle loops vectorise.
+#
+# A feed state [xi, eta, xi_dot, eta_dot] x 20 (the particles' part of the state vector):
 FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = 0, N_PARTICLES, 2 * N_PARTICLES, 3 * N_PARTICLES
 N_FEED = 4 * N_PARTICLES
-W_STAGE = 0                          # a feed block: the state a derivative is taken of
-W_K = W_STAGE + N_FEED               # four feed blocks: the RK4 stage derivatives
-W_LOWER_ETA = W_K + 4 * N_FEED       # what each particle rests on (trough surface or particle below)
-W_LOWER_ETA_D = W_LOWER_ETA + N_PARTICLES
-W_LOWER_XI_D = W_LOWER_ETA_D + N_PARTICLES
-W_F = W_LOWER_XI_D + N_PARTICLES     # normal force of each contact on its upper body
-W_T = W_F + N_PARTICLES              # tangential force, likewise
-N_W = W_T + N_PARTICLES
+# A stage block: the feed state with the trough surface under each column put in front of the
+# particles in eta, eta_dot and xi_dot, so that what particle i rests on (the surface for layer 0,
+# else particle i - N_COLUMNS) is always N_COLUMNS entries before it: the contact loop reads both
+# sides of every contact at fixed offsets, without gathering them first.
+N_PADDED = N_COLUMNS + N_PARTICLES
+B_XI = 0                                # xi of the 20 particles
+B_ETA = B_XI + N_PARTICLES              # eta: the surface under the 5 columns, then the 20 particles
+B_ETA_D = B_ETA + N_PADDED              # eta_dot, likewise
+B_XI_D = B_ETA_D + N_PADDED             # xi_dot, likewise
+N_BLOCK = B_XI_D + N_PADDED
+# An acceleration block: xi_ddot and eta_ddot of the 20 particles.
+A_XI, A_ETA = 0, N_PARTICLES
+N_ACC = 2 * N_PARTICLES
+# W: the feed state being advanced, the four RK4 stage blocks and their accelerations, and the
+# normal and tangential force of each contact on its upper body (padded with zeros: nothing rests
+# on the top layer).
+W_Y = 0
+W_S = W_Y + N_FEED
+W_A = W_S + 4 * N_BLOCK
+W_F = W_A + 4 * N_ACC
+W_T = W_F + N_PADDED
+N_W = W_T + N_PADDED
 
 
 @njit(**_KERNEL)
-def feed_derivative(W, src, dst, surf_eta, surf_eta_d, surf_xi_d, arm_x, arm_y, p, q_feed):
-    """Eqs. 7-10: d/dt of the feed block W[src:src+80] into W[dst:dst+80].
+def load_stage(W, blk, f, src):
+    """Copy the feed state f[src:src+80] into the particles' entries of stage block ``blk``."""
+    for i in range(N_PARTICLES):
+        W[blk + B_XI + i] = f[src + FEED_XI + i]
+        W[blk + B_ETA + N_COLUMNS + i] = f[src + FEED_ETA + i]
+        W[blk + B_XI_D + N_COLUMNS + i] = f[src + FEED_XI_D + i]
+        W[blk + B_ETA_D + N_COLUMNS + i] = f[src + FEED_ETA_D + i]
+
+
+@njit(**_KERNEL)
+def set_surface(W, blk, samples, j):
+    """The trough surface under each column (height, its rates) into stage block ``blk``, from the
+    surface arrays ``samples[j]`` (indexed, not sliced: a slice in the inner loop costs a view)."""
+    for k in range(N_COLUMNS):
+        W[blk + B_ETA + k] = samples[j, SURF_ETA, k]
+        W[blk + B_ETA_D + k] = samples[j, SURF_ETA_D, k]
+        W[blk + B_XI_D + k] = samples[j, SURF_XI_D, k]
+
+
+@njit(**_KERNEL)
+def feed_constants(p):
+    """The feed's constants as the kernels take them, derived once per run:
+    ``(k_s, p, R^2, mu, 1/v_reg, 1/m_n, g)`` (k_s = 0 with the feed switched off)."""
+    k_s = p[P_K_S] if p[P_FEED_ON] != 0.0 else 0.0
+    return k_s, p[P_P_EXP], p[P_R] * p[P_R], p[P_MU], 1.0 / p[P_V_REG], 1.0 / p[P_M_N], p[P_G]
+
+
+@njit(**_KERNEL)
+def feed_acceleration(W, blk, acc, surf, constants, q_feed):
+    """Eqs. 7-10: the particles' accelerations in stage block ``blk`` into acceleration block ``acc``.
 
     Contact i is particle i on the one below it (i - N_COLUMNS), or on the trough surface for
     layer 0. The contact forces are left in W[W_F:], W[W_T:]; the feed's generalised reaction on
-    the machine's (x, y, alpha) goes to ``q_feed``.
+    the machine's (x, y, alpha) goes to ``q_feed`` (levers: the arms in the surface array ``surf``).
+    ``constants``: :func:`feed_constants` (a tuple, so that nothing is reloaded or divided per call).
     """
-    k_s = p[P_K_S] if p[P_FEED_ON] != 0.0 else 0.0
-    p_exp = p[P_P_EXP]
-    R2 = p[P_R] * p[P_R]
-    mu = p[P_MU]
-    inv_v_reg = 1.0 / p[P_V_REG]
-    inv_m = 1.0 / p[P_M_N]
-    g = p[P_G]
-    for i in range(N_COLUMNS):
-        W[W_LOWER_ETA + i] = surf_eta[i]
-        W[W_LOWER_ETA_D + i] = surf_eta_d[i]
-        W[W_LOWER_XI_D + i] = surf_xi_d[i]
-    for i in range(N_PARTICLES - N_COLUMNS):
-        W[W_LOWER_ETA + N_COLUMNS + i] = W[src + FEED_ETA + i]
-        W[W_LOWER_ETA_D + N_COLUMNS + i] = W[src + FEED_ETA_D + i]
-        W[W_LOWER_XI_D + N_COLUMNS + i] = W[src + FEED_XI_D + i]
-    if p_exp == 1.0:
+    k_s, p_exp, R2, mu, inv_v_reg, inv_m, g = constants
+    up = N_COLUMNS  # from the body below to the particle on it
+    if p_exp == 1.0:  # the linear law as its own loop: no pow in the common case
         for i in range(N_PARTICLES):
-            f = contact_force(W[W_LOWER_ETA + i] - W[src + FEED_ETA + i],
-                              W[W_LOWER_ETA_D + i] - W[src + FEED_ETA_D + i], k_s, 1.0, R2)
+            f = contact_force(W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
+                              W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i], k_s, 1.0, R2)
             W[W_F + i] = f
-            W[W_T + i] = -mu * f * smooth_sign(W[src + FEED_XI_D + i] - W[W_LOWER_XI_D + i], inv_v_reg)
+            W[W_T + i] = -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i], inv_v_reg)
     else:
         for i in range(N_PARTICLES):
-            f = contact_force(W[W_LOWER_ETA + i] - W[src + FEED_ETA + i],
-                              W[W_LOWER_ETA_D + i] - W[src + FEED_ETA_D + i], k_s, p_exp, R2)
+            f = contact_force(W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
+                              W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i], k_s, p_exp, R2)
             W[W_F + i] = f
-            W[W_T + i] = -mu * f * smooth_sign(W[src + FEED_XI_D + i] - W[W_LOWER_XI_D + i], inv_v_reg)
+            W[W_T + i] = -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i], inv_v_reg)
+    for i in range(N_COLUMNS):
+        W[W_F + N_PARTICLES + i] = 0.0
+        W[W_T + N_PARTICLES + i] = 0.0
     for i in range(N_PARTICLES):
-        W[dst + FEED_XI + i] = W[src + FEED_XI_D + i]
-        W[dst + FEED_ETA + i] = W[src + FEED_ETA_D + i]
-    top = N_PARTICLES - N_COLUMNS
-    for i in range(top):
-        W[dst + FEED_XI_D + i] = (W[W_T + i] - W[W_T + N_COLUMNS + i]) * inv_m
-        W[dst + FEED_ETA_D + i] = (W[W_F + i] - W[W_F + N_COLUMNS + i]) * inv_m - g
-    for i in range(top, N_PARTICLES):
-        W[dst + FEED_XI_D + i] = W[W_T + i] * inv_m
-        W[dst + FEED_ETA_D + i] = W[W_F + i] * inv_m - g
+        W[acc + A_XI + i] = (W[W_T + i] - W[W_T + up + i]) * inv_m
+        W[acc + A_ETA + i] = (W[W_F + i] - W[W_F + up + i]) * inv_m - g
     qx = 0.0
     qy = 0.0
     qa = 0.0
     for k in range(N_COLUMNS):
         qx -= W[W_T + k]
         qy -= W[W_F + k]
-        qa += arm_y[k] * W[W_T + k] - arm_x[k] * W[W_F + k]
+        qa += surf[SURF_ARM_Y, k] * W[W_T + k] - surf[SURF_ARM_X, k] * W[W_F + k]
     q_feed[0] = qx
     q_feed[1] = qy
     q_feed[2] = qa
 
 
 @njit(**_KERNEL)
-def full_derivative(s, p, M, rhs, qdd, trig, surf, W, q_feed, ds):
-    """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4)."""
-    surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf)
-    for i in range(N_FEED):
-        W[W_STAGE + i] = s[XI + i]
-    feed_derivative(W, W_STAGE, W_K, surf[SURF_ETA], surf[SURF_ETA_D], surf[SURF_XI_D], surf[SURF_ARM_X],
-                    surf[SURF_ARM_Y], p, q_feed)
-    for i in range(N_FEED):
-        ds[XI + i] = W[W_K + i]
+def full_derivative(s, p, fc, qdd, trig, samples, surf, W, q_feed, ds):
+    """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4).
+
+    ``fc``: :func:`feed_constants` of ``p``; ``surf`` is ``samples[0]`` (work space for the surface
+    under the columns).
+    """
     exact_trig(s, trig)
-    machine_acceleration(s, p, q_feed, M, rhs, qdd, trig)
+    surface_from_trig(s[X], s[Y], trig[TRIG_C_ALPHA], trig[TRIG_S_ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf)
+    load_stage(W, W_S, s, XI)
+    set_surface(W, W_S, samples, 0)
+    feed_acceleration(W, W_S, W_A, surf, fc, q_feed)
+    for i in range(N_PARTICLES):
+        ds[XI + FEED_XI + i] = s[XI + FEED_XI_D + i]
+        ds[XI + FEED_ETA + i] = s[XI + FEED_ETA_D + i]
+        ds[XI + FEED_XI_D + i] = W[W_A + A_XI + i]
+        ds[XI + FEED_ETA_D + i] = W[W_A + A_ETA + i]
+    machine_acceleration(s, p, q_feed, trig, qdd)
     for i in range(6):
         ds[i] = s[6 + i]
         ds[6 + i] = qdd[i]

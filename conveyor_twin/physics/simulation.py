@@ -137,6 +137,7 @@ class Simulation:
         self.dt = self.values["time_step_s"]
         self.n_sub = self.values["contact_substeps"]
         self.scheme = self.values["integrator"]
+        self.exact_flight = self.values["exact_free_flight"]
         self.reset()
 
     # --- state
@@ -220,7 +221,8 @@ class Simulation:
         if self.scheme == "monolithic":
             done = run_monolithic(self.state, self.p, n_steps, self.dt, decimation, out)
         else:
-            done = run_multirate(self.state, self.q_feed, self.p, n_steps, self.dt, self.n_sub, decimation, out)
+            done = run_multirate(self.state, self.q_feed, self.p, n_steps, self.dt, self.n_sub, self.exact_flight,
+                                 decimation, out)
         t0 = self.time_s
         self.time_s = t0 + done * self.dt
         n_rec = done // decimation

@@ -1,0 +1,105 @@
+"""The exact free-flight step of the multirate integrator: it changes the cost, not the result."""
+import numpy as np
+import pytest
+
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics import model
+from conveyor_twin.physics.integrator import _feed_stays_free
+from conveyor_twin.physics.simulation import Simulation, surface_under_columns
+from conveyor_twin.physics.steady import Window
+
+DT, N_SUB, G = 1e-5, 4, 9.81
+
+
+def _running(feed_mass, omega_ss, seconds):
+    sim = Simulation({"feed_mass_kg": feed_mass, "exact_free_flight": False})
+    sim.presynchronise(omega_ss, 0.9 * omega_ss)
+    sim.advance(seconds, 1e-3)
+    return sim
+
+
+def _both_ways(sim, duration_s, record_every_s):
+    """Advance copies of ``sim``'s state with the sub-steps only and with the free-flight step."""
+    state, q_feed, t = sim.state.copy(), sim.q_feed.copy(), sim.time_s
+    out = {}
+    for exact in (False, True):
+        sim.state[:], sim.q_feed[:], sim.time_s = state, q_feed, t
+        sim.exact_flight = exact
+        out[exact] = (sim.advance(duration_s, record_every_s), sim.state.copy())
+    return out
+
+
+def test_free_flight_step_reproduces_the_substepped_feed_to_round_off_over_a_vibration_period():
+    sim = _running(1.0, 160.0, 0.3)
+    out = _both_ways(sim, 0.04, DT)  # one period at 160 rad/s: a flight and a landing per column
+    (rec, s_sub), (_, s_free) = out[False], out[True]
+    # the feed really flies in this window: every contact open in a good part of the steps
+    surface, _ = surface_under_columns(rec, sim.p)
+    gaps = rec.eta - np.concatenate([surface, rec.eta[:, :L.N_PARTICLES - L.N_COLUMNS]], axis=1)
+    assert (gaps > 0.0).all(axis=1).mean() > 0.3
+    # round-off, grown by the impacts; one missed contact would move the trough's velocity by ~1e-5 m/s
+    np.testing.assert_allclose(s_free[:L.N_MACHINE], s_sub[:L.N_MACHINE], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(s_free[L.ETA:L.ETA + L.N_PARTICLES], s_sub[L.ETA:L.ETA + L.N_PARTICLES],
+                               rtol=0, atol=1e-10)  # m
+
+
+def test_free_flight_step_leaves_the_measured_operating_point_unchanged():
+    sim = _running(0.3, 161.0, 2.0)
+    windows = {exact: Window.of(rec) for exact, (rec, _) in _both_ways(sim, 2.0, 1e-4).items()}
+    sub, free = windows[False], windows[True]
+    # light feed at high throw is chaotic: round-off differences decorrelate the particles, so the
+    # mean velocity agrees statistically (the convergence study's spread there is several %)
+    assert free.transport_velocity_m_s == pytest.approx(sub.transport_velocity_m_s, rel=0.02)
+    assert free.trough.amplitude_m == pytest.approx(sub.trough.amplitude_m, rel=1e-3)
+    assert free.tau_amplitude_m == pytest.approx(sub.tau_amplitude_m, rel=1e-3)
+
+
+def _still_surface(height=0.0, velocity=0.0):
+    samples = np.zeros((2 * N_SUB + 1, model.N_SURF, L.N_COLUMNS))
+    for j in range(2 * N_SUB + 1):
+        samples[j, model.SURF_ETA] = height + velocity * j * DT / (2 * N_SUB)
+        samples[j, model.SURF_ETA_D] = velocity
+    return samples
+
+
+def _airborne_feed():
+    """Every particle 1 mm above what it rests on, all moving up together at 0.1 m/s."""
+    f = np.zeros(model.N_FEED)
+    for i in range(L.N_PARTICLES):
+        f[model.FEED_ETA + i] = 1e-3 * (i // L.N_COLUMNS + 1)
+        f[model.FEED_ETA_D + i] = 0.1
+    return f
+
+
+def test_free_flight_check_accepts_a_feed_clear_of_every_contact():
+    assert _feed_stays_free(_airborne_feed(), _still_surface(), DT, N_SUB, G)
+
+
+def test_free_flight_check_refuses_a_step_in_which_a_particle_reaches_the_trough():
+    f = _airborne_feed()
+    f[model.FEED_ETA + 2] = 1e-6        # 1 um above the trough ...
+    f[model.FEED_ETA_D + 2] = -0.2      # ... closing at 0.2 m/s: contact after 5 us, inside the step
+    assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
+    f[model.FEED_ETA_D + 2] = 0.1
+    # the trough rising into the particle instead (0.3 m/s for 10 us = 3 um > 1 um)
+    assert not _feed_stays_free(f, _still_surface(velocity=0.3), DT, N_SUB, G)
+
+
+def test_free_flight_check_refuses_a_step_in_which_two_particles_meet():
+    f = _airborne_feed()
+    upper = L.particle_index(3, 2)
+    lower = L.particle_index(3, 1)
+    f[model.FEED_ETA + upper] = f[model.FEED_ETA + lower] + 1e-7   # 0.1 um apart ...
+    f[model.FEED_ETA_D + upper] = f[model.FEED_ETA_D + lower] - 0.02  # ... closing at 2 cm/s: 5 us
+    assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
+    f[model.FEED_ETA_D + upper] = f[model.FEED_ETA_D + lower] - 0.005  # 20 us: after the step
+    assert _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
+
+
+def test_free_flight_check_refuses_a_resting_stack():
+    sim = Simulation({"breakdown_torque_n_m": 0.0})
+    samples = np.zeros((2 * N_SUB + 1, model.N_SURF, L.N_COLUMNS))
+    for j in range(2 * N_SUB + 1):
+        s = sim.state
+        model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j])
+    assert not _feed_stays_free(sim.state[L.XI:].copy(), samples, DT, N_SUB, G)
