@@ -34,7 +34,7 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
     W = np.zeros(model.N_W)
     model.load_stage(W, model.W_S, s, L.XI)
     model.set_surface(W, model.W_S, samples, 0)
-    model.feed_acceleration(W, model.W_S, model.W_A, samples[0], model.feed_constants(p), np.zeros(3))
+    model.feed_acceleration(W, model.W_S, model.W_A, model.feed_constants(p))
     padded_eta = W[model.W_S + model.B_ETA:model.W_S + model.B_ETA + model.N_PADDED]
     compression = padded_eta[:L.N_PARTICLES] - padded_eta[L.N_COLUMNS:]  # body below minus particle
     np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)

@@ -24,8 +24,8 @@ from conveyor_twin.physics.layout import (
     V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
     A_ETA, A_XI, B_ETA, B_ETA_D, B_XI, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK, N_FEED,
-    N_SURF, N_TRIG, N_W, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_S, W_Y,
-    exact_trig, feed_acceleration, feed_constants, full_derivative, load_stage, machine_acceleration,
+    N_SURF, N_TRIG, N_W, W_IMPULSE_F, W_IMPULSE_T, W_F, W_T, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_S, W_Y,
+    exact_trig, feed_acceleration, feed_constants, feed_reaction, full_derivative, load_stage, machine_acceleration,
     set_surface, shifted_trig, surface_kinematics)
 
 _KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
@@ -149,14 +149,14 @@ def _interpolate_surface(s0, s1, dt, n_sub, samples):
 
 
 @njit(**_KERNEL)
-def _feed_stage(W, blk, acc, samples, j, surf, fc, qf, impulse, w):
+def _feed_stage(W, blk, acc, samples, j, fc, w):
     """Evaluate one RK4 stage of the feed (block ``blk`` on surface sample ``j``) into ``acc``, and
-    add its impulse on the trough with the RK4 weight ``w`` (levers: the arms in ``surf``)."""
+    add the layer-0 contact forces, weighted by ``w``, to the step's impulse on the trough."""
     set_surface(W, blk, samples, j)
-    feed_acceleration(W, blk, acc, surf, fc, qf)
-    impulse[0] += w * qf[0]
-    impulse[1] += w * qf[1]
-    impulse[2] += w * qf[2]
+    feed_acceleration(W, blk, acc, fc)
+    for k in range(N_COLUMNS):
+        W[W_IMPULSE_F + k] += w * W[W_F + k]
+        W[W_IMPULSE_T + k] += w * W[W_T + k]
 
 
 @njit(**_KERNEL)
@@ -171,7 +171,7 @@ def _next_stage(W, blk, acc, nxt, c):
 
 
 @njit(**_KERNEL)
-def _feed_rk4(W, samples, j0, surf, fc, h, qf, impulse):
+def _feed_rk4(W, samples, j0, fc, h):
     """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples j0 .. j0 + 2.
 
     The stages are written out so that every block offset is a compile-time constant (the loops
@@ -181,13 +181,13 @@ def _feed_rk4(W, samples, j0, surf, fc, h, qf, impulse):
     S0, S1, S2, S3 = W_S, W_S + N_BLOCK, W_S + 2 * N_BLOCK, W_S + 3 * N_BLOCK
     A0, A1, A2, A3 = W_A, W_A + N_ACC, W_A + 2 * N_ACC, W_A + 3 * N_ACC
     load_stage(W, S0, W, W_Y)
-    _feed_stage(W, S0, A0, samples, j0, surf, fc, qf, impulse, h / 6.0)
+    _feed_stage(W, S0, A0, samples, j0, fc, h / 6.0)
     _next_stage(W, S0, A0, S1, 0.5 * h)
-    _feed_stage(W, S1, A1, samples, j0 + 1, surf, fc, qf, impulse, h / 3.0)
+    _feed_stage(W, S1, A1, samples, j0 + 1, fc, h / 3.0)
     _next_stage(W, S1, A1, S2, 0.5 * h)
-    _feed_stage(W, S2, A2, samples, j0 + 1, surf, fc, qf, impulse, h / 3.0)
+    _feed_stage(W, S2, A2, samples, j0 + 1, fc, h / 3.0)
     _next_stage(W, S2, A2, S3, h)
-    _feed_stage(W, S3, A3, samples, j0 + 2, surf, fc, qf, impulse, h / 6.0)
+    _feed_stage(W, S3, A3, samples, j0 + 2, fc, h / 6.0)
     up = N_COLUMNS
     w = h / 6.0
     for i in range(N_PARTICLES):
@@ -262,8 +262,6 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
     samples = np.empty((2 * n_sub + 1, N_SURF, N_COLUMNS))
     f = s[XI:]  # view: the particles are integrated in place
     W = np.zeros(N_W)
-    qf = np.empty(3)
-    impulse = np.empty(3)
     last = s.copy()
     last_q_feed = q_feed.copy()
     good = 0
@@ -282,20 +280,24 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
             _copy_surface(surf1, surf0)
             continue
         _interpolate_surface(surf0, surf1, dt, n_sub, samples)
-        impulse[0] = 0.0
-        impulse[1] = 0.0
-        impulse[2] = 0.0
         if exact_flight and _feed_stays_free(f, samples, dt, n_sub, g):
             _free_flight(f, dt, g)
+            for i in range(3):
+                q_feed[i] = 0.0
         else:
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]
+            for k in range(N_COLUMNS):
+                W[W_IMPULSE_F + k] = 0.0
+                W[W_IMPULSE_T + k] = 0.0
             for sub in range(n_sub):
-                _feed_rk4(W, samples, 2 * sub, surf1, fc, h, qf, impulse)
+                _feed_rk4(W, samples, 2 * sub, fc, h)
             for i in range(N_FEED):
                 f[i] = W[W_Y + i]
-        for i in range(3):
-            q_feed[i] = impulse[i] / dt
+            # the momentum the feed exchanged with the trough over the step, as a mean force
+            feed_reaction(W, W_IMPULSE_F, W_IMPULSE_T, surf1, q_feed)
+            for i in range(3):
+                q_feed[i] /= dt
         if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
             if not _all_finite(s):
                 s[:] = last

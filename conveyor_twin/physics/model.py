@@ -372,7 +372,9 @@ W_S = W_Y + N_FEED
 W_A = W_S + 4 * N_BLOCK
 W_F = W_A + 4 * N_ACC
 W_T = W_F + N_PADDED
-N_W = W_T + N_PADDED
+W_IMPULSE_F = W_T + N_PADDED             # the layer-0 forces summed over a step with the RK4 weights
+W_IMPULSE_T = W_IMPULSE_F + N_COLUMNS
+N_W = W_IMPULSE_T + N_COLUMNS
 
 
 @njit(**_KERNEL)
@@ -404,13 +406,13 @@ def feed_constants(p):
 
 
 @njit(**_KERNEL)
-def feed_acceleration(W, blk, acc, surf, constants, q_feed):
+def feed_acceleration(W, blk, acc, constants):
     """Eqs. 7-10: the particles' accelerations in stage block ``blk`` into acceleration block ``acc``.
 
     Contact i is particle i on the one below it (i - N_COLUMNS), or on the trough surface for
-    layer 0. The contact forces are left in W[W_F:], W[W_T:]; the feed's generalised reaction on
-    the machine's (x, y, alpha) goes to ``q_feed`` (levers: the arms in the surface array ``surf``).
-    ``constants``: :func:`feed_constants` (a tuple, so that nothing is reloaded or divided per call).
+    layer 0. The contact forces are left in W[W_F:], W[W_T:] (the trough's share:
+    :func:`feed_reaction`). ``constants``: :func:`feed_constants` (a tuple, so that nothing is
+    reloaded or divided per call).
     """
     k_s, p_exp, R2, mu, inv_v_reg, inv_m, g = constants
     up = N_COLUMNS  # from the body below to the particle on it
@@ -432,13 +434,19 @@ def feed_acceleration(W, blk, acc, surf, constants, q_feed):
     for i in range(N_PARTICLES):
         W[acc + A_XI + i] = (W[W_T + i] - W[W_T + up + i]) * inv_m
         W[acc + A_ETA + i] = (W[W_F + i] - W[W_F + up + i]) * inv_m - g
+
+
+@njit(**_KERNEL)
+def feed_reaction(W, normal, tangential, surf, q_feed):
+    """The generalised reaction on the machine's (x, y, alpha) of the layer-0 contact forces (or
+    impulses) W[normal:normal+5], W[tangential:tangential+5], levers from the surface array ``surf``."""
     qx = 0.0
     qy = 0.0
     qa = 0.0
     for k in range(N_COLUMNS):
-        qx -= W[W_T + k]
-        qy -= W[W_F + k]
-        qa += surf[SURF_ARM_Y, k] * W[W_T + k] - surf[SURF_ARM_X, k] * W[W_F + k]
+        qx -= W[tangential + k]
+        qy -= W[normal + k]
+        qa += surf[SURF_ARM_Y, k] * W[tangential + k] - surf[SURF_ARM_X, k] * W[normal + k]
     q_feed[0] = qx
     q_feed[1] = qy
     q_feed[2] = qa
@@ -455,7 +463,8 @@ def full_derivative(s, p, fc, qdd, trig, samples, surf, W, q_feed, ds):
     surface_from_trig(s[X], s[Y], trig[TRIG_C_ALPHA], trig[TRIG_S_ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf)
     load_stage(W, W_S, s, XI)
     set_surface(W, W_S, samples, 0)
-    feed_acceleration(W, W_S, W_A, surf, fc, q_feed)
+    feed_acceleration(W, W_S, W_A, fc)
+    feed_reaction(W, W_F, W_T, surf, q_feed)
     for i in range(N_PARTICLES):
         ds[XI + FEED_XI + i] = s[XI + FEED_XI_D + i]
         ds[XI + FEED_ETA + i] = s[XI + FEED_ETA_D + i]
