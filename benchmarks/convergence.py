@@ -7,7 +7,7 @@ h = 1.25e-6 s; the multirate scheme at a given h matches monolithic RK4 at dt = 
 Where the hopping feed is chaotic a trajectory cannot converge, only its statistics: the reference
 is therefore repeated from starts perturbed by 1 nm, and the spread of those runs is the yardstick
 ("chaotic spread") that discretisation errors are to be read against. The friction regularisation
-is checked by halving it twice at the default.
+is checked by halving it twice at the default, and the exact free-flight step by switching it off.
 
     .venv/bin/python benchmarks/convergence.py [--settle 6 --measure 3] [--out docs/convergence.json]
 """
@@ -34,6 +34,7 @@ SETTINGS = [  # (label, overrides, perturbation of the start in m)
      dict(integrator="monolithic", time_step_s=1e-5, contact_substeps=1), 0.0),
     ("multirate dt=1e-5 x2 (h=5e-6)", dict(integrator="multirate", time_step_s=1e-5, contact_substeps=2), 0.0),
     ("multirate dt=1e-5 x4 (default, h=2.5e-6)", dict(), 0.0),
+    ("default without the exact free-flight step", dict(exact_free_flight=False), 0.0),
     (REFERENCE, dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), 0.0),
     ("reference, start +1 nm", dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), 1e-9),
     ("reference, start -1 nm", dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), -1e-9),
@@ -60,7 +61,15 @@ def main():
     ap.add_argument("--settle", type=float, default=30.0, help="longest settling time, simulated s")
     ap.add_argument("--measure", type=float, default=5.0)
     ap.add_argument("--out", default="docs/convergence.json")
+    ap.add_argument("--table", action="store_true", help="only print the table of an existing --out file")
     args = ap.parse_args()
+    if not args.table:
+        study(args)
+    with open(args.out) as f:
+        print_table(json.load(f))
+
+
+def study(args):
     base = load_node_params(SIM_PARAMS, "sim_node")
     results = []
     for label, mass, exc, w in POINTS:
@@ -86,19 +95,25 @@ def main():
                         "chaotic_spread": spread, "settings": rows})
     with open(args.out, "w") as f:
         json.dump({"settle_max_s": args.settle, "measure_s": args.measure, "defaults": {
-            k: base[k] for k in ("integrator", "time_step_s", "contact_substeps", "friction_regularisation_m_s")},
+            k: base[k] for k in ("integrator", "time_step_s", "contact_substeps", "exact_free_flight",
+                                 "friction_regularisation_m_s")},
             "results": results}, f, indent=1)
-    print("\n| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error |")
-    print("|---|---|---|---|---|---|---|")
-    for res in results:
+
+
+def print_table(doc):
+    """The markdown table of docs/convergence.md; a run that did not become steady is marked."""
+    print("| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error | steady |")
+    print("|---|---|---|---|---|---|---|---|")
+    for res in doc["results"]:
         for s_label, r in res["settings"].items():
+            steady = "yes" if r["settled"] else f"**no** ({doc['settle_max_s']:g} s)"
             print(f"| {res['point']} ({res['feed_mass_kg']:g} kg, {res['excitation_n']} N, "
                   f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | {r['transport_velocity_m_s']:.4f} "
                   f"| {r['velocity_error']:+.1%} | {r['trough_amplitude_m'] * 1e3:.3f} | {r['amplitude_error']:+.2%} "
-                  f"| {r['tau_error']:+.2%} |")
+                  f"| {r['tau_error']:+.2%} | {steady} |")
         s = res["chaotic_spread"]
         print(f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | ±{s['velocity_error']:.1%} | "
-              f"| ±{s['amplitude_error']:.2%} | |")
+              f"| ±{s['amplitude_error']:.2%} | | |")
 
 
 if __name__ == "__main__":

@@ -189,3 +189,15 @@ def test_the_progress_bar_estimates_the_time_left_from_this_runs_throughput():
     p.advance("x")
     assert p.eta_s() == pytest.approx(6.0 * 5, rel=0.05)
     assert "5/10 points" in buf.getvalue() and "left" in buf.getvalue()
+
+
+def test_the_recorded_command_names_every_option_that_changes_the_result(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(out), "-j", "1", "--eliminator-stop",
+                 "--substeps", "2", *FAST]) == 0
+    command = _summary(out)["command"]
+    assert "--eliminator-stop" in command and "--substeps 2" in command
+    # the recorded command, run again, finds every point already done (same settings, same physics)
+    capsys.readouterr()
+    assert main(command.split()[1:] + ["-j", "1", "--no-figures", "--no-progress"]) == 0
+    assert len(_rows(out)) == 1 and "0 computed now" in capsys.readouterr().out

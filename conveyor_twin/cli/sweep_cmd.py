@@ -136,10 +136,22 @@ def _describe(args) -> list[str]:
     parts = [f"--excitation {args.excitation}" if args.excitation else "", f"--feed-mass {args.feed_mass}",
              f"--omega-ss {args.omega_ss}", f"--mode {args.mode}", f"--settle {args.settle:g}",
              f"--measure {args.measure:g}", f"--out {args.out}"]
+    # everything else that changes a result, so that the recorded command reproduces the sweep
+    if args.tolerance != 0.005:
+        parts.append(f"--tolerance {args.tolerance:g}")
+    if args.eliminator_stop:
+        parts.append("--eliminator-stop")
     if args.params:
         parts.append(f"--params {args.params}")
+    for flag, value in (("--dt", args.dt), ("--substeps", args.substeps), ("--integrator", args.integrator)):
+        if value is not None:
+            parts.append(f"{flag} {value:g}" if isinstance(value, float) else f"{flag} {value}")
+    if args.plain:
+        parts.append("--plain")
     if args.ramp_down:
         parts.append(f"--ramp-down {args.ramp_down}")
+        if args.ramp_feed_mass != 0.3:
+            parts.append(f"--ramp-feed-mass {args.ramp_feed_mass:g}")
     return [p for p in parts if p]
 
 
