@@ -101,7 +101,7 @@ def machine_terms(s, p, q_feed, trig):
 
     Returns ``(M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt, rhs_x, rhs_y,
     rhs_a, rhs_1, rhs_2, rhs_t)`` (a = alpha, 1/2 = phi1/phi2, t = tau); the rest of M is constant
-    (:func:`constant_diagonal`) or zero. Scalars, not an array, so that the inlined solve keeps
+    (:func:`machine_constants`) or zero. Scalars, not an array, so that the inlined solve keeps
     them in registers. ``q_feed`` is the feed's generalised reaction on (x, y, alpha); ``trig``
     the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig`` or ``shifted_trig``).
     """
@@ -205,10 +205,15 @@ def machine_terms(s, p, q_feed, trig):
 
 
 @njit(**_KERNEL)
-def constant_diagonal(p):
-    """The constant diagonal of M: (M_xx = M_yy, M_11, M_22, M_tt); M_xy = M_at = M_12 = 0."""
+def machine_constants(p):
+    """The constant part of M, derived once per run: ``(M_xx = M_yy, M_11, M_22, M_tt)`` and the
+    inverses of the last three (M_xy = M_at = M_12 = 0). A tuple the solve keeps in registers:
+    divided out per evaluation they would sit on its critical path."""
     m_tot = p[P_M_R] + p[P_M_E] + p[P_M1] + p[P_M2]
-    return m_tot, p[P_J1] + p[P_M1] * p[P_E1] * p[P_E1], p[P_J2] + p[P_M2] * p[P_E2] * p[P_E2], p[P_M_E]
+    M_11 = p[P_J1] + p[P_M1] * p[P_E1] * p[P_E1]
+    M_22 = p[P_J2] + p[P_M2] * p[P_E2] * p[P_E2]
+    M_tt = p[P_M_E]
+    return m_tot, M_11, M_22, M_tt, 1.0 / M_11, 1.0 / M_22, 1.0 / M_tt
 
 
 @njit(**_KERNEL)
@@ -222,7 +227,7 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     rhs[PHI1] = r_1
     rhs[PHI2] = r_2
     rhs[TAU] = r_t
-    m_tot, M_11, M_22, M_tt = constant_diagonal(p)
+    m_tot, M_11, M_22, M_tt, _, _, _ = machine_constants(p)
     for i in range(6):
         for j in range(6):
             M[i, j] = 0.0
@@ -248,18 +253,15 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
 
 
 @njit(**_KERNEL)
-def machine_acceleration(s, p, q_feed, trig, qdd):
-    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h.
+def machine_acceleration(s, p, mc, q_feed, trig, qdd):
+    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h (``mc``: :func:`machine_constants`).
 
     phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
     complement) and a 3x3 symmetric system remains — no general 6x6 solve.
     """
     (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
      r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, p, q_feed, trig)
-    m_tot, M_11, M_22, M_tt = constant_diagonal(p)
-    i_1 = 1.0 / M_11
-    i_2 = 1.0 / M_22
-    i_t = 1.0 / M_tt
+    m_tot, _, _, _, i_1, i_2, i_t = mc
     # reduced 3x3 system S a = b on (x, y, alpha): S = M_qq - sum_k c_k c_k^T / M_kk
     S00 = m_tot - M_x1 * M_x1 * i_1 - M_x2 * M_x2 * i_2 - M_xt * M_xt * i_t
     S01 = -M_x1 * M_y1 * i_1 - M_x2 * M_y2 * i_2 - M_xt * M_yt * i_t
@@ -453,10 +455,10 @@ def feed_reaction(W, normal, tangential, surf, q_feed):
 
 
 @njit(**_KERNEL)
-def full_derivative(s, p, fc, qdd, trig, samples, surf, W, q_feed, ds):
+def full_derivative(s, p, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
     """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4).
 
-    ``fc``: :func:`feed_constants` of ``p``; ``surf`` is ``samples[0]`` (work space for the surface
+    ``mc``, ``fc``: :func:`machine_constants`, :func:`feed_constants` of ``p``; ``surf`` is ``samples[0]`` (work space for the surface
     under the columns).
     """
     exact_trig(s, trig)
@@ -470,7 +472,7 @@ def full_derivative(s, p, fc, qdd, trig, samples, surf, W, q_feed, ds):
         ds[XI + FEED_ETA + i] = s[XI + FEED_ETA_D + i]
         ds[XI + FEED_XI_D + i] = W[W_A + A_XI + i]
         ds[XI + FEED_ETA_D + i] = W[W_A + A_ETA + i]
-    machine_acceleration(s, p, q_feed, trig, qdd)
+    machine_acceleration(s, p, mc, q_feed, trig, qdd)
     for i in range(6):
         ds[i] = s[6 + i]
         ds[6 + i] = qdd[i]
