@@ -8,7 +8,7 @@ import pytest
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.model import (N_TRIG, exact_trig, machine_acceleration, machine_constants,
-                                         mass_matrix_and_forces, motor_torque, shifted_trig)
+                                         machine_parameters, mass_matrix_and_forces, motor_torque, shifted_trig)
 from conveyor_twin.physics.simulation import Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
@@ -97,7 +97,7 @@ def test_mass_matrix_is_symmetric_positive_definite_and_the_reduced_solve_matche
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0.0
         qdd = np.zeros(6)
-        machine_acceleration(s, sim.p, machine_constants(sim.p), np.zeros(3), _trig(s), qdd)
+        machine_acceleration(s, machine_parameters(sim.p), machine_constants(sim.p), np.zeros(3), _trig(s), qdd)
         np.testing.assert_allclose(qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max())
 
 

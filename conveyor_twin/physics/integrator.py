@@ -25,7 +25,7 @@ from conveyor_twin.physics.layout import (
 from conveyor_twin.physics.model import (
     A_ETA, A_XI, B_ETA, B_ETA_D, B_XI, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK, N_FEED,
     N_SURF, N_TRIG, N_W, W_IMPULSE_F, W_IMPULSE_T, W_F, W_T, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_S, W_Y,
-    exact_trig, feed_acceleration, feed_constants, feed_reaction, machine_constants, full_derivative, load_stage, machine_acceleration,
+    exact_trig, feed_acceleration, feed_constants, feed_reaction, machine_constants, machine_parameters, full_derivative, load_stage, machine_acceleration,
     set_surface, shifted_trig, surface_kinematics)
 
 _KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
@@ -60,6 +60,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     trig = np.empty(N_TRIG)
     samples = np.empty((1, N_SURF, N_COLUMNS))
     surf = samples[0]
+    mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)
     W = np.zeros(N_W)
@@ -71,7 +72,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     for step in range(n_steps):
         stage[:] = s
         for r in range(4):
-            full_derivative(stage, p, mc, fc, qdd, trig, samples, surf, W, q_feed, k[r])
+            full_derivative(stage, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, k[r])
             if r < 3:
                 h = 0.5 * dt if r < 2 else dt
                 for i in range(N_STATE):
@@ -90,7 +91,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
 
 
 @njit(**_KERNEL)
-def _machine_rk4(s, p, mc, q_feed, dt, qdd, k, stage, trig0, trig):
+def _machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
     """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
     ``trig0`` holds cos/sin of the angles at the step's start (``exact_trig``)."""
     for i in range(N_MACHINE):
@@ -101,7 +102,7 @@ def _machine_rk4(s, p, mc, q_feed, dt, qdd, k, stage, trig0, trig):
                 trig[i] = trig0[i]
         else:
             shifted_trig(trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1], stage[PHI2] - s[PHI2], trig)
-        machine_acceleration(stage, p, mc, q_feed, trig, qdd)
+        machine_acceleration(stage, mp, mc, q_feed, trig, qdd)
         for i in range(6):
             k[r, i] = stage[6 + i]
             k[r, 6 + i] = qdd[i]
@@ -267,6 +268,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
     last_q_feed = q_feed.copy()
     good = 0
     h = dt / n_sub
+    mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)
     g = p[P_G]
@@ -276,7 +278,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
         # would then not repeat the unsplit run bit for bit.
         if step >= 0:
             exact_trig(s, trig0)
-            _machine_rk4(s, p, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
+            _machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
         surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf1)
         if step < 0:
             _copy_surface(surf1, surf0)

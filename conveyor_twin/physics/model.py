@@ -85,34 +85,41 @@ def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
 
 
 @njit(**_KERNEL)
-def _suspension_spring(s, p, Px, ca, sa, alpha_d, b_x, b_y):
-    """Force (x, y) and moment of the spring-damper attached at body point (Px, -h)."""
-    Py = -p[P_H]
+def machine_parameters(p):
+    """The machine's parameters as the kernels take them, gathered once per run (a tuple: the
+    evaluations then read registers, not the parameter vector). Unpacked by name in
+    :func:`machine_terms`."""
+    return (p[P_M_E], p[P_M1], p[P_M2], p[P_E1], p[P_E2], p[P_J1], p[P_J2], p[P_J_R], p[P_J_E], p[P_G],
+            p[P_A1], p[P_H1], p[P_A2], p[P_H2], p[P_COS_BETA], p[P_SIN_BETA], p[P_SPEED_FLOOR],
+            p[P_B_X_NUM], p[P_B_Y_NUM], p[P_B_TAU_NUM], p[P_K_X], p[P_K_Y], p[P_L1], p[P_L2], p[P_H],
+            p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], p[P_BS1], p[P_BS2], p[P_K_TAU],
+            p[P_STOP_ON] != 0.0, p[P_STROKE], p[P_K_STOP])
+
+
+@njit(**_KERNEL)
+def _suspension_spring(s, Px, Py, k_x, k_y, ca, sa, alpha_d, b_x, b_y):
+    """Force (x, y) and moment of the spring-damper attached at body point (Px, Py)."""
     wPx = ca * Px - sa * Py
     wPy = sa * Px + ca * Py
-    fx = -p[P_K_X] * (s[X] + wPx - Px) - b_x * (s[V_X] - alpha_d * wPy)
-    fy = -p[P_K_Y] * (s[Y] + wPy - Py) - b_y * (s[V_Y] + alpha_d * wPx)
+    fx = -k_x * (s[X] + wPx - Px) - b_x * (s[V_X] - alpha_d * wPy)
+    fy = -k_y * (s[Y] + wPy - Py) - b_y * (s[V_Y] + alpha_d * wPx)
     return fx, fy, wPx * fy - wPy * fx
 
 
 @njit(**_KERNEL)
-def machine_terms(s, p, q_feed, trig):
+def machine_terms(s, mp, q_feed, trig):
     """The state-dependent entries of M (eq. 4) and rhs = Q - h (eqs. 3, 6) as scalars.
 
     Returns ``(M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt, rhs_x, rhs_y,
     rhs_a, rhs_1, rhs_2, rhs_t)`` (a = alpha, 1/2 = phi1/phi2, t = tau); the rest of M is constant
     (:func:`machine_constants`) or zero. Scalars, not an array, so that the inlined solve keeps
-    them in registers. ``q_feed`` is the feed's generalised reaction on (x, y, alpha); ``trig``
-    the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig`` or ``shifted_trig``).
+    them in registers. ``mp``: :func:`machine_parameters`; ``q_feed`` is the feed's generalised
+    reaction on (x, y, alpha); ``trig`` the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig``
+    or ``shifted_trig``).
     """
-    m_e = p[P_M_E]
-    m_1 = p[P_M1]
-    m_2 = p[P_M2]
-    e_1 = p[P_E1]
-    e_2 = p[P_E2]
-    J_1 = p[P_J1]
-    J_2 = p[P_J2]
-    g = p[P_G]
+    (m_e, m_1, m_2, e_1, e_2, J_1, J_2, J_r, J_e, g, a_1, h_1, a_2, h_2, cb, sb, speed_floor,
+     b_x_num, b_y_num, b_tau_num, k_x, k_y, l_1, l_2, h, M_ut, omega_ss, omega_ut, b_s1, b_s2, k_tau,
+     stop_on, stroke, k_stop) = mp
 
     tau = s[TAU]
     alpha_d = s[V_ALPHA]
@@ -131,12 +138,10 @@ def machine_terms(s, p, q_feed, trig):
     r1y = e_1 * (sa * cp1 + ca * sp1)
     r2x = e_2 * (ca * cp2 + sa * sp2)
     r2y = e_2 * (sa * cp2 - ca * sp2)
-    w1x = ca * p[P_A1] - sa * p[P_H1] + r1x
-    w1y = sa * p[P_A1] + ca * p[P_H1] + r1y
-    w2x = ca * p[P_A2] - sa * p[P_H2] + r2x
-    w2y = sa * p[P_A2] + ca * p[P_H2] + r2y
-    cb = p[P_COS_BETA]
-    sb = p[P_SIN_BETA]
+    w1x = ca * a_1 - sa * h_1 + r1x
+    w1y = sa * a_1 + ca * h_1 + r1y
+    w2x = ca * a_2 - sa * h_2 + r2x
+    w2y = sa * a_2 + ca * h_2 + r2y
     nx = ca * cb - sa * sb  # eliminator direction R(alpha) n
     ny = sa * cb + ca * sb
     wex = tau * nx
@@ -144,7 +149,7 @@ def machine_terms(s, p, q_feed, trig):
 
     M_xa = -(m_1 * w1y + m_2 * w2y + m_e * wey)
     M_ya = m_1 * w1x + m_2 * w2x + m_e * wex
-    M_aa = (p[P_J_R] + p[P_J_E] + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
+    M_aa = (J_r + J_e + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
             + m_2 * (w2x * w2x + w2y * w2y) + m_e * tau * tau)
     M_x1 = -m_1 * r1y
     M_y1 = m_1 * r1x
@@ -174,12 +179,12 @@ def machine_terms(s, p, q_feed, trig):
     h_tau = -m_e * a2 * tau
 
     # suspension: springs and dampers (b = numerator / |phi1_dot|) at (l_1, -h) and (-l_2, -h)
-    speed = max(abs(phi1_d), p[P_SPEED_FLOOR])
-    b_x = p[P_B_X_NUM] / speed
-    b_y = p[P_B_Y_NUM] / speed
-    b_tau = p[P_B_TAU_NUM] / speed
-    f1x, f1y, m1 = _suspension_spring(s, p, p[P_L1], ca, sa, alpha_d, b_x, b_y)
-    f2x, f2y, m2 = _suspension_spring(s, p, -p[P_L2], ca, sa, alpha_d, b_x, b_y)
+    speed = max(abs(phi1_d), speed_floor)
+    b_x = b_x_num / speed
+    b_y = b_y_num / speed
+    b_tau = b_tau_num / speed
+    f1x, f1y, m1 = _suspension_spring(s, l_1, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
+    f2x, f2y, m2 = _suspension_spring(s, -l_2, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
     Q_x = q_feed[0] + f1x + f2x
     Q_y = q_feed[1] + f1y + f2y
     Q_alpha = q_feed[2] + m1 + m2
@@ -190,15 +195,15 @@ def machine_terms(s, p, q_feed, trig):
     Q_phi2 = m_2 * g * r2x
 
     # motors (eq. 11) and linear bearing resistance
-    Q_phi1 += motor_torque(p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], phi1_d) - p[P_BS1] * phi1_d
-    Q_phi2 += motor_torque(p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], phi2_d) - p[P_BS2] * phi2_d
+    Q_phi1 += motor_torque(M_ut, omega_ss, omega_ut, phi1_d) - b_s1 * phi1_d
+    Q_phi2 += motor_torque(M_ut, omega_ss, omega_ut, phi2_d) - b_s2 * phi2_d
 
     # eliminator suspension and its optional end stop
-    Q_tau = -p[P_K_TAU] * tau - b_tau * tau_d
-    if p[P_STOP_ON] != 0.0:
-        over = abs(tau) - p[P_STROKE]
+    Q_tau = -k_tau * tau - b_tau * tau_d
+    if stop_on:
+        over = abs(tau) - stroke
         if over > 0.0:
-            Q_tau -= math.copysign(p[P_K_STOP] * over, tau)
+            Q_tau -= math.copysign(k_stop * over, tau)
 
     return (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
             Q_x - h_x, Q_y - h_y, Q_alpha - h_alpha, Q_phi1 - h_phi1, Q_phi2 - h_phi2, Q_tau - h_tau)
@@ -220,7 +225,7 @@ def machine_constants(p):
 def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``."""
     (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
-     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, p, q_feed, trig)
+     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, machine_parameters(p), q_feed, trig)
     rhs[X] = r_x
     rhs[Y] = r_y
     rhs[ALPHA] = r_a
@@ -253,14 +258,15 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
 
 
 @njit(**_KERNEL)
-def machine_acceleration(s, p, mc, q_feed, trig, qdd):
-    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h (``mc``: :func:`machine_constants`).
+def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
+    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h (``mp``, ``mc``:
+    :func:`machine_parameters`, :func:`machine_constants`).
 
     phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
     complement) and a 3x3 symmetric system remains — no general 6x6 solve.
     """
     (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
-     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, p, q_feed, trig)
+     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, mp, q_feed, trig)
     m_tot, _, _, _, i_1, i_2, i_t = mc
     # reduced 3x3 system S a = b on (x, y, alpha): S = M_qq - sum_k c_k c_k^T / M_kk
     S00 = m_tot - M_x1 * M_x1 * i_1 - M_x2 * M_x2 * i_2 - M_xt * M_xt * i_t
@@ -455,10 +461,11 @@ def feed_reaction(W, normal, tangential, surf, q_feed):
 
 
 @njit(**_KERNEL)
-def full_derivative(s, p, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
+def full_derivative(s, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
     """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4).
 
-    ``mc``, ``fc``: :func:`machine_constants`, :func:`feed_constants` of ``p``; ``surf`` is ``samples[0]`` (work space for the surface
+    ``mp``, ``mc``, ``fc``: :func:`machine_parameters`, :func:`machine_constants`,
+    :func:`feed_constants` of ``p``; ``surf`` is ``samples[0]`` (work space for the surface
     under the columns).
     """
     exact_trig(s, trig)
@@ -472,7 +479,7 @@ def full_derivative(s, p, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
         ds[XI + FEED_ETA + i] = s[XI + FEED_ETA_D + i]
         ds[XI + FEED_XI_D + i] = W[W_A + A_XI + i]
         ds[XI + FEED_ETA_D + i] = W[W_A + A_ETA + i]
-    machine_acceleration(s, p, mc, q_feed, trig, qdd)
+    machine_acceleration(s, mp, mc, q_feed, trig, qdd)
     for i in range(6):
         ds[i] = s[6 + i]
         ds[6 + i] = qdd[i]
