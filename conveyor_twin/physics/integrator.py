@@ -10,11 +10,17 @@ Two schemes (``integrator`` parameter):
   sub-steps across the same interval on the trough surface, interpolated by cubic Hermite from the
   machine's start and end states. The impulse they exchange with the trough is accumulated with the
   RK4 weights, so the momentum the machine receives equals what the feed received, one step
-  (1e-5 s) later.
+  (1e-5 s) later. A step in which no contact can close moves the feed by its exact free flight
+  instead (``exact_free_flight``): what the sub-steps would give, without their 16 evaluations.
 
 Both kernels release the GIL and check the state every ``CHECK_EVERY`` steps; at the first
 non-finite state they restore the last checked (good) state in ``s`` and return the number of steps
-up to it (otherwise ``n_steps``).
+up to it (otherwise ``n_steps``). A run split into calls repeats the unsplit run bit for bit.
+
+The model's kernels are inlined here (``inline="always"``), and the parameters reach them as
+tuples gathered once per call (``machine_parameters``, ``machine_constants``, ``feed_constants``):
+read from the parameter vector in every evaluation they cost a third of the machine's time, since
+the compiler cannot tell the vector from the arrays the stages write.
 """
 import numpy as np
 from numba import njit
