@@ -29,7 +29,7 @@ from conveyor_twin.physics.layout import (
     ALPHA, ETA, N_COLUMNS, P_G, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
     V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
-    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK, N_FEED,
+    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK, N_FEED,
     N_SURF, N_TRIG, N_W, W_IMPULSE_F, W_IMPULSE_T, W_F, W_T, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_S, W_Y,
     exact_trig, feed_acceleration, feed_constants, feed_reaction, machine_constants, machine_parameters, full_derivative, load_stage, machine_acceleration,
     set_surface, shifted_trig, surface_kinematics)
@@ -172,7 +172,6 @@ def _next_stage(W, blk, acc, nxt, c):
     """Stage block ``nxt`` = the feed state W[W_Y:] + c * (derivative of stage ``blk``)."""
     up = N_COLUMNS
     for i in range(N_PARTICLES):
-        W[nxt + B_XI + i] = W[W_Y + FEED_XI + i] + c * W[blk + B_XI_D + up + i]
         W[nxt + B_ETA + up + i] = W[W_Y + FEED_ETA + i] + c * W[blk + B_ETA_D + up + i]
         W[nxt + B_XI_D + up + i] = W[W_Y + FEED_XI_D + i] + c * W[acc + A_XI + i]
         W[nxt + B_ETA_D + up + i] = W[W_Y + FEED_ETA_D + i] + c * W[acc + A_ETA + i]

@@ -359,13 +359,13 @@ def smooth_sign(v, inv_v_reg):
 # A feed state [xi, eta, xi_dot, eta_dot] x 20 (the particles' part of the state vector):
 FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = 0, N_PARTICLES, 2 * N_PARTICLES, 3 * N_PARTICLES
 N_FEED = 4 * N_PARTICLES
-# A stage block: the feed state with the trough surface under each column put in front of the
-# particles in eta, eta_dot and xi_dot, so that what particle i rests on (the surface for layer 0,
-# else particle i - N_COLUMNS) is always N_COLUMNS entries before it: the contact loop reads both
-# sides of every contact at fixed offsets, without gathering them first.
+# A stage block: what the forces depend on, eta, eta_dot and xi_dot, with the trough surface under
+# each column put in front of the particles, so that what particle i rests on (the surface for
+# layer 0, else particle i - N_COLUMNS) is always N_COLUMNS entries before it: the contact loop
+# reads both sides of every contact at fixed offsets, without gathering them first. No stage needs
+# xi (no force depends on it; its derivative is the stage's xi_dot).
 N_PADDED = N_COLUMNS + N_PARTICLES
-B_XI = 0                                # xi of the 20 particles
-B_ETA = B_XI + N_PARTICLES              # eta: the surface under the 5 columns, then the 20 particles
+B_ETA = 0                               # eta: the surface under the 5 columns, then the 20 particles
 B_ETA_D = B_ETA + N_PADDED              # eta_dot, likewise
 B_XI_D = B_ETA_D + N_PADDED             # xi_dot, likewise
 N_BLOCK = B_XI_D + N_PADDED
@@ -389,7 +389,6 @@ N_W = W_IMPULSE_T + N_COLUMNS
 def load_stage(W, blk, f, src):
     """Copy the feed state f[src:src+80] into the particles' entries of stage block ``blk``."""
     for i in range(N_PARTICLES):
-        W[blk + B_XI + i] = f[src + FEED_XI + i]
         W[blk + B_ETA + N_COLUMNS + i] = f[src + FEED_ETA + i]
         W[blk + B_XI_D + N_COLUMNS + i] = f[src + FEED_XI_D + i]
         W[blk + B_ETA_D + N_COLUMNS + i] = f[src + FEED_ETA_D + i]
