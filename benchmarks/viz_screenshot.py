@@ -20,7 +20,6 @@ import os
 import random
 import re
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -29,6 +28,9 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "test"))
+from processes import stop_process  # noqa: E402  (SIGINT, then SIGKILL: as the tests stop nodes)
+
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                   "--disable-extensions", "--disable-sync", "--no-first-run", "--mute-audio",
                   # WebGL on the CPU: the viewer renders with wgpu on WebGL2
@@ -110,16 +112,6 @@ class Chromium:
             self._proc.wait()
 
 
-def stop(proc: subprocess.Popen, timeout: float = 15.0) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
 def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
     """sim_node (presynchronised at omega), drive_node and analysis_node; the drive set to omega and started."""
     def node(name: str, *params: str) -> subprocess.Popen:
@@ -184,7 +176,7 @@ def main(argv=None) -> int:
             twin = start_real_twin(env, args.omega)
             time.sleep(args.duration)
             for proc in twin:  # the sim first: no more data, so the viewer can catch up
-                stop(proc)
+                stop_process(proc, timeout_s=15.0)
         else:
             synthetic = subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
                                           "--duration", str(args.duration), "--rtf", str(args.rtf),
@@ -199,8 +191,8 @@ def main(argv=None) -> int:
         if browser is not None:
             browser.close()
         for proc in twin:
-            stop(proc)
-        stop(viz)
+            stop_process(proc, timeout_s=15.0)
+        stop_process(viz, timeout_s=15.0)
     return 0
 
 

@@ -73,3 +73,14 @@ def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["real_time_factor"] > 0 and out["steps_per_second"] > 0
     assert out["plain"]["integrator"] == "monolithic" and out["plain"]["time_step_s"] == 1e-5
+
+
+def test_the_end_stop_option_reaches_the_model_only_where_a_command_has_it():
+    import argparse
+
+    from conveyor_twin.cli.common import sim_values
+
+    model = dict(params=None, excitation=None, dt=None, substeps=None, integrator=None, plain=False)
+    assert sim_values(argparse.Namespace(**model, eliminator_stop=True))["eliminator_stop_enabled"] is True
+    assert sim_values(argparse.Namespace(**model, eliminator_stop=False))["eliminator_stop_enabled"] is False
+    assert sim_values(argparse.Namespace(**model))["eliminator_stop_enabled"] is False  # e.g. bench: no such option

@@ -195,7 +195,9 @@ def test_the_recorded_command_names_every_option_that_changes_the_result(tmp_pat
     out = tmp_path / "s"
     assert main(["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(out), "-j", "1", "--eliminator-stop",
                  "--substeps", "2", *FAST]) == 0
-    command = _summary(out)["command"]
+    summary = _summary(out)
+    assert summary["sim_values"]["eliminator_stop_enabled"] is True and summary["sim_values"]["contact_substeps"] == 2
+    command = summary["command"]
     assert "--eliminator-stop" in command and "--substeps 2" in command
     # the recorded command, run again, finds every point already done (same settings, same physics)
     capsys.readouterr()

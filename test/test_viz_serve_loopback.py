@@ -17,6 +17,9 @@ from pathlib import Path
 import psutil
 import pytest
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from processes import stop_process  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 LOOPBACK = {"127.0.0.1", "::1"}
 
@@ -81,13 +84,7 @@ def served():
         assert url is not None, "".join(lines)
         yield proc, url, grpc_port, web_port
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop_process(proc, timeout_s=30.0)
         proc.stderr.close()
 
 

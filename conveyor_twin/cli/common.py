@@ -43,13 +43,28 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
                    help="the paper's plain setting: one monolithic RK4 at dt = 1e-5 s, no sub-steps")
 
 
+def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
+    """How a steady state is reached and measured, and the end stop (``steady``, ``sweep``).
+
+    ``scope`` names what the settling and window apply to in the help (e.g. " of a point").
+    """
+    p.add_argument("--settle", type=non_negative_float, default=60.0, metavar="S",
+                   help=f"longest settling time{scope} before measuring, simulated s (default 60)")
+    p.add_argument("--measure", type=positive_float, default=2.0, metavar="S",
+                   help=f"measurement window{scope}, simulated s (default 2)")
+    p.add_argument("--tolerance", type=positive_float, default=0.005,
+                   help="relative change still to come that counts as steady (default 0.005)")
+    p.add_argument("--eliminator-stop", action="store_true", help="model the eliminator's end stops")
+
+
 def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:
     """Validated sim_node parameters: file, then the command-line options, then ``overrides``."""
     from conveyor_twin.params.sim import SIM_PARAMS
     from conveyor_twin.params.spec import load_node_params
 
     given = {"excitation_n": args.excitation, "time_step_s": args.dt, "contact_substeps": args.substeps,
-             "integrator": args.integrator}
+             "integrator": args.integrator,
+             "eliminator_stop_enabled": True if getattr(args, "eliminator_stop", False) else None}
     if args.plain:
         given.update(time_step_s=1.0e-5, contact_substeps=1, integrator="monolithic")
     given.update(overrides)

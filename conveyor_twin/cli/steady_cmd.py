@@ -1,7 +1,7 @@
 """conveyor-twin steady: one steady-state run at a synchronous speed and feed mass."""
 from __future__ import annotations
 
-from conveyor_twin.cli.common import (add_model_arguments, breakdown_slip, emit_json, non_negative_float,
+from conveyor_twin.cli.common import (add_model_arguments, add_steady_arguments, breakdown_slip, emit_json,
                                       positive_float, sim_values)
 
 
@@ -12,13 +12,7 @@ def add_parser(sub) -> None:
     p.add_argument("--omega-ss", type=positive_float, required=True, metavar="W",
                    help="synchronous speed of the motors, rad/s")
     p.add_argument("--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)")
-    p.add_argument("--settle", type=non_negative_float, default=60.0, metavar="S",
-                   help="longest settling time before measuring, simulated s (default 60)")
-    p.add_argument("--measure", type=positive_float, default=2.0, metavar="S",
-                   help="measurement window, simulated s (default 2)")
-    p.add_argument("--tolerance", type=positive_float, default=0.005,
-                   help="relative change still to come that counts as steady (default 0.005)")
-    p.add_argument("--eliminator-stop", action="store_true", help="model the eliminator's end stops")
+    add_steady_arguments(p)
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -30,8 +24,6 @@ def run(args) -> int:
     overrides = {}
     if args.feed_mass is not None:
         overrides["feed_mass_kg"] = args.feed_mass
-    if args.eliminator_stop:
-        overrides["eliminator_stop_enabled"] = True
     values = sim_values(args, **overrides)
     result = run_steady(values, args.omega_ss, breakdown_slip(args), settle_max_s=args.settle,
                         measure_s=args.measure, tolerance=args.tolerance)

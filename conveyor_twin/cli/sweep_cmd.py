@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import sys
 
-from conveyor_twin.cli.common import (add_model_arguments, breakdown_slip, emit_json, non_negative_float,
+from conveyor_twin.cli.common import (add_model_arguments, add_steady_arguments, breakdown_slip, emit_json,
                                       positive_float, sim_values)
 
 
@@ -26,13 +26,7 @@ def add_parser(sub) -> None:
     p.add_argument("--mode", choices=("independent", "up", "down", "both"), default="independent",
                    help="independent: every point pre-synchronised (as `steady`); up/down/both: each mass a chain "
                         "over speed started from the previous point's end state, so hysteresis shows")
-    p.add_argument("--settle", type=non_negative_float, default=60.0, metavar="S",
-                   help="longest settling time of a point, simulated s (default 60)")
-    p.add_argument("--measure", type=positive_float, default=2.0, metavar="S",
-                   help="measurement window of a point, simulated s (default 2)")
-    p.add_argument("--tolerance", type=positive_float, default=0.005,
-                   help="relative change still to come that counts as steady (default 0.005)")
-    p.add_argument("--eliminator-stop", action="store_true", help="model the eliminator's end stops")
+    add_steady_arguments(p, " of a point")
     p.add_argument("--dask", metavar="ADDRESS", help="run the points on this dask.distributed scheduler")
     p.add_argument("--ramp-down", metavar="FROM:TO[:RATE]",
                    help="also make the Fig. 8 characteristic: settle at FROM rad/s, lower the synchronous speed "
@@ -66,8 +60,7 @@ def run(args) -> int:
         raise ConfigError(f"--jobs {args.jobs} must be >= 1")
     masses = parse_masses(args.feed_mass)
     speeds = parse_speeds(args.omega_ss)
-    overrides = {"eliminator_stop_enabled": True} if args.eliminator_stop else {}
-    values = sim_values(args, **overrides)
+    values = sim_values(args)
     excitation = int(values["excitation_n"])
     slip = breakdown_slip(args)
     settings = SteadySettings(breakdown_slip=slip, settle_max_s=args.settle, measure_s=args.measure,

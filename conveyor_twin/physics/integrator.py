@@ -26,20 +26,19 @@ import numpy as np
 from numba import njit
 
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, N_COLUMNS, P_G, N_MACHINE, PHI1, PHI2, N_PARTICLES, N_STATE, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X,
-    V_Y, X, XI, XI_DOT, Y)
+    ALPHA, ETA, N_COLUMNS, N_MACHINE, N_PARTICLES, N_STATE, P_G, PHI1, PHI2, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA,
+    V_X, V_Y, X, XI, XI_DOT, Y)
 from conveyor_twin.physics.model import (
-    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK, N_FEED,
-    N_SURF, N_TRIG, N_W, W_IMPULSE_F, W_IMPULSE_T, W_F, W_T, SURF_ARM_X, SURF_ARM_Y, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_S, W_Y,
-    exact_trig, feed_acceleration, feed_constants, feed_reaction, machine_constants, machine_parameters, full_derivative, load_stage, machine_acceleration,
-    set_surface, shifted_trig, surface_kinematics)
+    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, KERNEL, N_ACC, N_BLOCK, N_FEED,
+    N_SURF, N_TRIG, N_W, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_F, W_IMPULSE_F, W_IMPULSE_T, W_S, W_T, W_Y,
+    exact_trig, feed_acceleration, feed_constants, feed_reaction, full_derivative, load_stage, machine_acceleration,
+    machine_constants, machine_parameters, set_surface, shifted_trig, surface_kinematics)
 
-_KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"nsz", "arcp", "contract", "reassoc"})
 #: steps between checks for a non-finite state (a checkpoint copy each time)
 CHECK_EVERY = 16
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _record(s, out, row):
     for i in range(N_MACHINE):
         out[row, i] = s[i]
@@ -59,7 +58,23 @@ def _all_finite(s):
     return True
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
+def _rk4_next_stage(s, k, r, dt, n, stage):
+    """Classical RK4: after stage ``r``'s derivative k[r], the state of stage r + 1 (none after 3)."""
+    if r < 3:
+        h = 0.5 * dt if r < 2 else dt
+        for i in range(n):
+            stage[i] = s[i] + h * k[r, i]
+
+
+@njit(**KERNEL)
+def _rk4_update(s, k, dt, n):
+    """Classical RK4: the step from the four stage derivatives, in place on s[:n]."""
+    for i in range(n):
+        s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+
+
+@njit(**KERNEL)
 def run_monolithic(s, p, n_steps, dt, decimation, out):
     """``n_steps`` RK4 steps of all 92 states; a record every ``decimation`` steps into ``out``."""
     qdd = np.empty(6)
@@ -79,12 +94,8 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
         stage[:] = s
         for r in range(4):
             full_derivative(stage, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, k[r])
-            if r < 3:
-                h = 0.5 * dt if r < 2 else dt
-                for i in range(N_STATE):
-                    stage[i] = s[i] + h * k[r, i]
-        for i in range(N_STATE):
-            s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+            _rk4_next_stage(s, k, r, dt, N_STATE, stage)
+        _rk4_update(s, k, dt, N_STATE)
         if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
             if not _all_finite(s):
                 s[:] = last
@@ -96,7 +107,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     return n_steps
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
     """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
     ``trig0`` holds cos/sin of the angles at the step's start (``exact_trig``)."""
@@ -112,22 +123,18 @@ def _machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
         for i in range(6):
             k[r, i] = stage[6 + i]
             k[r, 6 + i] = qdd[i]
-        if r < 3:
-            h = 0.5 * dt if r < 2 else dt
-            for i in range(N_MACHINE):
-                stage[i] = s[i] + h * k[r, i]
-    for i in range(N_MACHINE):
-        s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+        _rk4_next_stage(s, k, r, dt, N_MACHINE, stage)
+    _rk4_update(s, k, dt, N_MACHINE)
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _copy_surface(src, dst):
     for r in range(N_SURF):
         for k in range(N_COLUMNS):
             dst[r, k] = src[r, k]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _interpolate_surface(s0, s1, dt, n_sub, samples):
     """The surface under each column at the 2*n_sub + 1 half-sub-step times of one machine step,
     into ``samples[j]`` (rows SURF_ETA, SURF_ETA_D, SURF_XI_D).
@@ -156,7 +163,7 @@ def _interpolate_surface(s0, s1, dt, n_sub, samples):
                                         + d11 * s1[SURF_XI_D, k])
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _feed_stage(W, blk, acc, samples, j, fc, w):
     """Evaluate one RK4 stage of the feed (block ``blk`` on surface sample ``j``) into ``acc``, and
     add the layer-0 contact forces, weighted by ``w``, to the step's impulse on the trough."""
@@ -167,7 +174,7 @@ def _feed_stage(W, blk, acc, samples, j, fc, w):
         W[W_IMPULSE_T + k] += w * W[W_T + k]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _next_stage(W, blk, acc, nxt, c):
     """Stage block ``nxt`` = the feed state W[W_Y:] + c * (derivative of stage ``blk``)."""
     up = N_COLUMNS
@@ -177,7 +184,7 @@ def _next_stage(W, blk, acc, nxt, c):
         W[nxt + B_ETA_D + up + i] = W[W_Y + FEED_ETA_D + i] + c * W[acc + A_ETA + i]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _feed_rk4(W, samples, j0, fc, h):
     """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples j0 .. j0 + 2.
 
@@ -208,7 +215,7 @@ def _feed_rk4(W, samples, j0, fc, h):
                                         + W[A3 + A_ETA + i])
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _feed_stays_free(f, samples, dt, n_sub, g):
     """True if, moving freely (gravity only), no particle touches another or the trough during the
     step: then free flight *is* the feed's motion over the step, and exact.
@@ -242,7 +249,7 @@ def _feed_stays_free(f, samples, dt, n_sub, g):
     return free
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _free_flight(f, dt, g):
     """The feed's exact motion over ``dt`` under gravity alone (what RK4 gives for it, too)."""
     for i in range(N_PARTICLES):
@@ -251,7 +258,7 @@ def _free_flight(f, dt, g):
         f[FEED_ETA_D + i] -= g * dt
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, out):
     """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — or, with
     ``exact_flight``, in one exact free-flight step where no contact can be active (see

@@ -30,12 +30,13 @@ from conveyor_twin.physics.layout import (
     P_OMEGA_UT, P_P_EXP, P_R, P_SIN_BETA, P_SPEED_FLOOR, P_STOP_ON, P_STROKE, P_V_REG, PHI1, PHI2, TAU, V_ALPHA, V_PHI1,
     V_PHI2, V_TAU, V_X, V_Y, X, XI, Y)
 
-# inlined into the integrators: no call and no reference counting of array arguments per evaluation
-_KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy",
-               fastmath={"nsz", "arcp", "contract", "reassoc"})
+#: numba options of the physics kernels (model and integrators). Inlined into the integrators: no
+#: call and no reference counting of array arguments per evaluation.
+KERNEL = dict(cache=True, nogil=True, inline="always", error_model="numpy",
+              fastmath={"nsz", "arcp", "contract", "reassoc"})
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
     """Kloss torque of an induction motor, eq. 11 (zero when the drive supplies nothing)."""
     slip = omega_ss - phi_dot
@@ -46,7 +47,7 @@ def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
     return 2.0 * M_ut * slip * s_k / den
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def column_offset(p, k):
     """Horizontal position c_k of feed column k: -2d, -d, 0, d, 2d."""
     return (k - (N_COLUMNS - 1) * 0.5) * p[P_D]
@@ -57,7 +58,7 @@ TRIG_C_ALPHA, TRIG_S_ALPHA, TRIG_C_PHI1, TRIG_S_PHI1, TRIG_C_PHI2, TRIG_S_PHI2 =
 N_TRIG = 6
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def exact_trig(s, trig):
     trig[TRIG_C_ALPHA] = math.cos(s[ALPHA])
     trig[TRIG_S_ALPHA] = math.sin(s[ALPHA])
@@ -67,7 +68,7 @@ def exact_trig(s, trig):
     trig[TRIG_S_PHI2] = math.sin(s[PHI2])
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
     """cos/sin of the angles moved by small increments (|d| < ~1e-2 rad), by angle addition.
 
@@ -84,7 +85,7 @@ def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
         trig[base + 1] = s0 * cd + c0 * sd
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def machine_parameters(p):
     """The machine's parameters as the kernels take them, gathered once per run (a tuple: the
     evaluations then read registers, not the parameter vector). Unpacked by name in
@@ -96,7 +97,7 @@ def machine_parameters(p):
             p[P_STOP_ON] != 0.0, p[P_STROKE], p[P_K_STOP])
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def _suspension_spring(s, Px, Py, k_x, k_y, ca, sa, alpha_d, b_x, b_y):
     """Force (x, y) and moment of the spring-damper attached at body point (Px, Py)."""
     wPx = ca * Px - sa * Py
@@ -106,7 +107,7 @@ def _suspension_spring(s, Px, Py, k_x, k_y, ca, sa, alpha_d, b_x, b_y):
     return fx, fy, wPx * fy - wPy * fx
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def machine_terms(s, mp, q_feed, trig):
     """The state-dependent entries of M (eq. 4) and rhs = Q - h (eqs. 3, 6) as scalars.
 
@@ -209,7 +210,7 @@ def machine_terms(s, mp, q_feed, trig):
             Q_x - h_x, Q_y - h_y, Q_alpha - h_alpha, Q_phi1 - h_phi1, Q_phi2 - h_phi2, Q_tau - h_tau)
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def machine_constants(p):
     """The constant part of M, derived once per run: ``(M_xx = M_yy, M_11, M_22, M_tt)`` and the
     inverses of the last three (M_xy = M_at = M_12 = 0). A tuple the solve keeps in registers:
@@ -221,7 +222,7 @@ def machine_constants(p):
     return m_tot, M_11, M_22, M_tt, 1.0 / M_11, 1.0 / M_22, 1.0 / M_tt
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``."""
     (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
@@ -257,7 +258,7 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
             M[i, j] = M[j, i]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
     """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h (``mp``, ``mc``:
     :func:`machine_parameters`, :func:`machine_constants`).
@@ -305,7 +306,7 @@ SURF_XI, SURF_ETA, SURF_XI_D, SURF_ETA_D, SURF_ARM_X, SURF_ARM_Y = range(6)
 N_SURF = 6
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def surface_kinematics(x, y, alpha, x_d, y_d, alpha_d, p, surf):
     """Trough surface under each column (the 'layer 0' of eqs. 7-8), from the machine motion.
 
@@ -315,7 +316,7 @@ def surface_kinematics(x, y, alpha, x_d, y_d, alpha_d, p, surf):
     surface_from_trig(x, y, math.cos(alpha), math.sin(alpha), x_d, y_d, alpha_d, p, surf)
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def surface_from_trig(x, y, ca, sa, x_d, y_d, alpha_d, p, surf):
     """:func:`surface_kinematics` with cos and sin of the pitch already known."""
     H = p[P_H_SURF]
@@ -331,7 +332,7 @@ def surface_from_trig(x, y, ca, sa, x_d, y_d, alpha_d, p, surf):
         surf[SURF_ARM_Y, k] = wy
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def contact_force(delta, delta_d, k_s, p_exp, R2):
     """Normal force of eq. 7: k delta^p compressing, k R^2 delta^p restituting, 0 apart.
 
@@ -347,7 +348,7 @@ def contact_force(delta, delta_d, k_s, p_exp, R2):
     return k_s * pen * factor
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def smooth_sign(v, inv_v_reg):
     """sgn(v) of eq. 8, replaced by a linear ramp for |v| < v_reg (regularised Coulomb)."""
     return min(max(v * inv_v_reg, -1.0), 1.0)
@@ -385,7 +386,7 @@ W_IMPULSE_T = W_IMPULSE_F + N_COLUMNS
 N_W = W_IMPULSE_T + N_COLUMNS
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def load_stage(W, blk, f, src):
     """Copy the feed state f[src:src+80] into the particles' entries of stage block ``blk``."""
     for i in range(N_PARTICLES):
@@ -394,7 +395,7 @@ def load_stage(W, blk, f, src):
         W[blk + B_ETA_D + N_COLUMNS + i] = f[src + FEED_ETA_D + i]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def set_surface(W, blk, samples, j):
     """The trough surface under each column (height, its rates) into stage block ``blk``, from the
     surface arrays ``samples[j]`` (indexed, not sliced: a slice in the inner loop costs a view)."""
@@ -404,7 +405,7 @@ def set_surface(W, blk, samples, j):
         W[blk + B_XI_D + k] = samples[j, SURF_XI_D, k]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def feed_constants(p):
     """The feed's constants as the kernels take them, derived once per run:
     ``(k_s, p, R^2, mu, 1/v_reg, 1/m_n, g)`` (k_s = 0 with the feed switched off)."""
@@ -412,7 +413,7 @@ def feed_constants(p):
     return k_s, p[P_P_EXP], p[P_R] * p[P_R], p[P_MU], 1.0 / p[P_V_REG], 1.0 / p[P_M_N], p[P_G]
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def feed_acceleration(W, blk, acc, constants):
     """Eqs. 7-10: the particles' accelerations in stage block ``blk`` into acceleration block ``acc``.
 
@@ -443,7 +444,7 @@ def feed_acceleration(W, blk, acc, constants):
         W[acc + A_ETA + i] = (W[W_F + i] - W[W_F + up + i]) * inv_m - g
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def feed_reaction(W, normal, tangential, surf, q_feed):
     """The generalised reaction on the machine's (x, y, alpha) of the layer-0 contact forces (or
     impulses) W[normal:normal+5], W[tangential:tangential+5], levers from the surface array ``surf``."""
@@ -459,7 +460,7 @@ def feed_reaction(W, normal, tangential, surf, q_feed):
     q_feed[2] = qa
 
 
-@njit(**_KERNEL)
+@njit(**KERNEL)
 def full_derivative(s, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
     """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4).
 
