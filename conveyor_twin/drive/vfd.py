@@ -11,6 +11,7 @@ checked to the step.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import enum
 import math
@@ -22,6 +23,8 @@ from conveyor_twin.params.drive import VFD_PARAMS
 from conveyor_twin.params.spec import validate, validate_value
 
 _SPECS = {s.name: s for s in VFD_PARAMS}
+#: how many faults the drive remembers (newest first)
+FAULT_HISTORY_LENGTH = 4
 
 
 class SetpointError(ConveyorTwinError, ValueError):
@@ -43,6 +46,7 @@ class DriveState(str, enum.Enum):
 class Fault(str, enum.Enum):
     MOTOR_STALLED = "motor stalled"
     SETPOINT_TIMEOUT = "setpoint timeout"
+    COMMUNICATION_TIMEOUT = "communication timeout"
 
 
 @dataclass(frozen=True)
@@ -147,6 +151,10 @@ class Vfd:
         self._speed_rad_s: float | None = None
         self._speed_age_s = 0.0
         self._slip_high_s = 0.0
+        self._fault_history: collections.deque[Fault] = collections.deque(maxlen=FAULT_HISTORY_LENGTH)
+        self._fault_count = 0
+        self._start_count = 0
+        self._run_time_s = 0.0
 
     # --- commands -------------------------------------------------------------------------------
     def reconfigure(self, **changes: Any) -> None:
@@ -177,6 +185,7 @@ class Vfd:
         if self._run:
             return Outcome(True, "already running")
         self._run = True
+        self._start_count += 1
         self._since_setpoint_s = 0.0  # the watchdog counts from the start, not from a latched old setpoint
         self._slip_high_s = 0.0
         return Outcome(True, f"running, reference {self._reference_hz:g} Hz")
@@ -202,6 +211,12 @@ class Vfd:
         self._fault_detail = ""
         return Outcome(True, f"fault '{cleared.value}' reset; drive stopped, call start to run")
 
+    def trip(self, fault: Fault, detail: str) -> None:
+        """Trip on a fault found outside the drive core (a fieldbus watchdog); a fault already
+        active is kept, as the first fault is the one that explains the stop."""
+        if self._fault is None:
+            self._trip(fault, detail)
+
     def measure_speed(self, speed_rad_s: float) -> bool:
         """The measured vibrator speed magnitude (rad/s) for stall supervision; non-finite values are ignored."""
         if isinstance(speed_rad_s, bool) or not isinstance(speed_rad_s, (int, float)) or not math.isfinite(
@@ -217,6 +232,8 @@ class Vfd:
         if not (math.isfinite(dt) and dt >= 0.0):
             raise ValueError(f"step dt = {dt!r} s must be finite and >= 0")
         self._since_setpoint_s += dt
+        if self._output_hz > 0.0:
+            self._run_time_s += dt
         if self._fault is None:
             self._ramp(dt)
             self._supervise(dt)
@@ -260,6 +277,8 @@ class Vfd:
         # Coast: the output is switched off at once, the motors are no longer driven.
         self._fault = fault
         self._fault_detail = detail
+        self._fault_history.appendleft(fault)
+        self._fault_count += 1
         self._run = False
         self._output_hz = 0.0
         self._direction = 0
@@ -320,6 +339,26 @@ class Vfd:
     @property
     def fault_detail(self) -> str:
         return self._fault_detail
+
+    @property
+    def fault_history(self) -> tuple[Fault, ...]:
+        """The last FAULT_HISTORY_LENGTH faults, newest first (a reset does not clear them)."""
+        return tuple(self._fault_history)
+
+    @property
+    def fault_count(self) -> int:
+        """Faults since the drive was created."""
+        return self._fault_count
+
+    @property
+    def start_count(self) -> int:
+        """Run commands that started the drive (a start while running is not counted)."""
+        return self._start_count
+
+    @property
+    def run_time_s(self) -> float:
+        """Drive time (the node clock) with the output on."""
+        return self._run_time_s
 
     @property
     def reference_hz(self) -> float:
