@@ -31,6 +31,8 @@ setup(
             # `conveyor-twin sweep`: figures and parallel steady-state runs
             'matplotlib',
             'dask[distributed]',
+            # drive_node's Modbus TCP server (conveyor_twin.drive.modbus_server)
+            'pymodbus',
         ],
         'test': [
             'pytest',
@@ -38,6 +40,8 @@ setup(
             'psutil',
             # test_packaging builds the package the way a ROS user does
             'colcon-common-extensions',
+            # the Modbus tests talk to the drive with a client library independent of the server's
+            'pyModbusTCP',
         ],
     },
     zip_safe=True,
