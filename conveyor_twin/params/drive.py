@@ -40,4 +40,17 @@ NODE_PARAMS = (
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
 )
 
-DRIVE_PARAMS = VFD_PARAMS + NODE_PARAMS
+#: The drive's Modbus TCP server (``conveyor_twin.drive.modbus_server``; register map: docs/modbus.md).
+MODBUS_PARAMS = (
+    P("modbus_enabled", True, "serve the drive's register map over Modbus TCP"),
+    P("modbus_bind_address", "127.0.0.1", "address the Modbus TCP server listens on (0.0.0.0: every "
+      "interface; keep the loopback unless a PLC on another machine needs it)"),
+    P("modbus_port", 5020, "TCP port of the Modbus server (502 is the standard one and needs root); "
+      "one port per twin", 1, 65535),
+    P("modbus_timeout_s", 0.0, "communication watchdog: while the drive runs on a Modbus run command and no "
+      "Modbus request arrives for this long (wall clock), take modbus_timeout_action (0 = off)", 0.0, 3600.0),
+    P("modbus_timeout_action", "ramp_to_stop", "what the communication watchdog does: ramp_to_stop, or fault "
+      "(trip 'communication timeout', fault code 3)", choices=("ramp_to_stop", "fault")),
+)
+
+DRIVE_PARAMS = VFD_PARAMS + NODE_PARAMS + MODBUS_PARAMS
