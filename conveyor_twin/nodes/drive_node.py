@@ -3,7 +3,8 @@
 Subscribes ``drive/frequency_setpoint`` (Hz) and ``joint_states`` (vibrator speeds, for stall
 supervision); publishes ``drive/output_frequency`` and ``drive/motor_supply`` (w_ss, w_ut) at
 ``update_rate_hz`` on the node clock, and ``/diagnostics``; serves ``drive/start``, ``drive/stop``,
-``drive/reset_fault``. Interfaces: docs/architecture.md.
+``drive/reset_fault``. Interfaces: docs/architecture.md. With ``modbus_enabled`` the same drive is
+also served over Modbus TCP (``drive.modbus_server``; register map: docs/modbus.md).
 """
 from __future__ import annotations
 
@@ -18,6 +19,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
+from conveyor_twin.drive import modbus_server
+from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
@@ -33,7 +36,8 @@ class DriveNode(Node):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         values = declare_and_read(self, node_main.with_defaults(DRIVE_PARAMS, defaults))
-        self._vfd = Vfd(VfdConfig.from_params(values))
+        # Shared: the Modbus server thread uses the same drive (drive/shared_vfd.py says why a lock).
+        self._vfd = SharedVfd(Vfd(VfdConfig.from_params(values)))
         on_change(self, DRIVE_PARAMS, lambda changes: self._vfd.reconfigure(**changes))
         self._last_tick = None
         self._reference_band = None
@@ -56,6 +60,7 @@ class DriveNode(Node):
             f"VFD ready: {c.min_frequency_hz:g}-{c.max_frequency_hz:g} Hz, accel {c.accel_time_s:g} s, "
             f"decel {c.decel_time_s:g} s, skip bands {[list(b) for b in c.bands]} Hz, {c.pole_pairs} pole pairs; "
             "stopped (call drive/start)")
+        self._modbus = modbus_server.start_from_params(self._vfd, self.get_logger(), values)
 
     # --- inputs -----------------------------------------------------------------------------------
     def _on_setpoint(self, msg: Float64) -> None:
@@ -76,11 +81,13 @@ class DriveNode(Node):
         self._reference_band = band
 
     def _on_joint_states(self, msg: JointState) -> None:
-        speeds = [abs(msg.velocity[i]) for i, name in enumerate(msg.name)
-                  if name in VIBRATOR_JOINTS and i < len(msg.velocity) and math.isfinite(msg.velocity[i])]
+        speeds = {name: abs(msg.velocity[i]) for i, name in enumerate(msg.name)
+                  if name in VIBRATOR_JOINTS and i < len(msg.velocity) and math.isfinite(msg.velocity[i])}
         if speeds:
             # The slower motor is the one nearer to stalling.
-            self._vfd.measure_speed(min(speeds))
+            self._vfd.measure_speed(min(speeds.values()))
+        if self._modbus is not None and len(speeds) == len(VIBRATOR_JOINTS):
+            self._modbus.measure_vibrator_speeds(*(speeds[name] for name in VIBRATOR_JOINTS))
 
     def _service(self, command):
         def callback(request, response):
@@ -146,6 +153,12 @@ class DriveNode(Node):
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._pub_diagnostics.publish(msg)
+
+
+    def destroy_node(self) -> None:
+        if self._modbus is not None:
+            self._modbus.stop()
+        super().destroy_node()
 
 
 def main(args=None):
