@@ -6,6 +6,29 @@ from pyModbusTCP.client import ModbusClient
 
 from conveyor_twin.drive import modbus_map as M
 
+ILLEGAL_ADDRESS, ILLEGAL_VALUE = 2, 3
+
+#: (request, the exception it must get) for every kind of bad request, on a drive whose
+#: max_frequency_hz is 60 and whose reference is 20 Hz
+BAD_REQUESTS = [
+    (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT, 1), ILLEGAL_ADDRESS),
+    (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT - 2, 5), ILLEGAL_ADDRESS),  # runs past the end
+    (lambda c: c.read_input_registers(40000, 1), ILLEGAL_ADDRESS),
+    (lambda c: c.read_holding_registers(2, 1), ILLEGAL_ADDRESS),
+    (lambda c: c.read_holding_registers(0, 3), ILLEGAL_ADDRESS),
+    (lambda c: c.write_single_register(2, 1), ILLEGAL_ADDRESS),
+    (lambda c: c.write_multiple_registers(1, [1000, 1]), ILLEGAL_ADDRESS),
+    (lambda c: c.read_coils(0, 1), ILLEGAL_ADDRESS),
+    (lambda c: c.write_single_coil(0, True), ILLEGAL_ADDRESS),
+    (lambda c: c.read_discrete_inputs(0, 1), ILLEGAL_ADDRESS),
+    (lambda c: c.write_single_register(1, 6001), ILLEGAL_VALUE),  # 60.01 Hz > max_frequency_hz
+    (lambda c: c.write_single_register(1, 0xFF9C), ILLEGAL_VALUE),  # -100: -1.00 Hz
+    (lambda c: c.write_single_register(0, 0b100), ILLEGAL_VALUE),  # reserved bit 2
+    (lambda c: c.write_single_register(0, 0x8001), ILLEGAL_VALUE),  # reserved bit 15 with run
+    (lambda c: c.write_multiple_registers(0, [1, 7000]), ILLEGAL_VALUE),  # run with a bad reference
+    (lambda c: c.write_read_multiple_registers(0, [0x0101, 1000], 0, 2), ILLEGAL_VALUE),
+]
+
 
 def free_port() -> int:
     """A TCP port nobody listens on now (the OS's choice; not the shipped 5020)."""

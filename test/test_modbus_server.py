@@ -18,10 +18,9 @@ from conveyor_twin.drive.modbus_server import ModbusDriveServer
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import Fault, Vfd, VfdConfig
 from conveyor_twin.errors import ConfigError
-from modbus_helpers import client, free_port, inputs, refused_with, status
+from modbus_helpers import BAD_REQUESTS, client, free_port, inputs, refused_with, status
 
 S = M.Status
-ILLEGAL_ADDRESS, ILLEGAL_VALUE = 2, 3
 DT = 0.01
 
 
@@ -136,24 +135,7 @@ def test_fault_is_reported_with_its_code_and_history_and_reset_on_the_rising_edg
     assert vfd.running and S(c.read_input_registers(0, 1)[0]) & S.MODBUS_CONTROL
 
 
-@pytest.mark.parametrize("request_, code", [
-    (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT - 2, 5), ILLEGAL_ADDRESS),  # runs past the end
-    (lambda c: c.read_input_registers(40000, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.read_holding_registers(2, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.read_holding_registers(0, 3), ILLEGAL_ADDRESS),
-    (lambda c: c.write_single_register(2, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.write_multiple_registers(1, [1000, 1]), ILLEGAL_ADDRESS),
-    (lambda c: c.read_coils(0, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.write_single_coil(0, True), ILLEGAL_ADDRESS),
-    (lambda c: c.read_discrete_inputs(0, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.write_single_register(1, 6001), ILLEGAL_VALUE),  # 60.01 Hz > max_frequency_hz
-    (lambda c: c.write_single_register(1, 0xFF9C), ILLEGAL_VALUE),  # -100: -1.00 Hz
-    (lambda c: c.write_single_register(0, 0b100), ILLEGAL_VALUE),  # reserved bit 2
-    (lambda c: c.write_single_register(0, 0x8001), ILLEGAL_VALUE),  # reserved bit 15 with run
-    (lambda c: c.write_multiple_registers(0, [1, 7000]), ILLEGAL_VALUE),  # run with a bad reference
-    (lambda c: c.write_read_multiple_registers(0, [0x0101, 1000], 0, 2), ILLEGAL_VALUE),
-])
+@pytest.mark.parametrize("request_, code", BAD_REQUESTS)
 def test_bad_requests_get_the_modbus_exception_and_keep_the_last_good_values(bench, caplog, request_, code):
     vfd, _, c, _ = bench
     assert c.write_single_register(1, 2000)
