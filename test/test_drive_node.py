@@ -132,7 +132,7 @@ def ramp_rate_hz_s(supply, lo_hz, hi_hz):
 def drive(tmp_path):
     # 3 s to 60 Hz: 20 Hz/s. The default skip band stays in: the ramp crosses it at the same rate.
     proc, log = start_drive(tmp_path, "accel_time_s:=3.0", "decel_time_s:=3.0", f"max_frequency_hz:={MAX_HZ}",
-                            "stall_trip_time_s:=0.5")
+                            "stall_trip_time_s:=0.5", "modbus_enabled:=false")
     probe = Probe("drive_probe")
     yield probe
     probe.close()
@@ -211,7 +211,8 @@ def test_drive_refuses_a_bad_runtime_parameter_with_the_reason(drive):
 
 
 def test_drive_with_sim_time_ramps_in_simulation_time(tmp_path):
-    proc, log = start_drive(tmp_path, "use_sim_time:=true", "accel_time_s:=6.0", f"max_frequency_hz:={MAX_HZ}")
+    proc, log = start_drive(tmp_path, "use_sim_time:=true", "accel_time_s:=6.0", f"max_frequency_hz:={MAX_HZ}",
+                            "modbus_enabled:=false")
     probe = Probe("drive_sim_probe")
     try:
         assert probe.trigger("start").success

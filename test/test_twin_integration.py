@@ -74,7 +74,7 @@ def twin(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("twin")
     nodes = [start("sim_node", log_dir, graph, "diagnostics_period_s:=0.5"),
              start("drive_node", log_dir, graph, "use_sim_time:=true", f"accel_time_s:={ACCEL_TIME_S}",
-                   f"decel_time_s:={ACCEL_TIME_S}", f"max_frequency_hz:={MAX_HZ}")]
+                   f"decel_time_s:={ACCEL_TIME_S}", f"max_frequency_hz:={MAX_HZ}", "modbus_enabled:=false")]
     if HAS_ANALYSIS:
         nodes.append(start("analysis_node", log_dir, graph, "use_sim_time:=true"))
     probe = TwinProbe()
