@@ -15,6 +15,7 @@ from sensor_msgs.msg import JointState
 
 from conveyor_twin.drive import modbus_map as M
 from modbus_helpers import BAD_REQUESTS, client, free_port, inputs, refused_with, status, wait_listening
+from processes import stop_process
 from test_drive_node import ROOT, Probe, start_drive, stop_drive
 
 S = M.Status
@@ -188,3 +189,30 @@ def test_a_taken_port_ends_the_node_with_one_line_naming_it(node, tmp_path):
     lines = result.stderr.strip().splitlines()
     assert lines[-1].startswith("drive_node: error: Modbus TCP server cannot listen on 127.0.0.1:")
     assert f":{c.port}" in lines[-1] and "modbus_port" in lines[-1] and "Traceback" not in result.stderr
+
+
+def test_the_plc_example_runs_its_sequence_against_the_drive(node):
+    probe, c, _ = node
+    plc = subprocess.Popen([sys.executable, "examples/plc_sequence.py", "--port", str(c.port), "--hold-s", "0.5"],
+                           cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        probe.spin_until(lambda: plc.poll() is not None, timeout_s=300.0, what="the PLC sequence")
+    finally:
+        stop_process(plc)
+    out, err = plc.communicate()
+    assert plc.returncode == 0, out + err
+    steps = [line for line in out.splitlines() if not line.startswith(" ")]
+    assert steps == ["drive ready", "run, up to the working point 50.93 Hz", "reference 50.93 Hz",
+                     "feed stop: down to the Frahm frequency 35.31 Hz", "reference 35.31 Hz",
+                     "feed on again: up to 50.93 Hz", "reference 50.93 Hz", "stop", "drive stopped: sequence done"]
+    assert max(probe.output) == pytest.approx(50.93, abs=1e-9) and 35.31 in probe.output
+    probe.wait_output(lambda f: f == 0.0, "the drive stopped")
+
+
+def test_the_plc_example_says_in_one_line_when_no_drive_answers():
+    port = free_port()
+    result = subprocess.run([sys.executable, "examples/plc_sequence.py", "--port", str(port)], cwd=ROOT,
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.strip() == (f"plc_sequence: error: no Modbus TCP server at 127.0.0.1:{port}; start the "
+                                      "twin (conveyor-twin up) or check --host/--port")
