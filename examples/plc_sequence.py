@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What a PLC program does with the conveyor's drive, over Modbus TCP (no ROS needed).
 
-    conveyor-twin up --no-viz &                       # the twin; its drive listens on 127.0.0.1:5020
+    conveyor-twin up --no-viz &           # the twin; its drive listens on 127.0.0.1:5020
     python examples/plc_sequence.py --hold-s 10
 
 Waits until the drive is ready (resets a fault first), runs up to the working point, holds, reduces
@@ -11,8 +11,8 @@ step waits for the drive's status word, as a PLC step chain would. The register 
 docs/modbus.md; the default frequencies are the twin's: 160 rad/s synchronous and the Frahm
 frequency 110.94 rad/s (`conveyor-twin modes --json`), with 2 pole pairs f = w / pi.
 
-Exit status 0 when the sequence ran, 1 on a drive fault, a Modbus exception or a timeout, 2 when the
-drive is not reachable (one line on stderr each time).
+Exit status 0 when the sequence ran, 1 on a drive fault, a Modbus exception or a timeout, 2 when
+the drive is not reachable (one line on stderr each time).
 """
 from __future__ import annotations
 
@@ -50,7 +50,8 @@ class Drive:
     def write(self, address: int, values: list[int]) -> None:
         reply = self.client.write_registers(address, values)
         if reply.isError():
-            raise SequenceError(f"the drive refused the write of {values} at holding register {address}: {reply}")
+            raise SequenceError(f"the drive refused the write of {values} at holding register "
+                                f"{address}: {reply}")
 
     def wait(self, done, what: str) -> list[int]:
         """Poll (every 0.2 s, which also keeps the drive's watchdog fed) until ``done(words)``."""
@@ -59,7 +60,8 @@ class Drive:
         while True:
             words = self.monitor()
             if words[STATUS] & FAULT and not done(words):
-                raise SequenceError(f"drive fault, code {words[FAULT_CODE]} (docs/modbus.md), while {what}")
+                raise SequenceError(f"drive fault, code {words[FAULT_CODE]} (docs/modbus.md), "
+                                    f"while {what}")
             if done(words):
                 return words
             if time.monotonic() - last_print >= 1.0:
@@ -86,7 +88,9 @@ class Drive:
 
 
 def show(words: list[int], what: str) -> None:
-    torque = words[MOTOR_1_TORQUE] - 0x10000 if words[MOTOR_1_TORQUE] & 0x8000 else words[MOTOR_1_TORQUE]
+    torque = words[MOTOR_1_TORQUE]
+    if torque & 0x8000:  # signed 16 bit
+        torque -= 0x10000
     print(f"  {what}: output {words[OUTPUT_FREQUENCY] / 100:6.2f} Hz, vibrator 1 "
           f"{words[VIBRATOR_1_SPEED] / 10:6.1f} rad/s, torque {torque / 10:5.1f} % of breakdown, "
           f"status 0x{words[STATUS]:04x}", flush=True)
@@ -121,18 +125,23 @@ def sequence(drive: Drive, working_hz: float, frahm_hz: float, hold_s: float) ->
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--host", default="127.0.0.1", help="the drive's address (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=5020, help="the drive's Modbus TCP port (default 5020)")
-    p.add_argument("--hold-s", type=float, default=10.0, help="time at each frequency, s (default 10)")
-    p.add_argument("--working-hz", type=float, default=50.93, help="working point, Hz (default 50.93)")
-    p.add_argument("--frahm-hz", type=float, default=35.31, help="Frahm frequency, Hz (default 35.31)")
+    p.add_argument("--port", type=int, default=5020,
+                   help="the drive's Modbus TCP port (default 5020)")
+    p.add_argument("--hold-s", type=float, default=10.0,
+                   help="time at each frequency, s (default 10)")
+    p.add_argument("--working-hz", type=float, default=50.93,
+                   help="working point, Hz (default 50.93)")
+    p.add_argument("--frahm-hz", type=float, default=35.31,
+                   help="Frahm frequency, Hz (default 35.31)")
     p.add_argument("--step-timeout-s", type=float, default=300.0,
                    help="longest wait for one step (ready, a ramp), s (default 300)")
     args = p.parse_args(argv)
-    logging.getLogger("pymodbus").setLevel(logging.CRITICAL)  # its failures are reported here, in one line
+    # pymodbus' own logs of a failure would be more lines: it is reported here, in one.
+    logging.getLogger("pymodbus").setLevel(logging.CRITICAL)
     client = ModbusTcpClient(args.host, port=args.port, timeout=3, retries=1)
     if not client.connect():
-        print(f"plc_sequence: error: no Modbus TCP server at {args.host}:{args.port}; start the twin "
-              "(conveyor-twin up) or check --host/--port", file=sys.stderr)
+        print(f"plc_sequence: error: no Modbus TCP server at {args.host}:{args.port}; start the "
+              "twin (conveyor-twin up) or check --host/--port", file=sys.stderr)
         return 2
     try:
         sequence(Drive(client, args.step_timeout_s), args.working_hz, args.frahm_hz, args.hold_s)

@@ -1,4 +1,4 @@
-"""What the Modbus tests share: a free port, and a client of the independent library pyModbusTCP."""
+"""What the Modbus tests share: a free port, a client of the independent library pyModbusTCP."""
 import socket
 import time
 
@@ -12,7 +12,8 @@ ILLEGAL_ADDRESS, ILLEGAL_VALUE = 2, 3
 #: max_frequency_hz is 60 and whose reference is 20 Hz
 BAD_REQUESTS = [
     (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT, 1), ILLEGAL_ADDRESS),
-    (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT - 2, 5), ILLEGAL_ADDRESS),  # runs past the end
+    # a block that runs past the end
+    (lambda c: c.read_input_registers(M.INPUT_REGISTER_COUNT - 2, 5), ILLEGAL_ADDRESS),
     (lambda c: c.read_input_registers(40000, 1), ILLEGAL_ADDRESS),
     (lambda c: c.read_holding_registers(2, 1), ILLEGAL_ADDRESS),
     (lambda c: c.read_holding_registers(0, 3), ILLEGAL_ADDRESS),
@@ -25,7 +26,8 @@ BAD_REQUESTS = [
     (lambda c: c.write_single_register(1, 0xFF9C), ILLEGAL_VALUE),  # -100: -1.00 Hz
     (lambda c: c.write_single_register(0, 0b100), ILLEGAL_VALUE),  # reserved bit 2
     (lambda c: c.write_single_register(0, 0x8001), ILLEGAL_VALUE),  # reserved bit 15 with run
-    (lambda c: c.write_multiple_registers(0, [1, 7000]), ILLEGAL_VALUE),  # run with a bad reference
+    # run, with a bad reference: refused whole
+    (lambda c: c.write_multiple_registers(0, [1, 7000]), ILLEGAL_VALUE),
     (lambda c: c.write_read_multiple_registers(0, [0x0101, 1000], 0, 2), ILLEGAL_VALUE),
 ]
 
@@ -42,7 +44,7 @@ def client(port: int, timeout_s: float = 5.0) -> ModbusClient:
 
 
 def wait_listening(port: int, timeout_s: float = 60.0, alive=lambda: True) -> ModbusClient:
-    """A client once the server at ``port`` answers (a node takes seconds to start on a busy machine)."""
+    """A client once the server at ``port`` answers (a node takes seconds to start under load)."""
     c = client(port)
     deadline = time.monotonic() + timeout_s
     while c.read_input_registers(0, 1) is None:

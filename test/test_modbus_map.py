@@ -1,4 +1,4 @@
-"""The register map itself (no TCP): scaling, saturation, the torque estimate, and docs/modbus.md."""
+"""The register map itself (no TCP): scaling, saturation, the torque estimate, docs/modbus.md."""
 from pathlib import Path
 
 import pytest
@@ -61,8 +61,8 @@ def test_the_manual_lists_every_register_with_its_address_and_unit():
     for heading, registers in (("## Holding registers", M.HOLDING_REGISTERS),
                                ("## Input registers", M.INPUT_REGISTERS)):
         rows = _doc_table(heading)
-        expected = [(str(r.address) if r.words == 1 else f"{r.address}-{r.address + r.words - 1}", r.name, r.unit)
-                    for r in registers]
+        expected = [(str(r.address) if r.words == 1 else f"{r.address}-{r.address + r.words - 1}",
+                     r.name, r.unit) for r in registers]
         assert [(a, n, u) for a, n, u, *_ in rows] == expected, heading
 
 

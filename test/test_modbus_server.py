@@ -39,7 +39,8 @@ def bench(caplog):
     vfd = SharedVfd(Vfd(VfdConfig(accel_time_s=1.0, decel_time_s=1.0, skip_bands_hz=(),
                                   stall_trip_time_s=0.2)))
     clock = FakeClock()
-    server = ModbusDriveServer(vfd, logging.getLogger("drive"), port=free_port(), timeout_s=0.5, clock=clock)
+    server = ModbusDriveServer(vfd, logging.getLogger("drive"), port=free_port(), timeout_s=0.5,
+                               clock=clock)
     server.start()
     c = client(server.port)
     yield vfd, server, c, clock
@@ -69,7 +70,7 @@ def test_run_command_and_reference_ramp_the_output_and_read_back(bench):
     words = c.read_input_registers(0, 7)
     assert S(words[0]) == S.READY | S.RUNNING | S.AT_REFERENCE | S.MODBUS_CONTROL
     assert words[1] == 5093 and words[2] == 0
-    assert words[5] == round(2 * math.pi * 50.93 / 2 * 10)  # synchronous speed 160.0 rad/s, 0.1 rad/s
+    assert words[5] == round(2 * math.pi * 50.93 / 2 * 10)  # synchronous 160.0 rad/s, in 0.1 rad/s
     assert words[6] == 5093  # what the output ramps to
     assert c.read_holding_registers(0, 2) == [0b01, 5093]
     assert c.write_single_register(1, 2500)  # a new reference alone, while running
@@ -122,7 +123,8 @@ def test_fault_is_reported_with_its_code_and_history_and_reset_on_the_rising_edg
     words = c.read_input_registers(0, 3)
     assert S(words[0]) == S.FAULT | S.SPEED_VALID and words[1] == 0 and words[2] == 1
     values = inputs(c)
-    assert values["fault count"] == 1 and values["fault history 1"] == 1 and values["fault history 2"] == 0
+    assert values["fault count"] == 1
+    assert values["fault history 1"] == 1 and values["fault history 2"] == 0
     # A new run edge while the fault is active starts nothing (and says so).
     assert c.write_single_register(0, 0) and c.write_single_register(0, 1)
     assert not vfd.running
@@ -136,7 +138,8 @@ def test_fault_is_reported_with_its_code_and_history_and_reset_on_the_rising_edg
 
 
 @pytest.mark.parametrize("request_, code", BAD_REQUESTS)
-def test_bad_requests_get_the_modbus_exception_and_keep_the_last_good_values(bench, caplog, request_, code):
+def test_bad_requests_get_the_modbus_exception_and_keep_the_last_good_values(bench, caplog,
+                                                                             request_, code):
     vfd, _, c, _ = bench
     assert c.write_single_register(1, 2000)
     caplog.clear()
@@ -183,7 +186,8 @@ def test_watchdog_fault_trips_with_its_own_fault_code(caplog):
             time.sleep(0.01)
         assert vfd.fault is Fault.COMMUNICATION_TIMEOUT and vfd.output_frequency_hz == 0.0
         words = c.read_input_registers(0, 3)
-        assert S(words[0]) == S.FAULT and words[2] == M.FAULT_CODES[Fault.COMMUNICATION_TIMEOUT] == 3
+        assert S(words[0]) == S.FAULT
+        assert words[2] == M.FAULT_CODES[Fault.COMMUNICATION_TIMEOUT] == 3
         assert c.write_single_register(0, 0b10)  # run bit falls, reset rises
         assert vfd.fault is None
     finally:

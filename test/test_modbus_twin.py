@@ -17,8 +17,8 @@ from test_twin_integration import start
 SPEED_RAD_S = 160.0
 #: the speed registers hold 0.1 rad/s: half a step of rounding
 QUANTUM = 0.05 + 1e-9
-#: joint_states samples (200 Hz, simulation time) a register value is compared with: the drive's copy
-#: is one of the latest few the probe has seen too
+#: joint_states samples (200 Hz, simulation time) a register value is compared with: the drive's
+#: copy is one of the latest few the probe has seen too
 RECENT = 40
 
 
@@ -34,7 +34,8 @@ def test_input_register_3_is_the_sims_vibrator_1_speed(graph, tmp_path):
         while not status(c) & M.Status.AT_REFERENCE:
             assert time.monotonic() < deadline, "the drive did not reach 50.93 Hz"
             time.sleep(0.05)
-        nodes.append(start("sim_node", tmp_path, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"))
+        nodes.append(start("sim_node", tmp_path, graph,
+                           f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"))
         probe = Probe()
         probe.record_streams(["joints"])
         probe.spin_until(lambda: len(probe.joints) > RECENT and status(c) & M.Status.SPEED_VALID,
@@ -47,7 +48,8 @@ def test_input_register_3_is_the_sims_vibrator_1_speed(graph, tmp_path):
                 speeds = [abs(v[names.index(joint)]) for _, names, _, v in recent]
                 assert min(speeds) - QUANTUM <= words[register] / 10 <= max(speeds) + QUANTUM, \
                     (joint, words[register], min(speeds), max(speeds))
-            assert words[0] / 10 == pytest.approx(159.77, abs=0.5)  # at the working point, within the slip
+            # at the working point, within the slip
+            assert words[0] / 10 == pytest.approx(159.77, abs=0.5)
             assert words[2] == 1600  # synchronous speed 160.0 rad/s
     finally:
         if probe is not None:

@@ -73,7 +73,8 @@ def fault_code(fault: Fault | None) -> int:
 
 @dataclass(frozen=True)
 class Register:
-    """One value of the map: ``raw = round(value * scale)``; ``words`` 2 = 32 bits, high word first."""
+    """One value of the map: ``raw = round(value * scale)``; ``words`` 2: 32 bits, high word
+    first."""
 
     address: int
     name: str
@@ -108,7 +109,8 @@ INPUT_REGISTERS = (
     Register(14, "breakdown slip", "0.1 %", 1000.0),
     Register(15, "communication timeout", "0.1 s", 10.0),
     Register(16, "fault count", "1"),
-    *(Register(_FIRST_HISTORY + i, f"fault history {i + 1}", "code") for i in range(FAULT_HISTORY_LENGTH)),
+    *(Register(_FIRST_HISTORY + i, f"fault history {i + 1}", "code")
+      for i in range(FAULT_HISTORY_LENGTH)),
     Register(21, "start count", "1"),
     Register(22, "run time", "s", words=2),
     Register(24, "Modbus requests", "1", words=2),
@@ -120,7 +122,10 @@ INPUT_REGISTER_COUNT = INPUT_REGISTERS[-1].address + INPUT_REGISTERS[-1].words
 def encode(register: Register, value: float) -> list[int]:
     """``value`` (in the unit before scaling) as the register's words, saturated to their range."""
     bits = 16 * register.words
-    lo, hi = (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if register.signed else (0, (1 << bits) - 1)
+    if register.signed:
+        lo, hi = -(1 << (bits - 1)), (1 << (bits - 1)) - 1
+    else:
+        lo, hi = 0, (1 << bits) - 1
     raw = min(max(round(value * register.scale), lo), hi) & ((1 << bits) - 1)
     return [(raw >> (16 * (register.words - 1 - i))) & 0xFFFF for i in range(register.words)]
 
@@ -129,7 +134,8 @@ def decode_signed(word: int) -> int:
     return word - 0x10000 if word & 0x8000 else word
 
 
-def kloss_torque_ratio(synchronous_rad_s: float, speed_rad_s: float, breakdown_slip: float) -> float:
+def kloss_torque_ratio(synchronous_rad_s: float, speed_rad_s: float,
+                       breakdown_slip: float) -> float:
     """Motor torque / breakdown torque from the slip by the Kloss formula (the twin's motor model,
     SPEC section 2): what the drive can estimate from its own supply and the measured speed."""
     if synchronous_rad_s <= 0.0:
@@ -139,12 +145,14 @@ def kloss_torque_ratio(synchronous_rad_s: float, speed_rad_s: float, breakdown_s
 
 
 def _span(table: Table, address: int, count: int, size: int) -> str:
-    where = f"{table.value} {address}" if count == 1 else f"{table.value} {address}-{address + count - 1}"
+    last = f"-{address + count - 1}" if count > 1 else ""
+    where = f"{table.value} {address}{last}"
     return f"{where} outside the map (0-{size - 1})"
 
 
 def _no_table(what: str, table: Table, address: int) -> str:
-    return f"{what} {table.value} {address}: the drive has none (its map is in holding and input registers)"
+    return (f"{what} {table.value} {address}: the drive has none "
+            "(its map is in holding and input registers)")
 
 
 class DriveRegisters:
@@ -154,12 +162,14 @@ class DriveRegisters:
     stamps the last request (wall clock: the communication runs in real time).
     """
 
-    def __init__(self, vfd: SharedVfd, timeout_s: float = 0.0, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, vfd: SharedVfd, timeout_s: float = 0.0,
+                 clock: Callable[[], float] = time.monotonic):
         self._vfd = vfd
         self._timeout_s = timeout_s
         self._clock = clock
         self._control = 0
-        self._modbus_start: int | None = None  # the drive's start count of the run Modbus commanded
+        # the drive's start count of the run Modbus commanded
+        self._modbus_start: int | None = None
         self._vibrator_speeds = (0.0, 0.0)
         self.last_request_s = clock()
         self.requests = 0
@@ -167,7 +177,8 @@ class DriveRegisters:
 
     # --- the drive side -------------------------------------------------------------------------
     def measure_vibrator_speeds(self, speed_1_rad_s: float, speed_2_rad_s: float) -> None:
-        """The last measured speed magnitudes of both vibrators (rad/s), for input registers 3, 4, 7, 8."""
+        """The last measured speed magnitudes of both vibrators (rad/s), for input registers
+        3, 4, 7, 8."""
         speeds = (abs(speed_1_rad_s), abs(speed_2_rad_s))
         if all(math.isfinite(s) for s in speeds):
             self._vibrator_speeds = speeds
@@ -236,20 +247,20 @@ class DriveRegisters:
         hz = decode_signed(word) / FREQUENCY_REFERENCE.scale
         keep = f"keeping {self._vfd.reference_hz:.2f} Hz"
         if hz < 0.0:
-            self._refuse(ILLEGAL_DATA_VALUE, f"frequency reference {word} = {hz:.2f} Hz refused: negative "
-                                             f"(the drive does not reverse); {keep}")
+            self._refuse(ILLEGAL_DATA_VALUE, f"frequency reference {word} = {hz:.2f} Hz refused: "
+                                             f"negative (the drive does not reverse); {keep}")
         maximum = self._vfd.config.max_frequency_hz
         if hz > maximum:
-            self._refuse(ILLEGAL_DATA_VALUE, f"frequency reference {word} = {hz:.2f} Hz refused: above "
-                                             f"max_frequency_hz {maximum:g} Hz; {keep}")
+            self._refuse(ILLEGAL_DATA_VALUE, f"frequency reference {word} = {hz:.2f} Hz refused: "
+                                             f"above max_frequency_hz {maximum:g} Hz; {keep}")
         return hz
 
     def _check_control(self, word: int) -> int:
         reserved = word & ~int(Control.RUN | Control.FAULT_RESET)
         if reserved:
-            self._refuse(ILLEGAL_DATA_VALUE, f"control word 0x{word:04x} refused: reserved bits 0x{reserved:04x} "
-                                             "set (only bit 0 run and bit 1 fault reset); keeping "
-                                             f"0x{self._control:04x}")
+            self._refuse(ILLEGAL_DATA_VALUE,
+                         f"control word 0x{word:04x} refused: reserved bits 0x{reserved:04x} set "
+                         f"(only bit 0 run and bit 1 fault reset); keeping 0x{self._control:04x}")
         return word
 
     def _apply_control(self, word: int) -> list[Outcome]:
@@ -305,9 +316,10 @@ class DriveRegisters:
         history = [fault_code(f) for f in v.fault_history]
         history += [0] * (FAULT_HISTORY_LENGTH - len(history))
         values = [self._status_word(), v.output_frequency_hz, fault_code(v.fault), *speeds, w_ss,
-                  v.effective_reference_hz, *torques, c.max_frequency_hz, c.min_frequency_hz, c.accel_time_s,
-                  c.decel_time_s, c.pole_pairs, c.breakdown_slip, self._timeout_s, v.fault_count, *history,
-                  v.start_count, v.run_time_s, self.requests, self.refused]
+                  v.effective_reference_hz, *torques, c.max_frequency_hz, c.min_frequency_hz,
+                  c.accel_time_s, c.decel_time_s, c.pole_pairs, c.breakdown_slip, self._timeout_s,
+                  v.fault_count, *history, v.start_count, v.run_time_s, self.requests,
+                  self.refused]
         words: list[int] = []
         for register, value in zip(INPUT_REGISTERS, values, strict=True):
             words += encode(register, value)

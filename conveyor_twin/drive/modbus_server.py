@@ -1,4 +1,4 @@
-"""The drive's Modbus TCP server: pymodbus in a thread of its own, the map of ``modbus_map`` behind it.
+"""The drive's Modbus TCP server: pymodbus in a thread of its own, ``modbus_map`` behind it.
 
 ROS-free. pymodbus serves every client on one asyncio loop in this thread, so a slow or silent
 client never blocks another. Each register request reaches :meth:`ModbusDriveServer._on_request`
@@ -24,14 +24,15 @@ from pymodbus.pdu.device import ModbusDeviceIdentification
 from pymodbus.server import ModbusTcpServer
 from pymodbus.simulator import DataType, SimData, SimDevice
 
-from conveyor_twin.drive.modbus_map import ILLEGAL_DATA_ADDRESS, DriveRegisters, ModbusRefusal, Table
+from conveyor_twin.drive.modbus_map import (ILLEGAL_DATA_ADDRESS, DriveRegisters, ModbusRefusal,
+                                            Table)
 from conveyor_twin.drive.modbus_watchdog import CommunicationWatchdog
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.errors import ConfigError
 
 _TABLES = {1: Table.COILS, 5: Table.COILS, 15: Table.COILS, 2: Table.DISCRETE_INPUTS,
-           3: Table.HOLDING, 6: Table.HOLDING, 16: Table.HOLDING, 22: Table.HOLDING, 23: Table.HOLDING,
-           4: Table.INPUT}
+           3: Table.HOLDING, 6: Table.HOLDING, 16: Table.HOLDING, 22: Table.HOLDING,
+           23: Table.HOLDING, 4: Table.INPUT}
 _START_TIMEOUT_S = 10.0
 _STOP_TIMEOUT_S = 5.0
 _LOG_BURST = 5
@@ -69,7 +70,8 @@ class _ThrottledWarnings:
             return
         self._in_window += 1
         if self._left_out:
-            message += f" ({self._left_out} more not logged: more than {_LOG_BURST} in {_LOG_WINDOW_S:g} s)"
+            message += (f" ({self._left_out} more not logged: more than {_LOG_BURST} in "
+                        f"{_LOG_WINDOW_S:g} s)")
             self._left_out = 0
         self._logger.warning(message)
 
@@ -82,20 +84,22 @@ class _PymodbusToLogger(logging.Handler):
         self._warnings = warnings
 
     def emit(self, record: logging.LogRecord) -> None:
-        first_line = record.getMessage().strip().splitlines()[0] if record.getMessage().strip() else ""
-        self._warnings.warning(f"Modbus: pymodbus: {first_line}")
+        lines = record.getMessage().strip().splitlines()
+        self._warnings.warning(f"Modbus: pymodbus: {lines[0] if lines else ''}")
 
 
 def _cannot_listen(host: str, port: int, reason: str) -> ConfigError:
-    return ConfigError(f"Modbus TCP server cannot listen on {host}:{port}: {reason}; choose another port "
-                       "with the parameter modbus_port (or modbus_bind_address), or modbus_enabled:=false")
+    return ConfigError(f"Modbus TCP server cannot listen on {host}:{port}: {reason}; choose "
+                       "another port with the parameter modbus_port (or modbus_bind_address), or "
+                       "modbus_enabled:=false")
 
 
 def _check_can_listen(host: str, port: int) -> None:
     """Raise ConfigError naming address, port and the parameters if ``host:port`` cannot be bound
     (pymodbus only logs such a failure)."""
     try:
-        family, kind, proto, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+        found = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+        family, kind, proto, _, address = found[0]
     except socket.gaierror as exc:
         raise _cannot_listen(host, port, f"modbus_bind_address: {exc.strerror}") from None
     with socket.socket(family, kind, proto) as probe:
@@ -111,14 +115,16 @@ class ModbusDriveServer:
     """Serve ``vfd`` at ``host:port`` until :meth:`stop`. ``timeout_s`` > 0 arms the communication
     watchdog with ``timeout_action`` (ramp_to_stop or fault)."""
 
-    def __init__(self, vfd: SharedVfd, logger: Logger, host: str = "127.0.0.1", port: int = 5020,
-                 timeout_s: float = 0.0, timeout_action: str = "ramp_to_stop", clock=time.monotonic):
+    def __init__(self, vfd: SharedVfd, logger: Logger, host: str = "127.0.0.1",
+                 port: int = 5020, timeout_s: float = 0.0, timeout_action: str = "ramp_to_stop",
+                 clock=time.monotonic):
         self.host, self.port = host, port
         self._vfd = vfd
         self._logger = logger
         self._warnings = _ThrottledWarnings(logger, clock)
         self.registers = DriveRegisters(vfd, timeout_s, clock)
-        self._watchdog = CommunicationWatchdog(vfd, self.registers, timeout_s, timeout_action, clock)
+        self._watchdog = CommunicationWatchdog(vfd, self.registers, timeout_s, timeout_action,
+                                               clock)
         self._pymodbus_log = _PymodbusToLogger(self._warnings)
         self._thread: threading.Thread | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -135,12 +141,15 @@ class ModbusDriveServer:
         self._thread = threading.Thread(target=self._run, name="modbus-server", daemon=True)
         self._thread.start()
         if not self._ready.wait(_START_TIMEOUT_S):
-            self._error = _cannot_listen(self.host, self.port, f"not listening after {_START_TIMEOUT_S:g} s")
+            self._error = _cannot_listen(self.host, self.port,
+                                         f"not listening after {_START_TIMEOUT_S:g} s")
         if self._error is not None:
             self.stop()
             raise self._error
         timeout = self._watchdog.timeout_s
-        watchdog = f"watchdog {timeout:g} s ({self._watchdog.action})" if timeout > 0 else "watchdog off"
+        watchdog = "watchdog off"
+        if timeout > 0:
+            watchdog = f"watchdog {timeout:g} s ({self._watchdog.action})"
         self._logger.info(f"Modbus TCP server listening on {self.host}:{self.port}, {watchdog}")
 
     def stop(self) -> None:
@@ -182,7 +191,8 @@ class ModbusDriveServer:
                      [SimData(0, count=65536, datatype=DataType.REGISTERS)]),
             action=self._on_request)
         identity = ModbusDeviceIdentification(info_name={
-            "VendorName": "conveyor_twin", "ProductCode": "VFD", "ProductName": "conveyor_twin drive"})
+            "VendorName": "conveyor_twin", "ProductCode": "VFD",
+            "ProductName": "conveyor_twin drive"})
         server = ModbusTcpServer(device, address=(self.host, self.port), identity=identity)
         try:
             await server.serve_forever(background=True)
@@ -210,12 +220,14 @@ class ModbusDriveServer:
             self._logger.warning(f"Modbus watchdog: {action}")
 
     async def _on_request(self, function_code: int, start_address: int, address: int, count: int,
-                          registers: list[int], values: list[int] | list[bool] | None) -> ExcCodes | None:
+                          registers: list[int],
+                          values: list[int] | list[bool] | None) -> ExcCodes | None:
         """pymodbus' action: fill ``registers`` for a read, check and apply a write, or refuse."""
         table = _TABLES.get(function_code)
         try:
             if table is None:
-                raise ModbusRefusal(ILLEGAL_DATA_ADDRESS, f"function code {function_code} has no register table")
+                raise ModbusRefusal(ILLEGAL_DATA_ADDRESS,
+                                    f"function code {function_code} has no register table")
             if values is None:
                 words = self.registers.read(table, address, count)
                 registers[address - start_address:address - start_address + count] = words
@@ -235,7 +247,8 @@ class ModbusDriveServer:
         return None
 
 
-def start_from_params(vfd: SharedVfd, logger: Logger, values: dict[str, Any]) -> ModbusDriveServer | None:
+def start_from_params(vfd: SharedVfd, logger: Logger,
+                      values: dict[str, Any]) -> ModbusDriveServer | None:
     """The server the node parameters ask for, listening; None if ``modbus_enabled`` is false."""
     if not values["modbus_enabled"]:
         return None

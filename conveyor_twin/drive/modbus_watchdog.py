@@ -41,7 +41,7 @@ class CommunicationWatchdog:
                    "while running on a Modbus run command")
             if self.action == "fault":
                 self._vfd.trip(Fault.COMMUNICATION_TIMEOUT, why)
-                return f"fault '{Fault.COMMUNICATION_TIMEOUT.value}': {why}; output off (motors coast), " \
-                       "reset with control word bit 1 or drive/reset_fault"
+                return (f"fault '{Fault.COMMUNICATION_TIMEOUT.value}': {why}; output off (motors "
+                        "coast), reset with control word bit 1 or drive/reset_fault")
             self._vfd.stop()
             return f"{why}: ramping to stop"

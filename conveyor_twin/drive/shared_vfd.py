@@ -31,7 +31,8 @@ class SharedVfd:
     def __getattr__(self, name: str) -> Any:
         # Only called for names not found on SharedVfd itself: those of the wrapped Vfd.
         if name.startswith("_"):
-            raise AttributeError(name)  # the Vfd's internals stay its own (and no recursion on _vfd)
+            # The Vfd's internals stay its own (and no recursion on _vfd).
+            raise AttributeError(name)
         with self.lock:
             value = getattr(self._vfd, name)
         if not callable(value):
