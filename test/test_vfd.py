@@ -346,3 +346,25 @@ def test_step_refuses_negative_or_non_finite_dt():
     for bad in (-DT, math.nan, math.inf):
         with pytest.raises(ValueError):
             vfd.step(bad)
+
+
+def test_faults_are_remembered_newest_first_and_counted_with_the_starts_and_the_run_time():
+    vfd = running_drive(30.0, accel_time_s=1.0, skip_bands_hz=(), stall_trip_time_s=0.1)
+    run_until(vfd, lambda v: v.state is DriveState.AT_REFERENCE)
+    for _ in range(20):  # slip 0.5 for 0.2 s: stalled
+        vfd.measure_speed(0.5 * vfd.synchronous_speed_rad_s)
+        vfd.step(DT)
+    assert vfd.fault is Fault.MOTOR_STALLED
+    run_time = vfd.run_time_s
+    vfd.step(1.0)  # output off: no run time
+    assert vfd.run_time_s == run_time
+    vfd.trip(Fault.COMMUNICATION_TIMEOUT, "a second fault while one is active")
+    assert vfd.fault is Fault.MOTOR_STALLED and vfd.fault_count == 1  # the first one explains the stop
+    assert vfd.reset_fault().success and vfd.start().success and vfd.start().success  # one start
+    vfd.step(DT)  # from 0 Hz: the output comes on in this step
+    vfd.step(0.5)
+    assert vfd.run_time_s == pytest.approx(run_time + 0.5, abs=1e-12)
+    vfd.trip(Fault.COMMUNICATION_TIMEOUT, "fieldbus silent")
+    assert vfd.output_frequency_hz == 0.0 and not vfd.running
+    assert vfd.fault_history == (Fault.COMMUNICATION_TIMEOUT, Fault.MOTOR_STALLED)
+    assert vfd.fault_count == 2 and vfd.start_count == 2
