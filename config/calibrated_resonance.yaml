@@ -78,6 +78,12 @@ drive_node:
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    # --- Modbus TCP server (register map: docs/modbus.md)
+    modbus_enabled: true  # serve the drive's register map over Modbus TCP
+    modbus_bind_address: "127.0.0.1"  # address the server listens on (loopback unless a PLC elsewhere needs it)
+    modbus_port: 5020  # TCP port of the server; one port per twin
+    modbus_timeout_s: 0.0  # communication watchdog: no request this long while running on a Modbus run command (0 = off)
+    modbus_timeout_action: "ramp_to_stop"  # ramp_to_stop, or fault (trip 'communication timeout', fault code 3)
 analysis_node:
   ros__parameters:
     # --- The camera (paper section 5: markers filmed at 100 Hz)
