@@ -7,7 +7,8 @@ never dwells inside a skip band. The motors see it as the synchronous speed
 ``w_ut = (1 - breakdown_slip) * w_ss`` (the two inputs of the Kloss motor model, SPEC section 2).
 
 Everything advances only in :meth:`Vfd.step`, so the drive is deterministic and ramp times can be
-checked to the step.
+checked to the step. One module for one state machine: the ramps, the supervision, the faults and
+their history and counters all change the same few fields.
 """
 from __future__ import annotations
 
