@@ -54,6 +54,13 @@ def wait_listening(port: int, timeout_s: float = 60.0, alive=lambda: True) -> Mo
     return c
 
 
+def wait_until(condition, what: str, timeout_s: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.02)
+
+
 def status(c: ModbusClient) -> M.Status:
     words = c.read_input_registers(0, 1)
     assert words is not None, f"status read failed: {c.last_error_as_txt} / {c.last_except_as_txt}"

@@ -7,7 +7,6 @@ import math
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 import rclpy
@@ -15,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from conveyor_twin.drive import modbus_map as M
 from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, refused_with, status,
-                            wait_listening)
+                            wait_listening, wait_until)
 from processes import stop_process
 from test_drive_node import ROOT, Probe, start_drive, stop_drive
 
@@ -27,13 +26,6 @@ def ros():
     rclpy.init()
     yield
     rclpy.try_shutdown()
-
-
-def wait_modbus(condition, what, timeout_s=30.0):
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.05)
 
 
 @pytest.fixture
@@ -60,7 +52,7 @@ def node(tmp_path, request):
 def test_modbus_run_ramps_to_the_reference_and_agrees_with_drive_output_frequency(node):
     probe, c, _ = node
     assert c.write_multiple_registers(0, [1, 5093]), c.last_except_as_txt
-    wait_modbus(lambda: status(c) & S.AT_REFERENCE, "the drive at reference")
+    wait_until(lambda: status(c) & S.AT_REFERENCE, "the drive at reference")
     assert c.read_input_registers(1, 1) == [5093]
     assert c.read_input_registers(5, 1) == [1600]  # 2*pi*50.93/2 = 160.0 rad/s
     # The ROS side reports the same drive.
@@ -73,7 +65,7 @@ def test_modbus_run_ramps_to_the_reference_and_agrees_with_drive_output_frequenc
     # Stopped from ROS: Modbus sees it, and its run bit (still 1) does not restart the drive.
     assert probe.trigger("stop").success
     probe.wait_output(lambda f: f == 0.0, "drive/output_frequency at 0")
-    wait_modbus(lambda: c.read_input_registers(0, 2) == [int(S.READY), 0], "Modbus status stopped")
+    wait_until(lambda: c.read_input_registers(0, 2) == [int(S.READY), 0], "Modbus status stopped")
     assert c.write_single_register(0, 1) and c.read_input_registers(0, 1) == [int(S.READY)]
     # A ROS setpoint shows in the Modbus reference register.
     probe.publish_setpoint(33.3)
@@ -86,7 +78,7 @@ def test_modbus_stop_fault_and_reset(node):
     c.write_multiple_registers(0, [1, 2000])
     probe.wait_output(lambda f: f == 20.0, "the output at 20 Hz")
     assert c.write_single_register(0, 0)
-    wait_modbus(lambda: status(c) & S.RAMPING, "ramping to stop")
+    wait_until(lambda: status(c) & S.RAMPING, "ramping to stop")
     probe.wait_output(lambda f: f == 0.0, "the output at 0")
     assert c.read_input_registers(0, 3) == [int(S.READY), 0, 0]
 
@@ -104,7 +96,7 @@ def test_modbus_stop_fault_and_reset(node):
     assert S(words[0]) & S.FAULT and not S(words[0]) & S.READY and words[2] == 1
     assert inputs(c)["fault history 1"] == 1
     assert c.write_single_register(0, 0b11)  # reset rising; run stays: no restart
-    wait_modbus(lambda: c.read_input_registers(2, 1) == [0], "the fault code to clear")
+    wait_until(lambda: c.read_input_registers(2, 1) == [0], "the fault code to clear")
     assert S(c.read_input_registers(0, 1)[0]) & S.READY
     probe.diagnostics.clear()
     probe.spin_until(lambda: probe.diagnostics, what="/diagnostics")
@@ -172,19 +164,23 @@ def test_two_clients_at_once(node):
     def hmi_loop():
         while not stop.is_set():
             words = hmi.read_input_registers(0, M.INPUT_REGISTER_COUNT)
-            (errors.append(hmi.last_error_as_txt) if words is None else reads.append(words[1]))
+            if words is None:
+                errors.append(hmi.last_error_as_txt)
+            else:
+                reads.append(words[1])
 
     reader = threading.Thread(target=hmi_loop)
     reader.start()
     try:
         for hz in (10, 20, 30):
             assert plc.write_multiple_registers(0, [1, hz * 100]), plc.last_error_as_txt
-            wait_modbus(lambda: plc.read_input_registers(1, 1) == [hz * 100], f"{hz} Hz")
+            wait_until(lambda: plc.read_input_registers(1, 1) == [hz * 100], f"{hz} Hz")
+            wait_until(lambda: reads and reads[-1] == hz * 100, f"the HMI to see {hz} Hz")
     finally:
         stop.set()
         reader.join(10.0)
         hmi.close()
-    assert not errors and len(reads) > 10 and reads == sorted(reads) and reads[-1] <= 3000
+    assert not errors and len(reads) >= 3 and reads == sorted(reads) and reads[-1] == 3000
 
 
 def test_a_taken_port_ends_the_node_with_one_line_naming_it(node, tmp_path):

@@ -18,7 +18,8 @@ from conveyor_twin.drive.modbus_server import ModbusDriveServer
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import Fault, Vfd, VfdConfig
 from conveyor_twin.errors import ConfigError
-from modbus_helpers import BAD_REQUESTS, client, free_port, inputs, refused_with, status
+from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, refused_with, status,
+                            wait_until)
 
 S = M.Status
 DT = 0.01
@@ -230,13 +231,14 @@ def test_two_clients_at_once_and_a_misbehaving_one_do_not_disturb_each_other(ben
             assert plc.write_multiple_registers(0, [1, hz * 100]), plc.last_error_as_txt
             step(vfd, 1.0)
             assert plc.read_input_registers(1, 1) == [hz * 100]
+            wait_until(lambda: reads and reads[-1] == hz * 100, f"the HMI to see {hz} Hz")
     finally:
         stop.set()
         reader.join(10.0)
         garbage.close()
         silent.close()
         hmi.close()
-    assert not errors and len(reads) > 10
+    assert not errors and len(reads) >= 5
     assert all(0 <= f <= 5000 for f in reads) and reads == sorted(reads)  # the ramp only rose
 
 
