@@ -29,7 +29,8 @@ from processes import stop_process  # noqa: F401 - also used by the modules that
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.simulation import Record, Simulation
+from conveyor_twin.runner.twin import TwinRunner
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -146,6 +147,18 @@ def core_reference(until_s):
     return sim, sim.advance(until_s, 1.0 / RATES["displacement"])
 
 
+def runner_reference(until_s):
+    """The TwinRunner with the node's parameters, chunk by chunk as the node runs it."""
+    values = load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": FEED_KG,
+                                                                 "initial_synchronous_speed_rad_s": SPEED})
+    runner = TwinRunner(values)
+    chunks = []
+    while runner.time_s < until_s - 1e-9:
+        chunks.append(runner.chunk())
+    record = Record.concatenate(chunks)
+    return record, runner.coordinates(record)
+
+
 @pytest.fixture(scope="module")
 def sim(graph, tmp_path_factory):
     log_path = tmp_path_factory.mktemp("sim") / "sim_node.log"
@@ -255,6 +268,26 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
     # about 1.09 mm at 29.5 deg near 160 rad/s with 1 kg; it beats by some +-5 % while it settles
     assert amplitude.amplitude_m == pytest.approx(1.09e-3, rel=0.10)
     assert amplitude.direction_deg == pytest.approx(29.5, abs=1.0)
+
+
+def test_published_samples_are_the_runners_bit_for_bit(sim):
+    record, q = runner_reference(sim.window[1])
+    by_time = {round(t * 1000): i for i, t in enumerate(record.t)}
+    pairs = [(by_time[round(t * 1000)], x, z) for t, x, z, _ in sim.recorded["displacement"]
+             if round(t * 1000) in by_time]
+    # what arrived (best effort drops samples on a loaded machine) equals the runner's exactly
+    assert len(pairs) > 0.1 * RECORD_S * RATES["displacement"]
+    i, x, z = (np.array(c) for c in zip(*pairs))
+    assert np.array_equal(x, q[i, L.X]) and np.array_equal(z, q[i, L.Y])
+    core = sim.reference["record"]
+    # the runner's chunks are the unsplit core run, sample for sample
+    assert np.allclose(record.t, core.t[:len(record.t)], rtol=0, atol=1e-12)
+    assert np.array_equal(record.data, core.data[:len(record.t)])
+    joints = [(by_time[round(t * 1000)], pos, vel) for t, _, pos, vel in sim.recorded["joints"]
+              if round(t * 1000) in by_time]
+    i = np.array([j[0] for j in joints])
+    assert np.array_equal(np.array([j[1] for j in joints]), q[i])
+    assert np.array_equal(np.array([j[2] for j in joints]), record.qd[i])
 
 
 def pacing(sim, seconds=3.0):
@@ -391,46 +424,3 @@ def test_bad_override_is_one_line_on_stderr_and_exit_2():
     assert run.returncode == 2
     assert run.stderr.strip() == ("sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum; "
                                   "allowed: a finite double in [0.0001, 50]")
-
-
-# --- the node's ROS-free helpers --------------------------------------------------------------------
-
-def plan(**overrides):
-    from conveyor_twin.nodes.sim_node import SamplingPlan
-
-    return SamplingPlan({**load_node_params(SIM_PARAMS, "sim_node"), **overrides})
-
-
-def test_sampling_plan_records_on_the_fastest_grid_and_each_stream_keeps_its_average_rate():
-    p = plan(time_step_s=1e-5, displacement_rate_hz=1000.0, joint_state_rate_hz=300.0, particles_rate_hz=200.0,
-             clock_rate_hz=1000.0, chunk_duration_s=0.01)
-    assert p.decimation == 100 and p.chunk_s == pytest.approx(0.01)
-    t = np.arange(1, 1001) * 1e-3  # one second of grid samples
-    assert len(p.select("displacement", t)) == 1000
-    assert len(p.select("joint_state", t)) == 300  # 3.33 grid periods apart on average
-    assert np.all(np.diff(t[p.select("particles", t)]) == pytest.approx(5e-3))
-    # a chunk shorter than the grid period is one grid period: no simulated time between chunks
-    assert plan(chunk_duration_s=1e-4).chunk_s == pytest.approx(1e-3)
-
-
-def test_pacer_keeps_the_schedule_counts_overruns_and_moves_the_schedule_when_far_behind():
-    from conveyor_twin.nodes.sim_node import Pacer
-
-    pacer = Pacer(0.5)
-    assert pacer.delay_s(0.01, now=100.0) == 0.0  # no schedule before the first chunk
-    pacer.chunk_done(0.01, 0.01, started=99.0, now=100.0)  # the first chunk (JIT compile) sets the schedule
-    assert pacer.delay_s(0.02, now=100.0) == pytest.approx(0.02)  # 0.01 s simulated = 0.02 s wall at 0.5
-    pacer.chunk_done(0.01, 0.02, started=100.02, now=100.05)  # took 0.03 s of a 0.02 s budget
-    assert pacer.overruns == 1 and pacer.lag_s == pytest.approx(0.03)
-    pacer.chunk_done(0.01, 0.03, started=100.05, now=100.05 + 1.0)  # a stall: 1 s late
-    assert pacer.slipped_s == pytest.approx(1.01) and pacer.lag_s == 0.0
-    assert pacer.delay_s(0.04, now=101.05) == pytest.approx(0.02)  # the new schedule starts from here
-
-
-def test_static_equilibrium_is_the_sag_under_the_feed():
-    from conveyor_twin.nodes.sim_node import static_equilibrium
-
-    sim = Simulation(load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": 2.0}))
-    x, y, alpha, tau = static_equilibrium(sim.p)
-    assert y == pytest.approx(-2.0 * sim.p[L.P_G] / (2 * sim.p[L.P_K_Y]), rel=1e-12)
-    assert x == pytest.approx(0.0, abs=1e-15) and alpha == pytest.approx(0.0, abs=1e-15) and tau == 0.0

@@ -177,6 +177,12 @@ class Simulation:
         self.values["excitation_n"] = excitation_n
         set_excitation(self.p, self.values, excitation_n)
 
+    def set_eliminator_stop(self, enabled: bool) -> None:
+        """Switch the eliminator's end stops on or off now (the state does not change)."""
+        validate_value(_SPECS["eliminator_stop_enabled"], enabled)
+        self.values["eliminator_stop_enabled"] = enabled
+        self.p[L.P_STOP_ON] = 1.0 if enabled else 0.0
+
     def presynchronise(self, omega_ss: float, omega_ut: float) -> None:
         """Start at speed and in phase instead of from rest (what ``steady`` does, and says so).
 

@@ -1,0 +1,306 @@
+"""The twin in one process, without ROS: the Simulation, and optionally the VFD and the camera.
+
+``sim_node`` (the live twin, whose drive and camera are nodes of their own) and the headless
+scenario runs (``runner.bench``, with the VFD core and the analysis pipeline inside) drive this
+one object, so they integrate, sample, pace, pause and reset the same way.
+
+Threading: the thread that calls :meth:`TwinRunner.chunk` (or runs :meth:`TwinRunner.work`) is
+the only user of the Simulation. Other threads hand it changes through :meth:`ask` (run between
+chunks) and motor supplies through :meth:`set_supply` (queued, judged in order at the next chunk).
+"""
+from __future__ import annotations
+
+import collections
+import math
+import queue
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from conveyor_twin.analysis.pipeline import AnalysisPipeline
+from conveyor_twin.drive.vfd import Vfd
+from conveyor_twin.errors import ConfigError, DivergenceError
+from conveyor_twin.params.drive import DRIVE_PARAMS
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Record, Simulation, static_sag
+from conveyor_twin.runner.pacing import Pacer, SamplingPlan
+
+#: a presynchronised start without a drive supplies the break-down speed the drive's default would
+DRIVE_BREAKDOWN_SLIP = next(s.default for s in DRIVE_PARAMS if s.name == "breakdown_slip")
+#: feed/particles: layer j is drawn j * this above the particle's eta (docs/architecture.md)
+DISPLAY_LAYER_SPACING_M = 0.01
+#: how long :meth:`TwinRunner.ask` waits for the worker (its first chunk may include the JIT)
+REQUEST_TIMEOUT_S = 30.0
+#: the worker's longest sleep while idle (paused or diverged): bounds how late it notices a stop
+_IDLE_WAIT_S = 0.2
+
+Reply = tuple[bool, str]
+
+
+def static_equilibrium(p: np.ndarray) -> np.ndarray:
+    """(x, y, alpha, tau) of the machine at rest under the feed's weight: what displacements are
+    published from."""
+    return np.append(static_sag(p), 0.0)
+
+
+@dataclass
+class _Request:
+    run: Callable[[], Reply]
+    done: threading.Event
+    result: Reply = (False, "")
+
+
+class TwinRunner:
+    """One running twin. ``values`` are validated sim parameters (``params/sim.py``).
+
+    ``drive``: a VFD stepped with simulation time after every chunk, its supply applied to the
+    motors and the vibrator speed fed back for stall supervision (None: the supply comes from
+    :meth:`set_supply`). ``analysis``: the camera pipeline, fed with the displacement and particle
+    samples of every chunk (None: none). ``on_record(record)`` is called with every integrated
+    chunk by :meth:`work` and :meth:`step`; ``on_warning(text)`` with every refused supply.
+    """
+
+    def __init__(self, values: Mapping[str, Any], drive: Vfd | None = None,
+                 analysis: AnalysisPipeline | None = None,
+                 breakdown_slip: float = DRIVE_BREAKDOWN_SLIP):
+        self.plan = SamplingPlan(values)
+        self.sim = Simulation(values)
+        self.pacer = Pacer(values["real_time_factor"])
+        self.initial_speed_rad_s = values["initial_synchronous_speed_rad_s"]
+        self.breakdown_slip = breakdown_slip
+        self.drive = drive
+        self.analysis = analysis
+        self.on_record: Callable[[Record], None] = lambda record: None
+        self.on_warning: Callable[[str], None] = lambda text: None
+        self.paused = False
+        self.diverged_at: float | None = None
+        #: simulated seconds integrated since start (never goes back; the achieved-factor count)
+        self.integrated_s = 0.0
+        #: the last good supply the drive sent, (omega_ss, omega_ut), and its stamp (s, or None)
+        self.drive_supply: tuple[float, float] | None = None
+        self.supply_stamp_s: float | None = None
+        # bounded: a paused twin keeps receiving the drive's supplies
+        self._supply_in: collections.deque = collections.deque(maxlen=100)
+        self._requests: queue.Queue[_Request] = queue.Queue()
+        self.start_state()
+
+    # --- state ------------------------------------------------------------------------------
+    def start_state(self) -> None:
+        """The initial state: presynchronised at ``initial_synchronous_speed_rad_s``, or at rest."""
+        w = self.initial_speed_rad_s
+        if w > 0.0:
+            self.sim.presynchronise(w, (1.0 - self.breakdown_slip) * w)
+        else:
+            self.sim.reset()
+        self.equilibrium = static_equilibrium(self.sim.p)
+
+    @property
+    def time_s(self) -> float:
+        return self.sim.time_s
+
+    # --- inputs (any thread) ------------------------------------------------------------------
+    def set_supply(self, omega_ss: float, omega_ut: float, stamp_s: float | None = None) -> None:
+        """The drive's synchronous and break-down speed (rad/s), applied at the next chunk."""
+        self._supply_in.append((float(omega_ss), float(omega_ut), stamp_s))
+
+    def ask(self, run: Callable[[], Reply], wait: bool = True,
+            timeout_s: float = REQUEST_TIMEOUT_S) -> Reply:
+        """Run ``run`` on the worker between chunks; its (success, message), or a time-out."""
+        request = _Request(run, threading.Event())
+        self._requests.put(request)
+        if not wait:
+            return True, ""
+        if not request.done.wait(timeout_s):
+            return False, f"the simulation worker did not answer within {timeout_s:g} s"
+        return request.result
+
+    # --- changes (worker thread, between chunks) ------------------------------------------------
+    def apply_changes(self, changes: Mapping[str, Any]) -> Reply:
+        """Run-time parameters: feed_mass_kg, excitation_n, eliminator_stop_enabled,
+        real_time_factor. The machine state does not jump."""
+        sim = self.sim
+        if "feed_mass_kg" in changes:
+            sim.set_feed_mass(changes["feed_mass_kg"])
+            self.equilibrium = static_equilibrium(sim.p)
+        if "excitation_n" in changes:
+            sim.set_excitation(changes["excitation_n"])
+        if "eliminator_stop_enabled" in changes:
+            sim.set_eliminator_stop(changes["eliminator_stop_enabled"])
+        if "real_time_factor" in changes:
+            self.pacer.real_time_factor = changes["real_time_factor"]
+            self.pacer.restart()
+        applied = ", ".join(f"{k} = {v!r}" for k, v in changes.items())
+        return True, f"applied at t = {sim.time_s:.6f} s: {applied}"
+
+    def pause(self) -> Reply:
+        already = self.paused
+        self.paused = True
+        return True, f"{'already ' if already else ''}paused at t = {self.sim.time_s:.6f} s"
+
+    def resume(self) -> Reply:
+        if self.diverged_at is not None:
+            return False, self._diverged_message()
+        was = self.paused
+        self.paused = False
+        self.pacer.restart()
+        return True, f"{'resumed' if was else 'already running'} at t = {self.sim.time_s:.6f} s"
+
+    def step(self) -> Reply:
+        """One chunk while paused."""
+        if self.diverged_at is not None:
+            return False, self._diverged_message()
+        if not self.paused:
+            return False, "sim/step advances one chunk while paused; call sim/pause first"
+        record = self.chunk()
+        if record is None:
+            return False, self._diverged_message()
+        self.on_record(record)
+        return True, f"stepped {self.plan.chunk_s:g} s to t = {self.sim.time_s:.6f} s (paused)"
+
+    def reset(self) -> Reply:
+        """Back to the initial state at t = 0, keeping the parameters and the drive's last supply."""
+        self.start_state()
+        if self.drive_supply is not None:  # the drive has spoken: its supply, not the presynchronised one
+            self.sim.set_supply(*self.drive_supply)
+        cleared = self.diverged_at is not None
+        self.diverged_at = None
+        self.pacer.restart()
+        state = "presynchronised" if self.initial_speed_rad_s > 0 else "at rest"
+        return True, (f"reset to the initial state ({state}) at t = {self.sim.time_s:g} s"
+                      + ("; divergence cleared" if cleared else "")
+                      + ("; still paused" if self.paused else ""))
+
+    def _diverged_message(self) -> str:
+        return f"the simulation diverged after t = {self.diverged_at:.6f} s; call sim/reset"
+
+    # --- integration (worker thread) ------------------------------------------------------------
+    def _apply_supplies(self) -> None:
+        while self._supply_in:
+            omega_ss, omega_ut, stamp_s = self._supply_in.popleft()
+            try:
+                self.sim.set_supply(omega_ss, omega_ut)
+            except ConfigError as exc:
+                self.on_warning(f"drive/motor_supply refused: {exc}; the last good supply is kept")
+                continue
+            self.drive_supply = (omega_ss, omega_ut)
+            self.supply_stamp_s = stamp_s
+
+    def chunk(self) -> Record | None:
+        """Integrate one chunk; its record, or None when it diverged (``diverged_at`` is set)."""
+        self._apply_supplies()
+        sim, plan = self.sim, self.plan
+        t0 = sim.time_s
+        try:
+            record = sim.advance(plan.chunk_s, plan.period_s)
+        except DivergenceError as exc:
+            self.integrated_s += sim.time_s - t0
+            self.diverged_at = exc.last_good_time_s
+            return None
+        self.integrated_s += sim.time_s - t0
+        if self.drive is not None:
+            self._drive_step(record)
+        if self.analysis is not None:
+            self._film(record)
+        return record
+
+    def _drive_step(self, record: Record) -> None:
+        drive = self.drive
+        # the slower motor is the one nearer to stalling (as drive_node judges joint_states)
+        drive.measure_speed(float(np.min(np.abs(record.qd[-1, L.PHI1:L.PHI2 + 1]))))
+        drive.step(self.plan.chunk_s)
+        self.sim.set_supply(drive.synchronous_speed_rad_s, drive.breakdown_speed_rad_s)
+
+    def _film(self, record: Record) -> None:
+        """What analysis_node receives from sim_node and drive_node, at their rates."""
+        q = self.coordinates(record)
+        shown = self.plan.select("displacement", record.t)
+        self.analysis.add_trough(record.t[shown], q[shown, L.X], q[shown, L.Y])
+        shown = self.plan.select("particles", record.t)
+        if len(shown):
+            xs, _ = self.particle_positions(record)
+            self.analysis.add_particles(record.t[shown], xs[shown])
+        if self.drive is not None:
+            self.analysis.add_drive_frequency(self.sim.time_s, self.drive.output_frequency_hz)
+
+    def work(self, stopping: threading.Event) -> None:
+        """The worker loop: serve requests, keep pace, integrate and hand on chunks until
+        ``stopping`` is set. An exception other than a refused request ends it (the caller reports)."""
+        while not stopping.is_set():
+            idle = self.paused or self.diverged_at is not None
+            self._serve(_IDLE_WAIT_S if idle else 0.0)
+            if self.paused or self.diverged_at is not None:
+                continue
+            delay = self.pacer.delay_s(self.sim.time_s + self.plan.chunk_s, time.monotonic())
+            if delay > 0.0:
+                self._serve(delay)  # a request (pause, reset, new factor) ends the wait early
+                continue
+            started = time.monotonic()
+            record = self.chunk()
+            if record is not None:
+                self.on_record(record)
+            self.pacer.chunk_done(self.plan.chunk_s, self.sim.time_s, started, time.monotonic())
+
+    def wake(self) -> None:
+        """End an idle worker's wait (after setting its ``stopping`` event)."""
+        self._requests.put(_Request(lambda: (True, ""), threading.Event()))
+
+    def _serve(self, wait_s: float) -> None:
+        """Run the queued requests; wait up to ``wait_s`` for the first one."""
+        try:
+            request = (self._requests.get(timeout=wait_s) if wait_s > 0.0
+                       else self._requests.get_nowait())
+        except queue.Empty:
+            return
+        while True:
+            try:
+                request.result = request.run()
+            except ConfigError as exc:
+                request.result = (False, str(exc))
+            except Exception as exc:
+                request.result = (False, f"the simulation worker failed: {type(exc).__name__}: {exc}")
+                raise
+            finally:
+                request.done.set()
+            try:
+                request = self._requests.get_nowait()
+            except queue.Empty:
+                return
+
+    # --- outputs (ROS-free conventions of the published samples) ---------------------------------
+    def coordinates(self, record: Record) -> np.ndarray:
+        """q (n, 6) as published: from the static equilibrium under the current feed, the vibrator
+        angles wrapped to [-pi, pi) (their speeds carry the unwrapped motion)."""
+        x0, y0, a0, tau0 = self.equilibrium
+        q = record.q - np.array([x0, y0, a0, 0.0, 0.0, tau0])
+        q[:, L.PHI1:L.PHI2 + 1] = np.mod(q[:, L.PHI1:L.PHI2 + 1] + math.pi, 2.0 * math.pi) - math.pi
+        return q
+
+    def particle_positions(self, record: Record) -> tuple[np.ndarray, np.ndarray]:
+        """x and z (n, 20) of the particles in display order (index = column * 4 + layer):
+        x = column x + xi (unwrapped), z = H + eta + layer spacing, from the static equilibrium."""
+        p = self.sim.p
+        order = np.array([L.particle_index(c, j) for c in range(L.N_COLUMNS)
+                          for j in range(L.N_LAYERS)])
+        columns = (np.arange(L.N_COLUMNS) - (L.N_COLUMNS - 1) / 2.0) * p[L.P_D]
+        x0 = np.repeat(columns, L.N_LAYERS)
+        z0 = p[L.P_H_SURF] + np.tile(np.arange(L.N_LAYERS) * DISPLAY_LAYER_SPACING_M, L.N_COLUMNS)
+        return x0 + record.xi[:, order], z0 + record.eta[:, order] - self.equilibrium[1]
+
+    def health(self, achieved_rtf: float, slipped_since_s: float,
+               interval_s: float) -> tuple[str, int, str]:
+        """(state, level 0 OK / 1 WARN / 2 ERROR, message) of the simulation for diagnostics."""
+        pacer, target = self.pacer, self.pacer.real_time_factor
+        if self.diverged_at is not None:
+            return "diverged", 2, (f"diverged after t = {self.diverged_at:.6f} s (non-finite state): "
+                                   "integration stopped, last good state kept; call sim/reset")
+        if self.paused:
+            return "paused", 0, f"paused at t = {self.sim.time_s:.3f} s"
+        if target > 0.0 and (slipped_since_s > 0.0 or pacer.lag_s > 0.5 * Pacer.MAX_LAG_S):
+            return "running", 1, (f"cannot keep pace: real-time factor {achieved_rtf:.3f} of "
+                                  f"{target:g} (lag {pacer.lag_s:.2f} s; schedule moved "
+                                  f"{slipped_since_s:.2f} s in the last {interval_s:.1f} s)")
+        pace = " (as fast as possible)" if target == 0.0 else f" (target {target:g})"
+        return "running", 0, f"running at real-time factor {achieved_rtf:.3f}{pace}"

@@ -1,0 +1,146 @@
+"""The ROS-free runner: sampling plan, pacing, requests between chunks, the drive and camera in the loop."""
+import math
+import threading
+
+import numpy as np
+import pytest
+
+from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
+from conveyor_twin.drive.vfd import Vfd, VfdConfig
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Record, Simulation
+from conveyor_twin.runner.pacing import Pacer, SamplingPlan
+from conveyor_twin.runner.twin import TwinRunner, static_equilibrium
+
+SHIPPED = load_node_params(SIM_PARAMS, "sim_node")
+
+
+# --- the node's ROS-free helpers --------------------------------------------------------------------
+
+def plan(**overrides):
+    return SamplingPlan({**load_node_params(SIM_PARAMS, "sim_node"), **overrides})
+
+
+def test_sampling_plan_records_on_the_fastest_grid_and_each_stream_keeps_its_average_rate():
+    p = plan(time_step_s=1e-5, displacement_rate_hz=1000.0, joint_state_rate_hz=300.0,
+             particles_rate_hz=200.0,
+             clock_rate_hz=1000.0, chunk_duration_s=0.01)
+    assert p.decimation == 100 and p.chunk_s == pytest.approx(0.01)
+    t = np.arange(1, 1001) * 1e-3  # one second of grid samples
+    assert len(p.select("displacement", t)) == 1000
+    assert len(p.select("joint_state", t)) == 300  # 3.33 grid periods apart on average
+    assert np.all(np.diff(t[p.select("particles", t)]) == pytest.approx(5e-3))
+    # a chunk shorter than the grid period is one grid period: no simulated time between chunks
+    assert plan(chunk_duration_s=1e-4).chunk_s == pytest.approx(1e-3)
+
+
+def test_pacer_keeps_the_schedule_counts_overruns_and_moves_the_schedule_when_far_behind():
+    pacer = Pacer(0.5)
+    assert pacer.delay_s(0.01, now=100.0) == 0.0  # no schedule before the first chunk
+    pacer.chunk_done(0.01, 0.01, started=99.0, now=100.0)  # the first chunk (JIT compile) sets the schedule
+    assert pacer.delay_s(0.02, now=100.0) == pytest.approx(0.02)  # 0.01 s simulated = 0.02 s wall at 0.5
+    pacer.chunk_done(0.01, 0.02, started=100.02, now=100.05)  # took 0.03 s of a 0.02 s budget
+    assert pacer.overruns == 1 and pacer.lag_s == pytest.approx(0.03)
+    pacer.chunk_done(0.01, 0.03, started=100.05, now=100.05 + 1.0)  # a stall: 1 s late
+    assert pacer.slipped_s == pytest.approx(1.01) and pacer.lag_s == 0.0
+    assert pacer.delay_s(0.04, now=101.05) == pytest.approx(0.02)  # the new schedule starts from here
+
+
+def test_static_equilibrium_is_the_sag_under_the_feed():
+    sim = Simulation(load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": 2.0}))
+    x, y, alpha, tau = static_equilibrium(sim.p)
+    assert y == pytest.approx(-2.0 * sim.p[L.P_G] / (2 * sim.p[L.P_K_Y]), rel=1e-12)
+    assert x == pytest.approx(0.0, abs=1e-15) and alpha == pytest.approx(0.0, abs=1e-15) and tau == 0.0
+
+
+def runner(**overrides):
+    return TwinRunner({**SHIPPED, **overrides})
+
+
+def run_for(r, seconds):
+    records = []
+    while r.time_s < seconds - 1e-9:
+        records.append(r.chunk())
+    return Record.concatenate(records)
+
+
+def test_chunks_of_the_runner_repeat_the_unsplit_simulation_bit_for_bit():
+    r = runner(initial_synchronous_speed_rad_s=160.0, feed_mass_kg=1.0)
+    record = run_for(r, 0.2)
+    sim = Simulation({**SHIPPED, "feed_mass_kg": 1.0})
+    sim.presynchronise(160.0, 0.9 * 160.0)
+    whole = sim.advance(0.2, r.plan.period_s)
+    assert np.array_equal(record.data, whole.data)
+    assert np.array_equal(r.sim.state, sim.state)
+
+
+def test_supplies_apply_in_order_at_the_next_chunk_and_a_bad_one_keeps_the_last_good():
+    r = runner()
+    warnings = []
+    r.on_warning = warnings.append
+    r.set_supply(100.0, 90.0, 0.5)
+    r.set_supply(120.0, 130.0, 0.6)  # break-down above synchronous: refused
+    assert r.sim.omega_ss == 0.0  # nothing before the chunk
+    r.chunk()
+    assert r.drive_supply == (100.0, 90.0) and r.supply_stamp_s == 0.5
+    assert r.sim.omega_ss == 100.0
+    assert len(warnings) == 1 and "refused" in warnings[0] and "last good supply is kept" in warnings[0]
+
+
+def test_pause_step_resume_and_reset_answer_like_the_services():
+    r = runner(initial_synchronous_speed_rad_s=160.0)
+    seen = []
+    r.on_record = seen.append
+    ok, message = r.step()
+    assert not ok and "sim/pause" in message
+    assert r.pause()[0]
+    ok, message = r.step()
+    assert ok and len(seen) == 1 and r.time_s == pytest.approx(r.plan.chunk_s)
+    r.set_supply(150.0, 135.0)
+    r.chunk()
+    ok, message = r.reset()
+    assert ok and "presynchronised" in message and "still paused" in message
+    assert r.time_s == 0.0 and r.sim.omega_ss == 150.0  # the drive's last supply, not the start's
+    assert r.resume() == (True, "resumed at t = 0.000000 s")
+
+
+def test_worker_runs_requests_between_chunks_and_stops_when_asked():
+    r = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0)
+    stopping = threading.Event()
+    seen = []
+    r.on_record = seen.append
+    worker = threading.Thread(target=r.work, args=(stopping,))
+    worker.start()
+    try:
+        ok, message = r.ask(lambda: r.apply_changes({"feed_mass_kg": 2.0, "eliminator_stop_enabled": True}))
+        assert ok and "feed_mass_kg = 2.0" in message
+        assert r.sim.feed_mass_kg == pytest.approx(2.0) and r.sim.p[L.P_STOP_ON] == 1.0
+        assert r.equilibrium[1] == pytest.approx(-2.0 * 9.81 / (2 * 71040.0), rel=1e-9)
+        ok, message = r.ask(lambda: r.apply_changes({"feed_mass_kg": -1.0}))
+        assert not ok and "feed_mass_kg" in message and "allowed" in message
+        assert r.ask(r.pause)[0]
+    finally:
+        stopping.set()
+        r.wake()
+        worker.join(10.0)
+    assert not worker.is_alive() and len(seen) >= 1
+
+
+def test_the_drive_in_the_loop_ramps_the_motors_through_the_skip_band_and_feeds_the_camera():
+    vfd = Vfd(VfdConfig(accel_time_s=2.0))
+    camera = AnalysisPipeline(AnalysisConfig(window_s=0.5))
+    r = TwinRunner(SHIPPED, drive=vfd, analysis=camera)
+    vfd.set_reference(20.0)
+    vfd.start()
+    record = run_for(r, 1.0)
+    # 60 Hz in 2 s: 20 Hz after 0.667 s, the band 11.4-16.3 Hz crossed on the way
+    assert vfd.output_frequency_hz == pytest.approx(20.0)
+    assert r.sim.omega_ss == pytest.approx(2 * math.pi * 20.0 / 2)
+    assert r.sim.p[L.P_OMEGA_UT] == pytest.approx(0.9 * r.sim.omega_ss)
+    assert record.qd[-1, L.PHI1] > 20.0  # the motors run up
+    assert vfd.measured_speed_rad_s == pytest.approx(min(abs(r.sim.state[L.V_PHI1]),
+                                                         abs(r.sim.state[L.V_PHI2])), rel=1e-9)
+    assert camera.trough.camera.frames_taken == 100  # 100 Hz for 1 s
+    assert camera.last_vibration is not None and camera.last_transport is not None
