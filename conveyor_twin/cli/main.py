@@ -22,6 +22,7 @@ COMMANDS = {
     "report": "report_cmd",
     "calibrate": "calibrate_cmd",
     "up": "up_cmd",
+    "run": "run_cmd",
     "set-frequency": "client_cmd",
     "start": "client_cmd",
     "stop": "client_cmd",

@@ -181,6 +181,25 @@ class Vfd:
         self._slip_high_s = 0.0
         return Outcome(True, f"running, reference {self._reference_hz:g} Hz")
 
+    def start_at(self, frequency_hz: float) -> Outcome:
+        """Run at ``frequency_hz`` from now on, as if the output had ramped there (a presynchronised
+        start of the twin). Raises ConfigError for a frequency the drive could not hold."""
+        c = self.config
+        if not (isinstance(frequency_hz, (int, float)) and math.isfinite(frequency_hz)
+                and c.min_frequency_hz <= frequency_hz <= c.max_frequency_hz):
+            raise ConfigError(f"start frequency {frequency_hz!r} Hz is not allowed; allowed: "
+                              f"{c.min_frequency_hz:g} to {c.max_frequency_hz:g} Hz")
+        band = c.skip_band_containing(frequency_hz)
+        if band is not None:
+            raise ConfigError(f"start frequency {frequency_hz:g} Hz lies in the skip band "
+                              f"[{band[0]:g}, {band[1]:g}] Hz; allowed: outside the skip bands")
+        outcome = self.start()
+        if not outcome.success:
+            return outcome
+        self.set_reference(float(frequency_hz))
+        self._output_hz = float(frequency_hz)
+        return Outcome(True, f"running at {self._output_hz:g} Hz")
+
     def stop(self) -> Outcome:
         if self._fault is not None:
             return Outcome(True, f"fault '{self._fault.value}' is active; the output is already off")

@@ -124,23 +124,36 @@ class _Settling:
         return abs(d1) * ratio / (1.0 - ratio)
 
 
-def settle(sim: Simulation, settle_max_s: float = 60.0, block_s: float = 0.5, tolerance: float = 0.005,
-           record_every_s: float = 1e-4) -> bool:
-    """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
-    passed (False). Works from any state: a fresh start or the end of a previous operating point."""
-    checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
-    steady_blocks = 0
-    end = sim.time_s + settle_max_s
-    while sim.time_s < end - 1e-9:
-        w = Window.of(sim.advance(min(block_s, end - sim.time_s), record_every_s))
+class SteadyDetector:
+    """Whether a sequence of block windows is detectably steady: the change still to come in the
+    trough amplitude, the eliminator amplitude and the speed below ``tolerance``, twice in a row."""
+
+    def __init__(self, tolerance: float = 0.005):
+        self.tolerance = tolerance
+        self.checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
+        self.steady_blocks = 0
+
+    def add(self, w: Window) -> bool:
+        """Take the next block's window; True once steady."""
+        checks, tolerance = self.checks, self.tolerance
         checks["trough"].add(w.trough.amplitude_m)
         checks["tau"].add(w.tau_amplitude_m)
         checks["speed"].add(w.speed_rad_s)
         ok = (checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
               and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
               and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s)
-        steady_blocks = steady_blocks + 1 if ok else 0
-        if steady_blocks >= 2:
+        self.steady_blocks = self.steady_blocks + 1 if ok else 0
+        return self.steady_blocks >= 2
+
+
+def settle(sim: Simulation, settle_max_s: float = 60.0, block_s: float = 0.5, tolerance: float = 0.005,
+           record_every_s: float = 1e-4) -> bool:
+    """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
+    passed (False). Works from any state: a fresh start or the end of a previous operating point."""
+    detector = SteadyDetector(tolerance)
+    end = sim.time_s + settle_max_s
+    while sim.time_s < end - 1e-9:
+        if detector.add(Window.of(sim.advance(min(block_s, end - sim.time_s), record_every_s))):
             return True
     return False
 

@@ -34,6 +34,9 @@ DRIVE_BREAKDOWN_SLIP = next(s.default for s in DRIVE_PARAMS if s.name == "breakd
 DISPLAY_LAYER_SPACING_M = 0.01
 #: how long :meth:`TwinRunner.ask` waits for the worker (its first chunk may include the JIT)
 REQUEST_TIMEOUT_S = 30.0
+#: chunks filmed at once: the camera is vectorised and a batch costs far less per sample than
+#: single chunks (analysis_node batches its input the same way)
+FILM_BATCH_CHUNKS = 10
 #: the worker's longest sleep while idle (paused or diverged): bounds how late it notices a stop
 _IDLE_WAIT_S = 0.2
 
@@ -85,6 +88,7 @@ class TwinRunner:
         # bounded: a paused twin keeps receiving the drive's supplies
         self._supply_in: collections.deque = collections.deque(maxlen=100)
         self._requests: queue.Queue[_Request] = queue.Queue()
+        self._unfilmed: list[tuple[Record, float, float]] = []  # (record, end s, drive Hz)
         self.start_state()
 
     # --- state ------------------------------------------------------------------------------
@@ -203,7 +207,10 @@ class TwinRunner:
         if self.drive is not None:
             self._drive_step(record)
         if self.analysis is not None:
-            self._film(record)
+            drive_hz = self.drive.output_frequency_hz if self.drive is not None else math.nan
+            self._unfilmed.append((record, sim.time_s, drive_hz))
+            if len(self._unfilmed) >= FILM_BATCH_CHUNKS:
+                self.film()
         return record
 
     def _drive_step(self, record: Record) -> None:
@@ -213,8 +220,12 @@ class TwinRunner:
         drive.step(self.plan.chunk_s)
         self.sim.set_supply(drive.synchronous_speed_rad_s, drive.breakdown_speed_rad_s)
 
-    def _film(self, record: Record) -> None:
-        """What analysis_node receives from sim_node and drive_node, at their rates."""
+    def film(self) -> None:
+        """Hand the chunks not yet filmed to the camera: what analysis_node receives from sim_node
+        and drive_node, at their rates."""
+        if not self._unfilmed:
+            return
+        record = Record.concatenate([r for r, _, _ in self._unfilmed])
         q = self.coordinates(record)
         shown = self.plan.select("displacement", record.t)
         self.analysis.add_trough(record.t[shown], q[shown, L.X], q[shown, L.Y])
@@ -223,7 +234,9 @@ class TwinRunner:
             xs, _ = self.particle_positions(record)
             self.analysis.add_particles(record.t[shown], xs[shown])
         if self.drive is not None:
-            self.analysis.add_drive_frequency(self.sim.time_s, self.drive.output_frequency_hz)
+            for _, t_s, hz in self._unfilmed:
+                self.analysis.add_drive_frequency(t_s, hz)
+        self._unfilmed = []
 
     def work(self, stopping: threading.Event) -> None:
         """The worker loop: serve requests, keep pace, integrate and hand on chunks until

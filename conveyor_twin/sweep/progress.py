@@ -17,7 +17,8 @@ def _clock(seconds: float) -> str:
 
 
 class Progress:
-    def __init__(self, total: int, already_done: int = 0, stream=None, width: int = 28, enabled: bool = True):
+    def __init__(self, total: int, already_done: int = 0, stream=None, width: int = 28, enabled: bool = True,
+                 label: str = "sweep", unit: str = "points"):
         self.total = total
         self.done = already_done
         self.reused = already_done
@@ -26,6 +27,7 @@ class Progress:
         self.enabled = enabled
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.monotonic()
+        self.label, self.unit = label, unit
 
     @property
     def computed(self) -> int:
@@ -44,7 +46,7 @@ class Progress:
         bar = "#" * filled + "." * (self.width - filled)
         eta = self.eta_s()
         left = "--" if eta is None else _clock(eta)
-        text = (f"sweep [{bar}] {self.done}/{self.total} points, elapsed {_clock(time.monotonic() - self.t0)}, "
+        text = (f"{self.label} [{bar}] {self.done}/{self.total} {self.unit}, elapsed {_clock(time.monotonic() - self.t0)}, "
                 f"~{left} left")
         return f"{text}  {note}" if note else text
 
@@ -54,6 +56,12 @@ class Progress:
 
     def advance(self, note: str = "") -> None:
         self.done += 1
+        if self.enabled:
+            self._emit(self.line(note))
+
+    def update(self, done: int, note: str = "") -> None:
+        """Set how much is done (for work that is not counted in points)."""
+        self.done = done
         if self.enabled:
             self._emit(self.line(note))
 
