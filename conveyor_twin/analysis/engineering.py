@@ -10,7 +10,9 @@ force laws (``physics.model``), so the figures are those the integration used. D
   the forces they put on the trough (x horizontal, z up, N). It carries the feed's weight (the
   rigid parts' weight is the springs' preload, outside the model); the peak and RMS are of the
   dynamic part (the mean removed), the mean is given apart.
-- eliminator stroke: the largest |tau| against the end stop's free stroke (``eliminator_stroke_m``).
+- eliminator stroke: the largest |tau| against the end stop's free stroke (``eliminator_stroke_m``);
+  trough excursion: the largest distance of the trough's mass centre from its static equilibrium
+  under the feed (a run-up or coast-down through the first resonance shows here).
 - throw number ``Gamma = A_z w^2 / g``: the trough's vertical acceleration amplitude over g
   (horizontal trough); above 1 the feed leaves the trough every period.
 """
@@ -21,7 +23,7 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Record
+from conveyor_twin.physics.simulation import Record, static_sag
 
 
 def motor_signals(record: Record, p: np.ndarray, omega_ss: np.ndarray,
@@ -85,6 +87,8 @@ def summary(record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.nd
         out[f"foundation_force_{axis}_peak_n"] = float(np.abs(dynamic).max())
         out[f"foundation_force_{axis}_rms_n"] = float(np.sqrt(np.mean(dynamic ** 2)))
     tau_peak = float(np.abs(record.q[:, L.TAU]).max())
+    xz = record.q[:, [L.X, L.Y]] - static_sag(p)[:2]
+    out["trough_peak_m"] = float(np.sqrt((xz ** 2).sum(axis=1)).max())
     out["tau_peak_m"] = tau_peak
     out["tau_stop_margin_m"] = float(p[L.P_STROKE] - tau_peak)
     out["throw_number"] = throw_number(z_amplitude_m, speed_rad_s, p[L.P_G])

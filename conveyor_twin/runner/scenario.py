@@ -32,7 +32,7 @@ NUMERIC_RESULTS = (
     "speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
     "trough_minor_to_major", "trough_x_amplitude_m", "trough_z_amplitude_m", "tau_amplitude_m",
     "speed_difference_rad_s", "phase_swing_rad", "force_direction_deg",
-    "drive_output_hz", "feed_mass_kg", "tau_peak_m", "tau_stop_margin_m",
+    "drive_output_hz", "feed_mass_kg", "tau_peak_m", "tau_stop_margin_m", "trough_peak_m",
     "camera_amplitude_m", "camera_frequency_hz", "camera_direction_deg",
     "camera_transport_velocity_m_s", "throw_number",
     "motor_1_torque_n_m", "motor_2_torque_n_m", "motor_1_slip", "motor_2_slip",
