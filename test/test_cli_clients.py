@@ -48,7 +48,7 @@ def test_up_runs_the_twin_the_clients_drive_it_and_ctrl_c_stops_everything(ros_e
     params = tmp_path / "twin.yaml"
     params.write_text("drive_node:\n  ros__parameters:\n    accel_time_s: 2.0\n    decel_time_s: 2.0\n")
     out, err = open(tmp_path / "up.out", "w"), open(tmp_path / "up.err", "w")
-    up = subprocess.Popen([*CLI, "up", "--params", str(params), "--rerun", "off", "--duration", "300"],
+    up = subprocess.Popen([*CLI, "up", "--idle", "--params", str(params), "--rerun", "off", "--duration", "300"],
                           cwd=ROOT, env=ros_env, stdout=out, stderr=err)
     try:
         wait_for(lambda: "Ctrl-C stops the twin" in (tmp_path / "up.out").read_text(), "up's greeting")
@@ -102,7 +102,7 @@ def test_up_runs_the_twin_the_clients_drive_it_and_ctrl_c_stops_everything(ros_e
 def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env, tmp_path):
     params = tmp_path / "bad.yaml"
     params.write_text("sim_node:\n  ros__parameters:\n    feed_mass_kg: -1.0\n")
-    run = subprocess.run([*CLI, "up", "--params", str(params), "--no-viz", "--duration", "120"], cwd=ROOT,
+    run = subprocess.run([*CLI, "up", "--idle", "--params", str(params), "--no-viz", "--duration", "120"], cwd=ROOT,
                          env=ros_env, capture_output=True, text=True, timeout=120)
     assert run.returncode == 1
     assert ("sim_node: error: bad.yaml: parameter 'feed_mass_kg' = -1.0 is below the minimum" in run.stderr)
@@ -111,7 +111,7 @@ def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env, tmp_path):
 
 
 def test_up_with_a_duration_ends_by_itself(ros_env):
-    run = subprocess.run([*CLI, "up", "--no-viz", "--duration", "6"], cwd=ROOT, env=ros_env,
+    run = subprocess.run([*CLI, "up", "--idle", "--no-viz", "--duration", "6"], cwd=ROOT, env=ros_env,
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "all nodes stopped" in run.stdout and "Traceback" not in run.stderr

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 from conveyor_twin.cli.common import positive_float
 
+#: the scenario `up` plays without --scenario or --idle (under config/scenarios/)
+DEMO = "demo.yaml"
 #: (executable module under conveyor_twin.nodes, runs on simulation time)
 NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("viz_node", True))
 _POLL_S = 0.2
@@ -43,6 +45,12 @@ def add_parser(sub) -> None:
     p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
                                                    "save=PATH, off; comma-separated)")
     p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
+    start = p.add_mutually_exclusive_group()
+    start.add_argument("--scenario", metavar="FILE",
+                       help="play this scenario file on the live twin (default: the shipped demo, "
+                            f"config/scenarios/{DEMO})")
+    start.add_argument("--idle", action="store_true",
+                       help="start at rest with the drive stopped and play nothing")
     p.set_defaults(run=run)
 
 
@@ -73,10 +81,13 @@ def _yaml_string(text: str) -> str:
     return "'" + text.replace("'", "''") + "'"
 
 
-def node_command(name: str, sim_time: bool, params: str | None, rerun: str | None) -> list[str]:
+def node_command(name: str, sim_time: bool, params: str | None, rerun: str | None,
+                 overlay: str | None = None) -> list[str]:
     cmd = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
     if params is not None:
         cmd += ["--params-file", params]
+    if overlay is not None and name != "viz_node":
+        cmd += ["--params-file", overlay]
     if sim_time:
         cmd += ["-p", "use_sim_time:=true"]
     if name == "viz_node" and rerun is not None:
@@ -138,6 +149,9 @@ def run(args) -> int:
         print(f"conveyor-twin up: error: parameters file '{args.params}' not found", file=sys.stderr)
         return 2
     params = os.path.abspath(args.params) if args.params is not None else None
+    from conveyor_twin.cli.up_scenario import prepare_scenario
+
+    staged = None if args.idle else prepare_scenario(args.scenario, params)
     stop_requested: list[str] = []
 
     def on_signal(signum, frame):
@@ -155,10 +169,14 @@ def run(args) -> int:
                 print(f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
                       file=sys.stderr)
                 continue
-            process = subprocess.Popen(node_command(name, sim_time, params, args.rerun), preexec_fn=_child_setup)
+            overlay = staged.overlay if staged is not None else None
+            process = subprocess.Popen(node_command(name, sim_time, params, args.rerun, overlay),
+                                       preexec_fn=_child_setup)
             children.append(_Child(name, process))
         print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
         print(_HINTS.format(domain=os.environ.get("ROS_DOMAIN_ID", "0")), flush=True)
+        if staged is not None:
+            staged.play()
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while not stop_requested and failed is None:
             if deadline is not None and time.monotonic() >= deadline:
@@ -168,8 +186,12 @@ def run(args) -> int:
         if failed is not None:
             print(f"conveyor-twin up: error: {failed.name} exited with status {failed.process.returncode}; "
                   "stopping the twin", file=sys.stderr)
+        if staged is not None:
+            staged.stop()
         killed = _stop(children)
     finally:
+        if staged is not None:
+            staged.stop()
         _stop(children)  # also after an unexpected error: never leave a node running
         for s, handler in previous.items():
             signal.signal(s, handler)

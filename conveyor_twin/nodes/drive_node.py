@@ -34,6 +34,8 @@ class DriveNode(Node):
         super().__init__(NODE_NAME)
         values = declare_and_read(self, node_main.with_defaults(DRIVE_PARAMS, defaults))
         self._vfd = Vfd(VfdConfig.from_params(values))
+        if values["initial_frequency_hz"] > 0.0:
+            self._vfd.start_at(values["initial_frequency_hz"])
         on_change(self, DRIVE_PARAMS, lambda changes: self._vfd.reconfigure(**changes))
         self._last_tick = None
         self._reference_band = None
@@ -52,10 +54,12 @@ class DriveNode(Node):
         self.create_timer(values["diagnostics_period_s"], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         c = self._vfd.config
+        state = (f"running at {self._vfd.output_frequency_hz:g} Hz" if self._vfd.running
+                 else "stopped (call drive/start)")
         self.get_logger().info(
             f"VFD ready: {c.min_frequency_hz:g}-{c.max_frequency_hz:g} Hz, accel {c.accel_time_s:g} s, "
             f"decel {c.decel_time_s:g} s, skip bands {[list(b) for b in c.bands]} Hz, {c.pole_pairs} pole pairs; "
-            "stopped (call drive/start)")
+            f"{state}")
 
     # --- inputs -----------------------------------------------------------------------------------
     def _on_setpoint(self, msg: Float64) -> None:
@@ -149,7 +153,14 @@ class DriveNode(Node):
 
 
 def main(args=None):
-    node_main.run(NODE_NAME, DRIVE_PARAMS, DriveNode, args, check=VfdConfig.from_params)
+    node_main.run(NODE_NAME, DRIVE_PARAMS, DriveNode, args, check=_check)
+
+
+def _check(values) -> None:
+    """The drive's combination, and a start frequency it could hold."""
+    vfd = Vfd(VfdConfig.from_params(values))
+    if values.get("initial_frequency_hz", 0.0) > 0.0:
+        vfd.start_at(values["initial_frequency_hz"])
 
 
 if __name__ == "__main__":

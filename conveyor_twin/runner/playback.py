@@ -24,7 +24,7 @@ from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Record
+from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.physics.steady import SteadyDetector, Window, operating_point
 from conveyor_twin.runner.scenario import Event, Scenario, Wait
 from conveyor_twin.runner.twin import TwinRunner
@@ -40,38 +40,51 @@ _EPS = 1e-9
 _SERIES_BATCH_CHUNKS = 10
 
 
-def build_runner(scenario: Scenario, params_file: str | None = None,
-                 real_time_factor: float = 0.0) -> TwinRunner:
-    """The twin the scenario starts with: parameters file, the scenario's overrides and start."""
+def node_parameters(scenario: Scenario, params_file: str | None = None) -> dict[str, dict]:
+    """Validated parameters of sim_node, drive_node and analysis_node that the scenario starts
+    with: the parameters file, the scenario's overrides, and its start (as parameters the live
+    nodes take: ``initial_synchronous_speed_rad_s``, ``initial_frequency_hz``)."""
     sections = scenario.parameters
-    drive_values = load_node_params(DRIVE_PARAMS, "drive_node", params_file,
-                                    sections.get("drive_node"))
-    vfd = Vfd(VfdConfig.from_params(drive_values))
+    drive = load_node_params(DRIVE_PARAMS, "drive_node", params_file, sections.get("drive_node"))
     start = scenario.start
-    pole_pairs = vfd.config.pole_pairs
     hz = start.drive_hz
     if start.synchronous_speed_rad_s is not None:
-        hz = start.synchronous_speed_rad_s * pole_pairs / (2.0 * math.pi)
-    if hz is not None:
-        try:
-            vfd.start_at(hz)
-        except ConfigError as exc:
-            raise ConfigError(f"{scenario.path}: start: {exc}") from None
+        hz = start.synchronous_speed_rad_s * drive["pole_pairs"] / (2.0 * math.pi)
     sim_over = dict(sections.get("sim_node", {}))
     for key in ("feed_mass_kg", "excitation_n"):
         if getattr(start, key) is not None:
             sim_over[key] = getattr(start, key)
-    sim_over["real_time_factor"] = float(real_time_factor)
-    sim_over["initial_synchronous_speed_rad_s"] = vfd.synchronous_speed_rad_s
-    sim_values = load_node_params(SIM_PARAMS, "sim_node", params_file, sim_over)
-    analysis_values = load_node_params(ANALYSIS_PARAMS, "analysis_node", params_file,
-                                       sections.get("analysis_node"))
-    camera = AnalysisPipeline(AnalysisConfig.from_params(analysis_values))
+    if hz is not None:
+        vfd = Vfd(VfdConfig.from_params(drive))
+        try:
+            vfd.start_at(hz)
+        except ConfigError as exc:
+            raise ConfigError(f"{scenario.path}: start: {exc}") from None
+        drive["initial_frequency_hz"] = hz
+        sim_over["initial_synchronous_speed_rad_s"] = vfd.synchronous_speed_rad_s
+    else:
+        drive["initial_frequency_hz"] = 0.0
+        sim_over["initial_synchronous_speed_rad_s"] = 0.0
+    return {"sim_node": load_node_params(SIM_PARAMS, "sim_node", params_file, sim_over),
+            "drive_node": drive,
+            "analysis_node": load_node_params(ANALYSIS_PARAMS, "analysis_node", params_file,
+                                              sections.get("analysis_node"))}
+
+
+def build_runner(scenario: Scenario, params_file: str | None = None,
+                 real_time_factor: float = 0.0) -> TwinRunner:
+    """The twin the scenario starts with, headless: the VFD core and the camera inside."""
+    values = node_parameters(scenario, params_file)
+    vfd = Vfd(VfdConfig.from_params(values["drive_node"]))
+    if values["drive_node"]["initial_frequency_hz"] > 0.0:
+        vfd.start_at(values["drive_node"]["initial_frequency_hz"])
+    sim_values = {**values["sim_node"], "real_time_factor": float(real_time_factor)}
+    camera = AnalysisPipeline(AnalysisConfig.from_params(values["analysis_node"]))
     return TwinRunner(sim_values, drive=vfd, analysis=camera,
                       breakdown_slip=vfd.config.breakdown_slip)
 
 
-def window_results(runner: TwinRunner, record: Record) -> dict[str, Any]:
+def window_results(sim: Simulation, record: Record) -> dict[str, Any]:
     """``steady``'s measurement of a stretch, or only the speed if it holds no whole period."""
     speed = float(np.mean(record.qd[:, L.PHI1])) if len(record.t) else 0.0
     span = float(record.t[-1] - record.t[0]) if len(record.t) > 1 else 0.0
@@ -79,7 +92,7 @@ def window_results(runner: TwinRunner, record: Record) -> dict[str, Any]:
         out: dict[str, Any] = {k: None for k in WINDOW_KEYS}
         out.update(speed_rad_s=speed, synchronised=False)
         return out
-    point = operating_point(runner.sim, Window.of(record), False, 0.0)
+    point = operating_point(sim, Window.of(record), False, 0.0)
     return {k: point[k] for k in WINDOW_KEYS}
 
 
@@ -262,7 +275,7 @@ class Playback:
         self._block.add(record, supply, feed_kg)
         if self._block.samples < self._block_samples:
             return
-        r = window_results(self.runner, self._block.record())
+        r = window_results(self.runner.sim, self._block.record())
         self._held = {k: (math.nan if r[k] is None else r[k]) for k in self._held}
         self._block = _Stretch()
 
@@ -272,7 +285,7 @@ class Playback:
         out: dict[str, Any] = {"name": phase.name, "from_s": phase.from_s, "to_s": phase.to_s,
                                "simulation_from_s": phase.from_s + offset_s,
                                "simulation_to_s": phase.to_s + offset_s}
-        out.update(window_results(runner, record))
+        out.update(window_results(runner.sim, record))
         out["drive_output_hz"] = float(np.mean([s[2] for s in stretch.supply]))
         out["feed_mass_kg"] = float(np.mean(stretch.feed))
         out.update(self._camera_means(record.t[0] - runner.plan.period_s, record.t[-1]))
@@ -289,7 +302,7 @@ class Playback:
         if state.block.samples >= self._block_samples:
             block = state.block.record()
             state.block = _Stretch()
-            r = window_results(self.runner, block)
+            r = window_results(self.runner.sim, block)
             ok = True
             if state.wait.synchronised:
                 ok &= bool(r["synchronised"])

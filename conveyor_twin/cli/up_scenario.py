@@ -1,0 +1,103 @@
+"""The scenario part of ``conveyor-twin up``: the nodes' start parameters and the live player.
+
+The scenario's start and parameter overrides become one extra ROS parameters file for the nodes
+(``initial_synchronous_speed_rad_s`` and ``initial_frequency_hz`` for a pre-synchronised start);
+its events are played from a thread of its own, with its own rclpy context, once the nodes run.
+The player prints what it does and each phase's result as one ``phase {json}`` line.
+"""
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
+#: how long the player waits for the twin's services and topics (the first start compiles)
+PLAYER_TIMEOUT_S = 60.0
+
+
+def demo_path() -> Path:
+    from conveyor_twin.cli.up_cmd import DEMO
+    from conveyor_twin.params.spec import default_params_path
+
+    return default_params_path().parent / "scenarios" / DEMO
+
+
+class StagedScenario:
+    def __init__(self, scenario, values: dict, overlay: str, directory: str):
+        self.scenario = scenario
+        self.values = values
+        self.overlay = overlay
+        self._directory = directory
+        self._stopping = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def play(self) -> None:
+        print(f"conveyor-twin up: playing scenario '{self.scenario.name}' ({self.scenario.path}); "
+              "the twin stays up and drivable after it", flush=True)
+        self._thread = threading.Thread(target=self._play, name="scenario_player", daemon=True)
+        self._thread.start()
+
+    def _play(self) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        from conveyor_twin.cli.client_cmd import TwinClient, TwinUnreachable
+        from conveyor_twin.nodes.scenario_player import ScenarioPlayer
+
+        def report(text: str) -> None:
+            print(f"conveyor-twin up: {text}", flush=True)
+
+        context = rclpy.Context()
+        rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+        node = rclpy.create_node("scenario_player", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        try:
+            client = TwinClient(node, executor, timeout_s=PLAYER_TIMEOUT_S)
+            player = ScenarioPlayer(self.scenario, self.values["sim_node"],
+                                    self.values["drive_node"]["pole_pairs"], client, report)
+            player.play(lambda: executor.spin_once(timeout_sec=0.05), self._stopping)
+        except TwinUnreachable as exc:
+            if not self._stopping.is_set():
+                print(f"conveyor-twin up: scenario stopped: {exc}", file=sys.stderr, flush=True)
+        except Exception:  # noqa: BLE001 - the shutdown of the twin can end a call midway
+            if not self._stopping.is_set():
+                raise
+        finally:
+            executor.remove_node(node)
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+
+    def stop(self) -> None:
+        self._stopping.set()
+        if self._thread is not None:
+            self._thread.join(timeout=10.0)
+            self._thread = None
+        shutil.rmtree(self._directory, ignore_errors=True)
+
+
+def prepare_scenario(path: str | None, params: str | None) -> StagedScenario:
+    """Load and check the scenario (the demo without ``path``) and write the nodes' overlay file."""
+    import yaml
+
+    from conveyor_twin.nodes.scenario_player import check_playable
+    from conveyor_twin.runner.playback import node_parameters
+    from conveyor_twin.runner.scenario import load_scenario
+
+    scenario = load_scenario(path if path is not None else demo_path())
+    check_playable(scenario)
+    values = node_parameters(scenario, params)
+    sections = {name: dict(scenario.parameters.get(name, {})) for name in
+                ("sim_node", "drive_node", "analysis_node")}
+    sim = sections["sim_node"]
+    for key in ("initial_synchronous_speed_rad_s", "feed_mass_kg", "excitation_n"):
+        sim[key] = values["sim_node"][key]
+    sections["drive_node"]["initial_frequency_hz"] = values["drive_node"]["initial_frequency_hz"]
+    directory = tempfile.mkdtemp(prefix="conveyor_twin_up_")
+    overlay = Path(directory) / "scenario_params.yaml"
+    doc = {name: {"ros__parameters": section} for name, section in sections.items() if section}
+    overlay.write_text(yaml.safe_dump(doc))
+    return StagedScenario(scenario, values, str(overlay), directory)

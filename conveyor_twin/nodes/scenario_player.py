@@ -1,0 +1,180 @@
+"""Plays a scenario on the live twin through its ROS interfaces (``conveyor-twin up --scenario``).
+
+Events go where a user's would: the drive's setpoint topic and start/stop/reset_fault services,
+sim_node's parameters (feed mass, excitation, end stop). They fire when ``/clock`` reaches their
+time. Phases are measured from the published samples the way ``steady`` measures
+(``physics.steady.Window`` on the joint_states samples; the transport velocity is the mean of the
+feed/velocity samples that arrived), so the viewer's run and ``conveyor-twin run`` can be compared.
+Waits need the block-by-block judgement of the headless player: a scenario with waits is refused.
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+from typing import Any, Callable
+
+import numpy as np
+
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Record, Simulation
+from conveyor_twin.runner.playback import evaluate, window_results
+from conveyor_twin.runner.scenario import Scenario
+
+#: how often a continuous loading sets the feed mass, simulated s
+FEED_RATE_PERIOD_S = 0.1
+
+
+def check_playable(scenario: Scenario) -> None:
+    if scenario.waits:
+        raise ConfigError(f"{scenario.path}: waits are judged by the headless player only; play it "
+                          "with `conveyor-twin run`, or leave the waits out for `up --scenario`")
+
+
+def record_from_samples(joints: dict) -> Record:
+    """A Record on the joint_states stamps (ms keys -> (positions, velocities)).
+
+    The vibrator angles are unwrapped (published wrapped to [-pi, pi)); positions are from the
+    static equilibrium, which the harmonic measurement does not see.
+    """
+    keys = sorted(joints)
+    data = np.zeros((len(keys), L.N_REC))
+    for n, k in enumerate(keys):
+        pos, vel = joints[k]
+        data[n, L.REC_Q:L.REC_Q + L.N_Q] = pos
+        data[n, L.REC_QD:L.REC_QD + L.N_Q] = vel
+    angles = slice(L.REC_Q + L.PHI1, L.REC_Q + L.PHI2 + 1)
+    if keys:
+        data[:, angles] = np.unwrap(data[:, angles], axis=0)
+    return Record(np.array(keys) * 1e-3, data)
+
+
+class ScenarioPlayer:
+    """One playback on the graph of ``node`` (the caller spins nothing else on it)."""
+
+    def __init__(self, scenario: Scenario, sim_values: dict, pole_pairs: int, client,
+                 report: Callable[[str], None]):
+        check_playable(scenario)
+        self.scenario = scenario
+        self.sim = Simulation(sim_values)  # only the bookkeeping of steady's operating point
+        self.pole_pairs = pole_pairs
+        self.client = client
+        self.report = report
+        self.clock_s = -1.0
+        self._streams = {"joints": {}, "feed": {}}
+        self._lock = threading.Lock()
+        self._drive_hz: list[tuple[float, float]] = []
+        self._subscribe(client.node)
+
+    def _keep(self, t: float) -> bool:
+        return any(p.from_s - 1e-6 <= t <= p.to_s + 1e-6 for p in self.scenario.phases)
+
+    def _subscribe(self, node) -> None:
+        from geometry_msgs.msg import TwistStamped
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64
+
+        sensor = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+        def stamp(h) -> float:
+            return h.stamp.sec + h.stamp.nanosec * 1e-9
+
+        def store(stream: str, t: float, value: Any) -> None:
+            if self._keep(t):
+                with self._lock:
+                    self._streams[stream][round(t * 1000)] = value
+
+        def on_clock(m) -> None:
+            self.clock_s = m.clock.sec + m.clock.nanosec * 1e-9
+
+        node.create_subscription(Clock, "/clock", on_clock, 100)
+        # joint_states is reliable (all six coordinates and speeds); feed/velocity best effort
+        node.create_subscription(JointState, "joint_states", lambda m: store(
+            "joints", stamp(m.header), (list(m.position), list(m.velocity))), 1000)
+        node.create_subscription(TwistStamped, "feed/velocity", lambda m: store(
+            "feed", stamp(m.header), m.twist.linear.x), sensor)
+        node.create_subscription(Float64, "drive/output_frequency", lambda m: self._drive_hz.append(
+            (self.clock_s, m.data)) if self._keep(self.clock_s) else None, 100)
+
+    # --- events ---------------------------------------------------------------------------------
+    def _apply(self, event) -> None:
+        c = self.client
+        for action, value in event.actions:
+            if action in ("excitation_n", "eliminator_stop_enabled", "feed_mass_kg"):
+                result = c.set_parameter("sim_node", action, value)
+                ok, why = result.successful, result.reason
+            elif action == "feed_rate_kg_s":
+                self._ramp = (value, event.until_kg, self.clock_s)
+                ok, why = True, ""
+            elif action in ("setpoint_hz", "setpoint_rad_s"):
+                hz = value if action == "setpoint_hz" else value * self.pole_pairs / (2.0 * math.pi)
+                c.send_setpoint(hz)
+                ok, why = True, ""
+            else:
+                reply = c.trigger(f"drive/{value}")
+                ok, why = reply.success, reply.message
+            self.report(f"t = {self.clock_s:.2f} s: {action} {value!r}"
+                        + ("" if ok else f" refused: {why}"))
+
+    def _ramp_feed(self) -> None:
+        rate, until, since = self._ramp
+        if self.clock_s - since < FEED_RATE_PERIOD_S:
+            return
+        mass = self._feed_kg + rate * (self.clock_s - since)
+        done = (rate > 0 and mass >= until) or (rate < 0 and mass <= until)
+        mass = until if done else mass
+        self.client.set_parameter("sim_node", "feed_mass_kg", float(mass))
+        self._feed_kg = mass
+        self._ramp = None if done else (rate, until, self.clock_s)
+
+    # --- phases ---------------------------------------------------------------------------------
+    def _measure(self, phase) -> dict:
+        lo, hi = round(phase.from_s * 1000), round(phase.to_s * 1000)
+        with self._lock:
+            parts = [{k: v for k, v in self._streams[name].items() if lo < k <= hi}
+                     for name in ("joints", "feed")]
+        joints, feed = parts
+        record = record_from_samples(joints)
+        out = {"name": phase.name, "from_s": phase.from_s, "to_s": phase.to_s,
+               "samples": len(record.t), "feed_samples": len(feed)}
+        out.update(window_results(self.sim, record) if len(record.t) > 10 else {})
+        # best effort loses feed/velocity samples in bursts: the mean of those that arrived
+        out["transport_velocity_m_s"] = float(np.mean(list(feed.values()))) if feed else None
+        hz = [f for t, f in self._drive_hz if phase.from_s <= t <= phase.to_s]
+        out["drive_output_hz"] = float(np.mean(hz)) if hz else None
+        return out
+
+    def play(self, spin_once: Callable[[], None], stopping: threading.Event) -> list[dict]:
+        """Fire the events and measure the phases as /clock passes them; the phase results."""
+        sc = self.scenario
+        self._ramp = None
+        self._feed_kg = self.sim.feed_mass_kg
+        events = list(sc.events)
+        pending = list(sc.phases)
+        results: dict[str, dict] = {}
+        while not stopping.is_set() and (events or pending or self.clock_s < sc.duration_s):
+            spin_once()
+            t = self.clock_s
+            if t < 0.0:
+                continue
+            while events and events[0].at_s <= t + 1e-9:
+                event = events.pop(0)
+                if any(a == "feed_mass_kg" for a, _ in event.actions):
+                    self._feed_kg = dict(event.actions)["feed_mass_kg"]
+                    self._ramp = None
+                self._apply(event)
+            if self._ramp is not None:
+                self._ramp_feed()
+            for phase in [p for p in pending if t >= p.to_s + 0.05]:
+                pending.remove(phase)
+                results[phase.name] = self._measure(phase)
+                self.report(f"phase {json.dumps(results[phase.name])}")
+        expectations = evaluate(sc, results, [])
+        passed = all(e["passed"] for e in expectations)
+        self.report(f"scenario '{sc.name}' played to t = {self.clock_s:.2f} s: "
+                    f"{sum(e['passed'] for e in expectations)}/{len(expectations)} expectations hold"
+                    + ("" if passed else "; FAILED"))
+        return [results[p.name] for p in sc.phases if p.name in results]
