@@ -144,3 +144,29 @@ def test_the_drive_in_the_loop_ramps_the_motors_through_the_skip_band_and_feeds_
                                                          abs(r.sim.state[L.V_PHI2])), rel=1e-9)
     assert camera.trough.camera.frames_taken == 100  # 100 Hz for 1 s
     assert camera.last_vibration is not None and camera.last_transport is not None
+
+
+def test_loads_are_the_kloss_torques_the_spring_force_and_the_suspension_reaction():
+    from conveyor_twin.analysis import engineering
+    from conveyor_twin.physics.model import motor_torque
+
+    r = runner(initial_synchronous_speed_rad_s=160.0, feed_mass_kg=1.0)
+    record = run_for(r, 0.05)
+    effort, force = r.loads(record)
+    p = r.sim.p
+    assert np.isnan(effort[:, :3]).all()
+    assert effort[-1, L.PHI1] == motor_torque(p[L.P_M_UT], 160.0, 144.0, record.qd[-1, L.PHI1])
+    assert np.allclose(effort[:, L.TAU], -p[L.P_K_TAU] * record.q[:, L.TAU], rtol=1e-15)
+    # at rest in the static equilibrium the springs carry the feed's weight, nothing else
+    rest = runner(feed_mass_kg=2.0)
+    fx, fz = engineering.foundation_force(Record(np.zeros(1), np.concatenate(
+        [rest.sim.state[:L.N_MACHINE], np.zeros(L.N_REC - L.N_MACHINE)])[None]), rest.sim.p)
+    assert fz[0] == pytest.approx(-2.0 * 9.81, rel=1e-9) and fx[0] == pytest.approx(0.0, abs=1e-9)
+    assert force.shape == (len(record.t), 2)
+
+
+def test_throw_number_is_the_vertical_acceleration_over_g():
+    from conveyor_twin.analysis.engineering import throw_number
+
+    # 2 mm vertical at 162 rad/s: 52.5 m/s^2, 5.35 g: the feed flies (the README's high throw)
+    assert throw_number(2e-3, 162.0, 9.81) == pytest.approx(5.35, abs=0.01)

@@ -290,6 +290,31 @@ def test_published_samples_are_the_runners_bit_for_bit(sim):
     assert np.array_equal(np.array([j[2] for j in joints]), record.qd[i])
 
 
+def test_joint_efforts_are_the_motor_torques_and_the_foundation_force_is_published(sim):
+    from geometry_msgs.msg import WrenchStamped
+
+    efforts, forces = [], []
+    subs = [sim.node.create_subscription(JointState, "joint_states", lambda m: efforts.append(
+                (list(m.position), list(m.effort))), 100),
+            sim.node.create_subscription(WrenchStamped, "foundation/force", lambda m: forces.append(
+                (m.wrench.force.x, m.wrench.force.z)), SENSOR)]
+    try:
+        sim.spin_until(lambda: len(efforts) > 50 and len(forces) > 50, what="efforts and forces")
+    finally:
+        for sub in subs:
+            sim.node.destroy_subscription(sub)
+    k_tau = load_node_params(SIM_PARAMS, "sim_node")["eliminator_stiffness_n_m"]
+    for positions, effort in efforts[-20:]:
+        assert len(effort) == 6 and all(math.isnan(e) for e in effort[:3])
+        # Kloss torque at 0.14 % slip of a 10 % break-down slip: 2 M_ut s/s_k ~ 0.14 N m
+        assert 0.05 < effort[3] < 0.3 and 0.05 < effort[4] < 0.3
+        assert effort[5] == pytest.approx(-k_tau * positions[5], rel=1e-12)
+    fx, fz = np.array(forces).T
+    # springs of 2 x 71040 N/m under a ~1 mm motion and 1 kg of feed: some 100 N, the feed's weight mean
+    assert 30.0 < np.abs(fz - fz.mean()).max() < 400.0
+    assert np.abs(fx).max() < 400.0
+
+
 def pacing(sim, seconds=3.0):
     """Simulation seconds per wall second over ``seconds`` and the diagnostics seen meanwhile."""
     first_diag = len(sim.diagnostics)

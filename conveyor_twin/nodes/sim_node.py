@@ -1,24 +1,14 @@
-"""sim_node: the 46-DOF conveyor in simulated time (thin ROS wrapper around ``physics.simulation.Simulation``).
+"""sim_node: the 46-DOF conveyor in simulated time (thin ROS adapter over ``runner.twin.TwinRunner``).
 
-A worker thread integrates ``chunk_duration_s`` of simulation time per chunk (the numba kernels
-release the GIL, so rclpy keeps spinning meanwhile) and paces simulation time to the wall clock at
-``real_time_factor`` (0 = as fast as possible). After each chunk it publishes the chunk's samples,
-each stamped with its own simulation time: ``/clock``, ``trough/displacement``, ``eliminator/tau``,
-``feed/velocity``, ``joint_states`` and ``feed/particles``, at their configured rates. It applies
-``drive/motor_supply`` and runtime parameter changes (``feed_mass_kg``, ``excitation_n``,
-``real_time_factor``) between chunks, without a jump in the machine state, and serves
-``sim/pause``, ``sim/resume``, ``sim/step`` and ``sim/reset``. ``/diagnostics`` (wall clock) reports
-the achieved real-time factor, the lag behind the schedule and divergence.
-
-Conventions: positions are displacements from the static equilibrium under the current feed (the
-trough's sag subtracted, also from the particles' z), in frame ``conveyor_base`` (model y = ROS z);
-vibrator angles in joint_states are wrapped to [-pi, pi) (phi2 counts clockwise, so both speeds are
-positive in operation), their velocities are the true speeds.
-
-The worker thread, the pacing, the sampling plan, pause/step/reset and the queued changes are the
-ROS-free ``runner.twin.TwinRunner``'s (shared with the headless ``conveyor-twin run``); this node
-hands it parameters, supplies and service calls and turns its chunks into messages.
-Interfaces: docs/architecture.md.
+The runner (ROS-free, shared with the headless ``conveyor-twin run``) owns the worker loop, the
+pacing to ``real_time_factor``, the sampling plan, pause/step/reset and the changes queued between
+chunks. This node hands it parameters, ``drive/motor_supply`` and the ``sim/*`` service calls, and
+publishes each chunk's samples stamped with their own simulation time: ``/clock``,
+``trough/displacement``, ``eliminator/tau``, ``feed/velocity``, ``joint_states`` (efforts: motor
+torques, eliminator spring force), ``foundation/force`` and ``feed/particles``; ``/diagnostics``
+on the wall clock. Positions are from the static equilibrium under the current feed, in frame
+``conveyor_base`` (model y = ROS z); vibrator angles are wrapped to [-pi, pi), their velocities
+are the true speeds. Interfaces: docs/architecture.md.
 """
 from __future__ import annotations
 
@@ -28,7 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Pose, PoseArray, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import Pose, PoseArray, TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -83,6 +73,8 @@ class SimNode(Node):
         self._pub_feed_velocity = self.create_publisher(TwistStamped, "feed/velocity",
                                                         qos("displacement", best))
         self._pub_joints = self.create_publisher(JointState, "joint_states", qos("joint_state", reliable))
+        self._pub_foundation = self.create_publisher(WrenchStamped, "foundation/force",
+                                                     qos("joint_state", best))
         self._pub_particles = self.create_publisher(PoseArray, "feed/particles", qos("particles", best))
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(JointState, "drive/motor_supply", self._on_supply, _LATCHED)
@@ -155,16 +147,17 @@ class SimNode(Node):
     def _make_messages(self) -> None:
         """Messages reused for every sample (publish serialises at once)."""
         self._m_clock = Clock()
-        self._m_displacement = Vector3Stamped()
-        self._m_displacement.header.frame_id = FRAME_ID
-        self._m_tau = JointState(name=["eliminator_tau"])
-        self._m_tau.header.frame_id = FRAME_ID
-        self._m_velocity = TwistStamped()
-        self._m_velocity.header.frame_id = FRAME_ID
-        self._m_joints = JointState(name=list(L.JOINT_NAMES))
-        self._m_joints.header.frame_id = FRAME_ID
-        self._m_particles = PoseArray(poses=[Pose() for _ in range(L.N_PARTICLES)])
-        self._m_particles.header.frame_id = FRAME_ID
+
+        def framed(msg):
+            msg.header.frame_id = FRAME_ID
+            return msg
+
+        self._m_displacement = framed(Vector3Stamped())
+        self._m_tau = framed(JointState(name=["eliminator_tau"]))
+        self._m_velocity = framed(TwistStamped())
+        self._m_joints = framed(JointState(name=list(L.JOINT_NAMES)))
+        self._m_foundation = framed(WrenchStamped())
+        self._m_particles = framed(PoseArray(poses=[Pose() for _ in range(L.N_PARTICLES)]))
 
     def _publish_clock(self, t_s: float) -> None:
         _stamp(self._m_clock.clock, t_s)
@@ -184,6 +177,10 @@ class SimNode(Node):
         for stream in plan.STREAMS:
             chosen[stream] = np.zeros(len(t), dtype=bool)
             chosen[stream][plan.select(stream, t)] = True
+        effort = np.zeros((len(t), L.N_Q))
+        force = np.zeros((len(t), 2))
+        joints = chosen["joint_state"]  # the loads only where they are published
+        effort[joints], force[joints] = runner.loads(Record(t[joints], record.data[joints]))
         # in time order, /clock first: a sample never arrives before its time has been announced
         for i in np.nonzero(np.logical_or.reduce(list(chosen.values())))[0]:
             t_s = float(t[i])
@@ -192,7 +189,7 @@ class SimNode(Node):
             if chosen["displacement"][i]:
                 self._publish_fast(t_s, q[i], qd[i], float(record.feed_velocity[i]), k_tau)
             if chosen["joint_state"][i]:
-                self._publish_joints(t_s, q[i], qd[i])
+                self._publish_joints(t_s, q[i], qd[i], effort[i], force[i])
             if chosen["particles"][i]:
                 self._publish_particles(t_s, xs[i], zs[i])
 
@@ -211,11 +208,16 @@ class SimNode(Node):
         m.twist.linear.x = feed_velocity
         self._pub_feed_velocity.publish(m)
 
-    def _publish_joints(self, t_s: float, q: np.ndarray, qd: np.ndarray) -> None:
+    def _publish_joints(self, t_s: float, q: np.ndarray, qd: np.ndarray, effort: np.ndarray,
+                        force: np.ndarray) -> None:
         m = self._m_joints
         _stamp(m.header.stamp, t_s)
-        m.position, m.velocity = q.tolist(), qd.tolist()
+        m.position, m.velocity, m.effort = q.tolist(), qd.tolist(), effort.tolist()
         self._pub_joints.publish(m)
+        m = self._m_foundation
+        _stamp(m.header.stamp, t_s)
+        m.wrench.force.x, m.wrench.force.z = float(force[0]), float(force[1])
+        self._pub_foundation.publish(m)
 
     def _publish_particles(self, t_s: float, xs: np.ndarray, zs: np.ndarray) -> None:
         m = self._m_particles
@@ -237,22 +239,7 @@ class SimNode(Node):
             state, level, message = runner.health(achieved, pacer.slipped_s - slipped0, now - wall0)
         status = DiagnosticStatus(name=f"{self.get_name()}: simulation", hardware_id="simulation",
                                   level=bytes([level]), message=message)
-        status.values = [KeyValue(key=k, value=v) for k, v in (
-            ("state", state),
-            ("real_time_factor", f"{achieved:.4f}"),
-            ("target_real_time_factor", f"{pacer.real_time_factor:g}"),
-            ("lag_s", f"{pacer.lag_s:.4f}"),
-            ("slipped_s", f"{pacer.slipped_s:.4f}"),
-            ("chunk_overruns", str(pacer.overruns)),
-            ("sim_time_s", f"{sim.time_s:.6f}"),
-            ("last_good_time_s", "" if runner.diverged_at is None else f"{runner.diverged_at:.6f}"),
-            ("feed_mass_kg", f"{sim.feed_mass_kg:.6g}"),
-            ("excitation_n", str(sim.values["excitation_n"])),
-            ("synchronous_speed_rad_s", f"{sim.omega_ss:.6g}"),
-            ("breakdown_speed_rad_s", f"{sim.p[L.P_OMEGA_UT]:.6g}"),
-            ("vibrator_1_speed_rad_s", f"{sim.state[L.V_PHI1]:.6g}"),
-            ("vibrator_2_speed_rad_s", f"{sim.state[L.V_PHI2]:.6g}"),
-        )]
+        status.values = [KeyValue(key=k, value=v) for k, v in runner.status_values(state, achieved)]
         msg = DiagnosticArray(status=[status])
         _stamp(msg.header.stamp, sim.time_s)
         self._pub_diagnostics.publish(msg)

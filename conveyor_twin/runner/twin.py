@@ -302,6 +302,41 @@ class TwinRunner:
         z0 = p[L.P_H_SURF] + np.tile(np.arange(L.N_LAYERS) * DISPLAY_LAYER_SPACING_M, L.N_COLUMNS)
         return x0 + record.xi[:, order], z0 + record.eta[:, order] - self.equilibrium[1]
 
+    def loads(self, record: Record) -> tuple[np.ndarray, np.ndarray]:
+        """Per sample: the joint efforts (n, 6) as published (NaN for the trough's three joints,
+        the motor torques of eq. 11 for the vibrators, the spring force -k_tau tau for the
+        eliminator) and the suspension's force on the foundation (n, 2: x, z in N)."""
+        from conveyor_twin.analysis import engineering
+
+        p, n = self.sim.p, len(record.t)
+        supply = (np.full(n, p[L.P_OMEGA_SS]), np.full(n, p[L.P_OMEGA_UT]))
+        motors = engineering.motor_signals(record, p, *supply)
+        effort = np.full((n, L.N_Q), math.nan)
+        effort[:, L.PHI1] = motors["motor_1_torque_n_m"]
+        effort[:, L.PHI2] = motors["motor_2_torque_n_m"]
+        effort[:, L.TAU] = -p[L.P_K_TAU] * record.q[:, L.TAU]
+        return effort, np.column_stack(engineering.foundation_force(record, p))
+
+    def status_values(self, state: str, achieved_rtf: float) -> list[tuple[str, str]]:
+        """The key/value pairs of the simulation's diagnostics (docs/architecture.md)."""
+        sim, pacer = self.sim, self.pacer
+        return [
+            ("state", state),
+            ("real_time_factor", f"{achieved_rtf:.4f}"),
+            ("target_real_time_factor", f"{pacer.real_time_factor:g}"),
+            ("lag_s", f"{pacer.lag_s:.4f}"),
+            ("slipped_s", f"{pacer.slipped_s:.4f}"),
+            ("chunk_overruns", str(pacer.overruns)),
+            ("sim_time_s", f"{sim.time_s:.6f}"),
+            ("last_good_time_s", "" if self.diverged_at is None else f"{self.diverged_at:.6f}"),
+            ("feed_mass_kg", f"{sim.feed_mass_kg:.6g}"),
+            ("excitation_n", str(sim.values["excitation_n"])),
+            ("synchronous_speed_rad_s", f"{sim.omega_ss:.6g}"),
+            ("breakdown_speed_rad_s", f"{sim.p[L.P_OMEGA_UT]:.6g}"),
+            ("vibrator_1_speed_rad_s", f"{sim.state[L.V_PHI1]:.6g}"),
+            ("vibrator_2_speed_rad_s", f"{sim.state[L.V_PHI2]:.6g}"),
+        ]
+
     def health(self, achieved_rtf: float, slipped_since_s: float,
                interval_s: float) -> tuple[str, int, str]:
         """(state, level 0 OK / 1 WARN / 2 ERROR, message) of the simulation for diagnostics."""
