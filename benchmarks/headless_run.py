@@ -16,16 +16,25 @@ import json
 import os
 import time
 
-from conveyor_twin.runner.playback import Playback, build_runner
+from conveyor_twin.runner.playback import Playback
+from conveyor_twin.runner.start import build_runner
 from conveyor_twin.runner.scenario import parse_scenario
 
 
 def scenario(duration_s: float, feed_mass_kg: float):
-    return parse_scenario({
-        "name": "benchmark", "duration_s": duration_s,
-        "start": {"synchronous_speed_rad_s": 162.1, "feed_mass_kg": feed_mass_kg, "excitation_n": 40},
-        "phases": [{"name": "second half", "from_s": duration_s / 2, "to_s": duration_s}],
-    }, "benchmark")
+    return parse_scenario(
+        {
+            "name": "benchmark",
+            "duration_s": duration_s,
+            "start": {
+                "synchronous_speed_rad_s": 162.1,
+                "feed_mass_kg": feed_mass_kg,
+                "excitation_n": 40,
+            },
+            "phases": [{"name": "second half", "from_s": duration_s / 2, "to_s": duration_s}],
+        },
+        "benchmark",
+    )
 
 
 def main() -> None:
@@ -44,18 +53,27 @@ def main() -> None:
     while runner.time_s < args.duration - 1e-9:
         runner.chunk()
     bare = runner.time_s / (time.perf_counter() - wall0)
-    out = {"simulated_s": result.simulated_s, "wall_s": result.wall_s,
-           "real_time_factor_run": full, "real_time_factor_runner_only": bare,
-           "load_average_before": load_before, "load_average_after": os.getloadavg(),
-           "phase_transport_velocity_m_s": result.phases[0]["transport_velocity_m_s"]}
+    out = {
+        "simulated_s": result.simulated_s,
+        "wall_s": result.wall_s,
+        "real_time_factor_run": full,
+        "real_time_factor_runner_only": bare,
+        "load_average_before": load_before,
+        "load_average_after": os.getloadavg(),
+        "phase_transport_velocity_m_s": result.phases[0]["transport_velocity_m_s"],
+    }
     if args.json:
         print(json.dumps(out))
         return
-    print(f"conveyor-twin run (camera, series, phases): real-time factor {full:.2f} "
-          f"({result.simulated_s:.1f} simulated s in {result.wall_s:.1f} s)")
+    print(
+        f"conveyor-twin run (camera, series, phases): real-time factor {full:.2f} "
+        f"({result.simulated_s:.1f} simulated s in {result.wall_s:.1f} s)"
+    )
     print(f"runner alone (physics + drive):            real-time factor {bare:.2f}")
-    print(f"load average before {load_before[0]:.2f}, after {os.getloadavg()[0]:.2f} "
-          "(shared machine: preliminary)")
+    print(
+        f"load average before {load_before[0]:.2f}, after {os.getloadavg()[0]:.2f} "
+        "(shared machine: preliminary)"
+    )
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """conveyor-twin run: headless scenarios, their outputs and exit status; a phase measures what
 `steady` measures at the same point."""
+
 import csv
 import json
 import subprocess
@@ -20,14 +21,37 @@ SHORT = {
     "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},
     "duration_s": 3.0,
     "events": [{"at_s": 2.0, "feed_rate_kg_s": 1.0, "until_kg": 1.5}],
-    "phases": [{"name": "hold", "from_s": 0.5, "to_s": 2.0}, {"name": "loading", "from_s": 2.0, "to_s": 3.0}],
-    "expect": [{"phase": "hold", "synchronised": True, "trough_direction_deg": {"min": 28.0, "max": 31.0}}],
+    "phases": [
+        {"name": "hold", "from_s": 0.5, "to_s": 2.0},
+        {"name": "loading", "from_s": 2.0, "to_s": 3.0},
+    ],
+    "expect": [
+        {"phase": "hold", "synchronised": True, "trough_direction_deg": {"min": 28.0, "max": 31.0}}
+    ],
 }
-PHASE_KEYS = {"name", "from_s", "to_s", "speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m",
-              "trough_direction_deg", "tau_amplitude_m", "synchronised", "drive_output_hz",
-              "camera_amplitude_m", "camera_frequency_hz", "camera_transport_velocity_m_s",
-              "motor_1_torque_n_m", "motor_1_slip", "motor_1_power_w", "foundation_force_x_peak_n",
-              "foundation_force_z_rms_n", "tau_peak_m", "tau_stop_margin_m", "throw_number"}
+PHASE_KEYS = {
+    "name",
+    "from_s",
+    "to_s",
+    "speed_rad_s",
+    "transport_velocity_m_s",
+    "trough_amplitude_m",
+    "trough_direction_deg",
+    "tau_amplitude_m",
+    "synchronised",
+    "drive_output_hz",
+    "camera_amplitude_m",
+    "camera_frequency_hz",
+    "camera_transport_velocity_m_s",
+    "motor_1_torque_n_m",
+    "motor_1_slip",
+    "motor_1_power_w",
+    "foundation_force_x_peak_n",
+    "foundation_force_z_rms_n",
+    "tau_peak_m",
+    "tau_stop_margin_m",
+    "throw_number",
+}
 
 
 def scenario_file(tmp_path, doc, name="sc.yaml"):
@@ -65,14 +89,26 @@ def test_a_passing_scenario_exits_0_and_writes_summary_series_and_figure(short_r
     assert check["passed"] and 28.0 <= check["value"] <= 31.0
     rows = list(csv.DictReader(open(out / "series.csv")))
     assert len(rows) == 300  # 3 s at 100 Hz
-    for key in ("t_s", "drive_output_hz", "vibrator_1_speed_rad_s", "trough_x_m", "tau_m", "feed_mass_kg",
-                "camera_amplitude_m", "motor_1_torque_n_m", "foundation_force_z_n", "trough_amplitude_m"):
+    for key in (
+        "t_s",
+        "drive_output_hz",
+        "vibrator_1_speed_rad_s",
+        "trough_x_m",
+        "tau_m",
+        "feed_mass_kg",
+        "camera_amplitude_m",
+        "motor_1_torque_n_m",
+        "foundation_force_z_n",
+        "trough_amplitude_m",
+    ):
         assert key in rows[0]
     assert float(rows[-1]["feed_mass_kg"]) == pytest.approx(1.5)
     assert (out / "signals.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_a_failing_expectation_exits_1_and_a_used_directory_is_refused(tmp_path, short_run, capsys):
+def test_a_failing_expectation_exits_1_and_a_used_directory_is_refused(
+    tmp_path, short_run, capsys
+):
     _, used = short_run
     doc = dict(SHORT, expect=[{"phase": "hold", "transport_velocity_m_s": {"min": 5.0}}])
     path = scenario_file(tmp_path, doc)
@@ -86,45 +122,88 @@ def test_a_failing_expectation_exits_1_and_a_used_directory_is_refused(tmp_path,
 
 def test_a_broken_file_is_one_line_on_stderr_and_exit_2(tmp_path):
     path = scenario_file(tmp_path, dict(SHORT, events=[{"at_s": 1.0, "drive": "fly"}]))
-    run = subprocess.run([sys.executable, "-m", "conveyor_twin.cli.main", "run", str(path), "--out",
-                          str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.cli.main",
+            "run",
+            str(path),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 2
-    assert run.stderr.strip() == (f"conveyor-twin run: error: {path}: events[0].drive: 'fly' is not allowed; "
-                                  "allowed: start, stop, reset_fault")
+    assert run.stderr.strip() == (
+        f"conveyor-twin run: error: {path}: events[0].drive: 'fly' is not allowed; "
+        "allowed: start, stop, reset_fault"
+    )
     assert not (tmp_path / "o").exists()
 
 
 def test_a_wait_holds_the_scenario_clock_and_a_timeout_fails_the_run():
-    doc = {"name": "w", "start": {"synchronous_speed_rad_s": 160.0}, "duration_s": 1.5,
-           "events": [{"at_s": 0.5, "wait": "synchronised", "timeout_s": 5.0, "name": "sync"},
-                      {"at_s": 1.0, "wait": {"speed_rad_s": {"min": 170.0}}, "timeout_s": 1.0, "name": "never"}],
-           "phases": [{"name": "after", "from_s": 0.5, "to_s": 1.0}]}
+    doc = {
+        "name": "w",
+        "start": {"synchronous_speed_rad_s": 160.0},
+        "duration_s": 1.5,
+        "events": [
+            {"at_s": 0.5, "wait": "synchronised", "timeout_s": 5.0, "name": "sync"},
+            {
+                "at_s": 1.0,
+                "wait": {"speed_rad_s": {"min": 170.0}},
+                "timeout_s": 1.0,
+                "name": "never",
+            },
+        ],
+        "phases": [{"name": "after", "from_s": 0.5, "to_s": 1.0}],
+    }
     result = Playback(parse_scenario(doc, "w.yaml")).run()
     sync, never = result.waits
     # presynchronised: the first 0.5 s block is synchronised
     assert sync["met"] and sync["waited_s"] == pytest.approx(0.5, abs=1e-9)
     assert not never["met"] and never["waited_s"] == pytest.approx(1.0, abs=1e-9)
     (after,) = result.phases
-    assert after["simulation_from_s"] == pytest.approx(1.0) and after["simulation_to_s"] == pytest.approx(1.5)
+    assert after["simulation_from_s"] == pytest.approx(1.0) and after[
+        "simulation_to_s"
+    ] == pytest.approx(1.5)
     assert result.simulated_s == pytest.approx(1.5 + 0.5 + 1.0, abs=1e-6)
     assert not result.passed
     assert [e["passed"] for e in result.expectations] == [True, False]
 
 
 def test_a_phase_agrees_with_steady_at_the_same_point():
-    """`steady` at 160 rad/s with 1 kg, and a scenario started there, measured over the same 2 s."""
+    """`steady` at 160 rad/s with 1 kg and a scenario started there, measured over the same 2 s."""
     values = load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": 1.0})
     point = run_steady(values, 160.0, 0.1, settle_max_s=3.0, measure_s=2.0, record_every_s=1e-3)
     t0 = point["settle_time_s"]
-    doc = {"name": "at steady", "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},
-           "duration_s": t0 + 2.0, "phases": [{"name": "p", "from_s": t0, "to_s": t0 + 2.0}]}
+    doc = {
+        "name": "at steady",
+        "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},
+        "duration_s": t0 + 2.0,
+        "phases": [{"name": "p", "from_s": t0, "to_s": t0 + 2.0}],
+    }
     (phase,) = Playback(parse_scenario(doc, "s.yaml")).run().phases
-    print({k: (point[k], phase[k]) for k in ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m",
-                                              "trough_direction_deg", "tau_amplitude_m")})
+    print(
+        {
+            k: (point[k], phase[k])
+            for k in (
+                "speed_rad_s",
+                "transport_velocity_m_s",
+                "trough_amplitude_m",
+                "trough_direction_deg",
+                "tau_amplitude_m",
+            )
+        }
+    )
     # the same samples up to the supply's last bit (160 rad/s through the drive's Hz and back)
     assert phase["speed_rad_s"] == pytest.approx(point["speed_rad_s"], rel=1e-9)
     assert phase["trough_amplitude_m"] == pytest.approx(point["trough_amplitude_m"], rel=1e-6)
     assert phase["trough_direction_deg"] == pytest.approx(point["trough_direction_deg"], abs=1e-4)
     assert phase["tau_amplitude_m"] == pytest.approx(point["tau_amplitude_m"], rel=1e-6)
-    assert phase["transport_velocity_m_s"] == pytest.approx(point["transport_velocity_m_s"], rel=1e-3)
+    assert phase["transport_velocity_m_s"] == pytest.approx(
+        point["transport_velocity_m_s"], rel=1e-3
+    )
     assert phase["synchronised"] is point["synchronised"] is True

@@ -1,4 +1,5 @@
-"""The ROS-free runner: sampling plan, pacing, requests between chunks, the drive and camera in the loop."""
+"""The ROS-free runner: sampling plan, pacing, requests between chunks, drive and camera in loop."""
+
 import math
 import threading
 
@@ -17,16 +18,20 @@ from conveyor_twin.runner.twin import TwinRunner, static_equilibrium
 SHIPPED = load_node_params(SIM_PARAMS, "sim_node")
 
 
-# --- the node's ROS-free helpers --------------------------------------------------------------------
 
 def plan(**overrides):
     return SamplingPlan({**load_node_params(SIM_PARAMS, "sim_node"), **overrides})
 
 
 def test_sampling_plan_records_on_the_fastest_grid_and_each_stream_keeps_its_average_rate():
-    p = plan(time_step_s=1e-5, displacement_rate_hz=1000.0, joint_state_rate_hz=300.0,
-             particles_rate_hz=200.0,
-             clock_rate_hz=1000.0, chunk_duration_s=0.01)
+    p = plan(
+        time_step_s=1e-5,
+        displacement_rate_hz=1000.0,
+        joint_state_rate_hz=300.0,
+        particles_rate_hz=200.0,
+        clock_rate_hz=1000.0,
+        chunk_duration_s=0.01,
+    )
     assert p.decimation == 100 and p.chunk_s == pytest.approx(0.01)
     t = np.arange(1, 1001) * 1e-3  # one second of grid samples
     assert len(p.select("displacement", t)) == 1000
@@ -39,20 +44,30 @@ def test_sampling_plan_records_on_the_fastest_grid_and_each_stream_keeps_its_ave
 def test_pacer_keeps_the_schedule_counts_overruns_and_moves_the_schedule_when_far_behind():
     pacer = Pacer(0.5)
     assert pacer.delay_s(0.01, now=100.0) == 0.0  # no schedule before the first chunk
-    pacer.chunk_done(0.01, 0.01, started=99.0, now=100.0)  # the first chunk (JIT compile) sets the schedule
-    assert pacer.delay_s(0.02, now=100.0) == pytest.approx(0.02)  # 0.01 s simulated = 0.02 s wall at 0.5
+    pacer.chunk_done(
+        0.01, 0.01, started=99.0, now=100.0
+    )  # the first chunk (JIT compile) sets the schedule
+    assert pacer.delay_s(0.02, now=100.0) == pytest.approx(
+        0.02
+    )  # 0.01 s simulated = 0.02 s wall at 0.5
     pacer.chunk_done(0.01, 0.02, started=100.02, now=100.05)  # took 0.03 s of a 0.02 s budget
     assert pacer.overruns == 1 and pacer.lag_s == pytest.approx(0.03)
     pacer.chunk_done(0.01, 0.03, started=100.05, now=100.05 + 1.0)  # a stall: 1 s late
     assert pacer.slipped_s == pytest.approx(1.01) and pacer.lag_s == 0.0
-    assert pacer.delay_s(0.04, now=101.05) == pytest.approx(0.02)  # the new schedule starts from here
+    assert pacer.delay_s(0.04, now=101.05) == pytest.approx(
+        0.02
+    )  # the new schedule starts from here
 
 
 def test_static_equilibrium_is_the_sag_under_the_feed():
     sim = Simulation(load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": 2.0}))
     x, y, alpha, tau = static_equilibrium(sim.p)
     assert y == pytest.approx(-2.0 * sim.p[L.P_G] / (2 * sim.p[L.P_K_Y]), rel=1e-12)
-    assert x == pytest.approx(0.0, abs=1e-15) and alpha == pytest.approx(0.0, abs=1e-15) and tau == 0.0
+    assert (
+        x == pytest.approx(0.0, abs=1e-15)
+        and alpha == pytest.approx(0.0, abs=1e-15)
+        and tau == 0.0
+    )
 
 
 def runner(**overrides):
@@ -86,7 +101,11 @@ def test_supplies_apply_in_order_at_the_next_chunk_and_a_bad_one_keeps_the_last_
     r.chunk()
     assert r.drive_supply == (100.0, 90.0) and r.supply_stamp_s == 0.5
     assert r.sim.omega_ss == 100.0
-    assert len(warnings) == 1 and "refused" in warnings[0] and "last good supply is kept" in warnings[0]
+    assert (
+        len(warnings) == 1
+        and "refused" in warnings[0]
+        and "last good supply is kept" in warnings[0]
+    )
 
 
 def test_pause_step_resume_and_reset_answer_like_the_services():
@@ -114,7 +133,9 @@ def test_worker_runs_requests_between_chunks_and_stops_when_asked():
     worker = threading.Thread(target=r.work, args=(stopping,))
     worker.start()
     try:
-        ok, message = r.ask(lambda: r.apply_changes({"feed_mass_kg": 2.0, "eliminator_stop_enabled": True}))
+        ok, message = r.ask(
+            lambda: r.apply_changes({"feed_mass_kg": 2.0, "eliminator_stop_enabled": True})
+        )
         assert ok and "feed_mass_kg = 2.0" in message
         assert r.sim.feed_mass_kg == pytest.approx(2.0) and r.sim.p[L.P_STOP_ON] == 1.0
         assert r.equilibrium[1] == pytest.approx(-2.0 * 9.81 / (2 * 71040.0), rel=1e-9)
@@ -140,8 +161,9 @@ def test_the_drive_in_the_loop_ramps_the_motors_through_the_skip_band_and_feeds_
     assert r.sim.omega_ss == pytest.approx(2 * math.pi * 20.0 / 2)
     assert r.sim.p[L.P_OMEGA_UT] == pytest.approx(0.9 * r.sim.omega_ss)
     assert record.qd[-1, L.PHI1] > 20.0  # the motors run up
-    assert vfd.measured_speed_rad_s == pytest.approx(min(abs(r.sim.state[L.V_PHI1]),
-                                                         abs(r.sim.state[L.V_PHI2])), rel=1e-9)
+    assert vfd.measured_speed_rad_s == pytest.approx(
+        min(abs(r.sim.state[L.V_PHI1]), abs(r.sim.state[L.V_PHI2])), rel=1e-9
+    )
     assert camera.trough.camera.frames_taken == 100  # 100 Hz for 1 s
     assert camera.last_vibration is not None and camera.last_transport is not None
 
@@ -159,8 +181,13 @@ def test_loads_are_the_kloss_torques_the_spring_force_and_the_suspension_reactio
     assert np.allclose(effort[:, L.TAU], -p[L.P_K_TAU] * record.q[:, L.TAU], rtol=1e-15)
     # at rest in the static equilibrium the springs carry the feed's weight, nothing else
     rest = runner(feed_mass_kg=2.0)
-    fx, fz = engineering.foundation_force(Record(np.zeros(1), np.concatenate(
-        [rest.sim.state[:L.N_MACHINE], np.zeros(L.N_REC - L.N_MACHINE)])[None]), rest.sim.p)
+    fx, fz = engineering.foundation_force(
+        Record(
+            np.zeros(1),
+            np.concatenate([rest.sim.state[: L.N_MACHINE], np.zeros(L.N_REC - L.N_MACHINE)])[None],
+        ),
+        rest.sim.p,
+    )
     assert fz[0] == pytest.approx(-2.0 * 9.81, rel=1e-9) and fx[0] == pytest.approx(0.0, abs=1e-9)
     assert force.shape == (len(record.t), 2)
 

@@ -1,5 +1,6 @@
-"""Scenario files: the SPEC §5 keys and the extensions load into dataclasses; bad files are one line
-naming the file, the entry and what is allowed."""
+"""Scenario files: the SPEC §5 keys and the extensions load into dataclasses; a bad file is one
+line naming the file, the entry and what is allowed."""
+
 import pytest
 
 from conveyor_twin.errors import ConfigError
@@ -34,16 +35,25 @@ def test_the_spec_example_loads_with_every_key():
     assert sc.name == "self-attuning load steps" and sc.duration_s == 100.0
     assert sc.start.synchronous_speed_rad_s == 161.5 and sc.start.feed_mass_kg == 0.3
     assert sc.start.excitation_n == 40 and sc.start.running
-    assert [e.actions for e in sc.events] == [(("feed_mass_kg", 2.0),), (("setpoint_rad_s", 111.0),),
-                                              (("drive", "stop"),)]
-    assert sc.phases[0].name == "light" and (sc.phases[0].from_s, sc.phases[0].to_s) == (15.0, 25.0)
+    assert [e.actions for e in sc.events] == [
+        (("feed_mass_kg", 2.0),),
+        (("setpoint_rad_s", 111.0),),
+        (("drive", "stop"),),
+    ]
+    assert sc.phases[0].name == "light" and (sc.phases[0].from_s, sc.phases[0].to_s) == (
+        15.0,
+        25.0,
+    )
     (x,) = sc.expect
     assert x.kind == "phase" and x.target == "light"
     assert x.checks == (("transport_velocity_m_s", Band(0.2, 0.35)),)
 
 
 def test_extensions_feed_rate_waits_parameters_and_boolean_expectations(tmp_path):
-    sc = load_scenario(write(tmp_path, """
+    sc = load_scenario(
+        write(
+            tmp_path,
+            """
 name: ext
 duration_s: 50
 parameters:
@@ -60,8 +70,13 @@ phases:
 expect:
   - {phase: p, synchronised: true, speed_rad_s: {min: 150}}
   - {wait: sync, met: true, waited_s: {max: 25}}
-"""))
-    assert sc.parameters == {"drive_node": {"accel_time_s": 5.0}, "sim_node": {"eliminator_stop_enabled": True}}
+""",
+        )
+    )
+    assert sc.parameters == {
+        "drive_node": {"accel_time_s": 5.0},
+        "sim_node": {"eliminator_stop_enabled": True},
+    }
     # one event's actions in the documented order: setpoint before the start command
     assert [a for a, _ in sc.events[0].actions] == ["setpoint_hz", "drive"]
     sync, steady = sc.waits
@@ -73,46 +88,101 @@ expect:
     assert sc.expect[1].kind == "wait"
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("duration_s: 10", "s.yaml: missing key 'name'"),
-    ("name: a\nduration_s: -1", "s.yaml: duration_s: -1 is out of range; allowed: a finite number > 0"),
-    ("name: a\nduration_s: 10\nspeed: 3", "s.yaml: unknown key 'speed'; allowed: name, description"),
-    ("name: a\nduration_s: 10\nstart: {drive_hz: 50, synchronous_speed_rad_s: 160}",
-     "s.yaml: start: give synchronous_speed_rad_s or drive_hz, not both"),
-    ("name: a\nduration_s: 10\nstart: {feed_mass_kg: -2}",
-     "s.yaml: start.feed_mass_kg: parameter 'feed_mass_kg' = -2.0 is below the minimum; allowed: a finite "
-     "double in [0.0001, 50]"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 1, drive: go}]",
-     "s.yaml: events[0].drive: 'go' is not allowed; allowed: start, stop, reset_fault"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 11, drive: stop}]",
-     "s.yaml: events[0].at_s: 11 is out of range; allowed: a finite number >= 0 and <= 10"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 1, setpoint_hz: .nan}]",
-     "s.yaml: events[0].setpoint_hz: nan is not allowed; allowed: a finite number >= 0"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 1}]", "s.yaml: events[0]: no action; allowed: excitation_n"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 1, excitation_n: 60}]",
-     "s.yaml: events[0].excitation_n: parameter 'excitation_n' = 60 is not allowed; allowed: one of 40, 80"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 1, feed_rate_kg_s: 0.1}]",
-     "s.yaml: events[0]: feed_rate_kg_s needs until_kg"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 2, drive: stop}, {at_s: 1, drive: start}]",
-     "s.yaml: events[1].at_s: 1 is before events[0] at 2; allowed: events in time order"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 1, wait: later}]",
-     "s.yaml: events[0].wait: 'later' is not allowed; allowed: synchronised, steady or a mapping"),
-    ("name: a\nduration_s: 10\nphases: [{name: p, from_s: 5, to_s: 4}]",
-     "s.yaml: phases[0].to_s: 4 is out of range; allowed: a finite number > 5 and <= 10"),
-    ("name: a\nduration_s: 10\nevents: [{at_s: 5, wait: steady}]\nphases: [{name: p, from_s: 4, to_s: 6}]",
-     "s.yaml: phases[0]: events[0] waits at 5 s inside the phase"),
-    ("name: a\nduration_s: 10\nphases: [{name: p, from_s: 1, to_s: 2}]\nexpect: [{phase: q, speed_rad_s: {min: 1}}]",
-     "s.yaml: expect[0].phase: 'q' is not a phase of this scenario; allowed: p"),
-    ("name: a\nduration_s: 10\nphases: [{name: p, from_s: 1, to_s: 2}]\nexpect: [{phase: p, velocity: {min: 1}}]",
-     "s.yaml: expect[0]: unknown result 'velocity'; allowed: speed_rad_s, transport_velocity_m_s"),
-    ("name: a\nduration_s: 10\nphases: [{name: p, from_s: 1, to_s: 2}]\n"
-     "expect: [{phase: p, speed_rad_s: {min: 3, max: 1}}]", "s.yaml: expect[0].speed_rad_s: min 3 is above max 1"),
-    ("name: a\nduration_s: 10\nparameters: {drive_node: {accel_time_s: -1.0}}",
-     "s.yaml: parameters.drive_node.accel_time_s: parameter 'accel_time_s' = -1.0 is below the minimum"),
-    ("name: a\nduration_s: 10\nparameters: {viz: {}}", "s.yaml: parameters: unknown key 'viz'; allowed: sim_node"),
-    ("name: [a\n", "s.yaml: not valid YAML at line 2"),
-])
-def test_a_broken_file_is_one_line_naming_the_file_the_entry_and_what_is_allowed(tmp_path, text, expected):
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("duration_s: 10", "s.yaml: missing key 'name'"),
+        (
+            "name: a\nduration_s: -1",
+            "s.yaml: duration_s: -1 is out of range; allowed: a finite number > 0",
+        ),
+        (
+            "name: a\nduration_s: 10\nspeed: 3",
+            "s.yaml: unknown key 'speed'; allowed: name, description",
+        ),
+        (
+            "name: a\nduration_s: 10\nstart: {drive_hz: 50, synchronous_speed_rad_s: 160}",
+            "s.yaml: start: give synchronous_speed_rad_s or drive_hz, not both",
+        ),
+        (
+            "name: a\nduration_s: 10\nstart: {feed_mass_kg: -2}",
+            "s.yaml: start.feed_mass_kg: parameter 'feed_mass_kg' = -2.0 is below the minimum; "
+            "allowed: a finite double in [0.0001, 50]",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 1, drive: go}]",
+            "s.yaml: events[0].drive: 'go' is not allowed; allowed: start, stop, reset_fault",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 11, drive: stop}]",
+            "s.yaml: events[0].at_s: 11 is out of range; allowed: a finite number >= 0 and <= 10",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 1, setpoint_hz: .nan}]",
+            "s.yaml: events[0].setpoint_hz: nan is not allowed; allowed: a finite number >= 0",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 1}]",
+            "s.yaml: events[0]: no action; allowed: excitation_n",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 1, excitation_n: 60}]",
+            "s.yaml: events[0].excitation_n: parameter 'excitation_n' = 60 is not allowed; "
+            "allowed: one of 40, 80",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 1, feed_rate_kg_s: 0.1}]",
+            "s.yaml: events[0]: feed_rate_kg_s needs until_kg",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 2, drive: stop}, {at_s: 1, drive: start}]",
+            "s.yaml: events[1].at_s: 1 is before events[0] at 2; allowed: events in time order",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 1, wait: later}]",
+            "s.yaml: events[0].wait: 'later' is not allowed; "
+            "allowed: synchronised, steady or a mapping",
+        ),
+        (
+            "name: a\nduration_s: 10\nphases: [{name: p, from_s: 5, to_s: 4}]",
+            "s.yaml: phases[0].to_s: 4 is out of range; allowed: a finite number > 5 and <= 10",
+        ),
+        (
+            "name: a\nduration_s: 10\nevents: [{at_s: 5, wait: steady}]\n"
+            "phases: [{name: p, from_s: 4, to_s: 6}]",
+            "s.yaml: phases[0]: events[0] waits at 5 s inside the phase",
+        ),
+        (
+            "name: a\nduration_s: 10\nphases: [{name: p, from_s: 1, to_s: 2}]\n"
+            "expect: [{phase: q, speed_rad_s: {min: 1}}]",
+            "s.yaml: expect[0].phase: 'q' is not a phase of this scenario; allowed: p",
+        ),
+        (
+            "name: a\nduration_s: 10\nphases: [{name: p, from_s: 1, to_s: 2}]\n"
+            "expect: [{phase: p, velocity: {min: 1}}]",
+            "s.yaml: expect[0]: unknown result 'velocity'; "
+            "allowed: speed_rad_s, transport_velocity_m_s",
+        ),
+        (
+            "name: a\nduration_s: 10\nphases: [{name: p, from_s: 1, to_s: 2}]\n"
+            "expect: [{phase: p, speed_rad_s: {min: 3, max: 1}}]",
+            "s.yaml: expect[0].speed_rad_s: min 3 is above max 1",
+        ),
+        (
+            "name: a\nduration_s: 10\nparameters: {drive_node: {accel_time_s: -1.0}}",
+            "s.yaml: parameters.drive_node.accel_time_s: parameter 'accel_time_s' = -1.0 is below "
+            "the minimum",
+        ),
+        (
+            "name: a\nduration_s: 10\nparameters: {viz: {}}",
+            "s.yaml: parameters: unknown key 'viz'; allowed: sim_node",
+        ),
+        ("name: [a\n", "s.yaml: not valid YAML at line 2"),
+    ],
+)
+def test_a_broken_file_is_one_line_naming_the_file_the_entry_and_what_is_allowed(
+    tmp_path, text, expected
+):
     with pytest.raises(ConfigError) as info:
         load_scenario(write(tmp_path, text))
     message = str(info.value)

@@ -1,4 +1,5 @@
 """Every shipped scenario loads, and each passes its own expectations when run headless."""
+
 from pathlib import Path
 
 import pytest

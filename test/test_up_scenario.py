@@ -1,5 +1,6 @@
 """`conveyor-twin up --scenario` plays a scenario on the live twin through its ROS interfaces; its
 phases agree with the headless run of the same file. Real node processes on an isolated graph."""
+
 import json
 import signal
 import subprocess
@@ -19,7 +20,10 @@ LIVE = {
     "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},
     "duration_s": 6.0,
     "events": [{"at_s": 3.0, "feed_mass_kg": 2.0}],
-    "phases": [{"name": "before", "from_s": 1.0, "to_s": 3.0}, {"name": "after", "from_s": 4.5, "to_s": 6.0}],
+    "phases": [
+        {"name": "before", "from_s": 1.0, "to_s": 3.0},
+        {"name": "after", "from_s": 4.5, "to_s": 6.0},
+    ],
     "expect": [{"phase": "before", "synchronised": True}],
 }
 
@@ -35,8 +39,13 @@ def wait_for_line(path, text, process, timeout_s):
 def play_live(args, env, tmp_path, until):
     out, err = tmp_path / "up.out", tmp_path / "up.err"
     with open(out, "w") as o, open(err, "w") as e:
-        up = subprocess.Popen([*CLI, "up", *args, "--no-viz", "--duration", "600"], cwd=ROOT, env=env,
-                              stdout=o, stderr=e)
+        up = subprocess.Popen(
+            [*CLI, "up", *args, "--no-viz", "--duration", "600"],
+            cwd=ROOT,
+            env=env,
+            stdout=o,
+            stderr=e,
+        )
         try:
             wait_for_line(out, until, up, 400.0)
             up.send_signal(signal.SIGINT)
@@ -54,14 +63,31 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
     path = tmp_path / "live.yaml"
     path.write_text(yaml.safe_dump(LIVE))
     text = play_live(["--scenario", str(path)], ros_env, tmp_path, "played to")
-    live = {p["name"]: p for p in (json.loads(line.split(" phase ", 1)[1]) for line in text.splitlines()
-                                   if line.startswith("conveyor-twin up: phase "))}
+    live = {
+        p["name"]: p
+        for p in (
+            json.loads(line.split(" phase ", 1)[1])
+            for line in text.splitlines()
+            if line.startswith("conveyor-twin up: phase ")
+        )
+    }
     assert "1/1 expectations hold" in text
     headless = {p["name"]: p for p in Playback(load_scenario(path)).run().phases}
     for name in ("before", "after"):
         a, b = live[name], headless[name]
-        print(name, {k: (a[k], b[k]) for k in ("speed_rad_s", "trough_amplitude_m", "trough_direction_deg",
-                                                 "tau_amplitude_m", "transport_velocity_m_s")})
+        print(
+            name,
+            {
+                k: (a[k], b[k])
+                for k in (
+                    "speed_rad_s",
+                    "trough_amplitude_m",
+                    "trough_direction_deg",
+                    "tau_amplitude_m",
+                    "transport_velocity_m_s",
+                )
+            },
+        )
         assert a["synchronised"] and b["synchronised"]
         assert a["drive_output_hz"] == pytest.approx(b["drive_output_hz"], rel=1e-9)
         # Before the step both integrate the same start with the same supply: only the sampling
@@ -80,27 +106,45 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
 def test_up_refuses_a_broken_scenario_in_one_line_before_starting_nodes(ros_env, tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("name: x\nduration_s: 5\nevents: [{at_s: 1, setpoint_hz: -3}]\n")
-    run = subprocess.run([*CLI, "up", "--scenario", str(path), "--no-viz"], cwd=ROOT, env=ros_env,
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [*CLI, "up", "--scenario", str(path), "--no-viz"],
+        cwd=ROOT,
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 2
-    assert run.stderr.strip() == (f"conveyor-twin up: error: {path}: events[0].setpoint_hz: -3 is out of range; "
-                                  "allowed: a finite number >= 0")
+    assert run.stderr.strip() == (
+        f"conveyor-twin up: error: {path}: events[0].setpoint_hz: -3 is out of range; "
+        "allowed: a finite number >= 0"
+    )
     assert "started" not in run.stdout
 
 
 def test_a_scenario_with_waits_is_left_to_the_headless_player(ros_env, tmp_path):
     path = tmp_path / "wait.yaml"
     path.write_text("name: x\nduration_s: 5\nevents: [{at_s: 1, wait: steady}]\n")
-    run = subprocess.run([*CLI, "up", "--scenario", str(path), "--no-viz"], cwd=ROOT, env=ros_env,
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [*CLI, "up", "--scenario", str(path), "--no-viz"],
+        cwd=ROOT,
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 2 and "conveyor-twin run" in run.stderr
 
 
 @pytest.mark.slow
-def test_up_without_arguments_plays_the_demo_with_the_trough_moving_from_the_start(ros_env, tmp_path):
+def test_up_without_arguments_plays_the_demo_with_the_trough_moving_from_the_start(
+    ros_env, tmp_path
+):
     text = play_live([], ros_env, tmp_path, "phase {")
     assert "playing scenario 'demo - self-attuning conveyor'" in text
     first = json.loads(text.split("conveyor-twin up: phase ", 1)[1].splitlines()[0])
     # pre-synchronised at the plateau: the first phase (10-20 s) conveys at once
     assert first["name"] == "0.3kg" and first["synchronised"]
-    assert first["trough_amplitude_m"] > 3e-3 and first["trough_direction_deg"] == pytest.approx(30.0, abs=2.0)
+    assert first["trough_amplitude_m"] > 3e-3 and first["trough_direction_deg"] == pytest.approx(
+        30.0, abs=2.0
+    )

@@ -10,7 +10,8 @@ force laws (``physics.model``), so the figures are those the integration used. D
   the forces they put on the trough (x horizontal, z up, N). It carries the feed's weight (the
   rigid parts' weight is the springs' preload, outside the model); the peak and RMS are of the
   dynamic part (the mean removed), the mean is given apart.
-- eliminator stroke: the largest |tau| against the end stop's free stroke (``eliminator_stroke_m``);
+- eliminator stroke: the largest |tau| against the end stop's free stroke
+  (``eliminator_stroke_m``);
   trough excursion: the largest distance of the trough's mass centre from its static equilibrium
   under the feed (a run-up or coast-down through the first resonance shows here).
 - throw number ``Gamma = A_z w^2 / g``: the trough's vertical acceleration amplitude over g
@@ -26,19 +27,22 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, static_sag
 
 
-def motor_signals(record: Record, p: np.ndarray, omega_ss: np.ndarray,
-                  omega_ut: np.ndarray) -> dict[str, np.ndarray]:
+def motor_signals(
+    record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.ndarray
+) -> dict[str, np.ndarray]:
     """Per sample and vibrator: torque (N m), slip, mechanical power (W).
 
-    ``omega_ss``, ``omega_ut``: the supply in force at each sample (rad/s, arrays like ``record.t``).
+    ``omega_ss``, ``omega_ut``: the supply in force at each sample (rad/s, arrays like
+    ``record.t``).
     """
     from conveyor_twin.physics.model import motor_torque
 
     out = {}
     for n, column in ((1, L.PHI1), (2, L.PHI2)):
         speed = record.qd[:, column]
-        torque = np.array([motor_torque(p[L.P_M_UT], ss, ut, w)
-                           for ss, ut, w in zip(omega_ss, omega_ut, speed)])
+        torque = np.array(
+            [motor_torque(p[L.P_M_UT], ss, ut, w) for ss, ut, w in zip(omega_ss, omega_ut, speed)]
+        )
         with np.errstate(divide="ignore", invalid="ignore"):
             slip = np.where(omega_ss > 0.0, (omega_ss - speed) / omega_ss, np.nan)
         out[f"motor_{n}_torque_n_m"] = torque
@@ -55,14 +59,15 @@ def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndar
     fx = np.empty(len(record.t))
     fz = np.empty(len(record.t))
     for i, (q, qd) in enumerate(zip(record.q, record.qd)):
-        s[:L.N_Q], s[L.N_Q:2 * L.N_Q] = q, qd
+        s[: L.N_Q], s[L.N_Q : 2 * L.N_Q] = q, qd
         ca, sa = math.cos(q[L.ALPHA]), math.sin(q[L.ALPHA])
         speed = max(abs(qd[L.PHI1]), p[L.P_SPEED_FLOOR])
         b_x, b_y = p[L.P_B_X_NUM] / speed, p[L.P_B_Y_NUM] / speed
         total_x = total_z = 0.0
         for px in (p[L.P_L1], -p[L.P_L2]):
-            f_x, f_y, _ = _suspension_spring(s, px, -p[L.P_H], p[L.P_K_X], p[L.P_K_Y], ca, sa,
-                                             qd[L.ALPHA], b_x, b_y)
+            f_x, f_y, _ = _suspension_spring(
+                s, px, -p[L.P_H], p[L.P_K_X], p[L.P_K_Y], ca, sa, qd[L.ALPHA], b_x, b_y
+            )
             total_x += f_x
             total_z += f_y
         fx[i], fz[i] = -total_x, -total_z  # the reaction: what the foundation carries
@@ -71,11 +76,17 @@ def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def throw_number(z_amplitude_m: float, speed_rad_s: float, gravity_m_s2: float) -> float:
     """Vertical acceleration amplitude of the trough over g."""
-    return z_amplitude_m * speed_rad_s ** 2 / gravity_m_s2 if gravity_m_s2 > 0 else math.nan
+    return z_amplitude_m * speed_rad_s**2 / gravity_m_s2 if gravity_m_s2 > 0 else math.nan
 
 
-def summary(record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.ndarray,
-            z_amplitude_m: float, speed_rad_s: float) -> dict[str, float]:
+def summary(
+    record: Record,
+    p: np.ndarray,
+    omega_ss: np.ndarray,
+    omega_ut: np.ndarray,
+    z_amplitude_m: float,
+    speed_rad_s: float,
+) -> dict[str, float]:
     """The engineering figures of one stretch (a phase): means, peaks and RMS as documented."""
     out: dict[str, float] = {}
     for key, values in motor_signals(record, p, omega_ss, omega_ut).items():
@@ -85,10 +96,10 @@ def summary(record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.nd
         dynamic = f - f.mean()
         out[f"foundation_force_{axis}_mean_n"] = float(f.mean())
         out[f"foundation_force_{axis}_peak_n"] = float(np.abs(dynamic).max())
-        out[f"foundation_force_{axis}_rms_n"] = float(np.sqrt(np.mean(dynamic ** 2)))
+        out[f"foundation_force_{axis}_rms_n"] = float(np.sqrt(np.mean(dynamic**2)))
     tau_peak = float(np.abs(record.q[:, L.TAU]).max())
     xz = record.q[:, [L.X, L.Y]] - static_sag(p)[:2]
-    out["trough_peak_m"] = float(np.sqrt((xz ** 2).sum(axis=1)).max())
+    out["trough_peak_m"] = float(np.sqrt((xz**2).sum(axis=1)).max())
     out["tau_peak_m"] = tau_peak
     out["tau_stop_margin_m"] = float(p[L.P_STROKE] - tau_peak)
     out["throw_number"] = throw_number(z_amplitude_m, speed_rad_s, p[L.P_G])

@@ -34,8 +34,11 @@ class StagedScenario:
         self._thread: threading.Thread | None = None
 
     def play(self) -> None:
-        print(f"conveyor-twin up: playing scenario '{self.scenario.name}' ({self.scenario.path}); "
-              "the twin stays up and drivable after it", flush=True)
+        print(
+            f"conveyor-twin up: playing scenario '{self.scenario.name}' ({self.scenario.path}); "
+            "the twin stays up and drivable after it",
+            flush=True,
+        )
         self._thread = threading.Thread(target=self._play, name="scenario_player", daemon=True)
         self._thread.start()
 
@@ -57,8 +60,13 @@ class StagedScenario:
         executor.add_node(node)
         try:
             client = TwinClient(node, executor, timeout_s=PLAYER_TIMEOUT_S)
-            player = ScenarioPlayer(self.scenario, self.values["sim_node"],
-                                    self.values["drive_node"]["pole_pairs"], client, report)
+            player = ScenarioPlayer(
+                self.scenario,
+                self.values["sim_node"],
+                self.values["drive_node"]["pole_pairs"],
+                client,
+                report,
+            )
             player.play(lambda: executor.spin_once(timeout_sec=0.05), self._stopping)
         except TwinUnreachable as exc:
             if not self._stopping.is_set():
@@ -80,18 +88,20 @@ class StagedScenario:
 
 
 def prepare_scenario(path: str | None, params: str | None) -> StagedScenario:
-    """Load and check the scenario (the demo without ``path``) and write the nodes' overlay file."""
+    """Load and check the scenario (the demo without ``path``); write the nodes' overlay file."""
     import yaml
 
     from conveyor_twin.nodes.scenario_player import check_playable
-    from conveyor_twin.runner.playback import node_parameters
+    from conveyor_twin.runner.start import node_parameters
     from conveyor_twin.runner.scenario import load_scenario
 
     scenario = load_scenario(path if path is not None else demo_path())
     check_playable(scenario)
     values = node_parameters(scenario, params)
-    sections = {name: dict(scenario.parameters.get(name, {})) for name in
-                ("sim_node", "drive_node", "analysis_node")}
+    sections = {
+        name: dict(scenario.parameters.get(name, {}))
+        for name in ("sim_node", "drive_node", "analysis_node")
+    }
     sim = sections["sim_node"]
     for key in ("initial_synchronous_speed_rad_s", "feed_mass_kg", "excitation_n"):
         sim[key] = values["sim_node"][key]

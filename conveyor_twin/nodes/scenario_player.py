@@ -19,7 +19,7 @@ import numpy as np
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
-from conveyor_twin.runner.playback import evaluate, window_results
+from conveyor_twin.runner.measure import evaluate, window_results
 from conveyor_twin.runner.scenario import Scenario
 
 #: how often a continuous loading sets the feed mass, simulated s
@@ -28,8 +28,10 @@ FEED_RATE_PERIOD_S = 0.1
 
 def check_playable(scenario: Scenario) -> None:
     if scenario.waits:
-        raise ConfigError(f"{scenario.path}: waits are judged by the headless player only; play it "
-                          "with `conveyor-twin run`, or leave the waits out for `up --scenario`")
+        raise ConfigError(
+            f"{scenario.path}: waits are judged by the headless player only; play it "
+            "with `conveyor-twin run`, or leave the waits out for `up --scenario`"
+        )
 
 
 def record_from_samples(joints: dict) -> Record:
@@ -42,8 +44,8 @@ def record_from_samples(joints: dict) -> Record:
     data = np.zeros((len(keys), L.N_REC))
     for n, k in enumerate(keys):
         pos, vel = joints[k]
-        data[n, L.REC_Q:L.REC_Q + L.N_Q] = pos
-        data[n, L.REC_QD:L.REC_QD + L.N_Q] = vel
+        data[n, L.REC_Q : L.REC_Q + L.N_Q] = pos
+        data[n, L.REC_QD : L.REC_QD + L.N_Q] = vel
     angles = slice(L.REC_Q + L.PHI1, L.REC_Q + L.PHI2 + 1)
     if keys:
         data[:, angles] = np.unwrap(data[:, angles], axis=0)
@@ -53,8 +55,14 @@ def record_from_samples(joints: dict) -> Record:
 class ScenarioPlayer:
     """One playback on the graph of ``node`` (the caller spins nothing else on it)."""
 
-    def __init__(self, scenario: Scenario, sim_values: dict, pole_pairs: int, client,
-                 report: Callable[[str], None]):
+    def __init__(
+        self,
+        scenario: Scenario,
+        sim_values: dict,
+        pole_pairs: int,
+        client,
+        report: Callable[[str], None],
+    ):
         check_playable(scenario)
         self.scenario = scenario
         self.sim = Simulation(sim_values)  # only the bookkeeping of steady's operating point
@@ -92,12 +100,26 @@ class ScenarioPlayer:
 
         node.create_subscription(Clock, "/clock", on_clock, 100)
         # joint_states is reliable (all six coordinates and speeds); feed/velocity best effort
-        node.create_subscription(JointState, "joint_states", lambda m: store(
-            "joints", stamp(m.header), (list(m.position), list(m.velocity))), 1000)
-        node.create_subscription(TwistStamped, "feed/velocity", lambda m: store(
-            "feed", stamp(m.header), m.twist.linear.x), sensor)
-        node.create_subscription(Float64, "drive/output_frequency", lambda m: self._drive_hz.append(
-            (self.clock_s, m.data)) if self._keep(self.clock_s) else None, 100)
+        node.create_subscription(
+            JointState,
+            "joint_states",
+            lambda m: store("joints", stamp(m.header), (list(m.position), list(m.velocity))),
+            1000,
+        )
+        node.create_subscription(
+            TwistStamped,
+            "feed/velocity",
+            lambda m: store("feed", stamp(m.header), m.twist.linear.x),
+            sensor,
+        )
+        node.create_subscription(
+            Float64,
+            "drive/output_frequency",
+            lambda m: (
+                self._drive_hz.append((self.clock_s, m.data)) if self._keep(self.clock_s) else None
+            ),
+            100,
+        )
 
     # --- events ---------------------------------------------------------------------------------
     def _apply(self, event) -> None:
@@ -110,14 +132,18 @@ class ScenarioPlayer:
                 self._ramp = (value, event.until_kg, self.clock_s)
                 ok, why = True, ""
             elif action in ("setpoint_hz", "setpoint_rad_s"):
-                hz = value if action == "setpoint_hz" else value * self.pole_pairs / (2.0 * math.pi)
+                hz = (
+                    value if action == "setpoint_hz" else value * self.pole_pairs / (2.0 * math.pi)
+                )
                 c.send_setpoint(hz)
                 ok, why = True, ""
             else:
                 reply = c.trigger(f"drive/{value}")
                 ok, why = reply.success, reply.message
-            self.report(f"t = {self.clock_s:.2f} s: {action} {value!r}"
-                        + ("" if ok else f" refused: {why}"))
+            self.report(
+                f"t = {self.clock_s:.2f} s: {action} {value!r}"
+                + ("" if ok else f" refused: {why}")
+            )
 
     def _ramp_feed(self) -> None:
         rate, until, since = self._ramp
@@ -134,12 +160,19 @@ class ScenarioPlayer:
     def _measure(self, phase) -> dict:
         lo, hi = round(phase.from_s * 1000), round(phase.to_s * 1000)
         with self._lock:
-            parts = [{k: v for k, v in self._streams[name].items() if lo < k <= hi}
-                     for name in ("joints", "feed")]
+            parts = [
+                {k: v for k, v in self._streams[name].items() if lo < k <= hi}
+                for name in ("joints", "feed")
+            ]
         joints, feed = parts
         record = record_from_samples(joints)
-        out = {"name": phase.name, "from_s": phase.from_s, "to_s": phase.to_s,
-               "samples": len(record.t), "feed_samples": len(feed)}
+        out = {
+            "name": phase.name,
+            "from_s": phase.from_s,
+            "to_s": phase.to_s,
+            "samples": len(record.t),
+            "feed_samples": len(feed),
+        }
         out.update(window_results(self.sim, record) if len(record.t) > 10 else {})
         # best effort loses feed/velocity samples in bursts: the mean of those that arrived
         out["transport_velocity_m_s"] = float(np.mean(list(feed.values()))) if feed else None
@@ -174,7 +207,9 @@ class ScenarioPlayer:
                 self.report(f"phase {json.dumps(results[phase.name])}")
         expectations = evaluate(sc, results, [])
         passed = all(e["passed"] for e in expectations)
-        self.report(f"scenario '{sc.name}' played to t = {self.clock_s:.2f} s: "
-                    f"{sum(e['passed'] for e in expectations)}/{len(expectations)} expectations hold"
-                    + ("" if passed else "; FAILED"))
+        self.report(
+            f"scenario '{sc.name}' played to t = {self.clock_s:.2f} s: "
+            f"{sum(e['passed'] for e in expectations)}/{len(expectations)} expectations hold"
+            + ("" if passed else "; FAILED")
+        )
         return [results[p.name] for p in sc.phases if p.name in results]

@@ -23,8 +23,10 @@ def prepare_directory(out: str | Path, overwrite: bool) -> Path:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a directory")
     if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise ConfigError(f"--out {out}: the directory is not empty; pass --overwrite to replace "
-                          "its run files")
+        raise ConfigError(
+            f"--out {out}: the directory is not empty; pass --overwrite to replace "
+            "its run files"
+        )
     out.mkdir(parents=True, exist_ok=True)
     return out
 
@@ -46,22 +48,24 @@ def _clean(value: Any) -> Any:
 
 def summary(result: RunResult, command: list[str]) -> dict:
     sc = result.scenario
-    return _clean({
-        "scenario": sc.name,
-        "file": sc.path,
-        "description": sc.description,
-        "passed": result.passed,
-        "error": result.error or None,
-        "command": command,
-        "phases": result.phases,
-        "waits": result.waits,
-        "expectations": result.expectations,
-        "simulated_s": result.simulated_s,
-        "wall_time_s": result.wall_s,
-        "real_time_factor": result.simulated_s / result.wall_s if result.wall_s > 0 else None,
-        "settings": result.settings,
-        "files": {"series": SERIES, "figure": FIGURE},
-    })
+    return _clean(
+        {
+            "scenario": sc.name,
+            "file": sc.path,
+            "description": sc.description,
+            "passed": result.passed,
+            "error": result.error or None,
+            "command": command,
+            "phases": result.phases,
+            "waits": result.waits,
+            "expectations": result.expectations,
+            "simulated_s": result.simulated_s,
+            "wall_time_s": result.wall_s,
+            "real_time_factor": result.simulated_s / result.wall_s if result.wall_s > 0 else None,
+            "settings": result.settings,
+            "files": {"series": SERIES, "figure": FIGURE},
+        }
+    )
 
 
 def write_all(result: RunResult, out: Path, command: list[str]) -> dict:
@@ -92,16 +96,30 @@ def plot(result: RunResult, path: Path) -> None:
     s = result.series
     panels = [
         ("drive output, Hz", [("drive_output_hz", "output frequency")]),
-        ("vibrator speed, rad/s", [("vibrator_1_speed_rad_s", "vibrator 1"),
-                                   ("vibrator_2_speed_rad_s", "vibrator 2"),
-                                   ("synchronous_speed_rad_s", "synchronous")]),
-        ("trough amplitude, mm", [("trough_amplitude_m", "whole periods"),
-                                  ("camera_amplitude_m", "camera")]),
-        ("trough direction, deg", [("trough_direction_deg", "whole periods"),
-                                   ("camera_direction_deg", "camera")]),
+        (
+            "vibrator speed, rad/s",
+            [
+                ("vibrator_1_speed_rad_s", "vibrator 1"),
+                ("vibrator_2_speed_rad_s", "vibrator 2"),
+                ("synchronous_speed_rad_s", "synchronous"),
+            ],
+        ),
+        (
+            "trough amplitude, mm",
+            [("trough_amplitude_m", "whole periods"), ("camera_amplitude_m", "camera")],
+        ),
+        (
+            "trough direction, deg",
+            [("trough_direction_deg", "whole periods"), ("camera_direction_deg", "camera")],
+        ),
         ("eliminator tau, mm", [("tau_m", "tau")]),
-        ("transport velocity, m/s", [("transport_velocity_m_s", "whole periods"),
-                                     ("camera_transport_velocity_m_s", "camera")]),
+        (
+            "transport velocity, m/s",
+            [
+                ("transport_velocity_m_s", "whole periods"),
+                ("camera_transport_velocity_m_s", "camera"),
+            ],
+        ),
         ("feed mass, kg", [("feed_mass_kg", "feed mass")]),
     ]
     fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.0 * len(panels)), sharex=True)

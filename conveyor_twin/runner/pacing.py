@@ -28,9 +28,11 @@ class SamplingPlan:
         rates = {s: values[f"{s}_rate_hz"] for s in self.STREAMS}
         for stream, rate in rates.items():
             if rate * dt > 1.0 + 1e-9:
-                raise ConfigError(f"parameter '{stream}_rate_hz' = {rate!r} is above the "
-                                  f"integration rate 1/time_step_s = {1.0 / dt:g} Hz; "
-                                  f"allowed: at most {1.0 / dt:g}")
+                raise ConfigError(
+                    f"parameter '{stream}_rate_hz' = {rate!r} is above the "
+                    f"integration rate 1/time_step_s = {1.0 / dt:g} Hz; "
+                    f"allowed: at most {1.0 / dt:g}"
+                )
         self.decimation = max(1, int(round(1.0 / (max(rates.values()) * dt))))
         self.period_s = self.decimation * dt
         periods = max(1, int(round(values["chunk_duration_s"] / self.period_s)))

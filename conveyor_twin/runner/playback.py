@@ -4,7 +4,8 @@ No ROS: the drive steps with simulation time after every chunk (as drive_node's 
 do) and the camera is fed the samples sim_node would publish. Phase results are measured the way
 ``conveyor-twin steady`` measures (``physics.steady.Window``: whole periods, the same transport
 velocity), so a phase and a steady state at the same point agree. Waits are judged on 0.5 s
-blocks, the blocks ``steady`` settles in.
+blocks, the blocks ``steady`` settles in. One module for the run loop and its bookkeeping (events,
+waits, phases, series and camera estimates share the loop's state), hence its length.
 """
 from __future__ import annotations
 
@@ -16,84 +17,18 @@ from typing import Any, Callable
 import numpy as np
 
 from conveyor_twin.analysis import engineering
-from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
-from conveyor_twin.drive.vfd import Vfd, VfdConfig
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.params.analysis import ANALYSIS_PARAMS
-from conveyor_twin.params.drive import DRIVE_PARAMS
-from conveyor_twin.params.sim import SIM_PARAMS
-from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Record, Simulation
-from conveyor_twin.physics.steady import SteadyDetector, Window, operating_point
+from conveyor_twin.physics.simulation import Record
+from conveyor_twin.physics.steady import SteadyDetector, Window
+from conveyor_twin.runner.measure import evaluate, window_results
 from conveyor_twin.runner.scenario import Event, Scenario, Wait
-from conveyor_twin.runner.twin import TwinRunner
+from conveyor_twin.runner.start import build_runner
 
 BLOCK_S = 0.5
-#: the keys of ``steady``'s operating point that a phase reports as measured
-WINDOW_KEYS = ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
-               "trough_minor_to_major", "trough_x_amplitude_m", "trough_z_amplitude_m",
-               "tau_amplitude_m", "synchronised", "speed_difference_rad_s", "phase_swing_rad",
-               "force_direction_deg")
 _EPS = 1e-9
 #: chunks whose time series rows are computed at once (numpy per batch, not per row)
 _SERIES_BATCH_CHUNKS = 10
-
-
-def node_parameters(scenario: Scenario, params_file: str | None = None) -> dict[str, dict]:
-    """Validated parameters of sim_node, drive_node and analysis_node that the scenario starts
-    with: the parameters file, the scenario's overrides, and its start (as parameters the live
-    nodes take: ``initial_synchronous_speed_rad_s``, ``initial_frequency_hz``)."""
-    sections = scenario.parameters
-    drive = load_node_params(DRIVE_PARAMS, "drive_node", params_file, sections.get("drive_node"))
-    start = scenario.start
-    hz = start.drive_hz
-    if start.synchronous_speed_rad_s is not None:
-        hz = start.synchronous_speed_rad_s * drive["pole_pairs"] / (2.0 * math.pi)
-    sim_over = dict(sections.get("sim_node", {}))
-    for key in ("feed_mass_kg", "excitation_n"):
-        if getattr(start, key) is not None:
-            sim_over[key] = getattr(start, key)
-    if hz is not None:
-        vfd = Vfd(VfdConfig.from_params(drive))
-        try:
-            vfd.start_at(hz)
-        except ConfigError as exc:
-            raise ConfigError(f"{scenario.path}: start: {exc}") from None
-        drive["initial_frequency_hz"] = hz
-        sim_over["initial_synchronous_speed_rad_s"] = vfd.synchronous_speed_rad_s
-    else:
-        drive["initial_frequency_hz"] = 0.0
-        sim_over["initial_synchronous_speed_rad_s"] = 0.0
-    return {"sim_node": load_node_params(SIM_PARAMS, "sim_node", params_file, sim_over),
-            "drive_node": drive,
-            "analysis_node": load_node_params(ANALYSIS_PARAMS, "analysis_node", params_file,
-                                              sections.get("analysis_node"))}
-
-
-def build_runner(scenario: Scenario, params_file: str | None = None,
-                 real_time_factor: float = 0.0) -> TwinRunner:
-    """The twin the scenario starts with, headless: the VFD core and the camera inside."""
-    values = node_parameters(scenario, params_file)
-    vfd = Vfd(VfdConfig.from_params(values["drive_node"]))
-    if values["drive_node"]["initial_frequency_hz"] > 0.0:
-        vfd.start_at(values["drive_node"]["initial_frequency_hz"])
-    sim_values = {**values["sim_node"], "real_time_factor": float(real_time_factor)}
-    camera = AnalysisPipeline(AnalysisConfig.from_params(values["analysis_node"]))
-    return TwinRunner(sim_values, drive=vfd, analysis=camera,
-                      breakdown_slip=vfd.config.breakdown_slip)
-
-
-def window_results(sim: Simulation, record: Record) -> dict[str, Any]:
-    """``steady``'s measurement of a stretch, or only the speed if it holds no whole period."""
-    speed = float(np.mean(record.qd[:, L.PHI1])) if len(record.t) else 0.0
-    span = float(record.t[-1] - record.t[0]) if len(record.t) > 1 else 0.0
-    if abs(speed) * span < 2.0 * math.pi * 1.01:
-        out: dict[str, Any] = {k: None for k in WINDOW_KEYS}
-        out.update(speed_rad_s=speed, synchronised=False)
-        return out
-    point = operating_point(sim, Window.of(record), False, 0.0)
-    return {k: point[k] for k in WINDOW_KEYS}
 
 
 @dataclass
@@ -113,7 +48,9 @@ class _Stretch:
         return Record.concatenate(self.records)
 
     def per_sample(self, column: int) -> np.ndarray:
-        return np.concatenate([np.full(len(r.t), s[column]) for r, s in zip(self.records, self.supply)])
+        return np.concatenate(
+            [np.full(len(r.t), s[column]) for r, s in zip(self.records, self.supply)]
+        )
 
     @property
     def samples(self) -> int:
@@ -147,18 +84,25 @@ class RunResult:
 
 
 class Playback:
-    """One headless run. ``on_progress(scenario_s, note)`` is called about once a simulated second."""
+    """One headless run; ``on_progress(scenario_s, note)`` is called about once a simulated s."""
 
-    def __init__(self, scenario: Scenario, params_file: str | None = None,
-                 real_time_factor: float = 0.0, series_rate_hz: float = 100.0,
-                 on_progress: Callable[[float, str], None] | None = None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        params_file: str | None = None,
+        real_time_factor: float = 0.0,
+        series_rate_hz: float = 100.0,
+        on_progress: Callable[[float, str], None] | None = None,
+    ):
         if not (math.isfinite(series_rate_hz) and series_rate_hz > 0.0):
             raise ConfigError(f"series rate {series_rate_hz!r} Hz is not allowed; allowed: > 0")
         self.scenario = scenario
         self.runner = build_runner(scenario, params_file, real_time_factor)
         if series_rate_hz > 1.0 / self.runner.plan.period_s + _EPS:
-            raise ConfigError(f"series rate {series_rate_hz:g} Hz is above the recording rate "
-                              f"{1.0 / self.runner.plan.period_s:g} Hz; allowed: at most that")
+            raise ConfigError(
+                f"series rate {series_rate_hz:g} Hz is above the recording rate "
+                f"{1.0 / self.runner.plan.period_s:g} Hz; allowed: at most that"
+            )
         self.series_rate_hz = series_rate_hz
         self._block_samples = int(round(BLOCK_S / self.runner.plan.period_s))
         self._notes: list[str] = []
@@ -166,8 +110,12 @@ class Playback:
         self.on_progress = on_progress or (lambda t, note: None)
         self._ramps: list[tuple[float, float]] = []
         self._series: list[dict[str, np.ndarray]] = []
-        self._held = {"trough_amplitude_m": math.nan, "trough_direction_deg": math.nan,
-                      "tau_amplitude_m": math.nan, "transport_velocity_m_s": math.nan}
+        self._held = {
+            "trough_amplitude_m": math.nan,
+            "trough_direction_deg": math.nan,
+            "tau_amplitude_m": math.nan,
+            "transport_velocity_m_s": math.nan,
+        }
         self._block = _Stretch()
         self._vibration: list[tuple[float, float, float, float]] = []  # t, A, f, direction
         self._transport: list[tuple[float, float]] = []
@@ -188,7 +136,9 @@ class Playback:
             elif action == "setpoint_rad_s":
                 vfd.set_reference(value * vfd.config.pole_pairs / (2.0 * math.pi))
             elif action == "drive":
-                outcome = {"start": vfd.start, "stop": vfd.stop, "reset_fault": vfd.reset_fault}[value]()
+                outcome = {"start": vfd.start, "stop": vfd.stop, "reset_fault": vfd.reset_fault}[
+                    value
+                ]()
                 if not outcome.success:
                     self._notes.append(f"{where}: drive {value} refused: {outcome.message}")
             elif action == "wait":
@@ -225,9 +175,13 @@ class Playback:
         def mean(rows, i):
             return float(np.mean([r[i] for r in rows])) if rows else None
 
-        return {"camera_amplitude_m": mean(vib, 1), "camera_frequency_hz": mean(vib, 2),
-                "camera_direction_deg": mean(vib, 3), "camera_transport_velocity_m_s": mean(tr, 1),
-                "camera_windows": len(vib)}
+        return {
+            "camera_amplitude_m": mean(vib, 1),
+            "camera_frequency_hz": mean(vib, 2),
+            "camera_direction_deg": mean(vib, 3),
+            "camera_transport_velocity_m_s": mean(tr, 1),
+            "camera_windows": len(vib),
+        }
 
     def _sample_series(self) -> None:
         """Rows of the time series for the chunks collected since the last call."""
@@ -239,7 +193,8 @@ class Playback:
         supply = np.repeat(np.array([s for _, s, _ in self._unsampled]), per_chunk, axis=0)
         # scenario time of each sample: its chunk's start plus the time into the chunk
         scenario = np.repeat([sc for _, _, sc in self._unsampled], per_chunk) + np.concatenate(
-            [r.t - r.t[0] + period for r, _, _ in self._unsampled])
+            [r.t - r.t[0] + period for r, _, _ in self._unsampled]
+        )
         self._unsampled = []
         t = record.t
         rate = self.series_rate_hz
@@ -250,19 +205,31 @@ class Playback:
         sub = Record(t[idx], record.data[idx])
         q = runner.coordinates(sub)
         omega_ss, omega_ut, hz, feed_kg = supply[idx].T
-        columns = {"t_s": sub.t, "scenario_time_s": scenario[idx], "drive_output_hz": hz,
-                   "synchronous_speed_rad_s": omega_ss,
-                   "vibrator_1_speed_rad_s": sub.qd[:, L.PHI1],
-                   "vibrator_2_speed_rad_s": sub.qd[:, L.PHI2],
-                   "trough_x_m": q[:, L.X], "trough_z_m": q[:, L.Y], "trough_pitch_rad": q[:, L.ALPHA],
-                   "tau_m": q[:, L.TAU], "feed_velocity_m_s": sub.feed_velocity,
-                   "feed_mass_kg": feed_kg}
+        columns = {
+            "t_s": sub.t,
+            "scenario_time_s": scenario[idx],
+            "drive_output_hz": hz,
+            "synchronous_speed_rad_s": omega_ss,
+            "vibrator_1_speed_rad_s": sub.qd[:, L.PHI1],
+            "vibrator_2_speed_rad_s": sub.qd[:, L.PHI2],
+            "trough_x_m": q[:, L.X],
+            "trough_z_m": q[:, L.Y],
+            "trough_pitch_rad": q[:, L.ALPHA],
+            "tau_m": q[:, L.TAU],
+            "feed_velocity_m_s": sub.feed_velocity,
+            "feed_mass_kg": feed_kg,
+        }
         columns.update(engineering.motor_signals(sub, runner.sim.p, omega_ss, omega_ut))
-        columns["foundation_force_x_n"], columns["foundation_force_z_n"] = \
+        columns["foundation_force_x_n"], columns["foundation_force_z_n"] = (
             engineering.foundation_force(sub, runner.sim.p)
+        )
         held = dict(self._held)
-        held.update(camera_amplitude_m=math.nan, camera_frequency_hz=math.nan,
-                    camera_direction_deg=math.nan, camera_transport_velocity_m_s=math.nan)
+        held.update(
+            camera_amplitude_m=math.nan,
+            camera_frequency_hz=math.nan,
+            camera_direction_deg=math.nan,
+            camera_transport_velocity_m_s=math.nan,
+        )
         if self._vibration:
             _, a, f, d = self._vibration[-1]
             held.update(camera_amplitude_m=a, camera_frequency_hz=f, camera_direction_deg=d)
@@ -282,17 +249,28 @@ class Playback:
     def _phase_result(self, phase, stretch: _Stretch, offset_s: float) -> dict:
         runner = self.runner
         record = stretch.record()
-        out: dict[str, Any] = {"name": phase.name, "from_s": phase.from_s, "to_s": phase.to_s,
-                               "simulation_from_s": phase.from_s + offset_s,
-                               "simulation_to_s": phase.to_s + offset_s}
+        out: dict[str, Any] = {
+            "name": phase.name,
+            "from_s": phase.from_s,
+            "to_s": phase.to_s,
+            "simulation_from_s": phase.from_s + offset_s,
+            "simulation_to_s": phase.to_s + offset_s,
+        }
         out.update(window_results(runner.sim, record))
         out["drive_output_hz"] = float(np.mean([s[2] for s in stretch.supply]))
         out["feed_mass_kg"] = float(np.mean(stretch.feed))
         out.update(self._camera_means(record.t[0] - runner.plan.period_s, record.t[-1]))
         z_amp = out["trough_z_amplitude_m"]
-        out.update(engineering.summary(record, runner.sim.p, stretch.per_sample(0),
-                                       stretch.per_sample(1), math.nan if z_amp is None else z_amp,
-                                       out["speed_rad_s"]))
+        out.update(
+            engineering.summary(
+                record,
+                runner.sim.p,
+                stretch.per_sample(0),
+                stretch.per_sample(1),
+                math.nan if z_amp is None else z_amp,
+                out["speed_rad_s"],
+            )
+        )
         return out
 
     def _wait_check(self, state: _WaitState, record: Record, supply, feed_kg) -> bool | None:
@@ -339,7 +317,11 @@ class Playback:
                         state = _WaitState(wait, scenario_s, runner.time_s, SteadyDetector())
                         break
             vfd = runner.drive
-            supply = (runner.sim.omega_ss, float(runner.sim.p[L.P_OMEGA_UT]), vfd.output_frequency_hz)
+            supply = (
+                runner.sim.omega_ss,
+                float(runner.sim.p[L.P_OMEGA_UT]),
+                vfd.output_frequency_hz,
+            )
             feed_kg = runner.sim.feed_mass_kg
             delay = runner.pacer.delay_s(runner.time_s + chunk_s, time.monotonic())
             if delay > 0.0:
@@ -348,8 +330,10 @@ class Playback:
             record = runner.chunk()
             runner.pacer.chunk_done(chunk_s, runner.time_s, started, time.monotonic())
             if record is None:
-                error = (f"the simulation diverged (non-finite state) after t = "
-                         f"{runner.diverged_at:.6f} s")
+                error = (
+                    f"the simulation diverged (non-finite state) after t = "
+                    f"{runner.diverged_at:.6f} s"
+                )
                 break
             self._ramp_feed(chunk_s)
             self._camera()
@@ -361,21 +345,35 @@ class Playback:
                 done = self._wait_check(state, record, supply, feed_kg)
                 if done is not None:
                     waited = runner.time_s - state.started_s
-                    waits.append({"name": state.wait.name, "at_s": state.at_s, "met": done,
-                                  "waited_s": waited, "simulation_time_s": runner.time_s})
+                    waits.append(
+                        {
+                            "name": state.wait.name,
+                            "at_s": state.at_s,
+                            "met": done,
+                            "waited_s": waited,
+                            "simulation_time_s": runner.time_s,
+                        }
+                    )
                     offset_s += waited
                     state = None
                 elif int(runner.time_s) != last_progress:
                     last_progress = int(runner.time_s)
-                    self.on_progress(scenario_s, f"waiting: {state.wait.name} "
-                                     f"({runner.time_s - state.started_s:.0f} s)")
+                    self.on_progress(
+                        scenario_s,
+                        f"waiting: {state.wait.name} "
+                        f"({runner.time_s - state.started_s:.0f} s)",
+                    )
                 continue
             for p in sc.phases:
                 if p.from_s <= scenario_s + _EPS and (k + 1) * chunk_s <= p.to_s + _EPS:
                     stretches[p.name].add(record, supply, feed_kg)
             k += 1
             for p in sc.phases:
-                if p.name not in phases and p.to_s <= k * chunk_s + _EPS and stretches[p.name].records:
+                if (
+                    p.name not in phases
+                    and p.to_s <= k * chunk_s + _EPS
+                    and stretches[p.name].records
+                ):
                     phases[p.name] = self._phase_result(p, stretches[p.name], offset_s)
                     stretches[p.name] = _Stretch()
             if int(scenario_s) != last_progress:
@@ -389,34 +387,22 @@ class Playback:
         expectations = evaluate(sc, phases, waits)
         if self._notes:
             error = "; ".join(([error] if error else []) + self._notes)
-        series = {key: np.concatenate([part[key] for part in self._series])
-                  for key in (self._series[0] if self._series else {})}
+        series = {
+            key: np.concatenate([part[key] for part in self._series])
+            for key in (self._series[0] if self._series else {})
+        }
         s = runner.sim
-        settings = {"integrator": s.scheme, "time_step_s": s.dt, "contact_substeps": s.n_sub,
-                    "chunk_s": chunk_s, "series_rate_hz": self.series_rate_hz,
-                    "target_real_time_factor": runner.pacer.real_time_factor,
-                    "camera_window_s": runner.analysis.config.window_s,
-                    "eliminator_stroke_m": float(s.p[L.P_STROKE]),
-                    "eliminator_stop_enabled": bool(s.p[L.P_STOP_ON])}
-        return RunResult(sc, phase_list, waits, expectations, error, series, runner.integrated_s,
-                         wall, settings)
-
-
-def evaluate(sc: Scenario, phases: dict[str, dict], waits: list[dict]) -> list[dict]:
-    """Each check of each expectation with its value and result; a wait that timed out fails
-    unless the scenario says what it expects of it."""
-    out = []
-    by_wait = {w["name"]: w for w in waits}
-    explicit = {x.target for x in sc.expect if x.kind == "wait" and any(k == "met" for k, _ in x.checks)}
-    for wait in sc.waits:
-        if wait.name not in explicit:
-            w = by_wait.get(wait.name)
-            out.append({"wait": wait.name, "result": "met", "value": None if w is None else w["met"],
-                        "allowed": "true", "passed": bool(w and w["met"])})
-    for x in sc.expect:
-        target = (phases if x.kind == "phase" else by_wait).get(x.target)
-        for key, band in x.checks:
-            value = None if target is None else target.get(key)
-            out.append({x.kind: x.target, "result": key, "value": value, "allowed": band.describe(),
-                        "min": band.minimum, "max": band.maximum, "passed": band.holds(value)})
-    return out
+        settings = {
+            "integrator": s.scheme,
+            "time_step_s": s.dt,
+            "contact_substeps": s.n_sub,
+            "chunk_s": chunk_s,
+            "series_rate_hz": self.series_rate_hz,
+            "target_real_time_factor": runner.pacer.real_time_factor,
+            "camera_window_s": runner.analysis.config.window_s,
+            "eliminator_stroke_m": float(s.p[L.P_STROKE]),
+            "eliminator_stop_enabled": bool(s.p[L.P_STOP_ON]),
+        }
+        return RunResult(
+            sc, phase_list, waits, expectations, error, series, runner.integrated_s, wall, settings
+        )

@@ -7,7 +7,8 @@ below or raises :class:`ConfigError` naming the file, the entry and what is allo
 
 Times: ``at_s``, ``from_s``, ``to_s`` and ``duration_s`` are scenario time. It runs with
 simulation time, except while a ``wait`` holds it: everything after a wait happens that much later
-in simulation time (the summary gives both).
+in simulation time (the summary gives both). The whole format and its checks live here, in one
+place, hence the module's length.
 """
 from __future__ import annotations
 
@@ -24,29 +25,64 @@ from conveyor_twin.params.spec import validate_value
 
 DRIVE_COMMANDS = ("start", "stop", "reset_fault")
 #: the order in which the actions of one event are applied
-ACTIONS = ("excitation_n", "eliminator_stop_enabled", "feed_mass_kg", "feed_rate_kg_s",
-           "setpoint_hz", "setpoint_rad_s", "drive", "wait")
+ACTIONS = (
+    "excitation_n",
+    "eliminator_stop_enabled",
+    "feed_mass_kg",
+    "feed_rate_kg_s",
+    "setpoint_hz",
+    "setpoint_rad_s",
+    "drive",
+    "wait",
+)
 WAIT_CONDITIONS = ("synchronised", "steady")
 #: measured phase results that an expectation or a wait may bound (numbers) ...
 NUMERIC_RESULTS = (
-    "speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
-    "trough_minor_to_major", "trough_x_amplitude_m", "trough_z_amplitude_m", "tau_amplitude_m",
-    "speed_difference_rad_s", "phase_swing_rad", "force_direction_deg",
-    "drive_output_hz", "feed_mass_kg", "tau_peak_m", "tau_stop_margin_m", "trough_peak_m",
-    "camera_amplitude_m", "camera_frequency_hz", "camera_direction_deg",
-    "camera_transport_velocity_m_s", "throw_number",
-    "motor_1_torque_n_m", "motor_2_torque_n_m", "motor_1_slip", "motor_2_slip",
-    "motor_1_power_w", "motor_2_power_w",
-    "foundation_force_x_mean_n", "foundation_force_x_peak_n", "foundation_force_x_rms_n",
-    "foundation_force_z_mean_n", "foundation_force_z_peak_n", "foundation_force_z_rms_n")
+    "speed_rad_s",
+    "transport_velocity_m_s",
+    "trough_amplitude_m",
+    "trough_direction_deg",
+    "trough_minor_to_major",
+    "trough_x_amplitude_m",
+    "trough_z_amplitude_m",
+    "tau_amplitude_m",
+    "speed_difference_rad_s",
+    "phase_swing_rad",
+    "force_direction_deg",
+    "drive_output_hz",
+    "feed_mass_kg",
+    "tau_peak_m",
+    "tau_stop_margin_m",
+    "trough_peak_m",
+    "camera_amplitude_m",
+    "camera_frequency_hz",
+    "camera_direction_deg",
+    "camera_transport_velocity_m_s",
+    "throw_number",
+    "motor_1_torque_n_m",
+    "motor_2_torque_n_m",
+    "motor_1_slip",
+    "motor_2_slip",
+    "motor_1_power_w",
+    "motor_2_power_w",
+    "foundation_force_x_mean_n",
+    "foundation_force_x_peak_n",
+    "foundation_force_x_rms_n",
+    "foundation_force_z_mean_n",
+    "foundation_force_z_peak_n",
+    "foundation_force_z_rms_n",
+)
 #: ... or require to be true or false
 BOOLEAN_RESULTS = ("synchronised",)
 #: what a wait condition can use: the machine's own measurement of one block (no camera, no drive)
 WAIT_RESULTS = NUMERIC_RESULTS[:11]
 WAIT_RESULT_KEYS = ("met", "waited_s", "at_s", "simulation_time_s")
 #: parameter sections a scenario may override, and what each takes
-PARAMETER_SECTIONS = {"sim_node": SIM_PARAMS, "drive_node": DRIVE_PARAMS,
-                      "analysis_node": ANALYSIS_PARAMS}
+PARAMETER_SECTIONS = {
+    "sim_node": SIM_PARAMS,
+    "drive_node": DRIVE_PARAMS,
+    "analysis_node": ANALYSIS_PARAMS,
+}
 _SIM_SPECS = {s.name: s for s in SIM_PARAMS}
 
 
@@ -63,8 +99,9 @@ class Band:
             return value is self.equals
         if value is None or not isinstance(value, (int, float)) or not math.isfinite(value):
             return False
-        return ((self.minimum is None or value >= self.minimum)
-                and (self.maximum is None or value <= self.maximum))
+        return (self.minimum is None or value >= self.minimum) and (
+            self.maximum is None or value <= self.maximum
+        )
 
     def describe(self) -> str:
         if self.equals is not None:
@@ -104,7 +141,7 @@ class Wait:
 class Event:
     at_s: float
     actions: tuple[tuple[str, Any], ...]  # (action, value) in ACTIONS order
-    until_kg: float | None = None          # with feed_rate_kg_s: where the loading stops
+    until_kg: float | None = None  # with feed_rate_kg_s: where the loading stops
     index: int = 0
 
     @property
@@ -152,10 +189,13 @@ class _Where:
         self.path = path
 
     def error(self, entry: str, problem: str) -> ConfigError:
-        return ConfigError(f"{self.path}: {entry}: {problem}" if entry else f"{self.path}: {problem}")
+        return ConfigError(
+            f"{self.path}: {entry}: {problem}" if entry else f"{self.path}: {problem}"
+        )
 
-    def mapping(self, value: Any, entry: str, allowed: tuple[str, ...],
-                required: tuple[str, ...] = ()) -> dict:
+    def mapping(
+        self, value: Any, entry: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()
+    ) -> dict:
         if not isinstance(value, dict):
             raise self.error(entry, f"must be a mapping with keys {', '.join(allowed)}")
         unknown = [k for k in value if k not in allowed]
@@ -166,15 +206,34 @@ class _Where:
             raise self.error(entry, f"missing key {missing[0]!r}")
         return value
 
-    def number(self, value: Any, entry: str, minimum: float | None = None,
-               maximum: float | None = None, above: float | None = None) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.error(entry, f"{value!r} is not allowed; allowed: a finite number"
-                             + _range(minimum, maximum, above))
-        if ((minimum is not None and value < minimum) or (maximum is not None and value > maximum)
-                or (above is not None and value <= above)):
-            raise self.error(entry, f"{value!r} is out of range; allowed: a finite number"
-                             + _range(minimum, maximum, above))
+    def number(
+        self,
+        value: Any,
+        entry: str,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        above: float | None = None,
+    ) -> float:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+        ):
+            raise self.error(
+                entry,
+                f"{value!r} is not allowed; allowed: a finite number"
+                + _range(minimum, maximum, above),
+            )
+        if (
+            (minimum is not None and value < minimum)
+            or (maximum is not None and value > maximum)
+            or (above is not None and value <= above)
+        ):
+            raise self.error(
+                entry,
+                f"{value!r} is out of range; allowed: a finite number"
+                + _range(minimum, maximum, above),
+            )
         return float(value)
 
     def name(self, value: Any, entry: str) -> str:
@@ -221,18 +280,24 @@ def _band(w: _Where, value: Any, entry: str, key: str) -> Band:
 def _start(w: _Where, value: Any) -> Start:
     if value is None:
         return Start()
-    w.mapping(value, "start", ("synchronous_speed_rad_s", "drive_hz", "feed_mass_kg", "excitation_n"))
+    w.mapping(
+        value, "start", ("synchronous_speed_rad_s", "drive_hz", "feed_mass_kg", "excitation_n")
+    )
     if "synchronous_speed_rad_s" in value and "drive_hz" in value:
         raise w.error("start", "give synchronous_speed_rad_s or drive_hz, not both")
     speed = hz = feed = excitation = None
     if "synchronous_speed_rad_s" in value:
-        speed = w.number(value["synchronous_speed_rad_s"], "start.synchronous_speed_rad_s", above=0.0)
+        speed = w.number(
+            value["synchronous_speed_rad_s"], "start.synchronous_speed_rad_s", above=0.0
+        )
     if "drive_hz" in value:
         hz = w.number(value["drive_hz"], "start.drive_hz", above=0.0)
     if "feed_mass_kg" in value:
         feed = w.parameter(_SIM_SPECS["feed_mass_kg"], value["feed_mass_kg"], "start.feed_mass_kg")
     if "excitation_n" in value:
-        excitation = w.parameter(_SIM_SPECS["excitation_n"], value["excitation_n"], "start.excitation_n")
+        excitation = w.parameter(
+            _SIM_SPECS["excitation_n"], value["excitation_n"], "start.excitation_n"
+        )
     return Start(speed, hz, feed, excitation)
 
 
@@ -244,8 +309,9 @@ def _parameters(w: _Where, value: Any) -> dict[str, dict[str, Any]]:
     for section, params in value.items():
         specs = {s.name: s for s in PARAMETER_SECTIONS[section]}
         w.mapping(params, f"parameters.{section}", tuple(specs))
-        out[section] = {k: w.parameter(specs[k], v, f"parameters.{section}.{k}")
-                        for k, v in params.items()}
+        out[section] = {
+            k: w.parameter(specs[k], v, f"parameters.{section}.{k}") for k, v in params.items()
+        }
     return out
 
 
@@ -254,10 +320,17 @@ def _wait(w: _Where, value: Any, entry: str, timeout: Any, name: Any, index: int
     timeout_s = w.number(timeout, f"{entry}.timeout_s", above=0.0) if timeout is not None else 60.0
     if isinstance(value, str):
         if value not in WAIT_CONDITIONS:
-            raise w.error(f"{entry}.wait", f"{value!r} is not allowed; allowed: "
-                          f"{', '.join(WAIT_CONDITIONS)} or a mapping of result bands")
-        return Wait(name, synchronised=value == "synchronised", steady=value == "steady",
-                    timeout_s=timeout_s)
+            raise w.error(
+                f"{entry}.wait",
+                f"{value!r} is not allowed; allowed: "
+                f"{', '.join(WAIT_CONDITIONS)} or a mapping of result bands",
+            )
+        return Wait(
+            name,
+            synchronised=value == "synchronised",
+            steady=value == "steady",
+            timeout_s=timeout_s,
+        )
     allowed = WAIT_CONDITIONS + WAIT_RESULTS
     w.mapping(value, f"{entry}.wait", allowed)
     if not value:
@@ -269,8 +342,13 @@ def _wait(w: _Where, value: Any, entry: str, timeout: Any, name: Any, index: int
                 raise w.error(f"{entry}.wait.{key}", f"{band!r} is not allowed; allowed: true")
             continue
         bands.append((key, _band(w, band, f"{entry}.wait.{key}", key)))
-    return Wait(name, synchronised="synchronised" in value, steady="steady" in value,
-                bands=tuple(bands), timeout_s=timeout_s)
+    return Wait(
+        name,
+        synchronised="synchronised" in value,
+        steady="steady" in value,
+        bands=tuple(bands),
+        timeout_s=timeout_s,
+    )
 
 
 def _event(w: _Where, value: Any, i: int, duration_s: float) -> Event:
@@ -290,7 +368,9 @@ def _event(w: _Where, value: Any, i: int, duration_s: float) -> Event:
         elif action == "feed_rate_kg_s":
             v = w.number(v, where)
             if v == 0.0:
-                raise w.error(where, "0 is not allowed; allowed: a rate > 0 (loading) or < 0 (unloading)")
+                raise w.error(
+                    where, "0 is not allowed; allowed: a rate > 0 (loading) or < 0 (unloading)"
+                )
         elif action == "wait":
             v = _wait(w, v, entry, value.get("timeout_s"), value.get("name"), i)
         else:
@@ -318,13 +398,18 @@ def _event(w: _Where, value: Any, i: int, duration_s: float) -> Event:
 def _expectation(w: _Where, value: Any, i: int, phases: set[str], waits: set[str]) -> Expectation:
     entry = f"expect[{i}]"
     if not isinstance(value, dict) or ("phase" in value) == ("wait" in value):
-        raise w.error(entry, "must be a mapping with 'phase: NAME' or 'wait: NAME' and result bands")
+        raise w.error(
+            entry, "must be a mapping with 'phase: NAME' or 'wait: NAME' and result bands"
+        )
     kind = "phase" if "phase" in value else "wait"
     target = value[kind]
     known = phases if kind == "phase" else waits
     if target not in known:
-        raise w.error(f"{entry}.{kind}", f"{target!r} is not a {kind} of this scenario; "
-                      f"allowed: {', '.join(sorted(known)) or 'none defined'}")
+        raise w.error(
+            f"{entry}.{kind}",
+            f"{target!r} is not a {kind} of this scenario; "
+            f"allowed: {', '.join(sorted(known)) or 'none defined'}",
+        )
     keys = (NUMERIC_RESULTS + BOOLEAN_RESULTS) if kind == "phase" else ("met", "waited_s")
     checks = []
     for key, band in value.items():
@@ -346,8 +431,12 @@ def _expectation(w: _Where, value: Any, i: int, phases: set[str], waits: set[str
 def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
     """A validated :class:`Scenario` from a parsed YAML document."""
     w = _Where(path)
-    w.mapping(doc, "", ("name", "description", "start", "duration_s", "parameters", "events",
-                        "phases", "expect"), ("name", "duration_s"))
+    w.mapping(
+        doc,
+        "",
+        ("name", "description", "start", "duration_s", "parameters", "events", "phases", "expect"),
+        ("name", "duration_s"),
+    )
     name = w.name(doc["name"], "name")
     description = doc.get("description", "")
     if not isinstance(description, str):
@@ -361,8 +450,11 @@ def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
     events = tuple(_event(w, e, i, duration_s) for i, e in enumerate(doc.get("events") or []))
     for a, b in zip(events, events[1:]):
         if b.at_s < a.at_s:
-            raise w.error(f"events[{b.index}].at_s", f"{b.at_s:g} is before events[{a.index}] at "
-                          f"{a.at_s:g}; allowed: events in time order")
+            raise w.error(
+                f"events[{b.index}].at_s",
+                f"{b.at_s:g} is before events[{a.index}] at "
+                f"{a.at_s:g}; allowed: events in time order",
+            )
     phases = []
     for i, ph in enumerate(doc.get("phases") or []):
         entry = f"phases[{i}]"
@@ -374,16 +466,22 @@ def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
         hi = w.number(ph["to_s"], f"{entry}.to_s", maximum=duration_s, above=lo)
         for e in events:
             if e.wait is not None and lo < e.at_s < hi:
-                raise w.error(entry, f"events[{e.index}] waits at {e.at_s:g} s inside the phase; "
-                              "allowed: phases that do not span a wait")
+                raise w.error(
+                    entry,
+                    f"events[{e.index}] waits at {e.at_s:g} s inside the phase; "
+                    "allowed: phases that do not span a wait",
+                )
         phases.append(Phase(p_name, lo, hi))
     wait_names = [e.wait.name for e in events if e.wait is not None]
     if len(set(wait_names)) != len(wait_names):
         raise w.error("events", "two waits share a name; allowed: unique names")
-    expect = tuple(_expectation(w, x, i, {p.name for p in phases}, set(wait_names))
-                   for i, x in enumerate(doc.get("expect") or []))
-    return Scenario(name, duration_s, path, description, start, parameters, events, tuple(phases),
-                    expect)
+    expect = tuple(
+        _expectation(w, x, i, {p.name for p in phases}, set(wait_names))
+        for i, x in enumerate(doc.get("expect") or [])
+    )
+    return Scenario(
+        name, duration_s, path, description, start, parameters, events, tuple(phases), expect
+    )
 
 
 def load_scenario(path: str | Path) -> Scenario:

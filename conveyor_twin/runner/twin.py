@@ -66,9 +66,13 @@ class TwinRunner:
     chunk by :meth:`work` and :meth:`step`; ``on_warning(text)`` with every refused supply.
     """
 
-    def __init__(self, values: Mapping[str, Any], drive: Vfd | None = None,
-                 analysis: AnalysisPipeline | None = None,
-                 breakdown_slip: float = DRIVE_BREAKDOWN_SLIP):
+    def __init__(
+        self,
+        values: Mapping[str, Any],
+        drive: Vfd | None = None,
+        analysis: AnalysisPipeline | None = None,
+        breakdown_slip: float = DRIVE_BREAKDOWN_SLIP,
+    ):
         self.plan = SamplingPlan(values)
         self.sim = Simulation(values)
         self.pacer = Pacer(values["real_time_factor"])
@@ -93,7 +97,7 @@ class TwinRunner:
 
     # --- state ------------------------------------------------------------------------------
     def start_state(self) -> None:
-        """The initial state: presynchronised at ``initial_synchronous_speed_rad_s``, or at rest."""
+        """The initial state: presynchronised at ``initial_synchronous_speed_rad_s``, or rest."""
         w = self.initial_speed_rad_s
         if w > 0.0:
             self.sim.presynchronise(w, (1.0 - self.breakdown_slip) * w)
@@ -110,8 +114,9 @@ class TwinRunner:
         """The drive's synchronous and break-down speed (rad/s), applied at the next chunk."""
         self._supply_in.append((float(omega_ss), float(omega_ut), stamp_s))
 
-    def ask(self, run: Callable[[], Reply], wait: bool = True,
-            timeout_s: float = REQUEST_TIMEOUT_S) -> Reply:
+    def ask(
+        self, run: Callable[[], Reply], wait: bool = True, timeout_s: float = REQUEST_TIMEOUT_S
+    ) -> Reply:
         """Run ``run`` on the worker between chunks; its (success, message), or a time-out."""
         request = _Request(run, threading.Event())
         self._requests.put(request)
@@ -165,17 +170,21 @@ class TwinRunner:
         return True, f"stepped {self.plan.chunk_s:g} s to t = {self.sim.time_s:.6f} s (paused)"
 
     def reset(self) -> Reply:
-        """Back to the initial state at t = 0, keeping the parameters and the drive's last supply."""
+        """Back to the initial state at t = 0; the parameters and the drive's last supply stay."""
         self.start_state()
-        if self.drive_supply is not None:  # the drive has spoken: its supply, not the presynchronised one
+        if (
+            self.drive_supply is not None
+        ):  # the drive has spoken: its supply, not the presynchronised one
             self.sim.set_supply(*self.drive_supply)
         cleared = self.diverged_at is not None
         self.diverged_at = None
         self.pacer.restart()
         state = "presynchronised" if self.initial_speed_rad_s > 0 else "at rest"
-        return True, (f"reset to the initial state ({state}) at t = {self.sim.time_s:g} s"
-                      + ("; divergence cleared" if cleared else "")
-                      + ("; still paused" if self.paused else ""))
+        return True, (
+            f"reset to the initial state ({state}) at t = {self.sim.time_s:g} s"
+            + ("; divergence cleared" if cleared else "")
+            + ("; still paused" if self.paused else "")
+        )
 
     def _diverged_message(self) -> str:
         return f"the simulation diverged after t = {self.diverged_at:.6f} s; call sim/reset"
@@ -216,7 +225,7 @@ class TwinRunner:
     def _drive_step(self, record: Record) -> None:
         drive = self.drive
         # the slower motor is the one nearer to stalling (as drive_node judges joint_states)
-        drive.measure_speed(float(np.min(np.abs(record.qd[-1, L.PHI1:L.PHI2 + 1]))))
+        drive.measure_speed(float(np.min(np.abs(record.qd[-1, L.PHI1 : L.PHI2 + 1]))))
         drive.step(self.plan.chunk_s)
         self.sim.set_supply(drive.synchronous_speed_rad_s, drive.breakdown_speed_rad_s)
 
@@ -240,7 +249,9 @@ class TwinRunner:
 
     def work(self, stopping: threading.Event) -> None:
         """The worker loop: serve requests, keep pace, integrate and hand on chunks until
-        ``stopping`` is set. An exception other than a refused request ends it (the caller reports)."""
+        ``stopping`` is set. An exception other than a refused request ends it (the caller
+        reports it).
+        """
         while not stopping.is_set():
             idle = self.paused or self.diverged_at is not None
             self._serve(_IDLE_WAIT_S if idle else 0.0)
@@ -263,8 +274,9 @@ class TwinRunner:
     def _serve(self, wait_s: float) -> None:
         """Run the queued requests; wait up to ``wait_s`` for the first one."""
         try:
-            request = (self._requests.get(timeout=wait_s) if wait_s > 0.0
-                       else self._requests.get_nowait())
+            request = (
+                self._requests.get(timeout=wait_s) if wait_s > 0.0 else self._requests.get_nowait()
+            )
         except queue.Empty:
             return
         while True:
@@ -273,7 +285,10 @@ class TwinRunner:
             except ConfigError as exc:
                 request.result = (False, str(exc))
             except Exception as exc:
-                request.result = (False, f"the simulation worker failed: {type(exc).__name__}: {exc}")
+                request.result = (
+                    False,
+                    f"the simulation worker failed: {type(exc).__name__}: {exc}",
+                )
                 raise
             finally:
                 request.done.set()
@@ -288,15 +303,18 @@ class TwinRunner:
         angles wrapped to [-pi, pi) (their speeds carry the unwrapped motion)."""
         x0, y0, a0, tau0 = self.equilibrium
         q = record.q - np.array([x0, y0, a0, 0.0, 0.0, tau0])
-        q[:, L.PHI1:L.PHI2 + 1] = np.mod(q[:, L.PHI1:L.PHI2 + 1] + math.pi, 2.0 * math.pi) - math.pi
+        q[:, L.PHI1 : L.PHI2 + 1] = (
+            np.mod(q[:, L.PHI1 : L.PHI2 + 1] + math.pi, 2.0 * math.pi) - math.pi
+        )
         return q
 
     def particle_positions(self, record: Record) -> tuple[np.ndarray, np.ndarray]:
         """x and z (n, 20) of the particles in display order (index = column * 4 + layer):
         x = column x + xi (unwrapped), z = H + eta + layer spacing, from the static equilibrium."""
         p = self.sim.p
-        order = np.array([L.particle_index(c, j) for c in range(L.N_COLUMNS)
-                          for j in range(L.N_LAYERS)])
+        order = np.array(
+            [L.particle_index(c, j) for c in range(L.N_COLUMNS) for j in range(L.N_LAYERS)]
+        )
         columns = (np.arange(L.N_COLUMNS) - (L.N_COLUMNS - 1) / 2.0) * p[L.P_D]
         x0 = np.repeat(columns, L.N_LAYERS)
         z0 = p[L.P_H_SURF] + np.tile(np.arange(L.N_LAYERS) * DISPLAY_LAYER_SPACING_M, L.N_COLUMNS)
@@ -337,18 +355,31 @@ class TwinRunner:
             ("vibrator_2_speed_rad_s", f"{sim.state[L.V_PHI2]:.6g}"),
         ]
 
-    def health(self, achieved_rtf: float, slipped_since_s: float,
-               interval_s: float) -> tuple[str, int, str]:
+    def health(
+        self, achieved_rtf: float, slipped_since_s: float, interval_s: float
+    ) -> tuple[str, int, str]:
         """(state, level 0 OK / 1 WARN / 2 ERROR, message) of the simulation for diagnostics."""
         pacer, target = self.pacer, self.pacer.real_time_factor
         if self.diverged_at is not None:
-            return "diverged", 2, (f"diverged after t = {self.diverged_at:.6f} s (non-finite state): "
-                                   "integration stopped, last good state kept; call sim/reset")
+            return (
+                "diverged",
+                2,
+                (
+                    f"diverged after t = {self.diverged_at:.6f} s (non-finite state): "
+                    "integration stopped, last good state kept; call sim/reset"
+                ),
+            )
         if self.paused:
             return "paused", 0, f"paused at t = {self.sim.time_s:.3f} s"
         if target > 0.0 and (slipped_since_s > 0.0 or pacer.lag_s > 0.5 * Pacer.MAX_LAG_S):
-            return "running", 1, (f"cannot keep pace: real-time factor {achieved_rtf:.3f} of "
-                                  f"{target:g} (lag {pacer.lag_s:.2f} s; schedule moved "
-                                  f"{slipped_since_s:.2f} s in the last {interval_s:.1f} s)")
+            return (
+                "running",
+                1,
+                (
+                    f"cannot keep pace: real-time factor {achieved_rtf:.3f} of "
+                    f"{target:g} (lag {pacer.lag_s:.2f} s; schedule moved "
+                    f"{slipped_since_s:.2f} s in the last {interval_s:.1f} s)"
+                ),
+            )
         pace = " (as fast as possible)" if target == 0.0 else f" (target {target:g})"
         return "running", 0, f"running at real-time factor {achieved_rtf:.3f}{pace}"
