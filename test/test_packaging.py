@@ -78,7 +78,7 @@ def test_sourced_workspace_puts_the_installed_python_package_on_pythonpath(run_e
 def test_share_directory_holds_package_xml_config_and_launch_files(package_prefix):
     share = package_prefix / "share" / PACKAGE
     assert (share / "package.xml").is_file()
-    for pattern in ("config/*.yaml", "launch/*.launch.py"):
+    for pattern in ("config/*.yaml", "config/scenarios/*.yaml", "launch/*.launch.py"):
         shipped = {p.name for p in REPO.glob(pattern)}
         assert shipped, f"the repo has no {pattern}"
         assert shipped <= {p.name for p in share.glob(pattern)}, pattern

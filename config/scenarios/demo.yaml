@@ -20,7 +20,12 @@ phases:
   - {name: 2kg, from_s: 50, to_s: 60}
   - {name: 3kg, from_s: 70, to_s: 75}
 expect:
-  - {phase: 0.3kg, transport_velocity_m_s: {min: 0.29, max: 0.49}}
-  - {phase: 1kg, transport_velocity_m_s: {min: 0.29, max: 0.49}}
-  - {phase: 2kg, transport_velocity_m_s: {min: 0.29, max: 0.49}}
-  - {phase: 3kg, transport_velocity_m_s: {min: 0.29, max: 0.49}}
+  # The README's plateau: 0.39 m/s at a vibrator speed of 161.9 rad/s, spread 0.05 m/s over
+  # 0.3-3 kg. Here the motors slip 0.28 rad/s, so the speed is 161.80-161.83 rad/s, on a slope of
+  # about 1 m/s per rad/s (steady_40N.md: 0.20 -> 0.91 m/s from 161.73 to 162.64 at 1 kg): some
+  # 0.08 m/s lower, 0.26-0.36 m/s; the band adds the transient after each step and the chaotic
+  # scatter of the heavier feed.
+  - {phase: 0.3kg, transport_velocity_m_s: {min: 0.25, max: 0.5}}
+  - {phase: 1kg, transport_velocity_m_s: {min: 0.25, max: 0.5}}
+  - {phase: 2kg, transport_velocity_m_s: {min: 0.25, max: 0.5}}
+  - {phase: 3kg, transport_velocity_m_s: {min: 0.25, max: 0.5}}

@@ -1,8 +1,8 @@
 name: start-up from rest
 description: >-
   The machine at rest (unbalances hanging down, motors unpowered, drive stopped) with 1 kg of
-  feed. The drive is started towards the self-attuning plateau (162.1 rad/s synchronous, about
-  161.9 rad/s vibrator speed): it ramps at 6 Hz/s, crosses the skip band over the first resonance
+  feed. The drive is started towards the self-attuning plateau (162.1 rad/s synchronous, 161.8
+  rad/s vibrator speed): it ramps at 6 Hz/s, crosses the skip band over the first resonance
   zone (11.4-16.3 Hz) in 0.8 s, and reaches its reference after 8.6 s. The vibrators then pull
   their phases together until the resultant force acts along the 30 deg vibration direction.
 start:

@@ -52,7 +52,6 @@ def run(args) -> int:
     from conveyor_twin.sweep.progress import Progress
 
     scenario = load_scenario(args.scenario)
-    out = prepare_directory(args.out, args.overwrite)
     total = int(math.ceil(scenario.duration_s))
     progress = Progress(
         total, enabled=not args.quiet, label=f"run {scenario.name}", unit="scenario s"
@@ -64,6 +63,7 @@ def run(args) -> int:
         args.series_rate,
         on_progress=lambda t, note: progress.update(int(t), note),
     )
+    out = prepare_directory(args.out, args.overwrite)  # after every check of the input
     progress.start()
     result = playback.run()
     progress.update(total)
