@@ -78,6 +78,7 @@ drive_node:
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    initial_frequency_hz: 0.0  # output frequency the drive starts running at (0 = stopped until drive/start)
 analysis_node:
   ros__parameters:
     # --- The camera (paper section 5: markers filmed at 100 Hz)
