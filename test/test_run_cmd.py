@@ -3,8 +3,7 @@
 
 import csv
 import json
-import subprocess
-import sys
+import os
 
 import pytest
 import yaml
@@ -15,6 +14,7 @@ from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.steady import run_steady
 from conveyor_twin.runner.playback import Playback
 from conveyor_twin.runner.scenario import parse_scenario
+from test_cli_clients import cli
 
 SHORT = {
     "name": "short",
@@ -122,20 +122,7 @@ def test_a_failing_expectation_exits_1_and_a_used_directory_is_refused(
 
 def test_a_broken_file_is_one_line_on_stderr_and_exit_2(tmp_path):
     path = scenario_file(tmp_path, dict(SHORT, events=[{"at_s": 1.0, "drive": "fly"}]))
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "conveyor_twin.cli.main",
-            "run",
-            str(path),
-            "--out",
-            str(tmp_path / "o"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    run = cli(os.environ.copy(), "run", str(path), "--out", str(tmp_path / "o"))
     assert run.returncode == 2
     assert run.stderr.strip() == (
         f"conveyor-twin run: error: {path}: events[0].drive: 'fly' is not allowed; "
@@ -186,18 +173,8 @@ def test_a_phase_agrees_with_steady_at_the_same_point():
         "phases": [{"name": "p", "from_s": t0, "to_s": t0 + 2.0}],
     }
     (phase,) = Playback(parse_scenario(doc, "s.yaml")).run().phases
-    print(
-        {
-            k: (point[k], phase[k])
-            for k in (
-                "speed_rad_s",
-                "transport_velocity_m_s",
-                "trough_amplitude_m",
-                "trough_direction_deg",
-                "tau_amplitude_m",
-            )
-        }
-    )
+    compared = ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "tau_amplitude_m")
+    print({k: (point[k], phase[k]) for k in compared})
     # the same samples up to the supply's last bit (160 rad/s through the drive's Hz and back)
     assert phase["speed_rad_s"] == pytest.approx(point["speed_rad_s"], rel=1e-9)
     assert phase["trough_amplitude_m"] == pytest.approx(point["trough_amplitude_m"], rel=1e-6)

@@ -4,7 +4,6 @@ phases agree with the headless run of the same file. Real node processes on an i
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
@@ -12,9 +11,9 @@ import yaml
 
 from conveyor_twin.runner.playback import Playback
 from conveyor_twin.runner.scenario import load_scenario
+from test_cli_clients import CLI, cli
 from test_sim_node import ROOT
 
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 LIVE = {
     "name": "live and headless",
     "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},
@@ -75,19 +74,8 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
     headless = {p["name"]: p for p in Playback(load_scenario(path)).run().phases}
     for name in ("before", "after"):
         a, b = live[name], headless[name]
-        print(
-            name,
-            {
-                k: (a[k], b[k])
-                for k in (
-                    "speed_rad_s",
-                    "trough_amplitude_m",
-                    "trough_direction_deg",
-                    "tau_amplitude_m",
-                    "transport_velocity_m_s",
-                )
-            },
-        )
+        print(name, {k: (a[k], b[k]) for k in ("speed_rad_s", "trough_amplitude_m",
+                                                 "tau_amplitude_m", "transport_velocity_m_s")})
         assert a["synchronised"] and b["synchronised"]
         assert a["drive_output_hz"] == pytest.approx(b["drive_output_hz"], rel=1e-9)
         # Before the step both integrate the same start with the same supply: only the sampling
@@ -106,14 +94,7 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
 def test_up_refuses_a_broken_scenario_in_one_line_before_starting_nodes(ros_env, tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("name: x\nduration_s: 5\nevents: [{at_s: 1, setpoint_hz: -3}]\n")
-    run = subprocess.run(
-        [*CLI, "up", "--scenario", str(path), "--no-viz"],
-        cwd=ROOT,
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    run = cli(ros_env, "up", "--scenario", str(path), "--no-viz")
     assert run.returncode == 2
     assert run.stderr.strip() == (
         f"conveyor-twin up: error: {path}: events[0].setpoint_hz: -3 is out of range; "
@@ -125,14 +106,7 @@ def test_up_refuses_a_broken_scenario_in_one_line_before_starting_nodes(ros_env,
 def test_a_scenario_with_waits_is_left_to_the_headless_player(ros_env, tmp_path):
     path = tmp_path / "wait.yaml"
     path.write_text("name: x\nduration_s: 5\nevents: [{at_s: 1, wait: steady}]\n")
-    run = subprocess.run(
-        [*CLI, "up", "--scenario", str(path), "--no-viz"],
-        cwd=ROOT,
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    run = cli(ros_env, "up", "--scenario", str(path), "--no-viz")
     assert run.returncode == 2 and "conveyor-twin run" in run.stderr
 
 

@@ -4,6 +4,7 @@ Phases and waits are measured the way ``conveyor-twin steady`` measures
 (``physics.steady.Window`` through ``operating_point``), so a phase and a steady state at the same
 point agree; the headless player and the live one use the same functions.
 """
+
 from __future__ import annotations
 
 import math
@@ -14,23 +15,11 @@ import numpy as np
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.physics.steady import Window, operating_point
-from conveyor_twin.runner.scenario import Scenario
+from conveyor_twin.runner.scenario import BOOLEAN_RESULTS, WAIT_RESULTS, Scenario
 
-#: the keys of ``steady``'s operating point that a phase reports as measured
-WINDOW_KEYS = (
-    "speed_rad_s",
-    "transport_velocity_m_s",
-    "trough_amplitude_m",
-    "trough_direction_deg",
-    "trough_minor_to_major",
-    "trough_x_amplitude_m",
-    "trough_z_amplitude_m",
-    "tau_amplitude_m",
-    "synchronised",
-    "speed_difference_rad_s",
-    "phase_swing_rad",
-    "force_direction_deg",
-)
+#: the keys of ``steady``'s operating point that a phase reports as measured: those a wait may
+#: bound, and ``synchronised``
+WINDOW_KEYS = WAIT_RESULTS + BOOLEAN_RESULTS
 
 
 def window_results(sim: Simulation, record: Record) -> dict[str, Any]:
