@@ -87,8 +87,8 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
         assert a["trough_amplitude_m"] == pytest.approx(b["trough_amplitude_m"], rel=rel)
         assert a["trough_direction_deg"] == pytest.approx(b["trough_direction_deg"], abs=0.5)
         assert a["tau_amplitude_m"] == pytest.approx(b["tau_amplitude_m"], rel=rel)
-        # the live value is the mean of the best-effort feed/velocity samples that arrived
-        assert a["transport_velocity_m_s"] == pytest.approx(b["transport_velocity_m_s"], rel=0.25)
+        # the live value: the particles' travel over the phase, not cut to whole periods
+        assert a["transport_velocity_m_s"] == pytest.approx(b["transport_velocity_m_s"], rel=0.10)
 
 
 def test_up_refuses_a_broken_scenario_in_one_line_before_starting_nodes(ros_env, tmp_path):
@@ -122,3 +122,23 @@ def test_up_without_arguments_plays_the_demo_with_the_trough_moving_from_the_sta
     assert first["trough_amplitude_m"] > 3e-3 and first["trough_direction_deg"] == pytest.approx(
         30.0, abs=2.0
     )
+
+
+def test_live_samples_become_a_record_with_unwrapped_angles_and_the_travel_gives_the_velocity():
+    import math
+
+    from conveyor_twin.nodes.scenario_player import record_from_samples, transport_velocity
+    from conveyor_twin.physics import layout as L
+
+    w = 160.0
+    joints = {}
+    for k in range(0, 1000, 5):  # 200 Hz for 1 s, wrapped to [-pi, pi) as sim_node publishes
+        t = k * 1e-3
+        angle = (w * t + math.pi) % (2 * math.pi) - math.pi
+        joints[k] = ([1e-3 * math.cos(w * t), 0.0, 0.0, angle, angle, 0.0], [0.0, 0.0, 0.0, w, w, 0.0])
+    record = record_from_samples(joints)
+    assert record.q[-1, L.PHI1] == pytest.approx(w * 0.995, rel=1e-9)  # unwrapped
+    assert record.t[1] - record.t[0] == pytest.approx(5e-3)
+    # mean particle position 0.30 m -> 0.65 m over 1 s, samples lost in between
+    assert transport_velocity({0: 0.30, 470: 0.5, 1000: 0.65}) == pytest.approx(0.35)
+    assert transport_velocity({5: 0.3}) is None

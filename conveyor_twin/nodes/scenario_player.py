@@ -3,10 +3,12 @@
 Events go where a user's would: the drive's setpoint topic and start/stop/reset_fault services,
 sim_node's parameters (feed mass, excitation, end stop). They fire when ``/clock`` reaches their
 time. Phases are measured from the published samples the way ``steady`` measures
-(``physics.steady.Window`` on the joint_states samples; the transport velocity is the mean of the
-feed/velocity samples that arrived), so the viewer's run and ``conveyor-twin run`` can be compared.
+(``physics.steady.Window`` on the joint_states samples; the transport velocity from the particles'
+travel between the first and last feed/particles sample), so the viewer's run and ``conveyor-twin
+run`` can be compared.
 Waits need the block-by-block judgement of the headless player: a scenario with waits is refused.
 """
+
 from __future__ import annotations
 
 import json
@@ -52,6 +54,16 @@ def record_from_samples(joints: dict) -> Record:
     return Record(np.array(keys) * 1e-3, data)
 
 
+def transport_velocity(mean_x: dict) -> float | None:
+    """Mean horizontal velocity of the particles from their mean (unwrapped) position at the first
+    and the last sample (ms keys -> m): the time mean of the instantaneous mean velocity, which is
+    what ``steady`` averages, and it needs only two of the best-effort samples to arrive."""
+    if len(mean_x) < 2:
+        return None
+    first, last = min(mean_x), max(mean_x)
+    return (mean_x[last] - mean_x[first]) / ((last - first) * 1e-3)
+
+
 class ScenarioPlayer:
     """One playback on the graph of ``node`` (the caller spins nothing else on it)."""
 
@@ -79,7 +91,7 @@ class ScenarioPlayer:
         return any(p.from_s - 1e-6 <= t <= p.to_s + 1e-6 for p in self.scenario.phases)
 
     def _subscribe(self, node) -> None:
-        from geometry_msgs.msg import TwistStamped
+        from geometry_msgs.msg import PoseArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
@@ -99,7 +111,7 @@ class ScenarioPlayer:
             self.clock_s = m.clock.sec + m.clock.nanosec * 1e-9
 
         node.create_subscription(Clock, "/clock", on_clock, 100)
-        # joint_states is reliable (all six coordinates and speeds); feed/velocity best effort
+        # joint_states is reliable (all six coordinates and speeds); feed/particles best effort
         node.create_subscription(
             JointState,
             "joint_states",
@@ -107,9 +119,11 @@ class ScenarioPlayer:
             1000,
         )
         node.create_subscription(
-            TwistStamped,
-            "feed/velocity",
-            lambda m: store("feed", stamp(m.header), m.twist.linear.x),
+            PoseArray,
+            "feed/particles",
+            lambda m: store(
+                "feed", stamp(m.header), float(np.mean([p.position.x for p in m.poses]))
+            ),
             sensor,
         )
         node.create_subscription(
@@ -174,8 +188,7 @@ class ScenarioPlayer:
             "feed_samples": len(feed),
         }
         out.update(window_results(self.sim, record) if len(record.t) > 10 else {})
-        # best effort loses feed/velocity samples in bursts: the mean of those that arrived
-        out["transport_velocity_m_s"] = float(np.mean(list(feed.values()))) if feed else None
+        out["transport_velocity_m_s"] = transport_velocity(feed)
         hz = [f for t, f in self._drive_hz if phase.from_s <= t <= phase.to_s]
         out["drive_output_hz"] = float(np.mean(hz)) if hz else None
         return out
