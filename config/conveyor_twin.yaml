@@ -75,6 +75,7 @@ drive_node:
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    initial_frequency_hz: 0.0  # output frequency the drive starts running at (0 = stopped until drive/start)
     # --- Modbus TCP server (register map: docs/modbus.md)
     modbus_enabled: true  # serve the drive's register map over Modbus TCP
     modbus_bind_address: "127.0.0.1"  # address the server listens on (loopback unless a PLC elsewhere needs it)
