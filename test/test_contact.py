@@ -25,20 +25,20 @@ def _load_over_k(feed_mass):
 
 @pytest.mark.parametrize("feed_mass", [0.3, 1.0, 4.0])
 def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_its_load_over_k(feed_mass):
-    from conveyor_twin.physics import model
+    from conveyor_twin.physics import feed, workspace
 
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     s, p = sim.state, sim.p
-    samples = np.zeros((1, model.N_SURF, L.N_COLUMNS))
-    model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0])
-    W = np.zeros(model.N_W)
-    model.load_stage(W, model.W_S, s, L.XI)
-    model.set_surface(W, model.W_S, samples, 0)
-    model.feed_acceleration(W, model.W_S, model.W_A, model.feed_constants(p))
-    padded_eta = W[model.W_S + model.B_ETA:model.W_S + model.B_ETA + model.N_PADDED]
+    samples = np.zeros((1, workspace.N_SURF, L.N_COLUMNS))
+    feed.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0])
+    W = np.zeros(workspace.N_W)
+    feed.load_stage(W, workspace.W_S, s, L.XI)
+    feed.set_surface(W, workspace.W_S, samples, 0)
+    feed.feed_acceleration(W, workspace.W_S, workspace.W_A, feed.feed_constants(p))
+    padded_eta = W[workspace.W_S + workspace.B_ETA:workspace.W_S + workspace.B_ETA + workspace.N_PADDED]
     compression = padded_eta[:L.N_PARTICLES] - padded_eta[L.N_COLUMNS:]  # body below minus particle
     np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)
-    acc_eta = W[model.W_A + model.A_ETA:model.W_A + model.A_ETA + L.N_PARTICLES]
+    acc_eta = W[workspace.W_A + workspace.A_ETA:workspace.W_A + workspace.A_ETA + L.N_PARTICLES]
     assert np.abs(acc_eta).max() < 1e-9 * G  # vertical accelerations: round-off only
 
 

@@ -7,12 +7,15 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.model import (N_TRIG, exact_trig, machine_acceleration, machine_constants,
-                                         machine_parameters, mass_matrix_and_forces, motor_torque, shifted_trig)
+from conveyor_twin.physics.machine import (exact_trig, machine_acceleration, machine_constants,
+                                           machine_parameters, mass_matrix_and_forces, motor_torque,
+                                           shifted_trig)
 from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.workspace import N_TRIG
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-derive_eom = pytest.importorskip("derive_eom")
+# needs sympy, a test dependency: without it this fails (never skips)
+import derive_eom  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +77,9 @@ def test_mass_matrix_and_forces_equal_the_symbolic_derivation_at_random_states(s
     rng = np.random.default_rng(7)
     for _ in range(25):
         s = _random_state(rng, p)
-        M = np.zeros((6, 6))
-        rhs = np.zeros(6)
-        mass_matrix_and_forces(s, p, np.zeros(3), M, rhs, _trig(s))
+        M = np.zeros((L.N_Q, L.N_Q))
+        rhs = np.zeros(L.N_Q)
+        mass_matrix_and_forces(s, p, np.zeros(L.N_FEED_FORCE), M, rhs, _trig(s))
         args = _symbolic_params(p, s)
         q, qd = s[:L.N_Q], s[L.N_Q:L.N_MACHINE]
         M_ref = np.array(M_sym(q, args), dtype=float)
@@ -91,13 +94,14 @@ def test_mass_matrix_is_symmetric_positive_definite_and_the_reduced_solve_matche
     rng = np.random.default_rng(3)
     for _ in range(50):
         s = _random_state(rng, sim.p)
-        M = np.zeros((6, 6))
-        rhs = np.zeros(6)
-        mass_matrix_and_forces(s, sim.p, np.zeros(3), M, rhs, _trig(s))
+        M = np.zeros((L.N_Q, L.N_Q))
+        rhs = np.zeros(L.N_Q)
+        mass_matrix_and_forces(s, sim.p, np.zeros(L.N_FEED_FORCE), M, rhs, _trig(s))
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0.0
-        qdd = np.zeros(6)
-        machine_acceleration(s, machine_parameters(sim.p), machine_constants(sim.p), np.zeros(3), _trig(s), qdd)
+        qdd = np.zeros(L.N_Q)
+        machine_acceleration(s, machine_parameters(sim.p), machine_constants(sim.p),
+                             np.zeros(L.N_FEED_FORCE), _trig(s), qdd)
         np.testing.assert_allclose(qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max())
 
 
@@ -118,11 +122,11 @@ def test_eliminator_stop_pushes_back_only_beyond_the_stroke():
     sim = Simulation({"eliminator_stop_enabled": True, "eliminator_stroke_m": 0.012,
                       "eliminator_stop_stiffness_n_m": 1.0e7})
     p = sim.p
-    M = np.zeros((6, 6))
-    rhs = np.zeros(6)
+    M = np.zeros((L.N_Q, L.N_Q))
+    rhs = np.zeros(L.N_Q)
     s = np.zeros(L.N_STATE)
     for tau, extra in ((0.011, 0.0), (0.013, -1.0e7 * 0.001), (-0.014, 1.0e7 * 0.002)):
         s[L.TAU] = tau
-        mass_matrix_and_forces(s, p, np.zeros(3), M, rhs, _trig(s))
+        mass_matrix_and_forces(s, p, np.zeros(L.N_FEED_FORCE), M, rhs, _trig(s))
         assert rhs[L.TAU] == pytest.approx(-p[L.P_K_TAU] * tau + extra, rel=1e-12)
     assert math.isclose(sim.values["eliminator_stroke_m"], 0.012)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics import model
+from conveyor_twin.physics import feed, workspace
 from conveyor_twin.physics.integrator import _feed_stays_free
 from conveyor_twin.physics.simulation import Simulation, surface_under_columns
 from conveyor_twin.physics.steady import Window
@@ -55,19 +55,19 @@ def test_free_flight_step_leaves_the_measured_operating_point_unchanged():
 
 
 def _still_surface(height=0.0, velocity=0.0):
-    samples = np.zeros((2 * N_SUB + 1, model.N_SURF, L.N_COLUMNS))
+    samples = np.zeros((2 * N_SUB + 1, workspace.N_SURF, L.N_COLUMNS))
     for j in range(2 * N_SUB + 1):
-        samples[j, model.SURF_ETA] = height + velocity * j * DT / (2 * N_SUB)
-        samples[j, model.SURF_ETA_D] = velocity
+        samples[j, workspace.SURF_ETA] = height + velocity * j * DT / (2 * N_SUB)
+        samples[j, workspace.SURF_ETA_D] = velocity
     return samples
 
 
 def _airborne_feed():
     """Every particle 1 mm above what it rests on, all moving up together at 0.1 m/s."""
-    f = np.zeros(model.N_FEED)
+    f = np.zeros(workspace.N_FEED)
     for i in range(L.N_PARTICLES):
-        f[model.FEED_ETA + i] = 1e-3 * (i // L.N_COLUMNS + 1)
-        f[model.FEED_ETA_D + i] = 0.1
+        f[workspace.FEED_ETA + i] = 1e-3 * (i // L.N_COLUMNS + 1)
+        f[workspace.FEED_ETA_D + i] = 0.1
     return f
 
 
@@ -77,10 +77,10 @@ def test_free_flight_check_accepts_a_feed_clear_of_every_contact():
 
 def test_free_flight_check_refuses_a_step_in_which_a_particle_reaches_the_trough():
     f = _airborne_feed()
-    f[model.FEED_ETA + 2] = 1e-6        # 1 um above the trough ...
-    f[model.FEED_ETA_D + 2] = -0.2      # ... closing at 0.2 m/s: contact after 5 us, inside the step
+    f[workspace.FEED_ETA + 2] = 1e-6        # 1 um above the trough ...
+    f[workspace.FEED_ETA_D + 2] = -0.2      # ... closing at 0.2 m/s: contact after 5 us, inside the step
     assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
-    f[model.FEED_ETA_D + 2] = 0.1
+    f[workspace.FEED_ETA_D + 2] = 0.1
     # the trough rising into the particle instead (0.3 m/s for 10 us = 3 um > 1 um)
     assert not _feed_stays_free(f, _still_surface(velocity=0.3), DT, N_SUB, G)
 
@@ -89,17 +89,17 @@ def test_free_flight_check_refuses_a_step_in_which_two_particles_meet():
     f = _airborne_feed()
     upper = L.particle_index(3, 2)
     lower = L.particle_index(3, 1)
-    f[model.FEED_ETA + upper] = f[model.FEED_ETA + lower] + 1e-7   # 0.1 um apart ...
-    f[model.FEED_ETA_D + upper] = f[model.FEED_ETA_D + lower] - 0.02  # ... closing at 2 cm/s: 5 us
+    f[workspace.FEED_ETA + upper] = f[workspace.FEED_ETA + lower] + 1e-7   # 0.1 um apart ...
+    f[workspace.FEED_ETA_D + upper] = f[workspace.FEED_ETA_D + lower] - 0.02  # ... closing at 2 cm/s: 5 us
     assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
-    f[model.FEED_ETA_D + upper] = f[model.FEED_ETA_D + lower] - 0.005  # 20 us: after the step
+    f[workspace.FEED_ETA_D + upper] = f[workspace.FEED_ETA_D + lower] - 0.005  # 20 us: after the step
     assert _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
 
 
 def test_free_flight_check_refuses_a_resting_stack():
     sim = Simulation({"breakdown_torque_n_m": 0.0})
-    samples = np.zeros((2 * N_SUB + 1, model.N_SURF, L.N_COLUMNS))
+    samples = np.zeros((2 * N_SUB + 1, workspace.N_SURF, L.N_COLUMNS))
     for j in range(2 * N_SUB + 1):
         s = sim.state
-        model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j])
+        feed.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j])
     assert not _feed_stays_free(sim.state[L.XI:].copy(), samples, DT, N_SUB, G)

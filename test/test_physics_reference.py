@@ -1,8 +1,9 @@
-"""The physics gives, bit for bit, the states the code at bd895d0 gave (test/data/physics_reference.npz).
+"""The physics gives, bit for bit, the states the code at bd895d0 gave.
 
-The fixture was written by ``python tools/physics_reference.py --out test/data/physics_reference.npz``
-before the physics files were split by concept; every working point takes another path through
-the kernels (multirate with and without the free-flight step, the non-linear contact law and the
+The fixture test/data/physics_reference.npz was written by
+``python tools/physics_reference.py --out test/data/physics_reference.npz`` before the physics
+files were split by concept. Each working point takes another path through the kernels
+(multirate with and without the free-flight step, the non-linear contact law and the
 eliminator's end stop, the monolithic scheme, the empty machine).
 """
 import sys
@@ -25,13 +26,15 @@ def test_state_after_n_steps_equals_the_stored_reference_exactly(name):
         ref = FIXTURE[f"{name}/{key}"]
         assert value.shape == ref.shape, key
         # exact: not a tolerance; a reordered sum would already differ in the last bit
-        assert np.array_equal(value, ref), f"{name}/{key}: max |diff| {np.max(np.abs(value - ref)):.3g}"
+        diff = np.max(np.abs(value - ref))
+        assert np.array_equal(value, ref), f"{name}/{key}: max |diff| {diff:.3g}"
 
 
 def test_reference_working_points_exercise_the_paths_they_are_named_after():
     stop = FIXTURE["multirate_4kg_pow_stop_160/record"]
     from conveyor_twin.physics import layout as L
 
-    assert np.abs(stop[:, L.REC_Q + L.TAU]).max() > 0.0015  # beyond the 1.5 mm stroke: the stop acts
+    # beyond the 1.5 mm stroke: the stop acts
+    assert np.abs(stop[:, L.REC_Q + L.TAU]).max() > 0.0015
     flying = FIXTURE["multirate_substeps_0.3kg_80N_165/record"]
     assert np.isfinite(flying).all() and np.ptp(flying[:, L.REC_FEED_V]) > 0.0

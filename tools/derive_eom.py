@@ -8,7 +8,7 @@ derives
     rhs(q, q_dot) = Q_nc - sum_j d^2 L/(dq_dot_i dq_j) q_dot_j + dL/dq_i,   Q_nc = -dD/dq_dot + motors,
 
 so that M q_ddot = rhs. Nothing here is shared with the numba kernels in
-conveyor_twin/physics/model.py: the tests evaluate both at random states and compare.
+conveyor_twin/physics/machine.py: the tests evaluate both at random states and compare.
 
 Run ``python tools/derive_eom.py`` to print M and rhs.
 """

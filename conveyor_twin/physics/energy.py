@@ -5,14 +5,15 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.model import N_TRIG, exact_trig, mass_matrix_and_forces
+from conveyor_twin.physics.machine import exact_trig, mass_matrix_and_forces
+from conveyor_twin.physics.workspace import N_TRIG
 
 
 def machine_energy(s: np.ndarray, p: np.ndarray) -> float:
-    M = np.zeros((6, 6))
+    M = np.zeros((L.N_Q, L.N_Q))
     trig = np.zeros(N_TRIG)
     exact_trig(s, trig)
-    mass_matrix_and_forces(s, p, np.zeros(3), M, np.zeros(6), trig)
+    mass_matrix_and_forces(s, p, np.zeros(L.N_FEED_FORCE), M, np.zeros(L.N_Q), trig)
     qd = s[L.N_Q:L.N_MACHINE]
     kinetic = 0.5 * qd @ M @ qd
     ca, sa = math.cos(s[L.ALPHA]), math.sin(s[L.ALPHA])

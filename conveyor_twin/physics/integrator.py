@@ -17,28 +17,40 @@ Both kernels release the GIL and check the state every ``CHECK_EVERY`` steps; at
 non-finite state they restore the last checked (good) state in ``s`` and return the number of steps
 up to it (otherwise ``n_steps``). A run split into calls repeats the unsplit run bit for bit.
 
-The model's kernels are inlined here (``inline="always"``), and the parameters reach them as
+Both take the RK4 coefficients from rk4.py. The machine's and the feed's kernels are inlined here
+(``inline="always"``; kernel.py keeps their disk cache consistent), and the parameters reach them as
 tuples gathered once per call (``machine_parameters``, ``machine_constants``, ``feed_constants``):
 read from the parameter vector in every evaluation they cost a third of the machine's time, since
 the compiler cannot tell the vector from the arrays the stages write.
 """
 import numpy as np
-from numba import njit
 
+from conveyor_twin.physics.feed import (
+    feed_acceleration, feed_constants, feed_reaction, load_stage, set_surface, surface_kinematics)
+from conveyor_twin.physics.kernel import checked_kernel, kernel
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, N_COLUMNS, N_MACHINE, N_PARTICLES, N_STATE, P_G, PHI1, PHI2, REC_ETA, REC_FEED_V, REC_XI, V_ALPHA,
-    V_X, V_Y, X, XI, XI_DOT, Y)
-from conveyor_twin.physics.model import (
-    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, KERNEL, N_ACC, N_BLOCK, N_FEED,
-    N_SURF, N_TRIG, N_W, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_F, W_IMPULSE_F, W_IMPULSE_T, W_S, W_T, W_Y,
-    exact_trig, feed_acceleration, feed_constants, feed_reaction, full_derivative, load_stage, machine_acceleration,
-    machine_constants, machine_parameters, set_surface, shifted_trig, surface_kinematics)
+    ALPHA, ETA, N_COLUMNS, N_FEED_FORCE, N_MACHINE, N_PARTICLES, N_Q, N_STATE, P_G, PHI1, PHI2,
+    REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X, V_Y, X, XI, XI_DOT, Y)
+from conveyor_twin.physics.machine import (
+    exact_trig, machine_acceleration, machine_constants, machine_parameters, machine_rates,
+    shifted_trig)
+from conveyor_twin.physics.model import full_derivative
+from conveyor_twin.physics.rk4 import (
+    RK4_NODES, RK4_STAGES, RK4_WEIGHT_SUM, RK4_WEIGHTS, rk4_combination, rk4_next_stage,
+    rk4_update)
+from conveyor_twin.physics.workspace import (
+    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK,
+    N_FEED, N_SURF, N_TRIG, N_W, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_F, W_IMPULSE_F,
+    W_IMPULSE_T, W_S, W_T, W_Y)
 
 #: steps between checks for a non-finite state (a checkpoint copy each time)
 CHECK_EVERY = 16
+#: the surface sample each RK4 stage of a feed sub-step is evaluated on: the samples are half a
+#: sub-step apart, stage r sits at c_r of the sub-step (RK4_NODES)
+_SAMPLE_OF_STAGE = tuple(int(2 * c) for c in RK4_NODES)
 
 
-@njit(**KERNEL)
+@kernel
 def _record(s, out, row):
     for i in range(N_MACHINE):
         out[row, i] = s[i]
@@ -50,7 +62,7 @@ def _record(s, out, row):
     out[row, REC_FEED_V] = v / N_PARTICLES
 
 
-@njit(cache=True, nogil=True)  # no fastmath here: under reassoc/arcp LLVM may fold a NaN test away
+@checked_kernel
 def _all_finite(s):
     for i in range(N_STATE):
         if not np.isfinite(s[i]):
@@ -58,26 +70,10 @@ def _all_finite(s):
     return True
 
 
-@njit(**KERNEL)
-def _rk4_next_stage(s, k, r, dt, n, stage):
-    """Classical RK4: after stage ``r``'s derivative k[r], the state of stage r + 1 (none after 3)."""
-    if r < 3:
-        h = 0.5 * dt if r < 2 else dt
-        for i in range(n):
-            stage[i] = s[i] + h * k[r, i]
-
-
-@njit(**KERNEL)
-def _rk4_update(s, k, dt, n):
-    """Classical RK4: the step from the four stage derivatives, in place on s[:n]."""
-    for i in range(n):
-        s[i] += dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
-
-
-@njit(**KERNEL)
+@kernel
 def run_monolithic(s, p, n_steps, dt, decimation, out):
     """``n_steps`` RK4 steps of all 92 states; a record every ``decimation`` steps into ``out``."""
-    qdd = np.empty(6)
+    qdd = np.empty(N_Q)
     trig = np.empty(N_TRIG)
     samples = np.empty((1, N_SURF, N_COLUMNS))
     surf = samples[0]
@@ -85,17 +81,17 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     mc = machine_constants(p)
     fc = feed_constants(p)
     W = np.zeros(N_W)
-    q_feed = np.empty(3)
-    k = np.empty((4, N_STATE))
+    q_feed = np.empty(N_FEED_FORCE)
+    k = np.empty((RK4_STAGES, N_STATE))
     stage = np.empty(N_STATE)
     last = s.copy()
     good = 0
     for step in range(n_steps):
         stage[:] = s
-        for r in range(4):
+        for r in range(RK4_STAGES):
             full_derivative(stage, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, k[r])
-            _rk4_next_stage(s, k, r, dt, N_STATE, stage)
-        _rk4_update(s, k, dt, N_STATE)
+            rk4_next_stage(s, k, r, dt, N_STATE, stage)
+        rk4_update(s, k, dt, N_STATE)
         if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
             if not _all_finite(s):
                 s[:] = last
@@ -107,34 +103,33 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     return n_steps
 
 
-@njit(**KERNEL)
+@kernel
 def _machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
     """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
     ``trig0`` holds cos/sin of the angles at the step's start (``exact_trig``)."""
     for i in range(N_MACHINE):
         stage[i] = s[i]
-    for r in range(4):
+    for r in range(RK4_STAGES):
         if r == 0:
             for i in range(N_TRIG):
                 trig[i] = trig0[i]
         else:
-            shifted_trig(trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1], stage[PHI2] - s[PHI2], trig)
+            shifted_trig(trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1],
+                         stage[PHI2] - s[PHI2], trig)
         machine_acceleration(stage, mp, mc, q_feed, trig, qdd)
-        for i in range(6):
-            k[r, i] = stage[6 + i]
-            k[r, 6 + i] = qdd[i]
-        _rk4_next_stage(s, k, r, dt, N_MACHINE, stage)
-    _rk4_update(s, k, dt, N_MACHINE)
+        machine_rates(stage, qdd, k[r])
+        rk4_next_stage(s, k, r, dt, N_MACHINE, stage)
+    rk4_update(s, k, dt, N_MACHINE)
 
 
-@njit(**KERNEL)
+@kernel
 def _copy_surface(src, dst):
     for r in range(N_SURF):
         for k in range(N_COLUMNS):
             dst[r, k] = src[r, k]
 
 
-@njit(**KERNEL)
+@kernel
 def _interpolate_surface(s0, s1, dt, n_sub, samples):
     """The surface under each column at the 2*n_sub + 1 half-sub-step times of one machine step,
     into ``samples[j]`` (rows SURF_ETA, SURF_ETA_D, SURF_XI_D).
@@ -163,7 +158,7 @@ def _interpolate_surface(s0, s1, dt, n_sub, samples):
                                         + d11 * s1[SURF_XI_D, k])
 
 
-@njit(**KERNEL)
+@kernel
 def _feed_stage(W, blk, acc, samples, j, fc, w):
     """Evaluate one RK4 stage of the feed (block ``blk`` on surface sample ``j``) into ``acc``, and
     add the layer-0 contact forces, weighted by ``w``, to the step's impulse on the trough."""
@@ -174,7 +169,7 @@ def _feed_stage(W, blk, acc, samples, j, fc, w):
         W[W_IMPULSE_T + k] += w * W[W_T + k]
 
 
-@njit(**KERNEL)
+@kernel
 def _next_stage(W, blk, acc, nxt, c):
     """Stage block ``nxt`` = the feed state W[W_Y:] + c * (derivative of stage ``blk``)."""
     up = N_COLUMNS
@@ -184,7 +179,7 @@ def _next_stage(W, blk, acc, nxt, c):
         W[nxt + B_ETA_D + up + i] = W[W_Y + FEED_ETA_D + i] + c * W[acc + A_ETA + i]
 
 
-@njit(**KERNEL)
+@kernel
 def _feed_rk4(W, samples, j0, fc, h):
     """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples j0 .. j0 + 2.
 
@@ -194,28 +189,32 @@ def _feed_rk4(W, samples, j0, fc, h):
     """
     S0, S1, S2, S3 = W_S, W_S + N_BLOCK, W_S + 2 * N_BLOCK, W_S + 3 * N_BLOCK
     A0, A1, A2, A3 = W_A, W_A + N_ACC, W_A + 2 * N_ACC, W_A + 3 * N_ACC
+    J0, J1, J2, J3 = (j0 + _SAMPLE_OF_STAGE[0], j0 + _SAMPLE_OF_STAGE[1], j0 + _SAMPLE_OF_STAGE[2],
+                      j0 + _SAMPLE_OF_STAGE[3])
     load_stage(W, S0, W, W_Y)
-    _feed_stage(W, S0, A0, samples, j0, fc, h / 6.0)
-    _next_stage(W, S0, A0, S1, 0.5 * h)
-    _feed_stage(W, S1, A1, samples, j0 + 1, fc, h / 3.0)
-    _next_stage(W, S1, A1, S2, 0.5 * h)
-    _feed_stage(W, S2, A2, samples, j0 + 1, fc, h / 3.0)
-    _next_stage(W, S2, A2, S3, h)
-    _feed_stage(W, S3, A3, samples, j0 + 2, fc, h / 6.0)
+    _feed_stage(W, S0, A0, samples, J0, fc, h * RK4_WEIGHTS[0] / RK4_WEIGHT_SUM)
+    _next_stage(W, S0, A0, S1, RK4_NODES[1] * h)
+    _feed_stage(W, S1, A1, samples, J1, fc, h * RK4_WEIGHTS[1] / RK4_WEIGHT_SUM)
+    _next_stage(W, S1, A1, S2, RK4_NODES[2] * h)
+    _feed_stage(W, S2, A2, samples, J2, fc, h * RK4_WEIGHTS[2] / RK4_WEIGHT_SUM)
+    _next_stage(W, S2, A2, S3, RK4_NODES[3] * h)
+    _feed_stage(W, S3, A3, samples, J3, fc, h * RK4_WEIGHTS[3] / RK4_WEIGHT_SUM)
     up = N_COLUMNS
-    w = h / 6.0
+    w = h / RK4_WEIGHT_SUM
     for i in range(N_PARTICLES):
-        W[W_Y + FEED_XI + i] += w * (W[S0 + B_XI_D + up + i] + 2.0 * W[S1 + B_XI_D + up + i]
-                                     + 2.0 * W[S2 + B_XI_D + up + i] + W[S3 + B_XI_D + up + i])
-        W[W_Y + FEED_ETA + i] += w * (W[S0 + B_ETA_D + up + i] + 2.0 * W[S1 + B_ETA_D + up + i]
-                                      + 2.0 * W[S2 + B_ETA_D + up + i] + W[S3 + B_ETA_D + up + i])
-        W[W_Y + FEED_XI_D + i] += w * (W[A0 + A_XI + i] + 2.0 * W[A1 + A_XI + i] + 2.0 * W[A2 + A_XI + i]
-                                       + W[A3 + A_XI + i])
-        W[W_Y + FEED_ETA_D + i] += w * (W[A0 + A_ETA + i] + 2.0 * W[A1 + A_ETA + i] + 2.0 * W[A2 + A_ETA + i]
-                                        + W[A3 + A_ETA + i])
+        W[W_Y + FEED_XI + i] += w * rk4_combination(
+            W[S0 + B_XI_D + up + i], W[S1 + B_XI_D + up + i], W[S2 + B_XI_D + up + i],
+            W[S3 + B_XI_D + up + i])
+        W[W_Y + FEED_ETA + i] += w * rk4_combination(
+            W[S0 + B_ETA_D + up + i], W[S1 + B_ETA_D + up + i], W[S2 + B_ETA_D + up + i],
+            W[S3 + B_ETA_D + up + i])
+        W[W_Y + FEED_XI_D + i] += w * rk4_combination(
+            W[A0 + A_XI + i], W[A1 + A_XI + i], W[A2 + A_XI + i], W[A3 + A_XI + i])
+        W[W_Y + FEED_ETA_D + i] += w * rk4_combination(
+            W[A0 + A_ETA + i], W[A1 + A_ETA + i], W[A2 + A_ETA + i], W[A3 + A_ETA + i])
 
 
-@njit(**KERNEL)
+@kernel
 def _feed_stays_free(f, samples, dt, n_sub, g):
     """True if, moving freely (gravity only), no particle touches another or the trough during the
     step: then free flight *is* the feed's motion over the step, and exact.
@@ -249,7 +248,7 @@ def _feed_stays_free(f, samples, dt, n_sub, g):
     return free
 
 
-@njit(**KERNEL)
+@kernel
 def _free_flight(f, dt, g):
     """The feed's exact motion over ``dt`` under gravity alone (what RK4 gives for it, too)."""
     for i in range(N_PARTICLES):
@@ -258,7 +257,7 @@ def _free_flight(f, dt, g):
         f[FEED_ETA_D + i] -= g * dt
 
 
-@njit(**KERNEL)
+@kernel
 def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, out):
     """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — or, with
     ``exact_flight``, in one exact free-flight step where no contact can be active (see
@@ -266,8 +265,8 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
 
     ``q_feed`` (length 3) is the feed reaction carried from step to step (integrator state).
     """
-    qdd = np.empty(6)
-    km = np.empty((4, N_MACHINE))
+    qdd = np.empty(N_Q)
+    km = np.empty((RK4_STAGES, N_MACHINE))
     stage_m = np.empty(N_MACHINE)
     trig0 = np.empty(N_TRIG)
     trig = np.empty(N_TRIG)
@@ -298,7 +297,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
         _interpolate_surface(surf0, surf1, dt, n_sub, samples)
         if exact_flight and _feed_stays_free(f, samples, dt, n_sub, g):
             _free_flight(f, dt, g)
-            for i in range(3):
+            for i in range(N_FEED_FORCE):
                 q_feed[i] = 0.0
         else:
             for i in range(N_FEED):
@@ -312,7 +311,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
                 f[i] = W[W_Y + i]
             # the momentum the feed exchanged with the trough over the step, as a mean force
             feed_reaction(W, W_IMPULSE_F, W_IMPULSE_T, surf1, q_feed)
-            for i in range(3):
+            for i in range(N_FEED_FORCE):
                 q_feed[i] /= dt
         if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
             if not _all_finite(s):

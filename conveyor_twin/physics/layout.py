@@ -35,10 +35,10 @@ ETA = XI + N_PARTICLES
 XI_DOT = ETA + N_PARTICLES
 ETA_DOT = XI_DOT + N_PARTICLES
 N_STATE = ETA_DOT + N_PARTICLES
-N_DOF = N_Q + 2 * N_PARTICLES
 
-#: The reaction of the feed on the machine acts on x, y and alpha only.
-N_FEED_FORCE = 3
+#: The reaction of the feed on the machine acts on x, y and alpha only: a feed-reaction vector
+#: q_feed has these N_FEED_FORCE entries, indexed by X, Y, ALPHA (the first three coordinates).
+N_FEED_FORCE = ALPHA + 1
 
 JOINT_NAMES = ("trough_x", "trough_z", "trough_pitch", "vibrator_1", "vibrator_2", "eliminator_tau")
 

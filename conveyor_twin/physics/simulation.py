@@ -16,6 +16,10 @@ from conveyor_twin.errors import ConfigError, DivergenceError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate, validate_value
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.feed import surface_kinematics
+from conveyor_twin.physics.integrator import run_monolithic, run_multirate
+from conveyor_twin.physics.modes import harmonic_response, linear_matrices
+from conveyor_twin.physics.workspace import N_SURF, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
 
 _SPECS = {s.name: s for s in SIM_PARAMS}
 
@@ -59,8 +63,6 @@ def rest_state(p: np.ndarray) -> np.ndarray:
 
 def static_sag(p: np.ndarray) -> np.ndarray:
     """(x, y, alpha) of static equilibrium under the feed's weight (the suspension carries the rest)."""
-    from conveyor_twin.physics.modes import linear_matrices
-
     _, _, K = linear_matrices(p, 1.0, "none")
     weight = static_feed_reaction(p)
     # least squares: a direction without a spring (k = 0 is allowed) has no sag; it stays 0
@@ -69,21 +71,19 @@ def static_sag(p: np.ndarray) -> np.ndarray:
 
 def seat_feed(s: np.ndarray, p: np.ndarray) -> None:
     """Put the particles at rest on the trough surface, each contact compressed by its load."""
-    from conveyor_twin.physics import model
-
-    surf = np.zeros((model.N_SURF, L.N_COLUMNS))
-    model.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
+    surf = np.zeros((N_SURF, L.N_COLUMNS))
+    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
     weight = p[L.P_M_N] * p[L.P_G]
     for k in range(L.N_COLUMNS):
-        eta = surf[model.SURF_ETA, k]
+        eta = surf[SURF_ETA, k]
         for j in range(L.N_LAYERS):
             i = L.particle_index(k, j)
             load = weight * (L.N_LAYERS - j)
             eta -= (load / p[L.P_K_S]) ** (1.0 / p[L.P_P_EXP])
-            s[L.XI + i] = surf[model.SURF_XI, k]
+            s[L.XI + i] = surf[SURF_XI, k]
             s[L.ETA + i] = eta
-            s[L.XI_DOT + i] = surf[model.SURF_XI_D, k]
-            s[L.ETA_DOT + i] = surf[model.SURF_ETA_D, k]
+            s[L.XI_DOT + i] = surf[SURF_XI_D, k]
+            s[L.ETA_DOT + i] = surf[SURF_ETA_D, k]
 
 
 def static_feed_reaction(p: np.ndarray) -> np.ndarray:
@@ -185,8 +185,6 @@ class Simulation:
         linear harmonic response at that speed (feed coupled vertically), the feed seated on it.
         From rest, the stiff motors take minutes to pull the phases together.
         """
-        from conveyor_twin.physics.modes import harmonic_response
-
         self.reset()
         self.set_supply(omega_ss, omega_ut)
         s_k = omega_ss - omega_ut
@@ -212,8 +210,6 @@ class Simulation:
         Raises :class:`DivergenceError` if the state stops being finite; the state and time then
         stay at the last good step.
         """
-        from conveyor_twin.physics.integrator import run_monolithic, run_multirate
-
         n_steps = int(round(duration_s / self.dt))
         decimation = max(1, int(round((record_every_s or self.dt) / self.dt)))
         n_steps -= n_steps % decimation
@@ -236,13 +232,11 @@ class Simulation:
 
 def surface_under_columns(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Height and vertical velocity of the trough surface under each column, (n, 5) each."""
-    from conveyor_twin.physics import model
-
-    surf = np.zeros((model.N_SURF, L.N_COLUMNS))
+    surf = np.zeros((N_SURF, L.N_COLUMNS))
     eta = np.empty((len(record.t), L.N_COLUMNS))
     eta_d = np.empty_like(eta)
     for n, (q, qd) in enumerate(zip(record.q, record.qd)):
-        model.surface_kinematics(q[L.X], q[L.Y], q[L.ALPHA], qd[L.X], qd[L.Y], qd[L.ALPHA], p, surf)
-        eta[n] = surf[model.SURF_ETA]
-        eta_d[n] = surf[model.SURF_ETA_D]
+        surface_kinematics(q[L.X], q[L.Y], q[L.ALPHA], qd[L.X], qd[L.Y], qd[L.ALPHA], p, surf)
+        eta[n] = surf[SURF_ETA]
+        eta_d[n] = surf[SURF_ETA_D]
     return eta, eta_d

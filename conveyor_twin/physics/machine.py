@@ -1,0 +1,294 @@
+"""The machine of the paper (§3): equations of motion (eqs. 3-6) and motors (eq. 11), as kernels.
+
+Derivation (reproduced symbolically by ``tools/derive_eom.py``, which test_equations_of_motion.py
+compares with these kernels): Lagrange's equations of the second kind for the machine
+q = [x, y, alpha, phi1, phi2, tau], written per mass point as M(q) = sum m J^T J + rotational
+inertias and h(q, q_dot) = sum m J^T (J_dot q_dot), so that M q_ddot = Q - h (eq. 3). Points:
+
+* trough centre (m_r) and the rotational inertias J_r, J_e (pitch), J_1 (alpha + phi1),
+  J_2 (alpha - phi2);
+* unbalance i (m_i) at w_i = R(alpha) (s_i + e_i u_i), s_i = (a_i, h_i),
+  u_1 = (cos phi1, sin phi1), u_2 = (cos phi2, -sin phi2) (counter-rotation);
+* eliminator (m_e) at R(alpha) n tau, n = (cos beta, sin beta), on a line through the mass centre.
+
+No small-angle approximation is made. Q holds the suspension springs and dampers at (l_1, -h)
+and (-l_2, -h), the eliminator spring/damper (and optional end stop), the motors (eq. 11) minus
+linear bearing resistance, the weight of the unbalances' eccentricity, and the feed's reaction
+``q_feed`` (on x, y, alpha; from feed.py). Gravity on the rigid parts is carried by the preloaded
+suspension: coordinates are measured from static equilibrium, as in the paper's eq. 6.
+"""
+import math
+
+from conveyor_twin.physics.kernel import kernel
+from conveyor_twin.physics.layout import (
+    ALPHA, N_Q, P_A1, P_A2, P_B_TAU_NUM, P_B_X_NUM, P_B_Y_NUM, P_BS1, P_BS2, P_COS_BETA, P_E1,
+    P_E2, P_G, P_H, P_H1, P_H2, P_J1, P_J2, P_J_E, P_J_R, P_K_STOP, P_K_TAU, P_K_X, P_K_Y, P_L1,
+    P_L2, P_M1, P_M2, P_M_E, P_M_R, P_M_UT, P_OMEGA_SS, P_OMEGA_UT, P_SIN_BETA, P_SPEED_FLOOR,
+    P_STOP_ON, P_STROKE, PHI1, PHI2, TAU, V_ALPHA, V_PHI1, V_PHI2, V_TAU, V_X, V_Y, X, Y)
+from conveyor_twin.physics.workspace import (
+    TRIG_C_ALPHA, TRIG_C_PHI1, TRIG_C_PHI2, TRIG_S_ALPHA, TRIG_S_PHI1, TRIG_S_PHI2)
+
+
+@kernel
+def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
+    """Kloss torque of an induction motor, eq. 11 (zero when the drive supplies nothing)."""
+    slip = omega_ss - phi_dot
+    s_k = omega_ss - omega_ut
+    den = s_k * s_k + slip * slip
+    if den == 0.0:
+        return 0.0
+    return 2.0 * M_ut * slip * s_k / den
+
+
+
+@kernel
+def exact_trig(s, trig):
+    trig[TRIG_C_ALPHA] = math.cos(s[ALPHA])
+    trig[TRIG_S_ALPHA] = math.sin(s[ALPHA])
+    trig[TRIG_C_PHI1] = math.cos(s[PHI1])
+    trig[TRIG_S_PHI1] = math.sin(s[PHI1])
+    trig[TRIG_C_PHI2] = math.cos(s[PHI2])
+    trig[TRIG_S_PHI2] = math.sin(s[PHI2])
+
+
+@kernel
+def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
+    """cos/sin of the angles moved by small increments (|d| < ~1e-2 rad), by angle addition.
+
+    Within one RK4 step the angles move by < 2e-3 rad; the series below is then exact to
+    round-off, and the step needs 3 sin/cos pairs instead of 12.
+    """
+    for base, d in ((TRIG_C_ALPHA, d_alpha), (TRIG_C_PHI1, d_phi1), (TRIG_C_PHI2, d_phi2)):
+        d2 = d * d
+        cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
+        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
+        c0 = trig0[base]
+        s0 = trig0[base + 1]
+        trig[base] = c0 * cd - s0 * sd
+        trig[base + 1] = s0 * cd + c0 * sd
+
+
+@kernel
+def machine_parameters(p):
+    """The machine's parameters as the kernels take them, gathered once per run (a tuple: the
+    evaluations then read registers, not the parameter vector). Unpacked by name in
+    :func:`machine_terms`."""
+    return (p[P_M_E], p[P_M1], p[P_M2], p[P_E1], p[P_E2], p[P_J1], p[P_J2], p[P_J_R], p[P_J_E],
+            p[P_G], p[P_A1], p[P_H1], p[P_A2], p[P_H2], p[P_COS_BETA], p[P_SIN_BETA],
+            p[P_SPEED_FLOOR], p[P_B_X_NUM], p[P_B_Y_NUM], p[P_B_TAU_NUM], p[P_K_X], p[P_K_Y],
+            p[P_L1], p[P_L2], p[P_H], p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], p[P_BS1], p[P_BS2],
+            p[P_K_TAU], p[P_STOP_ON] != 0.0, p[P_STROKE], p[P_K_STOP])
+
+
+@kernel
+def _suspension_spring(s, Px, Py, k_x, k_y, ca, sa, alpha_d, b_x, b_y):
+    """Force (x, y) and moment of the spring-damper attached at body point (Px, Py)."""
+    wPx = ca * Px - sa * Py
+    wPy = sa * Px + ca * Py
+    fx = -k_x * (s[X] + wPx - Px) - b_x * (s[V_X] - alpha_d * wPy)
+    fy = -k_y * (s[Y] + wPy - Py) - b_y * (s[V_Y] + alpha_d * wPx)
+    return fx, fy, wPx * fy - wPy * fx
+
+
+@kernel
+def machine_terms(s, mp, q_feed, trig):
+    """The state-dependent entries of M (eq. 4) and rhs = Q - h (eqs. 3, 6) as scalars.
+
+    Returns ``(M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt, rhs_x, rhs_y,
+    rhs_a, rhs_1, rhs_2, rhs_t)`` (a = alpha, 1/2 = phi1/phi2, t = tau); the rest of M is constant
+    (:func:`machine_constants`) or zero. Scalars, not an array, so that the inlined solve keeps
+    them in registers. ``mp``: :func:`machine_parameters`; ``q_feed`` is the feed's generalised
+    reaction on (x, y, alpha); ``trig`` the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig``
+    or ``shifted_trig``).
+    """
+    (m_e, m_1, m_2, e_1, e_2, J_1, J_2, J_r, J_e, g, a_1, h_1, a_2, h_2, cb, sb, speed_floor,
+     b_x_num, b_y_num, b_tau_num, k_x, k_y, l_1, l_2, h, M_ut, omega_ss, omega_ut, b_s1, b_s2,
+     k_tau, stop_on, stroke, k_stop) = mp
+
+    tau = s[TAU]
+    alpha_d = s[V_ALPHA]
+    phi1_d = s[V_PHI1]
+    phi2_d = s[V_PHI2]
+    tau_d = s[V_TAU]
+    ca = trig[TRIG_C_ALPHA]
+    sa = trig[TRIG_S_ALPHA]
+
+    # world-frame arms: r_i unbalance about its shaft, w_i unbalance about the mass centre
+    cp1 = trig[TRIG_C_PHI1]
+    sp1 = trig[TRIG_S_PHI1]
+    cp2 = trig[TRIG_C_PHI2]
+    sp2 = trig[TRIG_S_PHI2]
+    r1x = e_1 * (ca * cp1 - sa * sp1)
+    r1y = e_1 * (sa * cp1 + ca * sp1)
+    r2x = e_2 * (ca * cp2 + sa * sp2)
+    r2y = e_2 * (sa * cp2 - ca * sp2)
+    w1x = ca * a_1 - sa * h_1 + r1x
+    w1y = sa * a_1 + ca * h_1 + r1y
+    w2x = ca * a_2 - sa * h_2 + r2x
+    w2y = sa * a_2 + ca * h_2 + r2y
+    nx = ca * cb - sa * sb  # eliminator direction R(alpha) n
+    ny = sa * cb + ca * sb
+    wex = tau * nx
+    wey = tau * ny
+
+    M_xa = -(m_1 * w1y + m_2 * w2y + m_e * wey)
+    M_ya = m_1 * w1x + m_2 * w2x + m_e * wex
+    M_aa = (J_r + J_e + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
+            + m_2 * (w2x * w2x + w2y * w2y) + m_e * tau * tau)
+    M_x1 = -m_1 * r1y
+    M_y1 = m_1 * r1x
+    M_x2 = m_2 * r2y
+    M_y2 = -m_2 * r2x
+    M_a1 = J_1 + m_1 * (w1x * r1x + w1y * r1y)
+    M_a2 = -J_2 - m_2 * (w2x * r2x + w2y * r2y)
+    M_xt = m_e * nx
+    M_yt = m_e * ny
+
+    # velocity-product terms h = sum m J^T (J_dot q_dot); convective accelerations a_c
+    th1 = 2.0 * alpha_d * phi1_d + phi1_d * phi1_d
+    th2 = phi2_d * phi2_d - 2.0 * alpha_d * phi2_d
+    a2 = alpha_d * alpha_d
+    ac1x = -a2 * w1x - th1 * r1x
+    ac1y = -a2 * w1y - th1 * r1y
+    ac2x = -a2 * w2x - th2 * r2x
+    ac2y = -a2 * w2y - th2 * r2y
+    acex = -a2 * wex - 2.0 * alpha_d * tau_d * ny
+    acey = -a2 * wey + 2.0 * alpha_d * tau_d * nx
+    h_x = m_1 * ac1x + m_2 * ac2x + m_e * acex
+    h_y = m_1 * ac1y + m_2 * ac2y + m_e * acey
+    h_alpha = (m_1 * (w1x * ac1y - w1y * ac1x) + m_2 * (w2x * ac2y - w2y * ac2x)
+               + m_e * 2.0 * alpha_d * tau_d * tau)
+    h_phi1 = -m_1 * a2 * (r1x * w1y - r1y * w1x)
+    h_phi2 = m_2 * a2 * (r2x * w2y - r2y * w2x)
+    h_tau = -m_e * a2 * tau
+
+    # suspension: springs and dampers (b = numerator / |phi1_dot|) at (l_1, -h) and (-l_2, -h)
+    speed = max(abs(phi1_d), speed_floor)
+    b_x = b_x_num / speed
+    b_y = b_y_num / speed
+    b_tau = b_tau_num / speed
+    f1x, f1y, m1 = _suspension_spring(s, l_1, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
+    f2x, f2y, m2 = _suspension_spring(s, -l_2, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
+    Q_x = q_feed[X] + f1x + f2x
+    Q_y = q_feed[Y] + f1y + f2y
+    Q_alpha = q_feed[ALPHA] + m1 + m2
+
+    # weight of the eccentric masses (potential m_i g r_iy)
+    Q_alpha -= g * (m_1 * r1x + m_2 * r2x)
+    Q_phi1 = -m_1 * g * r1x
+    Q_phi2 = m_2 * g * r2x
+
+    # motors (eq. 11) and linear bearing resistance
+    Q_phi1 += motor_torque(M_ut, omega_ss, omega_ut, phi1_d) - b_s1 * phi1_d
+    Q_phi2 += motor_torque(M_ut, omega_ss, omega_ut, phi2_d) - b_s2 * phi2_d
+
+    # eliminator suspension and its optional end stop
+    Q_tau = -k_tau * tau - b_tau * tau_d
+    if stop_on:
+        over = abs(tau) - stroke
+        if over > 0.0:
+            Q_tau -= math.copysign(k_stop * over, tau)
+
+    return (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
+            Q_x - h_x, Q_y - h_y, Q_alpha - h_alpha, Q_phi1 - h_phi1, Q_phi2 - h_phi2,
+            Q_tau - h_tau)
+
+
+@kernel
+def machine_constants(p):
+    """The constant part of M, derived once per run: ``(M_xx = M_yy, M_11, M_22, M_tt)`` and the
+    inverses of the last three (M_xy = M_at = M_12 = 0). A tuple the solve keeps in registers:
+    divided out per evaluation they would sit on its critical path."""
+    m_tot = p[P_M_R] + p[P_M_E] + p[P_M1] + p[P_M2]
+    M_11 = p[P_J1] + p[P_M1] * p[P_E1] * p[P_E1]
+    M_22 = p[P_J2] + p[P_M2] * p[P_E2] * p[P_E2]
+    M_tt = p[P_M_E]
+    return m_tot, M_11, M_22, M_tt, 1.0 / M_11, 1.0 / M_22, 1.0 / M_tt
+
+
+@kernel
+def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
+    """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``."""
+    (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
+     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, machine_parameters(p), q_feed, trig)
+    rhs[X] = r_x
+    rhs[Y] = r_y
+    rhs[ALPHA] = r_a
+    rhs[PHI1] = r_1
+    rhs[PHI2] = r_2
+    rhs[TAU] = r_t
+    m_tot, M_11, M_22, M_tt, _, _, _ = machine_constants(p)
+    for i in range(N_Q):
+        for j in range(N_Q):
+            M[i, j] = 0.0
+    M[X, X] = m_tot
+    M[Y, Y] = m_tot
+    M[ALPHA, ALPHA] = M_aa
+    M[PHI1, PHI1] = M_11
+    M[PHI2, PHI2] = M_22
+    M[TAU, TAU] = M_tt
+    M[X, ALPHA] = M_xa
+    M[Y, ALPHA] = M_ya
+    M[X, PHI1] = M_x1
+    M[Y, PHI1] = M_y1
+    M[ALPHA, PHI1] = M_a1
+    M[X, PHI2] = M_x2
+    M[Y, PHI2] = M_y2
+    M[ALPHA, PHI2] = M_a2
+    M[X, TAU] = M_xt
+    M[Y, TAU] = M_yt
+    for i in range(N_Q):
+        for j in range(i):
+            M[i, j] = M[j, i]
+
+
+@kernel
+def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
+    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h (``mp``, ``mc``:
+    :func:`machine_parameters`, :func:`machine_constants`).
+
+    phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
+    complement) and a 3x3 symmetric system remains — no general 6x6 solve.
+    """
+    (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
+     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, mp, q_feed, trig)
+    m_tot, _, _, _, i_1, i_2, i_t = mc
+    # reduced 3x3 system S a = b on (x, y, alpha): S = M_qq - sum_k c_k c_k^T / M_kk
+    S00 = m_tot - M_x1 * M_x1 * i_1 - M_x2 * M_x2 * i_2 - M_xt * M_xt * i_t
+    S01 = -M_x1 * M_y1 * i_1 - M_x2 * M_y2 * i_2 - M_xt * M_yt * i_t
+    S02 = M_xa - M_x1 * M_a1 * i_1 - M_x2 * M_a2 * i_2
+    S11 = m_tot - M_y1 * M_y1 * i_1 - M_y2 * M_y2 * i_2 - M_yt * M_yt * i_t
+    S12 = M_ya - M_y1 * M_a1 * i_1 - M_y2 * M_a2 * i_2
+    S22 = M_aa - M_a1 * M_a1 * i_1 - M_a2 * M_a2 * i_2
+    g_1 = r_1 * i_1
+    g_2 = r_2 * i_2
+    g_t = r_t * i_t
+    b0 = r_x - M_x1 * g_1 - M_x2 * g_2 - M_xt * g_t
+    b1 = r_y - M_y1 * g_1 - M_y2 * g_2 - M_yt * g_t
+    b2 = r_a - M_a1 * g_1 - M_a2 * g_2
+    # symmetric 3x3 by cofactors
+    C00 = S11 * S22 - S12 * S12
+    C01 = S02 * S12 - S01 * S22
+    C02 = S01 * S12 - S02 * S11
+    C11 = S00 * S22 - S02 * S02
+    C12 = S01 * S02 - S00 * S12
+    C22 = S00 * S11 - S01 * S01
+    inv_det = 1.0 / (S00 * C00 + S01 * C01 + S02 * C02)
+    a0 = (C00 * b0 + C01 * b1 + C02 * b2) * inv_det
+    a1 = (C01 * b0 + C11 * b1 + C12 * b2) * inv_det
+    a2 = (C02 * b0 + C12 * b1 + C22 * b2) * inv_det
+    qdd[X] = a0
+    qdd[Y] = a1
+    qdd[ALPHA] = a2
+    qdd[PHI1] = (r_1 - M_x1 * a0 - M_y1 * a1 - M_a1 * a2) * i_1
+    qdd[PHI2] = (r_2 - M_x2 * a0 - M_y2 * a1 - M_a2 * a2) * i_2
+    qdd[TAU] = (r_t - M_xt * a0 - M_yt * a1) * i_t
+
+
+
+@kernel
+def machine_rates(s, qdd, ds):
+    """ds/dt of the 12 machine states into ``ds``: the velocities in ``s``, then ``qdd``."""
+    for i in range(N_Q):
+        ds[i] = s[N_Q + i]
+        ds[N_Q + i] = qdd[i]

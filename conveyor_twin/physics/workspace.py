@@ -1,0 +1,48 @@
+"""The layouts of the kernels' work arrays (the state and parameter vectors are in layout.py).
+
+The feed kernels work on one flat array W with fixed offsets: with compile-time offsets LLVM can
+prove that the pieces do not overlap, and the particle loops vectorise. The offsets are
+structural integers, like those of layout.py.
+"""
+from conveyor_twin.physics.layout import N_COLUMNS, N_PARTICLES
+from conveyor_twin.physics.rk4 import RK4_STAGES
+
+# --- trig: cos and sin of the three angles of the machine, as the machine kernels receive them
+TRIG_C_ALPHA, TRIG_S_ALPHA, TRIG_C_PHI1, TRIG_S_PHI1, TRIG_C_PHI2, TRIG_S_PHI2 = range(6)
+N_TRIG = TRIG_S_PHI2 + 1
+
+# --- a surface array, shape (N_SURF, N_COLUMNS): the trough surface under each column
+SURF_XI, SURF_ETA, SURF_XI_D, SURF_ETA_D, SURF_ARM_X, SURF_ARM_Y = range(6)
+N_SURF = SURF_ARM_Y + 1
+
+# --- a feed state [xi, eta, xi_dot, eta_dot] x 20 (the particles' part of the state vector)
+FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = 0, N_PARTICLES, 2 * N_PARTICLES, 3 * N_PARTICLES
+N_FEED = 4 * N_PARTICLES
+
+# --- a stage block: what the forces depend on, eta, eta_dot and xi_dot, with the trough surface
+# under each column put in front of the particles, so that what particle i rests on (the surface
+# for layer 0, else particle i - N_COLUMNS) is always N_COLUMNS entries before it: the contact loop
+# reads both sides of every contact at fixed offsets, without gathering them first. No stage needs
+# xi (no force depends on it; its derivative is the stage's xi_dot).
+N_PADDED = N_COLUMNS + N_PARTICLES
+B_ETA = 0                               # eta: the surface under the 5 columns, then the particles
+B_ETA_D = B_ETA + N_PADDED              # eta_dot, likewise
+B_XI_D = B_ETA_D + N_PADDED             # xi_dot, likewise
+N_BLOCK = B_XI_D + N_PADDED
+
+# --- an acceleration block: xi_ddot and eta_ddot of the 20 particles
+A_XI, A_ETA = 0, N_PARTICLES
+N_ACC = 2 * N_PARTICLES
+
+# --- W: the feed state being advanced, the RK4 stage blocks and their accelerations, and the
+# normal and tangential force of each contact on its upper body (padded with zeros: nothing rests
+# on the top layer)
+W_Y = 0
+W_S = W_Y + N_FEED                        # stage block r at W_S + r * N_BLOCK
+W_A = W_S + RK4_STAGES * N_BLOCK          # acceleration block r at W_A + r * N_ACC
+W_F = W_A + RK4_STAGES * N_ACC
+W_T = W_F + N_PADDED
+#: the layer-0 forces summed over a step with the RK4 weights
+W_IMPULSE_F = W_T + N_PADDED
+W_IMPULSE_T = W_IMPULSE_F + N_COLUMNS
+N_W = W_IMPULSE_T + N_COLUMNS
