@@ -145,3 +145,20 @@ def test_the_report_command_writes_the_file_and_refuses_a_directory_without_a_sw
     assert main(["report", "--sweep", str(tmp_path), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a finished sweep directory" in err[0]
+
+
+GOLDEN = Path(__file__).resolve().parent / "data" / "report_synthetic.md"
+
+
+def _normalised(text: str, root: Path) -> str:
+    """The report without its time stamp and with the temporary sweep root named SWEEPS."""
+    lines = text.replace(str(root), "SWEEPS").splitlines()
+    return "\n".join(line for line in lines if not line.startswith("Generated ")) + "\n"
+
+
+def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, tmp_path):
+    """test/data/report_synthetic.md was rendered by the code at bd895d0 from these sweeps."""
+    root, *_ = sweeps
+    out = tmp_path / "docs" / "validation.md"
+    generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")
+    assert _normalised(out.read_text(), root) == GOLDEN.read_text()
