@@ -39,6 +39,18 @@ def pack_parameters(values: Mapping[str, Any]) -> np.ndarray:
     return p
 
 
+def packed_parameters(values: Mapping[str, Any], feed_mass_kg: float | None = None,
+                      excitation_n: int | None = None) -> np.ndarray:
+    """:func:`pack_parameters` of sim parameters ``values`` (validated here), with the feed mass
+    and / or the excitation replaced."""
+    v = dict(values)
+    if feed_mass_kg is not None:
+        v["feed_mass_kg"] = float(feed_mass_kg)
+    if excitation_n is not None:
+        v["excitation_n"] = int(excitation_n)
+    return pack_parameters(validate(SIM_PARAMS, v))
+
+
 def set_excitation(p: np.ndarray, values: Mapping[str, Any], excitation_n: int) -> None:
     m_u = values["unbalance_mass_40n_kg"] if excitation_n == 40 else values["unbalance_mass_80n_kg"]
     p[L.P_M1] = m_u

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -145,39 +145,77 @@ def settle(sim: Simulation, settle_max_s: float = 60.0, block_s: float = 0.5, to
     return False
 
 
-def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_s: float) -> dict:
-    """The measured operating point as a flat dict (the JSON of ``conveyor-twin steady``)."""
+@dataclass(frozen=True)
+class SteadyPoint:
+    """One measured operating point: the JSON of ``conveyor-twin steady`` and the measured part of
+    a sweep record (sweep/store.py), field for field (:meth:`as_dict`)."""
+
+    omega_ss_rad_s: float
+    breakdown_speed_rad_s: float
+    feed_mass_kg: float
+    excitation_n: int
+    speed_rad_s: float
+    transport_velocity_m_s: float
+    trough_amplitude_m: float
+    trough_direction_deg: float
+    trough_minor_to_major: float
+    trough_x_amplitude_m: float
+    trough_z_amplitude_m: float
+    tau_amplitude_m: float
+    synchronised: bool
+    speed_difference_rad_s: float
+    phase_swing_rad: float
+    force_direction_deg: float
+    settled: bool
+    settle_time_s: float
+    measure_s: float
+    integrator: str
+    time_step_s: float
+    contact_substeps: int
+    presynchronised: bool        # started at speed and in phase (else from the previous state)
+    wall_time_s: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_s: float,
+                    presynchronised: bool, wall_time_s: float) -> SteadyPoint:
+    """The operating point ``window`` measured on ``sim``."""
     w = window
-    return {
-        "omega_ss_rad_s": sim.omega_ss,
-        "breakdown_speed_rad_s": float(sim.p[L.P_OMEGA_UT]),
-        "feed_mass_kg": sim.feed_mass_kg,
-        "excitation_n": sim.values["excitation_n"],
-        "speed_rad_s": w.speed_rad_s,
-        "transport_velocity_m_s": w.transport_velocity_m_s,
-        "trough_amplitude_m": w.trough.amplitude_m,
-        "trough_direction_deg": w.trough.direction_deg,
-        "trough_minor_to_major": w.trough.minor_to_major,
-        "trough_x_amplitude_m": w.trough.x_amplitude_m,
-        "trough_z_amplitude_m": w.trough.z_amplitude_m,
-        "tau_amplitude_m": w.tau_amplitude_m,
-        "synchronised": w.synchronised(),
-        "speed_difference_rad_s": w.speed_difference_rad_s,
-        "phase_swing_rad": w.phase_swing_rad,
-        "force_direction_deg": w.force_direction_deg,
-        "settled": settled,
-        "settle_time_s": settle_time_s,
-        "measure_s": w.duration_s,
-        "integrator": sim.scheme,
-        "time_step_s": sim.dt,
-        "contact_substeps": sim.n_sub,
-    }
+    return SteadyPoint(
+        omega_ss_rad_s=sim.omega_ss,
+        breakdown_speed_rad_s=float(sim.p[L.P_OMEGA_UT]),
+        feed_mass_kg=sim.feed_mass_kg,
+        excitation_n=sim.values["excitation_n"],
+        speed_rad_s=w.speed_rad_s,
+        transport_velocity_m_s=w.transport_velocity_m_s,
+        trough_amplitude_m=w.trough.amplitude_m,
+        trough_direction_deg=w.trough.direction_deg,
+        trough_minor_to_major=w.trough.minor_to_major,
+        trough_x_amplitude_m=w.trough.x_amplitude_m,
+        trough_z_amplitude_m=w.trough.z_amplitude_m,
+        tau_amplitude_m=w.tau_amplitude_m,
+        synchronised=w.synchronised(),
+        speed_difference_rad_s=w.speed_difference_rad_s,
+        phase_swing_rad=w.phase_swing_rad,
+        force_direction_deg=w.force_direction_deg,
+        settled=settled,
+        settle_time_s=settle_time_s,
+        measure_s=w.duration_s,
+        integrator=sim.scheme,
+        time_step_s=sim.dt,
+        contact_substeps=sim.n_sub,
+        presynchronised=presynchronised,
+        wall_time_s=wall_time_s,
+    )
 
 
 def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
                measure_s: float = 2.0, block_s: float = 0.5, tolerance: float = 0.005,
                record_every_s: float = 1e-4) -> dict:
-    """One steady-state run (pre-synchronised start); returns the measured operating point."""
+    """One steady-state run (pre-synchronised start); returns the measured operating point
+    (:meth:`SteadyPoint.as_dict`)."""
     for name, v, lo in (("omega_ss", omega_ss, 1.0), ("settle", settle_max_s, 0.0), ("measure", measure_s, 0.1),
                         ("block", block_s, 0.05)):
         if not math.isfinite(v) or v < lo:
@@ -190,7 +228,5 @@ def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settl
     settled = settle(sim, settle_max_s, block_s, tolerance, record_every_s)
     settle_time = sim.time_s
     window = Window.of(sim.advance(measure_s, record_every_s))
-    result = operating_point(sim, window, settled, settle_time)
-    result["presynchronised"] = True
-    result["wall_time_s"] = time.perf_counter() - wall0
-    return result
+    return operating_point(sim, window, settled, settle_time, presynchronised=True,
+                           wall_time_s=time.perf_counter() - wall0).as_dict()

@@ -25,45 +25,27 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.modes import frahm_frequency, harmonic_response, natural_modes
+from conveyor_twin.physics.simulation import packed_parameters
+from conveyor_twin.physics.steady import motion_ellipse
 
 #: parameters worth fitting to the second resonance (the rest barely move it)
 RESONANCE_PARAMETERS = ("eliminator_stiffness_n_m", "eliminator_mass_kg", "trough_mass_kg")
 
 
-def packed_parameters(values: Mapping[str, Any], feed_mass_kg: float | None = None, excitation_n: int | None = None):
-    """The kernels' parameter vector of ``values`` with the feed mass / excitation replaced."""
-    from conveyor_twin.params.sim import SIM_PARAMS
-    from conveyor_twin.params.spec import validate
-    from conveyor_twin.physics.simulation import pack_parameters
-
-    v = dict(values)
-    if feed_mass_kg is not None:
-        v["feed_mass_kg"] = float(feed_mass_kg)
-    if excitation_n is not None:
-        v["excitation_n"] = int(excitation_n)
-    return pack_parameters(validate(SIM_PARAMS, v))
-
-
 def second_resonance(values: Mapping[str, Any], feed_mass_kg: float, coupling: str = "vertical") -> float:
     """Linear second natural frequency (rad/s) with ``feed_mass_kg`` of feed coupled as ``coupling``."""
-    from conveyor_twin.physics.modes import natural_modes
-
     return natural_modes(packed_parameters(values, feed_mass_kg), coupling)[-1].natural_frequency_rad_s
 
 
 def frahm(values: Mapping[str, Any]) -> float:
-    from conveyor_twin.physics.modes import frahm_frequency
-
     return frahm_frequency(packed_parameters(values))
 
 
 def linear_trough_amplitude(values: Mapping[str, Any], omega_rad_s: float, feed_mass_kg: float,
                             excitation_n: int) -> float:
     """Major semi-axis of the trough's linear harmonic response (vibrators phased as in a steady run), m."""
-    from conveyor_twin.physics import layout as L
-    from conveyor_twin.physics.modes import harmonic_response
-    from conveyor_twin.physics.steady import motion_ellipse
-
     p = packed_parameters(values, feed_mass_kg, excitation_n)
     z = harmonic_response(p, omega_rad_s, 0.0, -2.0 * p[L.P_BETA])
     return motion_ellipse(complex(z[0]), complex(z[1])).amplitude_m

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from conveyor_twin.sweep import paper
 from conveyor_twin.sweep.attune import curves
 from conveyor_twin.sweep.grid import DOWN, INDEPENDENT, UP
 
@@ -140,8 +141,8 @@ def load_figure(series, path: str | Path, title: str = "") -> Path:
         m = np.array(masses, dtype=float)
         v = np.array([np.nan if x is None else x for x in vel], dtype=float)
         ax.plot(m, v, ls=ls, marker="o", label=label)
-    ax.axhline(0.35, color="0.5", lw=0.8, ls=":")
-    ax.annotate("paper: 0.35 m/s", (0.0, 0.35), xycoords=("axes fraction", "data"), fontsize=7, color="0.3",
+    ax.axhline(paper.ATTUNE_VELOCITY_M_S, color="0.5", lw=0.8, ls=":")
+    ax.annotate(f"paper: {paper.ATTUNE_VELOCITY_M_S:g} m/s", (0.0, paper.ATTUNE_VELOCITY_M_S), xycoords=("axes fraction", "data"), fontsize=7, color="0.3",
                 va="bottom")
     ax.set_xlabel("feed mass, kg")
     ax.set_ylabel("transport velocity, m/s")

@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from conveyor_twin.sweep import figures, summary
+from conveyor_twin.sweep import figures, paper, summary
 from conveyor_twin.sweep.store import CSV_FILE, write_csv
 
 SUMMARY_FILE = "summary.json"
@@ -83,7 +83,7 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
         w2 = lin["by_feed_mass"][0]["second_resonance_rad_s"] if lin["by_feed_mass"] else math.nan
         marks = [(frahm_w, "Frahm", ":"), (w2, f"linear 2nd resonance ({lin['by_feed_mass'][0]['feed_mass_kg']:g} kg)"
                                            if lin["by_feed_mass"] else "", "--"),
-                 (summary.PAPER_ATTUNE_SPEED_RAD_S, "paper 166", "-.")]
+                 (paper.ATTUNE_SPEED_RAD_S, "paper 166", "-.")]
         name = PAPER_FIGURE.get(exc, "velocity")
         out.append(figures.velocity_figure(records, exc, fig_dir / f"{name}_velocity_{exc}N{tag}.png",
                                            f"Transport velocity vs speed, {exc} N (paper Fig. "
@@ -92,7 +92,7 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
                                             f"Trough and eliminator amplitude vs speed, {exc} N{suffix}", marks))
         if cont:
             a = per_exc[cont]
-            load_series.append((f"{exc} N at {summary.PAPER_FIG9_SPEED_RAD_S:g} rad/s (paper's speed)",
+            load_series.append((f"{exc} N at {paper.FIG9_SPEED_RAD_S:g} rad/s (paper's speed)",
                                 a["feed_masses_kg"], a["at_paper_speed"]["velocity_m_s"], "-"))
             if a.get("at_twin_speed"):
                 load_series.append((f"{exc} N at {a['at_twin_speed']['speed_rad_s']:.2f} rad/s (twin's self-attuning)",

@@ -13,14 +13,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics.modes import frahm_frequency, natural_modes
+from conveyor_twin.physics.simulation import packed_parameters
+from conveyor_twin.sweep import paper
 from conveyor_twin.sweep.attune import curves, meeting_point, peak
 from conveyor_twin.sweep.grid import DOWN, INDEPENDENT, UP
 
-#: the paper's nominal working speed of Fig. 9 (the stroboscope's actual speed)
-PAPER_FIG9_SPEED_RAD_S = 165.0
-#: the paper's self-attuning speed and velocity (Figs. 3-4)
-PAPER_ATTUNE_SPEED_RAD_S = 166.0
-PAPER_ATTUNE_VELOCITY_M_S = 0.35
 #: the speeds searched for the self-attuning point: around the second resonance
 ATTUNE_BAND_RAD_S = (140.0, 190.0)
 #: masses counted for the self-attuning claim at 40 N (the paper: "up to a mass exceeding 2 kg")
@@ -36,9 +34,6 @@ def _finite(x) -> float | None:
 
 
 def linear_modes(values: Mapping[str, Any], masses) -> dict:
-    from conveyor_twin.physics.modes import frahm_frequency, natural_modes
-    from conveyor_twin.sweep.calibration import packed_parameters
-
     out = {"frahm_rad_s": frahm_frequency(packed_parameters(values)), "empty_machine": [], "by_feed_mass": []}
     empty = natural_modes(packed_parameters(values, 1e-4), "none")
     out["empty_machine"] = [{"natural_frequency_rad_s": m.natural_frequency_rad_s, "damping_ratio": m.damping_ratio}
@@ -74,8 +69,8 @@ def analyse_continuation(records, excitation_n: int, continuation: str, frahm_ra
         "band_speeds_per_mass": min((int(np.sum((c.speed_rad_s >= ATTUNE_BAND_RAD_S[0])
                                                 & (c.speed_rad_s <= ATTUNE_BAND_RAD_S[1]))) for c in vel), default=0),
         "peaks": [], "meeting_point": None, "meeting_point_error": "",
-        "at_paper_speed": {"speed_rad_s": PAPER_FIG9_SPEED_RAD_S,
-                           "velocity_m_s": [_finite(c.at(PAPER_FIG9_SPEED_RAD_S)) for c in vel]},
+        "at_paper_speed": {"speed_rad_s": paper.FIG9_SPEED_RAD_S,
+                           "velocity_m_s": [_finite(c.at(paper.FIG9_SPEED_RAD_S)) for c in vel]},
     }
     for cv, ca, ct in zip(vel, amp, tau):
         pv, pa, pt = peak(cv), peak(ca), peak(ct)
