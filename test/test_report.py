@@ -152,7 +152,8 @@ GOLDEN = Path(__file__).resolve().parent / "data" / "report_synthetic.md"
 
 def _normalised(text: str, root: Path) -> str:
     """The report without its time stamp and with the temporary sweep root named SWEEPS."""
-    lines = text.replace(str(root), "SWEEPS").splitlines()
+    # the report shows a directory outside the working directory by its last two parts
+    lines = text.replace(str(root), "SWEEPS").replace(f"{root.name}/", "SWEEPS/").splitlines()
     return "\n".join(line for line in lines if not line.startswith("Generated ")) + "\n"
 
 

@@ -6,6 +6,7 @@ that the claims (claims.py) and the report (report.py) see one set of data per p
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -61,4 +62,7 @@ def load_sweeps(directories) -> list[ParameterSet]:
 
 
 def _tag(label: str) -> str:
-    return "".join(ch if ch.isalnum() else "_" for ch in label)
+    """The figures' file-name tag of a set: 'Table 1 with eliminator_stop_enabled = True' ->
+    'with_eliminator_stop_enabled', 'Table 1 with x = 0.5' -> 'with_x_0.5', a file's stem as is."""
+    text = label.removeprefix("Table 1 ").replace(" = True", "")
+    return re.sub(r"[^A-Za-z0-9.]+", "_", text).strip("_")

@@ -38,6 +38,23 @@ FULL_RUN = (
 )
 
 
+def shown_path(path) -> str:
+    """A path as the report prints it, never absolute: relative to the working directory when
+    inside it, else its last two parts (a sweep directory and its parent, config/FILE)."""
+    p = Path(path)
+    if not p.is_absolute():
+        return p.as_posix()
+    try:
+        return p.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return Path(*p.parts[-2:]).as_posix()
+
+
+def shown_command(command: str) -> str:
+    """``command`` with its absolute paths shown as :func:`shown_path` shows them."""
+    return " ".join(shown_path(w) if w.startswith("/") else w for w in command.split(" "))
+
+
 def _md_table(header, rows) -> list[str]:
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in rows:
@@ -56,7 +73,7 @@ def _sweep_table(sets) -> list[str]:
             g, st = doc["grid"], doc["settings"]
             sp = g["omega_ss_rad_s"]
             num = doc["parameter_set"]["numerics"]
-            rows.append((ps.label, f"`{d}`", g["excitation_n"], ", ".join(f"{m:g}" for m in g["feed_masses_kg"]),
+            rows.append((ps.label, f"`{shown_path(d)}`", g["excitation_n"], ", ".join(f"{m:g}" for m in g["feed_masses_kg"]),
                          f"{min(sp):g}-{max(sp):g} ({len(sp)})", doc["mode"],
                          f"{st['settle_max_s']:g} / {st['measure_s']:g} / {st['tolerance']:g}",
                          f"{num['integrator']}, dt {num['time_step_s']:g} s, {num['contact_substeps']} sub-steps",
@@ -73,7 +90,7 @@ def _modes_section(sets) -> list[str]:
     lines = []
     for ps in sets:
         lin = ps.analysis["linear"]
-        lines.append(f"**{ps.label}** (`{ps.params_file}`): Frahm frequency sqrt(k_tau/m_e) = "
+        lines.append(f"**{ps.label}** (`{shown_path(ps.params_file)}`): Frahm frequency sqrt(k_tau/m_e) = "
                      f"{lin['frahm_rad_s']:.2f} rad/s; empty machine: "
                      + ", ".join(f"{m['natural_frequency_rad_s']:.2f}" for m in lin["empty_machine"])
                      + " rad/s (damping ratios " + ", ".join(f"{m['damping_ratio']:.4f}" for m in lin["empty_machine"])
@@ -175,7 +192,7 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
                   "at 0.3 kg, "
                   f"{second_resonance(values, 4.0):.2f} at 4 kg. No sweep of it was given to this report.", ""]
     for ps in cal:
-        lines += [f"Alternative parameter set **{ps.label}** (`{ps.params_file}`)"
+        lines += [f"Alternative parameter set **{ps.label}** (`{shown_path(ps.params_file)}`)"
                   + (f": {ps.note}" if ps.note else "")
                   + ". Its claims table and figures are in its own section below.",
                   ""]
@@ -209,7 +226,7 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
         table1 = load_node_params(SIM_PARAMS, "sim_node")
     now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="minutes")
     L = ["# Validation: the twin against the paper", "",
-         f"Generated {now} by `{command or 'conveyor-twin report'}` from the stored points of the sweeps below; "
+         f"Generated {now} by `{shown_command(command) or 'conveyor-twin report'}` from the stored points of the sweeps below; "
          "regenerate rather than edit. Paper: *Transport features of a new, self-attuned conveyor*, §4-5; the "
          "claims as SPEC §3 lists them.", "",
          "Every point is a steady state: the model runs at a fixed synchronous speed until the change still to come "
@@ -265,8 +282,8 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
     L += ["", "## Regenerate", "", "```"]
     for ps in sets:
         for doc in ps.sweeps:
-            L.append(doc.get("command", "conveyor-twin sweep ..."))
-    L += [command or "conveyor-twin report --sweep DIR ... --out docs/validation.md", "```", "",
+            L.append(shown_command(doc.get("command", "conveyor-twin sweep ...")))
+    L += [shown_command(command) or "conveyor-twin report --sweep DIR ... --out docs/validation.md", "```", "",
           "The complete validation run (every claim, hysteresis, Fig. 8 and the calibrated set):", "", "```",
           *FULL_RUN, "```", ""]
     out.parent.mkdir(parents=True, exist_ok=True)
