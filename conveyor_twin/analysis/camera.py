@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
-
-SAMPLING_MODES = ("nearest", "last")
+from conveyor_twin.params.analysis import SAMPLING_MODES
 
 #: stamps closer than this count as simultaneous (float stamps of exact multiples of 1 ms / 10 ms)
 _TIME_EPS_S = 1e-9

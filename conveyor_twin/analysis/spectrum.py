@@ -24,8 +24,7 @@ import numpy as np
 
 from conveyor_twin.analysis.window import MIN_WINDOW_FRAMES, window_frames, window_starts
 from conveyor_twin.errors import ConfigError
-
-TAPERS = ("hann", "flattop", "rect")
+from conveyor_twin.params.analysis import TAPERS
 #: flat-top coefficients (Stanford Research Systems / MATLAB 'flattopwin'): < 0.01 dB scalloping
 _FLATTOP = (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368)
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0

@@ -3,11 +3,14 @@
 The defaults are the fallback and the documentation; the twin runs with the values of
 ``config/conveyor_twin.yaml`` (section ``analysis_node``).
 """
-from conveyor_twin.analysis.camera import SAMPLING_MODES
-from conveyor_twin.analysis.spectrum import TAPERS
 from conveyor_twin.params.spec import ParamSpec
 
 P = ParamSpec
+
+#: what a camera frame shows (analysis/camera.py implements them)
+SAMPLING_MODES = ("nearest", "last")
+#: tapers of the FFT window (analysis/spectrum.py implements them)
+TAPERS = ("hann", "flattop", "rect")
 
 #: The camera.
 CAMERA_PARAMS = (

@@ -25,6 +25,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.params.sim import MODEL_PARAMS, SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.modes import frahm_frequency, harmonic_response, natural_modes
 from conveyor_twin.physics.simulation import packed_parameters
@@ -90,8 +92,6 @@ class Calibration:
 
 
 def _specs():
-    from conveyor_twin.params.sim import MODEL_PARAMS
-
     return {s.name: s for s in MODEL_PARAMS}
 
 
@@ -274,9 +274,6 @@ def write_calibrated_params(source: str | Path, out: str | Path, calibration: Ca
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(header + lines) + "\n")
-    from conveyor_twin.params.sim import SIM_PARAMS
-    from conveyor_twin.params.spec import load_node_params
-
     load_node_params(SIM_PARAMS, "sim_node", out)  # the file must load as any parameters file does
     return out
 

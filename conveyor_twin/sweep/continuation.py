@@ -17,6 +17,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from conveyor_twin.errors import ConfigError, ConveyorTwinError
+from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
+from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.steady import Window, operating_point, run_steady, settle
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
 
@@ -49,8 +51,6 @@ def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:
     excitation are grid coordinates, and the node-only parameters (rates, real-time factor)
     change nothing.
     """
-    from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
-
     physics = {s.name: values[s.name] for s in MODEL_PARAMS + NUMERICS_PARAMS}
     text = json.dumps({"physics": physics, **settings}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -93,8 +93,6 @@ def run_point(job: PointJob) -> dict:
     A typed core error (divergence, refused input) becomes a record with ``error`` set, so one bad
     point does not end the sweep; anything else is a bug and propagates.
     """
-    from conveyor_twin.physics.simulation import Simulation
-
     spec, s = job.spec, job.settings
     values = dict(job.values, feed_mass_kg=float(spec.feed_mass_kg), excitation_n=int(spec.excitation_n))
     record = {"key": spec.key, "fingerprint": job.fingerprint, "continuation": spec.continuation,

@@ -79,10 +79,6 @@ class PointSpec:
     def key(self) -> str:
         return point_key(self.excitation_n, self.feed_mass_kg, self.omega_ss_rad_s, self.continuation)
 
-    @property
-    def chain_key(self) -> str:
-        return f"{self.excitation_n}N/{self.feed_mass_kg:g}kg/{self.continuation}"
-
 
 def point_key(excitation_n: int, feed_mass_kg: float, omega_ss_rad_s: float, continuation: str) -> str:
     m, w = round(feed_mass_kg, _DECIMALS), round(omega_ss_rad_s, _DECIMALS)

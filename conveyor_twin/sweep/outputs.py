@@ -13,7 +13,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
 from conveyor_twin.sweep import figures, paper, summary
+from conveyor_twin.sweep.attune import curves
+from conveyor_twin.sweep.calibration import linear_trough_amplitude
 from conveyor_twin.sweep.store import CSV_FILE, write_csv
 
 SUMMARY_FILE = "summary.json"
@@ -26,8 +29,6 @@ def ramp_file(excitation_n: int, feed_mass_kg: float) -> str:
 
 def parameter_set(values: Mapping[str, Any]) -> dict:
     """How ``values`` differ from Table 1 (the ParamSpec defaults) in the model, and the numerics used."""
-    from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
-
     diff = {s.name: {"table1": s.default, "value": values[s.name]} for s in MODEL_PARAMS
             if values[s.name] != s.default}
     return {"table1": not diff, "differences": diff,
@@ -51,8 +52,6 @@ def steady_amplitude_curve(records, excitation_n: int, feed_mass_kg: float, anal
     cont = summary.preferred_continuation(per_exc)
     if cont is None:
         return None
-    from conveyor_twin.sweep.attune import curves
-
     for c in curves(records, excitation_n, cont, "trough_amplitude_m"):
         if abs(c.feed_mass_kg - feed_mass_kg) < 1e-9:
             return c.speed_rad_s, c.value
@@ -60,8 +59,6 @@ def steady_amplitude_curve(records, excitation_n: int, feed_mass_kg: float, anal
 
 
 def linear_amplitude_curve(values, excitation_n: int, feed_mass_kg: float, lo: float, hi: float, n: int = 600):
-    from conveyor_twin.sweep.calibration import linear_trough_amplitude
-
     w = np.linspace(max(lo, 1.0), hi, n)
     return w, np.array([linear_trough_amplitude(values, x, feed_mass_kg, excitation_n) for x in w])
 
@@ -148,8 +145,6 @@ def write_outputs(directory: str | Path, records, values, meta: Mapping[str, Any
     analysis = summary.analyse(records, values)
     ramps = load_ramps(directory)
     figs = draw_figures(records, values, analysis, ramps, directory) if draw and records else []
-    from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
-
     doc = {
         "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         **meta,

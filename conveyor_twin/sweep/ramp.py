@@ -23,7 +23,9 @@ from conveyor_twin.analysis.camera import sample_record
 from conveyor_twin.analysis.characteristic import Characteristic
 from conveyor_twin.analysis.spectrum import sliding_analysis
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.analysis.pipeline import AnalysisConfig
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.physics.steady import settle
 
 
@@ -65,9 +67,6 @@ def parse_ramp(text: str) -> tuple[float, float, float | None]:
 
 def run_ramp(job: tuple[dict, dict, RampSettings]) -> dict:
     """Settle at the top speed, ramp down, film, analyse: the record of one Fig. 8 run."""
-    from conveyor_twin.analysis.pipeline import AnalysisConfig
-    from conveyor_twin.physics.simulation import Record, Simulation
-
     values, analysis_values, rs = job
     cfg = AnalysisConfig.from_params(analysis_values)
     wall0 = time.perf_counter()

@@ -13,6 +13,8 @@ import os
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.sweep import paper
 from conveyor_twin.sweep import summary as S
 from conveyor_twin.sweep.calibration import (ResonanceTarget, calibrate, calibration_note, frahm,
@@ -182,9 +184,6 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
               "tuning.", ""]
     cal = [ps for ps in sets if ps.label != "Table 1"]
     if calibrated_file and not any(ps.params_file == calibrated_file for ps in cal):
-        from conveyor_twin.params.sim import SIM_PARAMS
-        from conveyor_twin.params.spec import load_node_params
-
         values = load_node_params(SIM_PARAMS, "sim_node", calibrated_file)
         note = calibration_note(calibrated_file)
         lines += [f"Alternative parameter set `{calibrated_file}`" + (f" ({note})" if note else "") + ": Frahm "
@@ -220,9 +219,6 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
         raise ConfigError("give at least one --sweep DIR")
     table1 = next((ps.values for ps in sets if ps.label == "Table 1"), None)
     if table1 is None:
-        from conveyor_twin.params.sim import SIM_PARAMS
-        from conveyor_twin.params.spec import load_node_params
-
         table1 = load_node_params(SIM_PARAMS, "sim_node")
     now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="minutes")
     L = ["# Validation: the twin against the paper", "",
