@@ -28,6 +28,8 @@ setup(
             'numba',
             'rerun-sdk',
             'pyyaml',
+            # calibration: bounded least squares and root bracketing
+            'scipy',
             # `conveyor-twin sweep`: figures and parallel steady-state runs
             'matplotlib',
             'dask[distributed]',
