@@ -64,7 +64,8 @@ def test_the_calibrated_file_is_the_source_with_only_the_fitted_line_changed_and
     src = default_params_path().read_text().splitlines()
     new = out.read_text().splitlines()
     header = [line for line in new if line.startswith("# CALIBRATED") or line.startswith("# Made from")
-              or line.startswith("# Every other")]
+              or line.startswith("# Fit: converged") or line.startswith("# Every other")]
+    assert len(header) == 4
     body = new[len(header):]
     assert len(body) == len(src)
     changed = [(a, b) for a, b in zip(src, body) if a != b]
@@ -106,3 +107,26 @@ def test_the_shipped_calibrated_file_is_the_shipped_file_with_only_marked_lines_
     assert calibration_note(calibrated).startswith("CALIBRATED parameter set, not Table 1")
     values = load_node_params(SIM_PARAMS, "sim_node", calibrated)
     assert second_resonance(values, 0.3) == pytest.approx(167.0, abs=1e-3)
+
+
+def test_a_fit_reports_convergence_and_the_jacobian_uncertainty_of_noisy_points():
+    truth = {**TABLE1, "eliminator_stiffness_n_m": 320002.0 * 1.04}
+    speeds = (150.0, 155.0, 160.0, 163.0, 166.0, 170.0)
+    scatter = (1.02, 0.99, 1.01, 0.98, 1.015, 0.985)  # +-2 % measurement error, known
+    points = [AmplitudeTarget(w, linear_trough_amplitude(truth, w, 0.3, 80) * e, 0.3, 80)
+              for w, e in zip(speeds, scatter)]
+    cal = calibrate(TABLE1, ["eliminator_stiffness_n_m"], amplitude_targets=points)
+    assert cal.converged and cal.status.startswith("least_squares")
+    k = cal.parameters["eliminator_stiffness_n_m"]
+    u = cal.relative_uncertainty["eliminator_stiffness_n_m"]
+    # a 2 % amplitude scatter pins the stiffness far closer near the resonance: 0 < u << 2 %
+    assert 0.0 < u < 0.005
+    assert abs(k / (320002.0 * 1.04) - 1.0) < 4 * u  # the truth within 4 sigma
+    assert "1-sigma: eliminator_stiffness_n_m" in cal.fit_summary()
+
+
+def test_an_exact_solve_reports_brentq_convergence_and_no_uncertainty():
+    cal = calibrate(TABLE1, ["eliminator_stiffness_n_m"], [ResonanceTarget(0.3, 167.0)])
+    assert cal.converged and cal.status.startswith("brentq: converged")
+    assert cal.relative_uncertainty == {}
+    assert "determine the parameters exactly" in cal.fit_summary()

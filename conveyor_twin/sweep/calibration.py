@@ -10,9 +10,11 @@ parameters of the linearised machine (``physics.modes``) to targets the user nam
 
 and writes the result as a complete, separately named parameters file (the shipped file with the
 fitted lines changed and marked), e.g. ``config/calibrated_resonance.yaml``. One parameter and one
-resonance target is solved exactly (bracketing in log space); anything else is a least-squares fit
-(Levenberg-Marquardt on the logarithms of the parameters, relative residuals, started from the best
-point of a coarse scan of +-30 % per parameter).
+resonance target is solved exactly (bracketed in log space, then scipy's brentq); anything else
+is a least-squares fit (scipy's least_squares, trust-region reflective within the parameters'
+ranges, on the logarithms of the parameters with relative residuals, started from the best point
+of a coarse scan of +-30 % per parameter). The result says whether the solver converged and, for
+an over-determined fit, each parameter's relative standard uncertainty from the Jacobian.
 """
 from __future__ import annotations
 
@@ -23,6 +25,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+from scipy.optimize import brentq, least_squares
 
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import MODEL_PARAMS, SIM_PARAMS
@@ -77,6 +80,12 @@ class Calibration:
     resonance_fitted_rad_s: list[float] = field(default_factory=list)
     amplitude_fitted_m: list[float] = field(default_factory=list)
     rms_relative_residual: float = 0.0
+    #: the solver's verdict: converged, and its message
+    converged: bool = True
+    status: str = ""
+    #: relative 1-sigma uncertainty of each fitted parameter, from the Jacobian and the residual
+    #: scatter (empty when the targets determine the parameters exactly: nothing to scatter)
+    relative_uncertainty: dict[str, float] = field(default_factory=dict)
 
     def values(self, base: Mapping[str, Any]) -> dict[str, Any]:
         return {**base, **self.parameters}
@@ -89,6 +98,17 @@ class Calibration:
         if self.amplitude_targets:
             targets.append(f"{len(self.amplitude_targets)} amplitude-frequency points")
         return f"{changes}; fitted to {', '.join(targets)} (linear model, feed coupled vertically)"
+
+    def fit_summary(self) -> str:
+        """Convergence, rms residual and the parameters' uncertainties, in one line."""
+        text = (f"{'converged' if self.converged else 'NOT CONVERGED'} ({self.status}), rms "
+                f"relative residual {self.rms_relative_residual:.2e}")
+        if self.relative_uncertainty:
+            text += "; 1-sigma: " + ", ".join(f"{k} +-{u * 100:.2g} %"
+                                               for k, u in self.relative_uncertainty.items())
+        else:
+            text += "; the targets determine the parameters exactly (no uncertainty estimate)"
+        return text
 
 
 def _specs():
@@ -120,8 +140,9 @@ def _bounds(names) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def _solve_one(values, name, target: ResonanceTarget) -> float:
-    """The value of ``name`` that puts the second resonance on ``target`` (bracket, then bisect in log)."""
+def _solve_one(values, name, target: ResonanceTarget) -> tuple[float, bool, str]:
+    """The value of ``name`` that puts the second resonance on ``target`` (bracket in log, then
+    brentq), whether brentq converged, and its flag."""
     def f(logv):
         return second_resonance({**values, name: float(math.exp(logv))}, target.feed_mass_kg) - target.frequency_rad_s
 
@@ -135,16 +156,9 @@ def _solve_one(values, name, target: ResonanceTarget) -> float:
         if (a <= lo_b and b >= hi_b) and fa * fb > 0.0:
             raise ConfigError(f"no value of {name} within its range puts the second resonance at "
                               f"{target.frequency_rad_s:g} rad/s")
-    for _ in range(80):
-        m = 0.5 * (a + b)
-        fm = f(m)
-        if fa * fm <= 0.0:
-            b, fb = m, fm
-        else:
-            a, fa = m, fm
-        if b - a < 1e-13:
-            break
-    return float(math.exp(0.5 * (a + b)))
+    root, result = brentq(f, a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps, full_output=True)
+    status = f"brentq: {result.flag} ({result.iterations} iterations)"
+    return float(math.exp(root)), result.converged, status
 
 
 def calibrate(values: Mapping[str, Any], parameters: Sequence[str],
@@ -164,16 +178,19 @@ def calibrate(values: Mapping[str, Any], parameters: Sequence[str],
             raise ConfigError(f"amplitude target {t} needs a positive speed, amplitude and feed mass")
     values = dict(values)
     original = {n: float(values[n]) for n in names}
+    uncertainty: dict[str, float] = {}
     if len(names) == 1 and len(res_t) == 1 and not amp_t:
-        fitted = {names[0]: _solve_one(values, names[0], res_t[0])}
+        value, converged, status = _solve_one(values, names[0], res_t[0])
+        fitted = {names[0]: value}
     else:
-        fitted = _levenberg_marquardt(values, names, res_t, amp_t)
+        fitted, converged, status, uncertainty = _least_squares(values, names, res_t, amp_t)
     v = {**values, **fitted}
     r = _residuals(values, names, [math.log(fitted[n]) for n in names], res_t, amp_t)
     return Calibration(fitted, original, res_t, amp_t,
                        [second_resonance(v, t.feed_mass_kg) for t in res_t],
                        [linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n) for t in amp_t],
-                       float(np.sqrt(np.mean(r ** 2))) if len(r) else 0.0)
+                       float(np.sqrt(np.mean(r ** 2))) if len(r) else 0.0, converged, status,
+                       uncertainty)
 
 
 def _coarse_start(values, names, res_t, amp_t, lo, hi, span: float = 0.3, n: int = 61, rounds: int = 2):
@@ -196,32 +213,24 @@ def _coarse_start(values, names, res_t, amp_t, lo, hi, span: float = 0.3, n: int
     return x
 
 
-def _levenberg_marquardt(values, names, res_t, amp_t, iterations: int = 100) -> dict[str, float]:
+def _least_squares(values, names, res_t, amp_t):
+    """Bounded least squares in log space: (fitted values, converged, status, relative
+    uncertainties)."""
     lo, hi = _bounds(names)
-    x = _coarse_start(values, names, res_t, amp_t, lo, hi)
-    r = _residuals(values, names, x, res_t, amp_t)
-    lam = 1e-3
-    for _ in range(iterations):
-        J = np.empty((len(r), len(x)))
-        for j in range(len(x)):
-            h = 1e-6
-            xp = x.copy()
-            xp[j] += h
-            J[:, j] = (_residuals(values, names, xp, res_t, amp_t) - r) / h
-        g = J.T @ r
-        A = J.T @ J
-        improved = False
-        while lam < 1e12:
-            step = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
-            xn = np.clip(x + step, lo, hi)
-            rn = _residuals(values, names, xn, res_t, amp_t)
-            if rn @ rn < r @ r:
-                x, r, lam, improved = xn, rn, max(lam / 10.0, 1e-12), True
-                break
-            lam *= 10.0
-        if not improved or np.max(np.abs(step)) < 1e-12:
-            break
-    return {n: float(math.exp(xi)) for n, xi in zip(names, x)}
+    x0 = _coarse_start(values, names, res_t, amp_t, lo, hi)
+    fit = least_squares(lambda x: _residuals(values, names, x, res_t, amp_t), x0, bounds=(lo, hi),
+                        method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    uncertainty = {}
+    dof = len(fit.fun) - len(names)
+    if dof > 0:
+        # covariance of the log-parameters: s^2 (J^T J)^-1, s^2 the residuals' scatter; in log
+        # space its standard deviations are the parameters' relative uncertainties
+        s2 = float(fit.fun @ fit.fun) / dof
+        cov = s2 * np.linalg.pinv(fit.jac.T @ fit.jac)
+        uncertainty = {n: float(math.sqrt(max(cov[j, j], 0.0))) for j, n in enumerate(names)}
+    fitted = {n: float(math.exp(xi)) for n, xi in zip(names, fit.x)}
+    status = f"least_squares: {fit.message} ({fit.nfev} evaluations)"
+    return fitted, bool(fit.success), status, uncertainty
 
 
 def resonance_candidates(values: Mapping[str, Any], target: ResonanceTarget, check_feed_mass_kg: float = 4.0,
@@ -269,6 +278,7 @@ def write_calibrated_params(source: str | Path, out: str | Path, calibration: Ca
     header = ["# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",
               f"# Made from {src.name} by the explicit calibration (conveyor_twin.sweep.calibration)"
               + (f": {command}" if command else "") + ".",
+              "# Fit: " + calibration.fit_summary() + ".",
               "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' "
               "parameters file."]
     out = Path(out)
