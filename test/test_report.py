@@ -163,3 +163,22 @@ def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, tmp_path)
     out = tmp_path / "docs" / "validation.md"
     generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")
     assert _normalised(out.read_text(), root) == GOLDEN.read_text()
+
+
+def test_the_report_keeps_its_sweeps_data_and_regenerates_from_it_alone(sweeps, tmp_path):
+    root, *_ = sweeps
+    first = tmp_path / "a" / "validation.md"
+    generate([root / "s40", root / "s80", root / "scal"], first, command="first")
+    kept = sorted(p.name for p in (first.parent / "data").iterdir())
+    assert kept == ["s40", "s80", "scal"]
+    assert not any("end_state" in line for line in
+                   (first.parent / "data" / "s40" / "points.jsonl").read_text().splitlines())
+    again = tmp_path / "b" / "validation.md"
+    generate([first.parent / "data" / n for n in kept], again, command="again")
+
+    def body(path):  # claims, tables and figure links: everything but the sources' names
+        text = path.read_text()
+        return text[text.index("## Claims at a glance"):text.index("## Regenerate")]
+    assert body(again) == body(first)
+    assert sorted(p.name for p in (again.parent / "figures").iterdir()) == \
+        sorted(p.name for p in (first.parent / "figures").iterdir())

@@ -17,7 +17,7 @@ from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
 from conveyor_twin.sweep import figures, paper, summary
 from conveyor_twin.sweep.attune import curves
 from conveyor_twin.sweep.calibration import linear_trough_amplitude
-from conveyor_twin.sweep.store import CSV_FILE, write_csv
+from conveyor_twin.sweep.store import CSV_FILE, POINTS_FILE, PointStore, write_csv
 
 SUMMARY_FILE = "summary.json"
 PAPER_FIGURE = {40: "fig3_fig4", 80: "fig5"}
@@ -124,6 +124,20 @@ def ramp_summary(ramp: dict) -> dict:
         out["peak_speed_rad_s"] = ch["speed_rad_s"][k]
         out["peak_amplitude_m"] = ch["amplitude_m"][k]
     return out
+
+
+def keep_compact(directory: Path, dest: Path) -> None:
+    """A compact copy of sweep ``directory`` in ``dest``: what a report needs to redraw every table
+    and figure (summary.json, the points without the chains' end states, the ramps without their
+    time traces), small enough to keep in the repository."""
+    dest.mkdir(parents=True, exist_ok=True)
+    (dest / SUMMARY_FILE).write_text((directory / SUMMARY_FILE).read_text())
+    records = [{k: v for k, v in r.items() if k != "end_state"}
+               for r in PointStore(directory).sorted_records()]
+    (dest / POINTS_FILE).write_text("".join(json.dumps(r) + "\n" for r in records))
+    for p in sorted(directory.glob("ramp_*.json")):
+        ramp = {k: v for k, v in json.loads(p.read_text()).items() if k != "trace"}
+        (dest / p.name).write_text(json.dumps(ramp) + "\n")
 
 
 def load_ramps(directory: Path) -> list[dict]:

@@ -20,7 +20,7 @@ from conveyor_twin.sweep import summary as S
 from conveyor_twin.sweep.calibration import (ResonanceTarget, calibrate, calibration_note, frahm,
                                              resonance_candidates, second_resonance)
 from conveyor_twin.sweep.claims import claims, coarse, format_value, peak_of
-from conveyor_twin.sweep.outputs import draw_figures
+from conveyor_twin.sweep.outputs import draw_figures, keep_compact
 from conveyor_twin.sweep.parameter_sets import ParameterSet, load_sweeps
 from conveyor_twin.sweep.store import PointStore
 
@@ -209,14 +209,33 @@ def _figure_block(figs, out_dir: Path, names) -> list[str]:
     return lines
 
 
+def keep_data(sets, data_dir: Path) -> list[Path]:
+    """Compact copies of the sweeps in ``data_dir`` (one directory each, by the sweep's name), so
+    that the report regenerates from the repository; a sweep read from there stays as it is."""
+    kept = []
+    for ps in sets:
+        for d in ps.directories:
+            dest = data_dir / d.name
+            while dest in kept:
+                dest = dest.with_name(dest.name + "_")
+            if dest.resolve() != d.resolve():
+                keep_compact(d, dest)
+            kept.append(dest)
+    return kept
+
+
 def generate(directories, out: str | Path, figures_dir: str | Path | None = None,
-             calibrated_file: str | None = None, command: str = "") -> Path:
+             calibrated_file: str | None = None, command: str = "",
+             data_dir: str | Path | None = None) -> Path:
+    """Write the report ``out`` (figures into ``figures_dir``, default beside it), and keep the
+    sweeps' data in ``data_dir`` (default: ``data/`` beside it)."""
     out = Path(out)
     out_dir = out.parent
     fig_dir = Path(figures_dir) if figures_dir else out_dir / "figures"
     sets = load_sweeps(directories)
     if not sets:
         raise ConfigError("give at least one --sweep DIR")
+    kept = keep_data(sets, Path(data_dir) if data_dir else out_dir / "data")
     table1 = next((ps.values for ps in sets if ps.label == "Table 1"), None)
     if table1 is None:
         table1 = load_node_params(SIM_PARAMS, "sim_node")
@@ -280,6 +299,10 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
         for doc in ps.sweeps:
             L.append(shown_command(doc.get("command", "conveyor-twin sweep ...")))
     L += [shown_command(command) or "conveyor-twin report --sweep DIR ... --out docs/validation.md", "```", "",
+          "From the data kept with this report (no sweep needed):", "", "```",
+          "conveyor-twin report " + " ".join(f"--sweep {shown_path(k.resolve())}" for k in kept)
+          + (f" --calibrated {shown_path(calibrated_file)}" if calibrated_file else "")
+          + f" --out {shown_path(out.resolve())}", "```", "",
           "The complete validation run (every claim, hysteresis, Fig. 8 and the calibrated set):", "", "```",
           *FULL_RUN, "```", ""]
     out.parent.mkdir(parents=True, exist_ok=True)
