@@ -4,7 +4,7 @@ import ast
 import dataclasses
 from pathlib import Path
 
-from conveyor_twin.physics.steady import SteadyPoint
+from conveyor_twin.physics.steady import RUN_FIELDS, SteadyPoint
 from conveyor_twin.sweep import claims as C
 from conveyor_twin.sweep import paper
 from conveyor_twin.sweep.store import CSV_COLUMNS
@@ -101,7 +101,7 @@ def test_a_steady_point_has_exactly_the_measured_columns_of_a_sweep_record():
     fields = [f.name for f in dataclasses.fields(SteadyPoint)]
     identity = {"continuation", "previous_omega_ss_rad_s", "error"}
     measured_breakdown = {"breakdown_speed_rad_s"}  # in the JSON record, not a sweep.csv column
-    assert set(CSV_COLUMNS) - identity == set(fields) - measured_breakdown
+    assert set(CSV_COLUMNS) - identity == set(fields) - measured_breakdown | set(RUN_FIELDS)
     point = SteadyPoint(**{name: 0 for name in fields})
     assert list(point.as_dict()) == fields
 

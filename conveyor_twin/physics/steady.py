@@ -145,10 +145,14 @@ def settle(sim: Simulation, settle_max_s: float = 60.0, block_s: float = 0.5, to
     return False
 
 
+#: what a run adds to a :class:`SteadyPoint` in its JSON (``run_steady``, a sweep's points)
+RUN_FIELDS = ("presynchronised", "wall_time_s")
+
+
 @dataclass(frozen=True)
 class SteadyPoint:
-    """One measured operating point: the JSON of ``conveyor-twin steady`` and the measured part of
-    a sweep record (sweep/store.py), field for field (:meth:`as_dict`)."""
+    """One measured operating point: with :data:`RUN_FIELDS`, the JSON of ``conveyor-twin steady``
+    and the measured part of a sweep record (sweep/store.py), field for field (:meth:`as_dict`)."""
 
     omega_ss_rad_s: float
     breakdown_speed_rad_s: float
@@ -172,15 +176,13 @@ class SteadyPoint:
     integrator: str
     time_step_s: float
     contact_substeps: int
-    presynchronised: bool        # started at speed and in phase (else from the previous state)
-    wall_time_s: float
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_s: float,
-                    presynchronised: bool, wall_time_s: float) -> SteadyPoint:
+def steady_point(sim: Simulation, window: Window, settled: bool,
+                 settle_time_s: float) -> SteadyPoint:
     """The operating point ``window`` measured on ``sim``."""
     w = window
     return SteadyPoint(
@@ -206,16 +208,20 @@ def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_
         integrator=sim.scheme,
         time_step_s=sim.dt,
         contact_substeps=sim.n_sub,
-        presynchronised=presynchronised,
-        wall_time_s=wall_time_s,
     )
+
+
+def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_s: float) -> dict:
+    """:func:`steady_point` as a flat dict (the JSON of ``conveyor-twin steady``, without
+    :data:`RUN_FIELDS`)."""
+    return steady_point(sim, window, settled, settle_time_s).as_dict()
 
 
 def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
                measure_s: float = 2.0, block_s: float = 0.5, tolerance: float = 0.005,
                record_every_s: float = 1e-4) -> dict:
     """One steady-state run (pre-synchronised start); returns the measured operating point
-    (:meth:`SteadyPoint.as_dict`)."""
+    (:func:`operating_point` and :data:`RUN_FIELDS`)."""
     for name, v, lo in (("omega_ss", omega_ss, 1.0), ("settle", settle_max_s, 0.0), ("measure", measure_s, 0.1),
                         ("block", block_s, 0.05)):
         if not math.isfinite(v) or v < lo:
@@ -228,5 +234,7 @@ def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settl
     settled = settle(sim, settle_max_s, block_s, tolerance, record_every_s)
     settle_time = sim.time_s
     window = Window.of(sim.advance(measure_s, record_every_s))
-    return operating_point(sim, window, settled, settle_time, presynchronised=True,
-                           wall_time_s=time.perf_counter() - wall0).as_dict()
+    result = operating_point(sim, window, settled, settle_time)
+    result["presynchronised"] = True
+    result["wall_time_s"] = time.perf_counter() - wall0
+    return result

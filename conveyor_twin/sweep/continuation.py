@@ -71,8 +71,10 @@ def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchroni
     settled = settle(sim, settings.settle_max_s, settings.block_s, settings.tolerance, settings.record_every_s)
     settle_time = sim.time_s - t0
     window = Window.of(sim.advance(settings.measure_s, settings.record_every_s))
-    return operating_point(sim, window, settled, settle_time, presynchronise,
-                           time.perf_counter() - wall0).as_dict()
+    result = operating_point(sim, window, settled, settle_time)
+    result["presynchronised"] = presynchronise
+    result["wall_time_s"] = time.perf_counter() - wall0
+    return result
 
 
 @dataclass(frozen=True)
