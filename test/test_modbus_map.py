@@ -5,7 +5,7 @@ import pytest
 
 from conveyor_twin.drive import modbus_map as M
 from conveyor_twin.drive.vfd import Fault
-from conveyor_twin.physics.model import motor_torque
+from conveyor_twin.physics.machine import motor_torque
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "modbus.md"
 

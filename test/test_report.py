@@ -145,3 +145,40 @@ def test_the_report_command_writes_the_file_and_refuses_a_directory_without_a_sw
     assert main(["report", "--sweep", str(tmp_path), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a finished sweep directory" in err[0]
+
+
+GOLDEN = Path(__file__).resolve().parent / "data" / "report_synthetic.md"
+
+
+def _normalised(text: str, root: Path) -> str:
+    """The report without its time stamp and with the temporary sweep root named SWEEPS."""
+    # the report shows a directory outside the working directory by its last two parts
+    lines = text.replace(str(root), "SWEEPS").replace(f"{root.name}/", "SWEEPS/").splitlines()
+    return "\n".join(line for line in lines if not line.startswith("Generated ")) + "\n"
+
+
+def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, tmp_path):
+    """test/data/report_synthetic.md was rendered by the code at bd895d0 from these sweeps."""
+    root, *_ = sweeps
+    out = tmp_path / "docs" / "validation.md"
+    generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")
+    assert _normalised(out.read_text(), root) == GOLDEN.read_text()
+
+
+def test_the_report_keeps_its_sweeps_data_and_regenerates_from_it_alone(sweeps, tmp_path):
+    root, *_ = sweeps
+    first = tmp_path / "a" / "validation.md"
+    generate([root / "s40", root / "s80", root / "scal"], first, command="first")
+    kept = sorted(p.name for p in (first.parent / "data").iterdir())
+    assert kept == ["s40", "s80", "scal"]
+    assert not any("end_state" in line for line in
+                   (first.parent / "data" / "s40" / "points.jsonl").read_text().splitlines())
+    again = tmp_path / "b" / "validation.md"
+    generate([first.parent / "data" / n for n in kept], again, command="again")
+
+    def body(path):  # claims, tables and figure links: everything but the sources' names
+        text = path.read_text()
+        return text[text.index("## Claims at a glance"):text.index("## Regenerate")]
+    assert body(again) == body(first)
+    assert sorted(p.name for p in (again.parent / "figures").iterdir()) == \
+        sorted(p.name for p in (first.parent / "figures").iterdir())

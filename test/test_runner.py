@@ -169,8 +169,8 @@ def test_the_drive_in_the_loop_ramps_the_motors_through_the_skip_band_and_feeds_
 
 
 def test_loads_are_the_kloss_torques_the_spring_force_and_the_suspension_reaction():
-    from conveyor_twin.analysis import engineering
-    from conveyor_twin.physics.model import motor_torque
+    from conveyor_twin.physics import engineering
+    from conveyor_twin.physics.machine import motor_torque
 
     r = runner(initial_synchronous_speed_rad_s=160.0, feed_mass_kg=1.0)
     record = run_for(r, 0.05)
@@ -193,7 +193,7 @@ def test_loads_are_the_kloss_torques_the_spring_force_and_the_suspension_reactio
 
 
 def test_throw_number_is_the_vertical_acceleration_over_g():
-    from conveyor_twin.analysis.engineering import throw_number
+    from conveyor_twin.physics.engineering import throw_number
 
     # 2 mm vertical at 162 rad/s: 52.5 m/s^2, 5.35 g: the feed flies (the README's high throw)
     assert throw_number(2e-3, 162.0, 9.81) == pytest.approx(5.35, abs=0.01)

@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from conveyor_twin.analysis import engineering
+from conveyor_twin.physics import engineering
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record

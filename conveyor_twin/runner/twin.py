@@ -324,7 +324,7 @@ class TwinRunner:
         """Per sample: the joint efforts (n, 6) as published (NaN for the trough's three joints,
         the motor torques of eq. 11 for the vibrators, the spring force -k_tau tau for the
         eliminator) and the suspension's force on the foundation (n, 2: x, z in N)."""
-        from conveyor_twin.analysis import engineering
+        from conveyor_twin.physics import engineering
 
         p, n = self.sim.p, len(record.t)
         supply = (np.full(n, p[L.P_OMEGA_SS]), np.full(n, p[L.P_OMEGA_UT]))

@@ -13,8 +13,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from conveyor_twin.sweep import figures, summary
-from conveyor_twin.sweep.store import CSV_FILE, write_csv
+from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
+from conveyor_twin.sweep import figures, paper, summary
+from conveyor_twin.sweep.attune import curves
+from conveyor_twin.sweep.calibration import linear_trough_amplitude
+from conveyor_twin.sweep.store import CSV_FILE, POINTS_FILE, PointStore, write_csv
 
 SUMMARY_FILE = "summary.json"
 PAPER_FIGURE = {40: "fig3_fig4", 80: "fig5"}
@@ -26,8 +29,6 @@ def ramp_file(excitation_n: int, feed_mass_kg: float) -> str:
 
 def parameter_set(values: Mapping[str, Any]) -> dict:
     """How ``values`` differ from Table 1 (the ParamSpec defaults) in the model, and the numerics used."""
-    from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
-
     diff = {s.name: {"table1": s.default, "value": values[s.name]} for s in MODEL_PARAMS
             if values[s.name] != s.default}
     return {"table1": not diff, "differences": diff,
@@ -51,8 +52,6 @@ def steady_amplitude_curve(records, excitation_n: int, feed_mass_kg: float, anal
     cont = summary.preferred_continuation(per_exc)
     if cont is None:
         return None
-    from conveyor_twin.sweep.attune import curves
-
     for c in curves(records, excitation_n, cont, "trough_amplitude_m"):
         if abs(c.feed_mass_kg - feed_mass_kg) < 1e-9:
             return c.speed_rad_s, c.value
@@ -60,8 +59,6 @@ def steady_amplitude_curve(records, excitation_n: int, feed_mass_kg: float, anal
 
 
 def linear_amplitude_curve(values, excitation_n: int, feed_mass_kg: float, lo: float, hi: float, n: int = 600):
-    from conveyor_twin.sweep.calibration import linear_trough_amplitude
-
     w = np.linspace(max(lo, 1.0), hi, n)
     return w, np.array([linear_trough_amplitude(values, x, feed_mass_kg, excitation_n) for x in w])
 
@@ -83,7 +80,7 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
         w2 = lin["by_feed_mass"][0]["second_resonance_rad_s"] if lin["by_feed_mass"] else math.nan
         marks = [(frahm_w, "Frahm", ":"), (w2, f"linear 2nd resonance ({lin['by_feed_mass'][0]['feed_mass_kg']:g} kg)"
                                            if lin["by_feed_mass"] else "", "--"),
-                 (summary.PAPER_ATTUNE_SPEED_RAD_S, "paper 166", "-.")]
+                 (paper.ATTUNE_SPEED_RAD_S, "paper 166", "-.")]
         name = PAPER_FIGURE.get(exc, "velocity")
         out.append(figures.velocity_figure(records, exc, fig_dir / f"{name}_velocity_{exc}N{tag}.png",
                                            f"Transport velocity vs speed, {exc} N (paper Fig. "
@@ -92,7 +89,7 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
                                             f"Trough and eliminator amplitude vs speed, {exc} N{suffix}", marks))
         if cont:
             a = per_exc[cont]
-            load_series.append((f"{exc} N at {summary.PAPER_FIG9_SPEED_RAD_S:g} rad/s (paper's speed)",
+            load_series.append((f"{exc} N at {paper.FIG9_SPEED_RAD_S:g} rad/s (paper's speed)",
                                 a["feed_masses_kg"], a["at_paper_speed"]["velocity_m_s"], "-"))
             if a.get("at_twin_speed"):
                 load_series.append((f"{exc} N at {a['at_twin_speed']['speed_rad_s']:.2f} rad/s (twin's self-attuning)",
@@ -129,6 +126,20 @@ def ramp_summary(ramp: dict) -> dict:
     return out
 
 
+def keep_compact(directory: Path, dest: Path) -> None:
+    """A compact copy of sweep ``directory`` in ``dest``: what a report needs to redraw every table
+    and figure (summary.json, the points without the chains' end states, the ramps without their
+    time traces), small enough to keep in the repository."""
+    dest.mkdir(parents=True, exist_ok=True)
+    (dest / SUMMARY_FILE).write_text((directory / SUMMARY_FILE).read_text())
+    records = [{k: v for k, v in r.items() if k != "end_state"}
+               for r in PointStore(directory).sorted_records()]
+    (dest / POINTS_FILE).write_text("".join(json.dumps(r) + "\n" for r in records))
+    for p in sorted(directory.glob("ramp_*.json")):
+        ramp = {k: v for k, v in json.loads(p.read_text()).items() if k != "trace"}
+        (dest / p.name).write_text(json.dumps(ramp) + "\n")
+
+
 def load_ramps(directory: Path) -> list[dict]:
     out = []
     for p in sorted(directory.glob("ramp_*.json")):
@@ -148,8 +159,6 @@ def write_outputs(directory: str | Path, records, values, meta: Mapping[str, Any
     analysis = summary.analyse(records, values)
     ramps = load_ramps(directory)
     figs = draw_figures(records, values, analysis, ramps, directory) if draw and records else []
-    from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
-
     doc = {
         "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         **meta,

@@ -1,7 +1,7 @@
 """What a conveyor designer reads off a run: motor loads, foundation force, stroke, throw number.
 
 ROS-free, computed from recorded states (``physics.simulation.Record``) with the model's own
-force laws (``physics.model``), so the figures are those the integration used. Definitions
+force laws (``physics.machine``), so the figures are those the integration used. Definitions
 (docs/scenarios.md, "Engineering outputs"):
 
 - motor torque ``M_i`` (eq. 11, Kloss) from the drive's synchronous and break-down speed and the
@@ -24,8 +24,8 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.machine import _suspension_spring, motor_torque
 from conveyor_twin.physics.simulation import Record, static_sag
-
 
 def motor_signals(
     record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.ndarray
@@ -35,7 +35,6 @@ def motor_signals(
     ``omega_ss``, ``omega_ut``: the supply in force at each sample (rad/s, arrays like
     ``record.t``).
     """
-    from conveyor_twin.physics.model import motor_torque
 
     out = {}
     for n, column in ((1, L.PHI1), (2, L.PHI2)):
@@ -50,10 +49,8 @@ def motor_signals(
         out[f"motor_{n}_power_w"] = torque * speed
     return out
 
-
 def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Force (x, z) of both suspension spring-dampers on the foundation, N, per sample."""
-    from conveyor_twin.physics.model import _suspension_spring
 
     s = np.zeros(L.N_STATE)
     fx = np.empty(len(record.t))
@@ -73,11 +70,9 @@ def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndar
         fx[i], fz[i] = -total_x, -total_z  # the reaction: what the foundation carries
     return fx, fz
 
-
 def throw_number(z_amplitude_m: float, speed_rad_s: float, gravity_m_s2: float) -> float:
     """Vertical acceleration amplitude of the trough over g."""
     return z_amplitude_m * speed_rad_s**2 / gravity_m_s2 if gravity_m_s2 > 0 else math.nan
-
 
 def summary(
     record: Record,
