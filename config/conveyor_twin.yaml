@@ -59,6 +59,7 @@ sim_node:
     clock_rate_hz: 100.0  # rate (simulation time) of /clock
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
+    supply_timeout_s: 0.25  # motors unpowered when the drive's last motor supply is older than this (simulation time)
 drive_node:
   ros__parameters:
     # --- The drive (VFD) feeding both vibrator motors
@@ -75,6 +76,7 @@ drive_node:
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    clock_timeout_s: 2.0  # simulation time not advancing for this long (wall clock) is reported STALE
 analysis_node:
   ros__parameters:
     # --- The camera (paper section 5: markers filmed at 100 Hz)
@@ -96,6 +98,7 @@ analysis_node:
     standstill_frequency_hz: 0.1  # drive output frequency at or below which the drive stands still
     # --- Node
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    clock_timeout_s: 2.0  # simulation time not advancing for this long (wall clock) is reported STALE
 viz_node:
   ros__parameters:
     # --- Outputs (see docs/rerun.md)

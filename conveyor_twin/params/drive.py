@@ -38,6 +38,8 @@ NODE_PARAMS = (
     P("update_rate_hz", 100.0, "rate (node clock, simulation time with use_sim_time) of the ramp update and of "
       "drive/output_frequency and drive/motor_supply", 1.0, 10000.0),
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
+    P("clock_timeout_s", 2.0, "wall-clock time after which simulation time that has not advanced is reported "
+      "STALE in /diagnostics (checked at diagnostics_period_s)", 0.1, 3600.0),
 )
 
 DRIVE_PARAMS = VFD_PARAMS + NODE_PARAMS

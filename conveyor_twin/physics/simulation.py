@@ -91,6 +91,15 @@ def static_feed_reaction(p: np.ndarray) -> np.ndarray:
     return np.array([0.0, -L.N_PARTICLES * p[L.P_M_N] * p[L.P_G] * p[L.P_FEED_ON], 0.0])
 
 
+def check_supply(omega_ss: float, omega_ut: float) -> None:
+    """Raise :class:`ConfigError` unless (synchronous, break-down speed) is a possible supply."""
+    for name, v in (("synchronous speed", omega_ss), ("break-down speed", omega_ut)):
+        if not math.isfinite(v) or v < 0.0:
+            raise ConfigError(f"{name} {v!r} rad/s is not allowed; allowed: a finite value >= 0")
+    if omega_ut > omega_ss:
+        raise ConfigError(f"break-down speed {omega_ut!r} rad/s is above the synchronous speed {omega_ss!r}")
+
+
 @dataclass
 class Record:
     """Decimated samples of a stretch of simulation: ``t`` (n,) and ``data`` (n, N_REC)."""
@@ -158,11 +167,7 @@ class Simulation:
     # --- inputs
     def set_supply(self, omega_ss: float, omega_ut: float) -> None:
         """Synchronous and break-down speed from the drive, rad/s (0, 0 = unpowered)."""
-        for name, v in (("synchronous speed", omega_ss), ("break-down speed", omega_ut)):
-            if not math.isfinite(v) or v < 0.0:
-                raise ConfigError(f"{name} {v!r} rad/s is not allowed; allowed: a finite value >= 0")
-        if omega_ut > omega_ss:
-            raise ConfigError(f"break-down speed {omega_ut!r} rad/s is above the synchronous speed {omega_ss!r}")
+        check_supply(omega_ss, omega_ut)
         self.p[L.P_OMEGA_SS] = omega_ss
         self.p[L.P_OMEGA_UT] = omega_ut
 
