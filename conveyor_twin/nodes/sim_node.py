@@ -46,6 +46,7 @@ from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation, static_sag
+from conveyor_twin.watchdog.supply import SupplyWatchdog
 
 NODE_NAME = "sim_node"
 FRAME_ID = "conveyor_base"
@@ -175,6 +176,9 @@ class SimNode(Node):
         self._sim = Simulation(values)
         self._initial_speed = values["initial_synchronous_speed_rad_s"]
         self._start_state()
+        initial = self._sim.omega_ss, self._sim.p[L.P_OMEGA_UT]
+        self._supply = SupplyWatchdog(values["supply_timeout_s"], initial if self._initial_speed > 0 else None)
+        self._supply_state = self._supply.state(self._sim.time_s)
         self._pacer = Pacer(values["real_time_factor"])
         self._diagnostics_period_s = values["diagnostics_period_s"]
 
@@ -182,9 +186,8 @@ class SimNode(Node):
         self._paused = False
         self._diverged_at: float | None = None
         self._worker_error = ""
-        # the drive's supplies since the last chunk, judged in order at the next one (deque: thread-safe)
-        self._supply_in: collections.deque[tuple[float, float]] = collections.deque(maxlen=100)  # bounded: paused
-        self._drive_supply: tuple[float, float] | None = None  # the last good one the drive sent
+        # the drive's (stamp, supply) since the last chunk, judged at the next one (deque: thread-safe)
+        self._supply_in: collections.deque[tuple[float, float, float]] = collections.deque(maxlen=100)
         self._integrated_s = 0.0  # simulated seconds integrated since start (never goes back)
         self._stopping = threading.Event()
 
@@ -237,15 +240,21 @@ class SimNode(Node):
         self._equilibrium = static_equilibrium(self._sim.p)
 
     def _apply_supply(self) -> None:
+        """Power the motors from the supply the watchdog judges in force now (none: they coast)."""
+        now = self._sim.time_s
         while self._supply_in:
-            supply = self._supply_in.popleft()
             try:
-                self._sim.set_supply(*supply)
+                self._supply.offer(*self._supply_in.popleft(), now)
             except ConfigError as exc:
-                self.get_logger().warning(f"drive/motor_supply refused: {exc}; the last good supply is kept",
-                                          throttle_duration_sec=5.0)
-                continue
-            self._drive_supply = supply
+                self.get_logger().warning(f"drive/motor_supply refused: {exc}", throttle_duration_sec=5.0)
+        before, state = self._supply_state.source, self._supply.state(now)
+        self._supply_state = state
+        self._sim.set_supply(state.omega_ss_rad_s, state.omega_ut_rad_s)
+        if state.source != before:
+            if state.powered:
+                self.get_logger().info(state.describe(self._supply.timeout_s))
+            else:
+                self.get_logger().warning(state.describe(self._supply.timeout_s))
 
     def _chunk(self) -> None:
         """Integrate one chunk and publish it (worker thread)."""
@@ -333,14 +342,16 @@ class SimNode(Node):
 
     def _reset(self) -> tuple[bool, str]:
         self._start_state()
-        if self._drive_supply is not None:  # the drive has spoken: its supply, not the presynchronised one
-            self._sim.set_supply(*self._drive_supply)
+        self._supply_in.clear()  # sent before the reset: the drive must supply again
+        self._supply.restart(self._sim.time_s)
+        self._apply_supply()
         cleared = self._diverged_at is not None
         self._diverged_at = None
         self._pacer.restart()
         self._publish_clock(self._sim.time_s)
         state = "presynchronised" if self._initial_speed > 0 else "at rest"
-        return True, (f"reset to the initial state ({state}) at t = {self._sim.time_s:g} s"
+        return True, (f"reset to the initial state ({state}) at t = {self._sim.time_s:g} s; "
+                      + self._supply_state.describe(self._supply.timeout_s)
                       + ("; divergence cleared" if cleared else "") + ("; still paused" if self._paused else ""))
 
     def _diverged_message(self) -> str:
@@ -372,7 +383,8 @@ class SimNode(Node):
                                       f"{len(msg.velocity)} velocities; expected {list(SUPPLY_NAMES)}",
                                       throttle_duration_sec=5.0)
             return
-        self._supply_in.append((float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]])))
+        self._supply_in.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                                float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]])))
 
     def _on_parameters(self, changes: Mapping[str, Any]) -> None:
         def apply() -> tuple[bool, str]:
@@ -493,6 +505,10 @@ class SimNode(Node):
         elif self._paused:
             state = "paused"
             status.level, status.message = DiagnosticStatus.OK, f"paused at t = {sim.time_s:.3f} s"
+        elif not self._supply_state.powered:
+            state = "running"
+            status.level = DiagnosticStatus.WARN
+            status.message = self._supply_state.describe(self._supply.timeout_s)
         elif target > 0.0 and (slipped > slipped0 or pacer.lag_s > 0.5 * Pacer.MAX_LAG_S):
             state = "running"
             status.level = DiagnosticStatus.WARN
@@ -519,6 +535,9 @@ class SimNode(Node):
             ("breakdown_speed_rad_s", f"{sim.p[L.P_OMEGA_UT]:.6g}"),
             ("vibrator_1_speed_rad_s", f"{sim.state[L.V_PHI1]:.6g}"),
             ("vibrator_2_speed_rad_s", f"{sim.state[L.V_PHI2]:.6g}"),
+            ("motor_supply", self._supply_state.source),
+            ("motor_supply_age_s", f"{self._supply_state.age_s:.3f}"),
+            ("motor_supply_losses", str(self._supply.losses)),
         )]
         msg = DiagnosticArray(status=[status])
         _stamp(msg.header.stamp, sim.time_s)
