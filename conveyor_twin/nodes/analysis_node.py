@@ -25,6 +25,7 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
+from conveyor_twin.watchdog.clock import ClockWatchdog
 
 NODE_NAME = "analysis_node"
 FRAME_ID = "conveyor_base"
@@ -72,6 +73,7 @@ class AnalysisNode(Node):
         self._restarts_reported: dict[str, int] = {}
         self._last_error = ""
         self._last_input_wall_s = math.nan
+        self._clock_watch = ClockWatchdog(self._values["clock_timeout_s"], time.monotonic())
         # Wall clock: processing and health reports must go on when simulation time stalls.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(_FLUSH_PERIOD_S, self._flush, clock=steady)
@@ -221,6 +223,10 @@ class AnalysisNode(Node):
             status.level = DiagnosticStatus.OK
             status.message = (f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
                               f"{v.direction_deg:.1f} deg" if v else "ready")
+        clock = self._clock_watch.observe(self._now_s(), time.monotonic(), self.get_logger())
+        if clock.stale:
+            status.level, status.message = DiagnosticStatus.STALE, f"{clock.describe()}; results not current"
+        values["clock_still_s"] = f"{clock.still_for_s:.1f}"
         values["trough_input_age_s"] = f"{time.monotonic() - self._last_input_wall_s:.3f}"  # wall clock; nan: never
         values["last_error"] = self._last_error
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]

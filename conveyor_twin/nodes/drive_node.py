@@ -7,7 +7,9 @@ supervision); publishes ``drive/output_frequency`` and ``drive/motor_supply`` (w
 """
 from __future__ import annotations
 
+import collections
 import math
+import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -22,11 +24,17 @@ from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.drive import DRIVE_PARAMS
+from conveyor_twin.watchdog.clock import ClockWatchdog
 
 NODE_NAME = "drive_node"
 VIBRATOR_JOINTS = ("vibrator_1", "vibrator_2")
 
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A latched reader does not match a volatile writer (what `ros2 topic pub`, a PLC bridge and a plain
+# publisher use), so the setpoint has a second, volatile reader; a latched writer matches both.
+_VOLATILE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: setpoints remembered to drop the second delivery of one from a latched writer (it reaches both readers)
+_SEEN_SETPOINTS = 32
 
 
 class DriveNode(Node):
@@ -41,13 +49,16 @@ class DriveNode(Node):
         self._pub_frequency = self.create_publisher(Float64, "drive/output_frequency", 10)
         self._pub_supply = self.create_publisher(JointState, "drive/motor_supply", _LATCHED)
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(Float64, "drive/frequency_setpoint", self._on_setpoint, _LATCHED)
+        self._seen_setpoints: collections.deque = collections.deque(maxlen=_SEEN_SETPOINTS)
+        for qos in (_LATCHED, _VOLATILE):
+            self.create_subscription(Float64, "drive/frequency_setpoint", self._on_setpoint_message, qos)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, 10)
         self.create_service(Trigger, "drive/start", self._service(self._vfd.start))
         self.create_service(Trigger, "drive/stop", self._service(self._vfd.stop))
         self.create_service(Trigger, "drive/reset_fault", self._service(self._vfd.reset_fault))
 
         self.create_timer(1.0 / values["update_rate_hz"], self._tick)
+        self._clock_watch = ClockWatchdog(values["clock_timeout_s"], time.monotonic())
         # Wall clock: health reports must keep coming when simulation time stalls.
         self.create_timer(values["diagnostics_period_s"], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -58,6 +69,13 @@ class DriveNode(Node):
             "stopped (call drive/start)")
 
     # --- inputs -----------------------------------------------------------------------------------
+    def _on_setpoint_message(self, msg: Float64, info) -> None:
+        key = (info["source_timestamp"], info["publication_sequence_number"])
+        if key in self._seen_setpoints:
+            return
+        self._seen_setpoints.append(key)
+        self._on_setpoint(msg)
+
     def _on_setpoint(self, msg: Float64) -> None:
         try:
             result = self._vfd.set_reference(msg.data)
@@ -130,6 +148,11 @@ class DriveNode(Node):
                                                                   "supervision suspended"
         else:
             status.level, status.message = DiagnosticStatus.OK, state.value
+        now_s = self.get_clock().now().nanoseconds * 1e-9
+        clock = self._clock_watch.observe(now_s, time.monotonic(), self.get_logger())
+        if clock.stale:
+            status.level = DiagnosticStatus.STALE
+            status.message = f"{clock.describe()}; last state {state.value}"
         speed, slip = v.measured_speed_rad_s, v.slip
         status.values = [KeyValue(key=k, value=val) for k, val in (
             ("state", state.value),
@@ -142,6 +165,7 @@ class DriveNode(Node):
             ("breakdown_speed_rad_s", f"{v.breakdown_speed_rad_s:.6g}"),
             ("measured_speed_rad_s", "" if speed is None else f"{speed:.6g}"),
             ("slip", "" if slip is None else f"{slip:.4f}"),
+            ("clock_still_s", f"{clock.still_for_s:.1f}"),
         )]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
