@@ -14,15 +14,18 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from conveyor_twin.lifetime import die_with_parent
 from conveyor_twin.sweep.continuation import PointJob, SteadySettings, run_point
 from conveyor_twin.sweep.grid import PointSpec
 from conveyor_twin.sweep.progress import Progress
 from conveyor_twin.sweep.store import PointStore
 
 
-def _ignore_sigint() -> None:
+def _worker_setup(parent_pid: int) -> None:
     # Ctrl+C reaches the whole process group; only the parent decides (it terminates the pool).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A parent killed outright leaves no one to terminate the pool: the kernel ends the workers.
+    die_with_parent(parent_pid)
 
 
 class ProcessBackend:
@@ -30,7 +33,8 @@ class ProcessBackend:
 
     def __init__(self, workers: int | None = None):
         self.workers = max(1, workers or os.cpu_count() or 1)
-        self.pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_ignore_sigint)
+        self.pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_worker_setup,
+                                                              initargs=(os.getpid(),))
 
     def submit(self, fn: Callable, arg: Any, done: Callable) -> None:
         def failed(exc, _done=done):

@@ -18,6 +18,7 @@ from urllib.parse import quote
 
 import rerun as rr
 
+from conveyor_twin import lifetime
 from conveyor_twin.errors import ConfigError
 
 _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
@@ -204,8 +205,9 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
             opened.messages.append(f"saving the recording to {path}")
         rec.set_sinks(*sinks, default_blueprint=blueprint)
         if outputs.serve:
-            proc = subprocess.Popen([rerun_executable(), "--serve-web", "--bind", bind_host, "--web-viewer-port",
-                                     str(serve_web_port), opened.grpc_url],
+            # ends with this node, also on kill -9 (it would keep the port)
+            proc = subprocess.Popen(lifetime.command([rerun_executable(), "--serve-web", "--bind", bind_host,
+                                                      "--web-viewer-port", str(serve_web_port), opened.grpc_url]),
                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
             opened._owned.append(proc)
             _wait_listening(proc, client_host, serve_web_port, "the Rerun web viewer")

@@ -1,0 +1,84 @@
+"""No process of the twin outlives its parent (issue 11, case 4): viz_node's web viewer under
+serve, the nodes under `up`; and `up` says which node died."""
+import signal
+import socket
+import subprocess
+import time
+
+import psutil
+
+from test_cli_clients import CLI, wait_for
+from test_sim_node import ROOT
+from test_viz_serve_loopback import _env, _free_port, served  # noqa: F401 - served is a fixture
+
+
+def _gone(proc: psutil.Process) -> bool:
+    try:
+        return proc.status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def test_a_killed_viz_node_under_serve_takes_its_web_viewer_with_it_and_frees_the_port(served):
+    proc, _, grpc_port, web_port = served
+    web = [c for c in psutil.Process(proc.pid).children(recursive=True)
+           if any(c_.laddr.port == web_port for c_ in c.net_connections(kind="tcp"))]
+    assert len(web) == 1
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    wait_for(lambda: _gone(web[0]), "the web viewer to end with its node", 20.0)
+    wait_for(lambda: _port_free(web_port) and _port_free(grpc_port), "the ports to be free", 20.0)
+
+
+def test_up_killed_outright_takes_every_node_and_the_web_viewer_with_it(ros_env, tmp_path):
+    web_port, grpc_port = _free_port(), _free_port()
+    params = tmp_path / "twin.yaml"
+    params.write_text(f"viz_node:\n  ros__parameters:\n    serve_web_port: {web_port}\n"
+                      f"    serve_grpc_port: {grpc_port}\n")
+    out = open(tmp_path / "up.out", "w")
+    up = subprocess.Popen([*CLI, "up", "--params", str(params), "--rerun", "serve", "--duration", "300"],
+                          cwd=ROOT, env=ros_env, stdout=out, stderr=subprocess.STDOUT)
+    try:
+        wait_for(lambda: not _port_free(web_port), "the web viewer under up", 90.0)
+        family = psutil.Process(up.pid).children(recursive=True)
+        names = " ".join(" ".join(p.cmdline()) for p in family)
+        for node in ("sim_node", "drive_node", "analysis_node", "viz_node"):
+            assert f"conveyor_twin.nodes.{node}" in names
+        up.send_signal(signal.SIGKILL)
+        up.wait()
+        wait_for(lambda: all(_gone(p) for p in family), "every node and the viewer to end with up", 60.0)
+        assert _port_free(web_port) and _port_free(grpc_port)
+    finally:
+        up.kill()
+        up.wait()
+        out.close()
+
+
+def test_up_says_which_node_died_and_how_and_exits_1(ros_env, tmp_path):
+    err = open(tmp_path / "up.err", "w")
+    up = subprocess.Popen([*CLI, "up", "--no-viz", "--duration", "300"], cwd=ROOT, env=ros_env,
+                          stdout=subprocess.DEVNULL, stderr=err)
+    try:
+        def drive():
+            return [p for p in psutil.Process(up.pid).children()
+                    if "conveyor_twin.nodes.drive_node" in " ".join(p.cmdline())]
+        wait_for(lambda: drive(), "drive_node under up", 60.0)
+        time.sleep(1.0)
+        drive()[0].send_signal(signal.SIGKILL)
+        assert up.wait(timeout=120) == 1
+    finally:
+        up.kill()
+        up.wait()
+        err.close()
+    text = (tmp_path / "up.err").read_text()
+    assert "conveyor-twin up: error: drive_node was killed by SIGKILL; stopping the twin" in text, text
+    assert "drive_node (-9)" in text and "Traceback" not in text

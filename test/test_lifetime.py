@@ -1,0 +1,88 @@
+"""Children started through conveyor_twin.lifetime end with their parent, even on kill -9."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import psutil
+
+from conveyor_twin import lifetime
+
+# A parent that starts one long-lived child through the launcher, prints its pid and waits.
+_PARENT = """
+import subprocess, sys, time
+from conveyor_twin import lifetime
+child = subprocess.Popen(lifetime.command([sys.executable, "-c", "import time; time.sleep(300)"],
+                                          new_group=True))
+print(child.pid, flush=True)
+time.sleep(300)
+"""
+
+
+def _wait_gone(pid, timeout_s=10.0):
+    deadline = time.monotonic() + timeout_s
+    while psutil.pid_exists(pid) and psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
+        assert time.monotonic() < deadline, f"process {pid} outlived its parent"
+        time.sleep(0.05)
+
+
+def test_a_launched_child_is_the_program_itself_and_ends_when_its_parent_is_killed():
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdout=subprocess.PIPE, text=True)
+    try:
+        pid = int(parent.stdout.readline())
+        child = psutil.Process(pid)
+        deadline = time.monotonic() + 10.0
+        while "conveyor_twin.lifetime" in child.cmdline():  # until exec'd: the launcher is gone
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        assert child.ppid() == parent.pid
+        assert os.getpgid(pid) == pid  # its own process group
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        _wait_gone(pid)
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
+
+
+def test_a_child_whose_parent_is_already_gone_ends_at_once():
+    # the parent pid given is not this process's parent: as if it had died before the setting
+    child = subprocess.Popen([sys.executable, "-m", "conveyor_twin.lifetime", "1", "--", sys.executable, "-c",
+                              "import time; time.sleep(300)"])
+    assert child.wait(timeout=30) == -signal.SIGTERM
+
+
+def test_the_launch_command_names_this_process_as_the_parent():
+    cmd = lifetime.command(["rerun", "--serve-web"])
+    assert cmd[:4] == [sys.executable, "-m", "conveyor_twin.lifetime", str(os.getpid())]
+    assert cmd[-3:] == ["--", "rerun", "--serve-web"]
+
+
+_SWEEP_PARENT = """
+import time
+from conveyor_twin.sweep.runner import ProcessBackend
+backend = ProcessBackend(2)
+for _ in range(2):
+    backend.submit(time.sleep, 300, lambda outcome: None)
+print("ready", flush=True)
+time.sleep(300)
+"""
+
+
+def test_the_sweeps_worker_processes_end_when_the_sweep_is_killed():
+    parent = subprocess.Popen([sys.executable, "-c", _SWEEP_PARENT], stdout=subprocess.PIPE, text=True)
+    try:
+        assert parent.stdout.readline().strip() == "ready"
+        workers = [c for c in psutil.Process(parent.pid).children()
+                   if "multiprocessing.spawn" in " ".join(c.cmdline())]
+        assert len(workers) == 2, [c.cmdline() for c in psutil.Process(parent.pid).children()]
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        for worker in workers:
+            _wait_gone(worker.pid)
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
