@@ -16,6 +16,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+from conveyor_twin import lifetime
 from conveyor_twin.cli.common import positive_float
 
 #: (executable module under conveyor_twin.nodes, runs on simulation time)
@@ -84,15 +85,8 @@ def node_command(name: str, sim_time: bool, params: str | None, rerun: str | Non
     return cmd
 
 
-def _child_setup() -> None:
-    """In the child before exec: own process group (Ctrl-C is ours to pass on), die with this process."""
-    os.setpgid(0, 0)
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: no orphaned sim
-    except (OSError, AttributeError):
-        pass  # not Linux: an orphan is possible if this process is killed outright
+def _exit_text(code: int) -> str:
+    return f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
 
 
 def _stop(children: list[_Child]) -> list[str]:
@@ -155,7 +149,9 @@ def run(args) -> int:
                 print(f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
                       file=sys.stderr)
                 continue
-            process = subprocess.Popen(node_command(name, sim_time, params, args.rerun), preexec_fn=_child_setup)
+            # own process group (Ctrl-C is ours to pass on, sim first); ends with this process
+            process = subprocess.Popen(lifetime.command(node_command(name, sim_time, params, args.rerun),
+                                                        new_group=True))
             children.append(_Child(name, process))
         print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
         print(_HINTS.format(domain=os.environ.get("ROS_DOMAIN_ID", "0")), flush=True)
@@ -166,7 +162,7 @@ def run(args) -> int:
             failed = next((c for c in children if c.process.poll() is not None), None)
             time.sleep(_POLL_S)
         if failed is not None:
-            print(f"conveyor-twin up: error: {failed.name} exited with status {failed.process.returncode}; "
+            print(f"conveyor-twin up: error: {failed.name} {_exit_text(failed.process.returncode)}; "
                   "stopping the twin", file=sys.stderr)
         killed = _stop(children)
     finally:
