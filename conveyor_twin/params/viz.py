@@ -11,7 +11,8 @@ P = ParamSpec
 OUTPUT_PARAMS = (
     P("rerun_mode", "auto",
       "comma-separated Rerun outputs: 'spawn' (native viewer, needs a display), 'serve' (gRPC server + web "
-      "viewer), 'connect' or 'connect=URL' (stream to a running viewer), 'save=PATH' (.rrd file), 'off'; "
+      "viewer), 'connect' or 'connect=URL' (stream to a running viewer), 'save=PATH' (.rrd file; an existing file "
+      "is refused unless the item 'overwrite' is given too), 'off'; "
       "'auto' = spawn when a display is available, else serve"),
     P("bind_host", "127.0.0.1",
       "address the serve-mode gRPC server and web viewer and a spawned viewer listen on (loopback by default; "

@@ -20,10 +20,12 @@ import rerun as rr
 
 from conveyor_twin import lifetime
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.output_files import claim_new
 
 _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 _PORT_WAIT_S = 10.0
+_ITEMS = "spawn, serve, connect[=URL], save=PATH, overwrite (with save), off, auto"
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,8 @@ class Outputs:
     serve: bool = False
     connect: tuple[str, ...] = ()
     save: tuple[str, ...] = ()
+    #: a save=PATH may replace an existing file (asked for with the item 'overwrite')
+    overwrite: bool = False
 
     @property
     def off(self) -> bool:
@@ -48,17 +52,17 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
     """``rerun_mode`` -> :class:`Outputs`; :class:`ConfigError` names a bad item."""
     if display is None:
         display = display_available()
-    spawn = serve = off = False
+    spawn = serve = off = overwrite = False
     connect: list[str] = []
     save: list[str] = []
     items = [item.strip() for item in text.split(",") if item.strip()]
     if not items:
-        raise ConfigError("parameter 'rerun_mode' is empty; allowed: spawn, serve, connect[=URL], save=PATH, off, auto")
+        raise ConfigError(f"parameter 'rerun_mode' is empty; allowed: {_ITEMS}")
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip().lower()
         value = value.strip()
-        if key in ("spawn", "serve", "off", "auto") and sep:
+        if key in ("spawn", "serve", "off", "auto", "overwrite") and sep:
             raise ConfigError(f"rerun_mode item '{item}' takes no value")
         if key == "auto":
             spawn, serve = (spawn or display), (serve or not display)
@@ -68,6 +72,8 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
             serve = True
         elif key == "off":
             off = True
+        elif key == "overwrite":
+            overwrite = True
         elif key == "connect":
             url = value or DEFAULT_CONNECT_URL
             if not url.startswith(_URL_SCHEMES) or not url.rstrip("/").endswith("/proxy"):
@@ -83,9 +89,10 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
                 raise ConfigError(f"rerun_mode names '{item}' twice")
             save.append(value)
         else:
-            raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: spawn, serve, connect[=URL], "
-                              "save=PATH, off, auto")
-    outputs = Outputs(spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save))
+            raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: {_ITEMS}")
+    if overwrite and not save:
+        raise ConfigError("rerun_mode item 'overwrite' applies to save=PATH, and there is none")
+    outputs = Outputs(spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save), overwrite=overwrite)
     if off and not outputs.off:
         raise ConfigError("rerun_mode 'off' cannot be combined with other outputs")
     return outputs
@@ -201,6 +208,7 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
             sinks.append(rr.GrpcSink(url))
             opened.messages.append(f"streaming to the Rerun viewer at {url}")
         for path in outputs.save:
+            claim_new(path, outputs.overwrite, "add ',overwrite' to rerun_mode (save=PATH,overwrite)")
             sinks.append(rr.FileSink(path))
             opened.messages.append(f"saving the recording to {path}")
         rec.set_sinks(*sinks, default_blueprint=blueprint)

@@ -1,0 +1,60 @@
+"""No command replaces a file it did not write unless told to (the nodes may run as root).
+
+A file a command made itself carries its mark (the report's "Generated ... by `conveyor-twin
+report", the calibrated file's header), so running the command again regenerates it; anything
+else at the path is refused with one line unless the user passes the command's overwrite option.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from conveyor_twin.errors import ConfigError
+
+#: how much of an existing file is searched for the mark of the command that made it
+_MARK_SEARCH_BYTES = 4096
+
+
+def _made_by(path: Path, mark: str) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return mark.encode() in f.read(_MARK_SEARCH_BYTES)
+    except OSError:
+        return False
+
+
+def check_replaceable(path: str | Path, overwrite: bool, how: str, mark: str | None = None) -> Path:
+    """``path`` if writing it replaces nothing unasked; else :class:`ConfigError` saying ``how`` to ask."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"'{path}' is a directory; give a file path")
+    if path.exists() and not overwrite and (mark is None or not _made_by(path, mark)):
+        raise ConfigError(f"'{path}' exists; {how} to replace it")
+    return path
+
+
+def claim_new(path: str | Path, overwrite: bool, how: str) -> Path:
+    """Create ``path`` empty for a writer that opens it itself; refuse an existing file unless ``overwrite``.
+
+    Created exclusively, so a file that appears between the check and the writer's open is not replaced.
+    """
+    path = check_replaceable(path, overwrite, how)
+    if not overwrite:
+        try:
+            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
+        except FileExistsError:
+            raise ConfigError(f"'{path}' exists; {how} to replace it") from None
+        except OSError as exc:
+            raise ConfigError(f"cannot create '{path}': {exc.strerror or exc}") from None
+    return path
+
+
+def check_output_dir(path: str | Path, overwrite: bool, how: str, own_file: str) -> Path:
+    """A directory a command writes into and resumes: new, empty, or holding its ``own_file``."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"'{path}' exists and is not a directory")
+    if path.is_dir() and not overwrite and any(path.iterdir()) and not (path / own_file).exists():
+        raise ConfigError(f"'{path}' holds files but no {own_file} (not an output directory of this "
+                          f"command); {how} to write into it")
+    return path
