@@ -102,7 +102,7 @@ analysis_node:
 viz_node:
   ros__parameters:
     # --- Outputs (see docs/rerun.md)
-    rerun_mode: "auto"  # comma-separated: spawn, serve, connect[=URL], save=PATH, off; auto = spawn with a display, else serve
+    rerun_mode: "auto"  # comma-separated: spawn, serve, connect[=URL], save=PATH[,overwrite], off; auto = spawn with a display, else serve
     bind_host: "127.0.0.1"  # address the serve-mode gRPC server and web viewer and a spawned viewer listen on
     serve_grpc_port: 9876  # TCP port of the serve-mode gRPC server (viewers connect here)
     serve_web_port: 9090  # TCP port of the serve-mode web viewer (open it in a browser)

@@ -20,7 +20,9 @@ def add_parser(sub) -> None:
     p.add_argument("--points", metavar="CSV",
                    help="amplitude-frequency points: columns omega_rad_s, amplitude_m, feed_mass_kg, excitation_n")
     p.add_argument("--params", metavar="FILE", help="parameters file to start from (default: the shipped one)")
-    p.add_argument("--out", required=True, metavar="FILE", help="the calibrated parameters file to write")
+    p.add_argument("--out", required=True, metavar="FILE",
+                   help="the calibrated parameters file to write (an existing file not made by calibrate is refused)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file whatever made it")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
 
@@ -46,11 +48,13 @@ def _read_points(path):
 
 def run(args) -> int:
     from conveyor_twin.errors import ConfigError
+    from conveyor_twin.output_files import check_replaceable
     from conveyor_twin.params.sim import SIM_PARAMS
     from conveyor_twin.params.spec import default_params_path, load_node_params
     from conveyor_twin.sweep.calibration import (ResonanceTarget, calibrate, frahm, second_resonance,
                                                  write_calibrated_params)
 
+    check_replaceable(args.out, args.overwrite, "pass --overwrite", mark="# CALIBRATED parameter set")
     names = args.parameter or ["eliminator_stiffness_n_m"]
     targets_w = args.target_rad_s or []
     masses = args.feed_mass or [0.3] * len(targets_w)

@@ -11,7 +11,8 @@ def add_parser(sub) -> None:
                                    "analysis and the calibration options.")
     p.add_argument("--sweep", action="append", required=True, metavar="DIR", help="a sweep directory (repeatable)")
     p.add_argument("--out", default="docs/validation.md", metavar="FILE",
-                   help="report file (default docs/validation.md)")
+                   help="report file (default docs/validation.md; an existing file not made by report is refused)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file whatever made it")
     p.add_argument("--figures", metavar="DIR", help="where the PNGs go (default: figures/ beside the report)")
     p.add_argument("--calibrated", metavar="FILE",
                    help="an alternative (calibrated) parameters file to include in the linear analysis")
@@ -19,8 +20,10 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from conveyor_twin.output_files import check_replaceable
     from conveyor_twin.sweep.report import generate
 
+    check_replaceable(args.out, args.overwrite, "pass --overwrite", mark="by `conveyor-twin report")
     parts = ["conveyor-twin report"] + [f"--sweep {d}" for d in args.sweep] + [f"--out {args.out}"]
     if args.figures:
         parts.append(f"--figures {args.figures}")

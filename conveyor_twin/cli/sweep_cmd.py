@@ -21,7 +21,9 @@ def add_parser(sub) -> None:
     p.add_argument("--omega-ss", required=True, metavar="SPEC",
                    help="synchronous speeds, rad/s: START:STOP:STEP (STOP included), numbers, or a comma list "
                         "of both, e.g. 100:150:5,150:172:0.5")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created; resumed if it exists)")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output directory (created; resumed if it exists; a directory of other files is refused)")
+    p.add_argument("--overwrite", action="store_true", help="write into an --out directory that is not a sweep's")
     p.add_argument("-j", "--jobs", type=int, metavar="N", help="worker processes (default: all cores)")
     p.add_argument("--mode", choices=("independent", "up", "down", "both"), default="independent",
                    help="independent: every point pre-synchronised (as `steady`); up/down/both: each mass a chain "
@@ -46,6 +48,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from conveyor_twin.errors import ConfigError
+    from conveyor_twin.output_files import check_output_dir
     from conveyor_twin.params.analysis import ANALYSIS_PARAMS
     from conveyor_twin.params.spec import default_params_path, load_node_params
     from conveyor_twin.sweep.calibration import calibration_note
@@ -66,7 +69,7 @@ def run(args) -> int:
     settings = SteadySettings(breakdown_slip=slip, settle_max_s=args.settle, measure_s=args.measure,
                               tolerance=args.tolerance)
     fingerprint = physics_fingerprint(values, steady=asdict(settings))
-    out = Path(args.out)
+    out = check_output_dir(args.out, args.overwrite, "pass --overwrite", "points.jsonl")
     store = PointStore(out)
     chains = build_chains([excitation], masses, speeds, args.mode)
 

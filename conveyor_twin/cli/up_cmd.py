@@ -42,7 +42,7 @@ def add_parser(sub) -> None:
     p.add_argument("--duration", type=positive_float, metavar="S", help="stop after S wall seconds")
     p.add_argument("--params", metavar="FILE", help="ROS 2 parameters file for all nodes (default: the shipped one)")
     p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
-                                                   "save=PATH, off; comma-separated)")
+                                                   "save=PATH[,overwrite], off; comma-separated)")
     p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
     p.set_defaults(run=run)
 
