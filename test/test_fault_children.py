@@ -9,7 +9,9 @@ import psutil
 
 from test_cli_clients import CLI, wait_for
 from test_sim_node import ROOT
+from processes import stop_process
 from test_viz_serve_loopback import _env, _free_port, served  # noqa: F401 - served is a fixture
+from test_viz_serve_loopback import _viz as _viz_cmd
 
 
 def _gone(proc: psutil.Process) -> bool:
@@ -82,3 +84,23 @@ def test_up_says_which_node_died_and_how_and_exits_1(ros_env, tmp_path):
     text = (tmp_path / "up.err").read_text()
     assert "conveyor-twin up: error: drive_node was killed by SIGKILL; stopping the twin" in text, text
     assert "drive_node (-9)" in text and "Traceback" not in text
+
+
+def test_the_web_viewer_has_analytics_off_and_writes_nothing_of_rerun_under_home(tmp_path):
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {k: v for k, v in _env().items() if not k.startswith("XDG_")}
+    env["HOME"] = str(home)
+    web_port, grpc_port = _free_port(), _free_port()
+    proc = subprocess.Popen([*_viz_cmd("rerun_mode:=serve", f"serve_grpc_port:={grpc_port}",
+                                       f"serve_web_port:={web_port}")], cwd=ROOT, env=env,
+                            stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: not _port_free(web_port), "the web viewer", 60.0)
+        viewer = [c for c in psutil.Process(proc.pid).children(recursive=True)
+                  if any(c_.laddr.port == web_port for c_ in c.net_connections(kind="tcp"))][0]
+        assert viewer.environ()["XDG_CONFIG_HOME"].endswith("rerun_analytics_off")
+        time.sleep(2.0)  # the viewer writes its first-run file at start-up
+        assert [p for p in home.rglob("*") if "rerun" in str(p)] == []  # (~/.ros is ROS's own log)
+    finally:
+        stop_process(proc)

@@ -4,6 +4,12 @@ Rerun's own serve helpers bind every interface (``rr.serve_web_viewer`` takes no
 ``GrpcServerSink`` defaults to 0.0.0.0), so serve mode here binds explicitly: the gRPC server is a
 ``GrpcServerSink`` on ``bind_host``, and the web viewer is the Rerun CLI started with ``--bind``.
 A spawned native viewer is started the same way, so it too listens on ``bind_host`` only.
+
+Rerun analytics are off: the viewers this node starts read their analytics setting from the shipped
+``config/rerun_analytics_off/rerun/analytics.json`` (``XDG_CONFIG_HOME`` points there), so they
+neither send usage data nor write their first-run file under the user's home. The Rerun SDK in
+this process itself writes and sends nothing. ``CONVEYOR_TWIN_RERUN_ANALYTICS=on`` leaves the
+viewers to Rerun's own setting.
 """
 from __future__ import annotations
 
@@ -25,6 +31,8 @@ from conveyor_twin.output_files import claim_new
 _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 _PORT_WAIT_S = 10.0
+ANALYTICS_OPT_IN = "CONVEYOR_TWIN_RERUN_ANALYTICS"
+_ANALYTICS_OFF_DIR = "rerun_analytics_off"
 _ITEMS = "spawn, serve, connect[=URL], save=PATH, overwrite (with save), off, auto"
 
 
@@ -118,6 +126,21 @@ def rerun_executable() -> str:
     return found
 
 
+def viewer_environment() -> dict[str, str]:
+    """The environment of a viewer this node starts: Rerun analytics off unless opted in."""
+    from conveyor_twin.params.spec import default_params_path
+
+    env = dict(os.environ)
+    if env.get(ANALYTICS_OPT_IN, "").lower() in ("1", "on", "true", "yes"):
+        return env
+    config_home = default_params_path().parent / _ANALYTICS_OFF_DIR
+    if not (config_home / "rerun" / "analytics.json").is_file():
+        raise ConfigError(f"the shipped Rerun analytics setting {config_home}/rerun/analytics.json is missing; "
+                          f"reinstall, or set {ANALYTICS_OPT_IN}=on to use Rerun's own setting")
+    env["XDG_CONFIG_HOME"] = str(config_home)
+    return env
+
+
 def _client_host(host: str) -> str:
     """An address a local client can reach a server on that is bound to ``host``."""
     return "127.0.0.1" if host in ("0.0.0.0", "") else ("::1" if host == "::" else host)
@@ -199,7 +222,7 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
                 # Detached like rr.spawn(): the viewer outlives the node, for the user to close.
                 proc = subprocess.Popen([rerun_executable(), "--bind", bind_host, "--port", str(spawn_port),
                                          "--expect-data-soon"], stdin=subprocess.DEVNULL,
-                                        start_new_session=True)
+                                        start_new_session=True, env=viewer_environment())
                 _wait_listening(proc, client_host, spawn_port, "the spawned Rerun viewer")
             url = f"rerun+http://{_url_host(client_host)}:{spawn_port}/proxy"
             sinks.append(rr.GrpcSink(url))
@@ -216,7 +239,7 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
             # ends with this node, also on kill -9 (it would keep the port)
             proc = subprocess.Popen(lifetime.command([rerun_executable(), "--serve-web", "--bind", bind_host,
                                                       "--web-viewer-port", str(serve_web_port), opened.grpc_url]),
-                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, env=viewer_environment())
             opened._owned.append(proc)
             _wait_listening(proc, client_host, serve_web_port, "the Rerun web viewer")
             opened.web_url = f"http://{_url_host(client_host)}:{serve_web_port}/?url={quote(opened.grpc_url, safe='')}"
