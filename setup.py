@@ -12,7 +12,9 @@ setup(
         # The marker that makes `ros2 run` / `ros2 launch` find the package in an install prefix.
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.xml')),
+        ('share/' + package_name + '/config/rerun_analytics_off/rerun',
+         ['config/rerun_analytics_off/rerun/analytics.json']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     python_requires='>=3.10',

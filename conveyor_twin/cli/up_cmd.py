@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass
 
 from conveyor_twin import lifetime
+from conveyor_twin.cli import dds_scope
 from conveyor_twin.cli.common import positive_float
 
 #: (executable module under conveyor_twin.nodes, runs on simulation time)
@@ -44,6 +45,9 @@ def add_parser(sub) -> None:
     p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
                                                    "save=PATH[,overwrite], off; comma-separated)")
     p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
+    p.add_argument("--network", action="store_true",
+                   help="let DDS use the network as the environment says (default: this host only, sockets on "
+                        "127.0.0.1, unless ROS_AUTOMATIC_DISCOVERY_RANGE or a Fast DDS profile is set)")
     p.set_defaults(run=run)
 
 
@@ -139,6 +143,7 @@ def run(args) -> int:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[_Child] = []
+    env, dds_note = dds_scope.node_environment(os.environ, args.network, dds_scope.shipped_profile())
     failed = None
     killed: list[str] = []
     try:
@@ -151,9 +156,10 @@ def run(args) -> int:
                 continue
             # own process group (Ctrl-C is ours to pass on, sim first); ends with this process
             process = subprocess.Popen(lifetime.command(node_command(name, sim_time, params, args.rerun),
-                                                        new_group=True))
+                                                        new_group=True), env=env)
             children.append(_Child(name, process))
         print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
+        print(dds_note)
         print(_HINTS.format(domain=os.environ.get("ROS_DOMAIN_ID", "0")), flush=True)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while not stop_requested and failed is None:
