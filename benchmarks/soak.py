@@ -1,0 +1,285 @@
+"""Soak and setpoint storm: the whole twin for N minutes with the viewer recording (issue 11).
+
+    .venv/bin/python benchmarks/soak.py [--minutes 10] [--storm-s 60] [--json] [--out FILE]
+
+Starts ``conveyor-twin up --rerun save=<temporary>.rrd`` on a private ROS domain, pre-synchronised
+at 160 rad/s with the drive running at the same speed (50.93 Hz), and watches it from a probe node:
+
+- soak (``--minutes``): RSS of every node (psutil, every 5 s; slope of a straight line through the
+  samples after the first fifth, kB/min), the real-time factor per minute (simulation time from
+  /clock against the wall clock), sim_node's schedule slips and chunk overruns, lost supplies, and
+  dropped samples: joint_states (reliable, 200 Hz of simulation time) not received by the probe;
+- storm (``--storm-s``): random frequency setpoints, uniform over [0, max_frequency_hz], at 1 kHz
+  (wall clock) from a plain volatile publisher. The drive's output (from drive/motor_supply and its
+  simulation-time stamps) must never change faster than its ramps allow; the twin must keep time.
+
+Prints a summary (stderr) and one JSON object (stdout) with ``--json``; ``--out FILE`` writes it
+(an existing file is refused unless ``--overwrite``). Exit status 1 if the storm broke a ramp limit,
+the drive faulted or simulation time went backwards, else 0.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+NODES = ("sim_node", "drive_node", "analysis_node", "viz_node")
+SPEED_RAD_S = 160.0
+POLE_PAIRS = 2
+SETPOINT_HZ = SPEED_RAD_S * POLE_PAIRS / (2 * math.pi)
+MAX_HZ, ACCEL_S, DECEL_S = 60.0, 10.0, 10.0  # the shipped drive
+JOINT_RATE_HZ = 200.0  # the shipped joint_state_rate_hz
+RSS_PERIOD_S = 5.0
+STORM_RATE_HZ = 1000.0
+_STORM_SPIN_EVERY = 20
+#: slack on the ramp check: stamps are rounded to the ns and the drive steps on whole ticks
+RAMP_TOLERANCE = 1e-6
+
+
+def _params(tmp: Path) -> Path:
+    path = tmp / "soak.yaml"
+    path.write_text(f"sim_node:\n  ros__parameters:\n    initial_synchronous_speed_rad_s: {SPEED_RAD_S}\n")
+    return path
+
+
+class Probe:
+    """The benchmark's node: clock, joint_states stamps, motor supply, sim diagnostics, setpoints."""
+
+    def __init__(self):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64
+
+        from conveyor_twin.cli.client_cmd import TwinClient
+
+        self.node = rclpy.create_node("soak_probe")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.client = TwinClient(self.node, self.executor, timeout_s=60.0)
+        self.clock = []  # (wall s, sim s)
+        self.joints = []  # stamps
+        self.supply = []  # (stamp, w_ss)
+        self.sim = {}  # last sim_node diagnostics values
+        self.drive = {}
+        n = self.node
+        n.create_subscription(Clock, "/clock", lambda m: self.clock.append(
+            (time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), 1000)
+        n.create_subscription(JointState, "joint_states", lambda m: self.joints.append(
+            m.header.stamp.sec + m.header.stamp.nanosec * 1e-9), 1000)
+        latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        n.create_subscription(JointState, "drive/motor_supply", lambda m: self.supply.append(
+            (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.velocity[0])), latched)
+        n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        self.setpoints = n.create_publisher(Float64, "drive/frequency_setpoint", 10)  # volatile
+        self.Float64 = Float64
+
+    def _on_diagnostics(self, msg):
+        for s in msg.status:
+            values = {kv.key: kv.value for kv in s.values}
+            if s.name.startswith("sim_node"):
+                self.sim = values
+            elif s.name.startswith("drive_node"):
+                self.drive = values
+
+    def spin_for(self, seconds: float) -> None:
+        self.client.spin_until(lambda: False, seconds)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+def _family(up: subprocess.Popen) -> dict[str, object]:
+    import psutil
+
+    found = {}
+    for child in psutil.Process(up.pid).children():
+        cmd = " ".join(child.cmdline())
+        for name in NODES:
+            if f"conveyor_twin.nodes.{name}" in cmd:
+                found[name] = child
+    return found
+
+
+def _rss_slopes(samples: dict[str, list[tuple[float, float]]]) -> dict[str, dict[str, float]]:
+    out = {}
+    for name, pts in samples.items():
+        pts = pts[len(pts) // 5:]  # after the start-up (JIT, first allocations)
+        if len(pts) < 3:
+            continue
+        t, rss = np.array(pts).T
+        slope = np.polyfit(t / 60.0, rss / 1024.0, 1)[0]
+        out[name] = {"rss_mib_end": round(float(rss[-1]) / 2**20, 1), "rss_slope_kib_per_min": round(float(slope), 1)}
+    return out
+
+
+def _rtf_per_minute(clock: list[tuple[float, float]], t0: float, t1: float) -> list[float]:
+    out = []
+    pts = np.array([c for c in clock if t0 <= c[0] <= t1])
+    start = t0
+    while start + 60.0 <= t1 + 1e-9 and len(pts):
+        seg = pts[(pts[:, 0] >= start) & (pts[:, 0] <= start + 60.0)]
+        if len(seg) > 1:
+            out.append(round(float((seg[-1, 1] - seg[0, 1]) / (seg[-1, 0] - seg[0, 0])), 4))
+        start += 60.0
+    if not out and len(pts) > 1:  # a run shorter than a minute: its one figure
+        out.append(round(float((pts[-1, 1] - pts[0, 1]) / (pts[-1, 0] - pts[0, 0])), 4))
+    return out
+
+
+def _ramp_check(supply: list[tuple[float, float]]) -> dict[str, float]:
+    """Largest output-frequency rate between consecutive supply samples, against the ramp limits."""
+    s = sorted(set(supply))
+    t = np.array([p[0] for p in s])
+    f = np.array([p[1] for p in s]) * POLE_PAIRS / (2 * math.pi)
+    dt, df = np.diff(t), np.diff(f)
+    limit_up, limit_down = MAX_HZ / ACCEL_S, MAX_HZ / DECEL_S
+    ok = dt > 0
+    rising = df[ok] / dt[ok]
+    worst_up = float(rising.max()) if rising.size else 0.0
+    worst_down = float(-rising.min()) if rising.size else 0.0
+    broken = int(np.sum(df[ok] > limit_up * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
+                 + np.sum(-df[ok] > limit_down * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
+                 + np.sum(np.abs(df[~ok]) > 1e-9))  # a change without simulation time passing
+    return {"samples": int(len(s)), "max_rise_hz_s": round(worst_up, 4), "max_fall_hz_s": round(worst_down, 4),
+            "limit_rise_hz_s": limit_up, "limit_fall_hz_s": limit_down, "violations": broken}
+
+
+def run(minutes: float, storm_s: float) -> dict:
+    import rclpy
+
+    tmp = Path(tempfile.mkdtemp(prefix="conveyor_soak_"))
+    rrd = tmp / "soak.rrd"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)))
+    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--params", str(_params(tmp)),
+                           "--rerun", f"save={rrd}"], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                          stderr=open(tmp / "up.err", "w"))
+    os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
+    rclpy.init()
+    probe = Probe()
+    result: dict = {"minutes": minutes, "storm_s": storm_s}
+    try:
+        assert probe.client.trigger("drive/start").success
+        probe.client.send_setpoint(SETPOINT_HZ)
+        probe.spin_for(10.0)  # warm-up: discovery, JIT, the drive takes over
+        nodes = _family(up)
+        rss: dict[str, list[tuple[float, float]]] = {n: [] for n in nodes}
+        sim0 = dict(probe.sim)
+        soak0 = time.monotonic()
+        joints0 = len(probe.joints)
+        next_rss = soak0
+        while time.monotonic() < soak0 + 60.0 * minutes:
+            if time.monotonic() >= next_rss:
+                for name, proc in nodes.items():
+                    rss[name].append((time.monotonic() - soak0, proc.memory_info().rss))
+                next_rss += RSS_PERIOD_S
+            probe.spin_for(0.2)
+        soak1 = time.monotonic()
+        stamps = np.array(probe.joints[joints0:])
+        expected = int(round((stamps.max() - stamps.min()) * JOINT_RATE_HZ)) + 1 if len(stamps) else 0
+        sim1 = dict(probe.sim)
+        result["soak"] = {
+            "rss": _rss_slopes(rss),
+            "real_time_factor_per_minute": _rtf_per_minute(probe.clock, soak0, soak1),
+            "slipped_s": round(float(sim1["slipped_s"]) - float(sim0["slipped_s"]), 3),
+            "chunk_overruns": int(sim1["chunk_overruns"]) - int(sim0["chunk_overruns"]),
+            "motor_supply_losses": int(sim1["motor_supply_losses"]) - int(sim0["motor_supply_losses"]),
+            "joint_states_received": int(len(stamps)), "joint_states_dropped": max(0, expected - len(stamps)),
+        }
+        supply0 = len(probe.supply)
+        storm0 = time.monotonic()
+        sent, rng = 0, random.Random(11)
+        while time.monotonic() < storm0 + storm_s:
+            probe.setpoints.publish(probe.Float64(data=rng.uniform(0.0, MAX_HZ)))
+            sent += 1
+            if sent % _STORM_SPIN_EVERY == 0:  # spinning after every message would cap the rate
+                probe.executor.spin_once(timeout_sec=0.0)
+            time.sleep(max(0.0, storm0 + sent / STORM_RATE_HZ - time.monotonic()))
+        storm1 = time.monotonic()
+        probe.spin_for(1.0)
+        clock = [c for c in probe.clock if storm0 <= c[0] <= storm1]
+        sim2 = dict(probe.sim)
+        result["storm"] = {
+            "setpoints_sent": sent, "rate_hz": round(sent / (storm1 - storm0), 1),
+            "ramp": _ramp_check(probe.supply[supply0:]),
+            "drive_state": probe.drive.get("state", ""), "drive_fault": probe.drive.get("fault", ""),
+            "real_time_factor": _rtf_per_minute(clock, storm0, storm1),
+            "slipped_s": round(float(sim2["slipped_s"]) - float(sim1["slipped_s"]), 3),
+            "clock_monotonic": bool(np.all(np.diff([c[1] for c in clock]) >= 0.0)),
+        }
+        result["recording_bytes"] = rrd.stat().st_size if rrd.exists() else 0
+        result["load_average"] = os.getloadavg()
+    finally:
+        probe.close()
+        rclpy.try_shutdown()
+        up.send_signal(signal.SIGINT)
+        result["up_exit_status"] = up.wait(timeout=120)
+    return result
+
+
+def _summary(r: dict) -> str:
+    s, st = r["soak"], r["storm"]
+    lines = [f"soak {r['minutes']:g} min (load {', '.join(f'{x:.1f}' for x in r['load_average'])}):"]
+    for name, v in s["rss"].items():
+        lines.append(f"  {name:14s} RSS {v['rss_mib_end']:7.1f} MiB, slope {v['rss_slope_kib_per_min']:+8.1f} kiB/min")
+    lines.append(f"  real-time factor per minute {s['real_time_factor_per_minute']}; slipped {s['slipped_s']} s, "
+                 f"{s['chunk_overruns']} chunk overruns, {s['motor_supply_losses']} lost supplies")
+    lines.append(f"  joint_states: {s['joint_states_received']} received, {s['joint_states_dropped']} dropped")
+    ramp = st["ramp"]
+    lines.append(f"storm {r['storm_s']:g} s: {st['setpoints_sent']} setpoints at {st['rate_hz']} Hz; output rate "
+                 f"max +{ramp['max_rise_hz_s']} / -{ramp['max_fall_hz_s']} Hz/s (limits {ramp['limit_rise_hz_s']:g} "
+                 f"/ {ramp['limit_fall_hz_s']:g}), {ramp['violations']} violations over {ramp['samples']} samples; "
+                 f"drive {st['drive_state']} {st['drive_fault']}; RTF {st['real_time_factor']}, slipped "
+                 f"{st['slipped_s']} s, clock monotonic {st['clock_monotonic']}")
+    lines.append(f"recording {r['recording_bytes'] / 2**20:.1f} MiB; up exit status {r['up_exit_status']}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minutes", type=float, default=10.0, help="soak length, wall minutes (default 10)")
+    parser.add_argument("--storm-s", type=float, default=60.0, help="storm length, wall seconds (default 60)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--out", metavar="FILE", help="also write the JSON object to FILE")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing --out FILE")
+    args = parser.parse_args(argv)
+    if args.minutes <= 0 or args.storm_s <= 0:
+        print("soak: error: --minutes and --storm-s must be > 0", file=sys.stderr)
+        return 2
+    if args.out:
+        from conveyor_twin.errors import ConfigError
+        from conveyor_twin.output_files import check_replaceable
+
+        try:
+            check_replaceable(args.out, args.overwrite, "pass --overwrite")
+        except ConfigError as exc:
+            print(f"soak: error: {exc}", file=sys.stderr)
+            return 2
+    r = run(args.minutes, args.storm_s)
+    print(_summary(r), file=sys.stderr)
+    if args.out:
+        Path(args.out).write_text(json.dumps(r, indent=1) + "\n")
+    if args.json:
+        print(json.dumps(r))
+    st = r["storm"]
+    return 1 if st["ramp"]["violations"] or st["drive_fault"] or not st["clock_monotonic"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
