@@ -14,9 +14,11 @@ at 160 rad/s with the drive running at the same speed (50.93 Hz), and watches it
   simulation-time stamps) must never change faster than its ramps allow; the twin must keep time.
 
 Prints a summary (stderr) and one JSON object (stdout) with ``--json``; ``--out FILE`` writes it
-(an existing file is refused unless ``--overwrite``). Exit status 1 if the storm broke a ramp limit,
+(an existing file is refused unless ``--overwrite``). Exit status 1 if the storm broke a ramp
+limit,
 the drive faulted or simulation time went backwards, else 0.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,12 +51,14 @@ RAMP_TOLERANCE = 1e-6
 
 def _params(tmp: Path) -> Path:
     path = tmp / "soak.yaml"
-    path.write_text(f"sim_node:\n  ros__parameters:\n    initial_synchronous_speed_rad_s: {SPEED_RAD_S}\n")
+    path.write_text(
+        f"sim_node:\n  ros__parameters:\n    initial_synchronous_speed_rad_s: {SPEED_RAD_S}\n"
+    )
     return path
 
 
 class Probe:
-    """The benchmark's node: clock, joint_states stamps, motor supply, sim diagnostics, setpoints."""
+    """The benchmark's node: clock, joint_states stamps, supply, diagnostics, setpoints."""
 
     def __init__(self):
         import rclpy
@@ -77,14 +81,31 @@ class Probe:
         self.sim = {}  # last sim_node diagnostics values
         self.drive = {}
         n = self.node
-        n.create_subscription(Clock, "/clock", lambda m: self.clock.append(
-            (time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), 1000)
-        n.create_subscription(JointState, "joint_states", lambda m: self.joints.append(
-            m.header.stamp.sec + m.header.stamp.nanosec * 1e-9), 1000)
-        latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        n.create_subscription(JointState, "drive/motor_supply", lambda m: self.supply.append(
-            (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.velocity[0])), latched)
+        n.create_subscription(
+            Clock,
+            "/clock",
+            lambda m: self.clock.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)),
+            1000,
+        )
+        n.create_subscription(
+            JointState,
+            "joint_states",
+            lambda m: self.joints.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9),
+            1000,
+        )
+        latched = QoSProfile(
+            depth=1000,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        n.create_subscription(
+            JointState,
+            "drive/motor_supply",
+            lambda m: self.supply.append(
+                (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.velocity[0])
+            ),
+            latched,
+        )
         n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
         self.setpoints = n.create_publisher(Float64, "drive/frequency_setpoint", 10)  # volatile
         self.Float64 = Float64
@@ -120,12 +141,15 @@ def _family(up: subprocess.Popen) -> dict[str, object]:
 def _rss_slopes(samples: dict[str, list[tuple[float, float]]]) -> dict[str, dict[str, float]]:
     out = {}
     for name, pts in samples.items():
-        pts = pts[len(pts) // 5:]  # after the start-up (JIT, first allocations)
+        pts = pts[len(pts) // 5 :]  # after the start-up (JIT, first allocations)
         if len(pts) < 3:
             continue
         t, rss = np.array(pts).T
         slope = np.polyfit(t / 60.0, rss / 1024.0, 1)[0]
-        out[name] = {"rss_mib_end": round(float(rss[-1]) / 2**20, 1), "rss_slope_kib_per_min": round(float(slope), 1)}
+        out[name] = {
+            "rss_mib_end": round(float(rss[-1]) / 2**20, 1),
+            "rss_slope_kib_per_min": round(float(slope), 1),
+        }
     return out
 
 
@@ -144,7 +168,7 @@ def _rtf_per_minute(clock: list[tuple[float, float]], t0: float, t1: float) -> l
 
 
 def _ramp_check(supply: list[tuple[float, float]]) -> dict[str, float]:
-    """Largest output-frequency rate between consecutive supply samples, against the ramp limits."""
+    """Largest output-frequency rate between consecutive supply samples, against the ramps."""
     s = sorted(set(supply))
     t = np.array([p[0] for p in s])
     f = np.array([p[1] for p in s]) * POLE_PAIRS / (2 * math.pi)
@@ -154,11 +178,19 @@ def _ramp_check(supply: list[tuple[float, float]]) -> dict[str, float]:
     rising = df[ok] / dt[ok]
     worst_up = float(rising.max()) if rising.size else 0.0
     worst_down = float(-rising.min()) if rising.size else 0.0
-    broken = int(np.sum(df[ok] > limit_up * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
-                 + np.sum(-df[ok] > limit_down * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
-                 + np.sum(np.abs(df[~ok]) > 1e-9))  # a change without simulation time passing
-    return {"samples": int(len(s)), "max_rise_hz_s": round(worst_up, 4), "max_fall_hz_s": round(worst_down, 4),
-            "limit_rise_hz_s": limit_up, "limit_fall_hz_s": limit_down, "violations": broken}
+    broken = int(
+        np.sum(df[ok] > limit_up * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
+        + np.sum(-df[ok] > limit_down * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
+        + np.sum(np.abs(df[~ok]) > 1e-9)
+    )  # a change without simulation time passing
+    return {
+        "samples": int(len(s)),
+        "max_rise_hz_s": round(worst_up, 4),
+        "max_fall_hz_s": round(worst_down, 4),
+        "limit_rise_hz_s": limit_up,
+        "limit_fall_hz_s": limit_down,
+        "violations": broken,
+    }
 
 
 def run(minutes: float, storm_s: float) -> dict:
@@ -167,9 +199,22 @@ def run(minutes: float, storm_s: float) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="conveyor_soak_"))
     rrd = tmp / "soak.rrd"
     env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)))
-    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--params", str(_params(tmp)),
-                           "--rerun", f"save={rrd}"], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
-                          stderr=open(tmp / "up.err", "w"))
+    up = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.cli.main",
+            "up",
+            "--params",
+            str(_params(tmp)),
+            "--rerun",
+            f"save={rrd}",
+        ],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=open(tmp / "up.err", "w"),
+    )
     os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
     rclpy.init()
     probe = Probe()
@@ -192,15 +237,19 @@ def run(minutes: float, storm_s: float) -> dict:
             probe.spin_for(0.2)
         soak1 = time.monotonic()
         stamps = np.array(probe.joints[joints0:])
-        expected = int(round((stamps.max() - stamps.min()) * JOINT_RATE_HZ)) + 1 if len(stamps) else 0
+        expected = (
+            int(round((stamps.max() - stamps.min()) * JOINT_RATE_HZ)) + 1 if len(stamps) else 0
+        )
         sim1 = dict(probe.sim)
         result["soak"] = {
             "rss": _rss_slopes(rss),
             "real_time_factor_per_minute": _rtf_per_minute(probe.clock, soak0, soak1),
             "slipped_s": round(float(sim1["slipped_s"]) - float(sim0["slipped_s"]), 3),
             "chunk_overruns": int(sim1["chunk_overruns"]) - int(sim0["chunk_overruns"]),
-            "motor_supply_losses": int(sim1["motor_supply_losses"]) - int(sim0["motor_supply_losses"]),
-            "joint_states_received": int(len(stamps)), "joint_states_dropped": max(0, expected - len(stamps)),
+            "motor_supply_losses": int(sim1["motor_supply_losses"])
+            - int(sim0["motor_supply_losses"]),
+            "joint_states_received": int(len(stamps)),
+            "joint_states_dropped": max(0, expected - len(stamps)),
         }
         supply0 = len(probe.supply)
         storm0 = time.monotonic()
@@ -216,9 +265,11 @@ def run(minutes: float, storm_s: float) -> dict:
         clock = [c for c in probe.clock if storm0 <= c[0] <= storm1]
         sim2 = dict(probe.sim)
         result["storm"] = {
-            "setpoints_sent": sent, "rate_hz": round(sent / (storm1 - storm0), 1),
+            "setpoints_sent": sent,
+            "rate_hz": round(sent / (storm1 - storm0), 1),
             "ramp": _ramp_check(probe.supply[supply0:]),
-            "drive_state": probe.drive.get("state", ""), "drive_fault": probe.drive.get("fault", ""),
+            "drive_state": probe.drive.get("state", ""),
+            "drive_fault": probe.drive.get("fault", ""),
             "real_time_factor": _rtf_per_minute(clock, storm0, storm1),
             "slipped_s": round(float(sim2["slipped_s"]) - float(sim1["slipped_s"]), 3),
             "clock_monotonic": bool(np.all(np.diff([c[1] for c in clock]) >= 0.0)),
@@ -235,26 +286,45 @@ def run(minutes: float, storm_s: float) -> dict:
 
 def _summary(r: dict) -> str:
     s, st = r["soak"], r["storm"]
-    lines = [f"soak {r['minutes']:g} min (load {', '.join(f'{x:.1f}' for x in r['load_average'])}):"]
+    load = ", ".join(f"{x:.1f}" for x in r["load_average"])
+    lines = [f"soak {r['minutes']:g} min (load {load}):"]
     for name, v in s["rss"].items():
-        lines.append(f"  {name:14s} RSS {v['rss_mib_end']:7.1f} MiB, slope {v['rss_slope_kib_per_min']:+8.1f} kiB/min")
-    lines.append(f"  real-time factor per minute {s['real_time_factor_per_minute']}; slipped {s['slipped_s']} s, "
-                 f"{s['chunk_overruns']} chunk overruns, {s['motor_supply_losses']} lost supplies")
-    lines.append(f"  joint_states: {s['joint_states_received']} received, {s['joint_states_dropped']} dropped")
+        lines.append(
+            f"  {name:14s} RSS {v['rss_mib_end']:7.1f} MiB, "
+            f"slope {v['rss_slope_kib_per_min']:+8.1f} kiB/min"
+        )
+    lines.append(
+        f"  real-time factor per minute {s['real_time_factor_per_minute']}; "
+        f"slipped {s['slipped_s']} s, "
+        f"{s['chunk_overruns']} chunk overruns, {s['motor_supply_losses']} lost supplies"
+    )
+    lines.append(
+        f"  joint_states: {s['joint_states_received']} received, "
+        f"{s['joint_states_dropped']} dropped"
+    )
     ramp = st["ramp"]
-    lines.append(f"storm {r['storm_s']:g} s: {st['setpoints_sent']} setpoints at {st['rate_hz']} Hz; output rate "
-                 f"max +{ramp['max_rise_hz_s']} / -{ramp['max_fall_hz_s']} Hz/s (limits {ramp['limit_rise_hz_s']:g} "
-                 f"/ {ramp['limit_fall_hz_s']:g}), {ramp['violations']} violations over {ramp['samples']} samples; "
-                 f"drive {st['drive_state']} {st['drive_fault']}; RTF {st['real_time_factor']}, slipped "
-                 f"{st['slipped_s']} s, clock monotonic {st['clock_monotonic']}")
-    lines.append(f"recording {r['recording_bytes'] / 2**20:.1f} MiB; up exit status {r['up_exit_status']}")
+    lines.append(
+        f"storm {r['storm_s']:g} s: {st['setpoints_sent']} setpoints at {st['rate_hz']} Hz; "
+        f"output rate max +{ramp['max_rise_hz_s']} / -{ramp['max_fall_hz_s']} Hz/s "
+        f"(limits {ramp['limit_rise_hz_s']:g} / {ramp['limit_fall_hz_s']:g}), "
+        f"{ramp['violations']} violations over {ramp['samples']} samples; "
+        f"drive {st['drive_state']} {st['drive_fault']}; RTF {st['real_time_factor']}, slipped "
+        f"{st['slipped_s']} s, clock monotonic {st['clock_monotonic']}"
+    )
+    lines.append(
+        f"recording {r['recording_bytes'] / 2**20:.1f} MiB; up exit status {r['up_exit_status']}"
+    )
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--minutes", type=float, default=10.0, help="soak length, wall minutes (default 10)")
-    parser.add_argument("--storm-s", type=float, default=60.0, help="storm length, wall seconds (default 60)")
+    parser.add_argument(
+        "--minutes", type=float, default=10.0, help="soak length, wall minutes (default 10)"
+    )
+    parser.add_argument(
+        "--storm-s", type=float, default=60.0, help="storm length, wall seconds (default 60)"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("--out", metavar="FILE", help="also write the JSON object to FILE")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out FILE")

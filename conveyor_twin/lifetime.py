@@ -9,6 +9,7 @@ also safe from a process with threads (an rclpy node), where a ``preexec_fn`` is
 The kernel sends the signal when the *thread* that started the child ends, so start children from
 the main thread. Elsewhere than Linux there is no such setting and a child can outlive its parent.
 """
+
 from __future__ import annotations
 
 import os
@@ -36,8 +37,15 @@ def die_with_parent(parent_pid: int, sig: int = signal.SIGTERM) -> None:
 
 def command(cmd: list[str], new_group: bool = False) -> list[str]:
     """``cmd`` started so that it ends when this process does (and in its own process group)."""
-    return [sys.executable, "-m", "conveyor_twin.lifetime", str(os.getpid()),
-            *(["--new-group"] if new_group else []), "--", *cmd]
+    return [
+        sys.executable,
+        "-m",
+        "conveyor_twin.lifetime",
+        str(os.getpid()),
+        *(["--new-group"] if new_group else []),
+        "--",
+        *cmd,
+    ]
 
 
 def main(argv: list[str]) -> None:

@@ -4,6 +4,7 @@ A file a command made itself carries its mark (the report's "Generated ... by `c
 report", the calibrated file's header), so running the command again regenerates it; anything
 else at the path is refused with one line unless the user passes the command's overwrite option.
 """
+
 from __future__ import annotations
 
 import os
@@ -23,8 +24,10 @@ def _made_by(path: Path, mark: str) -> bool:
         return False
 
 
-def check_replaceable(path: str | Path, overwrite: bool, how: str, mark: str | None = None) -> Path:
-    """``path`` if writing it replaces nothing unasked; else :class:`ConfigError` saying ``how`` to ask."""
+def check_replaceable(
+    path: str | Path, overwrite: bool, how: str, mark: str | None = None
+) -> Path:
+    """``path`` if writing it replaces nothing unasked, else :class:`ConfigError` (``how``)."""
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"'{path}' is a directory; give a file path")
@@ -34,9 +37,9 @@ def check_replaceable(path: str | Path, overwrite: bool, how: str, mark: str | N
 
 
 def claim_new(path: str | Path, overwrite: bool, how: str) -> Path:
-    """Create ``path`` empty for a writer that opens it itself; refuse an existing file unless ``overwrite``.
+    """Create ``path`` empty for a writer that opens it itself (replacing one needs ``overwrite``).
 
-    Created exclusively, so a file that appears between the check and the writer's open is not replaced.
+    Created exclusively: a file that appears between the check and the writer's open is kept.
     """
     path = check_replaceable(path, overwrite, how)
     if not overwrite:
@@ -55,6 +58,8 @@ def check_output_dir(path: str | Path, overwrite: bool, how: str, own_file: str)
     if path.exists() and not path.is_dir():
         raise ConfigError(f"'{path}' exists and is not a directory")
     if path.is_dir() and not overwrite and any(path.iterdir()) and not (path / own_file).exists():
-        raise ConfigError(f"'{path}' holds files but no {own_file} (not an output directory of this "
-                          f"command); {how} to write into it")
+        raise ConfigError(
+            f"'{path}' holds files but no {own_file} (not an output directory of this "
+            f"command); {how} to write into it"
+        )
     return path

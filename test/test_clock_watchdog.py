@@ -1,4 +1,5 @@
-"""The clock watchdog: simulation time that stops is stale, time that moves again is not (ROS-free)."""
+"""The clock watchdog: simulation time that stops is stale, time that moves is not (ROS-free)."""
+
 import pytest
 
 from conveyor_twin.errors import ConfigError

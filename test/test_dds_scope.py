@@ -1,4 +1,5 @@
 """DDS stays on this host unless the user says otherwise (issue 11, case 7)."""
+
 import ipaddress
 import subprocess
 from pathlib import Path
@@ -45,21 +46,34 @@ def _on_this_host(ip):
     return address.is_loopback or address.is_multicast  # a group joined on the loopback interface
 
 
-def test_up_by_default_binds_every_node_socket_on_loopback_and_the_clients_still_reach_it(ros_env, tmp_path):
+def test_up_by_default_binds_every_node_socket_on_loopback_and_the_clients_still_reach_it(
+    ros_env, tmp_path
+):
     env = {k: v for k, v in ros_env.items() if k not in (RANGE, *PROFILE_VARS)}
     out = open(tmp_path / "up.out", "w")
-    up = subprocess.Popen([*CLI, "up", "--rerun", "off", "--duration", "300"], cwd=ROOT, env=env, stdout=out,
-                          stderr=subprocess.STDOUT)
+    up = subprocess.Popen(
+        [*CLI, "up", "--rerun", "off", "--duration", "300"],
+        cwd=ROOT,
+        env=env,
+        stdout=out,
+        stderr=subprocess.STDOUT,
+    )
     try:
-        wait_for(lambda: "Ctrl-C stops the twin" in (tmp_path / "up.out").read_text(), "up's greeting")
-        assert "DDS: this host only, every socket on 127.0.0.1" in (tmp_path / "up.out").read_text()
+        wait_for(
+            lambda: "Ctrl-C stops the twin" in (tmp_path / "up.out").read_text(), "up's greeting"
+        )
+        assert (
+            "DDS: this host only, every socket on 127.0.0.1" in (tmp_path / "up.out").read_text()
+        )
         nodes = psutil.Process(up.pid).children()
         assert len(nodes) == 4
         # a client in another shell with the usual LOCALHOST setting finds the twin
         status = cli(ros_env, "status", "--timeout", CLIENT_TIMEOUT_S)
         assert status.returncode == 0, status.stderr
         sockets = _sockets(nodes)
-        assert {pid for _, _, pid in sockets} == {p.pid for p in nodes}, sockets  # each node is on DDS
+        assert {pid for _, _, pid in sockets} == {
+            p.pid for p in nodes
+        }, sockets  # each node is on DDS
         assert all(_on_this_host(ip) for ip, _, _ in sockets), sorted(sockets)
     finally:
         up.send_signal(2)

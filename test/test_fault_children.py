@@ -1,5 +1,6 @@
 """No process of the twin outlives its parent (issue 11, case 4): viz_node's web viewer under
 serve, the nodes under `up`; and `up` says which node died."""
+
 import signal
 import socket
 import subprocess
@@ -30,25 +31,41 @@ def _port_free(port: int) -> bool:
     return True
 
 
+def _web_viewer(node_pid: int, web_port: int) -> psutil.Process:
+    """The one child of the node that listens on the web viewer's port."""
+    found = [
+        c
+        for c in psutil.Process(node_pid).children(recursive=True)
+        if any(s.laddr.port == web_port for s in c.net_connections(kind="tcp"))
+    ]
+    assert len(found) == 1, found
+    return found[0]
+
+
 def test_a_killed_viz_node_under_serve_takes_its_web_viewer_with_it_and_frees_the_port(served):
     proc, _, grpc_port, web_port = served
-    web = [c for c in psutil.Process(proc.pid).children(recursive=True)
-           if any(c_.laddr.port == web_port for c_ in c.net_connections(kind="tcp"))]
-    assert len(web) == 1
+    web = _web_viewer(proc.pid, web_port)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    wait_for(lambda: _gone(web[0]), "the web viewer to end with its node", 20.0)
+    wait_for(lambda: _gone(web), "the web viewer to end with its node", 20.0)
     wait_for(lambda: _port_free(web_port) and _port_free(grpc_port), "the ports to be free", 20.0)
 
 
 def test_up_killed_outright_takes_every_node_and_the_web_viewer_with_it(ros_env, tmp_path):
     web_port, grpc_port = _free_port(), _free_port()
     params = tmp_path / "twin.yaml"
-    params.write_text(f"viz_node:\n  ros__parameters:\n    serve_web_port: {web_port}\n"
-                      f"    serve_grpc_port: {grpc_port}\n")
+    params.write_text(
+        f"viz_node:\n  ros__parameters:\n    serve_web_port: {web_port}\n"
+        f"    serve_grpc_port: {grpc_port}\n"
+    )
     out = open(tmp_path / "up.out", "w")
-    up = subprocess.Popen([*CLI, "up", "--params", str(params), "--rerun", "serve", "--duration", "300"],
-                          cwd=ROOT, env=ros_env, stdout=out, stderr=subprocess.STDOUT)
+    up = subprocess.Popen(
+        [*CLI, "up", "--params", str(params), "--rerun", "serve", "--duration", "300"],
+        cwd=ROOT,
+        env=ros_env,
+        stdout=out,
+        stderr=subprocess.STDOUT,
+    )
     try:
         wait_for(lambda: not _port_free(web_port), "the web viewer under up", 90.0)
         family = psutil.Process(up.pid).children(recursive=True)
@@ -57,7 +74,9 @@ def test_up_killed_outright_takes_every_node_and_the_web_viewer_with_it(ros_env,
             assert f"conveyor_twin.nodes.{node}" in names
         up.send_signal(signal.SIGKILL)
         up.wait()
-        wait_for(lambda: all(_gone(p) for p in family), "every node and the viewer to end with up", 60.0)
+        wait_for(
+            lambda: all(_gone(p) for p in family), "every node and the viewer to end with up", 60.0
+        )
         assert _port_free(web_port) and _port_free(grpc_port)
     finally:
         up.kill()
@@ -67,12 +86,22 @@ def test_up_killed_outright_takes_every_node_and_the_web_viewer_with_it(ros_env,
 
 def test_up_says_which_node_died_and_how_and_exits_1(ros_env, tmp_path):
     err = open(tmp_path / "up.err", "w")
-    up = subprocess.Popen([*CLI, "up", "--no-viz", "--duration", "300"], cwd=ROOT, env=ros_env,
-                          stdout=subprocess.DEVNULL, stderr=err)
+    up = subprocess.Popen(
+        [*CLI, "up", "--no-viz", "--duration", "300"],
+        cwd=ROOT,
+        env=ros_env,
+        stdout=subprocess.DEVNULL,
+        stderr=err,
+    )
     try:
+
         def drive():
-            return [p for p in psutil.Process(up.pid).children()
-                    if "conveyor_twin.nodes.drive_node" in " ".join(p.cmdline())]
+            return [
+                p
+                for p in psutil.Process(up.pid).children()
+                if "conveyor_twin.nodes.drive_node" in " ".join(p.cmdline())
+            ]
+
         wait_for(lambda: drive(), "drive_node under up", 60.0)
         time.sleep(1.0)
         drive()[0].send_signal(signal.SIGKILL)
@@ -82,7 +111,9 @@ def test_up_says_which_node_died_and_how_and_exits_1(ros_env, tmp_path):
         up.wait()
         err.close()
     text = (tmp_path / "up.err").read_text()
-    assert "conveyor-twin up: error: drive_node was killed by SIGKILL; stopping the twin" in text, text
+    assert (
+        "conveyor-twin up: error: drive_node was killed by SIGKILL; stopping the twin" in text
+    ), text
     assert "drive_node (-9)" in text and "Traceback" not in text
 
 
@@ -92,13 +123,19 @@ def test_the_web_viewer_has_analytics_off_and_writes_nothing_of_rerun_under_home
     env = {k: v for k, v in _env().items() if not k.startswith("XDG_")}
     env["HOME"] = str(home)
     web_port, grpc_port = _free_port(), _free_port()
-    proc = subprocess.Popen([*_viz_cmd("rerun_mode:=serve", f"serve_grpc_port:={grpc_port}",
-                                       f"serve_web_port:={web_port}")], cwd=ROOT, env=env,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            *_viz_cmd(
+                "rerun_mode:=serve", f"serve_grpc_port:={grpc_port}", f"serve_web_port:={web_port}"
+            )
+        ],
+        cwd=ROOT,
+        env=env,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         wait_for(lambda: not _port_free(web_port), "the web viewer", 60.0)
-        viewer = [c for c in psutil.Process(proc.pid).children(recursive=True)
-                  if any(c_.laddr.port == web_port for c_ in c.net_connections(kind="tcp"))][0]
+        viewer = _web_viewer(proc.pid, web_port)
         assert viewer.environ()["XDG_CONFIG_HOME"].endswith("rerun_analytics_off")
         time.sleep(2.0)  # the viewer writes its first-run file at start-up
         assert [p for p in home.rglob("*") if "rerun" in str(p)] == []  # (~/.ros is ROS's own log)

@@ -7,6 +7,7 @@ kill -9 of the drive (the machine coasts and the sim says why; sim/reset keeps i
 restarted drive takes over), kill -9 of the sim (drive and analysis go STALE; a sim restarted from
 rest stays at rest on a stale latched supply; they recover when its time runs again).
 """
+
 import math
 import signal
 import time
@@ -23,10 +24,17 @@ from test_twin_integration import start
 
 SPEED_RAD_S = 160.0
 SETPOINT_HZ = SPEED_RAD_S * 2 / (2 * math.pi)  # 2 pole pairs
-DRIVE_ARGS = ("use_sim_time:=true", "accel_time_s:=0.05", "decel_time_s:=0.05", "diagnostics_period_s:=0.5",
-              "clock_timeout_s:=1.0")
+DRIVE_ARGS = (
+    "use_sim_time:=true",
+    "accel_time_s:=0.05",
+    "decel_time_s:=0.05",
+    "diagnostics_period_s:=0.5",
+    "clock_timeout_s:=1.0",
+)
 OK, WARN, STALE = 0, 1, 3  # diagnostic_msgs/DiagnosticStatus levels
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 class FaultProbe(Probe):
@@ -35,22 +43,33 @@ class FaultProbe(Probe):
         self.status = {}  # node -> (wall s, level, message, values) of its last /diagnostics
         self.logs = []  # (node, text) at WARN and above
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, 100)
-        self.node.create_subscription(Log, "/rosout", lambda m: self.logs.append((m.name, m.msg))
-                                      if m.level >= Log.WARN else None, 1000)
+        self.node.create_subscription(
+            Log,
+            "/rosout",
+            lambda m: self.logs.append((m.name, m.msg)) if m.level >= Log.WARN else None,
+            1000,
+        )
 
     def _on_status(self, msg):
         for s in msg.status:
-            self.status[s.name.split(":")[0]] = (time.monotonic(), ord(s.level), s.message,
-                                                 {kv.key: kv.value for kv in s.values})
+            self.status[s.name.split(":")[0]] = (
+                time.monotonic(),
+                ord(s.level),
+                s.message,
+                {kv.key: kv.value for kv in s.values},
+            )
 
     def wait_status(self, node, condition, what, timeout_s=40.0):
-        """Wait for a report of ``node`` issued from now on that meets ``condition(level, message, values)``."""
+        """Wait for a report of ``node`` from now on with ``condition(level, message, values)``."""
         since = time.monotonic()
 
         def met():
             s = self.status.get(node)
             return s is not None and s[0] > since and condition(*s[1:])
-        assert self.client.spin_until(met, timeout_s), f"timed out waiting for {what}; last: {self.status.get(node)}"
+
+        assert self.client.spin_until(
+            met, timeout_s
+        ), f"timed out waiting for {what}; last: {self.status.get(node)}"
         return self.status[node]
 
     def sim_value(self, key):
@@ -78,7 +97,9 @@ class Twin:
         self.start("drive_node", *DRIVE_ARGS)
         # A killed drive's services stay in the graph until its lease runs out: call the new one
         # only once it is up (it reports on the wall clock).
-        self.probe.wait_status("drive_node", lambda lv, m, v: True, "the new drive's first report", 60.0)
+        self.probe.wait_status(
+            "drive_node", lambda lv, m, v: True, "the new drive's first report", 60.0
+        )
         assert self.probe.client.trigger("drive/start").success
         self.probe.client.send_setpoint(SETPOINT_HZ)
 
@@ -88,8 +109,17 @@ def twin(graph, tmp_path_factory):
     twin = Twin(graph, tmp_path_factory.mktemp("faults"))
     try:
         twin.run_drive()
-        twin.start("sim_node", f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}", "diagnostics_period_s:=0.5")
-        twin.start("analysis_node", "use_sim_time:=true", "diagnostics_period_s:=0.5", "clock_timeout_s:=1.0")
+        twin.start(
+            "sim_node",
+            f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}",
+            "diagnostics_period_s:=0.5",
+        )
+        twin.start(
+            "analysis_node",
+            "use_sim_time:=true",
+            "diagnostics_period_s:=0.5",
+            "clock_timeout_s:=1.0",
+        )
         yield twin
     finally:
         twin.probe.close()
@@ -102,24 +132,38 @@ def twin(graph, tmp_path_factory):
 
 
 def _on_drive(level, message, values):
-    return (values["motor_supply"] == "drive" and abs(float(values["synchronous_speed_rad_s"]) - SPEED_RAD_S) < 0.01
-            and float(values["vibrator_1_speed_rad_s"]) > 0.95 * SPEED_RAD_S)
+    return (
+        values["motor_supply"] == "drive"
+        and abs(float(values["synchronous_speed_rad_s"]) - SPEED_RAD_S) < 0.01
+        and float(values["vibrator_1_speed_rad_s"]) > 0.95 * SPEED_RAD_S
+    )
 
 
 def test_a_killed_drive_leaves_the_motors_unpowered_and_the_sim_says_why(twin):
     p = twin.probe
-    p.wait_status("sim_node", _on_drive, "the machine at the working point on the drive's supply", 90.0)
+    p.wait_status(
+        "sim_node", _on_drive, "the machine at the working point on the drive's supply", 90.0
+    )
     twin.kill("drive_node")
-    level, message, values = p.wait_status("sim_node", lambda lv, m, v: v["motor_supply"] == "none",
-                                           "the sim to notice the dead drive")[1:]
+    level, message, values = p.wait_status(
+        "sim_node",
+        lambda lv, m, v: v["motor_supply"] == "none",
+        "the sim to notice the dead drive",
+    )[1:]
     assert level == WARN
     assert "no motor supply from the drive for" in message and "motors unpowered" in message
-    assert float(values["synchronous_speed_rad_s"]) == 0.0 and float(values["breakdown_speed_rad_s"]) == 0.0
+    assert (
+        float(values["synchronous_speed_rad_s"]) == 0.0
+        and float(values["breakdown_speed_rad_s"]) == 0.0
+    )
     assert values["motor_supply_losses"] == "1"
     assert any(n == "sim_node" and "motors unpowered" in t for n, t in p.logs)
     # The bearings alone take a time constant J/b_s of about 1.1 s: the vibrators coast down.
-    p.wait_status("sim_node", lambda lv, m, v: float(v["vibrator_1_speed_rad_s"]) < 0.8 * SPEED_RAD_S,
-                  "the vibrators to coast below 80 % of their speed")
+    p.wait_status(
+        "sim_node",
+        lambda lv, m, v: float(v["vibrator_1_speed_rad_s"]) < 0.8 * SPEED_RAD_S,
+        "the vibrators to coast below 80 % of their speed",
+    )
 
 
 def test_a_reset_with_the_drive_dead_keeps_the_motors_unpowered(twin):
@@ -127,8 +171,11 @@ def test_a_reset_with_the_drive_dead_keeps_the_motors_unpowered(twin):
     reply = p.trigger("reset")
     assert reply.success and "motors unpowered" in reply.message, reply.message
     # back at the pre-synchronised state, but not on the start supply: the drive had spoken
-    _, level, _, values = p.wait_status("sim_node", lambda lv, m, v: float(v["sim_time_s"]) > 1.0,
-                                        "1 s of simulation after the reset")
+    _, level, _, values = p.wait_status(
+        "sim_node",
+        lambda lv, m, v: float(v["sim_time_s"]) > 1.0,
+        "1 s of simulation after the reset",
+    )
     assert level == WARN and values["motor_supply"] == "none"
     assert float(values["synchronous_speed_rad_s"]) == 0.0
     assert float(values["vibrator_1_speed_rad_s"]) < 0.9 * SPEED_RAD_S
@@ -136,7 +183,9 @@ def test_a_reset_with_the_drive_dead_keeps_the_motors_unpowered(twin):
 
 def test_a_restarted_drive_takes_over(twin):
     twin.run_drive()
-    twin.probe.wait_status("sim_node", _on_drive, "the vibrators back at speed on the new drive's supply", 90.0)
+    twin.probe.wait_status(
+        "sim_node", _on_drive, "the vibrators back at speed on the new drive's supply", 90.0
+    )
 
 
 def test_a_killed_sim_makes_the_drive_and_the_analysis_stale(twin):
@@ -144,28 +193,42 @@ def test_a_killed_sim_makes_the_drive_and_the_analysis_stale(twin):
     p.wait_status("drive_node", lambda lv, m, v: lv == OK, "the drive at level OK")
     twin.kill("sim_node")
     for node in ("drive_node", "analysis_node"):
-        _, message, values = p.wait_status(node, lambda lv, m, v: lv == STALE,
-                                           f"{node} to report STALE")[1:]
+        _, message, values = p.wait_status(
+            node, lambda lv, m, v: lv == STALE, f"{node} to report STALE"
+        )[1:]
         assert "simulation time stopped at t = " in message, message
         assert float(values["clock_still_s"]) >= 1.0  # clock_timeout_s, to the 0.1 s shown
     assert "at_reference" in p.status["drive_node"][2]  # the last state, no longer claimed at OK
 
 
-def test_a_sim_restarted_from_rest_with_the_drive_dead_stays_at_rest_on_a_stale_latched_supply(twin):
+def test_a_sim_restarted_from_rest_with_the_drive_dead_stays_at_rest_on_a_stale_latched_supply(
+    twin,
+):
     p = twin.probe
     twin.kill("drive_node")
     # what the dead drive's last latched sample looked like, stamped in the old run's time
-    stale = JointState(name=["synchronous_speed", "breakdown_speed"], velocity=[SPEED_RAD_S, 0.9 * SPEED_RAD_S])
+    stale = JointState(
+        name=["synchronous_speed", "breakdown_speed"], velocity=[SPEED_RAD_S, 0.9 * SPEED_RAD_S]
+    )
     stale.header.stamp = rclpy.time.Time(seconds=30.0).to_msg()
     p.node.create_publisher(JointState, "drive/motor_supply", LATCHED).publish(stale)
     twin.start("sim_node", "diagnostics_period_s:=0.5")
-    _, level, message, values = p.wait_status("sim_node", lambda lv, m, v: float(v["sim_time_s"]) > 1.0,
-                                              "1 s of simulation of the restarted sim", 90.0)
+    _, level, message, values = p.wait_status(
+        "sim_node",
+        lambda lv, m, v: float(v["sim_time_s"]) > 1.0,
+        "1 s of simulation of the restarted sim",
+        90.0,
+    )
     assert level == WARN and "motors unpowered" in message
     assert values["motor_supply"] == "none" and float(values["synchronous_speed_rad_s"]) == 0.0
     assert abs(float(values["vibrator_1_speed_rad_s"])) < 0.01
-    p.spin_until(lambda: any(n == "sim_node" and "refused: stamped 30.000 s, ahead of simulation time" in t
-                             for n, t in p.logs), what="the sim's log refusing the stale supply")
+    p.spin_until(
+        lambda: any(
+            n == "sim_node" and "refused: stamped 30.000 s, ahead of simulation time" in t
+            for n, t in p.logs
+        ),
+        what="the sim's log refusing the stale supply",
+    )
     # the analysis's clock went back to the new run and moves: no longer stale
     p.wait_status("analysis_node", lambda lv, m, v: lv != STALE, "analysis_node to recover")
 
@@ -174,8 +237,12 @@ def test_a_drive_started_on_the_restarted_sim_powers_it_and_is_not_stale(twin):
     twin.run_drive()
     p = twin.probe
     p.wait_status("drive_node", lambda lv, m, v: lv == OK, "the new drive at level OK")
-    p.wait_status("sim_node", lambda lv, m, v: v["motor_supply"] == "drive"
-                  and float(v["vibrator_1_speed_rad_s"]) > 10.0, "the machine to run up on the drive")
+    p.wait_status(
+        "sim_node",
+        lambda lv, m, v: v["motor_supply"] == "drive"
+        and float(v["vibrator_1_speed_rad_s"]) > 10.0,
+        "the machine to run up on the drive",
+    )
 
 
 _PLAIN_PUBLISHER = """
@@ -197,8 +264,12 @@ def test_setpoints_from_a_default_qos_publisher_in_another_process_reach_the_dri
 
     proc = subprocess.Popen([sys.executable, "-c", _PLAIN_PUBLISHER, "45.5", "60"], env=twin.env)
     try:
-        twin.probe.wait_status("drive_node", lambda lv, m, v: float(v["reference_hz"]) == 45.5,
-                               "the drive to take the volatile setpoint", 60.0)
+        twin.probe.wait_status(
+            "drive_node",
+            lambda lv, m, v: float(v["reference_hz"]) == 45.5,
+            "the drive to take the volatile setpoint",
+            60.0,
+        )
     finally:
         stop_process(proc)
 
@@ -206,6 +277,8 @@ def test_setpoints_from_a_default_qos_publisher_in_another_process_reach_the_dri
 def test_a_latched_setpoint_reaches_both_of_the_drives_readers_but_is_taken_once(twin):
     p = twin.probe
     p.client.send_setpoint(75.0)  # above max_frequency_hz: each one taken is logged as clamped
-    p.wait_status("drive_node", lambda lv, m, v: float(v["reference_hz"]) == 75.0, "the latched setpoint")
+    p.wait_status(
+        "drive_node", lambda lv, m, v: float(v["reference_hz"]) == 75.0, "the latched setpoint"
+    )
     p.spin_for(1.0)
     assert sum(n == "drive_node" and "75" in t and "clamped" in t for n, t in p.logs) == 1

@@ -1,4 +1,5 @@
 """Children started through conveyor_twin.lifetime end with their parent, even on kill -9."""
+
 import os
 import signal
 import subprocess
@@ -49,8 +50,18 @@ def test_a_launched_child_is_the_program_itself_and_ends_when_its_parent_is_kill
 
 def test_a_child_whose_parent_is_already_gone_ends_at_once():
     # the parent pid given is not this process's parent: as if it had died before the setting
-    child = subprocess.Popen([sys.executable, "-m", "conveyor_twin.lifetime", "1", "--", sys.executable, "-c",
-                              "import time; time.sleep(300)"])
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.lifetime",
+            "1",
+            "--",
+            sys.executable,
+            "-c",
+            "import time; time.sleep(300)",
+        ]
+    )
     assert child.wait(timeout=30) == -signal.SIGTERM
 
 
@@ -72,11 +83,16 @@ time.sleep(300)
 
 
 def test_the_sweeps_worker_processes_end_when_the_sweep_is_killed():
-    parent = subprocess.Popen([sys.executable, "-c", _SWEEP_PARENT], stdout=subprocess.PIPE, text=True)
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _SWEEP_PARENT], stdout=subprocess.PIPE, text=True
+    )
     try:
         assert parent.stdout.readline().strip() == "ready"
-        workers = [c for c in psutil.Process(parent.pid).children()
-                   if "multiprocessing.spawn" in " ".join(c.cmdline())]
+        workers = [
+            c
+            for c in psutil.Process(parent.pid).children()
+            if "multiprocessing.spawn" in " ".join(c.cmdline())
+        ]
         assert len(workers) == 2, [c.cmdline() for c in psutil.Process(parent.pid).children()]
         parent.send_signal(signal.SIGKILL)
         parent.wait()

@@ -1,4 +1,5 @@
 """Writers refuse to replace a file they did not make unless told (ROS-free)."""
+
 import pytest
 
 from conveyor_twin.errors import ConfigError
@@ -25,7 +26,9 @@ def test_a_file_the_command_made_or_an_explicit_overwrite_may_be_replaced(tmp_pa
     g = tmp_path / "other.md"
     g.write_text("x")
     assert check_replaceable(g, True, HOW) == g
-    assert claim_new(g, True, HOW) == g and g.read_text() == "x"  # the writer replaces it, not the check
+    assert (
+        claim_new(g, True, HOW) == g and g.read_text() == "x"
+    )  # the writer replaces it, not the check
 
 
 def test_a_new_file_is_claimed_empty(tmp_path):

@@ -1,4 +1,5 @@
 """The supply watchdog: the motors run only on a fresh drive supply (ROS-free)."""
+
 import pytest
 
 from conveyor_twin.errors import ConfigError
@@ -31,12 +32,21 @@ def test_without_any_supply_the_motors_are_unpowered_from_the_start():
     assert w.losses == 0  # never powered: nothing was lost
 
 
-@pytest.mark.parametrize("stamp_s, now_s, words", [
-    (5.0, 0.01, "ahead of simulation time"),   # sent before a reset, or a drive of an earlier run
-    (1.7e9, 3.0, "use_sim_time"),              # a drive on the wall clock
-    (0.0, 0.30, "0.300 s old"),                # delayed past the timeout
-])
-def test_a_stale_or_foreign_supply_is_refused_with_the_reason_and_powers_nothing(stamp_s, now_s, words):
+@pytest.mark.parametrize(
+    "stamp_s, now_s, words",
+    [
+        (
+            5.0,
+            0.01,
+            "ahead of simulation time",
+        ),  # sent before a reset, or a drive of an earlier run
+        (1.7e9, 3.0, "use_sim_time"),  # a drive on the wall clock
+        (0.0, 0.30, "0.300 s old"),  # delayed past the timeout
+    ],
+)
+def test_a_stale_or_foreign_supply_is_refused_with_the_reason_and_powers_nothing(
+    stamp_s, now_s, words
+):
     w = SupplyWatchdog(TIMEOUT_S)
     with pytest.raises(ConfigError, match=words):
         w.offer(stamp_s, W_SS, W_UT, now_s)

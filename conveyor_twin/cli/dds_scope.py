@@ -8,6 +8,7 @@ profile, the nodes get the shipped profile ``config/fastdds_loopback.xml`` (ever
 profile. A user's own profile gets the LOCALHOST range; a user's own range is kept; ``network``
 leaves the environment as it is (rmw's defaults: the subnet).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -18,9 +19,10 @@ PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE
 PROFILE_NAME = "fastdds_loopback.xml"
 
 
-def node_environment(environ: Mapping[str, str], network: bool,
-                     profile: Path | None) -> tuple[dict[str, str], str]:
-    """The nodes' environment and one line saying where DDS listens (``profile``: the shipped one)."""
+def node_environment(
+    environ: Mapping[str, str], network: bool, profile: Path | None
+) -> tuple[dict[str, str], str]:
+    """The nodes' environment and one line saying where DDS listens (``profile``: shipped)."""
     env = dict(environ)
     if network:
         return env, "DDS: as the environment says (--network)"
@@ -30,7 +32,10 @@ def node_environment(environ: Mapping[str, str], network: bool,
     if fast_dds and profile is not None and not any(env.get(v) for v in PROFILE_VARS):
         env.update({v: str(profile) for v in PROFILE_VARS})
         env[RANGE] = "SYSTEM_DEFAULT"
-        return env, f"DDS: this host only, every socket on 127.0.0.1 ({profile.name}); --network opens it"
+        return (
+            env,
+            f"DDS: this host only, every socket on 127.0.0.1 ({profile.name}); --network opens it",
+        )
     env[RANGE] = "LOCALHOST"
     return env, f"DDS: {RANGE}=LOCALHOST (discovery on this host); --network opens it"
 

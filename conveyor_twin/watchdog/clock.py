@@ -6,6 +6,7 @@ ever. The node samples its clock against the wall clock (at its diagnostics peri
 not moved for ``timeout_s`` wall seconds is stale. Time that moves again, also backwards (a sim
 reset or a restarted sim), ends it.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,8 +30,10 @@ class ClockState:
     def describe(self) -> str:
         if self.sim_time_s == 0.0:
             return f"no simulation time (/clock) for {self.still_for_s:.1f} s"
-        return (f"simulation time stopped at t = {self.sim_time_s:.3f} s for {self.still_for_s:.1f} s "
-                "(wall clock): the sim is paused, stalled or gone")
+        return (
+            f"simulation time stopped at t = {self.sim_time_s:.3f} s for {self.still_for_s:.1f} s "
+            "(wall clock): the sim is paused, stalled or gone"
+        )
 
 
 class ClockWatchdog:
@@ -38,7 +41,9 @@ class ClockWatchdog:
 
     def __init__(self, timeout_s: float, wall_s: float):
         if not (math.isfinite(timeout_s) and timeout_s > 0.0):
-            raise ConfigError(f"clock timeout {timeout_s!r} s is not allowed; allowed: a finite value > 0")
+            raise ConfigError(
+                f"clock timeout {timeout_s!r} s is not allowed; allowed: a finite value > 0"
+            )
         self.timeout_s = timeout_s
         self._time_s = 0.0
         self._moved_wall_s = wall_s
@@ -61,7 +66,10 @@ class ClockWatchdog:
         if state.stale and not self._stale:
             news = state.describe()
         elif went_back is not None:
-            news = f"simulation time went back from {went_back:.3f} s to {sim_time_s:.3f} s (sim reset or restarted)"
+            news = (
+                f"simulation time went back from {went_back:.3f} s to {sim_time_s:.3f} s "
+                "(sim reset or restarted)"
+            )
         elif self._stale and not state.stale:
             news = f"simulation time moves again at t = {sim_time_s:.3f} s"
         self._stale = state.stale

@@ -12,6 +12,7 @@ A pre-synchronised start (``initial``) stands in for the drive until the first d
 taken: it is what lets the sim run on its own at a working point (tests, benchmarks). From then on
 only the drive powers the motors, also after a reset.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,7 +33,7 @@ class SupplyState:
 
     omega_ss_rad_s: float
     omega_ut_rad_s: float
-    #: 'drive' (a fresh drive supply), 'initial' (the pre-synchronised start, no drive yet) or 'none'
+    #: 'drive' (a fresh drive supply), 'initial' (pre-synchronised start, no drive yet), 'none'
     source: str
     #: simulation seconds since the supply in force (or the last one) was stamped; since the start
     #: or reset when there was none
@@ -46,20 +47,26 @@ class SupplyState:
         if self.source == "drive":
             return f"motors on the drive's supply ({self.omega_ss_rad_s:.6g} rad/s synchronous)"
         if self.source == "initial":
-            return (f"motors on the pre-synchronised start supply ({self.omega_ss_rad_s:.6g} rad/s) "
-                    "until the drive sends one")
-        return (f"no motor supply from the drive for {self.age_s:.2f} s (supply_timeout_s "
-                f"{timeout_s:g}): motors unpowered")
+            return (
+                f"motors on the pre-synchronised start supply ({self.omega_ss_rad_s:.6g} rad/s) "
+                "until the drive sends one"
+            )
+        return (
+            f"no motor supply from the drive for {self.age_s:.2f} s (supply_timeout_s "
+            f"{timeout_s:g}): motors unpowered"
+        )
 
 
 class SupplyWatchdog:
     """Decides, at each simulation time, which supply (if any) powers the motors."""
 
-    def __init__(self, timeout_s: float, initial: tuple[float, float] | None = None,
-                 start_s: float = 0.0):
+    def __init__(
+        self, timeout_s: float, initial: tuple[float, float] | None = None, start_s: float = 0.0
+    ):
         if not (math.isfinite(timeout_s) and timeout_s > 0.0):
-            raise ConfigError(f"supply timeout {timeout_s!r} s is not allowed; allowed: a finite "
-                              "value > 0")
+            raise ConfigError(
+                f"supply timeout {timeout_s!r} s is not allowed; allowed: a finite " "value > 0"
+            )
         if initial is not None:
             check_supply(*initial)
         self.timeout_s = timeout_s
@@ -83,12 +90,16 @@ class SupplyWatchdog:
         """
         check_supply(omega_ss, omega_ut)
         if stamp_s > now_s + _STAMP_AHEAD_TOLERANCE_S:
-            raise ConfigError(f"stamped {stamp_s:.3f} s, ahead of simulation time {now_s:.3f} s "
-                              "(sent before a reset or restart, or the drive is not on simulation "
-                              "time: use_sim_time)")
+            raise ConfigError(
+                f"stamped {stamp_s:.3f} s, ahead of simulation time {now_s:.3f} s "
+                "(sent before a reset or restart, or the drive is not on simulation "
+                "time: use_sim_time)"
+            )
         if now_s - stamp_s > self.timeout_s:
-            raise ConfigError(f"stamped {stamp_s:.3f} s, {now_s - stamp_s:.3f} s old at simulation "
-                              f"time {now_s:.3f} s (supply_timeout_s {self.timeout_s:g})")
+            raise ConfigError(
+                f"stamped {stamp_s:.3f} s, {now_s - stamp_s:.3f} s old at simulation "
+                f"time {now_s:.3f} s (supply_timeout_s {self.timeout_s:g})"
+            )
         if self._supply is None or stamp_s >= self._supply[0]:
             self._supply = (stamp_s, omega_ss, omega_ut)
         self._drive_spoke = True
