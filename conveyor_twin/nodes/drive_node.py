@@ -1,9 +1,10 @@
 """drive_node: the variable-frequency drive of the twin (thin ROS wrapper around ``drive.vfd.Vfd``).
 
-Subscribes ``drive/frequency_setpoint`` (Hz) and ``joint_states`` (vibrator speeds, for stall
+Subscribes ``drive/frequency_setpoint`` (Hz; from latched and volatile publishers alike) and ``joint_states`` (vibrator speeds, for stall
 supervision); publishes ``drive/output_frequency`` and ``drive/motor_supply`` (w_ss, w_ut) at
 ``update_rate_hz`` on the node clock, and ``/diagnostics``; serves ``drive/start``, ``drive/stop``,
-``drive/reset_fault``. Interfaces: docs/architecture.md.
+``drive/reset_fault``. /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
+Interfaces: docs/architecture.md.
 """
 from __future__ import annotations
 

@@ -36,7 +36,8 @@ VFD_PARAMS = (
 #: ROS-side behaviour of drive_node.
 NODE_PARAMS = (
     P("update_rate_hz", 100.0, "rate (node clock, simulation time with use_sim_time) of the ramp update and of "
-      "drive/output_frequency and drive/motor_supply", 1.0, 10000.0),
+      "drive/output_frequency and drive/motor_supply; the sim unpowers the motors between supplies further apart "
+      "than its supply_timeout_s (0.25 s: at least 4 Hz)", 1.0, 10000.0),
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
     P("clock_timeout_s", 2.0, "wall-clock time after which simulation time that has not advanced is reported "
       "STALE in /diagnostics (checked at diagnostics_period_s)", 0.1, 3600.0),
