@@ -4,7 +4,8 @@ Subscribes ``trough/displacement`` and ``feed/particles`` (sensor-data QoS) and
 ``drive/output_frequency``; publishes ``analysis/vibration``, ``analysis/transport_velocity``,
 ``analysis/spectrum`` after every window, ``analysis/characteristic`` while a ramp-down is being
 measured (latched), and ``/diagnostics``. Outputs are stamped with the node clock (simulation time
-under use_sim_time). Interfaces: docs/architecture.md.
+under use_sim_time); /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
+Interfaces: docs/architecture.md.
 """
 from __future__ import annotations
 
