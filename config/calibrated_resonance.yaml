@@ -62,6 +62,7 @@ sim_node:
     clock_rate_hz: 100.0  # rate (simulation time) of /clock
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
+    supply_timeout_s: 0.25  # motors unpowered when the drive's last motor supply is older than this (simulation time)
 drive_node:
   ros__parameters:
     # --- The drive (VFD) feeding both vibrator motors
@@ -78,6 +79,7 @@ drive_node:
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    clock_timeout_s: 2.0  # simulation time not advancing for this long (wall clock) is reported STALE
 analysis_node:
   ros__parameters:
     # --- The camera (paper section 5: markers filmed at 100 Hz)
@@ -99,10 +101,11 @@ analysis_node:
     standstill_frequency_hz: 0.1  # drive output frequency at or below which the drive stands still
     # --- Node
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
+    clock_timeout_s: 2.0  # simulation time not advancing for this long (wall clock) is reported STALE
 viz_node:
   ros__parameters:
     # --- Outputs (see docs/rerun.md)
-    rerun_mode: "auto"  # comma-separated: spawn, serve, connect[=URL], save=PATH, off; auto = spawn with a display, else serve
+    rerun_mode: "auto"  # comma-separated: spawn, serve, connect[=URL], save=PATH[,overwrite], off; auto = spawn with a display, else serve
     bind_host: "127.0.0.1"  # address the serve-mode gRPC server and web viewer and a spawned viewer listen on
     serve_grpc_port: 9876  # TCP port of the serve-mode gRPC server (viewers connect here)
     serve_web_port: 9090  # TCP port of the serve-mode web viewer (open it in a browser)
