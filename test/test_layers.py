@@ -15,7 +15,8 @@ ALLOWED = {
     "drive": {"errors", "params"},
     "analysis": {"errors", "params"},
     "sweep": {"errors", "params", "physics", "analysis"},
-    "runner": {"errors", "params", "physics", "drive", "analysis"},
+    "runner": {"errors", "params", "physics", "drive", "analysis", "watchdog"},
+    "watchdog": {"errors", "params", "physics"},
 }
 #: the ROS-free core never imports these, not even inside a function
 ROS = ("rclpy", "rosidl_runtime_py", "launch", "launch_ros", "rosgraph_msgs", "std_msgs",

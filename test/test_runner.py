@@ -91,21 +91,26 @@ def test_chunks_of_the_runner_repeat_the_unsplit_simulation_bit_for_bit():
     assert np.array_equal(r.sim.state, sim.state)
 
 
-def test_supplies_apply_in_order_at_the_next_chunk_and_a_bad_one_keeps_the_last_good():
+def test_supplies_are_judged_at_the_next_chunk_and_a_bad_one_keeps_the_last_good():
     r = runner()
     warnings = []
     r.on_warning = warnings.append
-    r.set_supply(100.0, 90.0, 0.5)
-    r.set_supply(120.0, 130.0, 0.6)  # break-down above synchronous: refused
+    r.set_supply(100.0, 90.0, 0.0)
+    r.set_supply(120.0, 130.0, 0.0)  # break-down above synchronous: refused
     assert r.sim.omega_ss == 0.0  # nothing before the chunk
     r.chunk()
-    assert r.drive_supply == (100.0, 90.0) and r.supply_stamp_s == 0.5
-    assert r.sim.omega_ss == 100.0
-    assert (
-        len(warnings) == 1
-        and "refused" in warnings[0]
-        and "last good supply is kept" in warnings[0]
-    )
+    assert r.supply_state.source == "drive" and r.sim.omega_ss == 100.0
+    assert len(warnings) == 1 and "refused" in warnings[0]
+
+
+def test_a_supply_stamped_after_the_sims_time_or_too_old_never_powers_the_motors():
+    r = runner()
+    warnings = []
+    r.on_warning = warnings.append
+    r.set_supply(100.0, 90.0, 5.0)  # from a drive of an earlier run (latched)
+    r.chunk()
+    assert r.supply_state.source == "none" and r.sim.omega_ss == 0.0
+    assert "ahead of simulation time" in warnings[0]
 
 
 def test_pause_step_resume_and_reset_answer_like_the_services():
@@ -117,11 +122,14 @@ def test_pause_step_resume_and_reset_answer_like_the_services():
     assert r.pause()[0]
     ok, message = r.step()
     assert ok and len(seen) == 1 and r.time_s == pytest.approx(r.plan.chunk_s)
-    r.set_supply(150.0, 135.0)
+    r.set_supply(150.0, 135.0, r.time_s)
     r.chunk()
+    assert r.sim.omega_ss == 150.0
     ok, message = r.reset()
     assert ok and "presynchronised" in message and "still paused" in message
-    assert r.time_s == 0.0 and r.sim.omega_ss == 150.0  # the drive's last supply, not the start's
+    # neither the drive's supply from before the reset nor the start's: the drive must speak again
+    assert "motors unpowered" in message
+    assert r.time_s == 0.0 and r.sim.omega_ss == 0.0
     assert r.resume() == (True, "resumed at t = 0.000000 s")
 
 

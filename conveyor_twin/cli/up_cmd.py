@@ -16,6 +16,8 @@ import sys
 import time
 from dataclasses import dataclass
 
+from conveyor_twin import lifetime
+from conveyor_twin.cli import dds_scope
 from conveyor_twin.cli.common import positive_float
 
 #: the scenario `up` plays without --scenario or --idle (under config/scenarios/)
@@ -43,7 +45,7 @@ def add_parser(sub) -> None:
     p.add_argument("--duration", type=positive_float, metavar="S", help="stop after S wall seconds")
     p.add_argument("--params", metavar="FILE", help="ROS 2 parameters file for all nodes (default: the shipped one)")
     p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
-                                                   "save=PATH, off; comma-separated)")
+                                                   "save=PATH[,overwrite], off; comma-separated)")
     p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
     start = p.add_mutually_exclusive_group()
     start.add_argument("--scenario", metavar="FILE",
@@ -51,6 +53,9 @@ def add_parser(sub) -> None:
                             f"config/scenarios/{DEMO})")
     start.add_argument("--idle", action="store_true",
                        help="start at rest with the drive stopped and play nothing")
+    p.add_argument("--network", action="store_true",
+                   help="let DDS use the network as the environment says (default: this host only, sockets on "
+                        "127.0.0.1, unless ROS_AUTOMATIC_DISCOVERY_RANGE or a Fast DDS profile is set)")
     p.set_defaults(run=run)
 
 
@@ -95,15 +100,8 @@ def node_command(name: str, sim_time: bool, params: str | None, rerun: str | Non
     return cmd
 
 
-def _child_setup() -> None:
-    """In the child before exec: own process group (Ctrl-C is ours to pass on), die with this process."""
-    os.setpgid(0, 0)
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: no orphaned sim
-    except (OSError, AttributeError):
-        pass  # not Linux: an orphan is possible if this process is killed outright
+def _exit_text(code: int) -> str:
+    return f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
 
 
 def _stop(children: list[_Child]) -> list[str]:
@@ -159,6 +157,7 @@ def run(args) -> int:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[_Child] = []
+    env, dds_note = dds_scope.node_environment(os.environ, args.network, dds_scope.shipped_profile())
     failed = None
     killed: list[str] = []
     try:
@@ -170,10 +169,13 @@ def run(args) -> int:
                       file=sys.stderr)
                 continue
             overlay = staged.overlay if staged is not None else None
-            process = subprocess.Popen(node_command(name, sim_time, params, args.rerun, overlay),
-                                       preexec_fn=_child_setup)
+            # own process group (Ctrl-C is ours to pass on, sim first); ends with this process
+            process = subprocess.Popen(
+                lifetime.command(node_command(name, sim_time, params, args.rerun, overlay), new_group=True),
+                env=env)
             children.append(_Child(name, process))
         print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
+        print(dds_note)
         print(_HINTS.format(domain=os.environ.get("ROS_DOMAIN_ID", "0")), flush=True)
         if staged is not None:
             staged.play()
@@ -184,7 +186,7 @@ def run(args) -> int:
             failed = next((c for c in children if c.process.poll() is not None), None)
             time.sleep(_POLL_S)
         if failed is not None:
-            print(f"conveyor-twin up: error: {failed.name} exited with status {failed.process.returncode}; "
+            print(f"conveyor-twin up: error: {failed.name} {_exit_text(failed.process.returncode)}; "
                   "stopping the twin", file=sys.stderr)
         if staged is not None:
             staged.stop()

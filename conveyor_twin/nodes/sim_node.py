@@ -54,6 +54,7 @@ class SimNode(Node):
         self._runner = runner = TwinRunner(values)
         runner.on_record = self._publish
         runner.on_warning = lambda text: self.get_logger().warning(text, throttle_duration_sec=5.0)
+        runner.on_supply_change = self._log_supply
         self._diagnostics_period_s = values["diagnostics_period_s"]
         self._worker_error = ""
         self._stopping = threading.Event()
@@ -107,6 +108,12 @@ class SimNode(Node):
             if not self._stopping.is_set() and self.context.ok():
                 self._worker_error = f"{type(exc).__name__}: {exc}"
                 self.get_logger().error(f"the simulation worker stopped: {self._worker_error}")
+
+    def _log_supply(self, state, timeout_s: float) -> None:
+        if state.powered:
+            self.get_logger().info(state.describe(timeout_s))
+        else:
+            self.get_logger().warning(state.describe(timeout_s))
 
     def _reset(self) -> tuple[bool, str]:
         reply = self._runner.reset()

@@ -27,6 +27,7 @@ from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation, static_sag
 from conveyor_twin.runner.pacing import Pacer, SamplingPlan
+from conveyor_twin.watchdog.supply import SupplyState, SupplyWatchdog
 
 #: a presynchronised start without a drive supplies the break-down speed the drive's default would
 DRIVE_BREAKDOWN_SLIP = next(s.default for s in DRIVE_PARAMS if s.name == "breakdown_slip")
@@ -82,18 +83,22 @@ class TwinRunner:
         self.analysis = analysis
         self.on_record: Callable[[Record], None] = lambda record: None
         self.on_warning: Callable[[str], None] = lambda text: None
+        #: called with what powers the motors whenever that changes (the supply watchdog's verdict)
+        self.on_supply_change: Callable[[SupplyState, float], None] = lambda state, timeout_s: None
         self.paused = False
         self.diverged_at: float | None = None
         #: simulated seconds integrated since start (never goes back; the achieved-factor count)
         self.integrated_s = 0.0
-        #: the last good supply the drive sent, (omega_ss, omega_ut), and its stamp (s, or None)
-        self.drive_supply: tuple[float, float] | None = None
-        self.supply_stamp_s: float | None = None
         # bounded: a paused twin keeps receiving the drive's supplies
         self._supply_in: collections.deque = collections.deque(maxlen=100)
         self._requests: queue.Queue[_Request] = queue.Queue()
         self._unfilmed: list[tuple[Record, float, float]] = []  # (record, end s, drive Hz)
         self.start_state()
+        # An external drive's supply is a heartbeat (watchdog/supply.py); the pre-synchronised
+        # start's supply stands in for it until the drive first speaks.
+        initial = (self.sim.omega_ss, self.sim.p[L.P_OMEGA_UT]) if self.initial_speed_rad_s > 0 else None
+        self.supply = SupplyWatchdog(values["supply_timeout_s"], initial)
+        self.supply_state = self.supply.state(self.sim.time_s)
 
     # --- state ------------------------------------------------------------------------------
     def start_state(self) -> None:
@@ -110,9 +115,10 @@ class TwinRunner:
         return self.sim.time_s
 
     # --- inputs (any thread) ------------------------------------------------------------------
-    def set_supply(self, omega_ss: float, omega_ut: float, stamp_s: float | None = None) -> None:
-        """The drive's synchronous and break-down speed (rad/s), applied at the next chunk."""
-        self._supply_in.append((float(omega_ss), float(omega_ut), stamp_s))
+    def set_supply(self, omega_ss: float, omega_ut: float, stamp_s: float) -> None:
+        """The drive's synchronous and break-down speed (rad/s), stamped with simulation time
+        ``stamp_s``: judged by the supply watchdog at the next chunk."""
+        self._supply_in.append((float(stamp_s), float(omega_ss), float(omega_ut)))
 
     def ask(
         self, run: Callable[[], Reply], wait: bool = True, timeout_s: float = REQUEST_TIMEOUT_S
@@ -170,18 +176,19 @@ class TwinRunner:
         return True, f"stepped {self.plan.chunk_s:g} s to t = {self.sim.time_s:.6f} s (paused)"
 
     def reset(self) -> Reply:
-        """Back to the initial state at t = 0; the parameters and the drive's last supply stay."""
+        """Back to the initial state at t = 0, the parameters kept. The motors stay unpowered
+        until the drive sends a fresh supply (one sent before the reset never counts)."""
         self.start_state()
-        if (
-            self.drive_supply is not None
-        ):  # the drive has spoken: its supply, not the presynchronised one
-            self.sim.set_supply(*self.drive_supply)
+        self._supply_in.clear()
+        self.supply.restart(self.sim.time_s)
+        self._apply_supplies()
         cleared = self.diverged_at is not None
         self.diverged_at = None
         self.pacer.restart()
         state = "presynchronised" if self.initial_speed_rad_s > 0 else "at rest"
         return True, (
-            f"reset to the initial state ({state}) at t = {self.sim.time_s:g} s"
+            f"reset to the initial state ({state}) at t = {self.sim.time_s:g} s; "
+            + self.supply_state.describe(self.supply.timeout_s)
             + ("; divergence cleared" if cleared else "")
             + ("; still paused" if self.paused else "")
         )
@@ -191,15 +198,21 @@ class TwinRunner:
 
     # --- integration (worker thread) ------------------------------------------------------------
     def _apply_supplies(self) -> None:
+        """Power the motors from the supply the watchdog judges in force now (none: they coast).
+        With a drive inside the runner, that drive supplies the motors after every chunk."""
+        if self.drive is not None:
+            return
+        now = self.sim.time_s
         while self._supply_in:
-            omega_ss, omega_ut, stamp_s = self._supply_in.popleft()
             try:
-                self.sim.set_supply(omega_ss, omega_ut)
+                self.supply.offer(*self._supply_in.popleft(), now)
             except ConfigError as exc:
-                self.on_warning(f"drive/motor_supply refused: {exc}; the last good supply is kept")
-                continue
-            self.drive_supply = (omega_ss, omega_ut)
-            self.supply_stamp_s = stamp_s
+                self.on_warning(f"drive/motor_supply refused: {exc}")
+        before, state = self.supply_state.source, self.supply.state(now)
+        self.supply_state = state
+        self.sim.set_supply(state.omega_ss_rad_s, state.omega_ut_rad_s)
+        if state.source != before:
+            self.on_supply_change(state, self.supply.timeout_s)
 
     def chunk(self) -> Record | None:
         """Integrate one chunk; its record, or None when it diverged (``diverged_at`` is set)."""
@@ -353,6 +366,9 @@ class TwinRunner:
             ("breakdown_speed_rad_s", f"{sim.p[L.P_OMEGA_UT]:.6g}"),
             ("vibrator_1_speed_rad_s", f"{sim.state[L.V_PHI1]:.6g}"),
             ("vibrator_2_speed_rad_s", f"{sim.state[L.V_PHI2]:.6g}"),
+            ("motor_supply", self.supply_state.source),
+            ("motor_supply_age_s", f"{self.supply_state.age_s:.3f}"),
+            ("motor_supply_losses", str(self.supply.losses)),
         ]
 
     def health(
@@ -371,6 +387,8 @@ class TwinRunner:
             )
         if self.paused:
             return "paused", 0, f"paused at t = {self.sim.time_s:.3f} s"
+        if self.drive is None and not self.supply_state.powered:
+            return "running", 1, self.supply_state.describe(self.supply.timeout_s)
         if target > 0.0 and (slipped_since_s > 0.0 or pacer.lag_s > 0.5 * Pacer.MAX_LAG_S):
             return (
                 "running",

@@ -4,6 +4,12 @@ Rerun's own serve helpers bind every interface (``rr.serve_web_viewer`` takes no
 ``GrpcServerSink`` defaults to 0.0.0.0), so serve mode here binds explicitly: the gRPC server is a
 ``GrpcServerSink`` on ``bind_host``, and the web viewer is the Rerun CLI started with ``--bind``.
 A spawned native viewer is started the same way, so it too listens on ``bind_host`` only.
+
+Rerun analytics are off: the viewers this node starts read their analytics setting from the shipped
+``config/rerun_analytics_off/rerun/analytics.json`` (``XDG_CONFIG_HOME`` points there), so they
+neither send usage data nor write their first-run file under the user's home. The Rerun SDK in
+this process itself writes and sends nothing. ``CONVEYOR_TWIN_RERUN_ANALYTICS=on`` leaves the
+viewers to Rerun's own setting.
 """
 from __future__ import annotations
 
@@ -18,11 +24,16 @@ from urllib.parse import quote
 
 import rerun as rr
 
+from conveyor_twin import lifetime
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.output_files import claim_new
 
 _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 _PORT_WAIT_S = 10.0
+ANALYTICS_OPT_IN = "CONVEYOR_TWIN_RERUN_ANALYTICS"
+_ANALYTICS_OFF_DIR = "rerun_analytics_off"
+_ITEMS = "spawn, serve, connect[=URL], save=PATH, overwrite (with save), off, auto"
 
 
 @dataclass(frozen=True)
@@ -33,6 +44,8 @@ class Outputs:
     serve: bool = False
     connect: tuple[str, ...] = ()
     save: tuple[str, ...] = ()
+    #: a save=PATH may replace an existing file (asked for with the item 'overwrite')
+    overwrite: bool = False
 
     @property
     def off(self) -> bool:
@@ -47,17 +60,17 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
     """``rerun_mode`` -> :class:`Outputs`; :class:`ConfigError` names a bad item."""
     if display is None:
         display = display_available()
-    spawn = serve = off = False
+    spawn = serve = off = overwrite = False
     connect: list[str] = []
     save: list[str] = []
     items = [item.strip() for item in text.split(",") if item.strip()]
     if not items:
-        raise ConfigError("parameter 'rerun_mode' is empty; allowed: spawn, serve, connect[=URL], save=PATH, off, auto")
+        raise ConfigError(f"parameter 'rerun_mode' is empty; allowed: {_ITEMS}")
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip().lower()
         value = value.strip()
-        if key in ("spawn", "serve", "off", "auto") and sep:
+        if key in ("spawn", "serve", "off", "auto", "overwrite") and sep:
             raise ConfigError(f"rerun_mode item '{item}' takes no value")
         if key == "auto":
             spawn, serve = (spawn or display), (serve or not display)
@@ -67,6 +80,8 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
             serve = True
         elif key == "off":
             off = True
+        elif key == "overwrite":
+            overwrite = True
         elif key == "connect":
             url = value or DEFAULT_CONNECT_URL
             if not url.startswith(_URL_SCHEMES) or not url.rstrip("/").endswith("/proxy"):
@@ -82,9 +97,10 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
                 raise ConfigError(f"rerun_mode names '{item}' twice")
             save.append(value)
         else:
-            raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: spawn, serve, connect[=URL], "
-                              "save=PATH, off, auto")
-    outputs = Outputs(spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save))
+            raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: {_ITEMS}")
+    if overwrite and not save:
+        raise ConfigError("rerun_mode item 'overwrite' applies to save=PATH, and there is none")
+    outputs = Outputs(spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save), overwrite=overwrite)
     if off and not outputs.off:
         raise ConfigError("rerun_mode 'off' cannot be combined with other outputs")
     return outputs
@@ -108,6 +124,21 @@ def rerun_executable() -> str:
     if found is None:
         raise ConfigError("the Rerun viewer executable was not found (install rerun-sdk, or set RERUN_CLI_PATH)")
     return found
+
+
+def viewer_environment() -> dict[str, str]:
+    """The environment of a viewer this node starts: Rerun analytics off unless opted in."""
+    from conveyor_twin.params.spec import default_params_path
+
+    env = dict(os.environ)
+    if env.get(ANALYTICS_OPT_IN, "").lower() in ("1", "on", "true", "yes"):
+        return env
+    config_home = default_params_path().parent / _ANALYTICS_OFF_DIR
+    if not (config_home / "rerun" / "analytics.json").is_file():
+        raise ConfigError(f"the shipped Rerun analytics setting {config_home}/rerun/analytics.json is missing; "
+                          f"reinstall, or set {ANALYTICS_OPT_IN}=on to use Rerun's own setting")
+    env["XDG_CONFIG_HOME"] = str(config_home)
+    return env
 
 
 def _client_host(host: str) -> str:
@@ -191,7 +222,7 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
                 # Detached like rr.spawn(): the viewer outlives the node, for the user to close.
                 proc = subprocess.Popen([rerun_executable(), "--bind", bind_host, "--port", str(spawn_port),
                                          "--expect-data-soon"], stdin=subprocess.DEVNULL,
-                                        start_new_session=True)
+                                        start_new_session=True, env=viewer_environment())
                 _wait_listening(proc, client_host, spawn_port, "the spawned Rerun viewer")
             url = f"rerun+http://{_url_host(client_host)}:{spawn_port}/proxy"
             sinks.append(rr.GrpcSink(url))
@@ -200,13 +231,15 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
             sinks.append(rr.GrpcSink(url))
             opened.messages.append(f"streaming to the Rerun viewer at {url}")
         for path in outputs.save:
+            claim_new(path, outputs.overwrite, "add ',overwrite' to rerun_mode (save=PATH,overwrite)")
             sinks.append(rr.FileSink(path))
             opened.messages.append(f"saving the recording to {path}")
         rec.set_sinks(*sinks, default_blueprint=blueprint)
         if outputs.serve:
-            proc = subprocess.Popen([rerun_executable(), "--serve-web", "--bind", bind_host, "--web-viewer-port",
-                                     str(serve_web_port), opened.grpc_url],
-                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+            # ends with this node, also on kill -9 (it would keep the port)
+            proc = subprocess.Popen(lifetime.command([rerun_executable(), "--serve-web", "--bind", bind_host,
+                                                      "--web-viewer-port", str(serve_web_port), opened.grpc_url]),
+                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, env=viewer_environment())
             opened._owned.append(proc)
             _wait_listening(proc, client_host, serve_web_port, "the Rerun web viewer")
             opened.web_url = f"http://{_url_host(client_host)}:{serve_web_port}/?url={quote(opened.grpc_url, safe='')}"
