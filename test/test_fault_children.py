@@ -23,7 +23,9 @@ def _gone(proc: psutil.Process) -> bool:
 
 
 def _port_free(port: int) -> bool:
+    """Whether a new server can listen on the port (as viz_node checks: TIME_WAIT does not count)."""
     with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind(("127.0.0.1", port))
         except OSError:

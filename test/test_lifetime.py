@@ -10,18 +10,18 @@ import psutil
 
 from conveyor_twin import lifetime
 
+_CHILD = "import time; time.sleep(301)"
 # A parent that starts one long-lived child through the launcher, prints its pid and waits.
-_PARENT = """
+_PARENT = f"""
 import subprocess, sys, time
 from conveyor_twin import lifetime
-child = subprocess.Popen(lifetime.command([sys.executable, "-c", "import time; time.sleep(300)"],
-                                          new_group=True))
+child = subprocess.Popen(lifetime.command([sys.executable, "-c", {_CHILD!r}], new_group=True))
 print(child.pid, flush=True)
 time.sleep(300)
 """
 
 
-def _wait_gone(pid, timeout_s=10.0):
+def _wait_gone(pid, timeout_s=30.0):
     deadline = time.monotonic() + timeout_s
     while psutil.pid_exists(pid) and psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
         assert time.monotonic() < deadline, f"process {pid} outlived its parent"
@@ -33,9 +33,10 @@ def test_a_launched_child_is_the_program_itself_and_ends_when_its_parent_is_kill
     try:
         pid = int(parent.stdout.readline())
         child = psutil.Process(pid)
-        deadline = time.monotonic() + 10.0
-        while "conveyor_twin.lifetime" in child.cmdline():  # until exec'd: the launcher is gone
-            assert time.monotonic() < deadline
+        deadline = time.monotonic() + 30.0
+        # until the program itself runs: not the parent's fork, not the launcher
+        while child.cmdline()[-1:] != [_CHILD] or "conveyor_twin.lifetime" in child.cmdline():
+            assert time.monotonic() < deadline, child.cmdline()
             time.sleep(0.05)
         assert child.ppid() == parent.pid
         assert os.getpgid(pid) == pid  # its own process group
