@@ -23,7 +23,7 @@ def _gone(proc: psutil.Process) -> bool:
 
 
 def _port_free(port: int) -> bool:
-    """Whether a new server can listen on the port (as viz_node checks: TIME_WAIT does not count)."""
+    """Whether a new server can listen on the port (as viz_node checks it: TIME_WAIT aside)."""
     with socket.socket() as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
