@@ -59,7 +59,7 @@ sim_node:
     clock_rate_hz: 100.0  # rate (simulation time) of /clock
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
-    supply_timeout_s: 0.25  # motors unpowered when the drive's last motor supply is older than this (simulation time)
+    supply_timeout_s: 0.5  # motors unpowered when the drive's last motor supply is older than this (simulation time)
 drive_node:
   ros__parameters:
     # --- The drive (VFD) feeding both vibrator motors

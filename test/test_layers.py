@@ -10,11 +10,14 @@ PACKAGE = Path(__file__).resolve().parents[1] / "conveyor_twin"
 #: and the ROS-side layers are restricted (below)
 ALLOWED = {
     "errors": set(),
+    # process helpers of the OS, below every layer
+    "lifetime": set(),
+    "output_files": {"errors"},
     "params": {"errors"},
     "physics": {"errors", "params"},
     "drive": {"errors", "params"},
     "analysis": {"errors", "params"},
-    "sweep": {"errors", "params", "physics", "analysis"},
+    "sweep": {"errors", "params", "physics", "analysis", "lifetime", "output_files"},
     "runner": {"errors", "params", "physics", "drive", "analysis", "watchdog"},
     "watchdog": {"errors", "params", "physics"},
 }

@@ -107,7 +107,7 @@ NODE_PARAMS = (
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
     P("initial_synchronous_speed_rad_s", 0.0,
       "synchronous speed until the drive sends one (0 = motors unpowered)", 0.0, 1000.0),
-    P("supply_timeout_s", 0.25,
+    P("supply_timeout_s", 0.5,
       "simulation time after the stamp of the drive's last drive/motor_supply beyond which the motors are "
       "unpowered and coast (the drive sends one every tick, at update_rate_hz)", 0.001, 3600.0),
 )
