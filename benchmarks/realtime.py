@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     viz = (["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")] if args.with_viz
            else ["--no-viz"])
     nodes = NODES + (("viz_node",) if args.with_viz else ())
-    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", *viz, *params], cwd=ROOT,
+    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--idle", *viz, *params], cwd=ROOT,
                           stdout=log, stderr=subprocess.STDOUT)
     rclpy.init()
     node = rclpy.create_node("realtime_benchmark")

@@ -205,6 +205,7 @@ def run(minutes: float, storm_s: float) -> dict:
             "-m",
             "conveyor_twin.cli.main",
             "up",
+            "--idle",
             "--params",
             str(_params(tmp)),
             "--rerun",
