@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What a PLC program does with the conveyor's drive, over Modbus TCP (no ROS needed).
 
-    conveyor-twin up --no-viz &           # the twin; its drive listens on 127.0.0.1:5020
+    conveyor-twin up --idle --no-viz &    # the twin at rest; its drive listens on 127.0.0.1:5020
     python examples/plc_sequence.py --hold-s 10
 
 Waits until the drive is ready (resets a fault first), runs up to the working point, holds, reduces
