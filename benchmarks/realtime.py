@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
 
-    from conveyor_twin.cli.client_cmd import TwinClient
+    from conveyor_twin.nodes.client import TwinClient
 
     log = open(os.devnull, "w")
     params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
 
     def on_diagnostics(msg):
         for s in msg.status:
-            if s.name == "sim_node: simulation":
+            if s.name == "/sim_node: simulation":
                 diagnostics.append({kv.key: kv.value for kv in s.values})
 
     node.create_subscription(Clock, "/clock", lambda m: latest.update(t=m.clock.sec + m.clock.nanosec * 1e-9), 10)

@@ -193,7 +193,7 @@ class SyntheticTwin(Node):
         if self.start_wall is None or self.done:
             return
         msg = DiagnosticArray(header=_header(self.k / FAST_HZ))
-        msg.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name="sim_node: simulation", message="running",
+        msg.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name="/sim_node: simulation", message="running",
                                        values=[KeyValue(key="real_time_factor", value=f"{self.a.rtf:.3f}")])]
         self.publish("/diagnostics", msg)
 

@@ -30,7 +30,7 @@ def filmed(graph, tmp_path_factory):
     probe.record_streams(["displacement", "feed_velocity", "joints"])
     vibration, transport = [], []
     probe.node.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: vibration.append(
-        (stamp_s(m.header.stamp), m.vector.x, m.vector.y, m.vector.z)), 100)
+        (stamp_s(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z))), 100)  # topic: rad
     probe.node.create_subscription(TwistStamped, "analysis/transport_velocity", lambda m: transport.append(
         (stamp_s(m.header.stamp), m.twist.linear.x)), 100)
     try:

@@ -195,7 +195,7 @@ def test_vibration_of_the_steady_trough_is_measured_within_the_targets(scenario)
     for msg in vib:
         assert msg.vector.x == pytest.approx(FREQUENCY_HZ, rel=0.005)
         assert msg.vector.y == pytest.approx(AMPLITUDE_M, rel=0.05)
-        assert msg.vector.z == pytest.approx(DIRECTION_DEG, abs=2.0)
+        assert msg.vector.z == pytest.approx(math.radians(DIRECTION_DEG), abs=math.radians(2.0))  # REP-103: rad
         assert T0 + 1.9 <= stamp_s(msg.header.stamp) <= scenario.t_end  # simulation time, not wall time
 
 
@@ -245,7 +245,7 @@ def test_diagnostics_report_the_window_state_and_the_nyquist_warning(scenario):
     ready = [v for v in values if v["window_state"] == "ready"]
     assert ready and ready[-1]["nyquist_ok"] == "true"
     assert float(ready[-1]["frequency_hz"]) == pytest.approx(FREQUENCY_HZ, rel=0.005)
-    assert steady[-1][0].level == DiagnosticStatus.OK and steady[-1][0].name == "analysis_node: camera"
+    assert steady[-1][0].level == DiagnosticStatus.OK and steady[-1][0].name == "/analysis_node: camera"
     # the ramp is slow enough for the window: no "ramp too fast" warning
     assert all(s.level == DiagnosticStatus.OK for p, s, _ in scenario.got["diagnostics"] if p == "ramp")
     warn = [s for p, s, _ in scenario.got["diagnostics"] if p == "above_nyquist" and s.level == DiagnosticStatus.WARN]

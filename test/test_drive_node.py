@@ -68,7 +68,7 @@ class Probe:
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
-            if status.name.startswith("drive_node"):
+            if status.name == "/drive_node: VFD":
                 self.diagnostics.append({kv.key: kv.value for kv in status.values})
 
     def spin_until(self, condition, timeout_s=10.0, what="condition"):

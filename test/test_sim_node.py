@@ -24,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from conveyor_twin.cli.client_cmd import TwinClient
+from conveyor_twin.nodes.client import TwinClient
 from processes import stop_process  # noqa: F401 - also used by the modules that import this one
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -93,7 +93,7 @@ class Probe:
 
     def _on_diagnostics(self, msg):
         for s in msg.status:
-            if s.name == "sim_node: simulation":
+            if s.name == "/sim_node: simulation":
                 self.diagnostics.append((time.monotonic(), ord(s.level), s.message,
                                          {kv.key: kv.value for kv in s.values}))
 

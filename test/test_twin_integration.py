@@ -50,7 +50,7 @@ class TwinProbe(Probe):
             (stamp_s(m.header.stamp), *m.velocity)), LATCHED_HISTORY)
         n.create_subscription(Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 1000)
         n.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: self.vibration.append(
-            (stamp_s(m.header.stamp), m.vector.x, m.vector.y, m.vector.z)), 100)
+            (stamp_s(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z))), 100)  # topic: rad
         n.create_subscription(Log, "/rosout", lambda m: self.logs.append((m.name, m.level, m.msg))
                               if m.level >= Log.WARN else None, 1000)
         # the QoS of the topics' subscribers (a volatile publisher would not reach them)

@@ -1,9 +1,11 @@
-"""Argument helpers shared by the subcommands: parameters file, numeric checks, JSON output."""
+"""Argument helpers shared by the subcommands: parameters file, numeric checks, namespace, JSON output."""
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
+import re
 import sys
 from typing import Any
 
@@ -30,6 +32,28 @@ def non_negative_float(text: str) -> float:
     if value < 0.0:
         raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
     return value
+
+
+#: a ROS 2 namespace: tokens of letters, digits and underscores, none starting with a digit
+_NAMESPACE = re.compile(r"(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
+def ros_namespace(text: str) -> str:
+    """``line2`` or ``/line2`` -> ``/line2``; '' or '/' -> '' (the root)."""
+    if text.strip("/") == "":
+        return ""
+    ns = "/" + text.strip("/")
+    if not _NAMESPACE.fullmatch(ns):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a ROS namespace; allowed: tokens of letters, digits and '_' "
+            "separated by '/', none starting with a digit (e.g. /line2)")
+    return ns
+
+
+def add_namespace_argument(p: argparse.ArgumentParser) -> None:
+    # a string default goes through `type` too: a bad $ROS_NAMESPACE is a usage error
+    p.add_argument("--namespace", type=ros_namespace, default=os.environ.get("ROS_NAMESPACE", ""), metavar="NS",
+                   help="namespace of the twin (default: $ROS_NAMESPACE, else the root)")
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:

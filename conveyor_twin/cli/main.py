@@ -28,6 +28,13 @@ COMMANDS = {
     "reset-fault": "client_cmd",
     "set-feed-mass": "client_cmd",
     "status": "client_cmd",
+    "pause": "client_cmd",
+    "resume": "client_cmd",
+    "step": "client_cmd",
+    "reset": "client_cmd",
+    "set-rtf": "client_cmd",
+    "param": "client_cmd",
+    "record": "record_cmd",
 }
 
 
@@ -36,8 +43,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def version() -> str:
+    """The installed distribution's version (that of package.xml and setup.py)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("conveyor_twin")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="conveyor-twin", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     loaded = {}

@@ -1,6 +1,8 @@
 """conveyor-twin up: the whole twin (sim, drive, analysis, visualisation), one process a node, as ros2 launch would.
 
-sim_node publishes /clock; the other nodes run with use_sim_time. Ctrl-C, SIGTERM or --duration stop
+sim_node publishes /clock; the other nodes run with use_sim_time. With ``--namespace NS`` every node
+runs in NS and the twin's clock is /NS/clock (remapped for every node), so several twins share a
+domain without sharing time; ``--port-offset N`` moves the twin's TCP ports (Rerun) by N. Ctrl-C, SIGTERM or --duration stop
 all nodes, sim_node first: SIGINT, as ros2 launch sends, to a node whose rclpy is up; SIGTERM to one
 still starting (a SIGINT there is a KeyboardInterrupt traceback from the middle of its imports);
 SIGKILL for one that hangs. A node that ends on its own stops the twin. The exit status is 0 only if every node
@@ -8,31 +10,44 @@ ended cleanly.
 """
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import os
+import shlex
+import shutil
 import signal
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 
-from conveyor_twin.cli.common import positive_float
+from conveyor_twin.cli.common import positive_float, ros_namespace
+from conveyor_twin.errors import ConfigError
 
 #: (executable module under conveyor_twin.nodes, runs on simulation time)
 NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("viz_node", True))
 _POLL_S = 0.2
 #: how long a node may take to stop
 _STOP_GRACE_S = 10.0
+#: how long ``up`` looks for a twin of the same name already on the graph (discovery takes a moment)
+_GRAPH_LOOK_S = 2.0
+#: viz_node's TCP ports, moved by --port-offset
+PORT_PARAMS = {"viz_node": ("serve_grpc_port", "serve_web_port", "spawn_port")}
+#: the environment a client needs to find this twin
+_GRAPH_ENV = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS", "RMW_IMPLEMENTATION")
 
-_HINTS = """\
-talk to it from another shell (same ROS_DOMAIN_ID={domain}):
-  conveyor-twin start                        run the drive
-  conveyor-twin set-frequency 50.9           frequency setpoint, Hz (--unit rad_s: synchronous speed)
-  conveyor-twin stop                         ramp the drive down to standstill
-  conveyor-twin reset-fault                  clear a drive fault
-  conveyor-twin set-feed-mass 2.0            feed mass, kg
-  conveyor-twin status [--watch]             time, real-time factor, drive, speeds, amplitude, transport
-Ctrl-C stops the twin."""
+#: (command, what it does): each line pastes into a shell as it is
+_HINTS = (
+    ("conveyor-twin start", "run the drive"),
+    ("conveyor-twin set-frequency 50.9", "frequency setpoint, Hz (--unit rad_s: synchronous speed)"),
+    ("conveyor-twin stop", "ramp the drive down to standstill (reset-fault clears a fault)"),
+    ("conveyor-twin set-feed-mass 2.0", "feed mass, kg"),
+    ("conveyor-twin pause", "hold simulation time (resume, step [--duration S], reset)"),
+    ("conveyor-twin set-rtf 1.0", "real-time factor (0: as fast as possible)"),
+    ("conveyor-twin param list sim_node", "parameters (param get|set|describe NODE NAME [VALUE])"),
+    ("conveyor-twin status --json", "time, real-time factor, drive, speeds, amplitude (--watch)"),
+    ("conveyor-twin record --out twin_bag --duration 10", "record the topics to a rosbag2 (MCAP)"),
+)
 
 
 def add_parser(sub) -> None:
@@ -43,6 +58,13 @@ def add_parser(sub) -> None:
     p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
                                                    "save=PATH, off; comma-separated)")
     p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
+    p.add_argument("--namespace", type=ros_namespace, default="", metavar="NS",
+                   help="run the twin in namespace NS, with its own clock /NS/clock (default: the root)")
+    p.add_argument("--port-offset", type=int, default=0, metavar="N",
+                   help="add N to every TCP port of the twin (viz_node's serve_grpc_port, serve_web_port, "
+                        "spawn_port), so that several twins can serve at once (default 0)")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[], metavar="ARGS",
+                   help="the rest of the command line goes to every node, after up's own --ros-args")
     p.set_defaults(run=run)
 
 
@@ -73,15 +95,61 @@ def _yaml_string(text: str) -> str:
     return "'" + text.replace("'", "''") + "'"
 
 
-def node_command(name: str, sim_time: bool, params: str | None, rerun: str | None) -> list[str]:
-    cmd = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
+def node_command(name: str, sim_time: bool, params: str | None, rerun: str | None, namespace: str = "",
+                 ports: dict[str, int] | None = None, ros_args: list[str] | None = None) -> list[str]:
+    from conveyor_twin.nodes.interface import namespace_remaps
+
+    cmd = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args", *namespace_remaps(namespace)]
     if params is not None:
         cmd += ["--params-file", params]
     if sim_time:
         cmd += ["-p", "use_sim_time:=true"]
     if name == "viz_node" and rerun is not None:
         cmd += ["-p", f"rerun_mode:={_yaml_string(rerun)}"]
+    for parameter, port in (ports or {}).items():
+        cmd += ["-p", f"{parameter}:={port}"]
+    cmd += ros_args or []
     return cmd
+
+
+def twin_ports(name: str, params: str | None, namespace: str, offset: int) -> dict[str, int]:
+    """The node's TCP port parameters moved by ``offset`` ({} for offset 0: nothing to pass)."""
+    if offset == 0 or name not in PORT_PARAMS:
+        return {}
+    from conveyor_twin.params.spec import load_node_params
+    from conveyor_twin.params.twin import TWIN_PARAMS
+
+    values = load_node_params(TWIN_PARAMS[name], name, params, namespace=namespace)
+    ports = {p: values[p] + offset for p in PORT_PARAMS[name]}
+    bad = {p: v for p, v in ports.items() if not 1 <= v <= 65535}
+    if bad:
+        raise ConfigError(f"--port-offset {offset} moves {', '.join(f'{p} to {v}' for p, v in bad.items())}; "
+                          "allowed: ports in [1, 65535]")
+    return ports
+
+
+def twin_on_graph(namespace: str) -> str | None:
+    """The fully qualified name of a sim_node already on the graph in ``namespace``, or None."""
+    from conveyor_twin.nodes import interface as I
+    from conveyor_twin.nodes.client import session
+
+    with session(namespace, name="conveyor_twin_up") as client:
+        sim = client.fqn(I.SIM_NODE)
+        client.spin_until(lambda: sim in client.node_names(), _GRAPH_LOOK_S)
+        return sim if sim in client.node_names() else None
+
+
+def hints(namespace: str) -> str:
+    """What to paste into another shell: the graph's environment and the namespace spelled out."""
+    env = {k: os.environ[k] for k in _GRAPH_ENV if os.environ.get(k)}
+    env.setdefault("ROS_DOMAIN_ID", "0")
+    ns = f" --namespace {namespace}" if namespace else ""
+    # the command as this shell found it: a venv's console script may not be on a new shell's PATH
+    prog = "conveyor-twin" if shutil.which("conveyor-twin") else f"{shlex.quote(sys.executable)} -m conveyor_twin.cli.main"
+    lines = ["talk to it from another shell (each line pastes as it is):",
+             "  export " + " ".join(f"{k}={shlex.quote(v)}" for k, v in env.items())]
+    lines += [f"  {command.replace('conveyor-twin', prog, 1) + ns:<56} # {what}" for command, what in _HINTS]
+    return "\n".join(lines + ["Ctrl-C stops the twin."])
 
 
 def _child_setup() -> None:
@@ -133,11 +201,32 @@ def _wait(children: list[_Child]) -> None:
         time.sleep(0.05)
 
 
+def _nodes(args) -> list[tuple[str, bool]]:
+    return [(name, sim_time) for name, sim_time in NODES if not (name == "viz_node" and args.no_viz)]
+
+
 def run(args) -> int:
     if args.params is not None and not os.path.isfile(args.params):
         print(f"conveyor-twin up: error: parameters file '{args.params}' not found", file=sys.stderr)
         return 2
     params = os.path.abspath(args.params) if args.params is not None else None
+    ports = {}
+    try:
+        if params is not None:
+            from conveyor_twin.params.twin import check_twin_file
+
+            check_twin_file(params, args.namespace, [name for name, _ in _nodes(args)])
+        for name, _ in _nodes(args):
+            ports[name] = twin_ports(name, params, args.namespace, args.port_offset)
+    except ConfigError as exc:
+        print(f"conveyor-twin up: error: {exc}", file=sys.stderr)
+        return 2
+    running = twin_on_graph(args.namespace)
+    if running is not None:
+        print(f"conveyor-twin up: error: {running} is already on the graph (ROS_DOMAIN_ID="
+              f"{os.environ.get('ROS_DOMAIN_ID', '0')}): start this twin in another namespace "
+              "(--namespace NS) or stop that one", file=sys.stderr)
+        return 2
     stop_requested: list[str] = []
 
     def on_signal(signum, frame):
@@ -148,17 +237,16 @@ def run(args) -> int:
     failed = None
     killed: list[str] = []
     try:
-        for name, sim_time in NODES:
-            if name == "viz_node" and args.no_viz:
-                continue
+        for name, sim_time in _nodes(args):
             if importlib.util.find_spec(f"conveyor_twin.nodes.{name}") is None:
                 print(f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
                       file=sys.stderr)
                 continue
-            process = subprocess.Popen(node_command(name, sim_time, params, args.rerun), preexec_fn=_child_setup)
+            command = node_command(name, sim_time, params, args.rerun, args.namespace, ports[name], args.ros_args)
+            process = subprocess.Popen(command, preexec_fn=_child_setup)
             children.append(_Child(name, process))
         print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
-        print(_HINTS.format(domain=os.environ.get("ROS_DOMAIN_ID", "0")), flush=True)
+        print(hints(args.namespace), flush=True)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         while not stop_requested and failed is None:
             if deadline is not None and time.monotonic() >= deadline:

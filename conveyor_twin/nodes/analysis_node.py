@@ -13,22 +13,20 @@ import time
 from typing import Any
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
 
-NODE_NAME = "analysis_node"
-FRAME_ID = "conveyor_base"
-#: rclpy-owned parameters a parameters file may set for any node
+NODE_NAME = I.ANALYSIS_NODE
 #: input samples handed to the pipeline at once: the camera is vectorised, and a batch of 20 costs
 #: about a tenth per sample of one-by-one (the latency, 20 ms at 1 kHz, is far below a window hop)
 _BATCH = 20
@@ -38,14 +36,7 @@ _FLUSH_PERIOD_S = 0.1
 # Sensor-data reliability (best effort, volatile), but deep: sim_node publishes a whole integration
 # chunk of samples at once, and the stock depth of 5 would drop most of a burst; 1000 samples also
 # ride out a second of this process being starved of CPU at 1 kHz.
-_SENSOR = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
-                     history=HistoryPolicy.KEEP_LAST)
-# The characteristic is a result, not a stream: a late subscriber gets the last one.
-_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def _stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+_SENSOR = I.sensor_qos(1000)
 
 
 class AnalysisNode(Node):
@@ -56,14 +47,15 @@ class AnalysisNode(Node):
         self._pipeline = AnalysisPipeline(AnalysisConfig.from_params(self._values))
         on_change(self, ANALYSIS_PARAMS, self._reconfigure)
 
-        self._pub_vibration = self.create_publisher(Vector3Stamped, "analysis/vibration", 10)
-        self._pub_transport = self.create_publisher(TwistStamped, "analysis/transport_velocity", 10)
-        self._pub_spectrum = self.create_publisher(PolygonStamped, "analysis/spectrum", 10)
-        self._pub_characteristic = self.create_publisher(PolygonStamped, "analysis/characteristic", _LATCHED)
-        self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(Vector3Stamped, "trough/displacement", self._on_displacement, _SENSOR)
-        self.create_subscription(PoseArray, "feed/particles", self._on_particles, _SENSOR)
-        self.create_subscription(Float64, "drive/output_frequency", self._on_drive_frequency, 10)
+        self._pub_vibration = self.create_publisher(Vector3Stamped, I.VIBRATION, 10)
+        self._pub_transport = self.create_publisher(TwistStamped, I.TRANSPORT_VELOCITY, 10)
+        self._pub_spectrum = self.create_publisher(PolygonStamped, I.SPECTRUM, 10)
+        # The characteristic is a result, not a stream: a late subscriber gets the last one.
+        self._pub_characteristic = self.create_publisher(PolygonStamped, I.CHARACTERISTIC, I.LATCHED)
+        self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
+        self.create_subscription(Vector3Stamped, I.TROUGH_DISPLACEMENT, self._on_displacement, _SENSOR)
+        self.create_subscription(PoseArray, I.FEED_PARTICLES, self._on_particles, _SENSOR)
+        self.create_subscription(Float64, I.OUTPUT_FREQUENCY, self._on_drive_frequency, 10)
 
         self._trough_batch: list[tuple[float, float, float]] = []
         self._feed_batch: list[tuple[float, list[float]]] = []
@@ -93,7 +85,7 @@ class AnalysisNode(Node):
     # --- inputs -----------------------------------------------------------------------------------
     def _on_displacement(self, msg: Vector3Stamped) -> None:
         self._last_input_wall_s = time.monotonic()
-        self._trough_batch.append((_stamp_s(msg.header.stamp), msg.vector.x, msg.vector.z))
+        self._trough_batch.append((I.seconds(msg.header.stamp), msg.vector.x, msg.vector.z))
         if len(self._trough_batch) >= _BATCH:
             self._flush_trough()
 
@@ -102,7 +94,7 @@ class AnalysisNode(Node):
             return
         if self._feed_batch and len(self._feed_batch[-1][1]) != len(msg.poses):
             self._flush_feed()  # a new marker set starts a new record; keep the batches rectangular
-        self._feed_batch.append((_stamp_s(msg.header.stamp), [p.position.x for p in msg.poses]))
+        self._feed_batch.append((I.seconds(msg.header.stamp), [p.position.x for p in msg.poses]))
         if len(self._feed_batch) >= _BATCH:
             self._flush_feed()
 
@@ -123,7 +115,7 @@ class AnalysisNode(Node):
         t, x, z = np.array(self._trough_batch, dtype=float).T
         self._trough_batch.clear()
         estimates = self._guarded(self._pipeline.add_trough, t, x, z) or []
-        self._report_restart("trough/displacement", self._pipeline.trough.camera)
+        self._report_restart(I.TROUGH_DISPLACEMENT, self._pipeline.trough.camera)
         if estimates:
             self._publish_vibration(estimates)
         self._publish_characteristic_if_changed()
@@ -136,11 +128,11 @@ class AnalysisNode(Node):
         positions = np.array([p for _, p in self._feed_batch], dtype=float)
         self._feed_batch.clear()
         estimates = self._guarded(self._pipeline.add_particles, t, positions) or []
-        self._report_restart("feed/particles", self._pipeline.feed.camera)
+        self._report_restart(I.FEED_PARTICLES, self._pipeline.feed.camera)
         for estimate in estimates:
             msg = TwistStamped()
             msg.header.stamp = self.get_clock().now().to_msg()
-            msg.header.frame_id = FRAME_ID
+            msg.header.frame_id = I.FRAME_ID
             msg.twist.linear.x = estimate.velocity_m_s
             self._pub_transport.publish(msg)
 
@@ -169,7 +161,8 @@ class AnalysisNode(Node):
         for e in estimates:
             msg = Vector3Stamped()
             msg.header.stamp = stamp
-            msg.vector.x, msg.vector.y, msg.vector.z = e.frequency_hz, e.amplitude_m, e.direction_deg
+            # REP-103: the angle on the topic in radians
+            msg.vector.x, msg.vector.y, msg.vector.z = e.frequency_hz, e.amplitude_m, math.radians(e.direction_deg)
             self._pub_vibration.publish(msg)
         last = estimates[-1]
         spectrum = PolygonStamped()
@@ -202,31 +195,28 @@ class AnalysisNode(Node):
     def _publish_diagnostics(self) -> None:
         p = self._pipeline
         values = p.status()
-        status = DiagnosticStatus(name=f"{self.get_name()}: camera", hardware_id="camera")
         check = p.nyquist()
         sweep = p.ramp_sweep_hz()
         if check is not None and not check.ok:
-            status.level, status.message = DiagnosticStatus.WARN, check.message()
+            level, message = DiagnosticStatus.WARN, check.message()
         elif sweep is not None and sweep > p.frequency_resolution_hz:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f"ramp too fast for the window: {sweep:.3g} Hz swept per window, resolution "
-                              f"{p.frequency_resolution_hz:.3g} Hz (slow the drive's deceleration)")
+            level = DiagnosticStatus.WARN
+            message = (f"ramp too fast for the window: {sweep:.3g} Hz swept per window, resolution "
+                       f"{p.frequency_resolution_hz:.3g} Hz (slow the drive's deceleration)")
         elif p.trough.camera.frames_taken == 0:
-            status.level, status.message = DiagnosticStatus.OK, "waiting for trough/displacement"
+            level, message = DiagnosticStatus.OK, f"waiting for {I.TROUGH_DISPLACEMENT}"
         elif values["window_state"] == "filling":
-            status.level = DiagnosticStatus.OK
-            status.message = f"window filling ({100 * p.trough.fill_fraction:.0f} %)"
+            level = DiagnosticStatus.OK
+            message = f"window filling ({100 * p.trough.fill_fraction:.0f} %)"
         else:
             v = p.last_vibration
-            status.level = DiagnosticStatus.OK
-            status.message = (f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
-                              f"{v.direction_deg:.1f} deg" if v else "ready")
+            level = DiagnosticStatus.OK
+            message = (f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
+                       f"{v.direction_deg:.1f} deg" if v else "ready")
         values["trough_input_age_s"] = f"{time.monotonic() - self._last_input_wall_s:.3f}"  # wall clock; nan: never
         values["last_error"] = self._last_error
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._pub_diagnostics.publish(msg)
+        self._pub_diagnostics.publish(I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "camera", level, message,
+                                                    values.items()))
 
 
 def main(args=None):

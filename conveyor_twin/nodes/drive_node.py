@@ -10,23 +10,20 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.drive import DRIVE_PARAMS
 
-NODE_NAME = "drive_node"
-VIBRATOR_JOINTS = ("vibrator_1", "vibrator_2")
-
-_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+NODE_NAME = I.DRIVE_NODE
 
 
 class DriveNode(Node):
@@ -38,14 +35,14 @@ class DriveNode(Node):
         self._last_tick = None
         self._reference_band = None
 
-        self._pub_frequency = self.create_publisher(Float64, "drive/output_frequency", 10)
-        self._pub_supply = self.create_publisher(JointState, "drive/motor_supply", _LATCHED)
-        self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(Float64, "drive/frequency_setpoint", self._on_setpoint, _LATCHED)
-        self.create_subscription(JointState, "joint_states", self._on_joint_states, 10)
-        self.create_service(Trigger, "drive/start", self._service(self._vfd.start))
-        self.create_service(Trigger, "drive/stop", self._service(self._vfd.stop))
-        self.create_service(Trigger, "drive/reset_fault", self._service(self._vfd.reset_fault))
+        self._pub_frequency = self.create_publisher(Float64, I.OUTPUT_FREQUENCY, 10)
+        self._pub_supply = self.create_publisher(JointState, I.MOTOR_SUPPLY, I.LATCHED)
+        self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
+        self.create_subscription(Float64, I.FREQUENCY_SETPOINT, self._on_setpoint, I.LATCHED)
+        self.create_subscription(JointState, I.JOINT_STATES, self._on_joint_states, 10)
+        for command in (self._vfd.start, self._vfd.stop, self._vfd.reset_fault):
+            service = I.DRIVE_SERVICES[command.__name__.replace("_", "-")]
+            self.create_service(Trigger, service, self._service(command))
 
         self.create_timer(1.0 / values["update_rate_hz"], self._tick)
         # Wall clock: health reports must keep coming when simulation time stalls.
@@ -77,7 +74,7 @@ class DriveNode(Node):
 
     def _on_joint_states(self, msg: JointState) -> None:
         speeds = [abs(msg.velocity[i]) for i, name in enumerate(msg.name)
-                  if name in VIBRATOR_JOINTS and i < len(msg.velocity) and math.isfinite(msg.velocity[i])]
+                  if name in I.VIBRATOR_JOINTS and i < len(msg.velocity) and math.isfinite(msg.velocity[i])]
         if speeds:
             # The slower motor is the one nearer to stalling.
             self._vfd.measure_speed(min(speeds))
@@ -111,27 +108,26 @@ class DriveNode(Node):
         self._pub_frequency.publish(Float64(data=self._vfd.output_frequency_hz))
         supply = JointState()
         supply.header.stamp = now.to_msg()
-        supply.name = ["synchronous_speed", "breakdown_speed"]
+        supply.name = list(I.SUPPLY_NAMES)
         supply.velocity = [self._vfd.synchronous_speed_rad_s, self._vfd.breakdown_speed_rad_s]
         self._pub_supply.publish(supply)
 
     def _publish_diagnostics(self) -> None:
         v = self._vfd
-        status = DiagnosticStatus(name=f"{self.get_name()}: VFD", hardware_id="vfd")
         state = v.state
         if state is DriveState.FAULT:
-            status.level, status.message = DiagnosticStatus.ERROR, f"fault: {v.fault.value}"
+            level, message = DiagnosticStatus.ERROR, f"fault: {v.fault.value}"
         elif v.running and v.reference_hz > v.config.max_frequency_hz:
-            status.level, status.message = DiagnosticStatus.WARN, f"{state.value}, reference clamped to maximum"
+            level, message = DiagnosticStatus.WARN, f"{state.value}, reference clamped to maximum"
         elif v.held_at_skip_band:
-            status.level, status.message = DiagnosticStatus.WARN, f"{state.value}, held at a skip band edge"
+            level, message = DiagnosticStatus.WARN, f"{state.value}, held at a skip band edge"
         elif v.running and v.output_frequency_hz > 0.0 and v.measured_speed_rad_s is None:
-            status.level, status.message = DiagnosticStatus.WARN, f"{state.value}, no vibrator speed: stall " \
-                                                                  "supervision suspended"
+            level, message = DiagnosticStatus.WARN, f"{state.value}, no vibrator speed: stall " \
+                                                    "supervision suspended"
         else:
-            status.level, status.message = DiagnosticStatus.OK, state.value
+            level, message = DiagnosticStatus.OK, state.value
         speed, slip = v.measured_speed_rad_s, v.slip
-        status.values = [KeyValue(key=k, value=val) for k, val in (
+        values = (
             ("state", state.value),
             ("fault", v.fault.value if v.fault is not None else ""),
             ("fault_detail", v.fault_detail),
@@ -142,10 +138,9 @@ class DriveNode(Node):
             ("breakdown_speed_rad_s", f"{v.breakdown_speed_rad_s:.6g}"),
             ("measured_speed_rad_s", "" if speed is None else f"{speed:.6g}"),
             ("slip", "" if slip is None else f"{slip:.4f}"),
-        )]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._pub_diagnostics.publish(msg)
+        )
+        self._pub_diagnostics.publish(I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "vfd", level, message,
+                                                    values))
 
 
 def main(args=None):

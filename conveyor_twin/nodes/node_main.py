@@ -1,11 +1,13 @@
 """The one ``main()`` of the twin's nodes: parameters checked before rclpy, one-line errors, spin, shutdown.
 
 rcl reports a bad parameters file with a multi-line log and a traceback, and rclpy refuses a wrongly
-typed override with one. So each node's section of the shipped file and of every ``--params-file`` is
+typed override with one. So what the shipped file and every ``--params-file`` set for this node (by
+rcl's rules, for the node's name and namespace after ``-r __ns:=``/``__node:=`` remaps) is
 validated with the ParamSpec validator (plus the node's own combination check) before
-``rclpy.init``; the shipped values become the declared defaults, so a node started without arguments
-runs with config/conveyor_twin.yaml. Any :class:`ConfigError` becomes ``<node>: error: <message>`` on
-stderr and exit status 2.
+``rclpy.init``, and a section for no node of the twin or an unknown parameter is refused; the
+shipped values become the declared defaults, so a node started without arguments runs with
+config/conveyor_twin.yaml. Any :class:`ConfigError` becomes ``<node>: error: <message>`` on stderr
+and exit status 2.
 
 A node module uses it as::
 
@@ -22,33 +24,58 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, NoReturn, Sequence
 
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.params.spec import ParamSpec, default_params_path, load_params_file, validate
-
-#: rclpy-owned parameters a parameters file may set for any node
-ROS_OWNED = ("use_sim_time",)
+from conveyor_twin.params import files
+from conveyor_twin.params.spec import ParamSpec, default_params_path, validate
+from conveyor_twin.params.twin import parameter_names
 
 #: ``check(validated_values)`` raises ConfigError for a combination the single-value ranges let through
 Check = Callable[[Mapping[str, Any]], object]
 
 
-def params_files(argv: Sequence[str]) -> list[str]:
-    """The ``--params-file`` arguments inside ``--ros-args`` sections of ``argv``."""
-    files, in_ros, it = [], False, iter(argv)
+def _ros_args(argv: Sequence[str]) -> list[tuple[str, str]]:
+    """(option, value) pairs inside the ``--ros-args`` sections of ``argv``."""
+    pairs, in_ros, it = [], False, iter(argv)
     for token in it:
         if token == "--ros-args":
             in_ros = True
         elif token == "--":
             in_ros = False
-        elif in_ros and token == "--params-file":
-            files.append(next(it, ""))
-    return files
+        elif in_ros and token in ("--params-file", "-r", "--remap", "-p", "--param"):
+            pairs.append((token, next(it, "")))
+    return pairs
+
+
+def params_files(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file`` arguments inside ``--ros-args`` sections of ``argv``."""
+    return [value for option, value in _ros_args(argv) if option == "--params-file"]
+
+
+def resolved_name(node_name: str, argv: Sequence[str]) -> tuple[str, str]:
+    """(namespace, name) of the node after the ``__ns``/``__node`` remaps in ``argv``."""
+    namespace, name = "", node_name
+    for option, rule in _ros_args(argv):
+        if option not in ("-r", "--remap") or ":=" not in rule:
+            continue
+        source, target = rule.split(":=", 1)
+        node, _, source = source.rpartition(":")
+        if node and node != node_name:
+            continue  # a rule for another node
+        if source == "__ns":
+            namespace = target
+        elif source in ("__node", "__name"):
+            name = target
+    return namespace, name
 
 
 def file_values(path: str | Path, node_name: str, specs: Iterable[ParamSpec],
-                check: Check | None = None) -> dict[str, Any]:
-    """The validated values a parameters file sets for ``node_name`` (rclpy-owned ones left out)."""
+                check: Check | None = None, namespace: str = "") -> dict[str, Any]:
+    """The validated values a parameters file sets for ``node_name`` in ``namespace``."""
     where = f"{Path(path).name}: "
-    values = {k: v for k, v in load_params_file(path, node_name).items() if k not in ROS_OWNED}
+    specs = list(specs)
+    own = [s.name for s in specs]
+    # a remapped name is a node of the twin too (its sections are found by that name)
+    known = {**parameter_names(), node_name: own}
+    values = files.values_for(path, files.node_fqn(namespace, node_name), own, known)
     validated = validate(specs, values, where=where)
     if check is not None:
         try:
@@ -59,7 +86,11 @@ def file_values(path: str | Path, node_name: str, specs: Iterable[ParamSpec],
 
 
 def shipped_defaults(node_name: str, specs: Iterable[ParamSpec], check: Check | None = None) -> dict[str, Any]:
-    """The node's values in the shipped parameters file ({} when none is installed)."""
+    """The node's values in the shipped parameters file ({} when none is installed).
+
+    They are the node's defaults in every namespace: this file is read here, not handed to rcl
+    (whose rules would give its root sections to root nodes only).
+    """
     try:
         path = default_params_path()
     except ConfigError:
@@ -85,10 +116,11 @@ def run(node_name: str, specs: Sequence[ParamSpec], make_node: Callable[[dict[st
     from rclpy.executors import ExternalShutdownException
 
     argv = sys.argv if args is None else args
+    namespace, name = resolved_name(node_name, argv)
     try:
         defaults = shipped_defaults(node_name, specs, check)
         for path in params_files(argv):
-            file_values(path, node_name, specs, check)
+            file_values(path, name, specs, check, namespace)
     except ConfigError as exc:
         fail(node_name, str(exc))
     try:

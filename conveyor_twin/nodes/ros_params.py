@@ -8,6 +8,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.node import Node
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.params.files import ROS_OWNED
 from conveyor_twin.params.spec import ParamSpec, validate_value
 
 _ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
@@ -23,12 +24,11 @@ def _from_ros(spec: ParamSpec, value: Any) -> Any:
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The spec as rclpy sees it: type, description, read-only and the range (what describe shows)."""
     d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.kind],
                             description=spec.description + (f" [{spec.symbol}]" if spec.symbol else ""),
                             additional_constraints=f"allowed: {spec.allowed()}",
                             read_only=not spec.dynamic)
-    # Ranges are checked by validate_value (which also refuses NaN); the descriptor ranges are
-    # informative only, so that the refusal reason is always ours and names the value.
     if spec.kind is float and spec.minimum is not None and spec.maximum is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.minimum), to_value=float(spec.maximum))]
     elif spec.kind is int and spec.minimum is not None and spec.maximum is not None:
@@ -41,42 +41,63 @@ def declare_and_read(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
 
     Raises :class:`ConfigError` naming the first bad value (e.g. from a ``--params-file``).
     """
+    # rclpy would refuse an override outside the descriptor's range with a traceback of its own;
+    # each override (what rcl made of the params files and -p, by its own rules) is judged by the
+    # ParamSpec validator first, so the message is one line naming the value and what is allowed.
+    overrides = getattr(node, "_parameter_overrides", {})
     values: dict[str, Any] = {}
     for spec in specs:
-        d = descriptor(spec)
-        # The range is left out at declaration: rclpy would reject an out-of-range override with a
-        # traceback; validate_value below refuses it with a one-line message instead.
-        d.floating_point_range = []
-        d.integer_range = []
+        if spec.name in overrides:
+            validate_value(spec, _from_ros(spec, overrides[spec.name].value))
         try:
-            param = node.declare_parameter(spec.name, spec.default, d)
+            param = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         except Exception as exc:  # noqa: BLE001 - rclpy raises several types for a wrongly typed override
             raise ConfigError(f"parameter '{spec.name}': {exc}; allowed: {spec.allowed()}") from None
         values[spec.name] = validate_value(spec, _from_ros(spec, param.value))
     return values
 
 
+def refusal(node_fqn: str, by_name: Mapping[str, ParamSpec], params) -> str | None:
+    """Why a set-parameters request is refused (one line naming the parameter), or None."""
+    for p in params:
+        spec = by_name.get(p.name)
+        if spec is None:
+            if p.name in ROS_OWNED:
+                continue
+            return (f"parameter '{p.name}' is not a parameter of {node_fqn}; known: "
+                    f"{', '.join(sorted(by_name))}")
+        if not spec.dynamic:
+            return f"parameter '{p.name}' cannot change while the node runs (read-only)"
+        try:
+            validate_value(spec, _from_ros(spec, p.value))
+        except ConfigError as exc:
+            return str(exc)
+    return None
+
+
 def on_change(node: Node, specs: Iterable[ParamSpec],
               apply: Callable[[Mapping[str, Any]], None]) -> None:
-    """Install a set-parameters callback: validate, refuse read-only ones, then ``apply(changes)``.
+    """Judge every set-parameters request with the ParamSpec validator, then ``apply(changes)``.
 
     ``apply`` may raise :class:`ConfigError` to refuse a combination; its message is the reason.
     """
     by_name = {s.name: s for s in specs}
+    rclpy_set = node.set_parameters_atomically
+
+    # The parameter services call this method. rclpy itself would judge the range first (with a
+    # reason that does not say what is allowed) and refuse an undeclared name by raising an
+    # exception that names no parameter; so the request is judged here, before rclpy sees it.
+    def set_parameters_atomically(params):
+        reason = refusal(node.get_fully_qualified_name(), by_name, params)
+        if reason is not None:
+            return SetParametersResult(successful=False, reason=reason)
+        return rclpy_set(params)
+
+    node.set_parameters_atomically = set_parameters_atomically
 
     def callback(params) -> SetParametersResult:
-        changes: dict[str, Any] = {}
-        for p in params:
-            spec = by_name.get(p.name)
-            if spec is None:
-                continue  # use_sim_time and other rclpy-owned parameters
-            if not spec.dynamic:
-                return SetParametersResult(successful=False,
-                                           reason=f"parameter '{p.name}' cannot change while the node runs")
-            try:
-                changes[p.name] = validate_value(spec, _from_ros(spec, p.value))
-            except ConfigError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
+        changes = {p.name: validate_value(by_name[p.name], _from_ros(by_name[p.name], p.value))
+                   for p in params if p.name in by_name}
         if changes:
             try:
                 apply(changes)

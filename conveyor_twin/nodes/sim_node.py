@@ -40,6 +40,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from conveyor_twin.errors import ConfigError, DivergenceError
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.drive import DRIVE_PARAMS
@@ -47,9 +48,9 @@ from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation, static_sag
 
-NODE_NAME = "sim_node"
-FRAME_ID = "conveyor_base"
-SUPPLY_NAMES = ("synchronous_speed", "breakdown_speed")
+NODE_NAME = I.SIM_NODE
+FRAME_ID = I.FRAME_ID
+SUPPLY_NAMES = I.SUPPLY_NAMES
 #: feed/particles: layer j is drawn j * this above the particle's eta (docs/architecture.md)
 DISPLAY_LAYER_SPACING_M = 0.01
 #: a presynchronised start supplies the break-down speed the drive would, with the drive's default slip
@@ -58,12 +59,8 @@ _DRIVE_BREAKDOWN_SLIP = next(s.default for s in DRIVE_PARAMS if s.name == "break
 _REQUEST_TIMEOUT_S = 30.0
 #: the worker's longest sleep while idle (paused or diverged): bounds how late it notices a stop
 _IDLE_WAIT_S = 0.2
-_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def _stamp(msg_time, t_s: float) -> None:
-    """Write simulation time ``t_s`` into a builtin_interfaces/Time in place."""
-    msg_time.sec, msg_time.nanosec = divmod(int(round(t_s * 1e9)), 1_000_000_000)
+_LATCHED = I.LATCHED
+_stamp = I.stamp
 
 
 # --- ROS-free helpers ---------------------------------------------------------------------------
@@ -481,7 +478,8 @@ class SimNode(Node):
         achieved = (integrated - integrated0) / (now - wall0) if now > wall0 else 0.0
         sim, pacer = self._sim, self._pacer
         target = pacer.real_time_factor
-        status = DiagnosticStatus(name=f"{self.get_name()}: simulation", hardware_id="simulation")
+        status = DiagnosticStatus(name=I.status_name(self.get_fully_qualified_name(), I.STATUS_WHAT[NODE_NAME]),
+                                  hardware_id="simulation")
         if self._worker_error:
             state = "stopped"
             status.level, status.message = DiagnosticStatus.ERROR, f"simulation worker stopped: {self._worker_error}"

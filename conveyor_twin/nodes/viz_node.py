@@ -10,6 +10,7 @@ feed/particles; ``fast_topics`` adds the sim's 1000 Hz topics instead.
 """
 from __future__ import annotations
 
+import math
 import uuid
 from typing import Any, Callable, Mapping
 
@@ -21,11 +22,12 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_parameter_events
+from rclpy.qos import qos_profile_parameter_events
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.sim import SIM_PARAMS
@@ -37,14 +39,10 @@ from conveyor_twin.viz.recorder import TwinRecorder
 from conveyor_twin.viz.schematic import Geometry
 from conveyor_twin.viz.sinks import open_outputs, parse_mode
 
-NODE_NAME = "viz_node"
-_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+NODE_NAME = I.VIZ_NODE
 _SIM_PARAM_POLL_S = 0.5
 _WARN_THROTTLE_S = 10.0
-
-
-def _seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+_seconds = I.seconds
 
 
 class VizNode(Node):
@@ -59,9 +57,8 @@ class VizNode(Node):
             self.get_logger().info("rerun_mode is 'off': nothing is recorded")
             return
         name = self._p["sim_node_name"]
-        ns = self.get_namespace().rstrip("/")
-        self._sim_fqn = name if name.startswith("/") else f"{ns}/{name}"
-        self._sim_status = f"{self._sim_fqn.rsplit('/', 1)[-1]}: simulation"
+        self._sim_fqn = name if name.startswith("/") else I.fully_qualified(self.get_namespace(), name)
+        self._sim_status = I.status_name(self._sim_fqn, I.STATUS_WHAT[I.SIM_NODE])
 
         geometry = self._shipped_geometry()
         self._rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=str(uuid.uuid4()))
@@ -82,33 +79,34 @@ class VizNode(Node):
         self._recorder = TwinRecorder(self._rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
         on_change(self, VIZ_PARAMS, self._recorder.update_params)
         r = self._recorder
-        sensor = QoSProfile(depth=self._p["queue_depth"], history=HistoryPolicy.KEEP_LAST,
-                            reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+        sensor = I.sensor_qos(self._p["queue_depth"])
         if self._p["fast_topics"]:
-            self._subscribe(Vector3Stamped, "trough/displacement", sensor,
+            self._subscribe(Vector3Stamped, I.TROUGH_DISPLACEMENT, sensor,
                             lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
-            self._subscribe(JointState, "eliminator/tau", sensor, self._on_tau)
-            self._subscribe(TwistStamped, "feed/velocity", sensor,
+            self._subscribe(JointState, I.ELIMINATOR_TAU, sensor, self._on_tau)
+            self._subscribe(TwistStamped, I.FEED_VELOCITY, sensor,
                             lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
-        self._subscribe(PoseArray, "feed/particles", sensor,
+        self._subscribe(PoseArray, I.FEED_PARTICLES, sensor,
                         lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
                                                  [p.position.z for p in m.poses]))
-        self._subscribe(JointState, "joint_states", sensor, self._on_joints)
-        self._subscribe(Float64, "drive/frequency_setpoint", _LATCHED, lambda m: r.on_frequency_setpoint(m.data))
-        self._subscribe(Float64, "drive/output_frequency", sensor, lambda m: r.on_output_frequency(m.data))
-        self._subscribe(JointState, "drive/motor_supply", _LATCHED, self._on_motor_supply)
-        self._subscribe(Vector3Stamped, "analysis/vibration", sensor,
-                        lambda m: r.on_vibration(_seconds(m.header.stamp), m.vector.x, m.vector.y, m.vector.z))
-        self._subscribe(TwistStamped, "analysis/transport_velocity", sensor,
+        self._subscribe(JointState, I.JOINT_STATES, sensor, self._on_joints)
+        self._subscribe(Float64, I.FREQUENCY_SETPOINT, I.LATCHED, lambda m: r.on_frequency_setpoint(m.data))
+        self._subscribe(Float64, I.OUTPUT_FREQUENCY, sensor, lambda m: r.on_output_frequency(m.data))
+        self._subscribe(JointState, I.MOTOR_SUPPLY, I.LATCHED, self._on_motor_supply)
+        # the topic's angle is in radians (REP-103); the plot, read by a person, in degrees
+        self._subscribe(Vector3Stamped, I.VIBRATION, sensor,
+                        lambda m: r.on_vibration(_seconds(m.header.stamp), m.vector.x, m.vector.y,
+                                                 math.degrees(m.vector.z)))
+        self._subscribe(TwistStamped, I.TRANSPORT_VELOCITY, sensor,
                         lambda m: r.on_transport_velocity(_seconds(m.header.stamp), m.twist.linear.x))
-        self._subscribe(PolygonStamped, "analysis/spectrum", sensor,
+        self._subscribe(PolygonStamped, I.SPECTRUM, sensor,
                         lambda m: r.on_spectrum(_seconds(m.header.stamp), [p.x for p in m.polygon.points],
                                                 [p.y for p in m.polygon.points]))
-        self._subscribe(PolygonStamped, "analysis/characteristic", sensor,
+        self._subscribe(PolygonStamped, I.CHARACTERISTIC, sensor,
                         lambda m: r.on_characteristic(_seconds(m.header.stamp), [p.x for p in m.polygon.points],
                                                       [p.y for p in m.polygon.points]))
-        self._subscribe(DiagnosticArray, "/diagnostics", sensor, self._on_diagnostics)
-        self._subscribe(ParameterEvent, "/parameter_events", qos_profile_parameter_events, self._on_parameter_event)
+        self._subscribe(DiagnosticArray, I.DIAGNOSTICS, sensor, self._on_diagnostics)
+        self._subscribe(ParameterEvent, I.PARAMETER_EVENTS, qos_profile_parameter_events, self._on_parameter_event)
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # flush on wall time, whatever the node's clock
         self.create_timer(self._p["flush_period_s"], self._guard("flush", r.flush), clock=steady)
@@ -139,7 +137,7 @@ class VizNode(Node):
     def _shipped_geometry(self) -> Geometry:
         """Geometry from the shipped parameters file, until the running sim tells its own."""
         try:
-            sim = load_node_params(SIM_PARAMS, "sim_node")
+            sim = load_node_params(SIM_PARAMS, I.SIM_NODE)
         except ConfigError as exc:
             self.get_logger().warning(f"{exc}; drawing with the built-in defaults until {self._sim_fqn} answers")
             sim = {s.name: s.default for s in SIM_PARAMS}
@@ -153,17 +151,16 @@ class VizNode(Node):
         if not self._p["fast_topics"]:
             if "trough_x" in positions and "trough_z" in positions:
                 self._recorder.on_trough(t, positions["trough_x"], positions["trough_z"])
-            if "eliminator_tau" in positions:
-                self._recorder.on_tau(t, positions["eliminator_tau"])
+            if I.ELIMINATOR_JOINT in positions:
+                self._recorder.on_tau(t, positions[I.ELIMINATOR_JOINT])
 
     def _on_tau(self, m: JointState) -> None:
-        i = list(m.name).index("eliminator_tau") if "eliminator_tau" in m.name else 0
+        i = list(m.name).index(I.ELIMINATOR_JOINT) if I.ELIMINATOR_JOINT in m.name else 0
         self._recorder.on_tau(_seconds(m.header.stamp), m.position[i])
 
     def _on_motor_supply(self, m: JointState) -> None:
         speeds = dict(zip(m.name, m.velocity))
-        self._recorder.on_motor_supply(_seconds(m.header.stamp), speeds.get("synchronous_speed"),
-                                       speeds.get("breakdown_speed"))
+        self._recorder.on_motor_supply(_seconds(m.header.stamp), *(speeds.get(n) for n in I.SUPPLY_NAMES))
 
     def _on_diagnostics(self, m: DiagnosticArray) -> None:
         for status in m.status:

@@ -2,8 +2,8 @@
 
 Every node parameter is declared once as a :class:`ParamSpec` (in ``params/<node>.py``). The ROS
 nodes turn the specs into ``ParameterDescriptor`` s; the CLI and the tests load the same YAML file
-through :func:`load_params_file`. Both paths validate with :func:`validate_value`, so a value is
-judged the same way whether it comes from a file, the command line or ``ros2 param set``.
+through :func:`load_params_file` (by rcl's rules: params/files.py). Both paths validate with
+:func:`validate_value`, so a value is judged the same way whether it comes from a file, the command line or ``ros2 param set``.
 """
 from __future__ import annotations
 
@@ -105,35 +105,18 @@ def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], where: str =
     return out
 
 
-def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
-    """The ``ros__parameters`` of ``node_name`` (and of ``/**``) in a ROS 2 parameters file.
+def load_params_file(path: str | Path, node_name: str, namespace: str = "") -> dict[str, Any]:
+    """What a ROS 2 parameters file sets for the twin's node ``node_name`` in ``namespace``.
 
-    Raises :class:`ConfigError` with the file and the problem on one line.
+    Read by rcl's rules (``/**``, ``/**/node``, ``/ns/node``, ``node``: params/files.py); a
+    broken file, a section for no node of the twin or an unknown parameter raise
+    :class:`ConfigError` with the file and the problem on one line.
     """
-    import yaml
+    from conveyor_twin.params import files
+    from conveyor_twin.params.twin import parameter_names
 
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read parameters file '{path}': {exc.strerror or exc}") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"parameters file '{path}' is not valid YAML{at}") from None
-    if not isinstance(doc, dict):
-        raise ConfigError(f"parameters file '{path}' must map node names to 'ros__parameters'")
-    values: dict[str, Any] = {}
-    for key in ("/**", node_name, "/" + node_name):
-        section = doc.get(key)
-        if section is None:
-            continue
-        if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
-            raise ConfigError(f"parameters file '{path}': section '{key}' must contain a 'ros__parameters' mapping")
-        values.update(section["ros__parameters"])
-    return values
+    known = parameter_names()
+    return files.values_for(path, files.node_fqn(namespace, node_name), known[node_name], known)
 
 
 def default_params_path() -> Path:
@@ -156,11 +139,11 @@ def default_params_path() -> Path:
 
 
 def load_node_params(specs: Iterable[ParamSpec], node_name: str, path: str | Path | None = None,
-                     overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                     overrides: Mapping[str, Any] | None = None, namespace: str = "") -> dict[str, Any]:
     """Validated parameters of one node: shipped (or given) file, then ``overrides``."""
     specs = list(specs)
     file_path = Path(path) if path is not None else default_params_path()
-    values = load_params_file(file_path, node_name)
+    values = load_params_file(file_path, node_name, namespace)
     merged = validate(specs, values, where=f"{file_path.name}: ")
     if overrides:
         merged.update(validate(specs, {**{k: merged[k] for k in merged}, **overrides}))

@@ -1,0 +1,121 @@
+"""The twin's ROS interface contract: names, QoS profiles, stamps and the diagnostics builder.
+
+Every node, the CLI clients and the tests take the names from here, so that a topic, a joint or
+a status name is spelled in one place. Topic and service names are relative (they resolve under
+the node's namespace); ``/diagnostics`` is absolute, as diagnostic aggregators expect, and its
+statuses carry the fully qualified node name. ``/clock`` is absolute in the code; a namespaced
+twin remaps it (:func:`namespace_remaps`) so each twin keeps its own simulation time.
+Interfaces: docs/architecture.md.
+"""
+from __future__ import annotations
+
+from typing import Iterable
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from conveyor_twin.params.files import node_fqn
+from conveyor_twin.physics import layout as L
+
+#: REP-103 frame of every stamped sample: x along the transport direction, z up
+FRAME_ID = "conveyor_base"
+
+# --- topics and services (relative, except the two absolute ones) -------------------------------
+CLOCK = "/clock"
+DIAGNOSTICS = "/diagnostics"
+PARAMETER_EVENTS = "/parameter_events"
+TROUGH_DISPLACEMENT = "trough/displacement"
+ELIMINATOR_TAU = "eliminator/tau"
+FEED_VELOCITY = "feed/velocity"
+FEED_PARTICLES = "feed/particles"
+JOINT_STATES = "joint_states"
+FREQUENCY_SETPOINT = "drive/frequency_setpoint"
+OUTPUT_FREQUENCY = "drive/output_frequency"
+MOTOR_SUPPLY = "drive/motor_supply"
+VIBRATION = "analysis/vibration"
+TRANSPORT_VELOCITY = "analysis/transport_velocity"
+SPECTRUM = "analysis/spectrum"
+CHARACTERISTIC = "analysis/characteristic"
+DRIVE_SERVICES = {"start": "drive/start", "stop": "drive/stop", "reset-fault": "drive/reset_fault"}
+SIM_SERVICES = {name: f"sim/{name}" for name in ("pause", "resume", "step", "reset")}
+
+# --- node names and their diagnostics ----------------------------------------------------------
+SIM_NODE = "sim_node"
+DRIVE_NODE = "drive_node"
+ANALYSIS_NODE = "analysis_node"
+VIZ_NODE = "viz_node"
+#: what each node reports on /diagnostics, after ``<fully qualified node name>: ``
+STATUS_WHAT = {SIM_NODE: "simulation", DRIVE_NODE: "VFD", ANALYSIS_NODE: "camera"}
+
+# --- joints ------------------------------------------------------------------------------------
+JOINT_NAMES = tuple(L.JOINT_NAMES)
+VIBRATOR_JOINTS = ("vibrator_1", "vibrator_2")
+ELIMINATOR_JOINT = "eliminator_tau"
+#: drive/motor_supply: velocity [w_ss, w_ut] under these names
+SUPPLY_NAMES = ("synchronous_speed", "breakdown_speed")
+
+# --- QoS ---------------------------------------------------------------------------------------
+#: a state, not a stream: reliable, and a late subscriber gets the last value
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def sensor_qos(depth: int) -> QoSProfile:
+    """Sensor data (best effort, volatile) with a history deep enough for one burst of the sim."""
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+
+
+def reliable_qos(depth: int) -> QoSProfile:
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+
+
+# --- time --------------------------------------------------------------------------------------
+def stamp(msg_time, t_s: float) -> None:
+    """Write simulation time ``t_s`` (s) into a builtin_interfaces/Time in place."""
+    msg_time.sec, msg_time.nanosec = divmod(int(round(t_s * 1e9)), 1_000_000_000)
+
+
+def seconds(msg_time) -> float:
+    """A builtin_interfaces/Time in seconds."""
+    return msg_time.sec + msg_time.nanosec * 1e-9
+
+
+# --- namespaces --------------------------------------------------------------------------------
+fully_qualified = node_fqn
+
+
+def status_name(node_fqn: str, what: str) -> str:
+    """The /diagnostics status name of a node: ``/ns/sim_node: simulation``."""
+    return f"{node_fqn}: {what}"
+
+
+def namespace_remaps(namespace: str) -> list[str]:
+    """``--ros-args`` remaps that put a node, and the /clock it publishes or follows, in ``namespace``.
+
+    rcl applies a remap to every name the node resolves, absolute ones included, so the sim's
+    publisher and rclpy's TimeSource subscription (both on ``/clock``) land on ``/ns/clock``.
+    """
+    if not namespace.strip("/"):
+        return []
+    ns = "/" + namespace.strip("/")
+    return ["-r", f"__ns:={ns}", "-r", f"{CLOCK}:={ns}{CLOCK}"]
+
+
+# --- diagnostics -------------------------------------------------------------------------------
+def diagnostics(node, what: str, hardware_id: str, level: int, message: str,
+                values: Iterable[tuple[str, str]], stamp_s: float | None = None) -> DiagnosticArray:
+    """A DiagnosticArray with one status of ``node`` named :func:`status_name`.
+
+    Stamped with ``stamp_s`` (s) when given, else with the node clock.
+    """
+    status = DiagnosticStatus(name=status_name(node.get_fully_qualified_name(), what),
+                              hardware_id=hardware_id, level=level, message=message,
+                              values=[KeyValue(key=k, value=v) for k, v in values])
+    msg = DiagnosticArray(status=[status])
+    if stamp_s is None:
+        msg.header.stamp = node.get_clock().now().to_msg()
+    else:
+        stamp(msg.header.stamp, stamp_s)
+    return msg
