@@ -31,6 +31,8 @@ setup(
             # `conveyor-twin sweep`: figures and parallel steady-state runs
             'matplotlib',
             'dask[distributed]',
+            # `conveyor-twin record`: rosbag2 bags with MCAP storage
+            'rosbags',
         ],
         'test': [
             'pytest',
@@ -38,6 +40,9 @@ setup(
             'psutil',
             # test_packaging builds the package the way a ROS user does
             'colcon-common-extensions',
+            # reads back the bags `record` writes, with a reader other than the writer's
+            'mcap',
+            'mcap-ros2-support',
         ],
     },
     zip_safe=True,

@@ -99,8 +99,18 @@ def namespace_remaps(namespace: str) -> list[str]:
     """
     if not namespace.strip("/"):
         return []
-    ns = "/" + namespace.strip("/")
-    return ["-r", f"__ns:={ns}", "-r", f"{CLOCK}:={ns}{CLOCK}"]
+    return ["-r", f"__ns:=/{namespace.strip('/')}", "-r", f"{CLOCK}:={clock_topic(namespace)}"]
+
+
+def clock_topic(namespace: str) -> str:
+    """Where the twin in ``namespace`` publishes its simulation time."""
+    return f"/{namespace.strip('/')}{CLOCK}" if namespace.strip("/") else CLOCK
+
+
+#: what ``conveyor-twin record`` records by default (besides the clock and /diagnostics)
+RECORDED_TOPICS = (TROUGH_DISPLACEMENT, ELIMINATOR_TAU, FEED_VELOCITY, FEED_PARTICLES, JOINT_STATES,
+                   FREQUENCY_SETPOINT, OUTPUT_FREQUENCY, MOTOR_SUPPLY, VIBRATION, TRANSPORT_VELOCITY,
+                   SPECTRUM, CHARACTERISTIC)
 
 
 # --- diagnostics -------------------------------------------------------------------------------
