@@ -24,12 +24,22 @@ def one_line(stream):
 
 
 @pytest.mark.parametrize("args", [["start"], ["stop"], ["reset-fault"], ["set-frequency", "50"],
-                                  ["set-feed-mass", "2.0"], ["status"]])
+                                  ["set-feed-mass", "2.0"], ["status"], ["status", "--json"], ["pause"],
+                                  ["resume"], ["step", "--duration", "0.1"], ["reset"], ["set-rtf", "1.0"],
+                                  ["param", "list", "sim_node"], ["param", "get", "drive_node", "pole_pairs"]])
 def test_a_client_without_a_twin_says_so_in_one_line_and_exits_1(ros_env, args):
     run = cli(ros_env, *args, "--timeout", "1")
     assert run.returncode == 1, run.stderr
     line = one_line(run.stderr)
     assert line.startswith(f"conveyor-twin {args[0]}: error: ") and "is the twin running?" in line
+
+
+def test_a_client_takes_its_namespace_from_ros_namespace(ros_env):
+    run = cli({**ros_env, "ROS_NAMESPACE": "line7"}, "start", "--timeout", "1")
+    assert run.returncode == 1
+    assert "no /line7/drive/start service within 1 s: is the twin running in namespace /line7?" in run.stderr
+    run = cli(ros_env, "start", "--namespace", "7line")
+    assert run.returncode == 2 and "is not a ROS namespace" in one_line(run.stderr)
 
 
 def test_a_bad_client_argument_is_a_usage_error(ros_env):
@@ -99,15 +109,34 @@ def test_up_runs_the_twin_the_clients_drive_it_and_ctrl_c_stops_everything(ros_e
     assert "Traceback" not in (tmp_path / "up.err").read_text()
 
 
-def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env, tmp_path):
-    params = tmp_path / "bad.yaml"
-    params.write_text("sim_node:\n  ros__parameters:\n    feed_mass_kg: -1.0\n")
-    run = subprocess.run([*CLI, "up", "--params", str(params), "--no-viz", "--duration", "120"], cwd=ROOT,
-                         env=ros_env, capture_output=True, text=True, timeout=120)
+def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env):
+    # --ros-args go to every node as they are (up itself does not judge them)
+    run = subprocess.run([*CLI, "up", "--no-viz", "--duration", "120", "--ros-args", "-p", "feed_mass_kg:=-1.0"],
+                         cwd=ROOT, env=ros_env, capture_output=True, text=True, timeout=120)
     assert run.returncode == 1
-    assert ("sim_node: error: bad.yaml: parameter 'feed_mass_kg' = -1.0 is below the minimum" in run.stderr)
+    assert ("sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum" in run.stderr)
     assert "conveyor-twin up: error: sim_node exited with status 2; stopping the twin" in run.stderr
     assert "Traceback" not in run.stderr
+
+
+@pytest.mark.parametrize("text, args, message", [
+    ("drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n", [],
+     "conveyor-twin up: error: bad.yaml: unknown node section 'drive_nod'; known nodes: "),
+    ("sim_node:\n  ros__parameters:\n    feed_mass_kg: -1.0\n", [],
+     "conveyor-twin up: error: bad.yaml: sim_node: parameter 'feed_mass_kg' = -1.0 is below the minimum"),
+    ("drive_node:\n  ros__parameters:\n    max_frequency_hz: 10.0\n", ["--namespace", "/line2"],
+     "conveyor-twin up: error: bad.yaml: section 'drive_node' applies to no node of this twin"),
+    ("/**:\n  ros__parameters:\n    use_sim_time: false\n", ["--port-offset", "60000"],
+     "conveyor-twin up: error: --port-offset 60000 moves serve_grpc_port to 69876"),
+])
+def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(ros_env, tmp_path, text, args,
+                                                                                message):
+    params = tmp_path / "bad.yaml"
+    params.write_text(text)
+    run = subprocess.run([*CLI, "up", "--params", str(params), "--duration", "60", *args], cwd=ROOT,
+                         env=ros_env, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and run.stdout == ""
+    assert one_line(run.stderr).startswith(message)
 
 
 def test_up_with_a_duration_ends_by_itself(ros_env):

@@ -49,3 +49,19 @@ def test_broken_parameters_file_is_one_line(tmp_path):
     run = _start("sim_node", "--params-file", str(path))
     assert run.returncode == 2
     assert len(run.stderr.strip().splitlines()) == 1 and "not valid YAML" in run.stderr
+
+
+def test_a_misspelled_node_section_stops_the_node_naming_it(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n")
+    run = _start("drive_node", "--params-file", str(path))
+    assert run.returncode == 2
+    assert run.stderr.strip().startswith("drive_node: error: p.yaml: unknown node section 'drive_nod'; known nodes:")
+
+
+def test_an_out_of_range_override_is_refused_by_our_check_not_rclpy(tmp_path):
+    # the descriptors now carry the ranges; the message is still the ParamSpec's
+    run = _start("drive_node", "-p", "max_frequency_hz:=2000.0")
+    assert run.returncode == 2
+    assert run.stderr.strip() == ("drive_node: error: parameter 'max_frequency_hz' = 2000.0 is above the maximum; "
+                                  "allowed: a finite double in [0.1, 1000]")

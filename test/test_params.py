@@ -44,3 +44,77 @@ def test_a_section_without_ros__parameters_is_refused(tmp_path):
     f.write_text("sim_node:\n  feed_mass_kg: 1.0\n")
     with pytest.raises(ConfigError, match="ros__parameters"):
         load_params_file(f, "sim_node")
+
+
+RCL_RULES_FILE = """\
+/**:
+  ros__parameters:
+    feed_mass_kg: 2.0
+    accel_time_s: 3.0
+/**/sim_node:
+  ros__parameters:
+    excitation_n: 80
+sim_node:
+  ros__parameters:
+    real_time_factor: 0.5
+/line2/sim_node:
+  ros__parameters:
+    feed_mass_kg: 3.0
+/*/sim_node:
+  ros__parameters:
+    chunk_duration_s: 0.02
+line3:
+  sim_node:
+    ros__parameters:
+      feed_mass_kg: 4.0
+"""
+
+
+@pytest.mark.parametrize("namespace", ["", "/line2", "/line3", "/a/b"])
+def test_a_file_gives_each_node_what_rclpy_gives_it(tmp_path, namespace):
+    import rclpy
+    from rclpy.node import Node
+
+    path = tmp_path / "p.yaml"
+    path.write_text(RCL_RULES_FILE)
+    ours = load_params_file(path, "sim_node", namespace)
+    context = rclpy.Context()
+    rclpy.init(args=["p", "--ros-args", "--params-file", str(path)], context=context)
+    try:
+        node = Node("sim_node", namespace=namespace or "/", context=context)
+        theirs = {k: p.value for k, p in node._parameter_overrides.items() if k != "accel_time_s"}
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    assert ours == theirs  # accel_time_s (/**) is drive_node's: not sim_node's business
+    assert ours["feed_mass_kg"] == {"": 2.0, "/line2": 3.0, "/line3": 4.0, "/a/b": 2.0}[namespace]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n",
+     "p.yaml: unknown node section 'drive_nod'; known nodes: analysis_node, drive_node, sim_node, viz_node"),
+    ("/**/drive_node:\n  ros__parameters:\n    max_frequency: 10.0\n",
+     "p.yaml: section '/**/drive_node': unknown parameter 'max_frequency'; known: "),
+    ("/**:\n  ros__parameters:\n    no_such_parameter_kg: 1.0\n",
+     "p.yaml: section '/**': unknown parameter 'no_such_parameter_kg'; known: "),
+])
+def test_an_unknown_section_or_parameter_in_a_file_is_one_line_naming_it(tmp_path, text, message):
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_params_file(path, "sim_node")
+    assert str(exc.value).startswith(message) and "\n" not in str(exc.value)
+
+
+def test_a_file_for_one_twin_must_reach_a_node_of_that_twin(tmp_path):
+    from conveyor_twin.params.twin import check_twin_file
+
+    path = tmp_path / "p.yaml"
+    path.write_text("drive_node:\n  ros__parameters:\n    max_frequency_hz: 10.0\n")
+    check_twin_file(path, "", ["sim_node", "drive_node"])
+    with pytest.raises(ConfigError, match=r"section 'drive_node' applies to no node of this twin "
+                                          r"\(/line2/sim_node, /line2/drive_node\)"):
+        check_twin_file(path, "/line2", ["sim_node", "drive_node"])
+    path.write_text("/**/drive_node:\n  ros__parameters:\n    max_frequency_hz: 2000.0\n")
+    with pytest.raises(ConfigError, match=r"p.yaml: drive_node: parameter 'max_frequency_hz' = 2000.0 is above"):
+        check_twin_file(path, "/line2", ["sim_node", "drive_node"])

@@ -54,10 +54,11 @@ class TwinClient:
         from std_srvs.srv import Trigger
 
         client = self.node.create_client(Trigger, service)
+        name = self.node.resolve_service_name(service)
         try:
             if not self.spin_until(client.service_is_ready):
-                raise TwinUnreachable(f"no {client.srv_name} service within {self.timeout_s:g} s")
-            return self._result(client.call_async(Trigger.Request()), client.srv_name)
+                raise TwinUnreachable(f"no {name} service within {self.timeout_s:g} s")
+            return self._result(client.call_async(Trigger.Request()), name)
         finally:
             self.node.destroy_client(client)
 
@@ -107,7 +108,8 @@ class TwinClient:
         publisher = self.node.create_publisher(Float64, I.FREQUENCY_SETPOINT, I.LATCHED)
         try:
             if not self.spin_until(lambda: publisher.get_subscription_count() > 0):
-                raise TwinUnreachable(f"nothing subscribes {publisher.topic_name} within {self.timeout_s:g} s")
+                raise TwinUnreachable(f"nothing subscribes {self.node.resolve_topic_name(I.FREQUENCY_SETPOINT)} "
+                                      f"within {self.timeout_s:g} s")
             publisher.publish(Float64(data=frequency_hz))
             if not publisher.wait_for_all_acked(Duration(seconds=self.timeout_s)):
                 raise TwinUnreachable(f"the setpoint was not acknowledged within {self.timeout_s:g} s")
