@@ -15,10 +15,23 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
+  <!-- pip-only (no Debian package): rosdep keys of the rosdistro pip convention -->
+  <exec_depend>python3-rerun-sdk-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-psutil</test_depend>
+  <test_depend>python3-sympy</test_depend>
+  <test_depend>python3-mcap-ros2-support-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
