@@ -8,6 +8,7 @@ node runs in it and the clock is remapped to NS/clock for all of them, so that s
 one domain keep their own time (as `conveyor-twin up --namespace NS`). A params file is read by
 rclpy's rules: a `sim_node:` section is the root sim_node only, `/**/sim_node:` any namespace.
 """
+
 import os
 
 from ament_index_python.packages import get_package_share_directory
@@ -31,29 +32,72 @@ def _nodes(context):
     remappings = _clock_remap(context)
     sim_time = {'use_sim_time': True}
     return [
-        Node(package='conveyor_twin', executable='sim_node', namespace=namespace, output='screen',
-             parameters=[params_file], remappings=remappings),
-        Node(package='conveyor_twin', executable='drive_node', namespace=namespace, output='screen',
-             parameters=[params_file, sim_time], remappings=remappings),
-        Node(package='conveyor_twin', executable='analysis_node', namespace=namespace, output='screen',
-             parameters=[params_file, sim_time], remappings=remappings),
-        Node(package='conveyor_twin', executable='viz_node', namespace=namespace, output='screen',
-             # a string as it is: YAML would read a bare 'off' as false
-             parameters=[params_file, sim_time,
-                         {'rerun_mode': ParameterValue(LaunchConfiguration('rerun_mode'), value_type=str)}],
-             remappings=remappings, condition=IfCondition(LaunchConfiguration('use_viz'))),
+        Node(
+            package='conveyor_twin',
+            executable='sim_node',
+            namespace=namespace,
+            output='screen',
+            parameters=[params_file],
+            remappings=remappings,
+        ),
+        Node(
+            package='conveyor_twin',
+            executable='drive_node',
+            namespace=namespace,
+            output='screen',
+            parameters=[params_file, sim_time],
+            remappings=remappings,
+        ),
+        Node(
+            package='conveyor_twin',
+            executable='analysis_node',
+            namespace=namespace,
+            output='screen',
+            parameters=[params_file, sim_time],
+            remappings=remappings,
+        ),
+        Node(
+            package='conveyor_twin',
+            executable='viz_node',
+            namespace=namespace,
+            output='screen',
+            # a string as it is: YAML would read a bare 'off' as false
+            parameters=[
+                params_file,
+                sim_time,
+                {'rerun_mode': ParameterValue(LaunchConfiguration('rerun_mode'), value_type=str)},
+            ],
+            remappings=remappings,
+            condition=IfCondition(LaunchConfiguration('use_viz')),
+        ),
     ]
 
 
 def generate_launch_description():
-    shipped_params = os.path.join(get_package_share_directory('conveyor_twin'), 'config', 'conveyor_twin.yaml')
-    return LaunchDescription([
-        DeclareLaunchArgument('params_file', default_value=shipped_params,
-                              description='ROS 2 parameters file (rclpy rules: /**/sim_node for any namespace)'),
-        DeclareLaunchArgument('namespace', default_value='',
-                              description='namespace of the twin; its clock is NS/clock (default: the root)'),
-        DeclareLaunchArgument('use_viz', default_value='true', description='start viz_node (Rerun)'),
-        DeclareLaunchArgument('rerun_mode', default_value='auto',
-                              description="viz_node's rerun_mode: auto, spawn, serve, connect[=URL], save=PATH, off"),
-        OpaqueFunction(function=_nodes),
-    ])
+    shipped_params = os.path.join(
+        get_package_share_directory('conveyor_twin'), 'config', 'conveyor_twin.yaml'
+    )
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                'params_file',
+                default_value=shipped_params,
+                description='ROS 2 parameters file (rclpy rules: /**/sim_node for any namespace)',
+            ),
+            DeclareLaunchArgument(
+                'namespace',
+                default_value='',
+                description='namespace of the twin; its clock is NS/clock (default: the root)',
+            ),
+            DeclareLaunchArgument(
+                'use_viz', default_value='true', description='start viz_node (Rerun)'
+            ),
+            DeclareLaunchArgument(
+                'rerun_mode',
+                default_value='auto',
+                description="viz_node's rerun_mode: auto, spawn, serve, connect[=URL], save=PATH, "
+                "off",
+            ),
+            OpaqueFunction(function=_nodes),
+        ]
+    )

@@ -8,6 +8,7 @@ consumers of /clock on simulation time and the clock source not; the declared ar
 `params_file`, `namespace`, `use_viz`, `rerun_mode`, each reaching what it names; in a namespace
 every node follows NS/clock, at the root /clock.
 """
+
 import ast
 import sys
 import types
@@ -75,7 +76,9 @@ def description(launch_module):
 
 
 def arguments(description):
-    return {e.args[0]: e.kwargs["default_value"] for e in description if "default_value" in e.kwargs}
+    return {
+        e.args[0]: e.kwargs["default_value"] for e in description if "default_value" in e.kwargs
+    }
 
 
 def nodes(description, **context):
@@ -87,8 +90,14 @@ def nodes(description, **context):
 @pytest.fixture(scope="module")
 def entry_points() -> set[str]:
     setup_tree = ast.parse((REPO / "setup.py").read_text())
-    (setup_call,) = [n for n in ast.walk(setup_tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "setup"]
-    scripts = ast.literal_eval(next(k.value for k in setup_call.keywords if k.arg == "entry_points"))
+    (setup_call,) = [
+        n
+        for n in ast.walk(setup_tree)
+        if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "setup"
+    ]
+    scripts = ast.literal_eval(
+        next(k.value for k in setup_call.keywords if k.arg == "entry_points")
+    )
     return {spec.split("=")[0].strip() for spec in scripts["console_scripts"]}
 
 
@@ -97,10 +106,16 @@ def test_the_launch_file_declares_its_four_arguments_with_defaults(description):
     assert set(declared) == ARGUMENTS
     assert Path(declared["params_file"]) == REPO / "config" / "conveyor_twin.yaml"
     assert Path(declared["params_file"]).is_file()  # share/conveyor_twin/config/... once installed
-    assert (declared["namespace"], declared["use_viz"], declared["rerun_mode"]) == ("", "true", "auto")
+    assert (declared["namespace"], declared["use_viz"], declared["rerun_mode"]) == (
+        "",
+        "true",
+        "auto",
+    )
 
 
-def test_every_node_executable_of_the_package_is_launched_and_nothing_else(description, entry_points):
+def test_every_node_executable_of_the_package_is_launched_and_nothing_else(
+    description, entry_points
+):
     launched = nodes(description)
     assert set(launched) == {e for e in entry_points if e.endswith("_node")}
     assert all(kw["package"] == PACKAGE for kw in launched.values())
@@ -114,8 +129,10 @@ def test_every_node_gets_the_params_file_and_the_clock_consumers_simulation_time
         assert overrides.get("use_sim_time", False) is (executable != CLOCK_SOURCE), executable
 
 
-@pytest.mark.parametrize("namespace, clock", [("", []), ("line2", [("/clock", "/line2/clock")]),
-                                              ("/a/b", [("/clock", "/a/b/clock")])])
+@pytest.mark.parametrize(
+    "namespace, clock",
+    [("", []), ("line2", [("/clock", "/line2/clock")]), ("/a/b", [("/clock", "/a/b/clock")])],
+)
 def test_in_a_namespace_every_node_runs_there_on_its_own_clock(description, namespace, clock):
     for executable, kw in nodes(description, namespace=namespace).items():
         assert kw["namespace"] == LaunchConfiguration("namespace"), executable
@@ -133,10 +150,17 @@ def test_use_viz_and_rerun_mode_reach_the_viz_node_only(description):
 
 
 #: top-level import -> the package.xml dependency that provides it
-PROVIDERS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "numba": "python3-numba",
-             "matplotlib": "python3-matplotlib", "distributed": "python3-distributed",
-             "dask": "python3-distributed", "rerun": "python3-rerun-sdk-pip",
-             "rerun_cli": "python3-rerun-sdk-pip", "rosbags": "python3-rosbags-pip"}
+PROVIDERS = {
+    "numpy": "python3-numpy",
+    "yaml": "python3-yaml",
+    "numba": "python3-numba",
+    "matplotlib": "python3-matplotlib",
+    "distributed": "python3-distributed",
+    "dask": "python3-distributed",
+    "rerun": "python3-rerun-sdk-pip",
+    "rerun_cli": "python3-rerun-sdk-pip",
+    "rosbags": "python3-rosbags-pip",
+}
 
 
 def test_package_xml_declares_what_the_package_imports():
@@ -151,6 +175,8 @@ def test_package_xml_declares_what_the_package_imports():
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 imported.add(node.module.split(".")[0])
     third_party = imported - stdlib - {PACKAGE, "__future__"}
-    depends = set(re.findall(r"<exec_depend>([^<]+)</exec_depend>", (REPO / "package.xml").read_text()))
+    depends = set(
+        re.findall(r"<exec_depend>([^<]+)</exec_depend>", (REPO / "package.xml").read_text())
+    )
     missing = {name for name in third_party if PROVIDERS.get(name, name) not in depends}
     assert missing == set()

@@ -7,6 +7,7 @@ no clock ever goes backwards, then exercise every client verb on /line_a (ending
 which sets that clock back on purpose) and record /line_b to a rosbag2 bag read back with a
 reader that did not write it (mcap-ros2-support; the writer is rosbags).
 """
+
 import json
 import math
 import os
@@ -30,15 +31,27 @@ from test_sim_node import ROOT, graph, stamp_s  # noqa: F401 - graph is a fixtur
 NAMESPACES = ("/line_a", "/line_b")
 SETPOINT_HZ = {"/line_a": 45.0, "/line_b": 50.93}
 POLE_PAIRS = 2
-SLIP = 0.1  # the drive's breakdown_slip (shipped): the vibrators run between (1 - SLIP) w_ss and w_ss
+SLIP = (
+    0.1  # the drive's breakdown_slip (shipped): the vibrators run between (1 - SLIP) w_ss and w_ss
+)
 TIMEOUT = "30"
 RTF = 0.5  # client discovery on a busy machine
-STATUS_KEYS = ("sim_time_s", "real_time_factor", "drive_state", "drive_output_hz", "vibrator_speeds_rad_s",
-               "feed_mass_kg", "trough_amplitude_m", "transport_velocity_m_s")
+STATUS_KEYS = (
+    "sim_time_s",
+    "real_time_factor",
+    "drive_state",
+    "drive_output_hz",
+    "vibrator_speeds_rad_s",
+    "feed_mass_kg",
+    "trough_amplitude_m",
+    "transport_velocity_m_s",
+)
 
 
 def cli(env, *args, timeout=120):
-    return subprocess.run([*CLI, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [*CLI, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def ok(run):
@@ -80,7 +93,9 @@ def twins(graph, tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("twins")
     params = tmp / "fast_ramps.yaml"
-    params.write_text("/**/drive_node:\n  ros__parameters:\n    accel_time_s: 2.0\n    decel_time_s: 2.0\n")
+    params.write_text(
+        "/**/drive_node:\n  ros__parameters:\n    accel_time_s: 2.0\n    decel_time_s: 2.0\n"
+    )
     t = Twins(graph, tmp)
     files = []
     try:
@@ -89,11 +104,31 @@ def twins(graph, tmp_path_factory):
             err = open(tmp / f"up{ns.replace('/', '_')}.err", "w")
             files += [out, err]
             # half real time: two twins and this test share two cores with whatever else runs
-            t.ups[ns] = subprocess.Popen([*CLI, "up", "--namespace", ns, "--params", str(params), "--no-viz",
-                                          "--duration", "900", "--ros-args", "-p", f"real_time_factor:={RTF}"],
-                                         cwd=ROOT, env=graph, stdout=out, stderr=err)
-            wait_for(lambda: "Ctrl-C stops the twin" in t.out(ns) or t.ups[ns].poll() is not None,
-                     f"up {ns}'s greeting", 120.0)
+            t.ups[ns] = subprocess.Popen(
+                [
+                    *CLI,
+                    "up",
+                    "--namespace",
+                    ns,
+                    "--params",
+                    str(params),
+                    "--no-viz",
+                    "--duration",
+                    "900",
+                    "--ros-args",
+                    "-p",
+                    f"real_time_factor:={RTF}",
+                ],
+                cwd=ROOT,
+                env=graph,
+                stdout=out,
+                stderr=err,
+            )
+            wait_for(
+                lambda: "Ctrl-C stops the twin" in t.out(ns) or t.ups[ns].poll() is not None,
+                f"up {ns}'s greeting",
+                120.0,
+            )
             assert t.ups[ns].poll() is None, t.err(ns)
         t.node = rclpy.create_node("twins_probe")
         t.executor = SingleThreadedExecutor()
@@ -101,10 +136,16 @@ def twins(graph, tmp_path_factory):
         t.client = TwinClient(t.node, t.executor, timeout_s=60.0)
         t.clocks = {topic: [] for topic in ("/line_a/clock", "/line_b/clock", "/clock")}
         for topic, samples in t.clocks.items():
-            t.node.create_subscription(Clock, topic, lambda m, s=samples: s.append(stamp_s(m.clock)), 5000)
+            t.node.create_subscription(
+                Clock, topic, lambda m, s=samples: s.append(stamp_s(m.clock)), 5000
+            )
         t.restarts = []
-        t.node.create_subscription(Log, "/rosout", lambda m: t.restarts.append(m.msg)
-                                   if "restarts" in m.msg else None, 1000)
+        t.node.create_subscription(
+            Log,
+            "/rosout",
+            lambda m: t.restarts.append(m.msg) if "restarts" in m.msg else None,
+            1000,
+        )
         yield t
     finally:
         if t.node is not None:
@@ -125,14 +166,20 @@ def spin(t, seconds):
 def test_a_second_twin_of_the_same_name_is_refused_in_one_line(twins):
     run = cli(twins.env, "up", "--namespace", "/line_a", "--no-viz", "--duration", "30")
     assert run.returncode == 2
-    assert one_line(run.stderr).startswith("conveyor-twin up: error: /line_a/sim_node is already on the graph")
+    assert one_line(run.stderr).startswith(
+        "conveyor-twin up: error: /line_a/sim_node is already on the graph"
+    )
 
 
 def test_two_twins_follow_their_own_drives_on_their_own_clocks(twins):
     env = twins.env
     for ns in NAMESPACES:
         ok(cli(env, "start", "--namespace", ns, "--timeout", TIMEOUT))
-        ok(cli(env, "set-frequency", str(SETPOINT_HZ[ns]), "--namespace", ns, "--timeout", TIMEOUT))
+        ok(
+            cli(
+                env, "set-frequency", str(SETPOINT_HZ[ns]), "--namespace", ns, "--timeout", TIMEOUT
+            )
+        )
 
     def settled(ns):
         s = status(env, ns)
@@ -147,7 +194,11 @@ def test_two_twins_follow_their_own_drives_on_their_own_clocks(twins):
         if abs(s["camera_frequency_hz"] - s["vibrator_speeds_rad_s"][0] / (2 * math.pi)) > 0.5:
             return None
         return s
-    final = {ns: wait_for(lambda ns=ns: settled(ns), f"{ns} at its working point", 400.0) for ns in NAMESPACES}
+
+    final = {
+        ns: wait_for(lambda ns=ns: settled(ns), f"{ns} at its working point", 400.0)
+        for ns in NAMESPACES
+    }
     for ns, s in final.items():
         print(ns, s)
         assert s["drive_state"] == "at_reference"
@@ -157,7 +208,9 @@ def test_two_twins_follow_their_own_drives_on_their_own_clocks(twins):
         # the status's amplitude (RMS of trough/displacement) and the camera's agree
         assert s["trough_amplitude_m"] == pytest.approx(s["camera_amplitude_m"], rel=0.3)
     speeds = {ns: s["vibrator_speeds_rad_s"][0] for ns, s in final.items()}
-    assert speeds["/line_b"] - speeds["/line_a"] > 15.0  # 45 vs 50.93 Hz: 141 vs 160 rad/s synchronous
+    assert (
+        speeds["/line_b"] - speeds["/line_a"] > 15.0
+    )  # 45 vs 50.93 Hz: 141 vs 160 rad/s synchronous
     spin(twins, 2.0)
     for topic, samples in twins.clocks.items():
         if topic == "/clock":
@@ -177,10 +230,15 @@ def test_diagnostics_name_each_twin_by_its_fully_qualified_nodes(twins):
     from diagnostic_msgs.msg import DiagnosticArray
 
     names = set()
-    sub = twins.node.create_subscription(DiagnosticArray, "/diagnostics",
-                                         lambda m: names.update(s.name for s in m.status), 100)
+    sub = twins.node.create_subscription(
+        DiagnosticArray, "/diagnostics", lambda m: names.update(s.name for s in m.status), 100
+    )
     try:
-        expected = {I.status_name(f"{ns}/{n}", what) for ns in NAMESPACES for n, what in I.STATUS_WHAT.items()}
+        expected = {
+            I.status_name(f"{ns}/{n}", what)
+            for ns in NAMESPACES
+            for n, what in I.STATUS_WHAT.items()
+        }
         assert twins.client.spin_until(lambda: expected <= names, 30.0), names
     finally:
         twins.node.destroy_subscription(sub)
@@ -188,12 +246,22 @@ def test_diagnostics_name_each_twin_by_its_fully_qualified_nodes(twins):
 
 def test_the_hints_up_prints_work_pasted_into_a_new_shell(twins):
     lines = twins.out("/line_a").splitlines()
-    export = next(line.strip() for line in lines if line.strip().startswith("export ROS_DOMAIN_ID="))
+    export = next(
+        line.strip() for line in lines if line.strip().startswith("export ROS_DOMAIN_ID=")
+    )
     hint = next(line.strip() for line in lines if " status --json " in line)
     assert "--namespace /line_a" in hint
-    fresh = {k: v for k, v in os.environ.items() if not k.startswith("ROS_")}  # a new shell: no graph set
-    run = subprocess.run(["bash", "-c", f"{export}\n{hint.replace('--json', f'--json --timeout {TIMEOUT}')}"],
-                         cwd=ROOT, env=fresh, capture_output=True, text=True, timeout=120)
+    fresh = {
+        k: v for k, v in os.environ.items() if not k.startswith("ROS_")
+    }  # a new shell: no graph set
+    run = subprocess.run(
+        ["bash", "-c", f"{export}\n{hint.replace('--json', f'--json --timeout {TIMEOUT}')}"],
+        cwd=ROOT,
+        env=fresh,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert json.loads(run.stdout)["namespace"] == "/line_a"
 
@@ -203,25 +271,43 @@ def test_parameters_list_get_set_and_describe_with_ranges_and_named_refusals(twi
     names = ok(cli(env, "param", "list", "sim_node", *ns)).split()
     assert "feed_mass_kg" in names and "use_sim_time" in names
     described = ok(cli(env, "param", "describe", "sim_node", "feed_mass_kg", *ns))
-    assert "Type: double" in described and "Min value: 0.0001" in described and "Max value: 50.0" in described
-    assert "Read only: true" in ok(cli(env, "param", "describe", "sim_node", "trough_mass_kg", *ns))
+    assert (
+        "Type: double" in described
+        and "Min value: 0.0001" in described
+        and "Max value: 50.0" in described
+    )
+    assert "Read only: true" in ok(
+        cli(env, "param", "describe", "sim_node", "trough_mass_kg", *ns)
+    )
     assert ok(cli(env, "param", "set", "sim_node", "feed_mass_kg", "2", *ns)).startswith(
-        "feed_mass_kg = 2.0 set on /line_a/sim_node")
-    assert ok(cli(env, "param", "get", "sim_node", "feed_mass_kg", *ns)).strip() == "feed_mass_kg = 2.0 (double)"
-    assert ok(cli(env, "param", "get", "drive_node", "pole_pairs", *ns)).strip() == "pole_pairs = 2 (integer)"
+        "feed_mass_kg = 2.0 set on /line_a/sim_node"
+    )
+    assert (
+        ok(cli(env, "param", "get", "sim_node", "feed_mass_kg", *ns)).strip()
+        == "feed_mass_kg = 2.0 (double)"
+    )
+    assert (
+        ok(cli(env, "param", "get", "drive_node", "pole_pairs", *ns)).strip()
+        == "pole_pairs = 2 (integer)"
+    )
     run = cli(env, "param", "set", "sim_node", "feed_mass_kg", "60.0", *ns)
     assert run.returncode == 2 and one_line(run.stderr) == (
         "conveyor-twin param: refused: parameter 'feed_mass_kg' = 60.0 is above the maximum; "
-        "allowed: a finite double in [0.0001, 50]")
+        "allowed: a finite double in [0.0001, 50]"
+    )
     run = cli(env, "param", "set", "drive_node", "pole_pairs", "3", *ns)
     assert run.returncode == 2 and "read-only" in one_line(run.stderr)
     # the node's own refusal of an unknown name (ros2 param set gets the same)
     # (the probe is in the root namespace: it names the node fully)
     result = twins.client.set_parameter("/line_a/sim_node", "feed_mas_kg", 1.0)
     assert not result.successful
-    assert result.reason.startswith("parameter 'feed_mas_kg' is not a parameter of /line_a/sim_node; known: ")
+    assert result.reason.startswith(
+        "parameter 'feed_mas_kg' is not a parameter of /line_a/sim_node; known: "
+    )
     # the other twin is untouched
-    assert twins.client.get_parameters("/line_b/sim_node", ["feed_mass_kg"]) == {"feed_mass_kg": 1.0}
+    assert twins.client.get_parameters("/line_b/sim_node", ["feed_mass_kg"]) == {
+        "feed_mass_kg": 1.0
+    }
 
 
 def test_pause_step_resume_set_rtf_and_reset_drive_the_right_simulation(twins):
@@ -238,15 +324,25 @@ def test_pause_step_resume_set_rtf_and_reset_drive_the_right_simulation(twins):
     assert status(env, "/line_a")["sim_time_s"] == pytest.approx(t0 + 0.05, abs=1e-6)
     run = cli(env, "set-rtf", "-1", *ns)
     assert run.returncode == 2 and "must be >= 0" in one_line(run.stderr)
-    assert twins.client.get_parameters("/line_a/sim_node", ["real_time_factor"]) == {"real_time_factor": RTF}
+    assert twins.client.get_parameters("/line_a/sim_node", ["real_time_factor"]) == {
+        "real_time_factor": RTF
+    }
     assert "real_time_factor = 0.8 set on /line_a/sim_node" in ok(cli(env, "set-rtf", "0.8", *ns))
-    assert twins.client.get_parameters("/line_a/sim_node", ["real_time_factor"]) == {"real_time_factor": 0.8}
-    assert twins.client.get_parameters("/line_b/sim_node", ["real_time_factor"]) == {"real_time_factor": RTF}
+    assert twins.client.get_parameters("/line_a/sim_node", ["real_time_factor"]) == {
+        "real_time_factor": 0.8
+    }
+    assert twins.client.get_parameters("/line_b/sim_node", ["real_time_factor"]) == {
+        "real_time_factor": RTF
+    }
     assert "resumed at t = " in ok(cli(env, "resume", *ns))
-    wait_for(lambda: status(env, "/line_a")["sim_time_s"] > t0 + 0.2, "/line_a to run again", 120.0)
+    wait_for(
+        lambda: status(env, "/line_a")["sim_time_s"] > t0 + 0.2, "/line_a to run again", 120.0
+    )
     before = len(twins.clocks["/line_a/clock"])
     assert "reset to the initial state" in ok(cli(env, "reset", *ns))
-    twins.client.spin_until(lambda: any(t < 0.1 for t in twins.clocks["/line_a/clock"][before:]), 30.0)
+    twins.client.spin_until(
+        lambda: any(t < 0.1 for t in twins.clocks["/line_a/clock"][before:]), 30.0
+    )
     assert min(twins.clocks["/line_a/clock"][before:]) < 0.1  # /line_a's time starts again
     assert twins.clocks["/line_b/clock"][-1] > 1.0  # /line_b's goes on
 
@@ -257,11 +353,20 @@ def test_record_writes_a_rosbag2_mcap_that_another_reader_reads_back(twins, tmp_
 
     bag = tmp_path / "line_b_bag"
     truth = {}  # joint_states the probe received, by stamp
-    sub = twins.node.create_subscription(JointState, "/line_b/joint_states",
-                                         lambda m: truth.setdefault(stamp_s(m.header.stamp), list(m.position)),
-                                         I.reliable_qos(1000))
-    recorder = subprocess.Popen([*CLI, "record", "--out", str(bag), "--namespace", "/line_b", "--duration", "8"],
-                                cwd=ROOT, env=twins.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    sub = twins.node.create_subscription(
+        JointState,
+        "/line_b/joint_states",
+        lambda m: truth.setdefault(stamp_s(m.header.stamp), list(m.position)),
+        I.reliable_qos(1000),
+    )
+    recorder = subprocess.Popen(
+        [*CLI, "record", "--out", str(bag), "--namespace", "/line_b", "--duration", "8"],
+        cwd=ROOT,
+        env=twins.env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         while recorder.poll() is None:
             spin(twins, 0.5)
@@ -275,24 +380,39 @@ def test_record_writes_a_rosbag2_mcap_that_another_reader_reads_back(twins, tmp_
     assert "written to" in out
     metadata = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert metadata["storage_identifier"] == "mcap" and metadata["version"] == 9
-    counted = {t["topic_metadata"]["name"]: t["message_count"] for t in metadata["topics_with_message_count"]}
+    counted = {
+        t["topic_metadata"]["name"]: t["message_count"]
+        for t in metadata["topics_with_message_count"]
+    }
     (mcap_file,) = bag.glob("*.mcap")
     messages = {}
     with open(mcap_file, "rb") as f:
-        for schema, channel, _, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        for schema, channel, _, decoded in make_reader(
+            f, decoder_factories=[DecoderFactory()]
+        ).iter_decoded_messages():
             assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
             messages.setdefault(channel.topic, []).append(decoded)
     assert {t: len(messages.get(t, [])) for t in counted} == counted
-    assert {"/line_b/clock", "/line_b/joint_states", "/line_b/trough/displacement", "/diagnostics"} <= set(counted)
+    assert {
+        "/line_b/clock",
+        "/line_b/joint_states",
+        "/line_b/trough/displacement",
+        "/diagnostics",
+    } <= set(counted)
     assert not any(t.startswith("/line_a/") for t in counted)
 
     # Reliable streams: one message per period of simulation time (shipped rates), at most; a
     # publisher's history (depth 10) may still drop a few while the recorder is starved of CPU.
     for topic, rate_hz in (("/line_b/joint_states", 200.0), ("/line_b/clock", 100.0)):
-        stamps = [stamp_s(m.header.stamp if hasattr(m, "header") else m.clock) for m in messages[topic]]
+        stamps = [
+            stamp_s(m.header.stamp if hasattr(m, "header") else m.clock) for m in messages[topic]
+        ]
         span = stamps[-1] - stamps[0]
         expected = span * rate_hz + 1
-        print(f"{topic}: {len(stamps)} messages over {span:.3f} s of simulation time, {expected:.0f} published")
+        print(
+            f"{topic}: {len(stamps)} messages over {span:.3f} s of simulation time, "
+            f"{expected:.0f} published"
+        )
         assert span > 0.5, topic
         assert 0.9 * expected <= len(stamps) <= expected + 1e-6, topic
         assert all(b > a for a, b in zip(stamps, stamps[1:])), topic
@@ -302,7 +422,9 @@ def test_record_writes_a_rosbag2_mcap_that_another_reader_reads_back(twins, tmp_
     assert len(stamps) <= (stamps[-1] - stamps[0]) * 1000.0 + 1
     assert all(abs(s * 1000.0 - round(s * 1000.0)) < 1e-6 for s in stamps)
     # The values are what was published: the probe's own copy of the same samples.
-    recorded = {stamp_s(m.header.stamp): list(m.position) for m in messages["/line_b/joint_states"]}
+    recorded = {
+        stamp_s(m.header.stamp): list(m.position) for m in messages["/line_b/joint_states"]
+    }
     common = sorted(set(recorded) & set(truth))
     assert len(common) > 0.9 * len(recorded)
     assert all(recorded[s] == truth[s] for s in common)
@@ -310,8 +432,11 @@ def test_record_writes_a_rosbag2_mcap_that_another_reader_reads_back(twins, tmp_
 
     run = cli(twins.env, "record", "--out", str(bag), "--namespace", "/line_b", "--duration", "1")
     assert run.returncode == 2
-    assert one_line(run.stderr) == f"conveyor-twin record: error: {bag} exists already; not overwriting it " \
-                                   "(choose another --out)"
+    assert (
+        one_line(run.stderr)
+        == f"conveyor-twin record: error: {bag} exists already; not overwriting it "
+        "(choose another --out)"
+    )
 
 
 def test_version_is_the_package_version():

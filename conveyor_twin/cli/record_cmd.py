@@ -7,6 +7,7 @@ message is logged at its wall-clock receive time; the samples' own stamps are si
 Topics appearing later (a node started after the recording) are picked up once a second.
 The writer is conveyor_twin.recording.bag (ROS-free).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -23,16 +24,34 @@ _DEPTH = 1000
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("record", help="record the running twin's topics to a rosbag2 bag (MCAP)",
-                       description=__doc__.splitlines()[0].split(": ", 1)[1])
-    p.add_argument("--out", required=True, metavar="PATH", help="bag directory to create (must not exist)")
-    p.add_argument("--topics", nargs="+", metavar="TOPIC",
-                   help="topics to record, relative to --namespace or absolute (default: every topic of "
-                        "the twin, its clock and /diagnostics)")
-    p.add_argument("--duration", type=positive_float, metavar="S", help="stop after S wall seconds "
-                                                                         "(default: at Ctrl-C)")
-    p.add_argument("--timeout", type=positive_float, default=10.0, metavar="S",
-                   help="how long to wait for the first topic to appear, s (default 10)")
+    p = sub.add_parser(
+        "record",
+        help="record the running twin's topics to a rosbag2 bag (MCAP)",
+        description=__doc__.splitlines()[0].split(": ", 1)[1],
+    )
+    p.add_argument(
+        "--out", required=True, metavar="PATH", help="bag directory to create (must not exist)"
+    )
+    p.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="TOPIC",
+        help="topics to record, relative to --namespace or absolute (default: every topic of "
+        "the twin, its clock and /diagnostics)",
+    )
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        metavar="S",
+        help="stop after S wall seconds " "(default: at Ctrl-C)",
+    )
+    p.add_argument(
+        "--timeout",
+        type=positive_float,
+        default=10.0,
+        metavar="S",
+        help="how long to wait for the first topic to appear, s (default 10)",
+    )
     add_namespace_argument(p)
     p.set_defaults(run=run)
 
@@ -64,22 +83,34 @@ class _Recorder:
             if not publishers:
                 continue
             offered = [p.qos_profile for p in publishers]
-            qos = TopicQos(reliable=all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered),
-                           transient_local=all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered),
-                           depth=max(q.depth for q in offered) or 10)  # discovery may not tell the depth (0)
+            qos = TopicQos(
+                reliable=all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered),
+                transient_local=all(
+                    q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered
+                ),
+                depth=max(q.depth for q in offered) or 10,
+            )  # discovery may not tell the depth (0)
             type_name = types[topic][0]
             self.bag.add_topic(topic, type_name, qos)
             profile = QoSProfile(
                 depth=_DEPTH,
-                reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL if qos.transient_local else DurabilityPolicy.VOLATILE)
+                reliability=(
+                    ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT
+                ),
+                durability=(
+                    DurabilityPolicy.TRANSIENT_LOCAL
+                    if qos.transient_local
+                    else DurabilityPolicy.VOLATILE
+                ),
+            )
             clock = node.get_clock()
 
             def write(data, topic=topic, type_name=type_name):
                 self.bag.write(topic, type_name, clock.now().nanoseconds, data)
 
             self._subscriptions[topic] = node.create_subscription(
-                _message_class(type_name), topic, write, profile, raw=True)
+                _message_class(type_name), topic, write, profile, raw=True
+            )
 
     @property
     def topics(self) -> list[str]:
@@ -102,8 +133,10 @@ def run(args) -> int:
     bag = BagWriter(args.out)  # first: an existing PATH is refused before anything else happens
     stop: list[int] = []
     # A flag, not KeyboardInterrupt: a signal must not land in the middle of a write to the bag.
-    previous = {s: signal.signal(s, lambda signum, frame: stop.append(signum))
-                for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {
+        s: signal.signal(s, lambda signum, frame: stop.append(signum))
+        for s in (signal.SIGINT, signal.SIGTERM)
+    }
     try:
         with session(args.namespace, args.timeout, name="conveyor_twin_record") as client:
             recorder = _Recorder(client, bag, wanted_topics(client, args.topics))
@@ -114,10 +147,15 @@ def run(args) -> int:
             if not recorder.topics:
                 bag.close()
                 shutil.rmtree(args.out)  # created by this command, and empty
-                raise ConfigError(f"none of the topics appeared within {args.timeout:g} s: "
-                                  f"{', '.join(recorder.wanted)} (is the twin running?)")
-            print(f"conveyor-twin record: recording {', '.join(recorder.topics)} to {args.out}"
-                  + (f" for {args.duration:g} s" if args.duration else "; Ctrl-C stops"), flush=True)
+                raise ConfigError(
+                    f"none of the topics appeared within {args.timeout:g} s: "
+                    f"{', '.join(recorder.wanted)} (is the twin running?)"
+                )
+            print(
+                f"conveyor-twin record: recording {', '.join(recorder.topics)} to {args.out}"
+                + (f" for {args.duration:g} s" if args.duration else "; Ctrl-C stops"),
+                flush=True,
+            )
             end = None if args.duration is None else time.monotonic() + args.duration
             while not stop and (end is None or time.monotonic() < end):
                 left = _GRAPH_POLL_S if end is None else min(_GRAPH_POLL_S, end - time.monotonic())
@@ -128,6 +166,9 @@ def run(args) -> int:
         for s, handler in previous.items():
             signal.signal(s, handler)
     total = sum(bag.counts.values())
-    print(f"conveyor-twin record: {total} messages on {len(bag.counts)} topics written to {args.out} "
-          f"(rosbag2, MCAP storage)")
+    print(
+        f"conveyor-twin record: {total} messages on {len(bag.counts)} topics written to "
+        f"{args.out} "
+        f"(rosbag2, MCAP storage)"
+    )
     return 0

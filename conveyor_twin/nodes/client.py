@@ -4,6 +4,7 @@
 ``sim_node``) resolve under that node's namespace, so a client node created in a twin's namespace
 talks to that twin. :func:`session` makes such a node for one command and cleans up after it.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -33,7 +34,11 @@ class TwinClient:
 
     def fqn(self, node_name: str) -> str:
         """The fully qualified name of a twin node (``/ns/sim_node``)."""
-        return node_name if node_name.startswith("/") else I.fully_qualified(self.namespace, node_name)
+        return (
+            node_name
+            if node_name.startswith("/")
+            else I.fully_qualified(self.namespace, node_name)
+        )
 
     def spin_until(self, condition: Callable[[], bool], timeout_s: float | None = None) -> bool:
         deadline = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
@@ -67,63 +72,81 @@ class TwinClient:
 
         client = self._parameter_clients.get(node_name)
         if client is None:
-            client = self._parameter_clients[node_name] = AsyncParameterClient(self.node, node_name)
+            client = self._parameter_clients[node_name] = AsyncParameterClient(
+                self.node, node_name
+            )
         if not self.spin_until(client.services_are_ready):
-            raise TwinUnreachable(f"{self.fqn(node_name)} has no parameter services within "
-                                  f"{self.timeout_s:g} s")
+            raise TwinUnreachable(
+                f"{self.fqn(node_name)} has no parameter services within " f"{self.timeout_s:g} s"
+            )
         return client
 
     def get_parameters(self, node_name: str, names: list[str]) -> dict[str, Any]:
         """Values by name; an undeclared name is None."""
         from rclpy.parameter import parameter_value_to_python
 
-        response = self._result(self._parameters(node_name).get_parameters(names),
-                                f"{self.fqn(node_name)}/get_parameters")
+        response = self._result(
+            self._parameters(node_name).get_parameters(names),
+            f"{self.fqn(node_name)}/get_parameters",
+        )
         return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
 
     def list_parameters(self, node_name: str) -> list[str]:
-        response = self._result(self._parameters(node_name).list_parameters(),
-                                f"{self.fqn(node_name)}/list_parameters")
+        response = self._result(
+            self._parameters(node_name).list_parameters(), f"{self.fqn(node_name)}/list_parameters"
+        )
         return sorted(response.result.names)
 
     def describe_parameters(self, node_name: str, names: list[str]) -> list:
         """rcl_interfaces/ParameterDescriptor of each name (type 0 for an undeclared one)."""
-        response = self._result(self._parameters(node_name).describe_parameters(names),
-                                f"{self.fqn(node_name)}/describe_parameters")
+        response = self._result(
+            self._parameters(node_name).describe_parameters(names),
+            f"{self.fqn(node_name)}/describe_parameters",
+        )
         return list(response.descriptors)
 
     def set_parameter(self, node_name: str, name: str, value: Any):
         """Set one parameter; the SetParametersResult (successful, reason)."""
         from rclpy.parameter import Parameter
 
-        response = self._result(self._parameters(node_name).set_parameters([Parameter(name, value=value)]),
-                                f"{self.fqn(node_name)}/set_parameters")
+        response = self._result(
+            self._parameters(node_name).set_parameters([Parameter(name, value=value)]),
+            f"{self.fqn(node_name)}/set_parameters",
+        )
         return response.results[0]
 
     def send_setpoint(self, frequency_hz: float) -> None:
-        """Publish drive/frequency_setpoint (latched, as the drive subscribes) and wait until it is acked."""
+        """Publish drive/frequency_setpoint (latched, as the drive takes it); wait for the ack."""
         from rclpy.duration import Duration
         from std_msgs.msg import Float64
 
         publisher = self.node.create_publisher(Float64, I.FREQUENCY_SETPOINT, I.LATCHED)
         try:
             if not self.spin_until(lambda: publisher.get_subscription_count() > 0):
-                raise TwinUnreachable(f"nothing subscribes {self.node.resolve_topic_name(I.FREQUENCY_SETPOINT)} "
-                                      f"within {self.timeout_s:g} s")
+                raise TwinUnreachable(
+                    f"nothing subscribes {self.node.resolve_topic_name(I.FREQUENCY_SETPOINT)} "
+                    f"within {self.timeout_s:g} s"
+                )
             publisher.publish(Float64(data=frequency_hz))
             if not publisher.wait_for_all_acked(Duration(seconds=self.timeout_s)):
-                raise TwinUnreachable(f"the setpoint was not acknowledged within {self.timeout_s:g} s")
+                raise TwinUnreachable(
+                    f"the setpoint was not acknowledged within {self.timeout_s:g} s"
+                )
         finally:
             self.node.destroy_publisher(publisher)
 
     def node_names(self) -> set[str]:
         """Fully qualified names of the nodes on the graph now."""
-        return {I.fully_qualified(ns, name) for name, ns in self.node.get_node_names_and_namespaces()}
+        return {
+            I.fully_qualified(ns, name) for name, ns in self.node.get_node_names_and_namespaces()
+        }
 
 
 @contextlib.contextmanager
-def session(namespace: str = "", timeout_s: float = 5.0, name: str = "conveyor_twin_client") -> Iterator[TwinClient]:
-    """rclpy context + a short-lived node in ``namespace`` for one command (signal handlers left alone)."""
+def session(
+    namespace: str = "", timeout_s: float = 5.0, name: str = "conveyor_twin_client"
+) -> Iterator[TwinClient]:
+    """rclpy context + a short-lived node in ``namespace`` for one command (no signal handlers)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -131,7 +154,9 @@ def session(namespace: str = "", timeout_s: float = 5.0, name: str = "conveyor_t
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     try:
-        node = rclpy.create_node(f"{name}_{os.getpid()}", namespace=namespace or "/", context=context)
+        node = rclpy.create_node(
+            f"{name}_{os.getpid()}", namespace=namespace or "/", context=context
+        )
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         try:

@@ -7,6 +7,7 @@ statuses carry the fully qualified node name. ``/clock`` is absolute in the code
 twin remaps it (:func:`namespace_remaps`) so each twin keeps its own simulation time.
 Interfaces: docs/architecture.md.
 """
+
 from __future__ import annotations
 
 from typing import Iterable
@@ -56,19 +57,28 @@ SUPPLY_NAMES = ("synchronous_speed", "breakdown_speed")
 
 # --- QoS ---------------------------------------------------------------------------------------
 #: a state, not a stream: reliable, and a late subscriber gets the last value
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def sensor_qos(depth: int) -> QoSProfile:
     """Sensor data (best effort, volatile) with a history deep enough for one burst of the sim."""
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.VOLATILE,
+        history=HistoryPolicy.KEEP_LAST,
+    )
 
 
 def reliable_qos(depth: int) -> QoSProfile:
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+        history=HistoryPolicy.KEEP_LAST,
+    )
 
 
 # --- time --------------------------------------------------------------------------------------
@@ -92,7 +102,8 @@ def status_name(node_fqn: str, what: str) -> str:
 
 
 def namespace_remaps(namespace: str) -> list[str]:
-    """``--ros-args`` remaps that put a node, and the /clock it publishes or follows, in ``namespace``.
+    """``--ros-args`` remaps that put a node, and the /clock it publishes or follows, in
+    ``namespace``.
 
     rcl applies a remap to every name the node resolves, absolute ones included, so the sim's
     publisher and rclpy's TimeSource subscription (both on ``/clock``) land on ``/ns/clock``.
@@ -108,21 +119,43 @@ def clock_topic(namespace: str) -> str:
 
 
 #: what ``conveyor-twin record`` records by default (besides the clock and /diagnostics)
-RECORDED_TOPICS = (TROUGH_DISPLACEMENT, ELIMINATOR_TAU, FEED_VELOCITY, FEED_PARTICLES, JOINT_STATES,
-                   FREQUENCY_SETPOINT, OUTPUT_FREQUENCY, MOTOR_SUPPLY, VIBRATION, TRANSPORT_VELOCITY,
-                   SPECTRUM, CHARACTERISTIC)
+RECORDED_TOPICS = (
+    TROUGH_DISPLACEMENT,
+    ELIMINATOR_TAU,
+    FEED_VELOCITY,
+    FEED_PARTICLES,
+    JOINT_STATES,
+    FREQUENCY_SETPOINT,
+    OUTPUT_FREQUENCY,
+    MOTOR_SUPPLY,
+    VIBRATION,
+    TRANSPORT_VELOCITY,
+    SPECTRUM,
+    CHARACTERISTIC,
+)
 
 
 # --- diagnostics -------------------------------------------------------------------------------
-def diagnostics(node, what: str, hardware_id: str, level: int, message: str,
-                values: Iterable[tuple[str, str]], stamp_s: float | None = None) -> DiagnosticArray:
+def diagnostics(
+    node,
+    what: str,
+    hardware_id: str,
+    level: int,
+    message: str,
+    values: Iterable[tuple[str, str]],
+    stamp_s: float | None = None,
+) -> DiagnosticArray:
     """A DiagnosticArray with one status of ``node`` named :func:`status_name`.
 
     Stamped with ``stamp_s`` (s) when given, else with the node clock.
     """
-    status = DiagnosticStatus(name=status_name(node.get_fully_qualified_name(), what),
-                              hardware_id=hardware_id, level=level, message=message,
-                              values=[KeyValue(key=k, value=v) for k, v in values])
+    status = DiagnosticStatus(
+        name=status_name(node.get_fully_qualified_name(), what),
+        hardware_id=hardware_id,
+        level=level,
+        message=message,
+        values=[KeyValue(key=k, value=v) for k, v in values],
+    )
     msg = DiagnosticArray(status=[status])
     if stamp_s is None:
         msg.header.stamp = node.get_clock().now().to_msg()

@@ -13,6 +13,7 @@ value is what rclpy would give the node. Checks on top of rcl's rules (one-line 
 naming what was wrong): a section whose node name is none of the twin's nodes, and a parameter
 no node it applies to declares.
 """
+
 from __future__ import annotations
 
 import re
@@ -51,7 +52,9 @@ def node_fqn(namespace: str, name: str) -> str:
 def _regex(pattern: str) -> re.Pattern:
     out = ""
     for token in pattern.strip("/").split("/"):
-        out += "(/[^/]+)*" if token == "**" else "/[^/]+" if token == "*" else "/" + re.escape(token)
+        out += (
+            "(/[^/]+)*" if token == "**" else "/[^/]+" if token == "*" else "/" + re.escape(token)
+        )
     return re.compile(out)
 
 
@@ -88,12 +91,16 @@ def read_sections(path: str | Path) -> list[Section]:
         for key, value in mapping.items():
             written = "/".join([*keys, str(key)])
             if not isinstance(value, dict):
-                raise ConfigError(f"parameters file '{path}': section '{written}' must contain a "
-                                  f"'{_PARAMS_KEY}' mapping")
+                raise ConfigError(
+                    f"parameters file '{path}': section '{written}' must contain a "
+                    f"'{_PARAMS_KEY}' mapping"
+                )
             if _PARAMS_KEY in value:
                 if not isinstance(value[_PARAMS_KEY], dict) or len(value) > 1:
-                    raise ConfigError(f"parameters file '{path}': section '{written}' must contain a "
-                                      f"'{_PARAMS_KEY}' mapping and nothing else")
+                    raise ConfigError(
+                        f"parameters file '{path}': section '{written}' must contain a "
+                        f"'{_PARAMS_KEY}' mapping and nothing else"
+                    )
                 pattern = "/" + "/".join(k.strip("/") for k in [*keys, str(key)])
                 sections.append(Section(written, pattern, _flatten(value[_PARAMS_KEY])))
             else:
@@ -112,25 +119,34 @@ def node_values(sections: Iterable[Section], node_fqn: str) -> dict[str, Any]:
     return values
 
 
-def check_names(path: str | Path, sections: Iterable[Section], known: Mapping[str, Iterable[str]]) -> None:
+def check_names(
+    path: str | Path, sections: Iterable[Section], known: Mapping[str, Iterable[str]]
+) -> None:
     """Refuse a section for none of the ``known`` nodes (name -> its parameter names), and a
     parameter none of the nodes it applies to declares."""
     known = {name: set(params) | set(ROS_OWNED) for name, params in known.items()}
     where = f"{Path(path).name}: "
     for section in sections:
-        names = [n for n in known if section.applies_to(f"{section.pattern.rsplit('/', 1)[0]}/{n}")]
+        names = [
+            n for n in known if section.applies_to(f"{section.pattern.rsplit('/', 1)[0]}/{n}")
+        ]
         if not names:
-            raise ConfigError(f"{where}unknown node section '{section.key}'; known nodes: "
-                              f"{', '.join(sorted(known))} (or '/**' for all)")
+            raise ConfigError(
+                f"{where}unknown node section '{section.key}'; known nodes: "
+                f"{', '.join(sorted(known))} (or '/**' for all)"
+            )
         declared = set().union(*(known[n] for n in names))
         unknown = sorted(set(section.parameters) - declared)
         if unknown:
-            raise ConfigError(f"{where}section '{section.key}': unknown parameter '{unknown[0]}'; known: "
-                              f"{', '.join(sorted(declared - set(ROS_OWNED)))}")
+            raise ConfigError(
+                f"{where}section '{section.key}': unknown parameter '{unknown[0]}'; known: "
+                f"{', '.join(sorted(declared - set(ROS_OWNED)))}"
+            )
 
 
-def values_for(path: str | Path, node_fqn: str, own: Iterable[str],
-               known: Mapping[str, Iterable[str]]) -> dict[str, Any]:
+def values_for(
+    path: str | Path, node_fqn: str, own: Iterable[str], known: Mapping[str, Iterable[str]]
+) -> dict[str, Any]:
     """The checked values a file sets for one node: :func:`check_names`, then the ones it declares
     (``own``) among those the file's matching sections set (wildcard sections may set others')."""
     sections = read_sections(path)

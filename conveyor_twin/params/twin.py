@@ -1,4 +1,5 @@
 """The twin's nodes and their parameters, for the checks of a parameters file (ROS-free)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,8 +15,11 @@ from conveyor_twin.params.viz import VIZ_PARAMS
 
 #: node name -> its parameters (one entry per node executable)
 TWIN_PARAMS: dict[str, tuple[ParamSpec, ...]] = {
-    "sim_node": tuple(SIM_PARAMS), "drive_node": tuple(DRIVE_PARAMS),
-    "analysis_node": tuple(ANALYSIS_PARAMS), "viz_node": tuple(VIZ_PARAMS)}
+    "sim_node": tuple(SIM_PARAMS),
+    "drive_node": tuple(DRIVE_PARAMS),
+    "analysis_node": tuple(ANALYSIS_PARAMS),
+    "viz_node": tuple(VIZ_PARAMS),
+}
 
 
 def parameter_names() -> dict[str, list[str]]:
@@ -30,9 +34,11 @@ def check_twin_file(path: str | Path, namespace: str, nodes: Iterable[str]) -> N
     fqns = {node: files.node_fqn(namespace, node) for node in nodes}
     for section in sections:
         if not any(section.applies_to(fqn) for fqn in fqns.values()):
-            raise ConfigError(f"{Path(path).name}: section '{section.key}' applies to no node of this twin "
-                              f"({', '.join(fqns.values())}); by rclpy's rules 'sim_node' is /sim_node "
-                              "only, '/**/sim_node' is sim_node in every namespace")
+            raise ConfigError(
+                f"{Path(path).name}: section '{section.key}' applies to no node of this twin "
+                f"({', '.join(fqns.values())}); by rclpy's rules 'sim_node' is /sim_node "
+                "only, '/**/sim_node' is sim_node in every namespace"
+            )
     for node, fqn in fqns.items():
         own = {s.name for s in TWIN_PARAMS[node]}
         values = {k: v for k, v in files.node_values(sections, fqn).items() if k in own}

@@ -11,6 +11,7 @@ A bag is a directory with ``metadata.yaml`` and one ``.mcap`` file carrying the 
 of every type and CDR messages, so ``ros2 bag info``/``play``, Foxglove and PlotJuggler read it.
 Message types come from the ROS 2 Jazzy type store that rosbags ships.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -33,7 +34,7 @@ class TopicQos:
 
 
 class BagWriter:
-    """One new bag; refuses an existing path. Use as a context manager (closing writes metadata)."""
+    """One new bag; refuses an existing path. A context manager (closing writes the metadata)."""
 
     def __init__(self, path: str | Path):
         from rosbags.rosbag2 import StoragePlugin, Writer
@@ -41,7 +42,9 @@ class BagWriter:
 
         self.path = Path(path)
         if self.path.exists():
-            raise ConfigError(f"{self.path} exists already; not overwriting it (choose another --out)")
+            raise ConfigError(
+                f"{self.path} exists already; not overwriting it (choose another --out)"
+            )
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
@@ -50,12 +53,19 @@ class BagWriter:
 
     @property
     def types(self) -> dict[str, type]:
-        """Message classes by type name (``geometry_msgs/msg/Vector3Stamped``), for :meth:`write`."""
+        """Message classes by name (``geometry_msgs/msg/Vector3Stamped``), for :meth:`write`."""
         return self._typestore.types
 
     def add_topic(self, topic: str, msgtype: str, qos: TopicQos | None = None) -> None:
-        """Declare a topic before its first message (else :meth:`write` declares it with defaults)."""
-        from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+        """Declare a topic before its first message (else :meth:`write` declares it, defaults)."""
+        from rosbags.interfaces import (
+            Qos,
+            QosDurability,
+            QosHistory,
+            QosLiveliness,
+            QosReliability,
+            QosTime,
+        )
 
         if topic in self._connections:
             raise ConfigError(f"topic {topic} is already in the bag")
@@ -63,13 +73,22 @@ class BagWriter:
             raise ConfigError(f"topic {topic}: message type '{msgtype}' is not a ROS 2 Jazzy type")
         qos = qos or TopicQos()
         never = QosTime(sec=0, nsec=0)
-        offered = Qos(history=QosHistory.KEEP_LAST, depth=qos.depth,
-                      reliability=QosReliability.RELIABLE if qos.reliable else QosReliability.BEST_EFFORT,
-                      durability=QosDurability.TRANSIENT_LOCAL if qos.transient_local else QosDurability.VOLATILE,
-                      deadline=never, lifespan=never, liveliness=QosLiveliness.AUTOMATIC,
-                      liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
+        offered = Qos(
+            history=QosHistory.KEEP_LAST,
+            depth=qos.depth,
+            reliability=QosReliability.RELIABLE if qos.reliable else QosReliability.BEST_EFFORT,
+            durability=(
+                QosDurability.TRANSIENT_LOCAL if qos.transient_local else QosDurability.VOLATILE
+            ),
+            deadline=never,
+            lifespan=never,
+            liveliness=QosLiveliness.AUTOMATIC,
+            liveliness_lease_duration=never,
+            avoid_ros_namespace_conventions=False,
+        )
         self._connections[topic] = self._writer.add_connection(
-            topic, msgtype, typestore=self._typestore, offered_qos_profiles=[offered])
+            topic, msgtype, typestore=self._typestore, offered_qos_profiles=[offered]
+        )
         self.counts[topic] = 0
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, message_or_cdr: Any) -> None:
