@@ -144,3 +144,18 @@ def test_up_with_a_duration_ends_by_itself(ros_env):
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "all nodes stopped" in run.stdout and "Traceback" not in run.stderr
+
+
+def test_up_puts_each_node_in_the_namespace_on_its_clock_with_moved_ports():
+    from conveyor_twin.cli.up_cmd import node_command, twin_ports
+
+    ports = twin_ports("viz_node", None, "/line2", 10)
+    assert ports == {"serve_grpc_port": 9886, "serve_web_port": 9100, "spawn_port": 9886}
+    assert twin_ports("sim_node", None, "/line2", 10) == {} and twin_ports("viz_node", None, "", 0) == {}
+    cmd = node_command("viz_node", True, None, "off", "/line2", ports, ["-p", "queue_depth:=50"])
+    args = cmd[cmd.index("--ros-args") + 1:]
+    assert args == ["-r", "__ns:=/line2", "-r", "/clock:=/line2/clock", "-p", "use_sim_time:=true",
+                    "-p", "rerun_mode:='off'", "-p", "serve_grpc_port:=9886", "-p", "serve_web_port:=9100",
+                    "-p", "spawn_port:=9886", "-p", "queue_depth:=50"]  # the user's --ros-args last: they win
+    root = node_command("sim_node", False, None, None)
+    assert root[root.index("--ros-args") + 1:] == []  # the root twin keeps /clock
