@@ -168,7 +168,7 @@ class SyntheticTwin(Node):
         if k % OUTPUT_DIVIDER == 0:
             self.publish("drive/output_frequency", Float64(data=self.frequency_hz))
         if k % ANALYSIS_DIVIDER == 0:
-            self.publish("analysis/vibration", Vector3Stamped(header=h, vector=_vec(w / (2 * math.pi), A, 30.0)))
+            self.publish("analysis/vibration", Vector3Stamped(header=h, vector=_vec(w / (2 * math.pi), A, math.radians(30.0))))
             tv = TwistStamped(header=h)
             tv.twist.linear.x = V_MEAN
             self.publish("analysis/transport_velocity", tv)

@@ -83,7 +83,7 @@ class Rig:
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
-            if status.name.startswith("analysis_node"):
+            if status.name == "/analysis_node: camera":
                 self.got["diagnostics"].append((self.phase, status, stamp_s(msg.header.stamp)))
 
     def _on_log(self, msg):

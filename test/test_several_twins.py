@@ -134,7 +134,7 @@ def twins(graph, tmp_path_factory):
         t.executor = SingleThreadedExecutor()
         t.executor.add_node(t.node)
         t.client = TwinClient(t.node, t.executor, timeout_s=60.0)
-        t.clocks = {topic: [] for topic in ("/line_a/clock", "/line_b/clock", "/clock")}
+        t.clocks = {topic: [] for topic in ("/line_a/clock", "/line_b/clock")}
         for topic, samples in t.clocks.items():
             t.node.create_subscription(
                 Clock, topic, lambda m, s=samples: s.append(stamp_s(m.clock)), 5000
@@ -212,10 +212,10 @@ def test_two_twins_follow_their_own_drives_on_their_own_clocks(twins):
         speeds["/line_b"] - speeds["/line_a"] > 15.0
     )  # 45 vs 50.93 Hz: 141 vs 160 rad/s synchronous
     spin(twins, 2.0)
+    # the root clock is none of theirs (another test on this machine may share the domain ID)
+    root = {i.node_namespace for i in twins.node.get_publishers_info_by_topic("/clock")}
+    assert root.isdisjoint(NAMESPACES), root
     for topic, samples in twins.clocks.items():
-        if topic == "/clock":
-            assert samples == []  # the root clock is nobody's
-            continue
         assert len(samples) > 100, topic
         backwards = sum(b < a for a, b in zip(samples, samples[1:]))
         assert backwards == 0, f"{topic} went backwards {backwards} times"

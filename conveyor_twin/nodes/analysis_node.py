@@ -51,7 +51,7 @@ class AnalysisNode(Node):
         self._pub_transport = self.create_publisher(TwistStamped, I.TRANSPORT_VELOCITY, 10)
         self._pub_spectrum = self.create_publisher(PolygonStamped, I.SPECTRUM, 10)
         # The characteristic is a result, not a stream: a late subscriber gets the last one.
-        self._pub_characteristic = self.create_publisher(PolygonStamped, I.CHARACTERISTIC, I.LATCHED)
+        self._pub_characteristic = self.create_publisher(PolygonStamped, I.CHARACTERISTIC, I.latched_qos())
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
         self.create_subscription(Vector3Stamped, I.TROUGH_DISPLACEMENT, self._on_displacement, _SENSOR)
         self.create_subscription(PoseArray, I.FEED_PARTICLES, self._on_particles, _SENSOR)

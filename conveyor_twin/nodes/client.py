@@ -120,7 +120,7 @@ class TwinClient:
         from rclpy.duration import Duration
         from std_msgs.msg import Float64
 
-        publisher = self.node.create_publisher(Float64, I.FREQUENCY_SETPOINT, I.LATCHED)
+        publisher = self.node.create_publisher(Float64, I.FREQUENCY_SETPOINT, I.latched_qos())
         try:
             if not self.spin_until(lambda: publisher.get_subscription_count() > 0):
                 raise TwinUnreachable(

@@ -36,9 +36,9 @@ class DriveNode(Node):
         self._reference_band = None
 
         self._pub_frequency = self.create_publisher(Float64, I.OUTPUT_FREQUENCY, 10)
-        self._pub_supply = self.create_publisher(JointState, I.MOTOR_SUPPLY, I.LATCHED)
+        self._pub_supply = self.create_publisher(JointState, I.MOTOR_SUPPLY, I.latched_qos())
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
-        self.create_subscription(Float64, I.FREQUENCY_SETPOINT, self._on_setpoint, I.LATCHED)
+        self.create_subscription(Float64, I.FREQUENCY_SETPOINT, self._on_setpoint, I.latched_qos())
         self.create_subscription(JointState, I.JOINT_STATES, self._on_joint_states, 10)
         for command in (self._vfd.start, self._vfd.stop, self._vfd.reset_fault):
             service = I.DRIVE_SERVICES[command.__name__.replace("_", "-")]

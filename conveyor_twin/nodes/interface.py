@@ -5,15 +5,13 @@ a status name is spelled in one place. Topic and service names are relative (the
 the node's namespace); ``/diagnostics`` is absolute, as diagnostic aggregators expect, and its
 statuses carry the fully qualified node name. ``/clock`` is absolute in the code; a namespaced
 twin remaps it (:func:`namespace_remaps`) so each twin keeps its own simulation time.
-Interfaces: docs/architecture.md.
+It imports rclpy and the message packages only inside the functions that need them, so the
+CLI can name things (``--help``) without loading ROS. Interfaces: docs/architecture.md.
 """
 
 from __future__ import annotations
 
 from typing import Iterable
-
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from conveyor_twin.params.files import node_fqn
 from conveyor_twin.physics import layout as L
@@ -56,29 +54,27 @@ ELIMINATOR_JOINT = "eliminator_tau"
 SUPPLY_NAMES = ("synchronous_speed", "breakdown_speed")
 
 # --- QoS ---------------------------------------------------------------------------------------
-#: a state, not a stream: reliable, and a late subscriber gets the last value
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
+def latched_qos():
+    """A state, not a stream: reliable, and a late subscriber gets the last value."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def sensor_qos(depth: int) -> QoSProfile:
+def sensor_qos(depth: int):
     """Sensor data (best effort, volatile) with a history deep enough for one burst of the sim."""
-    return QoSProfile(
-        depth=depth,
-        reliability=ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.VOLATILE,
-        history=HistoryPolicy.KEEP_LAST,
-    )
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 
 
-def reliable_qos(depth: int) -> QoSProfile:
-    return QoSProfile(
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
-        history=HistoryPolicy.KEEP_LAST,
-    )
+def reliable_qos(depth: int):
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 
 
 # --- time --------------------------------------------------------------------------------------
@@ -144,11 +140,13 @@ def diagnostics(
     message: str,
     values: Iterable[tuple[str, str]],
     stamp_s: float | None = None,
-) -> DiagnosticArray:
+):
     """A DiagnosticArray with one status of ``node`` named :func:`status_name`.
 
     Stamped with ``stamp_s`` (s) when given, else with the node clock.
     """
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
     status = DiagnosticStatus(
         name=status_name(node.get_fully_qualified_name(), what),
         hardware_id=hardware_id,

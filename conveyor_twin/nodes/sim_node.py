@@ -59,7 +59,7 @@ _DRIVE_BREAKDOWN_SLIP = next(s.default for s in DRIVE_PARAMS if s.name == "break
 _REQUEST_TIMEOUT_S = 30.0
 #: the worker's longest sleep while idle (paused or diverged): bounds how late it notices a stop
 _IDLE_WAIT_S = 0.2
-_LATCHED = I.LATCHED
+_LATCHED = I.latched_qos()
 _stamp = I.stamp
 
 

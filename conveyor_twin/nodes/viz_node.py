@@ -50,6 +50,8 @@ class VizNode(Node):
         super().__init__(NODE_NAME)
         self._p = declare_and_read(self, node_main.with_defaults(VIZ_PARAMS, defaults))
         check(self._p)  # -p overrides have not been through node_main's check
+        # also with rerun_mode off: every request is judged (and refused naming the parameter)
+        on_change(self, VIZ_PARAMS, self._update_params)
         outputs = parse_mode(self._p["rerun_mode"])
         self._recorder: TwinRecorder | None = None
         self._outputs = None
@@ -77,7 +79,6 @@ class VizNode(Node):
     def _start(self, geometry: Geometry) -> None:
         """Recorder, subscriptions and timers, once the outputs are open."""
         self._recorder = TwinRecorder(self._rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
-        on_change(self, VIZ_PARAMS, self._recorder.update_params)
         r = self._recorder
         sensor = I.sensor_qos(self._p["queue_depth"])
         if self._p["fast_topics"]:
@@ -90,9 +91,9 @@ class VizNode(Node):
                         lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
                                                  [p.position.z for p in m.poses]))
         self._subscribe(JointState, I.JOINT_STATES, sensor, self._on_joints)
-        self._subscribe(Float64, I.FREQUENCY_SETPOINT, I.LATCHED, lambda m: r.on_frequency_setpoint(m.data))
+        self._subscribe(Float64, I.FREQUENCY_SETPOINT, I.latched_qos(), lambda m: r.on_frequency_setpoint(m.data))
         self._subscribe(Float64, I.OUTPUT_FREQUENCY, sensor, lambda m: r.on_output_frequency(m.data))
-        self._subscribe(JointState, I.MOTOR_SUPPLY, I.LATCHED, self._on_motor_supply)
+        self._subscribe(JointState, I.MOTOR_SUPPLY, I.latched_qos(), self._on_motor_supply)
         # the topic's angle is in radians (REP-103); the plot, read by a person, in degrees
         self._subscribe(Vector3Stamped, I.VIBRATION, sensor,
                         lambda m: r.on_vibration(_seconds(m.header.stamp), m.vector.x, m.vector.y,
@@ -116,6 +117,10 @@ class VizNode(Node):
         self._sim_params_timer = self.create_timer(_SIM_PARAM_POLL_S, self._ask_sim_params, clock=steady)
 
     # ------------------------------------------------------------------ helpers
+    def _update_params(self, changes: Mapping[str, Any]) -> None:
+        if self._recorder is not None:
+            self._recorder.update_params(changes)
+
     def _guard(self, what: str, fn: Callable) -> Callable:
         """Run ``fn``; a malformed message is dropped with a (throttled) warning, never a traceback."""
         logger = self.get_logger()
