@@ -94,9 +94,9 @@ def test_a_file_gives_each_node_what_rclpy_gives_it(tmp_path, namespace):
     ("drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n",
      "p.yaml: unknown node section 'drive_nod'; known nodes: analysis_node, drive_node, sim_node, viz_node"),
     ("/**/drive_node:\n  ros__parameters:\n    max_frequency: 10.0\n",
-     "p.yaml: section '/**/drive_node': unknown parameter 'max_frequency'; known: "),
+     "p.yaml: unknown parameter 'max_frequency' in section '/**/drive_node'; known: "),
     ("/**:\n  ros__parameters:\n    no_such_parameter_kg: 1.0\n",
-     "p.yaml: section '/**': unknown parameter 'no_such_parameter_kg'; known: "),
+     "p.yaml: unknown parameter 'no_such_parameter_kg' in section '/**'; known: "),
 ])
 def test_an_unknown_section_or_parameter_in_a_file_is_one_line_naming_it(tmp_path, text, message):
     path = tmp_path / "p.yaml"

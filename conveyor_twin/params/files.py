@@ -139,7 +139,7 @@ def check_names(
         unknown = sorted(set(section.parameters) - declared)
         if unknown:
             raise ConfigError(
-                f"{where}section '{section.key}': unknown parameter '{unknown[0]}'; known: "
+                f"{where}unknown parameter '{unknown[0]}' in section '{section.key}'; known: "
                 f"{', '.join(sorted(declared - set(ROS_OWNED)))}"
             )
 
