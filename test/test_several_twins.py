@@ -419,7 +419,7 @@ def test_record_writes_a_rosbag2_mcap_that_another_reader_reads_back(twins, tmp_
     # A best-effort stream may lose samples on a busy machine, never invent them: at most one per
     # millisecond of simulation time, on the 1 kHz grid.
     stamps = [stamp_s(m.header.stamp) for m in messages["/line_b/trough/displacement"]]
-    assert len(stamps) <= (stamps[-1] - stamps[0]) * 1000.0 + 1
+    assert len(stamps) <= round((stamps[-1] - stamps[0]) * 1000.0) + 1
     assert all(abs(s * 1000.0 - round(s * 1000.0)) < 1e-6 for s in stamps)
     # The values are what was published: the probe's own copy of the same samples.
     recorded = {

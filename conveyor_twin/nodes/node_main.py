@@ -19,6 +19,7 @@ where ``MyNode(defaults)`` declares ``node_main.with_defaults(MY_PARAMS, default
 from __future__ import annotations
 
 import dataclasses
+import signal
 import sys
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, NoReturn, Sequence
@@ -123,6 +124,11 @@ def run(node_name: str, specs: Sequence[ParamSpec], make_node: Callable[[dict[st
             file_values(path, name, specs, check, namespace)
     except ConfigError as exc:
         fail(node_name, str(exc))
+    # rclpy's SIGINT handler shuts the context down (spin then ends), then calls the Python handler
+    # it found: the default one would also raise KeyboardInterrupt wherever the interpreter is,
+    # even inside a finaliser ("Exception ignored in ... Future.__del__"). With this one, Ctrl-C
+    # and `up`'s SIGINT end the node through the context alone.
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     try:
         rclpy.init(args=args)
     except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
