@@ -28,48 +28,22 @@ def _clock_remap(context):
 
 def _nodes(context):
     params_file = LaunchConfiguration('params_file')
-    namespace = LaunchConfiguration('namespace')
     remappings = _clock_remap(context)
     sim_time = {'use_sim_time': True}
+
+    def node(executable, parameters, **extra):
+        return Node(package='conveyor_twin', executable=executable, output='screen',
+                    namespace=LaunchConfiguration('namespace'),
+                    parameters=[params_file, *parameters], remappings=remappings, **extra)
+
+    # rerun_mode as a string as it is: YAML would read a bare 'off' as false
+    rerun_mode = ParameterValue(LaunchConfiguration('rerun_mode'), value_type=str)
     return [
-        Node(
-            package='conveyor_twin',
-            executable='sim_node',
-            namespace=namespace,
-            output='screen',
-            parameters=[params_file],
-            remappings=remappings,
-        ),
-        Node(
-            package='conveyor_twin',
-            executable='drive_node',
-            namespace=namespace,
-            output='screen',
-            parameters=[params_file, sim_time],
-            remappings=remappings,
-        ),
-        Node(
-            package='conveyor_twin',
-            executable='analysis_node',
-            namespace=namespace,
-            output='screen',
-            parameters=[params_file, sim_time],
-            remappings=remappings,
-        ),
-        Node(
-            package='conveyor_twin',
-            executable='viz_node',
-            namespace=namespace,
-            output='screen',
-            # a string as it is: YAML would read a bare 'off' as false
-            parameters=[
-                params_file,
-                sim_time,
-                {'rerun_mode': ParameterValue(LaunchConfiguration('rerun_mode'), value_type=str)},
-            ],
-            remappings=remappings,
-            condition=IfCondition(LaunchConfiguration('use_viz')),
-        ),
+        node('sim_node', []),  # the clock source: not on simulation time
+        node('drive_node', [sim_time]),
+        node('analysis_node', [sim_time]),
+        node('viz_node', [sim_time, {'rerun_mode': rerun_mode}],
+             condition=IfCondition(LaunchConfiguration('use_viz'))),
     ]
 
 
