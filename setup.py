@@ -38,6 +38,8 @@ setup(
             'dask[distributed]',
             # drive_node's Modbus TCP server (conveyor_twin.drive.modbus_server)
             'pymodbus',
+            # `conveyor-twin record`: rosbag2 bags with MCAP storage
+            'rosbags',
         ],
         'test': [
             'pytest',
@@ -47,6 +49,9 @@ setup(
             'colcon-common-extensions',
             # the Modbus tests talk to the drive with a client library independent of the server's
             'pyModbusTCP',
+            # reads back the bags `record` writes, with a reader other than the writer's
+            'mcap',
+            'mcap-ros2-support',
         ],
     },
     zip_safe=True,

@@ -69,7 +69,7 @@ class Probe:
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64
 
-        from conveyor_twin.cli.client_cmd import TwinClient
+        from conveyor_twin.nodes.client import TwinClient
 
         self.node = rclpy.create_node("soak_probe")
         self.executor = SingleThreadedExecutor()

@@ -20,6 +20,7 @@ ALLOWED = {
     "sweep": {"errors", "params", "physics", "analysis", "lifetime", "output_files"},
     "runner": {"errors", "params", "physics", "drive", "analysis", "watchdog"},
     "watchdog": {"errors", "params", "physics"},
+    "recording": {"errors"},
 }
 #: the ROS-free core never imports these, not even inside a function
 ROS = ("rclpy", "rosidl_runtime_py", "launch", "launch_ros", "rosgraph_msgs", "std_msgs",

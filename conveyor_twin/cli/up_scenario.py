@@ -25,8 +25,9 @@ def demo_path() -> Path:
 
 
 class StagedScenario:
-    def __init__(self, scenario, values: dict, overlay: str, directory: str):
+    def __init__(self, scenario, values: dict, overlay: str, directory: str, namespace: str = ""):
         self.scenario = scenario
+        self.namespace = namespace
         self.values = values
         self.overlay = overlay
         self._directory = directory
@@ -47,7 +48,7 @@ class StagedScenario:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        from conveyor_twin.cli.client_cmd import TwinClient, TwinUnreachable
+        from conveyor_twin.nodes.client import TwinClient, TwinUnreachable
         from conveyor_twin.nodes.scenario_player import ScenarioPlayer
 
         def report(text: str) -> None:
@@ -55,7 +56,7 @@ class StagedScenario:
 
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-        node = rclpy.create_node("scenario_player", context=context)
+        node = rclpy.create_node("scenario_player", namespace=self.namespace or "/", context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         try:
@@ -87,7 +88,7 @@ class StagedScenario:
         shutil.rmtree(self._directory, ignore_errors=True)
 
 
-def prepare_scenario(path: str | None, params: str | None) -> StagedScenario:
+def prepare_scenario(path: str | None, params: str | None, namespace: str = "") -> StagedScenario:
     """Load and check the scenario (the demo without ``path``); write the nodes' overlay file."""
     import yaml
 
@@ -108,6 +109,7 @@ def prepare_scenario(path: str | None, params: str | None) -> StagedScenario:
     sections["drive_node"]["initial_frequency_hz"] = values["drive_node"]["initial_frequency_hz"]
     directory = tempfile.mkdtemp(prefix="conveyor_twin_up_")
     overlay = Path(directory) / "scenario_params.yaml"
-    doc = {name: {"ros__parameters": section} for name, section in sections.items() if section}
+    # '/**/node' reaches the node in any namespace (a plain 'node' section only the root one)
+    doc = {f"/**/{name}": {"ros__parameters": section} for name, section in sections.items() if section}
     overlay.write_text(yaml.safe_dump(doc))
-    return StagedScenario(scenario, values, str(overlay), directory)
+    return StagedScenario(scenario, values, str(overlay), directory, namespace)

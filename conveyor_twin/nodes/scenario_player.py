@@ -19,6 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.runner.measure import evaluate, window_results
@@ -110,7 +111,8 @@ class ScenarioPlayer:
         def on_clock(m) -> None:
             self.clock_s = m.clock.sec + m.clock.nanosec * 1e-9
 
-        node.create_subscription(Clock, "/clock", on_clock, 100)
+        # a namespaced twin keeps its own clock (/NS/clock)
+        node.create_subscription(Clock, I.clock_topic(self.client.namespace), on_clock, 100)
         # joint_states is reliable (all six coordinates and speeds); feed/particles best effort
         node.create_subscription(
             JointState,

@@ -27,6 +27,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.sim import SIM_PARAMS
@@ -35,15 +36,11 @@ from conveyor_twin.physics.simulation import Record
 from conveyor_twin.runner.pacing import SamplingPlan
 from conveyor_twin.runner.twin import TwinRunner
 
-NODE_NAME = "sim_node"
-FRAME_ID = "conveyor_base"
-SUPPLY_NAMES = ("synchronous_speed", "breakdown_speed")
-_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def _stamp(msg_time, t_s: float) -> None:
-    """Write simulation time ``t_s`` into a builtin_interfaces/Time in place."""
-    msg_time.sec, msg_time.nanosec = divmod(int(round(t_s * 1e9)), 1_000_000_000)
+NODE_NAME = I.SIM_NODE
+FRAME_ID = I.FRAME_ID
+SUPPLY_NAMES = I.SUPPLY_NAMES
+_LATCHED = I.latched_qos()
+_stamp = I.stamp
 
 
 
@@ -244,7 +241,8 @@ class SimNode(Node):
             state, level, message = "stopped", 2, f"simulation worker stopped: {self._worker_error}"
         else:
             state, level, message = runner.health(achieved, pacer.slipped_s - slipped0, now - wall0)
-        status = DiagnosticStatus(name=f"{self.get_name()}: simulation", hardware_id="simulation",
+        status = DiagnosticStatus(name=I.status_name(self.get_fully_qualified_name(), I.STATUS_WHAT[NODE_NAME]),
+                                  hardware_id="simulation",
                                   level=bytes([level]), message=message)
         status.values = [KeyValue(key=k, value=v) for k, v in runner.status_values(state, achieved)]
         msg = DiagnosticArray(status=[status])
