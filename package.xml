@@ -24,9 +24,12 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- pip-only (no Debian package): rosdep keys of the rosdistro pip convention -->
   <exec_depend>python3-rerun-sdk-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- Debian's python3-pymodbus predates the 3.x server API the drive uses -->
+  <exec_depend>python3-pymodbus-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-psutil</test_depend>

@@ -113,9 +113,10 @@ class Probe:
     def _on_diagnostics(self, msg):
         for s in msg.status:
             values = {kv.key: kv.value for kv in s.values}
-            if s.name.startswith("sim_node"):
+            node = s.name.split(":")[0].split("/")[-1]  # "/ns/node: what" -> node
+            if node == "sim_node":
                 self.sim = values
-            elif s.name.startswith("drive_node"):
+            elif node == "drive_node":
                 self.drive = values
 
     def spin_for(self, seconds: float) -> None:

@@ -52,7 +52,7 @@ class FaultProbe(Probe):
 
     def _on_status(self, msg):
         for s in msg.status:
-            self.status[s.name.split(":")[0]] = (
+            self.status[s.name.split(":")[0].split("/")[-1]] = (  # "/ns/node: what" -> node
                 time.monotonic(),
                 ord(s.level),
                 s.message,

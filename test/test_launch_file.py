@@ -160,6 +160,8 @@ PROVIDERS = {
     "rerun": "python3-rerun-sdk-pip",
     "rerun_cli": "python3-rerun-sdk-pip",
     "rosbags": "python3-rosbags-pip",
+    "scipy": "python3-scipy",
+    "pymodbus": "python3-pymodbus-pip",
 }
 
 

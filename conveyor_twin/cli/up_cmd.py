@@ -160,9 +160,11 @@ def twin_on_graph(namespace: str) -> str | None:
         return sim if sim in client.node_names() else None
 
 
-def hints(namespace: str) -> str:
-    """What to paste into another shell: the graph's environment and the namespace spelled out."""
-    env = {k: os.environ[k] for k in _GRAPH_ENV if os.environ.get(k)}
+def hints(namespace: str, environ=None) -> str:
+    """What to paste into another shell: the graph's environment (the user's, ``environ``) and the
+    namespace spelled out."""
+    environ = os.environ if environ is None else environ
+    env = {k: environ[k] for k in _GRAPH_ENV if environ.get(k)}
     env.setdefault("ROS_DOMAIN_ID", "0")
     ns = f" --namespace {namespace}" if namespace else ""
     # the command as this shell found it: a venv's console script may not be on a new shell's PATH
@@ -234,6 +236,10 @@ def run(args) -> int:
     except ConfigError as exc:
         print(f"conveyor-twin up: error: {exc}", file=sys.stderr)
         return 2
+    env, dds_note = dds_scope.node_environment(os.environ, args.network, dds_scope.shipped_profile())
+    user_environ = dict(os.environ)
+    # up's own graph look-up and scenario player talk DDS as its nodes do
+    os.environ.update(env)
     running = twin_on_graph(args.namespace)
     if running is not None:
         if staged is not None:
@@ -249,7 +255,6 @@ def run(args) -> int:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[_Child] = []
-    env, dds_note = dds_scope.node_environment(os.environ, args.network, dds_scope.shipped_profile())
     failed = None
     killed: list[str] = []
     try:
@@ -266,7 +271,7 @@ def run(args) -> int:
             children.append(_Child(name, process))
         print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
         print(dds_note)
-        print(hints(args.namespace), flush=True)
+        print(hints(args.namespace, user_environ), flush=True)
         if staged is not None:
             staged.play()
         deadline = None if args.duration is None else time.monotonic() + args.duration
