@@ -19,13 +19,18 @@ from test_twin_integration import start
 SPEED_RAD_S = 160.0
 SETTLE_S = 14.0   # simulated s: the working point is steady after ~9 s (see test_steady_state)
 WINDOW_S = 2.0    # the camera's shipped FFT window
+#: the sim's 1 kHz streams at half rate: still 20 samples a vibration period for the truth and 5
+#: for each camera frame, and half the callbacks for this test's probe, which must take them all
+TRUTH_RATE_HZ = 500.0
 
 
 @pytest.fixture(scope="module")
 def filmed(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("filmed")
-    nodes = [start("sim_node", log_dir, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"),
-             start("analysis_node", log_dir, graph, "use_sim_time:=true")]
+    nodes = [start("sim_node", log_dir, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}",
+                   f"displacement_rate_hz:={TRUTH_RATE_HZ}"),
+             start("analysis_node", log_dir, graph, "use_sim_time:=true",
+                   f"nyquist_reference_rate_hz:={TRUTH_RATE_HZ}")]
     probe = Probe()
     probe.record_streams(["displacement", "feed_velocity", "joints"])
     vibration, transport = [], []
@@ -66,7 +71,7 @@ def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(
     print(f"camera: {frequency_hz:.4f} Hz, {amplitude_m * 1e3:.4f} mm at {direction_deg:.2f} deg, "
           f"{velocity_m_s:.4f} m/s; sim: {speed / (2 * math.pi):.4f} Hz, {truth.amplitude_m * 1e3:.4f} mm at "
           f"{truth.direction_deg:.2f} deg, {true_velocity:.4f} m/s")
-    assert len(disp) > 0.9 * WINDOW_S * 1000.0  # the truth itself is complete (1 kHz)
+    assert len(disp) > 0.9 * WINDOW_S * TRUTH_RATE_HZ  # the truth itself is complete
     assert frequency_hz == pytest.approx(speed / (2 * math.pi), rel=0.005)
     assert amplitude_m == pytest.approx(truth.amplitude_m, rel=0.05)
     assert direction_deg == pytest.approx(truth.direction_deg, abs=2.0)
