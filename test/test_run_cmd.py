@@ -11,7 +11,7 @@ import yaml
 from conveyor_twin.cli.main import main
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
-from conveyor_twin.physics.steady import run_steady
+from conveyor_twin.physics.steady import ENGINEERING_FIELDS, run_steady
 from conveyor_twin.runner.playback import Playback
 from conveyor_twin.runner.scenario import parse_scenario
 from test_cli_clients import cli
@@ -174,7 +174,7 @@ def test_a_phase_agrees_with_steady_at_the_same_point():
     }
     (phase,) = Playback(parse_scenario(doc, "s.yaml")).run().phases
     compared = ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "tau_amplitude_m")
-    print({k: (point[k], phase[k]) for k in compared})
+    print({k: (point[k], phase[k]) for k in compared + ENGINEERING_FIELDS})
     # the same samples up to the supply's last bit (160 rad/s through the drive's Hz and back)
     assert phase["speed_rad_s"] == pytest.approx(point["speed_rad_s"], rel=1e-9)
     assert phase["trough_amplitude_m"] == pytest.approx(point["trough_amplitude_m"], rel=1e-6)
@@ -184,3 +184,7 @@ def test_a_phase_agrees_with_steady_at_the_same_point():
         point["transport_velocity_m_s"], rel=1e-3
     )
     assert phase["synchronised"] is point["synchronised"] is True
+    # the engineering outputs: the same functions over the same whole periods (the supply differs
+    # in its last bits only; measured: equal, the throw number within 1e-14 relative)
+    for k in ENGINEERING_FIELDS:
+        assert phase[k] == pytest.approx(point[k], rel=1e-9, abs=1e-15), k

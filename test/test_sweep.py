@@ -6,6 +6,7 @@ gives exactly what an uninterrupted one gives (the model is deterministic).
 """
 import csv
 import json
+import math
 import signal
 import subprocess
 import sys
@@ -15,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from conveyor_twin.cli.main import main
+from conveyor_twin.physics.steady import ENGINEERING_FIELDS
 from conveyor_twin.sweep.grid import build_chains, parse_masses, parse_speeds
 from conveyor_twin.sweep.store import CSV_COLUMNS, POINTS_FILE
 
@@ -67,12 +69,28 @@ def test_sweep_writes_one_csv_row_per_point_with_the_required_columns(tmp_path, 
                 "trough_amplitude_m", "tau_amplitude_m", "synchronised", "trough_direction_deg", "settled",
                 "settle_time_s", "continuation")
     assert set(required) <= set(rows[0]) and tuple(rows[0]) == CSV_COLUMNS
+    # the columns before the engineering outputs keep their order; those follow, as a phase's
+    old = ("excitation_n", "feed_mass_kg", "omega_ss_rad_s", "continuation",
+           "previous_omega_ss_rad_s", "speed_rad_s", "transport_velocity_m_s",
+           "trough_amplitude_m", "trough_direction_deg", "trough_minor_to_major",
+           "trough_x_amplitude_m", "trough_z_amplitude_m", "tau_amplitude_m", "synchronised",
+           "speed_difference_rad_s", "phase_swing_rad", "force_direction_deg", "settled",
+           "settle_time_s", "measure_s", "presynchronised", "integrator", "time_step_s",
+           "contact_substeps", "wall_time_s", "error")
+    assert CSV_COLUMNS == old + ENGINEERING_FIELDS
+    assert {"motor_1_torque_n_m", "foundation_force_z_rms_n", "tau_stop_margin_m",
+            "throw_number"} <= set(ENGINEERING_FIELDS)
     assert {r["feed_mass_kg"] for r in rows} == {"0.3", "1.0"}
     for r in rows:
         assert r["excitation_n"] == "40" and r["continuation"] == "independent"
         assert float(r["speed_rad_s"]) == pytest.approx(150.0, abs=1.0)   # just below synchronous
         assert r["synchronised"] == "true"
         assert float(r["trough_direction_deg"]) == pytest.approx(30.0, abs=2.0)
+        for k in ENGINEERING_FIELDS:
+            assert math.isfinite(float(r[k])), k
+        assert float(r["motor_1_torque_n_m"]) > 0.0 and float(r["throw_number"]) > 0.0
+        assert float(r["tau_stop_margin_m"]) == pytest.approx(
+            0.012 - float(r["tau_peak_m"]), abs=1e-12)
     s = _summary(out)
     assert s["run"]["computed"] == 2 and s["run"]["reused"] == 0
     assert s["grid"]["omega_ss_rad_s"] == [150.0]
@@ -86,8 +104,9 @@ def test_an_independent_sweep_point_is_exactly_the_steady_command(tmp_path, caps
     assert main(["steady", "--omega-ss", "150", "--feed-mass", "1", "--settle", "0", "--measure", "0.3", "--json"]) == 0
     steady = json.loads(capsys.readouterr().out)
     (row,) = _rows(out)
-    for k in ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "tau_amplitude_m"):
-        assert float(row[k]) == steady[k]
+    for k in ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "tau_amplitude_m",
+              *ENGINEERING_FIELDS):
+        assert float(row[k]) == steady[k], k
 
 
 def test_an_interrupted_continuation_resumes_from_the_stored_state_and_matches_an_uninterrupted_run(tmp_path, capsys):

@@ -72,7 +72,7 @@ def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def throw_number(z_amplitude_m: float, speed_rad_s: float, gravity_m_s2: float) -> float:
     """Vertical acceleration amplitude of the trough over g."""
-    return z_amplitude_m * speed_rad_s**2 / gravity_m_s2 if gravity_m_s2 > 0 else math.nan
+    return float(z_amplitude_m * speed_rad_s**2 / gravity_m_s2) if gravity_m_s2 > 0 else math.nan
 
 def summary(
     record: Record,

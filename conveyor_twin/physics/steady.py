@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
 
@@ -38,6 +39,19 @@ def whole_periods(t: np.ndarray, omega: float) -> slice:
         raise ConfigError("the measurement window is shorter than one vibration period")
     start = np.searchsorted(t, t[-1] - n * period)
     return slice(int(start), len(t))
+
+
+def holds_a_period(record: Record) -> bool:
+    """Whether ``record`` spans at least one vibration period at vibrator 1's mean speed."""
+    if len(record.t) < 2:
+        return False
+    speed = float(np.mean(record.qd[:, L.PHI1]))
+    return abs(speed) * float(record.t[-1] - record.t[0]) >= 2.0 * math.pi * 1.01
+
+
+def measured_slice(record: Record) -> slice:
+    """The samples a :class:`Window` measures: whole periods at vibrator 1's mean speed."""
+    return whole_periods(record.t, float(np.mean(record.qd[:, L.PHI1])))
 
 
 def harmonic(t: np.ndarray, signal: np.ndarray, omega: float) -> complex:
@@ -79,8 +93,7 @@ class Window:
     @staticmethod
     def of(record: Record) -> "Window":
         qd = record.qd
-        omega = float(np.mean(qd[:, L.PHI1]))
-        sl = whole_periods(record.t, omega)
+        sl = measured_slice(record)
         t = record.t[sl]
         q = record.q[sl]
         qd = qd[sl]
@@ -189,45 +202,105 @@ class SteadyPoint:
     integrator: str
     time_step_s: float
     contact_substeps: int
+    # the engineering outputs (ENGINEERING_FIELDS), as a scenario phase reports them
+    motor_1_torque_n_m: float
+    motor_1_slip: float
+    motor_1_power_w: float
+    motor_2_torque_n_m: float
+    motor_2_slip: float
+    motor_2_power_w: float
+    foundation_force_x_mean_n: float
+    foundation_force_x_peak_n: float
+    foundation_force_x_rms_n: float
+    foundation_force_z_mean_n: float
+    foundation_force_z_peak_n: float
+    foundation_force_z_rms_n: float
+    trough_peak_m: float
+    tau_peak_m: float
+    tau_stop_margin_m: float
+    throw_number: float
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def steady_point(sim: Simulation, window: Window, settled: bool,
+#: the engineering outputs of :func:`engineering_figures`, in a :class:`SteadyPoint`'s order
+ENGINEERING_FIELDS = (
+    "motor_1_torque_n_m", "motor_1_slip", "motor_1_power_w",
+    "motor_2_torque_n_m", "motor_2_slip", "motor_2_power_w",
+    "foundation_force_x_mean_n", "foundation_force_x_peak_n", "foundation_force_x_rms_n",
+    "foundation_force_z_mean_n", "foundation_force_z_peak_n", "foundation_force_z_rms_n",
+    "trough_peak_m", "tau_peak_m", "tau_stop_margin_m", "throw_number",
+)
+
+
+def engineering_figures(p: np.ndarray, record: Record, omega_ss, omega_ut,
+                        window: Window | None = None) -> dict[str, float]:
+    """The engineering outputs (``physics.engineering.summary``) of a stretch, over the samples
+    its :class:`Window` measures (whole periods), with the window's vertical amplitude and speed
+    for the throw number. ``omega_ss``, ``omega_ut``: the supply, constant or per sample of
+    ``record``. A stretch shorter than a period: over all of it, the throw number nan. One
+    function for a steady state (:func:`operating_point`) and a scenario phase
+    (``runner.measure``)."""
+    n = len(record.t)
+    omega_ss = np.broadcast_to(np.asarray(omega_ss, dtype=float), (n,))
+    omega_ut = np.broadcast_to(np.asarray(omega_ut, dtype=float), (n,))
+    if not holds_a_period(record):
+        speed = float(np.mean(record.qd[:, L.PHI1])) if n else 0.0
+        return engineering.summary(record, p, omega_ss, omega_ut, math.nan, speed)
+    if window is None:
+        window = Window.of(record)
+    sl = measured_slice(record)
+    return engineering.summary(Record(record.t[sl], record.data[sl]), p, omega_ss[sl],
+                               omega_ut[sl], window.trough.z_amplitude_m, window.speed_rad_s)
+
+
+def window_values(w: Window) -> dict:
+    """What a window measures, under its :class:`SteadyPoint` names (``speed_rad_s`` through
+    ``force_direction_deg``)."""
+    return {
+        "speed_rad_s": w.speed_rad_s,
+        "transport_velocity_m_s": w.transport_velocity_m_s,
+        "trough_amplitude_m": w.trough.amplitude_m,
+        "trough_direction_deg": w.trough.direction_deg,
+        "trough_minor_to_major": w.trough.minor_to_major,
+        "trough_x_amplitude_m": w.trough.x_amplitude_m,
+        "trough_z_amplitude_m": w.trough.z_amplitude_m,
+        "tau_amplitude_m": w.tau_amplitude_m,
+        "synchronised": w.synchronised(),
+        "speed_difference_rad_s": w.speed_difference_rad_s,
+        "phase_swing_rad": w.phase_swing_rad,
+        "force_direction_deg": w.force_direction_deg,
+    }
+
+
+def steady_point(sim: Simulation, record: Record, settled: bool,
                  settle_time_s: float) -> SteadyPoint:
-    """The operating point ``window`` measured on ``sim``."""
-    w = window
+    """The operating point ``record`` (the measurement stretch) shows on ``sim``: its
+    :class:`Window` and its engineering outputs (:func:`engineering_figures`) at ``sim``'s
+    supply."""
+    w = Window.of(record)
+    figures = engineering_figures(sim.p, record, sim.omega_ss, float(sim.p[L.P_OMEGA_UT]), w)
     return SteadyPoint(
         omega_ss_rad_s=sim.omega_ss,
         breakdown_speed_rad_s=float(sim.p[L.P_OMEGA_UT]),
         feed_mass_kg=sim.feed_mass_kg,
         excitation_n=sim.values["excitation_n"],
-        speed_rad_s=w.speed_rad_s,
-        transport_velocity_m_s=w.transport_velocity_m_s,
-        trough_amplitude_m=w.trough.amplitude_m,
-        trough_direction_deg=w.trough.direction_deg,
-        trough_minor_to_major=w.trough.minor_to_major,
-        trough_x_amplitude_m=w.trough.x_amplitude_m,
-        trough_z_amplitude_m=w.trough.z_amplitude_m,
-        tau_amplitude_m=w.tau_amplitude_m,
-        synchronised=w.synchronised(),
-        speed_difference_rad_s=w.speed_difference_rad_s,
-        phase_swing_rad=w.phase_swing_rad,
-        force_direction_deg=w.force_direction_deg,
+        **window_values(w),
         settled=settled,
         settle_time_s=settle_time_s,
         measure_s=w.duration_s,
         integrator=sim.scheme,
         time_step_s=sim.dt,
         contact_substeps=sim.n_sub,
+        **{k: figures[k] for k in ENGINEERING_FIELDS},
     )
 
 
-def operating_point(sim: Simulation, window: Window, settled: bool, settle_time_s: float) -> dict:
+def operating_point(sim: Simulation, record: Record, settled: bool, settle_time_s: float) -> dict:
     """:func:`steady_point` as a flat dict (the JSON of ``conveyor-twin steady``, without
     :data:`RUN_FIELDS`)."""
-    return steady_point(sim, window, settled, settle_time_s).as_dict()
+    return steady_point(sim, record, settled, settle_time_s).as_dict()
 
 
 def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
@@ -246,8 +319,7 @@ def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settl
     sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
     settled = settle(sim, settle_max_s, block_s, tolerance, record_every_s)
     settle_time = sim.time_s
-    window = Window.of(sim.advance(measure_s, record_every_s))
-    result = operating_point(sim, window, settled, settle_time)
+    result = operating_point(sim, sim.advance(measure_s, record_every_s), settled, settle_time)
     result["presynchronised"] = True
     result["wall_time_s"] = time.perf_counter() - wall0
     return result

@@ -1,20 +1,25 @@
 """Phase measurement and expectations: what a stretch of simulation shows, and whether it holds.
 
 Phases and waits are measured the way ``conveyor-twin steady`` measures
-(``physics.steady.Window`` through ``operating_point``), so a phase and a steady state at the same
+(``physics.steady.Window``, ``window_values`` and, for a phase's engineering outputs,
+``engineering_figures``, as ``operating_point`` does), so a phase and a steady state at the same
 point agree; the headless player and the live one use the same functions.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
-from conveyor_twin.physics.steady import Window, operating_point
+from conveyor_twin.physics.steady import (
+    Window,
+    engineering_figures,
+    holds_a_period,
+    window_values,
+)
 from conveyor_twin.runner.scenario import BOOLEAN_RESULTS, WAIT_RESULTS, Scenario
 
 #: the keys of ``steady``'s operating point that a phase reports as measured: those a wait may
@@ -24,14 +29,21 @@ WINDOW_KEYS = WAIT_RESULTS + BOOLEAN_RESULTS
 
 def window_results(sim: Simulation, record: Record) -> dict[str, Any]:
     """``steady``'s measurement of a stretch, or only the speed if it holds no whole period."""
-    speed = float(np.mean(record.qd[:, L.PHI1])) if len(record.t) else 0.0
-    span = float(record.t[-1] - record.t[0]) if len(record.t) > 1 else 0.0
-    if abs(speed) * span < 2.0 * math.pi * 1.01:
+    if not holds_a_period(record):
+        speed = float(np.mean(record.qd[:, L.PHI1])) if len(record.t) else 0.0
         out: dict[str, Any] = {k: None for k in WINDOW_KEYS}
         out.update(speed_rad_s=speed, synchronised=False)
         return out
-    point = operating_point(sim, Window.of(record), False, 0.0)
-    return {k: point[k] for k in WINDOW_KEYS}
+    values = window_values(Window.of(record))
+    return {k: values[k] for k in WINDOW_KEYS}
+
+
+def engineering_results(
+    sim: Simulation, record: Record, omega_ss: np.ndarray, omega_ut: np.ndarray
+) -> dict[str, float]:
+    """A phase's engineering outputs: ``steady``'s (``physics.steady.engineering_figures``) over
+    the same whole periods, at the supply in force at each sample."""
+    return engineering_figures(sim.p, record, omega_ss, omega_ut)
 
 
 def evaluate(sc: Scenario, phases: dict[str, dict], waits: list[dict]) -> list[dict]:

@@ -21,7 +21,7 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
 from conveyor_twin.physics.steady import SteadyDetector, Window
-from conveyor_twin.runner.measure import evaluate, window_results
+from conveyor_twin.runner.measure import engineering_results, evaluate, window_results
 from conveyor_twin.runner.scenario import Event, Scenario, Wait
 from conveyor_twin.runner.start import build_runner
 
@@ -260,15 +260,9 @@ class Playback:
         out["drive_output_hz"] = float(np.mean([s[2] for s in stretch.supply]))
         out["feed_mass_kg"] = float(np.mean(stretch.feed))
         out.update(self._camera_means(record.t[0] - runner.plan.period_s, record.t[-1]))
-        z_amp = out["trough_z_amplitude_m"]
         out.update(
-            engineering.summary(
-                record,
-                runner.sim.p,
-                stretch.per_sample(0),
-                stretch.per_sample(1),
-                math.nan if z_amp is None else z_amp,
-                out["speed_rad_s"],
+            engineering_results(
+                runner.sim, record, stretch.per_sample(0), stretch.per_sample(1)
             )
         )
         return out

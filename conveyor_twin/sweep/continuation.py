@@ -19,7 +19,7 @@ import numpy as np
 from conveyor_twin.errors import ConfigError, ConveyorTwinError
 from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
 from conveyor_twin.physics.simulation import Simulation
-from conveyor_twin.physics.steady import Window, operating_point, run_steady, settle
+from conveyor_twin.physics.steady import operating_point, run_steady, settle
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
 
 
@@ -70,8 +70,8 @@ def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchroni
     t0 = sim.time_s
     settled = settle(sim, settings.settle_max_s, settings.block_s, settings.tolerance, settings.record_every_s)
     settle_time = sim.time_s - t0
-    window = Window.of(sim.advance(settings.measure_s, settings.record_every_s))
-    result = operating_point(sim, window, settled, settle_time)
+    record = sim.advance(settings.measure_s, settings.record_every_s)
+    result = operating_point(sim, record, settled, settle_time)
     result["presynchronised"] = presynchronise
     result["wall_time_s"] = time.perf_counter() - wall0
     return result

@@ -14,11 +14,13 @@ import os
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics.steady import ENGINEERING_FIELDS
 
 POINTS_FILE = "points.jsonl"
 CSV_FILE = "sweep.csv"
 
-#: sweep.csv columns, in order (the point's identity first, then what was measured)
+#: sweep.csv columns, in order (the point's identity first, then what was measured; the
+#: engineering outputs, as a scenario phase reports them, last)
 CSV_COLUMNS = (
     "excitation_n", "feed_mass_kg", "omega_ss_rad_s", "continuation", "previous_omega_ss_rad_s",
     "speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
@@ -26,7 +28,7 @@ CSV_COLUMNS = (
     "synchronised", "speed_difference_rad_s", "phase_swing_rad", "force_direction_deg",
     "settled", "settle_time_s", "measure_s", "presynchronised", "integrator", "time_step_s",
     "contact_substeps", "wall_time_s", "error",
-)
+) + ENGINEERING_FIELDS
 
 
 class PointStore:
