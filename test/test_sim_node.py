@@ -184,6 +184,11 @@ def sim(graph, tmp_path_factory):
         worker.start()
         probe.spin_until(lambda: probe.sim_time() >= probe.window[1] + 0.05, timeout_s=90.0,
                          what=f"{RECORD_S} s of simulation time")
+        # The best-effort 1 kHz streams trail the reliable /clock on a slow machine: take what is
+        # still on its way before judging what arrived.
+        probe.spin_until(lambda: all(getattr(probe, name) and getattr(probe, name)[-1][0] >= probe.window[1]
+                                     for name in ("displacement", "tau", "feed_velocity")),
+                         timeout_s=20.0, what="the fast streams up to the end of the recorded stretch")
         worker.join()
         probe.reference = reference
         probe.stop_streams()
