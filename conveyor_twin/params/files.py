@@ -68,21 +68,29 @@ def _flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def read_sections(path: str | Path) -> list[Section]:
-    """The node sections of a parameters file, in file order; ConfigError for a broken file."""
+def read_yaml(path: Path, unreadable: str, invalid: str) -> Any:
+    """The YAML document in ``path``. ConfigError, one line: ``unreadable: <reason>`` when the
+    file cannot be read, ``invalid[ at line N]`` when it is not YAML (the files of the twin:
+    parameters, scenarios)."""
     import yaml
 
-    path = Path(path)
     try:
         text = path.read_text()
     except OSError as exc:
-        raise ConfigError(f"cannot read parameters file '{path}': {exc.strerror or exc}") from None
+        raise ConfigError(f"{unreadable}: {exc.strerror or exc}") from None
     try:
-        doc = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"parameters file '{path}' is not valid YAML{at}") from None
+        raise ConfigError(f"{invalid}{at}") from None
+
+
+def read_sections(path: str | Path) -> list[Section]:
+    """The node sections of a parameters file, in file order; ConfigError for a broken file."""
+    path = Path(path)
+    doc = read_yaml(path, f"cannot read parameters file '{path}'",
+                    f"parameters file '{path}' is not valid YAML")
     if not isinstance(doc, dict):
         raise ConfigError(f"parameters file '{path}' must map node names to '{_PARAMS_KEY}'")
     sections: list[Section] = []

@@ -20,6 +20,7 @@ from typing import Any, Mapping
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
 from conveyor_twin.params.drive import DRIVE_PARAMS
+from conveyor_twin.params.files import read_yaml
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate_value
 
@@ -486,17 +487,6 @@ def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; :class:`ConfigError` (one line) if it is not valid."""
-    import yaml
-
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read scenario file '{path}': {exc.strerror or exc}") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"{path}: not valid YAML{at}") from None
+    doc = read_yaml(path, f"cannot read scenario file '{path}'", f"{path}: not valid YAML")
     return parse_scenario(doc, str(path))
