@@ -1,13 +1,13 @@
 """Fixtures shared by the whole suite."""
 import os
-import random
 
 import pytest
 
-# One private ROS graph for the session, set before any test module imports rclpy: every test's own
+from ros_graph import private_env
+
+# One private ROS graph for the session, set before any test joins a graph: every test's own
 # node and every process a test starts with env=os.environ land on it, off other sessions' graphs.
-os.environ["ROS_DOMAIN_ID"] = str(random.randint(1, 200))
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.update({k: private_env()[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
 
 
 def pytest_configure(config):
@@ -19,9 +19,23 @@ def ros_env():
     """A copy of os.environ that keeps ROS traffic on this machine and off other tests' graphs.
 
     Pass it as ``env=`` to every process a test starts; a test that also joins the graph itself
-    must use the same ``ROS_DOMAIN_ID`` (set it in os.environ before ``rclpy.init``).
+    uses the ``graph`` fixture instead.
     """
-    env = os.environ.copy()
-    env["ROS_DOMAIN_ID"] = str(random.randint(1, 200))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    return env
+    return private_env()
+
+
+@pytest.fixture(scope="module")
+def graph():
+    """A ROS graph of the module's own: rclpy initialised on a private domain, whose environment
+    (yielded) the module's processes get."""
+    import rclpy
+
+    saved = dict(os.environ)
+    os.environ.update(private_env())
+    rclpy.init()
+    try:
+        yield dict(os.environ)
+    finally:
+        rclpy.try_shutdown()
+        os.environ.clear()
+        os.environ.update(saved)

@@ -1,6 +1,10 @@
 """Process handling shared by the tests that start nodes."""
 import signal
 import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def stop_process(proc: subprocess.Popen, timeout_s: float = 20.0) -> int:
@@ -13,3 +17,13 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 20.0) -> int:
             proc.kill()
             proc.wait()
     return proc.returncode
+
+
+def start_node(name: str, log_dir: Path, env: dict, *overrides: str):
+    """``python -m conveyor_twin.nodes.NAME --ros-args -p OVERRIDE...`` with its output in
+    ``log_dir/NAME.log``; (name, process, open log file)."""
+    log = open(log_dir / f"{name}.log", "w")
+    args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
+    for o in overrides:
+        args += ["-p", o]
+    return name, subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT), log

@@ -13,8 +13,8 @@ from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
-from test_sim_node import Probe, graph, stamp_s, stop_process  # noqa: F401 - graph is a fixture
-from test_twin_integration import start
+from test_sim_node import Probe, stamp_s, stop_process
+from processes import start_node
 
 SPEED_RAD_S = 160.0
 SETTLE_S = 14.0   # simulated s: the working point is steady after ~9 s (see test_steady_state)
@@ -27,9 +27,9 @@ TRUTH_RATE_HZ = 500.0
 @pytest.fixture(scope="module")
 def filmed(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("filmed")
-    nodes = [start("sim_node", log_dir, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}",
+    nodes = [start_node("sim_node", log_dir, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}",
                    f"displacement_rate_hz:={TRUTH_RATE_HZ}"),
-             start("analysis_node", log_dir, graph, "use_sim_time:=true",
+             start_node("analysis_node", log_dir, graph, "use_sim_time:=true",
                    f"nyquist_reference_rate_hz:={TRUTH_RATE_HZ}")]
     probe = Probe()
     probe.record_streams(["displacement", "feed_velocity", "joints"])

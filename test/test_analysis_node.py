@@ -8,29 +8,21 @@ runs once (module fixture); the tests check what the node published. Default nod
 (shipped config) except use_sim_time and the diagnostics period.
 """
 import math
-import os
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Pose, PoseArray, PolygonStamped, TwistStamped, Vector3Stamped
+from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
 
-ROOT = Path(__file__).resolve().parent.parent
-# the private ROS graph (ROS_DOMAIN_ID, LOCALHOST) is set by conftest.py before rclpy is imported
-
-from processes import stop_process  # noqa: E402
-
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
-from geometry_msgs.msg import Pose, PoseArray, PolygonStamped, TwistStamped, Vector3Stamped  # noqa: E402
-from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue  # noqa: E402
-from rcl_interfaces.srv import SetParameters  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from std_msgs.msg import Float64  # noqa: E402
+from processes import start_node, stop_process
+from ros_graph import GraphNode
 
 T0 = 1000.0
 DISPLACEMENT_HZ = 500.0
@@ -54,13 +46,11 @@ def stamp_s(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-class Rig:
+class Rig(GraphNode):
     """Publishers of the inputs and recorders of everything analysis_node publishes."""
 
     def __init__(self):
-        self.node = rclpy.create_node("analysis_test_rig")
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
+        super().__init__("analysis_test_rig", timeout_s=20.0)
         n = self.node
         self.clock = n.create_publisher(Clock, "/clock", 10)
         self.displacement = n.create_publisher(Vector3Stamped, "trough/displacement", SENSOR)
@@ -89,12 +79,6 @@ class Rig:
     def _on_log(self, msg):
         if msg.name == "analysis_node":
             self.got["log"].append((msg.level, msg.msg))
-
-    def spin_until(self, condition, timeout_s=20.0, what="condition"):
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            self.executor.spin_once(timeout_sec=0.02)
 
     def publish_segment(self, t_start, duration_s, drive_hz):
         """``duration_s`` of simulation from ``t_start``; ``drive_hz(t)`` is the drive output (Hz)."""
@@ -140,13 +124,10 @@ class Rig:
 
 
 @pytest.fixture(scope="module")
-def scenario(tmp_path_factory):
-    rclpy.init()
-    log_path = tmp_path_factory.mktemp("analysis") / "analysis_node.log"
-    log = open(log_path, "w")
-    proc = subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.analysis_node", "--ros-args",
-                             "-p", "use_sim_time:=true", "-p", "diagnostics_period_s:=0.25"],
-                            cwd=ROOT, env=dict(os.environ), stdout=log, stderr=subprocess.STDOUT)
+def scenario(graph, tmp_path_factory):
+    log_dir = tmp_path_factory.mktemp("analysis")
+    _, proc, log = start_node("analysis_node", log_dir, graph, "use_sim_time:=true",
+                              "diagnostics_period_s:=0.25")
     rig = Rig()
     try:
         rig.spin_until(lambda: rig.displacement.get_subscription_count() and rig.particles.get_subscription_count()
@@ -175,11 +156,10 @@ def scenario(tmp_path_factory):
         rig.t_end = t
         yield rig
     finally:
-        rig.node.destroy_node()
+        rig.close()
         stop_process(proc, timeout_s=10)
         log.close()
-        text = log_path.read_text()
-        rclpy.try_shutdown()
+        text = (log_dir / "analysis_node.log").read_text()
         assert "Traceback" not in text, text
 
 

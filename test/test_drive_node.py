@@ -1,34 +1,30 @@
-"""drive_node as a real process, talked to over DDS by the test's own rclpy node.
+"""drive_node talked to over DDS by the test's own rclpy node: in this process (on the wall clock)
+and as a process of its own (on simulation time).
 
 Ramp rates are measured against the stamps of drive/motor_supply (the drive's own clock), so the
 checks do not depend on how fast this machine runs.
 """
 import math
 import os
-import subprocess
-import sys
-import time
 from pathlib import Path
 
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
+from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from conveyor_twin.nodes.drive_node import DriveNode
+from processes import start_node, stop_process
+from ros_graph import GraphNode
 
 ROOT = Path(__file__).resolve().parent.parent
-# the private ROS graph (ROS_DOMAIN_ID, LOCALHOST) is set by conftest.py before rclpy is imported
-
-from processes import stop_process  # noqa: E402
-
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue  # noqa: E402
-from rcl_interfaces.srv import SetParameters  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
-
 POLE_PAIRS = 2
 MAX_HZ = 60.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -36,13 +32,11 @@ LATCHED_HISTORY = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-class Probe:
+class Probe(GraphNode):
     """The test's side of the graph: publishers, recorders and service clients for one drive."""
 
     def __init__(self, name):
-        self.node = rclpy.create_node(name)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
+        super().__init__(name, timeout_s=15.0)
         self.output = []  # drive/output_frequency values
         self.supply = []  # (stamp s, w_ss, w_ut)
         self.warnings = []
@@ -71,18 +65,6 @@ class Probe:
             if status.name == "/drive_node: VFD":
                 self.diagnostics.append({kv.key: kv.value for kv in status.values})
 
-    def spin_until(self, condition, timeout_s=10.0, what="condition"):
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def call(self, client, request):
-        assert client.wait_for_service(timeout_sec=15.0), f"service {client.srv_name} not available"
-        future = client.call_async(request)
-        self.spin_until(future.done, what=client.srv_name)
-        return future.result()
-
     def trigger(self, service):
         return self.call(self.clients[service], Trigger.Request())
 
@@ -92,24 +74,12 @@ class Probe:
     def wait_output(self, condition, what, timeout_s=15.0):
         self.spin_until(lambda: self.output and condition(self.output[-1]), timeout_s, what)
 
-    def close(self):
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
 
-
-@pytest.fixture(scope="module", autouse=True)
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
+pytestmark = pytest.mark.usefixtures("graph")
 
 
 def start_drive(tmp_path, *overrides):
-    log = open(tmp_path / "drive_node.log", "w")
-    args = [sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args"]
-    for o in overrides:
-        args += ["-p", o]
-    proc = subprocess.Popen(args, cwd=ROOT, env=dict(os.environ), stdout=log, stderr=subprocess.STDOUT)
+    _, proc, log = start_node("drive_node", tmp_path, dict(os.environ), *overrides)
     return proc, log
 
 
@@ -129,15 +99,18 @@ def ramp_rate_hz_s(supply, lo_hz, hi_hz):
 
 
 @pytest.fixture
-def drive(tmp_path):
+def drive():
+    """A drive_node in this process beside the probe, on the probe's executor (the tests on the wall
+    clock need no process of their own; the one on simulation time below starts one)."""
     # 3 s to 60 Hz: 20 Hz/s. The default skip band stays in: the ramp crosses it at the same rate.
-    proc, log = start_drive(tmp_path, "accel_time_s:=3.0", "decel_time_s:=3.0", f"max_frequency_hz:={MAX_HZ}",
-                            "stall_trip_time_s:=0.5", "modbus_enabled:=false")
+    node = DriveNode({"accel_time_s": 3.0, "decel_time_s": 3.0, "max_frequency_hz": MAX_HZ,
+                      "stall_trip_time_s": 0.5, "modbus_enabled": False})
     probe = Probe("drive_probe")
+    probe.executor.add_node(node)
     yield probe
+    probe.executor.remove_node(node)
+    node.destroy_node()
     probe.close()
-    text = stop_drive(proc, log, tmp_path)
-    assert "Traceback" not in text, text
 
 
 def test_drive_ramps_at_the_configured_rate_refuses_bad_setpoints_and_stops(drive):

@@ -19,8 +19,8 @@ from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from test_sim_node import Probe, graph, stop_process  # noqa: F401 - graph is a fixture
-from test_twin_integration import start
+from test_sim_node import Probe, stop_process
+from processes import start_node
 
 SPEED_RAD_S = 160.0
 SETPOINT_HZ = SPEED_RAD_S * 2 / (2 * math.pi)  # 2 pole pairs
@@ -82,7 +82,7 @@ class Twin:
         self.probe = FaultProbe()
 
     def start(self, name, *overrides):
-        _, proc, log = start(name, self.log_dir, self.env, *overrides)
+        _, proc, log = start_node(name, self.log_dir, self.env, *overrides)
         self.procs[name] = proc
         self.logs.append((name, log))
 

@@ -9,7 +9,6 @@ import sys
 import threading
 
 import pytest
-import rclpy
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.drive import modbus_map as M
@@ -21,11 +20,7 @@ from test_drive_node import ROOT, Probe, start_drive, stop_drive
 S = M.Status
 
 
-@pytest.fixture(scope="module", autouse=True)
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
+pytestmark = pytest.mark.usefixtures("graph")
 
 
 @pytest.fixture

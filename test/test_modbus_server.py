@@ -18,8 +18,7 @@ from conveyor_twin.drive.modbus_server import ModbusDriveServer
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import Fault, Vfd, VfdConfig
 from conveyor_twin.errors import ConfigError
-from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, refused_with, status,
-                            wait_until)
+from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, refused_with, wait_until)
 
 S = M.Status
 DT = 0.01

@@ -11,8 +11,8 @@ import pytest
 from conveyor_twin.drive import modbus_map as M
 from modbus_helpers import free_port, status, wait_listening
 from test_drive_node import start_drive, stop_drive
-from test_sim_node import Probe, graph, stop_process  # noqa: F401 - graph is a fixture
-from test_twin_integration import start
+from test_sim_node import Probe, stop_process
+from processes import start_node
 
 SPEED_RAD_S = 160.0
 #: the speed registers hold 0.1 rad/s: half a step of rounding
@@ -34,7 +34,7 @@ def test_input_register_3_is_the_sims_vibrator_1_speed(graph, tmp_path):
         while not status(c) & M.Status.AT_REFERENCE:
             assert time.monotonic() < deadline, "the drive did not reach 50.93 Hz"
             time.sleep(0.05)
-        nodes.append(start("sim_node", tmp_path, graph,
+        nodes.append(start_node("sim_node", tmp_path, graph,
                            f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"))
         probe = Probe()
         probe.record_streams(["joints"])

@@ -1,7 +1,6 @@
 """No command replaces a file it did not make unless told (issue 11, case 5): one-line refusals."""
 
 import subprocess
-import sys
 
 from test_cli_clients import CLI
 from test_sim_node import ROOT

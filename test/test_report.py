@@ -16,6 +16,7 @@ from conveyor_twin.cli.main import main
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.sweep.outputs import ramp_file, write_outputs
+from conveyor_twin.sweep import claims, paper
 from conveyor_twin.sweep.report import generate
 from conveyor_twin.sweep.grid import point_key
 from conveyor_twin.sweep.store import PointStore, read_csv
@@ -123,7 +124,11 @@ def test_the_report_states_each_claim_beside_the_twins_number_and_links_existing
     speed = float(re.search(r"closest at \*\*([\d.]+) rad/s", row40).group(1))
     velocity = float(re.search(r"\*\*([\d.]+) m/s\*\*", row40).group(1))
     assert speed == pytest.approx(MEET[40][0], abs=0.1) and velocity == pytest.approx(MEET[40][1], rel=0.03)
-    assert "-5.0" in row40 or "-4.9" in row40 or "-5.1" in row40  # 161 vs 166 rad/s
+    _, _, _, difference, verdict, _ = (cell.strip() for cell in row40.strip().strip("|").split("|"))
+    # 161 vs the paper's 166 rad/s; the velocity agrees
+    assert float(re.match(r"([+-][\d.]+) rad/s", difference).group(1)) == pytest.approx(
+        MEET[40][0] - paper.ATTUNE_SPEED_RAD_S, abs=0.1)
+    assert verdict == claims.DIFFERS  # 5 rad/s off, beyond ATTUNE_SPEED_TOLERANCE_RAD_S
     assert "162.49" in text and "110.94" in text  # linear analysis of Table 1: empty machine, Frahm
     assert "eliminator_stiffness_n_m" in text and "value for 167 rad/s at 0.3 kg" in text
     assert "not synchronised" in text and "not settled" in text
@@ -158,7 +163,8 @@ def _normalised(text: str, root: Path) -> str:
 
 
 def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, tmp_path):
-    """test/data/report_synthetic.md was rendered by the code at bd895d0 from these sweeps."""
+    """test/data/report_synthetic.md was rendered by the code at bd895d0 from these sweeps (re-rendered
+    when the claims tables got their verdict column, which is all that changed)."""
     root, *_ = sweeps
     out = tmp_path / "docs" / "validation.md"
     generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")

@@ -23,10 +23,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.nodes import interface as I
-from conveyor_twin.nodes.client import TwinClient
 from processes import stop_process
+from ros_graph import GraphNode
 from test_cli_clients import CLI, one_line
-from test_sim_node import ROOT, graph, stamp_s  # noqa: F401 - graph is a fixture
+from test_sim_node import ROOT, stamp_s
 
 NAMESPACES = ("/line_a", "/line_b")
 SETPOINT_HZ = {"/line_a": 45.0, "/line_b": 50.93}
@@ -77,7 +77,7 @@ class Twins:
     def __init__(self, env, tmp):
         self.env, self.tmp = env, tmp
         self.ups = {}
-        self.node = None
+        self.probe = self.node = None
 
     def out(self, ns):
         return (self.tmp / f"up{ns.replace('/', '_')}.out").read_text()
@@ -88,9 +88,6 @@ class Twins:
 
 @pytest.fixture(scope="module")
 def twins(graph, tmp_path_factory):
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
     tmp = tmp_path_factory.mktemp("twins")
     params = tmp / "fast_ramps.yaml"
     params.write_text(
@@ -134,10 +131,8 @@ def twins(graph, tmp_path_factory):
                 120.0,
             )
             assert t.ups[ns].poll() is None, t.err(ns)
-        t.node = rclpy.create_node("twins_probe")
-        t.executor = SingleThreadedExecutor()
-        t.executor.add_node(t.node)
-        t.client = TwinClient(t.node, t.executor, timeout_s=60.0)
+        t.probe = GraphNode("twins_probe", timeout_s=60.0)
+        t.node, t.client = t.probe.node, t.probe.client
         t.clocks = {topic: [] for topic in ("/line_a/clock", "/line_b/clock")}
         for topic, samples in t.clocks.items():
             t.node.create_subscription(
@@ -152,9 +147,8 @@ def twins(graph, tmp_path_factory):
         )
         yield t
     finally:
-        if t.node is not None:
-            t.executor.remove_node(t.node)
-            t.node.destroy_node()
+        if t.probe is not None:
+            t.probe.close()
         codes = {ns: stop_process(up, 60.0) for ns, up in t.ups.items()}
         for f in files:
             f.close()
@@ -197,7 +191,14 @@ def test_two_twins_follow_their_own_drives_on_their_own_clocks(twins):
         # the camera's 2 s window must hold the working point only (0.5 Hz bins)
         if abs(s["camera_frequency_hz"] - s["vibrator_speeds_rad_s"][0] / (2 * math.pi)) > 0.5:
             return None
+        # At the right speed the vibrators may still be locking their phases, and the amplitude
+        # with them: settled means the camera's amplitude held within 5 % over two polls.
+        before, last_amplitude[ns] = last_amplitude.get(ns), s["camera_amplitude_m"]
+        if before is None or abs(s["camera_amplitude_m"] - before) > 0.05 * before:
+            return None
         return s
+
+    last_amplitude = {}
 
     final = {
         ns: wait_for(lambda ns=ns: settled(ns), f"{ns} at its working point", 400.0)

@@ -3,11 +3,10 @@
 One node for the module: presynchronised at 160 rad/s with 1.0 kg of feed, default rates and chunks
 (shipped config). The first seconds of simulation are recorded once and compared with the ROS-free
 core run in this process with the same parameters; the later tests change the running node
-(pacing, feed mass, pause/step, divergence and reset) in file order.
+(pacing, feed mass, pause/step, divergence and reset), each from the state the module started it
+in (the ``running`` fixture), so they do not depend on their order.
 """
 import math
-import os
-import random
 import subprocess
 import sys
 import threading
@@ -16,16 +15,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, TwistStamped, Vector3Stamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from conveyor_twin.nodes.client import TwinClient
 from processes import stop_process  # noqa: F401 - also used by the modules that import this one
+from ros_graph import GraphNode, private_env
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
@@ -48,14 +45,11 @@ def stamp_s(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-class Probe:
+class Probe(GraphNode):
     """Recorders for everything sim_node publishes, and the client side of its services."""
 
     def __init__(self):
-        self.node = rclpy.create_node("sim_probe")
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.client = TwinClient(self.node, self.executor, timeout_s=40.0)
+        super().__init__("sim_probe")
         self.clock = []  # (wall s, sim s)
         self.displacement = []  # (stamp, x, z, frame)
         self.tau = []  # (stamp, position, velocity, effort)
@@ -98,12 +92,6 @@ class Probe:
                 self.diagnostics.append((time.monotonic(), ord(s.level), s.message,
                                          {kv.key: kv.value for kv in s.values}))
 
-    def spin_until(self, condition, timeout_s=40.0, what="condition"):
-        assert self.client.spin_until(condition, timeout_s), f"timed out after {timeout_s} s waiting for {what}"
-
-    def spin_for(self, seconds):
-        self.client.spin_until(lambda: False, seconds)
-
     def sim_time(self):
         return self.clock[-1][1] if self.clock else 0.0
 
@@ -117,26 +105,6 @@ class Probe:
 
     def set(self, name, value):
         return self.client.set_parameter("sim_node", name, value)
-
-    def close(self):
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
-
-
-@pytest.fixture(scope="module")
-def graph():
-    """An isolated ROS graph for this module: the test's own rclpy context and the environment of its processes."""
-    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    os.environ["ROS_DOMAIN_ID"] = str(random.randint(1, 200))
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    rclpy.init()
-    yield dict(os.environ)
-    rclpy.try_shutdown()
-    for k, v in saved.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
 
 
 def core_reference(until_s):
@@ -204,6 +172,22 @@ def sim(graph, tmp_path_factory):
         text = log_path.read_text()
         assert "Traceback" not in text, text
         assert code == 0, text
+
+
+@pytest.fixture
+def running(sim):
+    """The running node as the module started it, whatever an earlier test left (so the tests
+    that change it do not depend on their order): running at real time with FEED_KG."""
+    state = sim.next_diagnostics()[3]["state"]
+    if state == "diverged":
+        assert sim.set("feed_mass_kg", FEED_KG).successful
+        assert sim.trigger("reset").success
+    elif state == "paused":
+        assert sim.trigger("resume").success
+    assert sim.set("real_time_factor", 1.0).successful
+    assert sim.set("feed_mass_kg", FEED_KG).successful
+    t = sim.sim_time()
+    sim.spin_until(lambda: sim.sim_time() > t + 0.05, what="the simulation to run")
 
 
 @pytest.mark.parametrize("stream, attr", [("displacement", "displacement"), ("displacement", "tau"),
@@ -329,25 +313,38 @@ def pacing(sim, seconds=3.0):
     return (t1 - t0) / (w1 - w0), sim.diagnostics[first_diag:], np.array([c[1] for c in sim.clock[start:]])
 
 
-@pytest.mark.parametrize("factor", [1.0, 0.25])
-def test_clock_follows_the_wall_clock_at_the_real_time_factor_or_says_it_cannot(sim, factor):
-    if factor != 1.0:
-        assert sim.set("real_time_factor", factor).successful
-    sim.spin_for(1.0)  # the new schedule starts at the next chunk
-    ratio, diags, clock = pacing(sim)
-    assert np.all(np.diff(clock) > 0) and np.diff(clock).max() <= CHUNK_S + 1e-9  # continuous: no time dropped
-    slipped = {d[3]["slipped_s"] for d in diags}
-    kept_pace = len(slipped) == 1 and all(d[1] == 0 for d in diags)
+def at_real_time_factor(sim, factor):
+    """Pacing over 3 wall seconds at ``factor``, from the next chunk on; then back to real time."""
+    assert sim.set("real_time_factor", factor).successful
+    try:
+        sim.spin_for(1.0)  # the new schedule starts at the next chunk
+        ratio, diags, clock = pacing(sim)
+    finally:
+        assert sim.set("real_time_factor", 1.0).successful
     print(f"real_time_factor {factor}: /clock advanced {ratio:.4f} s per wall s; diagnostics "
           f"{[d[2] for d in diags]}")
-    if kept_pace:
-        assert ratio == pytest.approx(factor, rel=0.05)
-    else:  # a machine too busy for the target: the node says so and runs slower, never jumps
-        assert any(d[1] == 1 and "cannot keep pace" in d[2] for d in diags), diags
-    if factor != 1.0:
-        assert sim.set("real_time_factor", 1.0).successful
+    # continuous whatever the pace: no simulation time is ever dropped
+    assert np.all(np.diff(clock) > 0) and np.diff(clock).max() <= CHUNK_S + 1e-9
+    return ratio, diags
 
 
+@pytest.mark.usefixtures("running")
+def test_clock_follows_the_wall_clock_at_a_reachable_real_time_factor(sim):
+    # a quarter of real time costs this node a fifth of a core: any machine that runs the suite
+    # keeps it, so the pace itself is checked
+    ratio, diags = at_real_time_factor(sim, 0.25)
+    assert ratio == pytest.approx(0.25, rel=0.05)
+    assert diags and all(d[1] == 0 for d in diags), diags
+
+
+@pytest.mark.usefixtures("running")
+def test_an_unreachable_real_time_factor_runs_flat_out_and_says_it_cannot_keep_pace(sim):
+    ratio, diags = at_real_time_factor(sim, 1000.0)
+    assert 0.25 < ratio < 1000.0  # faster than the paced run above, whatever the machine's load
+    assert any(d[1] == 1 and "cannot keep pace" in d[2] for d in diags), diags
+
+
+@pytest.mark.usefixtures("running")
 def test_feed_mass_changes_at_run_time_and_bad_values_are_refused_with_the_reason(sim):
     result = sim.set("feed_mass_kg", 2.0)
     assert result.successful, result.reason
@@ -369,6 +366,7 @@ def test_feed_mass_changes_at_run_time_and_bad_values_are_refused_with_the_reaso
     assert sim.set("feed_mass_kg", FEED_KG).successful
 
 
+@pytest.mark.usefixtures("running")
 def test_pause_step_and_resume(sim):
     reply = sim.trigger("step")
     assert not reply.success and "sim/pause" in reply.message
@@ -395,6 +393,7 @@ def test_pause_step_and_resume(sim):
     sim.spin_until(lambda: sim.sim_time() > paused_at + 0.2, what="time to run on after resume")
 
 
+@pytest.mark.usefixtures("running")
 def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     # 0.1 g of feed is allowed but far too light for the contact at the default numerics: the
     # particles' contact frequency is beyond the stability of the RK4 sub-steps.
@@ -429,9 +428,8 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
 
 
 def run_node(*ros_args, timeout=60):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     return subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args", *ros_args],
-                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+                          cwd=ROOT, env=private_env(), capture_output=True, text=True, timeout=timeout)
 
 
 @pytest.mark.parametrize("section, expected", [

@@ -8,8 +8,6 @@ speeds in joint_states up to the working point; then every kind of bad input, wh
 import importlib.util
 import math
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -22,7 +20,8 @@ from std_msgs.msg import Float64
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
-from test_sim_node import ROOT, Probe, graph, stamp_s, stop_process  # noqa: F401 - graph is a fixture
+from processes import start_node, stop_process
+from test_sim_node import Probe, stamp_s
 
 SETPOINT_HZ = 50.93
 POLE_PAIRS = 2
@@ -61,22 +60,14 @@ class TwinProbe(Probe):
         return any(name == node and all(w in text for w in words) for name, _, text in self.logs)
 
 
-def start(name, log_dir, env, *overrides):
-    log = open(log_dir / f"{name}.log", "w")
-    args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
-    for o in overrides:
-        args += ["-p", o]
-    return name, subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT), log
-
-
 @pytest.fixture(scope="module")
 def twin(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("twin")
-    nodes = [start("sim_node", log_dir, graph, "diagnostics_period_s:=0.5"),
-             start("drive_node", log_dir, graph, "use_sim_time:=true", f"accel_time_s:={ACCEL_TIME_S}",
+    nodes = [start_node("sim_node", log_dir, graph, "diagnostics_period_s:=0.5"),
+             start_node("drive_node", log_dir, graph, "use_sim_time:=true", f"accel_time_s:={ACCEL_TIME_S}",
                    f"decel_time_s:={ACCEL_TIME_S}", f"max_frequency_hz:={MAX_HZ}", "modbus_enabled:=false")]
     if HAS_ANALYSIS:
-        nodes.append(start("analysis_node", log_dir, graph, "use_sim_time:=true"))
+        nodes.append(start_node("analysis_node", log_dir, graph, "use_sim_time:=true"))
     probe = TwinProbe()
     probe.record_streams(["joints"])
     try:

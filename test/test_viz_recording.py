@@ -7,7 +7,6 @@ sample counts are duration x rate, values are what was published.
 import json
 import math
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -18,6 +17,7 @@ import pytest
 
 from conveyor_twin.viz import entities as E
 from conveyor_twin.viz.readback import Recording
+from ros_graph import private_env
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION_S = 4.0
@@ -66,8 +66,7 @@ def _stop(proc: subprocess.Popen) -> tuple[int, str]:
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("viz_recording")
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    env = private_env(PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     paths = {"default": tmp / "default.rrd", "fast": tmp / "fast.rrd"}
     viz = {"default": _viz(env, "viz_node", paths["default"]),
            "fast": _viz(env, "viz_fast", paths["fast"], "-p", "fast_topics:=true")}

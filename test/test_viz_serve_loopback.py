@@ -4,7 +4,6 @@ Also: the web viewer answers, the node stops its web viewer with it, and bad out
 errors with exit status 2.
 """
 import os
-import random
 import re
 import signal
 import socket
@@ -19,14 +18,14 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from processes import stop_process  # noqa: E402
+from ros_graph import private_env
 
 ROOT = Path(__file__).resolve().parents[1]
 LOOPBACK = {"127.0.0.1", "::1"}
 
 
 def _env():
-    return dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    return private_env(PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
 
 
 def _free_port() -> int:

@@ -264,8 +264,10 @@ def generate(directories, out: str | Path, figures_dir: str | Path | None = None
         figs_by_set[ps.label] = draw_figures(list(ps.records.values()), ps.values, ps.analysis, ps.ramps, fig_dir,
                                              ps.tag)
         L += [f"### {ps.label}", ""]
-        L += _md_table(("claim (SPEC §3 / paper)", "paper", "twin", "difference", "why they differ / remark"),
-                       [(c.statement, c.paper, c.twin, c.difference, c.reason) for c in claims(ps)])
+        L += _md_table(("claim (SPEC §3 / paper)", "paper", "twin", "difference", "verdict",
+                        "why they differ / remark"),
+                       [(c.statement, c.paper, c.twin, c.difference, c.verdict, c.reason)
+                        for c in claims(ps)])
         L.append("")
     L += ["## Linear modal analysis", "",
           "Machine linearised about static equilibrium (x, y, alpha, tau); dampers at each mode's own frequency; "

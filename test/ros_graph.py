@@ -1,0 +1,61 @@
+"""The tests' side of a ROS graph: a private domain, one rclpy node with its executor, and waits
+that fail naming what they waited for.
+
+Every test module that joins the graph itself builds its probe on ``GraphNode``; every process a
+test starts gets ``private_env()`` (or the environment of the ``graph`` fixture in conftest.py).
+"""
+import os
+import random
+from typing import Callable
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from conveyor_twin.nodes.client import TwinClient
+
+#: keeps a test's ROS traffic on this machine
+ISOLATION = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+
+
+def random_domain_id() -> str:
+    # clear of 0, everybody's default; ids above 232 would need UDP ports beyond 65535
+    return str(random.randint(1, 200))
+
+
+def private_env(**extra: str) -> dict[str, str]:
+    """``os.environ`` on a domain of its own, kept to this machine, with ``extra`` on top."""
+    return {**os.environ, "ROS_DOMAIN_ID": random_domain_id(), **ISOLATION, **extra}
+
+
+class GraphNode:
+    """The test's rclpy node and executor, and a TwinClient for the twin's services and parameters.
+
+    Probes subclass it and add their subscriptions and publishers to ``self.node``.
+    """
+
+    def __init__(self, name: str, timeout_s: float = 40.0):
+        self.node = rclpy.create_node(name)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.client = TwinClient(self.node, self.executor, timeout_s=timeout_s)
+
+    def spin_until(self, condition: Callable[[], object], timeout_s: float | None = None,
+                   what: str = "condition") -> None:
+        """Spin until ``condition()`` is true; fail the test after ``timeout_s`` naming ``what``."""
+        limit = self.client.timeout_s if timeout_s is None else timeout_s
+        assert self.client.spin_until(lambda: bool(condition()), limit), (
+            f"timed out after {limit:g} s waiting for {what}")
+
+    def spin_for(self, seconds: float) -> None:
+        self.client.spin_until(lambda: False, seconds)
+
+    def call(self, client, request):
+        """A service call on a client of this node; the response."""
+        self.spin_until(client.service_is_ready, what=f"service {client.srv_name}")
+        future = client.call_async(request)
+        self.spin_until(future.done, what=f"an answer from {client.srv_name}")
+        return future.result()
+
+    def close(self) -> None:
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
