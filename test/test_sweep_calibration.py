@@ -1,5 +1,6 @@
 """The explicit calibration on the linear model, and the separately named parameters file it writes."""
 import argparse
+import json
 import copy
 
 import pytest
@@ -84,7 +85,12 @@ def test_the_calibrate_command_writes_the_file_and_refuses_unpaired_targets(tmp_
     out = tmp_path / "c.yaml"
     args = parser.parse_args(["calibrate", "--target-rad-s", "167", "--out", str(out), "--json"])
     assert args.run(args) == 0
-    assert out.exists() and "eliminator_stiffness_n_m" in capsys.readouterr().out
+    result = json.loads(capsys.readouterr().out)
+    assert out.exists() and list(result["parameters"]) == ["eliminator_stiffness_n_m"]
+    assert result["converged"] is True and result["solver_status"].startswith("brentq: converged")
+    text = parser.parse_args(["calibrate", "--target-rad-s", "167", "--out", str(out), "--overwrite"])
+    assert text.run(text) == 0
+    assert "  fit: converged (brentq: converged" in capsys.readouterr().out
     bad = parser.parse_args(["calibrate", "--target-rad-s", "167", "--target-rad-s", "163", "--feed-mass", "0.3",
                              "--out", str(out)])
     with pytest.raises(ConfigError, match="one mass per target"):

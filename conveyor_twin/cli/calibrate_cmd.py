@@ -76,13 +76,15 @@ def run(args) -> int:
               "resonance_fitted_rad_s": cal.resonance_fitted_rad_s,
               "amplitude_targets_m": [t.amplitude_m for t in cal.amplitude_targets],
               "amplitude_fitted_m": cal.amplitude_fitted_m, "rms_relative_residual": cal.rms_relative_residual,
+              "converged": cal.converged, "solver_status": cal.status,
+              "relative_uncertainty": cal.relative_uncertainty,
               "frahm_rad_s": frahm(new), "frahm_table1_rad_s": frahm(values),
               "second_resonance_0_3kg_rad_s": second_resonance(new, 0.3)}
     if args.json:
         emit_json(result)
         return 0
     print(f"calibrated: {cal.describe()}")
-    print(f"  Frahm frequency {frahm(values):.2f} -> {frahm(new):.2f} rad/s; rms relative residual "
-          f"{cal.rms_relative_residual:.2e}")
+    print(f"  fit: {cal.fit_summary()}")
+    print(f"  Frahm frequency {frahm(values):.2f} -> {frahm(new):.2f} rad/s")
     print(f"  wrote {path} (Table 1 file unchanged; use it with --params {path})")
     return 0
