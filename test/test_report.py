@@ -95,6 +95,16 @@ def sweeps(tmp_path_factory):
     return root, s40, s80, scal
 
 
+@pytest.fixture(scope="module")
+def report(sweeps, tmp_path_factory):
+    """docs/validation.md rendered once from the three synthetic sweeps (drawing its figures is
+    most of the cost); the tests below read it."""
+    root, *_ = sweeps
+    out = tmp_path_factory.mktemp("report") / "docs" / "validation.md"
+    generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")
+    return out
+
+
 def test_the_sweep_summary_finds_the_known_meeting_point_and_draws_every_figure(sweeps):
     root, s40, s80, _ = sweeps
     mp = s40["analysis"]["excitations"]["40"]["independent"]["meeting_point"]
@@ -111,10 +121,8 @@ def test_the_sweep_summary_finds_the_known_meeting_point_and_draws_every_figure(
     assert frahm["speed_rad_s"] == pytest.approx(110.75) and frahm["trough_amplitude_m"] == pytest.approx(1e-6)
 
 
-def test_the_report_states_each_claim_beside_the_twins_number_and_links_existing_figures(sweeps, tmp_path):
-    root, *_ = sweeps
-    out = tmp_path / "docs" / "validation.md"
-    generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")
+def test_the_report_states_each_claim_beside_the_twins_number_and_links_existing_figures(report):
+    out = report
     text = out.read_text()
     for heading in ("## Sweeps", "## Claims at a glance", "### Table 1", "### calibrated_resonance",
                     "## Linear modal analysis", "## Calibration (explicit, optional)", "Fig. 8: ramp-down"):
@@ -162,24 +170,20 @@ def _normalised(text: str, root: Path) -> str:
     return "\n".join(line for line in lines if not line.startswith("Generated ")) + "\n"
 
 
-def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, tmp_path):
+def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, report):
     """test/data/report_synthetic.md was rendered by the code at bd895d0 from these sweeps (re-rendered
     when the claims tables got their verdict column, which is all that changed)."""
     root, *_ = sweeps
-    out = tmp_path / "docs" / "validation.md"
-    generate([root / "s40", root / "s80", root / "scal"], out, command="conveyor-twin report (test)")
-    assert _normalised(out.read_text(), root) == GOLDEN.read_text()
+    assert _normalised(report.read_text(), root) == GOLDEN.read_text()
 
 
-def test_the_report_keeps_its_sweeps_data_and_regenerates_from_it_alone(sweeps, tmp_path):
-    root, *_ = sweeps
-    first = tmp_path / "a" / "validation.md"
-    generate([root / "s40", root / "s80", root / "scal"], first, command="first")
+def test_the_report_keeps_its_sweeps_data_and_regenerates_from_it_alone(report, tmp_path):
+    first = report
     kept = sorted(p.name for p in (first.parent / "data").iterdir())
     assert kept == ["s40", "s80", "scal"]
     assert not any("end_state" in line for line in
                    (first.parent / "data" / "s40" / "points.jsonl").read_text().splitlines())
-    again = tmp_path / "b" / "validation.md"
+    again = tmp_path / "docs" / "validation.md"
     generate([first.parent / "data" / n for n in kept], again, command="again")
 
     def body(path):  # claims, tables and figure links: everything but the sources' names
