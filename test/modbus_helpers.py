@@ -1,5 +1,7 @@
 """What the Modbus tests share: a free port, a client of the independent library pyModbusTCP."""
+import contextlib
 import socket
+import threading
 import time
 
 from pyModbusTCP.client import ModbusClient
@@ -85,3 +87,28 @@ def inputs(c: ModbusClient) -> dict[str, float]:
 def refused_with(c: ModbusClient, result, code: int) -> bool:
     """The request got no data and Modbus exception ``code``."""
     return result in (None, False) and c.last_except == code
+
+
+@contextlib.contextmanager
+def polling_hmi(port: int):
+    """A second client, an HMI, reading every input register in a loop on its own thread while
+    the block runs; yields (output frequency words it read, the errors it met)."""
+    hmi = client(port)
+    stop, reads, errors = threading.Event(), [], []
+
+    def poll():
+        while not stop.is_set():
+            words = hmi.read_input_registers(0, M.INPUT_REGISTER_COUNT)
+            if words is None:
+                errors.append(hmi.last_error_as_txt)
+            else:
+                reads.append(words[1])
+
+    reader = threading.Thread(target=poll)
+    reader.start()
+    try:
+        yield reads, errors
+    finally:
+        stop.set()
+        reader.join(10.0)
+        hmi.close()

@@ -6,14 +6,13 @@ states, never for times, so a busy machine only makes the tests slower.
 import math
 import subprocess
 import sys
-import threading
 
 import pytest
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.drive import modbus_map as M
-from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, refused_with, status,
-                            wait_listening, wait_until)
+from modbus_helpers import (BAD_REQUESTS, free_port, inputs, polling_hmi, refused_with,
+                            status, wait_listening, wait_until)
 from processes import stop_process
 from test_drive_node import ROOT, Probe, start_drive, stop_drive
 
@@ -153,28 +152,11 @@ def test_watchdog_trips_communication_timeout(node):
 
 def test_two_clients_at_once(node):
     probe, plc, _ = node
-    hmi = client(plc.port)
-    stop, reads, errors = threading.Event(), [], []
-
-    def hmi_loop():
-        while not stop.is_set():
-            words = hmi.read_input_registers(0, M.INPUT_REGISTER_COUNT)
-            if words is None:
-                errors.append(hmi.last_error_as_txt)
-            else:
-                reads.append(words[1])
-
-    reader = threading.Thread(target=hmi_loop)
-    reader.start()
-    try:
+    with polling_hmi(plc.port) as (reads, errors):
         for hz in (10, 20, 30):
             assert plc.write_multiple_registers(0, [1, hz * 100]), plc.last_error_as_txt
             wait_until(lambda: plc.read_input_registers(1, 1) == [hz * 100], f"{hz} Hz")
             wait_until(lambda: reads and reads[-1] == hz * 100, f"the HMI to see {hz} Hz")
-    finally:
-        stop.set()
-        reader.join(10.0)
-        hmi.close()
     assert not errors and len(reads) >= 3 and reads == sorted(reads) and reads[-1] == 3000
 
 

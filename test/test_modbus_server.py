@@ -8,7 +8,6 @@ on the map's own scaling to read it back.
 import logging
 import math
 import socket
-import threading
 import time
 
 import pytest
@@ -18,7 +17,8 @@ from conveyor_twin.drive.modbus_server import ModbusDriveServer
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import Fault, Vfd, VfdConfig
 from conveyor_twin.errors import ConfigError
-from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, refused_with, wait_until)
+from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, polling_hmi, refused_with,
+                            wait_until)
 
 S = M.Status
 DT = 0.01
@@ -207,36 +207,20 @@ def test_watchdog_leaves_a_run_started_elsewhere_alone(bench):
 
 def test_two_clients_at_once_and_a_misbehaving_one_do_not_disturb_each_other(bench):
     vfd, server, plc, _ = bench
-    hmi = client(server.port)
-    errors, reads = [], []
-    stop = threading.Event()
-
-    def hmi_loop():
-        while not stop.is_set():
-            words = hmi.read_input_registers(0, M.INPUT_REGISTER_COUNT)
-            if words is None:
-                errors.append(hmi.last_error_as_txt)
-            else:
-                reads.append(words[1])
-
     # A client that sends garbage, and one that connects and says nothing.
     garbage, silent = socket.create_connection(("127.0.0.1", server.port)), \
         socket.create_connection(("127.0.0.1", server.port))
     garbage.sendall(b"\x00\x01\x12\x34\x00\x06\xff\x03" + bytes(range(256)) * 4)
-    reader = threading.Thread(target=hmi_loop)
-    reader.start()
     try:
-        for hz in (10, 20, 30, 40, 50):
-            assert plc.write_multiple_registers(0, [1, hz * 100]), plc.last_error_as_txt
-            step(vfd, 1.0)
-            assert plc.read_input_registers(1, 1) == [hz * 100]
-            wait_until(lambda: reads and reads[-1] == hz * 100, f"the HMI to see {hz} Hz")
+        with polling_hmi(server.port) as (reads, errors):
+            for hz in (10, 20, 30, 40, 50):
+                assert plc.write_multiple_registers(0, [1, hz * 100]), plc.last_error_as_txt
+                step(vfd, 1.0)
+                assert plc.read_input_registers(1, 1) == [hz * 100]
+                wait_until(lambda: reads and reads[-1] == hz * 100, f"the HMI to see {hz} Hz")
     finally:
-        stop.set()
-        reader.join(10.0)
         garbage.close()
         silent.close()
-        hmi.close()
     assert not errors and len(reads) >= 5
     assert all(0 <= f <= 5000 for f in reads) and reads == sorted(reads)  # the ramp only rose
 
