@@ -30,6 +30,7 @@ DRIVE_ARGS = (
     "decel_time_s:=0.05",
     "diagnostics_period_s:=0.5",
     "clock_timeout_s:=1.0",
+    "modbus_enabled:=false",  # not the point here, and 5020 may be another twin's
 )
 OK, WARN, STALE = 0, 1, 3  # diagnostic_msgs/DiagnosticStatus levels
 LATCHED = QoSProfile(
@@ -141,9 +142,11 @@ def _on_drive(level, message, values):
 
 def test_a_killed_drive_leaves_the_motors_unpowered_and_the_sim_says_why(twin):
     p = twin.probe
-    p.wait_status(
+    working = p.wait_status(
         "sim_node", _on_drive, "the machine at the working point on the drive's supply", 90.0
     )
+    # a drive starved of CPU on a loaded machine may have lapsed before: count from here
+    losses_before = int(working[3]["motor_supply_losses"])
     twin.kill("drive_node")
     level, message, values = p.wait_status(
         "sim_node",
@@ -156,7 +159,7 @@ def test_a_killed_drive_leaves_the_motors_unpowered_and_the_sim_says_why(twin):
         float(values["synchronous_speed_rad_s"]) == 0.0
         and float(values["breakdown_speed_rad_s"]) == 0.0
     )
-    assert values["motor_supply_losses"] == "1"
+    assert int(values["motor_supply_losses"]) == losses_before + 1
     assert any(n == "sim_node" and "motors unpowered" in t for n, t in p.logs)
     # The bearings alone take a time constant J/b_s of about 1.1 s: the vibrators coast down.
     p.wait_status(
