@@ -1,9 +1,13 @@
-"""The physics gives, bit for bit, the states the code at bd895d0 gave.
+"""The physics gives, bit for bit, the states of the stored reference; and the reference before
+the speed-ups of issue 12 within a stated tolerance.
 
 The fixture test/data/physics_reference.npz was written by
-``python tools/physics_reference.py --out test/data/physics_reference.npz`` before the physics
-files were split by concept. Each working point takes another path through the kernels
-(multirate with and without the free-flight step, the non-linear contact law and the
+``python tools/physics_reference.py --out test/data/physics_reference.npz`` after the speed-ups of
+issue 12 (they round differently: the surface's Hermite weights are formed once per sample, the
+cos/sin of the pitch are shared by the surface and the next machine step).
+test/data/physics_reference_864d6d9.npz is the fixture as the code at 864d6d9 (and bd895d0, before
+the physics files were split by concept) wrote it. Each working point takes another path through
+the kernels (multirate with and without the free-flight step, the non-linear contact law and the
 eliminator's end stop, the monolithic scheme, the empty machine).
 """
 import sys
@@ -17,6 +21,12 @@ sys.path.insert(0, str(ROOT / "tools"))
 import physics_reference  # noqa: E402
 
 FIXTURE = np.load(ROOT / "test" / "data" / "physics_reference.npz")
+BEFORE_ISSUE_12 = np.load(ROOT / "test" / "data" / "physics_reference_864d6d9.npz")
+#: Largest allowed difference from the code at 864d6d9 over the fixture's runs (<= 0.05 s), in the
+#: units of each entry (m, rad, m/s, rad/s, N). The convergence study (docs/convergence.md) puts
+#: the discretisation error of the default numerics at ~1e-4 of the trough amplitude (~1e-7 m);
+#: a rounding change must stay far below that, and below a nanometre.
+ROUNDING_TOLERANCE = 1e-9
 
 
 @pytest.mark.parametrize("name", sorted(physics_reference.WORKING_POINTS))
@@ -38,3 +48,13 @@ def test_reference_working_points_exercise_the_paths_they_are_named_after():
     assert np.abs(stop[:, L.REC_Q + L.TAU]).max() > 0.0015
     flying = FIXTURE["multirate_substeps_0.3kg_80N_165/record"]
     assert np.isfinite(flying).all() and np.ptp(flying[:, L.REC_FEED_V]) > 0.0
+
+
+@pytest.mark.parametrize("name", sorted(physics_reference.WORKING_POINTS))
+def test_state_after_n_steps_agrees_with_the_code_before_issue_12_to_rounding(name):
+    result = physics_reference.run(name)
+    for key, value in result.items():
+        ref = BEFORE_ISSUE_12[f"{name}/{key}"]
+        assert value.shape == ref.shape, key
+        diff = np.max(np.abs(value - ref))
+        assert diff <= ROUNDING_TOLERANCE, f"{name}/{key}: max |diff| {diff:.3g}"

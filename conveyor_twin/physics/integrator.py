@@ -26,7 +26,7 @@ the compiler cannot tell the vector from the arrays the stages write.
 import numpy as np
 
 from conveyor_twin.physics.feed import (
-    feed_acceleration, feed_constants, feed_reaction, load_stage, set_surface, surface_kinematics)
+    feed_acceleration, feed_constants, feed_reaction, load_stage, set_surface, surface_from_trig)
 from conveyor_twin.physics.kernel import checked_kernel, kernel
 from conveyor_twin.physics.layout import (
     ALPHA, ETA, N_COLUMNS, N_FEED_FORCE, N_MACHINE, N_PARTICLES, N_Q, N_STATE, P_G, PHI1, PHI2,
@@ -40,8 +40,8 @@ from conveyor_twin.physics.rk4 import (
     rk4_update)
 from conveyor_twin.physics.workspace import (
     A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK,
-    N_FEED, N_SURF, N_TRIG, N_W, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_A, W_F, W_IMPULSE_F,
-    W_IMPULSE_T, W_S, W_T, W_Y)
+    N_FEED, N_SURF, N_TRIG, N_W, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, TRIG_C_ALPHA,
+    TRIG_S_ALPHA, W_A, W_F, W_IMPULSE_F, W_IMPULSE_T, W_S, W_T, W_Y)
 
 #: steps between checks for a non-finite state (a checkpoint copy each time)
 CHECK_EVERY = 16
@@ -130,32 +130,50 @@ def _copy_surface(src, dst):
 
 
 @kernel
-def _interpolate_surface(s0, s1, dt, n_sub, samples):
-    """The surface under each column at the 2*n_sub + 1 half-sub-step times of one machine step,
-    into ``samples[j]`` (rows SURF_ETA, SURF_ETA_D, SURF_XI_D).
+def _hermite(th, dt):
+    """Cubic Hermite weights at the fraction ``th`` of a step ``dt``: of the value
+    (h00, h10, h01, h11: start value, start rate, end value, end rate) and of the rate
+    (d00, d10, d01, d11)."""
+    th2 = th * th
+    th3 = th2 * th
+    d00 = (6.0 * th2 - 6.0 * th) / dt
+    return ((2.0 * th3 - 3.0 * th2 + 1.0, (th3 - 2.0 * th2 + th) * dt, -2.0 * th3 + 3.0 * th2,
+             (th3 - th2) * dt), (d00, 3.0 * th2 - 4.0 * th + 1.0, -d00, 3.0 * th2 - 2.0 * th))
+
+
+@kernel
+def _interpolate_heights(s0, s1, dt, n_sub, samples):
+    """The height of the surface under each column at the 2*n_sub + 1 half-sub-step times of one
+    machine step, into ``samples[j, SURF_ETA]``, and its rate at the step's two ends
+    (``samples[0 / 2 n_sub, SURF_ETA_D]``): all that :func:`_feed_stays_free` reads.
 
     Cubic Hermite in time of the surface trajectory itself, from its displacement and velocity at
-    the start (``s0``) and end (``s1``) of the step.
+    the start (``s0``) and end (``s1``) of the step. The rates in between are left to
+    :func:`_interpolate_rates`: a step of free flight does not need them.
     """
-    for j in range(2 * n_sub + 1):
-        th = j / (2.0 * n_sub)
-        th2 = th * th
-        th3 = th2 * th
-        h00 = 2.0 * th3 - 3.0 * th2 + 1.0
-        h10 = (th3 - 2.0 * th2 + th) * dt
-        h01 = -2.0 * th3 + 3.0 * th2
-        h11 = (th3 - th2) * dt
-        d00 = (6.0 * th2 - 6.0 * th) / dt
-        d10 = 3.0 * th2 - 4.0 * th + 1.0
-        d01 = -d00
-        d11 = 3.0 * th2 - 2.0 * th
+    end = 2 * n_sub
+    for j in range(end + 1):
+        (h00, h10, h01, h11), _ = _hermite(j / (2.0 * n_sub), dt)
         for k in range(N_COLUMNS):
-            samples[j, SURF_ETA, k] = (h00 * s0[SURF_ETA, k] + h10 * s0[SURF_ETA_D, k] + h01 * s1[SURF_ETA, k]
-                                       + h11 * s1[SURF_ETA_D, k])
-            samples[j, SURF_ETA_D, k] = (d00 * s0[SURF_ETA, k] + d10 * s0[SURF_ETA_D, k] + d01 * s1[SURF_ETA, k]
-                                         + d11 * s1[SURF_ETA_D, k])
-            samples[j, SURF_XI_D, k] = (d00 * s0[SURF_XI, k] + d10 * s0[SURF_XI_D, k] + d01 * s1[SURF_XI, k]
-                                        + d11 * s1[SURF_XI_D, k])
+            samples[j, SURF_ETA, k] = (h00 * s0[SURF_ETA, k] + h10 * s0[SURF_ETA_D, k]
+                                       + h01 * s1[SURF_ETA, k] + h11 * s1[SURF_ETA_D, k])
+    for k in range(N_COLUMNS):  # the Hermite rate at the ends is the end rate itself
+        samples[0, SURF_ETA_D, k] = s0[SURF_ETA_D, k]
+        samples[end, SURF_ETA_D, k] = s1[SURF_ETA_D, k]
+
+
+@kernel
+def _interpolate_rates(s0, s1, dt, n_sub, samples):
+    """The rest of the surface samples of :func:`_interpolate_heights`: the vertical and
+    horizontal velocity of the surface under each column (rows SURF_ETA_D, SURF_XI_D), the
+    derivative of the same Hermite cubics."""
+    for j in range(2 * n_sub + 1):
+        _, (d00, d10, d01, d11) = _hermite(j / (2.0 * n_sub), dt)
+        for k in range(N_COLUMNS):
+            samples[j, SURF_ETA_D, k] = (d00 * s0[SURF_ETA, k] + d10 * s0[SURF_ETA_D, k]
+                                         + d01 * s1[SURF_ETA, k] + d11 * s1[SURF_ETA_D, k])
+            samples[j, SURF_XI_D, k] = (d00 * s0[SURF_XI, k] + d10 * s0[SURF_XI_D, k]
+                                        + d01 * s1[SURF_XI, k] + d11 * s1[SURF_XI_D, k])
 
 
 @kernel
@@ -231,6 +249,8 @@ def _feed_stays_free(f, samples, dt, n_sub, g):
         gap = f[FEED_ETA + N_COLUMNS + i] - f[FEED_ETA + i]
         end = gap + dt * (f[FEED_ETA_D + N_COLUMNS + i] - f[FEED_ETA_D + i])
         free = free & (gap > 0.0) & (end > 0.0)
+    if not free:  # resting or colliding feed: decided without the surface
+        return False
     n_times = 2 * n_sub + 1
     dts = dt / (n_times - 1)
     for k in range(N_COLUMNS):
@@ -245,7 +265,9 @@ def _feed_stays_free(f, samples, dt, n_sub, g):
         for j in range(n_times):
             t = j * dts
             free = free & (eta0 + t * (v0 - 0.5 * g * t) - samples[j, SURF_ETA, k] > margin)
-    return free
+        if not free:
+            return False
+    return True
 
 
 @kernel
@@ -286,20 +308,23 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
     for step in range(-1, n_steps):
         # The surface is evaluated at one place only, at the end of each step (step -1: the start
         # of the chunk): inlined copies of it could round differently, and a run split into chunks
-        # would then not repeat the unsplit run bit for bit.
+        # would then not repeat the unsplit run bit for bit. The cos/sin of the angles there serve
+        # the surface and the next machine step alike.
         if step >= 0:
-            exact_trig(s, trig0)
             _machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
-        surface_kinematics(s[X], s[Y], s[ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf1)
+        exact_trig(s, trig0)
+        surface_from_trig(s[X], s[Y], trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA], s[V_X], s[V_Y],
+                          s[V_ALPHA], p, surf1)
         if step < 0:
             _copy_surface(surf1, surf0)
             continue
-        _interpolate_surface(surf0, surf1, dt, n_sub, samples)
+        _interpolate_heights(surf0, surf1, dt, n_sub, samples)
         if exact_flight and _feed_stays_free(f, samples, dt, n_sub, g):
             _free_flight(f, dt, g)
             for i in range(N_FEED_FORCE):
                 q_feed[i] = 0.0
         else:
+            _interpolate_rates(surf0, surf1, dt, n_sub, samples)
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]
             for k in range(N_COLUMNS):

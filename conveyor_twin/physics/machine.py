@@ -163,10 +163,10 @@ def machine_terms(s, mp, q_feed, trig):
     h_tau = -m_e * a2 * tau
 
     # suspension: springs and dampers (b = numerator / |phi1_dot|) at (l_1, -h) and (-l_2, -h)
-    speed = max(abs(phi1_d), speed_floor)
-    b_x = b_x_num / speed
-    b_y = b_y_num / speed
-    b_tau = b_tau_num / speed
+    inv_speed = 1.0 / max(abs(phi1_d), speed_floor)  # one division for the three dampers
+    b_x = b_x_num * inv_speed
+    b_y = b_y_num * inv_speed
+    b_tau = b_tau_num * inv_speed
     f1x, f1y, m1 = _suspension_spring(s, l_1, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
     f2x, f2y, m2 = _suspension_spring(s, -l_2, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
     Q_x = q_feed[X] + f1x + f2x
