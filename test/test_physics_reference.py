@@ -29,14 +29,18 @@ BEFORE_ISSUE_12 = np.load(ROOT / "test" / "data" / "physics_reference_864d6d9.np
 ROUNDING_TOLERANCE = 1e-9
 
 
+def _against(fixture, name):
+    """(key, computed, stored, largest difference) of every array of working point ``name``."""
+    for key, value in physics_reference.run(name).items():
+        ref = fixture[f"{name}/{key}"]
+        assert value.shape == ref.shape, key
+        yield key, value, ref, np.max(np.abs(value - ref))
+
+
 @pytest.mark.parametrize("name", sorted(physics_reference.WORKING_POINTS))
 def test_state_after_n_steps_equals_the_stored_reference_exactly(name):
-    result = physics_reference.run(name)
-    for key, value in result.items():
-        ref = FIXTURE[f"{name}/{key}"]
-        assert value.shape == ref.shape, key
+    for key, value, ref, diff in _against(FIXTURE, name):
         # exact: not a tolerance; a reordered sum would already differ in the last bit
-        diff = np.max(np.abs(value - ref))
         assert np.array_equal(value, ref), f"{name}/{key}: max |diff| {diff:.3g}"
 
 
@@ -52,9 +56,5 @@ def test_reference_working_points_exercise_the_paths_they_are_named_after():
 
 @pytest.mark.parametrize("name", sorted(physics_reference.WORKING_POINTS))
 def test_state_after_n_steps_agrees_with_the_code_before_issue_12_to_rounding(name):
-    result = physics_reference.run(name)
-    for key, value in result.items():
-        ref = BEFORE_ISSUE_12[f"{name}/{key}"]
-        assert value.shape == ref.shape, key
-        diff = np.max(np.abs(value - ref))
+    for key, _, _, diff in _against(BEFORE_ISSUE_12, name):
         assert diff <= ROUNDING_TOLERANCE, f"{name}/{key}: max |diff| {diff:.3g}"
