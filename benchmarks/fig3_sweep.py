@@ -7,14 +7,15 @@ Every point settles until detectably steady (at most --settle simulated s) and i
     100:145:5 (10) + 111 (Frahm) + 146:158:1 (13) + 158.5:166:0.5 (16) + 167:175:1 (9) + 177.5, 180
 
 Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
-the throughput, the machine's load, and whether the 5-minute target was met.
+the throughput, the machine's load, and whether the target (TARGET_S) was met.
 
     python benchmarks/fig3_sweep.py                      # the full sweep (minutes to tens of minutes)
     python benchmarks/fig3_sweep.py --smoke              # 2 points, to check that it runs
     python benchmarks/fig3_sweep.py --mode down --out /tmp/fig3_down
 
 An existing --out directory is resumed (then the wall time covers only the points still missing);
-the default is a fresh temporary directory.
+the default is a fresh temporary directory. Whether the points still agree with the sweep as the
+code at 864d6d9 computed it: ``python benchmarks/compare_sweep.py OUT/sweep.csv``.
 """
 from __future__ import annotations
 
@@ -28,7 +29,8 @@ from pathlib import Path
 
 FIG3_SPEEDS = "100:145:5,111,146:158:1,158.5:166:0.5,167:175:1,177.5,180"
 FIG3_MASSES = "0.3,1,2,3,4"
-TARGET_S = 300.0
+#: wall time on 2 cores asked for by issue 12 (it was 300 s before)
+TARGET_S = 45.0
 
 
 def main(argv=None) -> int:
