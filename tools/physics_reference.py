@@ -3,9 +3,10 @@
     python tools/physics_reference.py --out test/data/physics_reference.npz
 
 test/test_physics_reference.py advances the same working points with the current kernels and
-compares every number exactly with the stored ones (test/data/physics_reference.npz was written by
-the code at bd895d0, before the physics files were split). A deliberate change of the numerics
-regenerates the fixture with this command and says so in its commit.
+compares every number exactly with the stored ones (test/data/physics_reference.npz was written
+after the speed-ups of issue 12; physics_reference_864d6d9.npz, by the code before them, is held to
+within a stated tolerance). A deliberate change of the numerics regenerates the fixture with this
+command, keeps the previous one for such a comparison, and says so in its commit.
 """
 import argparse
 from pathlib import Path
