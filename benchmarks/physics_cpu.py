@@ -1,0 +1,41 @@
+"""CPU seconds the physics takes per simulated second: `conveyor-twin bench` in process CPU time.
+
+`conveyor-twin bench` divides by wall time; on a machine shared with other work a process waits
+for a core, and the wall time measures the load. The process's own CPU time does not count those
+waits, so two versions run in turn compare better. Pre-synchronised start at the supply given,
+JIT warm-up, then one run of --duration simulated seconds with the default numerics.
+
+    .venv/bin/python benchmarks/physics_cpu.py --feed-mass 1 --omega-ss 160 --duration 30
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+from conveyor_twin.physics.simulation import Simulation
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
+    ap.add_argument("--omega-ss", type=float, default=160.0, help="synchronous speed, rad/s")
+    ap.add_argument("--duration", type=float, default=30.0, help="simulated s (default 30)")
+    args = ap.parse_args(argv)
+    sim = Simulation({"feed_mass_kg": args.feed_mass})
+    sim.presynchronise(args.omega_ss, 0.9 * args.omega_ss)
+    sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    sim.advance(args.duration, 1e-3)
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    print(json.dumps({"feed_mass_kg": args.feed_mass, "omega_ss_rad_s": args.omega_ss,
+                      "duration_s": args.duration, "cpu_s": cpu, "wall_s": wall,
+                      "cpu_real_time_factor": args.duration / cpu,
+                      "real_time_factor": args.duration / wall,
+                      "load_average_1min": os.getloadavg()[0]}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
