@@ -8,10 +8,10 @@ absolute in units of the floor. Points are judged in two classes by the referenc
 * resting feed (throw number < 1): the feed never leaves the trough, the motion is regular; every
   deviation must be within ``--tolerance`` (default 1 %), else the exit status is 1.
 * hopping feed (throw number >= 1): may be chaotic, where runs from starts 1 nm apart differ by up
-  to +-7 % in transport velocity and +-2.5 % in amplitude (docs/convergence.md, "chaotic spread");
+  to +-17 % in transport velocity and +-2.8 % in amplitude (docs/convergence.md, "chaotic spread");
   their deviations are printed, with the number beyond the tolerance, and do not fail.
 
-    python benchmarks/compare_sweep.py NEW/sweep.csv [--reference benchmarks/data/fig3_sweep_864d6d9.csv]
+    python benchmarks/compare_sweep.py NEW/sweep.csv [--reference REF/sweep.csv]
 
 benchmarks/data/fig3_sweep_864d6d9.csv is the Fig. 3 sweep (benchmarks/fig3_sweep.py) as the code
 at 864d6d9 computed it, before the speed-ups of issue 12.
@@ -69,7 +69,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("new", type=Path, help="the sweep.csv to check")
     ap.add_argument("--reference", type=Path, default=REFERENCE, help=f"default {REFERENCE}")
-    ap.add_argument("--tolerance", type=float, default=0.01, help="allowed deviation (default 0.01)")
+    ap.add_argument("--tolerance", type=float, default=0.01,
+                    help="allowed deviation (default 0.01)")
     ap.add_argument("--show", type=int, default=5, help="worst points to list per class")
     args = ap.parse_args(argv)
     try:

@@ -26,7 +26,7 @@ def _write(path: Path, rows: list[dict]) -> Path:
 
 
 def _scaled(rows, pick, quantity, factor):
-    """``rows`` with ``quantity`` of the first row that ``pick`` accepts multiplied by ``factor``."""
+    """``rows`` with ``quantity`` of the first row that ``pick`` accepts times ``factor``."""
     out = [dict(r) for r in rows]
     row = next(r for r in out if pick(r))
     row[quantity] = repr(float(row[quantity]) * factor)
@@ -57,9 +57,11 @@ def test_a_resting_point_within_the_tolerance_passes(tmp_path, capsys):
 
 
 def test_a_hopping_point_beyond_the_tolerance_is_reported_but_does_not_fail(tmp_path, capsys):
-    rows = _scaled(_rows(), lambda r: float(r["throw_number"]) > 1.5, "transport_velocity_m_s", 1.05)
+    rows = _scaled(_rows(), lambda r: float(r["throw_number"]) > 1.5, "transport_velocity_m_s",
+                   1.05)
     assert compare_sweep.main([str(_write(tmp_path / "s.csv", rows))]) == 0
-    assert "hopping feed: 67 points, worst deviation 5.000%, 1 beyond 1.0%" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "hopping feed: 67 points, worst deviation 5.000%, 1 beyond 1.0%" in out
 
 
 def test_tiny_values_are_compared_against_their_floor_not_relatively():
