@@ -1,16 +1,21 @@
 """Does the live twin keep real time? sim + drive + analysis, as `conveyor-twin up --no-viz` starts them.
 
-    .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--with-viz] [--json]
+    .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--with-viz]
+        [--real-time-factor F] [--json]
 
 ``--with-viz`` adds the visualisation node, recording to a temporary .rrd file (its default
-decimation), to measure what the viewer costs the twin.
+decimation), to measure what the viewer costs the twin. ``--real-time-factor 0`` measures the
+fast-forward: sim_node's ``real_time_factor`` is set (through its parameter service) before the
+drive starts, and the achieved factor is what the twin reached.
 
 Starts the twin on a private ROS domain (localhost), starts the drive and sends 50.93 Hz (160 rad/s
 synchronous with 2 pole pairs; the shipped 10 s ramp, so most of the run is at the working point),
 then samples /clock against the wall clock every 0.1 s for ``--duration`` seconds after a warm-up.
 Reports the achieved real-time factor (overall and per 10 s), the lag of simulation time behind
 the wall-clock schedule and its trend, sim_node's own diagnostics (overruns, schedule slips) and
-the CPU each node used (psutil), in cores (1.0 = one core busy).
+the CPU each node used (psutil), in cores (1.0 = one core busy), the analysis node's camera
+record restarts during the window (a restart means lost samples) and the median (and spread) of
+the analysis estimates stamped at least ``SETTLED_S`` of simulation time after the setpoint was sent.
 """
 from __future__ import annotations
 
@@ -30,6 +35,8 @@ SETPOINT_HZ = 50.93
 WARM_UP_S = 5.0
 SAMPLE_PERIOD_S = 0.1
 SEGMENT_S = 10.0
+#: simulation seconds after the setpoint before the estimates count (ramp 10 s, then settling)
+SETTLED_S = 20.0
 
 
 def main(argv=None) -> int:
@@ -37,6 +44,9 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="measured wall seconds (default 60)")
     parser.add_argument("--params", metavar="FILE", help="parameters file passed to `conveyor-twin up`")
     parser.add_argument("--with-viz", action="store_true", help="also run viz_node (saving to a temporary .rrd)")
+    parser.add_argument("--real-time-factor", type=float, metavar="F",
+                        help="sim_node's real_time_factor for the run (0: as fast as possible; "
+                             "default: the shipped value)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
 
@@ -46,6 +56,7 @@ def main(argv=None) -> int:
     import psutil
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import TwistStamped, Vector3Stamped
     from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
 
@@ -68,19 +79,37 @@ def main(argv=None) -> int:
     latest = {}
     diagnostics = []
 
+    camera = []
+    estimates = {"vibration": [], "transport": []}
+
     def on_diagnostics(msg):
         for s in msg.status:
             if s.name == "/sim_node: simulation":
                 diagnostics.append({kv.key: kv.value for kv in s.values})
+            elif s.name == "/analysis_node: camera":
+                camera.append({kv.key: kv.value for kv in s.values})
+
+    def stamp(m):
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+    node.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: estimates["vibration"].append(
+        (stamp(m), m.vector.x, m.vector.y, np.degrees(m.vector.z))), 100)
+    node.create_subscription(TwistStamped, "analysis/transport_velocity", lambda m: estimates[
+        "transport"].append((stamp(m), m.twist.linear.x)), 100)
 
     node.create_subscription(Clock, "/clock", lambda m: latest.update(t=m.clock.sec + m.clock.nanosec * 1e-9), 10)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
     try:
         if not client.spin_until(lambda: "t" in latest, 120.0):
             raise SystemExit("realtime: no /clock within 120 s")
+        if args.real_time_factor is not None:
+            result = client.set_parameter("sim_node", "real_time_factor", float(args.real_time_factor))
+            if not result.successful:
+                raise SystemExit(f"realtime: real_time_factor refused: {result.reason}")
         if not client.trigger("drive/start").success:
             raise SystemExit("realtime: the drive did not start")
         client.send_setpoint(SETPOINT_HZ)
+        settled_from = latest["t"] + SETTLED_S
         children = {}
         for child in psutil.Process(up.pid).children():
             for name in nodes:
@@ -91,6 +120,7 @@ def main(argv=None) -> int:
         me = psutil.Process()
         cpu0 = {name: p.cpu_times() for name, p in children.items()}
         cpu0["benchmark"] = me.cpu_times()
+        restarts0 = int(camera[-1]["record_restarts"]) if camera else 0
         samples = []
         start = time.monotonic()
         next_sample = start
@@ -118,6 +148,13 @@ def main(argv=None) -> int:
         if seg.sum() > 2:
             segments.append(float((t[seg][-1] - t[seg][0]) / (w[seg][-1] - w[seg][0])))
     last = diagnostics[-1] if diagnostics else {}
+    vibration = np.array([e[1:] for e in estimates["vibration"] if e[0] >= settled_from]).reshape(-1, 3)
+    transport = np.array([e[1] for e in estimates["transport"] if e[0] >= settled_from])
+
+    def spread(values, digits):
+        if len(values) == 0:
+            return None
+        return {"median": round(float(np.median(values)), digits), "std": round(float(np.std(values)), digits)}
     result = {
         "duration_s": round(wall, 3),
         "sim_time_advanced_s": round(float(t[-1] - t[0]), 4),
@@ -127,7 +164,18 @@ def main(argv=None) -> int:
         "lag_trend_s_per_s": round(float(np.polyfit(w, lag, 1)[0]), 5),
         "sim_chunk_overruns": int(last.get("chunk_overruns", -1)),
         "sim_schedule_slipped_s": float(last.get("slipped_s", "nan")),
+        "camera_record_restarts": (int(camera[-1]["record_restarts"]) - restarts0) if camera else None,
+        "estimates_after_s": SETTLED_S,
+        "vibration_estimates": len(vibration),
+        "frequency_hz": spread(vibration[:, 0], 4),
+        "amplitude_m": spread(vibration[:, 1], 8),
+        "direction_deg": spread(vibration[:, 2], 3),
+        "transport_velocity_m_s": spread(transport, 5),
         "cpu_cores": {name: round((sum(cpu1[name][:2]) - sum(cpu0[name][:2])) / wall, 3) for name in cpu1},
+        "twin_cpu_cores": round(sum(sum(cpu1[n][:2]) - sum(cpu0[n][:2]) for n in children) / wall, 3),
+        # the cost of one simulated second: comparable between runs that reach different factors
+        "cpu_core_s_per_sim_s": {n: round((sum(cpu1[n][:2]) - sum(cpu0[n][:2])) / (t[-1] - t[0]), 3)
+                                 for n in children} if t[-1] > t[0] else None,
         "machine_cores": psutil.cpu_count(),
         "load_average_1min": round(os.getloadavg()[0], 2),
     }
@@ -141,8 +189,14 @@ def main(argv=None) -> int:
         print(f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend "
               f"{r['lag_trend_s_per_s']:+.5f} s/s; sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule "
               f"slipped {r['sim_schedule_slipped_s']:.2f} s")
-        print("CPU (cores): " + ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_cores"].items())
+        print(f"camera record restarts in the window: {r['camera_record_restarts']}; estimates "
+              f"{r['estimates_after_s']:g} s after the setpoint (median, std): frequency "
+              f"{r['frequency_hz']}, amplitude {r['amplitude_m']}, direction {r['direction_deg']}, "
+              f"transport velocity {r['transport_velocity_m_s']}")
+        print(f"CPU (cores): twin {r['twin_cpu_cores']:.2f}: "
+              + ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_cores"].items())
               + f"; machine {r['machine_cores']} cores, load average {r['load_average_1min']}")
+        print(f"CPU core-seconds per simulated second: {r['cpu_core_s_per_sim_s']}")
     return 0
 
 

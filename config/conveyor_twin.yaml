@@ -75,6 +75,7 @@ drive_node:
     speed_timeout_s: 0.5  # a measured vibrator speed older than this suspends stall supervision
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
+    heartbeat_period_s: 0.1  # longest interval between two drive/output_frequency and drive/motor_supply while the output holds (0 = every update)
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_frequency_hz: 0.0  # output frequency the drive starts running at (0 = stopped until drive/start)
     # --- Modbus TCP server (register map: docs/modbus.md)

@@ -1,6 +1,7 @@
 """analysis_node: the lab's high-speed camera and its FFT analysis (thin wrapper around ``analysis.pipeline``).
 
-Subscribes ``trough/displacement`` and ``feed/particles`` (sensor-data QoS) and
+Subscribes ``trough/displacement`` and ``feed/particles`` (sensor-data QoS) until the twin's
+sim_node sends their batched twins (``nodes/batched.BatchedInput``), and
 ``drive/output_frequency``; publishes ``analysis/vibration``, ``analysis/transport_velocity``,
 ``analysis/spectrum`` after every window, ``analysis/characteristic`` while a ramp-down is being
 measured (latched), and ``/diagnostics``. Outputs are stamped with the node clock (simulation time
@@ -23,9 +24,11 @@ from std_msgs.msg import Float64
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.nodes import interface as I
+from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
+from conveyor_twin.physics.layout import N_PARTICLES
 from conveyor_twin.watchdog.clock import ClockWatchdog
 
 NODE_NAME = I.ANALYSIS_NODE
@@ -55,8 +58,11 @@ class AnalysisNode(Node):
         # The characteristic is a result, not a stream: a late subscriber gets the last one.
         self._pub_characteristic = self.create_publisher(PolygonStamped, I.CHARACTERISTIC, I.latched_qos())
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
-        self.create_subscription(Vector3Stamped, I.TROUGH_DISPLACEMENT, self._on_displacement, _SENSOR)
-        self.create_subscription(PoseArray, I.FEED_PARTICLES, self._on_particles, _SENSOR)
+        inputs = BatchedInput(self, {"displacement": self._on_trough_table,
+                                     "particles": self._on_particle_table})
+        inputs.spec("displacement", Vector3Stamped, I.TROUGH_DISPLACEMENT, _SENSOR,
+                    self._on_displacement)
+        inputs.spec("particles", PoseArray, I.FEED_PARTICLES, _SENSOR, self._on_particles)
         self.create_subscription(Float64, I.OUTPUT_FREQUENCY, self._on_drive_frequency, 10)
 
         self._trough_batch: list[tuple[float, float, float]] = []
@@ -101,6 +107,15 @@ class AnalysisNode(Node):
         if len(self._feed_batch) >= _BATCH:
             self._flush_feed()
 
+    def _on_trough_table(self, table: np.ndarray) -> None:
+        self._last_input_wall_s = time.monotonic()
+        self._flush_trough()  # what came sample by sample goes first
+        self._take_trough(table[:, 0], table[:, 1], table[:, 2])
+
+    def _on_particle_table(self, table: np.ndarray) -> None:
+        self._flush_feed()
+        self._take_particles(table[:, 0], table[:, 1:1 + N_PARTICLES])
+
     def _on_drive_frequency(self, msg: Float64) -> None:
         event = self._guarded(self._pipeline.add_drive_frequency, self._now_s(), msg.data)
         if event:
@@ -117,6 +132,9 @@ class AnalysisNode(Node):
             return
         t, x, z = np.array(self._trough_batch, dtype=float).T
         self._trough_batch.clear()
+        self._take_trough(t, x, z)
+
+    def _take_trough(self, t: np.ndarray, x: np.ndarray, z: np.ndarray) -> None:
         estimates = self._guarded(self._pipeline.add_trough, t, x, z) or []
         self._report_restart(I.TROUGH_DISPLACEMENT, self._pipeline.trough.camera)
         if estimates:
@@ -130,6 +148,9 @@ class AnalysisNode(Node):
         t = np.array([s for s, _ in self._feed_batch], dtype=float)
         positions = np.array([p for _, p in self._feed_batch], dtype=float)
         self._feed_batch.clear()
+        self._take_particles(t, positions)
+
+    def _take_particles(self, t: np.ndarray, positions: np.ndarray) -> None:
         estimates = self._guarded(self._pipeline.add_particles, t, positions) or []
         self._report_restart(I.FEED_PARTICLES, self._pipeline.feed.camera)
         for estimate in estimates:

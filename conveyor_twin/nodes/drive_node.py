@@ -1,9 +1,11 @@
 """drive_node: the variable-frequency drive of the twin (thin ROS wrapper around ``drive.vfd.Vfd``).
 
 Subscribes ``drive/frequency_setpoint`` (Hz; from latched and volatile publishers alike) and
-``joint_states`` (vibrator speeds, for stall supervision); publishes ``drive/output_frequency`` and ``drive/motor_supply`` (w_ss, w_ut) at
-``update_rate_hz`` on the node clock, and ``/diagnostics``; serves ``drive/start``, ``drive/stop``,
-``drive/reset_fault``. /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
+``joint_states`` (vibrator speeds, for stall supervision; from the twin's sim_node its batched
+twin, ``nodes/batched.BatchedInput``); publishes ``drive/output_frequency`` and
+``drive/motor_supply`` (w_ss, w_ut) on the node clock at ``update_rate_hz`` while they change,
+every ``heartbeat_period_s`` while they hold (the supply is the sim's heartbeat), and
+``/diagnostics``; serves ``drive/start``, ``drive/stop``, ``drive/reset_fault``. /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
 With ``modbus_enabled`` the same drive is also served over Modbus TCP (``drive.modbus_server``;
 register map: docs/modbus.md). Interfaces: docs/architecture.md.
 """
@@ -25,9 +27,11 @@ from conveyor_twin.drive import modbus_server
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
 from conveyor_twin.nodes import interface as I
+from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.drive import DRIVE_PARAMS
+from conveyor_twin.runner.samples import JOINT_STATE_COLUMNS
 from conveyor_twin.watchdog.clock import ClockWatchdog
 
 NODE_NAME = I.DRIVE_NODE
@@ -46,6 +50,10 @@ class DriveNode(Node):
             self._vfd.start_at(values["initial_frequency_hz"])
         on_change(self, DRIVE_PARAMS, lambda changes: self._vfd.reconfigure(**changes))
         self._last_tick = None
+        self._last_sent = self._sent_output = None  # node time and values of the last outputs
+        self._heartbeat_ns = int(round(values["heartbeat_period_s"] * 1e9))
+        self._m_frequency = Float64()
+        self._m_supply = JointState(name=list(I.SUPPLY_NAMES))
         self._reference_band = None
 
         self._pub_frequency = self.create_publisher(Float64, I.OUTPUT_FREQUENCY, 10)
@@ -56,7 +64,8 @@ class DriveNode(Node):
         # plain publisher use), so the setpoint has a second, volatile reader; a latched writer matches both.
         for qos in (I.latched_qos(), I.reliable_qos(10)):
             self.create_subscription(Float64, I.FREQUENCY_SETPOINT, self._on_setpoint_message, qos)
-        self.create_subscription(JointState, I.JOINT_STATES, self._on_joint_states, 10)
+        BatchedInput(self, {"joint_state": self._on_joint_table}).spec(
+            "joint_state", JointState, I.JOINT_STATES, 10, self._on_joint_states)
         for command in (self._vfd.start, self._vfd.stop, self._vfd.reset_fault):
             service = I.DRIVE_SERVICES[command.__name__.replace("_", "-")]
             self.create_service(Trigger, service, self._service(command))
@@ -101,8 +110,17 @@ class DriveNode(Node):
         self._reference_band = band
 
     def _on_joint_states(self, msg: JointState) -> None:
-        speeds = {name: abs(msg.velocity[i]) for i, name in enumerate(msg.name)
-                  if name in I.VIBRATOR_JOINTS and i < len(msg.velocity) and math.isfinite(msg.velocity[i])}
+        self._measure({name: abs(msg.velocity[i]) for i, name in enumerate(msg.name)
+                       if name in I.VIBRATOR_JOINTS and i < len(msg.velocity)
+                       and math.isfinite(msg.velocity[i])})
+
+    def _on_joint_table(self, table) -> None:
+        # the drive keeps only the latest measurement: the chunk's last sample is what counts
+        last = dict(zip(JOINT_STATE_COLUMNS, table[-1].tolist()))
+        self._measure({name: abs(last[f"{name}_velocity"]) for name in I.VIBRATOR_JOINTS
+                       if math.isfinite(last[f"{name}_velocity"])})
+
+    def _measure(self, speeds: dict[str, float]) -> None:
         if speeds:
             # The slower motor is the one nearer to stalling.
             self._vfd.measure_speed(min(speeds.values()))
@@ -135,11 +153,19 @@ class DriveNode(Node):
         if self._vfd.fault is not None and fault_before is None:
             self.get_logger().error(f"fault '{self._vfd.fault.value}': {self._vfd.fault_detail}; output off "
                                     "(motors coast), call drive/reset_fault")
-        self._pub_frequency.publish(Float64(data=self._vfd.output_frequency_hz))
-        supply = JointState()
+        v = self._vfd
+        output = (v.output_frequency_hz, v.synchronous_speed_rad_s, v.breakdown_speed_rad_s)
+        sent = self._last_sent
+        # an unchanged output is a heartbeat: it need not go out at every update
+        if (sent is not None and output == self._sent_output and not now < sent
+                and (now - sent).nanoseconds < self._heartbeat_ns):
+            return
+        self._last_sent, self._sent_output = now, output
+        self._m_frequency.data = output[0]
+        self._pub_frequency.publish(self._m_frequency)
+        supply = self._m_supply
         supply.header.stamp = now.to_msg()
-        supply.name = list(I.SUPPLY_NAMES)
-        supply.velocity = [self._vfd.synchronous_speed_rad_s, self._vfd.breakdown_speed_rad_s]
+        supply.velocity = list(output[1:])
         self._pub_supply.publish(supply)
 
     def _publish_diagnostics(self) -> None:

@@ -35,6 +35,12 @@ VIBRATION = "analysis/vibration"
 TRANSPORT_VELOCITY = "analysis/transport_velocity"
 SPECTRUM = "analysis/spectrum"
 CHARACTERISTIC = "analysis/characteristic"
+#: what the twin's own nodes read: std_msgs/Float64MultiArray, one message per chunk (per group
+#: of chunks when fast-forwarding) holding every sample the SPEC streams carried in it, one table
+#: per stream (``nodes/batched.py``)
+BATCHED = "batched/samples"
+#: the streams in every batch
+BATCHED_STREAMS = ("displacement", "joint_state", "particles")
 DRIVE_SERVICES = {"start": "drive/start", "stop": "drive/stop", "reset-fault": "drive/reset_fault"}
 SIM_SERVICES = {name: f"sim/{name}" for name in ("pause", "resume", "step", "reset")}
 
@@ -75,6 +81,11 @@ def reliable_qos(depth: int):
 
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+
+
+def batched_qos():
+    """The batched streams: reliable, so the camera sees every sample; a few seconds deep."""
+    return reliable_qos(100)
 
 
 # --- time --------------------------------------------------------------------------------------

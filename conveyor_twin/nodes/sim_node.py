@@ -25,14 +25,17 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from conveyor_twin.nodes import batched as batched_msg
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
+from conveyor_twin.runner import samples
 from conveyor_twin.runner.pacing import SamplingPlan
 from conveyor_twin.runner.twin import TwinRunner
 
@@ -41,10 +44,14 @@ FRAME_ID = I.FRAME_ID
 SUPPLY_NAMES = I.SUPPLY_NAMES
 _LATCHED = I.latched_qos()
 _stamp = I.stamp
-
+#: fast-forwarding (real_time_factor 0), this many chunks are published together, /clock once
+#: at their end: the nodes that follow simulation time wake a tenth as often (README, Topics)
+FAST_FORWARD_GROUP_CHUNKS = 10
 
 
 class SimNode(Node):
+    _ORDER = ("clock", "displacement", "joint_state", "particles")  # within one sample time
+
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         values = declare_and_read(self, node_main.with_defaults(SIM_PARAMS, defaults))
@@ -59,8 +66,10 @@ class SimNode(Node):
         plan = runner.plan
 
         def qos(stream, reliability):
-            # Deep enough for a whole chunk's burst: a shallow writer history would drop most of it.
-            return QoSProfile(depth=max(10, 2 * plan.burst[stream]), reliability=reliability,
+            # Deep enough for a whole burst (a group of chunks when fast-forwarding): a shallow
+            # writer history would drop most of it.
+            depth = max(10, 2 * plan.burst[stream] * FAST_FORWARD_GROUP_CHUNKS)
+            return QoSProfile(depth=depth, reliability=reliability,
                               durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 
         best, reliable = ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE
@@ -75,12 +84,14 @@ class SimNode(Node):
                                                      qos("joint_state", best))
         self._pub_particles = self.create_publisher(PoseArray, "feed/particles", qos("particles", best))
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._pub_batched = self.create_publisher(Float64MultiArray, I.BATCHED, I.batched_qos())
         self.create_subscription(JointState, "drive/motor_supply", self._on_supply, _LATCHED)
         for name, handler in (("pause", runner.pause), ("resume", runner.resume), ("step", runner.step),
                               ("reset", self._reset)):
             self.create_service(Trigger, f"sim/{name}", self._service(name, handler))
         on_change(self, SIM_PARAMS, self._on_parameters)
         self._make_messages()
+        self._held: list[Record] = []  # chunks integrated, not yet published
 
         self._last_report = (time.monotonic(), 0.0, 0.0)  # wall, integrated s, slipped s
         # Wall clock: health reports must keep coming when simulation time stalls.
@@ -121,7 +132,12 @@ class SimNode(Node):
     def _ask(self, run, wait: bool = True) -> tuple[bool, str]:
         if self._worker_error:
             return False, f"the simulation worker stopped: {self._worker_error}"
-        return self._runner.ask(run, wait)
+
+        def published_first() -> tuple[bool, str]:
+            # held chunks go out as they were (before a reset, a new feed mass or a pause)
+            self._flush()
+            return run()
+        return self._runner.ask(published_first, wait)
 
     def _service(self, name, handler):
         def callback(request, response):
@@ -162,6 +178,16 @@ class SimNode(Node):
         self._m_joints = framed(JointState(name=list(L.JOINT_NAMES)))
         self._m_foundation = framed(WrenchStamped())
         self._m_particles = framed(PoseArray(poses=[Pose() for _ in range(L.N_PARTICLES)]))
+        self._m_batched = Float64MultiArray()
+        #: each stream's SPEC topics (publisher, reused message)
+        self._spec = {
+            "displacement": ((self._pub_displacement, self._m_displacement),
+                             (self._pub_tau, self._m_tau),
+                             (self._pub_feed_velocity, self._m_velocity)),
+            "joint_state": ((self._pub_joints, self._m_joints),
+                            (self._pub_foundation, self._m_foundation)),
+            "particles": ((self._pub_particles, self._m_particles),),
+        }
 
     def _publish_clock(self, t_s: float) -> None:
         _stamp(self._m_clock.clock, t_s)
@@ -170,65 +196,87 @@ class SimNode(Node):
     def _publish(self, record: Record) -> None:
         if len(record.t) == 0:
             return
-        runner = self._runner
-        plan = runner.plan
-        q = runner.coordinates(record)
-        xs, zs = runner.particle_positions(record)
-        qd = record.qd
-        k_tau = runner.sim.p[L.P_K_TAU]
-        t = record.t
-        chosen = {}
-        for stream in plan.STREAMS:
-            chosen[stream] = np.zeros(len(t), dtype=bool)
-            chosen[stream][plan.select(stream, t)] = True
-        effort = np.zeros((len(t), L.N_Q))
-        force = np.zeros((len(t), 2))
-        joints = chosen["joint_state"]  # the loads only where they are published
-        effort[joints], force[joints] = runner.loads(Record(t[joints], record.data[joints]))
-        # in time order, /clock first: a sample never arrives before its time has been announced
-        for i in np.nonzero(np.logical_or.reduce(list(chosen.values())))[0]:
-            t_s = float(t[i])
-            if chosen["clock"][i]:
-                self._publish_clock(t_s)
-            if chosen["displacement"][i]:
-                self._publish_fast(t_s, q[i], qd[i], float(record.feed_velocity[i]), k_tau)
-            if chosen["joint_state"][i]:
-                self._publish_joints(t_s, q[i], qd[i], effort[i], force[i])
-            if chosen["particles"][i]:
-                self._publish_particles(t_s, xs[i], zs[i])
+        self._held.append(record)
+        if (self._runner.pacer.real_time_factor == 0.0 and not self._runner.paused
+                and len(self._held) < FAST_FORWARD_GROUP_CHUNKS):
+            return
+        self._flush()
 
-    def _publish_fast(self, t_s: float, q: np.ndarray, qd: np.ndarray, feed_velocity: float, k_tau: float) -> None:
+    def _flush(self) -> None:
+        """Publish the held chunks: each SPEC topic somebody reads sample by sample, in time order
+        and /clock first (a sample never arrives before its time has been announced), then all
+        of them as one batched/samples message if somebody reads it. Fast-forwarding, /clock
+        only at the end."""
+        if not self._held:
+            return
+        record = self._held[0] if len(self._held) == 1 else Record.concatenate(self._held)
+        self._held = []
+        runner = self._runner
+        # nobody reads a topic: nothing to build (checked per flush, so a new reader gets the next)
+        read = {s: [(p, m) for p, m in outs if p.get_subscription_count()]
+                for s, outs in self._spec.items()}
+        batched = I.BATCHED_STREAMS if self._pub_batched.get_subscription_count() else ()
+        tables = samples.tables(runner, record, {"clock", *batched, *(s for s in read if read[s])})
+        if runner.pacer.real_time_factor == 0.0:
+            tables["clock"] = record.t[-1:, None]
+        loads = None
+        if read["joint_state"]:
+            i = runner.plan.select("joint_state", record.t)
+            loads = runner.loads(Record(record.t[i], record.data[i]))
+        streams = [s for s in self._ORDER if s == "clock" or read[s]]
+        t = np.concatenate([tables[s][:, 0] for s in streams])
+        kind = np.concatenate([np.full(len(tables[s]), k) for k, s in enumerate(streams)])
+        row = np.concatenate([np.arange(len(tables[s])) for s in streams])
+        rows = [tables[s].tolist() for s in streams]
+        for j in np.lexsort((kind, t)).tolist():
+            k, r = kind[j], row[j]
+            stream = streams[k]
+            if stream == "clock":
+                self._publish_clock(rows[k][r][0])
+            elif stream == "displacement":
+                self._publish_fast(rows[k][r], read[stream])
+            elif stream == "joint_state":
+                self._publish_joints(rows[k][r], loads[0][r], loads[1][r], read[stream])
+            else:
+                self._publish_particles(rows[k][r], read[stream])
+        if batched:
+            self._pub_batched.publish(batched_msg.fill(self._m_batched,
+                                                       {s: tables[s] for s in batched}))
+
+    def _publish_fast(self, row: list[float], publishers) -> None:
+        t_s, x, z, tau, tau_velocity, tau_force, feed_velocity = row
         m = self._m_displacement
         _stamp(m.header.stamp, t_s)
-        m.vector.x, m.vector.z = float(q[L.X]), float(q[L.Y])
-        self._pub_displacement.publish(m)
+        m.vector.x, m.vector.z = x, z
         m = self._m_tau
         _stamp(m.header.stamp, t_s)
-        tau = float(q[L.TAU])
-        m.position, m.velocity, m.effort = [tau], [float(qd[L.TAU])], [-k_tau * tau]
-        self._pub_tau.publish(m)
+        m.position, m.velocity, m.effort = [tau], [tau_velocity], [tau_force]
         m = self._m_velocity
         _stamp(m.header.stamp, t_s)
         m.twist.linear.x = feed_velocity
-        self._pub_feed_velocity.publish(m)
+        for publisher, msg in publishers:
+            publisher.publish(msg)
 
-    def _publish_joints(self, t_s: float, q: np.ndarray, qd: np.ndarray, effort: np.ndarray,
-                        force: np.ndarray) -> None:
+    def _publish_joints(self, row: list[float], effort: np.ndarray, force: np.ndarray,
+                        publishers) -> None:
+        t_s = row[0]
         m = self._m_joints
         _stamp(m.header.stamp, t_s)
-        m.position, m.velocity, m.effort = q.tolist(), qd.tolist(), effort.tolist()
-        self._pub_joints.publish(m)
+        m.position, m.velocity, m.effort = row[1:1 + L.N_Q], row[1 + L.N_Q:], effort.tolist()
         m = self._m_foundation
         _stamp(m.header.stamp, t_s)
         m.wrench.force.x, m.wrench.force.z = float(force[0]), float(force[1])
-        self._pub_foundation.publish(m)
+        for publisher, msg in publishers:
+            publisher.publish(msg)
 
-    def _publish_particles(self, t_s: float, xs: np.ndarray, zs: np.ndarray) -> None:
+    def _publish_particles(self, row: list[float], publishers) -> None:
         m = self._m_particles
-        _stamp(m.header.stamp, t_s)
-        for pose, x, z in zip(m.poses, xs.tolist(), zs.tolist()):
+        _stamp(m.header.stamp, row[0])
+        n = L.N_PARTICLES
+        for pose, x, z in zip(m.poses, row[1:1 + n], row[1 + n:]):
             pose.position.x, pose.position.z = x, z
-        self._pub_particles.publish(m)
+        for publisher, msg in publishers:
+            publisher.publish(msg)
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()

@@ -6,7 +6,8 @@ of the sim), so a busy viewer drops samples here instead of back-pressuring the 
 then decimates in simulation time. Each message costs this process some 0.1-0.4 ms of CPU
 (rclpy executor and DDS) whatever is done with it, so by default the node reads only the 200 Hz
 topics: trough x/z and tau from joint_states, the feed velocity from the motion of
-feed/particles; ``fast_topics`` adds the sim's 1000 Hz topics instead.
+feed/particles; ``fast_topics`` adds the sim's 1000 Hz topics instead. From the twin's sim_node
+each of these streams comes batched, one message per chunk (``nodes/batched.BatchedInput``).
 """
 from __future__ import annotations
 
@@ -28,11 +29,13 @@ from std_msgs.msg import Float64
 
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.nodes import interface as I
+from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.params.viz import VIZ_PARAMS
+from conveyor_twin.physics.layout import N_PARTICLES
 from conveyor_twin.viz import entities as E
 from conveyor_twin.viz.blueprint import build_blueprint
 from conveyor_twin.viz.recorder import TwinRecorder
@@ -81,16 +84,23 @@ class VizNode(Node):
         self._recorder = TwinRecorder(self._rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
         r = self._recorder
         sensor = I.sensor_qos(self._p["queue_depth"])
+        tables = {"particles": self._on_particle_table, "joint_state": self._on_joint_table}
         if self._p["fast_topics"]:
-            self._subscribe(Vector3Stamped, I.TROUGH_DISPLACEMENT, sensor,
-                            lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
-            self._subscribe(JointState, I.ELIMINATOR_TAU, sensor, self._on_tau)
-            self._subscribe(TwistStamped, I.FEED_VELOCITY, sensor,
-                            lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
-        self._subscribe(PoseArray, I.FEED_PARTICLES, sensor,
-                        lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
-                                                 [p.position.z for p in m.poses]))
-        self._subscribe(JointState, I.JOINT_STATES, sensor, self._on_joints)
+            tables["displacement"] = self._on_displacement_table
+        inputs = BatchedInput(self, {s: self._guard(I.BATCHED, on) for s, on in tables.items()})
+
+        def spec(stream, msg_type, topic, callback):
+            inputs.spec(stream, msg_type, topic, sensor, self._guard(topic, callback))
+        if self._p["fast_topics"]:
+            spec("displacement", Vector3Stamped, I.TROUGH_DISPLACEMENT,
+                 lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
+            spec("displacement", JointState, I.ELIMINATOR_TAU, self._on_tau)
+            spec("displacement", TwistStamped, I.FEED_VELOCITY,
+                 lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
+        spec("particles", PoseArray, I.FEED_PARTICLES,
+             lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
+                                      [p.position.z for p in m.poses]))
+        spec("joint_state", JointState, I.JOINT_STATES, self._on_joints)
         self._subscribe(Float64, I.FREQUENCY_SETPOINT, I.latched_qos(), lambda m: r.on_frequency_setpoint(m.data))
         self._subscribe(Float64, I.OUTPUT_FREQUENCY, sensor, lambda m: r.on_output_frequency(m.data))
         self._subscribe(JointState, I.MOTOR_SUPPLY, I.latched_qos(), self._on_motor_supply)
@@ -149,10 +159,30 @@ class VizNode(Node):
         return Geometry.from_sim_params(sim, self._p["trough_length_m"])
 
     # ------------------------------------------------------------------ callbacks
+    def _on_displacement_table(self, table) -> None:
+        r = self._recorder
+        for t, x, z, tau, _, _, velocity in table.tolist():
+            r.on_trough(t, x, z)
+            r.on_tau(t, tau)
+            r.on_feed_velocity(t, velocity)
+
+    def _on_particle_table(self, table) -> None:
+        n = N_PARTICLES
+        for row in table.tolist():
+            self._recorder.on_particles(row[0], row[1:1 + n], row[1 + n:])
+
+    def _on_joint_table(self, table) -> None:
+        n = len(I.JOINT_NAMES)
+        for row in table.tolist():
+            self._joints(row[0], dict(zip(I.JOINT_NAMES, row[1:1 + n])),
+                         dict(zip(I.JOINT_NAMES, row[1 + n:])))
+
     def _on_joints(self, m: JointState) -> None:
-        t = _seconds(m.header.stamp)
-        positions = dict(zip(m.name, m.position))
-        self._recorder.on_joints(t, positions, dict(zip(m.name, m.velocity)))
+        self._joints(_seconds(m.header.stamp), dict(zip(m.name, m.position)),
+                     dict(zip(m.name, m.velocity)))
+
+    def _joints(self, t: float, positions: dict, velocities: dict) -> None:
+        self._recorder.on_joints(t, positions, velocities)
         if not self._p["fast_topics"]:
             if "trough_x" in positions and "trough_z" in positions:
                 self._recorder.on_trough(t, positions["trough_x"], positions["trough_z"])

@@ -38,6 +38,9 @@ NODE_PARAMS = (
     P("update_rate_hz", 100.0, "rate (node clock, simulation time with use_sim_time) of the ramp update and of "
       "drive/output_frequency and drive/motor_supply; the sim unpowers the motors between supplies further apart "
       "than its supply_timeout_s (0.5 s: at least 2 Hz)", 1.0, 10000.0),
+    P("heartbeat_period_s", 0.1, "longest interval (node clock) between two drive/output_frequency and "
+      "drive/motor_supply while the output holds (a change goes out at the next update; 0 = every update); "
+      "keep it well below the sim's supply_timeout_s (0.5 s)", 0.0, 10.0),
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
     P("initial_frequency_hz", 0.0, "output frequency the drive starts running at, as if ramped there "
       "(0 = stopped until drive/start); pairs with sim_node's initial_synchronous_speed_rad_s", 0.0, 1000.0),

@@ -1,0 +1,98 @@
+"""The batched streams: a chunk's tables carry what the SPEC topics carry, and survive the message."""
+
+import numpy as np
+import pytest
+
+from conveyor_twin.nodes import batched
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.physics import layout as L
+from conveyor_twin.runner import samples
+from conveyor_twin.runner.twin import TwinRunner
+
+SPEED = 160.0
+
+
+@pytest.fixture(scope="module")
+def chunk():
+    values = load_node_params(SIM_PARAMS, "sim_node",
+                              overrides={"initial_synchronous_speed_rad_s": SPEED})
+    runner = TwinRunner(values)
+    records = [runner.chunk() for _ in range(3)]
+    return runner, records[-1]
+
+
+def test_each_stream_has_its_rate_and_its_named_columns(chunk):
+    runner, record = chunk
+    tables = samples.tables(runner, record, samples.COLUMNS)
+    chunk_s = runner.plan.chunk_s
+    for stream, rate_hz in (("displacement", 1000.0), ("joint_state", 200.0),
+                            ("particles", 200.0), ("clock", 100.0)):
+        table = tables[stream]
+        assert table.shape == (round(rate_hz * chunk_s), len(samples.COLUMNS[stream]))
+        # stamps on the stream's own grid, inside the chunk
+        assert np.all(np.diff(table[:, 0]) == pytest.approx(1.0 / rate_hz, abs=1e-9))
+        assert record.t[0] - 1e-12 <= table[0, 0] and table[-1, 0] <= record.t[-1] + 1e-12
+
+
+def test_the_tables_hold_the_published_conventions_bit_for_bit(chunk):
+    runner, record = chunk
+    tables = samples.tables(runner, record, ("displacement", "joint_state", "particles"))
+    q = runner.coordinates(record)
+    i = runner.plan.select("displacement", record.t)
+    d = tables["displacement"]
+    assert np.array_equal(d[:, 1], q[i, L.X]) and np.array_equal(d[:, 2], q[i, L.Y])
+    assert np.array_equal(d[:, 4], record.qd[i, L.TAU])
+    assert np.array_equal(d[:, 5], -runner.sim.p[L.P_K_TAU] * q[i, L.TAU])
+    assert np.array_equal(d[:, 6], record.feed_velocity[i])
+    j = runner.plan.select("joint_state", record.t)
+    assert np.array_equal(tables["joint_state"][:, 1:], np.column_stack([q[j], record.qd[j]]))
+    xs, zs = runner.particle_positions(record)
+    k = runner.plan.select("particles", record.t)
+    assert np.array_equal(tables["particles"][:, 1:], np.column_stack([xs[k], zs[k]]))
+    # presynchronised at 160 rad/s: the vibrator speed columns are the speeds
+    speeds = tables["joint_state"][:, 1 + L.N_Q + L.PHI1]
+    assert speeds == pytest.approx(SPEED, rel=0.01)
+
+
+def test_only_the_asked_streams_are_built(chunk):
+    runner, record = chunk
+    assert set(samples.tables(runner, record, ("clock",))) == {"clock"}
+
+
+def test_the_tables_go_through_one_message_unchanged_and_name_their_columns(chunk):
+    from std_msgs.msg import Float64MultiArray
+
+    runner, record = chunk
+    tables = samples.tables(runner, record, ("displacement", "joint_state", "particles"))
+    msg = batched.fill(Float64MultiArray(), tables)
+    labels = [d.label.split(":") for d in msg.layout.dim]
+    assert [s for s, _ in labels] == list(tables)
+    assert [c.split(",") for _, c in labels] == [list(samples.COLUMNS[s]) for s in tables]
+    back = batched.read(msg)
+    assert all(np.array_equal(back[s], tables[s]) for s in tables)
+    # the reused message takes batches of other lengths and other streams
+    shorter = batched.read(batched.fill(msg, {"particles": tables["particles"][:1]}))
+    assert list(shorter) == ["particles"]
+    assert np.array_equal(shorter["particles"], tables["particles"][:1])
+
+
+def test_a_batch_whose_layout_does_not_fit_its_data_is_refused_in_one_line(chunk):
+    from std_msgs.msg import Float64MultiArray
+
+    runner, record = chunk
+    tables = samples.tables(runner, record, ("joint_state",))
+    msg = batched.fill(Float64MultiArray(), tables)
+    rows = len(tables["joint_state"])
+    msg.data = msg.data[:-1]
+    with pytest.raises(ValueError) as info:
+        batched.read(msg)
+    assert str(info.value) == (f"table 'joint_state' of {rows} x 13 runs past the "
+                               f"{rows * 13 - 1} values")
+    msg.layout.dim[0].stride = 12
+    with pytest.raises(ValueError, match="^table 'joint_state' has 12 columns; expected 13$"):
+        batched.read(msg)
+    msg = batched.fill(Float64MultiArray(), tables)
+    msg.data.append(0.0)
+    with pytest.raises(ValueError, match=f"^the tables hold {rows * 13} of the {rows * 13 + 1} "):
+        batched.read(msg)
