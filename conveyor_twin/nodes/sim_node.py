@@ -12,6 +12,7 @@ are the true speeds. Interfaces: docs/architecture.md.
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from typing import Any, Mapping
@@ -44,9 +45,6 @@ FRAME_ID = I.FRAME_ID
 SUPPLY_NAMES = I.SUPPLY_NAMES
 _LATCHED = I.latched_qos()
 _stamp = I.stamp
-#: fast-forwarding (real_time_factor 0), this many chunks are published together, /clock once
-#: at their end: the nodes that follow simulation time wake a tenth as often (README, Topics)
-FAST_FORWARD_GROUP_CHUNKS = 10
 
 
 class SimNode(Node):
@@ -64,11 +62,12 @@ class SimNode(Node):
         self._stopping = threading.Event()
 
         plan = runner.plan
+        group_chunks = math.ceil(values["batch_period_s"] / plan.chunk_s)
 
         def qos(stream, reliability):
             # Deep enough for a whole burst (a group of chunks when fast-forwarding): a shallow
             # writer history would drop most of it.
-            depth = max(10, 2 * plan.burst[stream] * FAST_FORWARD_GROUP_CHUNKS)
+            depth = max(10, 2 * plan.burst[stream] * group_chunks)
             return QoSProfile(depth=depth, reliability=reliability,
                               durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 
@@ -92,6 +91,9 @@ class SimNode(Node):
         on_change(self, SIM_PARAMS, self._on_parameters)
         self._make_messages()
         self._held: list[Record] = []  # chunks integrated, not yet published
+        self._unbatched: list[dict] = []  # tables published, not yet sent on batched/samples
+        self._unbatched_chunks = 0
+        self._batch_s = values["batch_period_s"]
 
         self._last_report = (time.monotonic(), 0.0, 0.0)  # wall, integrated s, slipped s
         # Wall clock: health reports must keep coming when simulation time stalls.
@@ -197,20 +199,30 @@ class SimNode(Node):
         if len(record.t) == 0:
             return
         self._held.append(record)
-        if (self._runner.pacer.real_time_factor == 0.0 and not self._runner.paused
-                and len(self._held) < FAST_FORWARD_GROUP_CHUNKS):
-            return
-        self._flush()
+        runner = self._runner
+        if runner.paused:
+            self._flush(complete=True)  # a step: everything at once
+        elif runner.pacer.real_time_factor > 0.0 or self._spans_batch(len(self._held)):
+            self._flush()
 
-    def _flush(self) -> None:
+    def _spans_batch(self, chunks: int) -> bool:
+        return chunks * self._runner.plan.chunk_s >= self._batch_s - 1e-9
+
+    def _flush(self, complete: bool = False) -> None:
         """Publish the held chunks: each SPEC topic somebody reads sample by sample, in time order
-        and /clock first (a sample never arrives before its time has been announced), then all
-        of them as one batched/samples message if somebody reads it. Fast-forwarding, /clock
-        only at the end."""
-        if not self._held:
-            return
+        and /clock first (a sample never arrives before its time has been announced); keep their
+        samples for batched/samples if somebody reads it, and send that once it spans
+        ``batch_period_s`` (or ``complete``). Fast-forwarding, /clock only at the end."""
+        if self._held:
+            self._publish_samples()
+        if self._unbatched and (complete or self._spans_batch(self._unbatched_chunks)):
+            tables = {s: np.concatenate([u[s] for u in self._unbatched]) for s in I.BATCHED_STREAMS}
+            self._unbatched, self._unbatched_chunks = [], 0
+            self._pub_batched.publish(batched_msg.fill(self._m_batched, tables))
+
+    def _publish_samples(self) -> None:
         record = self._held[0] if len(self._held) == 1 else Record.concatenate(self._held)
-        self._held = []
+        chunks, self._held = len(self._held), []
         runner = self._runner
         # nobody reads a topic: nothing to build (checked per flush, so a new reader gets the next)
         read = {s: [(p, m) for p, m in outs if p.get_subscription_count()]
@@ -240,8 +252,8 @@ class SimNode(Node):
             else:
                 self._publish_particles(rows[k][r], read[stream])
         if batched:
-            self._pub_batched.publish(batched_msg.fill(self._m_batched,
-                                                       {s: tables[s] for s in batched}))
+            self._unbatched.append({s: tables[s] for s in batched})
+            self._unbatched_chunks += chunks
 
     def _publish_fast(self, row: list[float], publishers) -> None:
         t_s, x, z, tau, tau_velocity, tau_force, feed_velocity = row

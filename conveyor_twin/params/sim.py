@@ -104,6 +104,9 @@ NODE_PARAMS = (
     P("joint_state_rate_hz", 200.0, "rate (simulation time) of joint_states", 1.0, 100000.0),
     P("particles_rate_hz", 200.0, "rate (simulation time) of feed/particles", 1.0, 100000.0),
     P("clock_rate_hz", 100.0, "rate (simulation time) of /clock", 1.0, 100000.0),
+    P("batch_period_s", 0.1, "simulated time per batched/samples message (whole chunks; what the twin's own "
+      "nodes read); fast-forwarding (real_time_factor 0) also the stretch every topic is published in at once, "
+      "with /clock once at its end", 1e-4, 1.0),
     P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
     P("initial_synchronous_speed_rad_s", 0.0,
       "synchronous speed until the drive sends one (0 = motors unpowered)", 0.0, 1000.0),
