@@ -18,7 +18,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
@@ -27,6 +26,7 @@ from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.nodes.twin_node import TwinNode
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
 from conveyor_twin.physics.layout import N_PARTICLES
 from conveyor_twin.watchdog.clock import ClockWatchdog
@@ -44,7 +44,7 @@ _FLUSH_PERIOD_S = 0.1
 _SENSOR = I.sensor_qos(1000)
 
 
-class AnalysisNode(Node):
+class AnalysisNode(TwinNode):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         specs = node_main.with_defaults(ANALYSIS_PARAMS, defaults)

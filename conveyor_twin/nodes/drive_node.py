@@ -18,7 +18,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -30,6 +29,7 @@ from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.nodes.twin_node import TwinNode
 from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.runner.samples import JOINT_STATE_COLUMNS
 from conveyor_twin.watchdog.clock import ClockWatchdog
@@ -40,7 +40,7 @@ NODE_NAME = I.DRIVE_NODE
 _SEEN_SETPOINTS = 32
 
 
-class DriveNode(Node):
+class DriveNode(TwinNode):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         values = declare_and_read(self, node_main.with_defaults(DRIVE_PARAMS, defaults))

@@ -21,7 +21,6 @@ from geometry_msgs.msg import PolygonStamped, PoseArray, TwistStamped, Vector3St
 from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import qos_profile_parameter_events
 from sensor_msgs.msg import JointState
@@ -32,6 +31,7 @@ from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.nodes.twin_node import TwinNode
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.params.viz import VIZ_PARAMS
@@ -48,7 +48,7 @@ _WARN_THROTTLE_S = 10.0
 _seconds = I.seconds
 
 
-class VizNode(Node):
+class VizNode(TwinNode):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         self._p = declare_and_read(self, node_main.with_defaults(VIZ_PARAMS, defaults))

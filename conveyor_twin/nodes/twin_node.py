@@ -1,0 +1,26 @@
+"""TwinNode: the rclpy Node of the twin's nodes, without the default QoS-event handlers.
+
+rclpy 7.1 gives every publisher and subscription default handlers for incompatible QoS and
+incompatible types, and its executor walks every handler in Python at every wake-up, whatever
+woke it (measured here: some 20 us per handler per wake-up, 14 publishers and subscriptions made
+an idle wake-up 2.3 times dearer, ~0.9 ms instead of ~0.4 ms). Those handlers only log a
+warning when a peer's QoS does not match. So the twin's nodes create their publishers and
+subscriptions without them unless a caller passes its own ``event_callbacks``; ``ros2 topic info
+--verbose`` shows a QoS mismatch instead (README, Topics).
+"""
+from __future__ import annotations
+
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.node import Node
+
+
+class TwinNode(Node):
+    def create_publisher(self, *args, event_callbacks=None, **kwargs):
+        if event_callbacks is None:
+            event_callbacks = PublisherEventCallbacks(use_default_callbacks=False)
+        return super().create_publisher(*args, event_callbacks=event_callbacks, **kwargs)
+
+    def create_subscription(self, *args, event_callbacks=None, **kwargs):
+        if event_callbacks is None:
+            event_callbacks = SubscriptionEventCallbacks(use_default_callbacks=False)
+        return super().create_subscription(*args, event_callbacks=event_callbacks, **kwargs)
