@@ -22,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseArray, TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -32,7 +33,6 @@ from conveyor_twin.nodes import batched as batched_msg
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
-from conveyor_twin.nodes.twin_node import TwinNode
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
@@ -47,7 +47,7 @@ _LATCHED = I.latched_qos()
 _stamp = I.stamp
 
 
-class SimNode(TwinNode):
+class SimNode(Node):
     _ORDER = ("clock", "displacement", "joint_state", "particles")  # within one sample time
 
     def __init__(self, defaults: dict[str, Any] | None = None):

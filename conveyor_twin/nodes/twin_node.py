@@ -7,6 +7,10 @@ an idle wake-up 2.3 times dearer, ~0.9 ms instead of ~0.4 ms). Those handlers on
 warning when a peer's QoS does not match. So the twin's nodes create their publishers and
 subscriptions without them unless a caller passes its own ``event_callbacks``; ``ros2 topic info
 --verbose`` shows a QoS mismatch instead (README, Topics).
+
+sim_node stays a plain Node: its executor is nearly idle (its worker thread publishes), and as a
+TwinNode a newly started participant did not see its name on the graph within 8 s (not
+understood; ``up``'s check for a twin already running, test_several_twins, caught it).
 """
 from __future__ import annotations
 
