@@ -69,7 +69,10 @@ def main(argv=None) -> int:
     viz = (["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")] if args.with_viz
            else ["--no-viz"])
     nodes = NODES + (("viz_node",) if args.with_viz else ())
-    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--idle", *viz, *params], cwd=ROOT,
+    # own TCP ports (Modbus, Rerun): twins of tests running beside it use the shipped ones
+    ports = ["--port-offset", str(random.randint(100, 900))]
+    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--idle", *viz, *params, *ports],
+                          cwd=ROOT,
                           stdout=log, stderr=subprocess.STDOUT)
     rclpy.init()
     node = rclpy.create_node("realtime_benchmark")
