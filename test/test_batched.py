@@ -1,4 +1,4 @@
-"""The batched streams: a chunk's tables carry what the SPEC topics carry, and survive the message."""
+"""The batched streams: a chunk's tables carry what the SPEC topics carry, through one message."""
 
 import numpy as np
 import pytest
