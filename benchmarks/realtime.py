@@ -15,7 +15,8 @@ Reports the achieved real-time factor (overall and per 10 s), the lag of simulat
 the wall-clock schedule and its trend, sim_node's own diagnostics (overruns, schedule slips) and
 the CPU each node used (psutil), in cores (1.0 = one core busy), the analysis node's camera
 record restarts during the window (a restart means lost samples) and the median (and spread) of
-the analysis estimates stamped at least ``SETTLED_S`` of simulation time after the setpoint was sent.
+the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time after
+the setpoint was sent.
 """
 from __future__ import annotations
 
@@ -35,8 +36,11 @@ SETPOINT_HZ = 50.93
 WARM_UP_S = 5.0
 SAMPLE_PERIOD_S = 0.1
 SEGMENT_S = 10.0
-#: simulation seconds after the setpoint before the estimates count (ramp 10 s, then settling)
+#: simulation seconds after the setpoint before the estimates count (ramp 10 s, then settling),
+#: and the stretch they are taken from: the same simulated stretch whatever the factor reached
+#: (the machine is lightly damped and still drifts there)
 SETTLED_S = 20.0
+ESTIMATES_S = 10.0
 
 
 def main(argv=None) -> int:
@@ -151,8 +155,11 @@ def main(argv=None) -> int:
         if seg.sum() > 2:
             segments.append(float((t[seg][-1] - t[seg][0]) / (w[seg][-1] - w[seg][0])))
     last = diagnostics[-1] if diagnostics else {}
-    vibration = np.array([e[1:] for e in estimates["vibration"] if e[0] >= settled_from]).reshape(-1, 3)
-    transport = np.array([e[1] for e in estimates["transport"] if e[0] >= settled_from])
+    def taken(t_s):
+        return settled_from <= t_s <= settled_from + ESTIMATES_S
+
+    vibration = np.array([e[1:] for e in estimates["vibration"] if taken(e[0])]).reshape(-1, 3)
+    transport = np.array([e[1] for e in estimates["transport"] if taken(e[0])])
 
     def spread(values, digits):
         if len(values) == 0:
@@ -168,7 +175,8 @@ def main(argv=None) -> int:
         "sim_chunk_overruns": int(last.get("chunk_overruns", -1)),
         "sim_schedule_slipped_s": float(last.get("slipped_s", "nan")),
         "camera_record_restarts": (int(camera[-1]["record_restarts"]) - restarts0) if camera else None,
-        "estimates_after_s": SETTLED_S,
+        "estimates_after_s": [SETTLED_S, SETTLED_S + ESTIMATES_S],
+        "motor_supply_losses": int(last.get("motor_supply_losses", -1)),
         "vibration_estimates": len(vibration),
         "frequency_hz": spread(vibration[:, 0], 4),
         "amplitude_m": spread(vibration[:, 1], 8),
@@ -192,8 +200,9 @@ def main(argv=None) -> int:
         print(f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend "
               f"{r['lag_trend_s_per_s']:+.5f} s/s; sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule "
               f"slipped {r['sim_schedule_slipped_s']:.2f} s")
-        print(f"camera record restarts in the window: {r['camera_record_restarts']}; estimates "
-              f"{r['estimates_after_s']:g} s after the setpoint (median, std): frequency "
+        print(f"camera record restarts in the window: {r['camera_record_restarts']}; motor supply "
+              f"losses {r['motor_supply_losses']}; estimates {r['estimates_after_s']} s after the "
+              f"setpoint (median, std): frequency "
               f"{r['frequency_hz']}, amplitude {r['amplitude_m']}, direction {r['direction_deg']}, "
               f"transport velocity {r['transport_velocity_m_s']}")
         print(f"CPU (cores): twin {r['twin_cpu_cores']:.2f}: "
