@@ -8,7 +8,9 @@ publishes each chunk's samples stamped with their own simulation time: ``/clock`
 torques, eliminator spring force), ``foundation/force`` and ``feed/particles``; ``/diagnostics``
 on the wall clock. Positions are from the static equilibrium under the current feed, in frame
 ``conveyor_base`` (model y = ROS z); vibrator angles are wrapped to [-pi, pi), their velocities
-are the true speeds. Interfaces: docs/architecture.md.
+are the true speeds. A topic nobody reads is not built or published; the twin's own nodes read
+``batched/samples`` instead (every ``batch_period_s``; ``nodes/batched.py``). Interfaces:
+docs/architecture.md.
 """
 from __future__ import annotations
 
