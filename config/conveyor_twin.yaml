@@ -57,6 +57,7 @@ sim_node:
     joint_state_rate_hz: 200.0  # rate (simulation time) of joint_states
     particles_rate_hz: 200.0  # rate (simulation time) of feed/particles
     clock_rate_hz: 100.0  # rate (simulation time) of /clock
+    batch_period_s: 0.1  # simulated time per batched/samples message (the twin's own nodes read it); fast-forwarding also the stretch every topic is published in at once, /clock once at its end
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
     supply_timeout_s: 0.5  # motors unpowered when the drive's last motor supply is older than this (simulation time)
@@ -75,6 +76,7 @@ drive_node:
     speed_timeout_s: 0.5  # a measured vibrator speed older than this suspends stall supervision
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
+    heartbeat_period_s: 0.1  # longest interval between two drive/output_frequency and drive/motor_supply while the output holds (0 = every update)
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_frequency_hz: 0.0  # output frequency the drive starts running at (0 = stopped until drive/start)
     # --- Modbus TCP server (register map: docs/modbus.md)
