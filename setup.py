@@ -52,6 +52,8 @@ setup(
             # reads back the bags `record` writes, with a reader other than the writer's
             'mcap',
             'mcap-ros2-support',
+            # test_lint: pycodestyle and pyflakes rules at ament's line length (ruff.toml)
+            'ruff',
         ],
     },
     zip_safe=True,
