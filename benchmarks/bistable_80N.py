@@ -8,6 +8,7 @@ attractor it fell into, not as a discretisation error.
 
     .venv/bin/python benchmarks/bistable_80N.py [--starts 6] [--settle 30]
 """
+
 import argparse
 import sys
 from pathlib import Path
@@ -19,7 +20,10 @@ from conveyor_twin.params.sim import SIM_PARAMS  # noqa: E402
 from conveyor_twin.params.spec import load_node_params  # noqa: E402
 
 SETTINGS = [
-    ("monolithic dt=1e-5 (paper's plain setting)", dict(integrator="monolithic", contact_substeps=1)),
+    (
+        "monolithic dt=1e-5 (paper's plain setting)",
+        dict(integrator="monolithic", contact_substeps=1),
+    ),
     ("multirate x4 (default)", {}),
     ("multirate x8 (reference)", dict(contact_substeps=8)),
 ]
@@ -27,19 +31,30 @@ SETTINGS = [
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--starts", type=int, default=6, help="starts per setting (0, +1, -1, +2, -2, ... nm)")
-    ap.add_argument("--settle", type=float, default=30.0, help="longest settling time, simulated s")
+    ap.add_argument(
+        "--starts", type=int, default=6, help="starts per setting (0, +1, -1, +2, -2, ... nm)"
+    )
+    ap.add_argument(
+        "--settle", type=float, default=30.0, help="longest settling time, simulated s"
+    )
     ap.add_argument("--measure", type=float, default=5.0)
     args = ap.parse_args()
-    offsets = [0.0] + [sign * n * 1e-9 for n in range(1, args.starts) for sign in (1, -1)][:args.starts - 1]
+    offsets = [0.0] + [sign * n * 1e-9 for n in range(1, args.starts) for sign in (1, -1)][
+        : args.starts - 1
+    ]
     print("| setting | start offset | steady | trough A (mm) | v (m/s) |")
     print("|---|---|---|---|---|")
     for label, over in SETTINGS:
-        values = load_node_params(SIM_PARAMS, "sim_node", None, {"feed_mass_kg": 4.0, "excitation_n": 80, **over})
+        values = load_node_params(
+            SIM_PARAMS, "sim_node", None, {"feed_mass_kg": 4.0, "excitation_n": 80, **over}
+        )
         for off in offsets:
             r = run(values, 161.0, args.settle, args.measure, off)
-            print(f"| {label} | {off * 1e9:+.0f} nm | {'yes' if r['settled'] else 'no'} "
-                  f"| {r['trough_amplitude_m'] * 1e3:.3f} | {r['transport_velocity_m_s']:.4f} |", flush=True)
+            print(
+                f"| {label} | {off * 1e9:+.0f} nm | {'yes' if r['settled'] else 'no'} "
+                f"| {r['trough_amplitude_m'] * 1e3:.3f} | {r['transport_velocity_m_s']:.4f} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

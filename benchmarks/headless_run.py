@@ -9,6 +9,7 @@ warm-up run that loads the JIT cache. Then the same stretch with the runner alon
 drive, no camera, no series) to show what the measurement costs. Prints the real-time factors
 and the load average: on a shared machine the figures are preliminary.
 """
+
 from __future__ import annotations
 
 import argparse

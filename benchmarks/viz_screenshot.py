@@ -11,6 +11,7 @@ Needs Debian's ``chromium`` (apt-get install chromium). Chromium is driven over 
 protocol on a pipe (``--remote-debugging-pipe``), so no extra Python package and no debugging port.
 Slow (about a minute); not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,10 +32,19 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "test"))
 from processes import stop_process  # noqa: E402  (SIGINT, then SIGKILL: as the tests stop nodes)
 
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-extensions", "--disable-sync", "--no-first-run", "--mute-audio",
-                  # WebGL on the CPU: the viewer renders with wgpu on WebGL2
-                  "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-extensions",
+    "--disable-sync",
+    "--no-first-run",
+    "--mute-audio",
+    # WebGL on the CPU: the viewer renders with wgpu on WebGL2
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+]
 
 
 def free_port() -> int:
@@ -49,7 +59,9 @@ class Chromium:
     def __init__(self, width: int, height: int):
         exe = shutil.which("chromium") or shutil.which("chromium-browser")
         if exe is None:
-            raise SystemExit("viz_screenshot: error: chromium not found (apt-get install -y chromium)")
+            raise SystemExit(
+                "viz_screenshot: error: chromium not found (apt-get install -y chromium)"
+            )
         to_child_r, self._to_child_w = os.pipe()
         self._from_child_r, from_child_w = os.pipe()
 
@@ -59,10 +71,20 @@ class Chromium:
             os.dup2(b, 4)
 
         self._proc = subprocess.Popen(
-            [exe, *CHROMIUM_FLAGS, f"--window-size={width},{height}", "--remote-debugging-pipe",
-             f"--user-data-dir={Path(os.environ.get('TMPDIR', '/tmp')) / f'viz_screenshot_{os.getpid()}'}",
-             "about:blank"], close_fds=False, preexec_fn=fds_3_4,
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            [
+                exe,
+                *CHROMIUM_FLAGS,
+                f"--window-size={width},{height}",
+                "--remote-debugging-pipe",
+                f"--user-data-dir={Path(os.environ.get('TMPDIR', '/tmp')) / f'viz_screenshot_{os.getpid()}'}",
+                "about:blank",
+            ],
+            close_fds=False,
+            preexec_fn=fds_3_4,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         os.close(to_child_r)
         os.close(from_child_w)
         self._buffer = b""
@@ -90,10 +112,15 @@ class Chromium:
 
     def open(self, url: str) -> str:
         target = self.call("Target.createTarget", {"url": url})["targetId"]
-        session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})[
+            "sessionId"
+        ]
         width, height = self._size
-        self.call("Emulation.setDeviceMetricsOverride",
-                  {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False}, session)
+        self.call(
+            "Emulation.setDeviceMetricsOverride",
+            {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False},
+            session,
+        )
         return session
 
     def screenshot(self, session: str, path: Path) -> None:
@@ -114,6 +141,7 @@ class Chromium:
 
 def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
     """sim_node (presynchronised at omega), drive_node and analysis_node; the drive set to omega and started."""
+
     def node(name: str, *params: str) -> subprocess.Popen:
         args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
         for p in params:
@@ -121,11 +149,16 @@ def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
         return subprocess.Popen(args, cwd=REPO, env=env)
 
     # a short ramp, so that the drive does not first pull the presynchronised machine down to 0 Hz
-    procs = [node("sim_node", f"initial_synchronous_speed_rad_s:={omega_rad_s}"),
-             node("drive_node", "use_sim_time:=true", "accel_time_s:=1.0"), node("analysis_node", "use_sim_time:=true")]
+    procs = [
+        node("sim_node", f"initial_synchronous_speed_rad_s:={omega_rad_s}"),
+        node("drive_node", "use_sim_time:=true", "accel_time_s:=1.0"),
+        node("analysis_node", "use_sim_time:=true"),
+    ]
     cli = [sys.executable, "-m", "conveyor_twin.cli.main"]
-    for command in (["set-frequency", "--unit", "rad_s", "--timeout", "60", str(omega_rad_s)],
-                    ["start", "--timeout", "60"]):
+    for command in (
+        ["set-frequency", "--unit", "rad_s", "--timeout", "60", str(omega_rad_s)],
+        ["start", "--timeout", "60"],
+    ):
         subprocess.run([*cli, *command], cwd=REPO, env=env, check=True)
     return procs
 
@@ -133,27 +166,57 @@ def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
-    parser.add_argument("--sim", action="store_true", help="the real sim_node, drive_node and analysis_node")
+    parser.add_argument(
+        "--sim", action="store_true", help="the real sim_node, drive_node and analysis_node"
+    )
     parser.add_argument("--omega", type=float, default=166.0, help="vibrator speed, rad/s")
-    parser.add_argument("--duration", type=float, default=10.0,
-                        help="synthetic twin: simulated seconds; --sim: wall seconds the twin runs")
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=10.0,
+        help="synthetic twin: simulated seconds; --sim: wall seconds the twin runs",
+    )
     parser.add_argument("--rtf", type=float, default=1.0, help="synthetic twin: real-time factor")
-    parser.add_argument("--settle", type=float, default=60.0,
-                        help="seconds between the end of the twin's data and the shot (the software-rendered "
-                             "viewer lags behind)")
+    parser.add_argument(
+        "--settle",
+        type=float,
+        default=60.0,
+        help="seconds between the end of the twin's data and the shot (the software-rendered "
+        "viewer lags behind)",
+    )
     parser.add_argument("--size", default="1600x1000", help="viewport, WIDTHxHEIGHT")
     parser.add_argument("--save", type=Path, help="also save the recording to this .rrd")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.size.split("x"))
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(random.randint(1, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+    )
     grpc_port, web_port = free_port(), free_port()
     mode = "serve" + (f",save={args.save}" if args.save else "")
-    viz = subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.viz_node", "--ros-args",
-                            "-p", f"rerun_mode:={mode}", "-p", "bind_host:=127.0.0.1",
-                            "-p", f"serve_grpc_port:={grpc_port}", "-p", f"serve_web_port:={web_port}"],
-                           cwd=REPO, env=env, stderr=subprocess.PIPE, text=True)
+    viz = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.nodes.viz_node",
+            "--ros-args",
+            "-p",
+            f"rerun_mode:={mode}",
+            "-p",
+            "bind_host:=127.0.0.1",
+            "-p",
+            f"serve_grpc_port:={grpc_port}",
+            "-p",
+            f"serve_web_port:={web_port}",
+        ],
+        cwd=REPO,
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     twin: list[subprocess.Popen] = []
     browser = None
     try:
@@ -169,7 +232,9 @@ def main(argv=None) -> int:
             raise SystemExit("viz_screenshot: error: viz_node did not report the web viewer's URL")
         print(f"web viewer: {url}", file=sys.stderr)
         # keep draining the node's log, or a full pipe would stall it
-        threading.Thread(target=shutil.copyfileobj, args=(viz.stderr, sys.stderr), daemon=True).start()
+        threading.Thread(
+            target=shutil.copyfileobj, args=(viz.stderr, sys.stderr), daemon=True
+        ).start()
         browser = Chromium(width, height)
         session = browser.open(url)
         if args.sim:
@@ -178,9 +243,21 @@ def main(argv=None) -> int:
             for proc in twin:  # the sim first: no more data, so the viewer can catch up
                 stop_process(proc, timeout_s=15.0)
         else:
-            synthetic = subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
-                                          "--duration", str(args.duration), "--rtf", str(args.rtf),
-                                          "--omega", str(args.omega)], cwd=REPO, env=env, stdout=subprocess.DEVNULL)
+            synthetic = subprocess.Popen(
+                [
+                    sys.executable,
+                    str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
+                    "--duration",
+                    str(args.duration),
+                    "--rtf",
+                    str(args.rtf),
+                    "--omega",
+                    str(args.omega),
+                ],
+                cwd=REPO,
+                env=env,
+                stdout=subprocess.DEVNULL,
+            )
             twin = [synthetic]
             synthetic.wait(timeout=args.duration / args.rtf + 120.0)
         time.sleep(args.settle)

@@ -18,6 +18,7 @@ line (what it published) on stdout at the end, and exits 0.
 
     python benchmarks/viz_synthetic_twin.py --duration 4 --rtf 0.5
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,7 +30,15 @@ import time
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point32, PolygonStamped, Pose, PoseArray, TwistStamped, Vector3, Vector3Stamped
+from geometry_msgs.msg import (
+    Point32,
+    PolygonStamped,
+    Pose,
+    PoseArray,
+    TwistStamped,
+    Vector3,
+    Vector3Stamped,
+)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -55,7 +64,9 @@ POLE_PAIRS = 1
 SPECTRUM_BINS = 64
 #: viz_node reads these only with fast_topics
 OPTIONAL_TOPICS = ("trough/displacement", "eliminator/tau", "feed/velocity")
-_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def _stamp(t: float) -> Time:
@@ -75,18 +86,28 @@ class SyntheticTwin(Node):
         self.d = shipped["column_spacing_m"]
         sensor = qos_profile_sensor_data
         self.pubs = {
-            "trough/displacement": self.create_publisher(Vector3Stamped, "trough/displacement", sensor),
+            "trough/displacement": self.create_publisher(
+                Vector3Stamped, "trough/displacement", sensor
+            ),
             "eliminator/tau": self.create_publisher(JointState, "eliminator/tau", sensor),
             "feed/velocity": self.create_publisher(TwistStamped, "feed/velocity", sensor),
             "feed/particles": self.create_publisher(PoseArray, "feed/particles", sensor),
             "joint_states": self.create_publisher(JointState, "joint_states", 10),
-            "drive/frequency_setpoint": self.create_publisher(Float64, "drive/frequency_setpoint", _LATCHED),
+            "drive/frequency_setpoint": self.create_publisher(
+                Float64, "drive/frequency_setpoint", _LATCHED
+            ),
             "drive/output_frequency": self.create_publisher(Float64, "drive/output_frequency", 10),
-            "drive/motor_supply": self.create_publisher(JointState, "drive/motor_supply", _LATCHED),
+            "drive/motor_supply": self.create_publisher(
+                JointState, "drive/motor_supply", _LATCHED
+            ),
             "analysis/vibration": self.create_publisher(Vector3Stamped, "analysis/vibration", 10),
-            "analysis/transport_velocity": self.create_publisher(TwistStamped, "analysis/transport_velocity", 10),
+            "analysis/transport_velocity": self.create_publisher(
+                TwistStamped, "analysis/transport_velocity", 10
+            ),
             "analysis/spectrum": self.create_publisher(PolygonStamped, "analysis/spectrum", 10),
-            "analysis/characteristic": self.create_publisher(PolygonStamped, "analysis/characteristic", 10),
+            "analysis/characteristic": self.create_publisher(
+                PolygonStamped, "analysis/characteristic", 10
+            ),
             "/diagnostics": self.create_publisher(DiagnosticArray, "/diagnostics", 10),
         }
         self.frequency_hz = args.omega * POLE_PAIRS / (2.0 * math.pi)
@@ -107,7 +128,9 @@ class SyntheticTwin(Node):
 
     def subscribed(self) -> bool:
         optional = () if self.a.wait_fast_topics else OPTIONAL_TOPICS
-        return all(p.get_subscription_count() > 0 for name, p in self.pubs.items() if name not in optional)
+        return all(
+            p.get_subscription_count() > 0 for name, p in self.pubs.items() if name not in optional
+        )
 
     def tick(self) -> None:
         if self.done:
@@ -125,10 +148,17 @@ class SyntheticTwin(Node):
             self.start_wall = time.monotonic()
             self.publish("drive/frequency_setpoint", Float64(data=self.frequency_hz))
             w_ss = 2.0 * math.pi * self.frequency_hz / POLE_PAIRS
-            self.publish("drive/motor_supply", JointState(header=_header(0.0), name=["synchronous_speed",
-                                                                                       "breakdown_speed"],
-                                                          velocity=[w_ss, 0.9 * w_ss]))
-        target = min(self.n_end, math.floor(self.a.rtf * (time.monotonic() - self.start_wall) * FAST_HZ))
+            self.publish(
+                "drive/motor_supply",
+                JointState(
+                    header=_header(0.0),
+                    name=["synchronous_speed", "breakdown_speed"],
+                    velocity=[w_ss, 0.9 * w_ss],
+                ),
+            )
+        target = min(
+            self.n_end, math.floor(self.a.rtf * (time.monotonic() - self.start_wall) * FAST_HZ)
+        )
         while self.k <= target:
             self.sample(self.k)
             self.k += 1
@@ -145,43 +175,81 @@ class SyntheticTwin(Node):
         x, z = A * math.cos(BETA) * s, A * math.sin(BETA) * s
         tau = TAU_RATIO * A * math.sin(w * t - TAU_PHASE)
         self.publish("trough/displacement", Vector3Stamped(header=h, vector=_vec(x, 0.0, z)))
-        self.publish("eliminator/tau", JointState(header=h, name=["eliminator_tau"], position=[tau],
-                                                  velocity=[TAU_RATIO * A * w * math.cos(w * t - TAU_PHASE)],
-                                                  effort=[320002.0 * tau]))
+        self.publish(
+            "eliminator/tau",
+            JointState(
+                header=h,
+                name=["eliminator_tau"],
+                position=[tau],
+                velocity=[TAU_RATIO * A * w * math.cos(w * t - TAU_PHASE)],
+                effort=[320002.0 * tau],
+            ),
+        )
         v = TwistStamped(header=h)
         v.twist.linear.x = V_MEAN + V_SWING * s
         self.publish("feed/velocity", v)
         if k % SLOW_DIVIDER == 0:
-            self.publish("joint_states", JointState(
-                header=h, name=["trough_x", "trough_z", "trough_pitch", "vibrator_1", "vibrator_2", "eliminator_tau"],
-                position=[x, z, PITCH_AMPLITUDE * s, w * t, w * t + 0.5, tau],
-                velocity=[A * math.cos(BETA) * w * c, A * math.sin(BETA) * w * c, PITCH_AMPLITUDE * w * c, w, w, 0.0]))
+            self.publish(
+                "joint_states",
+                JointState(
+                    header=h,
+                    name=[
+                        "trough_x",
+                        "trough_z",
+                        "trough_pitch",
+                        "vibrator_1",
+                        "vibrator_2",
+                        "eliminator_tau",
+                    ],
+                    position=[x, z, PITCH_AMPLITUDE * s, w * t, w * t + 0.5, tau],
+                    velocity=[
+                        A * math.cos(BETA) * w * c,
+                        A * math.sin(BETA) * w * c,
+                        PITCH_AMPLITUDE * w * c,
+                        w,
+                        w,
+                        0.0,
+                    ],
+                ),
+            )
             poses = PoseArray(header=h)
             poses.header.frame_id = "conveyor_base"
             for column in range(5):
                 for layer in range(4):
                     p = Pose()
                     p.position.x = (column - 2) * self.d + V_MEAN * t + V_SWING * (1.0 - c) / w
-                    p.position.z = self.H + layer * 0.01 + (0.002 * max(0.0, s) if layer == 3 else 0.0)
+                    p.position.z = (
+                        self.H + layer * 0.01 + (0.002 * max(0.0, s) if layer == 3 else 0.0)
+                    )
                     poses.poses.append(p)
             self.publish("feed/particles", poses)
         if k % OUTPUT_DIVIDER == 0:
             self.publish("drive/output_frequency", Float64(data=self.frequency_hz))
         if k % ANALYSIS_DIVIDER == 0:
-            self.publish("analysis/vibration", Vector3Stamped(header=h, vector=_vec(w / (2 * math.pi), A, math.radians(30.0))))
+            self.publish(
+                "analysis/vibration",
+                Vector3Stamped(header=h, vector=_vec(w / (2 * math.pi), A, math.radians(30.0))),
+            )
             tv = TwistStamped(header=h)
             tv.twist.linear.x = V_MEAN
             self.publish("analysis/transport_velocity", tv)
         if k % CHART_DIVIDER == 0:
             f0 = w / (2 * math.pi)
             spectrum = PolygonStamped(header=h)
-            spectrum.polygon.points = [Point32(x=50.0 * i / SPECTRUM_BINS,
-                                               y=A * math.exp(-((50.0 * i / SPECTRUM_BINS - f0) / 1.5) ** 2), z=0.0)
-                                       for i in range(SPECTRUM_BINS)]
+            spectrum.polygon.points = [
+                Point32(
+                    x=50.0 * i / SPECTRUM_BINS,
+                    y=A * math.exp(-(((50.0 * i / SPECTRUM_BINS - f0) / 1.5) ** 2)),
+                    z=0.0,
+                )
+                for i in range(SPECTRUM_BINS)
+            ]
             self.publish("analysis/spectrum", spectrum)
             # a ramp-down seen by the camera: one more point each time, from w downwards
             omega_i = w - 2.0 * len(self.characteristic)
-            self.characteristic.append(Point32(x=omega_i, y=A / (1.0 + ((omega_i - w) / 20.0) ** 2), z=0.0))
+            self.characteristic.append(
+                Point32(x=omega_i, y=A / (1.0 + ((omega_i - w) / 20.0) ** 2), z=0.0)
+            )
             ch = PolygonStamped(header=h)
             ch.polygon.points = list(self.characteristic)
             self.publish("analysis/characteristic", ch)
@@ -193,8 +261,14 @@ class SyntheticTwin(Node):
         if self.start_wall is None or self.done:
             return
         msg = DiagnosticArray(header=_header(self.k / FAST_HZ))
-        msg.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name="/sim_node: simulation", message="running",
-                                       values=[KeyValue(key="real_time_factor", value=f"{self.a.rtf:.3f}")])]
+        msg.status = [
+            DiagnosticStatus(
+                level=DiagnosticStatus.OK,
+                name="/sim_node: simulation",
+                message="running",
+                values=[KeyValue(key="real_time_factor", value=f"{self.a.rtf:.3f}")],
+            )
+        ]
         self.publish("/diagnostics", msg)
 
 
@@ -210,17 +284,34 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=4.0, help="simulated seconds to publish")
     parser.add_argument("--rtf", type=float, default=0.5, help="simulated seconds per wall second")
-    parser.add_argument("--amplitude", type=float, default=2.5e-3, help="trough amplitude A along beta, m")
-    parser.add_argument("--omega", type=float, default=166.0, help="vibration (vibrator) speed w, rad/s")
+    parser.add_argument(
+        "--amplitude", type=float, default=2.5e-3, help="trough amplitude A along beta, m"
+    )
+    parser.add_argument(
+        "--omega", type=float, default=166.0, help="vibration (vibrator) speed w, rad/s"
+    )
     parser.add_argument("--feed-mass", type=float, default=1.0)
     parser.add_argument("--feed-mass-2", type=float, default=2.0)
-    parser.add_argument("--change-at", type=float, default=2.0, help="simulation time of the feed mass change, s")
-    parser.add_argument("--wait-subscribers", type=float, default=30.0, help="give up after this many wall seconds")
-    parser.add_argument("--wait-fast-topics", action="store_true",
-                        help="also wait for subscribers of " + " and ".join(OPTIONAL_TOPICS))
-    parser.add_argument("--match-delay", type=float, default=1.0,
-                        help="wall seconds between every topic having its subscriber and the first sample")
-    parser.add_argument("--hold", type=float, default=1.0, help="wall seconds to stay up after the last sample")
+    parser.add_argument(
+        "--change-at", type=float, default=2.0, help="simulation time of the feed mass change, s"
+    )
+    parser.add_argument(
+        "--wait-subscribers", type=float, default=30.0, help="give up after this many wall seconds"
+    )
+    parser.add_argument(
+        "--wait-fast-topics",
+        action="store_true",
+        help="also wait for subscribers of " + " and ".join(OPTIONAL_TOPICS),
+    )
+    parser.add_argument(
+        "--match-delay",
+        type=float,
+        default=1.0,
+        help="wall seconds between every topic having its subscriber and the first sample",
+    )
+    parser.add_argument(
+        "--hold", type=float, default=1.0, help="wall seconds to stay up after the last sample"
+    )
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])
     node = SyntheticTwin(args)
@@ -238,17 +329,37 @@ def _run(node: SyntheticTwin, args, deadline: float) -> int:
     while not node.done:
         rclpy.spin_once(node, timeout_sec=0.05)
         if node.start_wall is None and time.monotonic() > deadline:
-            print("viz_synthetic_twin: error: viz_node did not subscribe to every topic", file=sys.stderr)
+            print(
+                "viz_synthetic_twin: error: viz_node did not subscribe to every topic",
+                file=sys.stderr,
+            )
             return 1
     end = time.monotonic() + args.hold
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
-    print(json.dumps({"duration_s": args.duration, "amplitude_m": args.amplitude, "omega_rad_s": args.omega,
-                      "beta_rad": BETA, "tau_ratio": TAU_RATIO, "tau_phase_rad": TAU_PHASE,
-                      "v_mean_m_s": V_MEAN, "v_swing_m_s": V_SWING, "pitch_amplitude_rad": PITCH_AMPLITUDE,
-                      "frequency_hz": node.frequency_hz, "rtf": args.rtf, "feed_mass_kg": args.feed_mass,
-                      "feed_mass_2_kg": args.feed_mass_2, "change_at_s": args.change_at,
-                      "characteristic_points": len(node.characteristic), "counts": node.counts}), flush=True)
+    print(
+        json.dumps(
+            {
+                "duration_s": args.duration,
+                "amplitude_m": args.amplitude,
+                "omega_rad_s": args.omega,
+                "beta_rad": BETA,
+                "tau_ratio": TAU_RATIO,
+                "tau_phase_rad": TAU_PHASE,
+                "v_mean_m_s": V_MEAN,
+                "v_swing_m_s": V_SWING,
+                "pitch_amplitude_rad": PITCH_AMPLITUDE,
+                "frequency_hz": node.frequency_hz,
+                "rtf": args.rtf,
+                "feed_mass_kg": args.feed_mass,
+                "feed_mass_2_kg": args.feed_mass_2,
+                "change_at_s": args.change_at,
+                "characteristic_points": len(node.characteristic),
+                "counts": node.counts,
+            }
+        ),
+        flush=True,
+    )
     return 0
 
 

@@ -14,6 +14,7 @@ frequency 110.94 rad/s (`conveyor-twin modes --json`), with 2 pole pairs f = w /
 Exit status 0 when the sequence ran, 1 on a drive fault, a Modbus exception or a timeout, 2 when
 the drive is not reachable (one line on stderr each time).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,8 +51,9 @@ class Drive:
     def write(self, address: int, values: list[int]) -> None:
         reply = self.client.write_registers(address, values)
         if reply.isError():
-            raise SequenceError(f"the drive refused the write of {values} at holding register "
-                                f"{address}: {reply}")
+            raise SequenceError(
+                f"the drive refused the write of {values} at holding register {address}: {reply}"
+            )
 
     def wait(self, done, what: str) -> list[int]:
         """Poll (every 0.2 s, which also keeps the drive's watchdog fed) until ``done(words)``."""
@@ -60,8 +62,9 @@ class Drive:
         while True:
             words = self.monitor()
             if words[STATUS] & FAULT and not done(words):
-                raise SequenceError(f"drive fault, code {words[FAULT_CODE]} (docs/modbus.md), "
-                                    f"while {what}")
+                raise SequenceError(
+                    f"drive fault, code {words[FAULT_CODE]} (docs/modbus.md), while {what}"
+                )
             if done(words):
                 return words
             if time.monotonic() - last_print >= 1.0:
@@ -83,17 +86,22 @@ class Drive:
     def run_at(self, hz: float) -> None:
         print(f"reference {hz:.2f} Hz", flush=True)
         self.write(FREQUENCY_REFERENCE, [round(hz * 100)])
-        self.wait(lambda w: w[STATUS] & AT_REFERENCE and w[OUTPUT_FREQUENCY] == round(hz * 100),
-                  f"ramping to {hz:.2f} Hz")
+        self.wait(
+            lambda w: w[STATUS] & AT_REFERENCE and w[OUTPUT_FREQUENCY] == round(hz * 100),
+            f"ramping to {hz:.2f} Hz",
+        )
 
 
 def show(words: list[int], what: str) -> None:
     torque = words[MOTOR_1_TORQUE]
     if torque & 0x8000:  # signed 16 bit
         torque -= 0x10000
-    print(f"  {what}: output {words[OUTPUT_FREQUENCY] / 100:6.2f} Hz, vibrator 1 "
-          f"{words[VIBRATOR_1_SPEED] / 10:6.1f} rad/s, torque {torque / 10:5.1f} % of breakdown, "
-          f"status 0x{words[STATUS]:04x}", flush=True)
+    print(
+        f"  {what}: output {words[OUTPUT_FREQUENCY] / 100:6.2f} Hz, vibrator 1 "
+        f"{words[VIBRATOR_1_SPEED] / 10:6.1f} rad/s, torque {torque / 10:5.1f} % of breakdown, "
+        f"status 0x{words[STATUS]:04x}",
+        flush=True,
+    )
 
 
 def sequence(drive: Drive, working_hz: float, frahm_hz: float, hold_s: float) -> None:
@@ -125,23 +133,34 @@ def sequence(drive: Drive, working_hz: float, frahm_hz: float, hold_s: float) ->
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--host", default="127.0.0.1", help="the drive's address (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=5020,
-                   help="the drive's Modbus TCP port (default 5020)")
-    p.add_argument("--hold-s", type=float, default=10.0,
-                   help="time at each frequency, s (default 10)")
-    p.add_argument("--working-hz", type=float, default=50.93,
-                   help="working point, Hz (default 50.93)")
-    p.add_argument("--frahm-hz", type=float, default=35.31,
-                   help="Frahm frequency, Hz (default 35.31)")
-    p.add_argument("--step-timeout-s", type=float, default=300.0,
-                   help="longest wait for one step (ready, a ramp), s (default 300)")
+    p.add_argument(
+        "--port", type=int, default=5020, help="the drive's Modbus TCP port (default 5020)"
+    )
+    p.add_argument(
+        "--hold-s", type=float, default=10.0, help="time at each frequency, s (default 10)"
+    )
+    p.add_argument(
+        "--working-hz", type=float, default=50.93, help="working point, Hz (default 50.93)"
+    )
+    p.add_argument(
+        "--frahm-hz", type=float, default=35.31, help="Frahm frequency, Hz (default 35.31)"
+    )
+    p.add_argument(
+        "--step-timeout-s",
+        type=float,
+        default=300.0,
+        help="longest wait for one step (ready, a ramp), s (default 300)",
+    )
     args = p.parse_args(argv)
     # pymodbus' own logs of a failure would be more lines: it is reported here, in one.
     logging.getLogger("pymodbus").setLevel(logging.CRITICAL)
     client = ModbusTcpClient(args.host, port=args.port, timeout=3, retries=1)
     if not client.connect():
-        print(f"plc_sequence: error: no Modbus TCP server at {args.host}:{args.port}; start the "
-              "twin (conveyor-twin up) or check --host/--port", file=sys.stderr)
+        print(
+            f"plc_sequence: error: no Modbus TCP server at {args.host}:{args.port}; start the "
+            "twin (conveyor-twin up) or check --host/--port",
+            file=sys.stderr,
+        )
         return 2
     try:
         sequence(Drive(client, args.step_timeout_s), args.working_hz, args.frahm_hz, args.hold_s)

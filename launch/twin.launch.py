@@ -22,53 +22,62 @@ from launch_ros.parameter_descriptions import ParameterValue
 
 def _clock_remap(context):
     """/clock -> NS/clock in a namespace; the root twin keeps /clock."""
-    namespace = LaunchConfiguration('namespace').perform(context).strip('/')
-    return [('/clock', f'/{namespace}/clock')] if namespace else []
+    namespace = LaunchConfiguration("namespace").perform(context).strip("/")
+    return [("/clock", f"/{namespace}/clock")] if namespace else []
 
 
 def _nodes(context):
-    params_file = LaunchConfiguration('params_file')
+    params_file = LaunchConfiguration("params_file")
     remappings = _clock_remap(context)
-    sim_time = {'use_sim_time': True}
+    sim_time = {"use_sim_time": True}
 
     def node(executable, parameters, **extra):
-        return Node(package='conveyor_twin', executable=executable, output='screen',
-                    namespace=LaunchConfiguration('namespace'),
-                    parameters=[params_file, *parameters], remappings=remappings, **extra)
+        return Node(
+            package="conveyor_twin",
+            executable=executable,
+            output="screen",
+            namespace=LaunchConfiguration("namespace"),
+            parameters=[params_file, *parameters],
+            remappings=remappings,
+            **extra,
+        )
 
     # rerun_mode as a string as it is: YAML would read a bare 'off' as false
-    rerun_mode = ParameterValue(LaunchConfiguration('rerun_mode'), value_type=str)
+    rerun_mode = ParameterValue(LaunchConfiguration("rerun_mode"), value_type=str)
     return [
-        node('sim_node', []),  # the clock source: not on simulation time
-        node('drive_node', [sim_time]),
-        node('analysis_node', [sim_time]),
-        node('viz_node', [sim_time, {'rerun_mode': rerun_mode}],
-             condition=IfCondition(LaunchConfiguration('use_viz'))),
+        node("sim_node", []),  # the clock source: not on simulation time
+        node("drive_node", [sim_time]),
+        node("analysis_node", [sim_time]),
+        node(
+            "viz_node",
+            [sim_time, {"rerun_mode": rerun_mode}],
+            condition=IfCondition(LaunchConfiguration("use_viz")),
+        ),
     ]
 
 
 def generate_launch_description():
     shipped_params = os.path.join(
-        get_package_share_directory('conveyor_twin'), 'config', 'conveyor_twin.yaml'
+        get_package_share_directory("conveyor_twin"), "config", "conveyor_twin.yaml"
     )
     return LaunchDescription(
         [
             DeclareLaunchArgument(
-                'params_file',
+                "params_file",
                 default_value=shipped_params,
-                description='ROS 2 parameters file (rclpy rules: /**/sim_node for any namespace)',
+                description="ROS 2 parameters file (rclpy rules: /**/sim_node for any namespace)",
             ),
             DeclareLaunchArgument(
-                'namespace',
-                default_value='',
-                description='namespace of the twin; its clock is NS/clock (default: the root)',
+                "namespace",
+                default_value="",
+                description="namespace of the twin; its clock is NS/clock (default: the root)",
             ),
             DeclareLaunchArgument(
-                'use_viz', default_value='true', description='start viz_node (Rerun)'
+                "use_viz", default_value="true", description="start viz_node (Rerun)"
             ),
             DeclareLaunchArgument(
-                'rerun_mode',
-                default_value='auto',
+                "rerun_mode",
+                default_value="auto",
                 description="viz_node's rerun_mode: auto, spawn, serve, connect[=URL], save=PATH, "
                 "off",
             ),

@@ -1,4 +1,5 @@
 """Fixtures shared by the whole suite."""
+
 import os
 
 import pytest
@@ -7,11 +8,15 @@ from ros_graph import private_env
 
 # One private ROS graph for the session, set before any test joins a graph: every test's own
 # node and every process a test starts with env=os.environ land on it, off other sessions' graphs.
-os.environ.update({k: private_env()[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
+os.environ.update(
+    {k: private_env()[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+)
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "slow: takes more than about 30 s (deselect with -m 'not slow')")
+    config.addinivalue_line(
+        "markers", "slow: takes more than about 30 s (deselect with -m 'not slow')"
+    )
 
 
 @pytest.fixture

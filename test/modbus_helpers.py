@@ -1,4 +1,5 @@
 """What the Modbus tests share: a free port, a client of the independent library pyModbusTCP."""
+
 import contextlib
 import socket
 import threading
@@ -76,7 +77,7 @@ def inputs(c: ModbusClient) -> dict[str, float]:
     out = {}
     for r in M.INPUT_REGISTERS:
         raw = 0
-        for w in words[r.address:r.address + r.words]:
+        for w in words[r.address : r.address + r.words]:
             raw = (raw << 16) | w
         if r.signed:
             raw = M.decode_signed(raw)

@@ -1,4 +1,5 @@
 """Process handling shared by the tests that start nodes."""
+
 import signal
 import subprocess
 import sys
@@ -26,4 +27,8 @@ def start_node(name: str, log_dir: Path, env: dict, *overrides: str):
     args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
     for o in overrides:
         args += ["-p", o]
-    return name, subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT), log
+    return (
+        name,
+        subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT),
+        log,
+    )

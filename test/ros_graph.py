@@ -4,6 +4,7 @@ that fail naming what they waited for.
 Every test module that joins the graph itself builds its probe on ``GraphNode``; every process a
 test starts gets ``private_env()`` (or the environment of the ``graph`` fixture in conftest.py).
 """
+
 import os
 import random
 from typing import Callable
@@ -39,12 +40,17 @@ class GraphNode:
         self.executor.add_node(self.node)
         self.client = TwinClient(self.node, self.executor, timeout_s=timeout_s)
 
-    def spin_until(self, condition: Callable[[], object], timeout_s: float | None = None,
-                   what: str = "condition") -> None:
+    def spin_until(
+        self,
+        condition: Callable[[], object],
+        timeout_s: float | None = None,
+        what: str = "condition",
+    ) -> None:
         """Spin until ``condition()`` is true; fail the test after ``timeout_s`` naming ``what``."""
         limit = self.client.timeout_s if timeout_s is None else timeout_s
         assert self.client.spin_until(lambda: bool(condition()), limit), (
-            f"timed out after {limit:g} s waiting for {what}")
+            f"timed out after {limit:g} s waiting for {what}"
+        )
 
     def spin_for(self, seconds: float) -> None:
         self.client.spin_until(lambda: False, seconds)

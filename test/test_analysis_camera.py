@@ -1,4 +1,5 @@
 """The camera model: frames on the tick grid, shutter semantics, noise, gaps, Nyquist check."""
+
 import math
 
 import numpy as np
@@ -38,7 +39,9 @@ def test_last_mode_takes_the_sample_at_or_before_the_shutter():
 
 
 def test_a_sample_exactly_on_the_tick_is_taken_despite_float_stamps():
-    t = np.arange(0, 2000) * 1e-3  # float stamps of exact ms multiples (not exact binary fractions)
+    t = (
+        np.arange(0, 2000) * 1e-3
+    )  # float stamps of exact ms multiples (not exact binary fractions)
     for mode in ("nearest", "last"):
         ft, fv = sample_record(t, t, 100.0, sampling=mode)
         np.testing.assert_allclose(fv[:, 0], ft, atol=1e-12)
@@ -110,8 +113,16 @@ def test_a_sampled_tone_above_nyquist_shows_at_its_alias():
     assert peak_hz == pytest.approx(40.0, abs=0.25)
 
 
-@pytest.mark.parametrize("kwargs", [dict(rate_hz=0.0), dict(rate_hz=math.inf), dict(sampling="average"),
-                                    dict(noise_std_m=-1.0), dict(max_gap_s=0.0)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(rate_hz=0.0),
+        dict(rate_hz=math.inf),
+        dict(sampling="average"),
+        dict(noise_std_m=-1.0),
+        dict(max_gap_s=0.0),
+    ],
+)
 def test_bad_camera_settings_are_config_errors(kwargs):
     with pytest.raises(ConfigError):
         Camera(**{"rate_hz": 100.0, **kwargs})

@@ -1,12 +1,18 @@
 """The Fig. 8 method: ramp-down detection, binning, and a whole synthetic ramp-down record."""
+
 import math
 
 import numpy as np
 import pytest
 
 from conveyor_twin.analysis.camera import sample_record
-from conveyor_twin.analysis.characteristic import (FINISHED, IDLE, Characteristic, RampDownDetector,
-                                                   characteristic_from_record)
+from conveyor_twin.analysis.characteristic import (
+    FINISHED,
+    IDLE,
+    Characteristic,
+    RampDownDetector,
+    characteristic_from_record,
+)
 from conveyor_twin.analysis.pipeline import AnalysisConfig
 from conveyor_twin.analysis.spectrum import Ellipse, VibrationEstimate
 from conveyor_twin.errors import ConfigError
@@ -15,7 +21,9 @@ DEFAULTS = AnalysisConfig()
 
 
 def estimate(frequency_hz, amplitude_m, snr=100.0):
-    return VibrationEstimate(frequency_hz, Ellipse(amplitude_m, 0.0, 0.5), 0j, 0j, np.empty(0), np.empty(0), snr)
+    return VibrationEstimate(
+        frequency_hz, Ellipse(amplitude_m, 0.0, 0.5), 0j, 0j, np.empty(0), np.empty(0), snr
+    )
 
 
 def feed(detector, samples):
@@ -28,8 +36,13 @@ def test_a_ramp_down_starts_at_the_first_fall_and_finishes_at_standstill():
     events = feed(d, [(0.3 + 0.01 * k, 50.0 - 0.5 * k) for k in range(1, 101)])
     assert events[0] == "started" and events[-1] == "finished" and events[1:-1] == [None] * 98
     assert d.state == FINISHED
-    assert feed(d, [(2.0, 0.05), (2.5, 0.0), (3.0, 0.0)]) == [None] * 3  # the last steps to zero start nothing
-    assert feed(d, [(4.0, 20.0), (5.0, 19.0)]) == [None, "started"]  # run up again, then a new ramp
+    assert (
+        feed(d, [(2.0, 0.05), (2.5, 0.0), (3.0, 0.0)]) == [None] * 3
+    )  # the last steps to zero start nothing
+    assert feed(d, [(4.0, 20.0), (5.0, 19.0)]) == [
+        None,
+        "started",
+    ]  # run up again, then a new ramp
 
 
 def test_a_ramp_down_finishes_when_the_output_rises_or_holds():
@@ -48,7 +61,9 @@ def test_points_are_binned_by_frequency_into_rad_s():
         assert c.add(estimate(f, a))
     curve = c.curve()
     assert list(curve.counts) == [1, 1, 3]
-    np.testing.assert_allclose(curve.speed_rad_s, 2 * np.pi * np.array([10.0, 25.2, (26.1 + 26.3 + 26.45) / 3]))
+    np.testing.assert_allclose(
+        curve.speed_rad_s, 2 * np.pi * np.array([10.0, 25.2, (26.1 + 26.3 + 26.45) / 3])
+    )
     np.testing.assert_allclose(curve.amplitude_m, [0.1e-3, 2.0e-3, 1.1e-3])
     c.bin_hz = 0.1  # the raw points are kept, so a new bin re-bins them
     assert len(c.curve()) == 5
@@ -67,7 +82,7 @@ def test_windows_lost_in_noise_add_no_point():
 
 def amplitude_curve(f_hz):
     """A made-up characteristic with a resonance-like hump (what the test checks against)."""
-    return 1.5e-3 * (0.3 + 0.7 * np.exp(-((f_hz - 20.0) / 5.0) ** 2))
+    return 1.5e-3 * (0.3 + 0.7 * np.exp(-(((f_hz - 20.0) / 5.0) ** 2)))
 
 
 def test_a_slow_ramp_down_record_traces_the_characteristic():
@@ -78,11 +93,25 @@ def test_a_slow_ramp_down_record_traces_the_characteristic():
     f = np.maximum(f0 - rate_hz_s * t, 0.0)
     s = amplitude_curve(f) * np.sin(2 * np.pi * np.cumsum(f) * dt)
     b = math.radians(30.0)
-    ft, fv = sample_record(t, np.column_stack([s * math.cos(b), s * math.sin(b)]), DEFAULTS.camera_rate_hz,
-                           noise_std_m=DEFAULTS.noise_std_m, seed=3)
-    curve = characteristic_from_record(ft, fv[:, 0], fv[:, 1], DEFAULTS.camera_rate_hz, DEFAULTS.window_s,
-                                       DEFAULTS.window_overlap, DEFAULTS.taper, DEFAULTS.min_frequency_hz,
-                                       bin_hz=0.5, min_snr=DEFAULTS.characteristic_min_snr)
+    ft, fv = sample_record(
+        t,
+        np.column_stack([s * math.cos(b), s * math.sin(b)]),
+        DEFAULTS.camera_rate_hz,
+        noise_std_m=DEFAULTS.noise_std_m,
+        seed=3,
+    )
+    curve = characteristic_from_record(
+        ft,
+        fv[:, 0],
+        fv[:, 1],
+        DEFAULTS.camera_rate_hz,
+        DEFAULTS.window_s,
+        DEFAULTS.window_overlap,
+        DEFAULTS.taper,
+        DEFAULTS.min_frequency_hz,
+        bin_hz=0.5,
+        min_snr=DEFAULTS.characteristic_min_snr,
+    )
     f_bins = curve.speed_rad_s / (2 * np.pi)
     inside = (f_bins > 1.5) & (f_bins < f0 - 0.5)  # away from standstill and the ramp's start
     assert inside.sum() >= 45

@@ -1,4 +1,5 @@
 """The ROS-free measurement pipeline fed like analysis_node feeds it (1 kHz trough, 200 Hz feed, drive)."""
+
 import dataclasses
 import math
 
@@ -22,7 +23,7 @@ def run_steady(p, start_s, duration_s, frequency_hz, batch=20):
     x, z = trough(t, frequency_hz)
     out = []
     for i in range(0, len(t), batch):
-        out += p.add_trough(t[i:i + batch], x[i:i + batch], z[i:i + batch])
+        out += p.add_trough(t[i : i + batch], x[i : i + batch], z[i : i + batch])
     return out
 
 
@@ -53,7 +54,9 @@ def test_a_vibration_above_the_camera_nyquist_limit_is_flagged():
     out = run_steady(p, 0.0, 3.0, 60.0)
     check = p.nyquist()
     assert not check.ok and check.frequency_hz == pytest.approx(60.0, rel=1e-4)
-    assert out[-1].frequency_hz == pytest.approx(40.0, rel=0.005)  # what the camera itself sees: the alias
+    assert out[-1].frequency_hz == pytest.approx(
+        40.0, rel=0.005
+    )  # what the camera itself sees: the alias
     assert p.status()["nyquist_ok"] == "false"
 
 
@@ -63,7 +66,9 @@ def test_without_a_reference_the_nyquist_check_is_unknown():
     assert p.nyquist() is None and p.status()["nyquist_ok"] == "unknown"
 
 
-def drive_ramp(p, t_start, f_start_hz, f_end_hz, rate_hz_s, hold_s=0.0, amplitude=lambda f: 1.5e-3):
+def drive_ramp(
+    p, t_start, f_start_hz, f_end_hz, rate_hz_s, hold_s=0.0, amplitude=lambda f: 1.5e-3
+):
     """Drive output ramps f_start -> f_end (electrical Hz, 20 Hz updates), vibrators follow at f/pole_pairs;
     the trough is streamed at 1 kHz in chunks of 50 ms."""
     dt = 1e-3
@@ -77,7 +82,7 @@ def drive_ramp(p, t_start, f_start_hz, f_end_hz, rate_hz_s, hold_s=0.0, amplitud
         e = p.add_drive_frequency(t[i], f_el[i])
         if e:
             events.append(e)
-        p.add_trough(t[i:i + 50], s[i:i + 50] * math.cos(BETA), s[i:i + 50] * math.sin(BETA))
+        p.add_trough(t[i : i + 50], s[i : i + 50] * math.cos(BETA), s[i : i + 50] * math.sin(BETA))
     return events, t[-1]
 
 
@@ -87,7 +92,9 @@ def test_a_ramp_down_to_standstill_is_collected_into_the_characteristic():
     p.add_drive_frequency(2.999, 52.0)
     assert p.characteristic.points == 0  # steady running adds nothing
     # 0.4 Hz/s electrical = 0.2 Hz/s of vibration: 0.4 Hz per 2 s window (resolution 0.5 Hz)
-    events, _ = drive_ramp(p, 3.0, 52.0, 0.0, 0.4, hold_s=1.0, amplitude=lambda f: 1.5e-3 * (0.5 + f / 52.0))
+    events, _ = drive_ramp(
+        p, 3.0, 52.0, 0.0, 0.4, hold_s=1.0, amplitude=lambda f: 1.5e-3 * (0.5 + f / 52.0)
+    )
     assert events == ["started", "finished"] and p.ramp.state == "finished"
     curve = p.curve()
     f = curve.speed_rad_s / (2 * np.pi)
@@ -125,14 +132,17 @@ def test_a_time_jump_back_restarts_the_windows_and_reconfiguring_keeps_the_chara
     assert len(run_steady(p, 10.0, 1.5, 26.0)) == 2  # 1 s windows every 0.5 s
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(nyquist_reference_rate_hz=50.0), "must exceed camera_rate_hz"),
-    (dict(window_s=0.1), "at least 16"),
-    (dict(min_frequency_hz=60.0), "Nyquist"),
-    (dict(window_s=2), "must be a double"),
-    (dict(taper="blackman"), "taper"),
-    (dict(window_overlap=0.99), "window_overlap"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(nyquist_reference_rate_hz=50.0), "must exceed camera_rate_hz"),
+        (dict(window_s=0.1), "at least 16"),
+        (dict(min_frequency_hz=60.0), "Nyquist"),
+        (dict(window_s=2), "must be a double"),
+        (dict(taper="blackman"), "taper"),
+        (dict(window_overlap=0.99), "window_overlap"),
+    ],
+)
 def test_bad_combinations_are_config_errors(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         AnalysisConfig(**kwargs)

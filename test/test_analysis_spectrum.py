@@ -1,4 +1,5 @@
 """FFT analysis of camera windows: accuracy targets, tapers, the motion ellipse, plain-array use."""
+
 import math
 
 import numpy as np
@@ -6,23 +7,42 @@ import pytest
 
 from conveyor_twin.analysis.camera import sample_record
 from conveyor_twin.analysis.pipeline import AnalysisConfig
-from conveyor_twin.analysis.spectrum import (TAPERS, amplitude_spectrum, analyse_vibration, complex_amplitude,
-                                             dominant_frequency, sliding_analysis, vibration_ellipse)
+from conveyor_twin.analysis.spectrum import (
+    TAPERS,
+    amplitude_spectrum,
+    analyse_vibration,
+    complex_amplitude,
+    dominant_frequency,
+    sliding_analysis,
+    vibration_ellipse,
+)
 from conveyor_twin.errors import ConfigError
 
 DEFAULTS = AnalysisConfig()
 RAW_RATE_HZ = 1000.0  # what sim_node publishes
 
 
-def filmed_vibration(frequency_hz, amplitude_m, direction_deg, seed, duration_s=None, phase=0.3,
-                     noise_std_m=DEFAULTS.noise_std_m):
+def filmed_vibration(
+    frequency_hz,
+    amplitude_m,
+    direction_deg,
+    seed,
+    duration_s=None,
+    phase=0.3,
+    noise_std_m=DEFAULTS.noise_std_m,
+):
     """A rectilinear harmonic trough motion, streamed at 1 kHz and filmed with the default camera."""
     duration_s = DEFAULTS.window_s if duration_s is None else duration_s
     t = np.arange(0.0, duration_s + 0.05, 1.0 / RAW_RATE_HZ)
     s = amplitude_m * np.sin(2 * np.pi * frequency_hz * t + phase)
     b = math.radians(direction_deg)
-    ft, fv = sample_record(t, np.column_stack([s * math.cos(b), s * math.sin(b)]), DEFAULTS.camera_rate_hz,
-                           noise_std_m=noise_std_m, seed=seed)
+    ft, fv = sample_record(
+        t,
+        np.column_stack([s * math.cos(b), s * math.sin(b)]),
+        DEFAULTS.camera_rate_hz,
+        noise_std_m=noise_std_m,
+        seed=seed,
+    )
     n = int(round(duration_s * DEFAULTS.camera_rate_hz))
     return ft[:n], fv[:n, 0], fv[:n, 1]
 
@@ -34,7 +54,9 @@ def test_one_default_window_meets_the_accuracy_targets(frequency_hz, amplitude_m
     worst_f = worst_a = worst_dir = worst_ratio = 0.0
     for seed in range(10):
         _, x, z = filmed_vibration(frequency_hz, amplitude_m, 30.0, seed, phase=0.7 * seed)
-        e = analyse_vibration(x, z, DEFAULTS.camera_rate_hz, DEFAULTS.taper, DEFAULTS.min_frequency_hz)
+        e = analyse_vibration(
+            x, z, DEFAULTS.camera_rate_hz, DEFAULTS.taper, DEFAULTS.min_frequency_hz
+        )
         worst_f = max(worst_f, abs(e.frequency_hz / frequency_hz - 1.0))
         worst_a = max(worst_a, abs(e.amplitude_m / amplitude_m - 1.0))
         worst_dir = max(worst_dir, abs(e.direction_deg - 30.0))
@@ -63,11 +85,17 @@ def test_the_spectrum_is_single_sided_and_gain_corrected():
     for name in TAPERS:
         f, c = amplitude_spectrum(on_bin, fs, name)
         assert f[np.argmax(np.abs(c))] == pytest.approx(26.0)
-        assert np.abs(c).max() == pytest.approx(2e-3, rel=1e-3)  # (the linear detrend touches it a little)
+        assert np.abs(c).max() == pytest.approx(
+            2e-3, rel=1e-3
+        )  # (the linear detrend touches it a little)
     # between bins the flat-top's spectrum keeps the amplitude, the Hann's loses ~15 % (scalloping) -
     # which is why the scalar amplitude is read off the refined frequency, not off the bins
-    assert np.abs(amplitude_spectrum(half_bin, fs, "flattop")[1]).max() == pytest.approx(2e-3, rel=0.01)
-    assert np.abs(amplitude_spectrum(half_bin, fs, "hann")[1]).max() == pytest.approx(2e-3 * 0.85, rel=0.02)
+    assert np.abs(amplitude_spectrum(half_bin, fs, "flattop")[1]).max() == pytest.approx(
+        2e-3, rel=0.01
+    )
+    assert np.abs(amplitude_spectrum(half_bin, fs, "hann")[1]).max() == pytest.approx(
+        2e-3 * 0.85, rel=0.02
+    )
 
 
 def test_dominant_frequency_and_complex_amplitude_of_a_plain_array():
@@ -87,10 +115,16 @@ def test_dominant_frequency_and_complex_amplitude_of_a_plain_array():
 def test_ellipse_of_known_complex_amplitudes():
     # rectilinear at 30 deg
     e = vibration_ellipse(1.5e-3 * math.cos(math.radians(30)), 1.5e-3 * math.sin(math.radians(30)))
-    assert e.major_m == pytest.approx(1.5e-3, rel=1e-12) and e.minor_m == pytest.approx(0.0, abs=1e-18)
-    assert e.direction_deg == pytest.approx(30.0, abs=1e-9) and e.ratio == pytest.approx(0.0, abs=1e-12)
+    assert e.major_m == pytest.approx(1.5e-3, rel=1e-12) and e.minor_m == pytest.approx(
+        0.0, abs=1e-18
+    )
+    assert e.direction_deg == pytest.approx(30.0, abs=1e-9) and e.ratio == pytest.approx(
+        0.0, abs=1e-12
+    )
     # the same line travelled the other way round (-150 deg) is the same direction
-    e = vibration_ellipse(-1.5e-3 * math.cos(math.radians(30)), -1.5e-3 * math.sin(math.radians(30)))
+    e = vibration_ellipse(
+        -1.5e-3 * math.cos(math.radians(30)), -1.5e-3 * math.sin(math.radians(30))
+    )
     assert e.direction_deg == pytest.approx(30.0, abs=1e-9)
     # circle
     e = vibration_ellipse(1e-3, -1e-3j)
@@ -142,11 +176,14 @@ def test_snr_separates_a_line_from_noise():
     assert still.amplitude_m == 0.0 and still.snr == 0.0
 
 
-@pytest.mark.parametrize("signal, message", [
-    (np.zeros(10), "at least"),
-    (np.r_[np.zeros(99), np.nan], "non-finite"),
-    (np.zeros((5, 5, 5)), "shape"),
-])
+@pytest.mark.parametrize(
+    "signal, message",
+    [
+        (np.zeros(10), "at least"),
+        (np.r_[np.zeros(99), np.nan], "non-finite"),
+        (np.zeros((5, 5, 5)), "shape"),
+    ],
+)
 def test_bad_signals_are_config_errors(signal, message):
     with pytest.raises(ConfigError, match=message):
         dominant_frequency(signal, 100.0)

@@ -1,4 +1,5 @@
 """Transport velocity from the tracked feed markers, filmed at 100 Hz."""
+
 import math
 
 import numpy as np
@@ -11,7 +12,9 @@ from conveyor_twin.errors import ConfigError
 
 DEFAULTS = AnalysisConfig()
 VIBRATION_HZ = 26.0
-COLUMNS = np.repeat([-0.7, -0.35, 0.0, 0.35, 0.7], 4)  # x of the 20 particles' columns (d = 0.35 m)
+COLUMNS = np.repeat(
+    [-0.7, -0.35, 0.0, 0.35, 0.7], 4
+)  # x of the 20 particles' columns (d = 0.35 m)
 
 
 def hopping_feed(velocities, duration_s, rate_hz=200.0, seed=0):
@@ -37,7 +40,9 @@ def test_transport_velocity_of_hopping_feed_meets_the_target(mean_velocity):
     worst = 0.0
     for seed in range(5):
         t, x = hopping_feed(velocities, DEFAULTS.window_s + 0.1, seed=seed)
-        ft, fx = sample_record(t, x, DEFAULTS.camera_rate_hz, noise_std_m=DEFAULTS.noise_std_m, seed=seed)
+        ft, fx = sample_record(
+            t, x, DEFAULTS.camera_rate_hz, noise_std_m=DEFAULTS.noise_std_m, seed=seed
+        )
         est = transport_velocity(ft[:n], fx[:n])
         worst = max(worst, abs(est.velocity_m_s / velocities.mean() - 1.0))
         assert est.particles == 20
@@ -62,15 +67,20 @@ def test_slope_is_exact_for_uniform_motion_of_each_particle():
     np.testing.assert_allclose(particle_velocities(t, x), v, rtol=1e-12)
     est = transport_velocity(t, x, time_s=2.0)
     assert est.velocity_m_s == pytest.approx(v.mean(), rel=1e-12) and est.time_s == 2.0
-    assert particle_velocities(t, 0.3 * t)[0] == pytest.approx(0.3)  # a single marker as a plain array
+    assert particle_velocities(t, 0.3 * t)[0] == pytest.approx(
+        0.3
+    )  # a single marker as a plain array
 
 
-@pytest.mark.parametrize("t, x", [
-    (np.array([0.0]), np.array([[0.0]])),
-    (np.zeros(5), np.zeros((5, 2))),
-    (np.arange(5.0), np.zeros((4, 2))),
-    (np.arange(5.0), np.array([[0.0], [1.0], [math.nan], [3.0], [4.0]])),
-])
+@pytest.mark.parametrize(
+    "t, x",
+    [
+        (np.array([0.0]), np.array([[0.0]])),
+        (np.zeros(5), np.zeros((5, 2))),
+        (np.arange(5.0), np.zeros((4, 2))),
+        (np.arange(5.0), np.array([[0.0], [1.0], [math.nan], [3.0], [4.0]])),
+    ],
+)
 def test_bad_marker_tracks_are_config_errors(t, x):
     with pytest.raises(ConfigError):
         transport_velocity(t, x)

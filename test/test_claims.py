@@ -1,5 +1,6 @@
 """The claims' verdicts flip at their named thresholds; the paper's figures and the steady-point
 schema are defined once."""
+
 import ast
 import dataclasses
 from pathlib import Path
@@ -43,9 +44,13 @@ def test_fig9_verdict_needs_every_velocity_near_the_papers():
 
 
 def _sync(direction=(29.0, 31.0), ratio=0.01, synchronised=10, points=10, errors=0):
-    return {"points": points, "errors": errors, "synchronised": synchronised,
-            "direction_deg": {"min": direction[0], "max": direction[1], "median": 30.0},
-            "max_minor_to_major": ratio}
+    return {
+        "points": points,
+        "errors": errors,
+        "synchronised": synchronised,
+        "direction_deg": {"min": direction[0], "max": direction[1], "median": 30.0},
+        "max_minor_to_major": ratio,
+    }
 
 
 def test_synchronisation_verdict_needs_every_point_locked_rectilinear_and_along_30_deg():
@@ -61,8 +66,10 @@ def test_synchronisation_verdict_needs_every_point_locked_rectilinear_and_along_
 
 def test_frahm_verdict_needs_the_trough_nearly_still():
     top = 8e-3
-    point = {"trough_amplitude_m": 0.99 * C.FRAHM_AMPLITUDE_FRACTION * top,
-             "max_trough_amplitude_m": top}
+    point = {
+        "trough_amplitude_m": 0.99 * C.FRAHM_AMPLITUDE_FRACTION * top,
+        "max_trough_amplitude_m": top,
+    }
     assert C.frahm_verdict([]) == C.NOT_MEASURED
     assert C.frahm_verdict([point]) == C.AGREES
     point["trough_amplitude_m"] = 1.01 * C.FRAHM_AMPLITUDE_FRACTION * top
@@ -80,17 +87,26 @@ def _float_literals(path: Path) -> set[float]:
     """The float literals of a module, except keyword arguments (plot styles: alpha=0.35 ...)."""
     tree = ast.parse(path.read_text())
     styles = {id(k.value) for k in ast.walk(tree) if isinstance(k, ast.keyword)}
-    return {n.value for n in ast.walk(tree)
-            if isinstance(n, ast.Constant) and type(n.value) is float and id(n) not in styles}
+    return {
+        n.value
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Constant) and type(n.value) is float and id(n) not in styles
+    }
 
 
 def test_the_papers_figures_are_written_in_the_paper_module_only():
     figures = {v for k, v in vars(paper).items() if k.isupper() and isinstance(v, float)}
     # figures that are also round numbers of the twin's own choice (4 kg feed, 3 mm, 30 deg ...)
     # cannot be told apart from them; the distinctive ones must not be repeated anywhere
-    distinctive = {paper.ATTUNE_SPEED_RAD_S, paper.ATTUNE_VELOCITY_M_S, paper.PEAK_LIGHT_RAD_S,
-                   paper.PEAK_HEAVY_RAD_S, paper.FIG9_SPEED_RAD_S, paper.FRAHM_RAD_S,
-                   paper.SPEC_LINEAR_EMPTY_RAD_S}
+    distinctive = {
+        paper.ATTUNE_SPEED_RAD_S,
+        paper.ATTUNE_VELOCITY_M_S,
+        paper.PEAK_LIGHT_RAD_S,
+        paper.PEAK_HEAVY_RAD_S,
+        paper.FIG9_SPEED_RAD_S,
+        paper.FRAHM_RAD_S,
+        paper.SPEC_LINEAR_EMPTY_RAD_S,
+    }
     assert distinctive <= figures
     for path in SWEEP.glob("*.py"):
         if path.name != "paper.py":

@@ -1,4 +1,5 @@
 """`conveyor-twin up` and the client commands, each a real process, on an isolated ROS graph."""
+
 import signal
 import subprocess
 import sys
@@ -14,7 +15,9 @@ CLIENT_TIMEOUT_S = "20"  # discovery on a busy machine; an absent twin is tested
 
 
 def cli(env, *args, timeout=90):
-    return subprocess.run([*CLI, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [*CLI, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def one_line(stream):
@@ -23,10 +26,25 @@ def one_line(stream):
     return lines[0]
 
 
-@pytest.mark.parametrize("args", [["start"], ["stop"], ["reset-fault"], ["set-frequency", "50"],
-                                  ["set-feed-mass", "2.0"], ["status"], ["status", "--json"], ["pause"],
-                                  ["resume"], ["step", "--duration", "0.1"], ["reset"], ["set-rtf", "1.0"],
-                                  ["param", "list", "sim_node"], ["param", "get", "drive_node", "pole_pairs"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["start"],
+        ["stop"],
+        ["reset-fault"],
+        ["set-frequency", "50"],
+        ["set-feed-mass", "2.0"],
+        ["status"],
+        ["status", "--json"],
+        ["pause"],
+        ["resume"],
+        ["step", "--duration", "0.1"],
+        ["reset"],
+        ["set-rtf", "1.0"],
+        ["param", "list", "sim_node"],
+        ["param", "get", "drive_node", "pole_pairs"],
+    ],
+)
 def test_a_client_without_a_twin_says_so_in_one_line_and_exits_1(ros_env, args):
     run = cli(ros_env, *args, "--timeout", "1")
     assert run.returncode == 1, run.stderr
@@ -37,7 +55,10 @@ def test_a_client_without_a_twin_says_so_in_one_line_and_exits_1(ros_env, args):
 def test_a_client_takes_its_namespace_from_ros_namespace(ros_env):
     run = cli({**ros_env, "ROS_NAMESPACE": "line7"}, "start", "--timeout", "1")
     assert run.returncode == 1
-    assert "no /line7/drive/start service within 1 s: is the twin running in namespace /line7?" in run.stderr
+    assert (
+        "no /line7/drive/start service within 1 s: is the twin running in namespace /line7?"
+        in run.stderr
+    )
     run = cli(ros_env, "start", "--namespace", "7line")
     assert run.returncode == 2 and "is not a ROS namespace" in one_line(run.stderr)
 
@@ -56,39 +77,61 @@ def wait_for(condition, what, timeout_s=60.0):
 
 def test_up_runs_the_twin_the_clients_drive_it_and_ctrl_c_stops_everything(ros_env, tmp_path):
     params = tmp_path / "twin.yaml"
-    params.write_text("drive_node:\n  ros__parameters:\n    accel_time_s: 2.0\n    decel_time_s: 2.0\n")
+    params.write_text(
+        "drive_node:\n  ros__parameters:\n    accel_time_s: 2.0\n    decel_time_s: 2.0\n"
+    )
     out, err = open(tmp_path / "up.out", "w"), open(tmp_path / "up.err", "w")
-    up = subprocess.Popen([*CLI, "up", "--idle", "--params", str(params), "--rerun", "off", "--duration", "300"],
-                          cwd=ROOT, env=ros_env, stdout=out, stderr=err)
+    up = subprocess.Popen(
+        [*CLI, "up", "--idle", "--params", str(params), "--rerun", "off", "--duration", "300"],
+        cwd=ROOT,
+        env=ros_env,
+        stdout=out,
+        stderr=err,
+    )
     try:
-        wait_for(lambda: "Ctrl-C stops the twin" in (tmp_path / "up.out").read_text(), "up's greeting")
+        wait_for(
+            lambda: "Ctrl-C stops the twin" in (tmp_path / "up.out").read_text(), "up's greeting"
+        )
         children = psutil.Process(up.pid).children()
         assert len(children) == 4  # sim, drive, analysis, viz
 
         status = cli(ros_env, "status", "--timeout", CLIENT_TIMEOUT_S)
         assert status.returncode == 0, status.stderr
-        assert "simulation  running" in status.stdout and "drive       stopped" in status.stdout, status.stdout
+        assert "simulation  running" in status.stdout and "drive       stopped" in status.stdout, (
+            status.stdout
+        )
 
         run = cli(ros_env, "start", "--timeout", CLIENT_TIMEOUT_S)
         assert run.returncode == 0 and "running" in run.stdout, run.stderr
-        run = cli(ros_env, "set-frequency", "160", "--unit", "rad_s", "--timeout", CLIENT_TIMEOUT_S)
+        run = cli(
+            ros_env, "set-frequency", "160", "--unit", "rad_s", "--timeout", CLIENT_TIMEOUT_S
+        )
         assert run.returncode == 0, run.stderr
-        assert one_line(run.stdout).startswith("frequency setpoint 50.9296 Hz sent (synchronous speed 160 rad/s "
-                                               "with 2 pole pairs)")
+        assert one_line(run.stdout).startswith(
+            "frequency setpoint 50.9296 Hz sent (synchronous speed 160 rad/s with 2 pole pairs)"
+        )
 
         def drive_at_setpoint():
             s = cli(ros_env, "status", "--timeout", CLIENT_TIMEOUT_S).stdout
             return "output 50.930 Hz" in s and "at_reference" in s
+
         wait_for(drive_at_setpoint, "the drive at 50.93 Hz", timeout_s=120.0)
 
         run = cli(ros_env, "set-feed-mass", "-1", "--timeout", CLIENT_TIMEOUT_S)
         assert run.returncode == 2
-        assert one_line(run.stderr) == ("conveyor-twin set-feed-mass: refused: parameter 'feed_mass_kg' = -1.0 is "
-                                        "below the minimum; allowed: a finite double in [0.0001, 50]")
+        assert one_line(run.stderr) == (
+            "conveyor-twin set-feed-mass: refused: parameter 'feed_mass_kg' = -1.0 is "
+            "below the minimum; allowed: a finite double in [0.0001, 50]"
+        )
         run = cli(ros_env, "set-feed-mass", "1.5", "--timeout", CLIENT_TIMEOUT_S)
         assert run.returncode == 0, run.stderr
-        wait_for(lambda: "feed        1.5 kg" in cli(ros_env, "status", "--timeout", CLIENT_TIMEOUT_S).stdout,
-                 "the feed mass in the status")
+        wait_for(
+            lambda: (
+                "feed        1.5 kg"
+                in cli(ros_env, "status", "--timeout", CLIENT_TIMEOUT_S).stdout
+            ),
+            "the feed mass in the status",
+        )
         run = cli(ros_env, "stop", "--timeout", CLIENT_TIMEOUT_S)
         assert run.returncode == 0, run.stderr
         run = cli(ros_env, "reset-fault", "--timeout", CLIENT_TIMEOUT_S)
@@ -111,37 +154,83 @@ def test_up_runs_the_twin_the_clients_drive_it_and_ctrl_c_stops_everything(ros_e
 
 def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env):
     # --ros-args go to every node as they are (up itself does not judge them)
-    run = subprocess.run([*CLI, "up", "--idle", "--no-viz", "--duration", "120", "--ros-args", "-p", "feed_mass_kg:=-1.0"],
-                         cwd=ROOT, env=ros_env, capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [
+            *CLI,
+            "up",
+            "--idle",
+            "--no-viz",
+            "--duration",
+            "120",
+            "--ros-args",
+            "-p",
+            "feed_mass_kg:=-1.0",
+        ],
+        cwd=ROOT,
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 1
-    assert ("sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum" in run.stderr)
-    assert "conveyor-twin up: error: sim_node exited with status 2; stopping the twin" in run.stderr
+    assert "sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum" in run.stderr
+    assert (
+        "conveyor-twin up: error: sim_node exited with status 2; stopping the twin" in run.stderr
+    )
     assert "Traceback" not in run.stderr
 
 
-@pytest.mark.parametrize("text, args, message", [
-    ("drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n", [],
-     "conveyor-twin up: error: bad.yaml: unknown node section 'drive_nod'; known nodes: "),
-    ("sim_node:\n  ros__parameters:\n    feed_mass_kg: -1.0\n", [],
-     "conveyor-twin up: error: bad.yaml: sim_node: parameter 'feed_mass_kg' = -1.0 is below the minimum"),
-    ("drive_node:\n  ros__parameters:\n    max_frequency_hz: 10.0\n", ["--namespace", "/line2"],
-     "conveyor-twin up: error: bad.yaml: section 'drive_node' applies to no node of this twin"),
-    ("/**:\n  ros__parameters:\n    use_sim_time: false\n", ["--port-offset", "60000"],
-     "conveyor-twin up: error: --port-offset 60000 moves serve_grpc_port to 69876"),
-])
-def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(ros_env, tmp_path, text, args,
-                                                                                message):
+@pytest.mark.parametrize(
+    "text, args, message",
+    [
+        (
+            "drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n",
+            [],
+            "conveyor-twin up: error: bad.yaml: unknown node section 'drive_nod'; known nodes: ",
+        ),
+        (
+            "sim_node:\n  ros__parameters:\n    feed_mass_kg: -1.0\n",
+            [],
+            "conveyor-twin up: error: bad.yaml: sim_node: parameter 'feed_mass_kg' = -1.0 is below the minimum",
+        ),
+        (
+            "drive_node:\n  ros__parameters:\n    max_frequency_hz: 10.0\n",
+            ["--namespace", "/line2"],
+            "conveyor-twin up: error: bad.yaml: section 'drive_node' applies to no node of this twin",
+        ),
+        (
+            "/**:\n  ros__parameters:\n    use_sim_time: false\n",
+            ["--port-offset", "60000"],
+            "conveyor-twin up: error: --port-offset 60000 moves serve_grpc_port to 69876",
+        ),
+    ],
+)
+def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(
+    ros_env, tmp_path, text, args, message
+):
     params = tmp_path / "bad.yaml"
     params.write_text(text)
-    run = subprocess.run([*CLI, "up", "--params", str(params), "--duration", "60", *args], cwd=ROOT,
-                         env=ros_env, capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [*CLI, "up", "--params", str(params), "--duration", "60", *args],
+        cwd=ROOT,
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 2 and run.stdout == ""
     assert one_line(run.stderr).startswith(message)
 
 
 def test_up_with_a_duration_ends_by_itself(ros_env):
-    run = subprocess.run([*CLI, "up", "--idle", "--no-viz", "--duration", "6"], cwd=ROOT, env=ros_env,
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [*CLI, "up", "--idle", "--no-viz", "--duration", "6"],
+        cwd=ROOT,
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert "all nodes stopped" in run.stdout and "Traceback" not in run.stderr
 
@@ -151,11 +240,29 @@ def test_up_puts_each_node_in_the_namespace_on_its_clock_with_moved_ports():
 
     ports = twin_ports("viz_node", None, "/line2", 10)
     assert ports == {"serve_grpc_port": 9886, "serve_web_port": 9100, "spawn_port": 9886}
-    assert twin_ports("sim_node", None, "/line2", 10) == {} and twin_ports("viz_node", None, "", 0) == {}
+    assert (
+        twin_ports("sim_node", None, "/line2", 10) == {}
+        and twin_ports("viz_node", None, "", 0) == {}
+    )
     cmd = node_command("viz_node", True, None, "off", "/line2", ports, ["-p", "queue_depth:=50"])
-    args = cmd[cmd.index("--ros-args") + 1:]
-    assert args == ["-r", "__ns:=/line2", "-r", "/clock:=/line2/clock", "-p", "use_sim_time:=true",
-                    "-p", "rerun_mode:='off'", "-p", "serve_grpc_port:=9886", "-p", "serve_web_port:=9100",
-                    "-p", "spawn_port:=9886", "-p", "queue_depth:=50"]  # the user's --ros-args last: they win
+    args = cmd[cmd.index("--ros-args") + 1 :]
+    assert args == [
+        "-r",
+        "__ns:=/line2",
+        "-r",
+        "/clock:=/line2/clock",
+        "-p",
+        "use_sim_time:=true",
+        "-p",
+        "rerun_mode:='off'",
+        "-p",
+        "serve_grpc_port:=9886",
+        "-p",
+        "serve_web_port:=9100",
+        "-p",
+        "spawn_port:=9886",
+        "-p",
+        "queue_depth:=50",
+    ]  # the user's --ros-args last: they win
     root = node_command("sim_node", False, None, None)
-    assert root[root.index("--ros-args") + 1:] == []  # the root twin keeps /clock
+    assert root[root.index("--ros-args") + 1 :] == []  # the root twin keeps /clock

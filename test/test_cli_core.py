@@ -1,4 +1,5 @@
 """conveyor-twin steady / modes / bench: output, errors (stdout/stderr, exit status)."""
+
 import json
 import subprocess
 import sys
@@ -9,25 +10,39 @@ from conveyor_twin.cli.main import main
 
 
 def _run(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "conveyor_twin.cli.main", *args], capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "conveyor_twin.cli.main", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_help_is_fast_because_it_compiles_nothing():
-    code = ("import sys, conveyor_twin.cli.main as m; m.build_parser(); "
-            "print(sorted(k for k in ('numba', 'rclpy', 'rerun', 'matplotlib') if k in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    code = (
+        "import sys, conveyor_twin.cli.main as m; m.build_parser(); "
+        "print(sorted(k for k in ('numba', 'rclpy', 'rerun', 'matplotlib') if k in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
     assert out.strip() == "[]"
     assert _run("--help").returncode == 0
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["steady", "--omega-ss", "nan"], "--omega-ss: 'nan' is not finite"),
-    (["steady", "--omega-ss", "160", "--feed-mass", "-1"], "--feed-mass: '-1' must be > 0"),
-    (["steady", "--omega-ss", "160", "--excitation", "50"], "invalid choice: 50"),
-    (["steady", "--omega-ss", "160", "--feed-mass", "80"], "feed_mass_kg' = 80.0 is above the maximum"),
-    (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["steady", "--omega-ss", "nan"], "--omega-ss: 'nan' is not finite"),
+        (["steady", "--omega-ss", "160", "--feed-mass", "-1"], "--feed-mass: '-1' must be > 0"),
+        (["steady", "--omega-ss", "160", "--excitation", "50"], "invalid choice: 50"),
+        (
+            ["steady", "--omega-ss", "160", "--feed-mass", "80"],
+            "feed_mass_kg' = 80.0 is above the maximum",
+        ),
+        (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
+    ],
+)
 def test_bad_arguments_exit_2_with_one_line_naming_the_problem(args, fragment):
     r = _run(*args)
     assert r.returncode == 2
@@ -57,11 +72,32 @@ def test_modes_json_gives_the_natural_frequencies_and_frahm(capsys):
 
 
 def test_steady_json_reports_the_specified_fields(capsys):
-    assert main(["steady", "--omega-ss", "150", "--feed-mass", "1", "--settle", "1", "--measure", "0.5",
-                 "--json"]) == 0
+    assert (
+        main(
+            [
+                "steady",
+                "--omega-ss",
+                "150",
+                "--feed-mass",
+                "1",
+                "--settle",
+                "1",
+                "--measure",
+                "0.5",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
-    for key in ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
-                "tau_amplitude_m", "synchronised"):
+    for key in (
+        "speed_rad_s",
+        "transport_velocity_m_s",
+        "trough_amplitude_m",
+        "trough_direction_deg",
+        "tau_amplitude_m",
+        "synchronised",
+    ):
         assert key in out
     assert isinstance(out["synchronised"], bool)
     assert out["presynchronised"] is True
@@ -80,7 +116,17 @@ def test_the_end_stop_option_reaches_the_model_only_where_a_command_has_it():
 
     from conveyor_twin.cli.common import sim_values
 
-    model = dict(params=None, excitation=None, dt=None, substeps=None, integrator=None, plain=False)
-    assert sim_values(argparse.Namespace(**model, eliminator_stop=True))["eliminator_stop_enabled"] is True
-    assert sim_values(argparse.Namespace(**model, eliminator_stop=False))["eliminator_stop_enabled"] is False
-    assert sim_values(argparse.Namespace(**model))["eliminator_stop_enabled"] is False  # e.g. bench: no such option
+    model = dict(
+        params=None, excitation=None, dt=None, substeps=None, integrator=None, plain=False
+    )
+    assert (
+        sim_values(argparse.Namespace(**model, eliminator_stop=True))["eliminator_stop_enabled"]
+        is True
+    )
+    assert (
+        sim_values(argparse.Namespace(**model, eliminator_stop=False))["eliminator_stop_enabled"]
+        is False
+    )
+    assert (
+        sim_values(argparse.Namespace(**model))["eliminator_stop_enabled"] is False
+    )  # e.g. bench: no such option

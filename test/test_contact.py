@@ -1,4 +1,5 @@
 """Feed contact (eqs. 7-8) on a still trough: static deflection and restitution."""
+
 import math
 
 import numpy as np
@@ -14,7 +15,7 @@ STILL = {"breakdown_torque_n_m": 0.0}  # motors unpowered: the trough only moves
 def _compressions(sim, record):
     """Contact compression of every particle on the body below it, (n, 20)."""
     surface, _ = surface_under_columns(record, sim.p)
-    below = np.concatenate([surface, record.eta[:, :L.N_PARTICLES - L.N_COLUMNS]], axis=1)
+    below = np.concatenate([surface, record.eta[:, : L.N_PARTICLES - L.N_COLUMNS]], axis=1)
     return below - record.eta
 
 
@@ -24,21 +25,29 @@ def _load_over_k(feed_mass):
 
 
 @pytest.mark.parametrize("feed_mass", [0.3, 1.0, 4.0])
-def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_its_load_over_k(feed_mass):
+def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_its_load_over_k(
+    feed_mass,
+):
     from conveyor_twin.physics import feed, workspace
 
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     s, p = sim.state, sim.p
     samples = np.zeros((1, workspace.N_SURF, L.N_COLUMNS))
-    feed.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0])
+    feed.surface_kinematics(
+        s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0]
+    )
     W = np.zeros(workspace.N_W)
     feed.load_stage(W, workspace.W_S, s, L.XI)
     feed.set_surface(W, workspace.W_S, samples, 0)
     feed.feed_acceleration(W, workspace.W_S, workspace.W_A, feed.feed_constants(p))
-    padded_eta = W[workspace.W_S + workspace.B_ETA:workspace.W_S + workspace.B_ETA + workspace.N_PADDED]
-    compression = padded_eta[:L.N_PARTICLES] - padded_eta[L.N_COLUMNS:]  # body below minus particle
+    padded_eta = W[
+        workspace.W_S + workspace.B_ETA : workspace.W_S + workspace.B_ETA + workspace.N_PADDED
+    ]
+    compression = (
+        padded_eta[: L.N_PARTICLES] - padded_eta[L.N_COLUMNS :]
+    )  # body below minus particle
     np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)
-    acc_eta = W[workspace.W_A + workspace.A_ETA:workspace.W_A + workspace.A_ETA + L.N_PARTICLES]
+    acc_eta = W[workspace.W_A + workspace.A_ETA : workspace.W_A + workspace.A_ETA + L.N_PARTICLES]
     assert np.abs(acc_eta).max() < 1e-9 * G  # vertical accelerations: round-off only
 
 
@@ -51,7 +60,7 @@ def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
     load_over_k = _load_over_k(feed_mass)
     compressions = _compressions(sim, record)
     c = compressions[-1]
-    assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R ** 2)
+    assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R**2)
     # at rest: what remains is sub-nanometre chatter at the contact frequency
     assert np.ptp(compressions[-500:], axis=0).max() < 1e-8
 
@@ -74,15 +83,17 @@ def _drop(feed_mass, height, values):
 
 def _bilinear_rebound_ratio(m, v_in):
     """Exact rebound of eq. 7 with gravity: compress with k, restitute with k R^2."""
-    d_max = (m * G + math.sqrt((m * G) ** 2 + K * m * v_in ** 2)) / K
-    return math.sqrt(max(K * R * R * d_max ** 2 - 2 * m * G * d_max, 0.0) / m) / v_in
+    d_max = (m * G + math.sqrt((m * G) ** 2 + K * m * v_in**2)) / K
+    return math.sqrt(max(K * R * R * d_max**2 - 2 * m * G * d_max, 0.0) / m) / v_in
 
 
 @pytest.mark.parametrize("feed_mass", [0.3, 1.0])
 def test_dropped_particle_rebounds_with_the_restitution_of_eq_7_at_default_settings(feed_mass):
     height = 0.005
     expected = _bilinear_rebound_ratio(feed_mass / L.N_PARTICLES, math.sqrt(2 * G * height))
-    assert expected == pytest.approx(R, rel=0.06)  # gravity during the ~0.3 ms contact lowers it a little
+    assert expected == pytest.approx(
+        R, rel=0.06
+    )  # gravity during the ~0.3 ms contact lowers it a little
     ratio = _drop(feed_mass, height, {})
     assert ratio == pytest.approx(expected, rel=0.08)
 

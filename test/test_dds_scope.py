@@ -71,9 +71,9 @@ def test_up_by_default_binds_every_node_socket_on_loopback_and_the_clients_still
         status = cli(ros_env, "status", "--timeout", CLIENT_TIMEOUT_S)
         assert status.returncode == 0, status.stderr
         sockets = _sockets(nodes)
-        assert {pid for _, _, pid in sockets} == {
-            p.pid for p in nodes
-        }, sockets  # each node is on DDS
+        assert {pid for _, _, pid in sockets} == {p.pid for p in nodes}, (
+            sockets
+        )  # each node is on DDS
         assert all(_on_this_host(ip) for ip, _, _ in sockets), sorted(sockets)
     finally:
         up.send_signal(2)

@@ -1,4 +1,5 @@
 """A diverging state is reported as a typed error and the last good state is kept."""
+
 import numpy as np
 import pytest
 

@@ -1,4 +1,5 @@
 """Generated documentation stays true to the code."""
+
 import subprocess
 import sys
 from pathlib import Path
@@ -12,8 +13,14 @@ def test_parameter_reference_is_generated_from_the_current_specs():
 
 
 def test_steady_table_is_generated_from_the_points_kept_in_the_repository():
-    r = subprocess.run([sys.executable, str(ROOT / "tools" / "steady_table.py"),
-                        str(ROOT / "docs" / "data" / "steady_40N.csv"), "--check"])
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "tools" / "steady_table.py"),
+            str(ROOT / "docs" / "data" / "steady_40N.csv"),
+            "--check",
+        ]
+    )
     assert r.returncode == 0, "docs/steady_40N.md is stale: run the command in its header"
 
 

@@ -4,6 +4,7 @@ and as a process of its own (on simulation time).
 Ramp rates are measured against the stamps of drive/motor_supply (the drive's own clock), so the
 checks do not depend on how fast this machine runs.
 """
+
 import math
 import os
 from pathlib import Path
@@ -27,9 +28,12 @@ from ros_graph import GraphNode
 ROOT = Path(__file__).resolve().parent.parent
 POLE_PAIRS = 2
 MAX_HZ = 60.0
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-LATCHED_HISTORY = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+LATCHED_HISTORY = QoSProfile(
+    depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 class Probe(GraphNode):
@@ -42,14 +46,18 @@ class Probe(GraphNode):
         self.warnings = []
         self.diagnostics = []
         n = self.node
-        n.create_subscription(Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 100)
+        n.create_subscription(
+            Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 100
+        )
         n.create_subscription(JointState, "drive/motor_supply", self._on_supply, LATCHED_HISTORY)
         n.create_subscription(Log, "/rosout", self._on_log, 100)
         n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self.setpoint = n.create_publisher(Float64, "drive/frequency_setpoint", LATCHED)
         self.clock = n.create_publisher(Clock, "/clock", 10)
         self.joint_states = n.create_publisher(JointState, "joint_states", 10)
-        self.clients = {s: n.create_client(Trigger, f"drive/{s}") for s in ("start", "stop", "reset_fault")}
+        self.clients = {
+            s: n.create_client(Trigger, f"drive/{s}") for s in ("start", "stop", "reset_fault")
+        }
         self.set_parameters = n.create_client(SetParameters, "drive_node/set_parameters")
 
     def _on_supply(self, msg):
@@ -103,8 +111,15 @@ def drive():
     """A drive_node in this process beside the probe, on the probe's executor (the tests on the wall
     clock need no process of their own; the one on simulation time below starts one)."""
     # 3 s to 60 Hz: 20 Hz/s. The default skip band stays in: the ramp crosses it at the same rate.
-    node = DriveNode({"accel_time_s": 3.0, "decel_time_s": 3.0, "max_frequency_hz": MAX_HZ,
-                      "stall_trip_time_s": 0.5, "modbus_enabled": False})
+    node = DriveNode(
+        {
+            "accel_time_s": 3.0,
+            "decel_time_s": 3.0,
+            "max_frequency_hz": MAX_HZ,
+            "stall_trip_time_s": 0.5,
+            "modbus_enabled": False,
+        }
+    )
     probe = Probe("drive_probe")
     probe.executor.add_node(node)
     yield probe
@@ -120,34 +135,44 @@ def test_drive_ramps_at_the_configured_rate_refuses_bad_setpoints_and_stops(driv
     drive.wait_output(lambda f: f == 20.0, "the output to reach 20 Hz")
     # The two topics arrive independently: wait for the supply sample of the same tick.
     w_expected = 2 * math.pi * 20.0 / POLE_PAIRS  # 62.83 rad/s
-    drive.spin_until(lambda: drive.supply and drive.supply[-1][1] == pytest.approx(w_expected, rel=1e-12),
-                     what="motor_supply at 20 Hz")
+    drive.spin_until(
+        lambda: drive.supply and drive.supply[-1][1] == pytest.approx(w_expected, rel=1e-12),
+        what="motor_supply at 20 Hz",
+    )
     assert ramp_rate_hz_s(drive.supply, 1.0, 19.0) == pytest.approx(20.0, rel=0.10)
     _, w_ss, w_ut = drive.supply[-1]
     assert w_ut == pytest.approx(0.9 * w_ss, rel=1e-12)
 
     for bad, shown in ((math.nan, "nan"), (-5.0, "-5.0")):
         drive.publish_setpoint(bad)
-        drive.spin_until(lambda: any(shown in w and "refused" in w for w in drive.warnings),
-                         what=f"the WARN refusing {shown}")
+        drive.spin_until(
+            lambda: any(shown in w and "refused" in w for w in drive.warnings),
+            what=f"the WARN refusing {shown}",
+        )
         seen = len(drive.output)
         drive.spin_until(lambda: len(drive.output) >= seen + 20, what="more output samples")
         assert drive.output[seen:] == [20.0] * (len(drive.output) - seen)
 
     drive.publish_setpoint(75.0)
-    drive.spin_until(lambda: any("75" in w and "clamped" in w for w in drive.warnings), what="the clamp WARN")
+    drive.spin_until(
+        lambda: any("75" in w and "clamped" in w for w in drive.warnings), what="the clamp WARN"
+    )
     drive.wait_output(lambda f: f == MAX_HZ, "the output to reach the maximum")
 
     reply = drive.trigger("stop")
     assert reply.success, reply.message
     start = len(drive.supply)
     drive.wait_output(lambda f: f == 0.0, "the output to ramp down to 0")
-    assert ramp_rate_hz_s(drive.supply[start:], 1.0, MAX_HZ - 1.0) == pytest.approx(-20.0, rel=0.10)
+    assert ramp_rate_hz_s(drive.supply[start:], 1.0, MAX_HZ - 1.0) == pytest.approx(
+        -20.0, rel=0.10
+    )
     drive.diagnostics.clear()
     drive.spin_until(lambda: drive.diagnostics, what="/diagnostics")
     diag = drive.diagnostics[-1]
     assert diag["state"] == "stopped" and diag["fault"] == ""
-    assert float(diag["output_frequency_hz"]) == 0.0 and float(diag["synchronous_speed_rad_s"]) == 0.0
+    assert (
+        float(diag["output_frequency_hz"]) == 0.0 and float(diag["synchronous_speed_rad_s"]) == 0.0
+    )
     assert float(diag["reference_hz"]) == 75.0
 
 
@@ -158,15 +183,23 @@ def test_drive_trips_on_stalled_vibrators_and_resets(drive):
     drive.publish_setpoint(20.0)
     drive.wait_output(lambda f: f == 20.0, "the output to reach 20 Hz")
     w_ss = 2 * math.pi * 20.0 / POLE_PAIRS
-    stalled = JointState(name=["trough_x", "vibrator_1", "vibrator_2"], velocity=[0.0, 0.5 * w_ss, -0.5 * w_ss])
+    stalled = JointState(
+        name=["trough_x", "vibrator_1", "vibrator_2"], velocity=[0.0, 0.5 * w_ss, -0.5 * w_ss]
+    )
 
     def feed_until_tripped():
         drive.joint_states.publish(stalled)
         return drive.output[-1] == 0.0
 
-    drive.spin_until(feed_until_tripped, what="the stall trip")  # slip 0.5 for stall_trip_time_s 0.5 s
-    drive.spin_until(lambda: any("motor stalled" in w for w in drive.warnings), what="the fault ERROR")
-    drive.spin_until(lambda: drive.supply[-1][1:] == (0.0, 0.0), what="the motors to be switched off")
+    drive.spin_until(
+        feed_until_tripped, what="the stall trip"
+    )  # slip 0.5 for stall_trip_time_s 0.5 s
+    drive.spin_until(
+        lambda: any("motor stalled" in w for w in drive.warnings), what="the fault ERROR"
+    )
+    drive.spin_until(
+        lambda: drive.supply[-1][1:] == (0.0, 0.0), what="the motors to be switched off"
+    )
     reply = drive.trigger("start")
     assert not reply.success and "reset_fault" in reply.message
     reply = drive.trigger("reset_fault")
@@ -178,19 +211,28 @@ def test_drive_trips_on_stalled_vibrators_and_resets(drive):
 
 def test_drive_refuses_a_bad_runtime_parameter_with_the_reason(drive):
     value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
-    result = drive.call(drive.set_parameters,
-                        SetParameters.Request(parameters=[Parameter(name="accel_time_s", value=value)])).results[0]
+    result = drive.call(
+        drive.set_parameters,
+        SetParameters.Request(parameters=[Parameter(name="accel_time_s", value=value)]),
+    ).results[0]
     assert not result.successful and "accel_time_s" in result.reason and "-1.0" in result.reason
 
 
 def test_drive_with_sim_time_ramps_in_simulation_time(tmp_path):
-    proc, log = start_drive(tmp_path, "use_sim_time:=true", "accel_time_s:=6.0", f"max_frequency_hz:={MAX_HZ}",
-                            "modbus_enabled:=false")
+    proc, log = start_drive(
+        tmp_path,
+        "use_sim_time:=true",
+        "accel_time_s:=6.0",
+        f"max_frequency_hz:={MAX_HZ}",
+        "modbus_enabled:=false",
+    )
     probe = Probe("drive_sim_probe")
     try:
         assert probe.trigger("start").success
         probe.publish_setpoint(5.0)  # 10 Hz/s, so 0.5 s of simulation time
-        t0 = 1000.0  # a clock that starts far from zero: the first tick must not integrate the jump
+        t0 = (
+            1000.0  # a clock that starts far from zero: the first tick must not integrate the jump
+        )
         sim_t = t0
         while not (probe.output and probe.output[-1] == 5.0):
             assert sim_t < t0 + 30.0, "no ramp in simulation time"

@@ -1,4 +1,5 @@
 """Invariants of the integrator on the machine alone (motors off, feed off)."""
+
 import numpy as np
 import pytest
 
@@ -6,9 +7,17 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.energy import machine_energy
 from conveyor_twin.physics.simulation import Simulation
 
-UNDRIVEN = {"breakdown_torque_n_m": 0.0, "bearing_damping_1_n_m_s": 0.0, "bearing_damping_2_n_m_s": 0.0}
-UNDAMPED = {**UNDRIVEN, "suspension_damping_x_speed_product_n_per_m": 0.0,
-            "suspension_damping_y_speed_product_n_per_m": 0.0, "eliminator_damping_speed_product_n_per_m": 0.0}
+UNDRIVEN = {
+    "breakdown_torque_n_m": 0.0,
+    "bearing_damping_1_n_m_s": 0.0,
+    "bearing_damping_2_n_m_s": 0.0,
+}
+UNDAMPED = {
+    **UNDRIVEN,
+    "suspension_damping_x_speed_product_n_per_m": 0.0,
+    "suspension_damping_y_speed_product_n_per_m": 0.0,
+    "eliminator_damping_speed_product_n_per_m": 0.0,
+}
 
 
 def _spinning(values, scheme):
@@ -24,7 +33,7 @@ def _energies(sim, record):
     s = np.zeros(L.N_STATE)
     out = []
     for q, qd in zip(record.q, record.qd):
-        s[:L.N_Q], s[L.N_Q:L.N_MACHINE] = q, qd
+        s[: L.N_Q], s[L.N_Q : L.N_MACHINE] = q, qd
         out.append(machine_energy(s, sim.p))
     return np.array(out)
 

@@ -67,9 +67,9 @@ class FaultProbe(Probe):
             s = self.status.get(node)
             return s is not None and s[0] > since and condition(*s[1:])
 
-        assert self.client.spin_until(
-            met, timeout_s
-        ), f"timed out waiting for {what}; last: {self.status.get(node)}"
+        assert self.client.spin_until(met, timeout_s), (
+            f"timed out waiting for {what}; last: {self.status.get(node)}"
+        )
         return self.status[node]
 
     def sim_value(self, key):
@@ -239,8 +239,9 @@ def test_a_drive_started_on_the_restarted_sim_powers_it_and_is_not_stale(twin):
     p.wait_status("drive_node", lambda lv, m, v: lv == OK, "the new drive at level OK")
     p.wait_status(
         "sim_node",
-        lambda lv, m, v: v["motor_supply"] == "drive"
-        and float(v["vibrator_1_speed_rad_s"]) > 10.0,
+        lambda lv, m, v: (
+            v["motor_supply"] == "drive" and float(v["vibrator_1_speed_rad_s"]) > 10.0
+        ),
         "the machine to run up on the drive",
     )
 

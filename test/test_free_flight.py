@@ -1,4 +1,5 @@
 """The exact free-flight step of the multirate integrator: it changes the cost, not the result."""
+
 import numpy as np
 import pytest
 
@@ -35,12 +36,16 @@ def test_free_flight_step_reproduces_the_substepped_feed_to_round_off_over_a_vib
     (rec, s_sub), (_, s_free) = out[False], out[True]
     # the feed really flies in this window: every contact open in a good part of the steps
     surface, _ = surface_under_columns(rec, sim.p)
-    gaps = rec.eta - np.concatenate([surface, rec.eta[:, :L.N_PARTICLES - L.N_COLUMNS]], axis=1)
+    gaps = rec.eta - np.concatenate([surface, rec.eta[:, : L.N_PARTICLES - L.N_COLUMNS]], axis=1)
     assert (gaps > 0.0).all(axis=1).mean() > 0.3
     # round-off, grown by the impacts; one missed contact would move the trough's velocity by ~1e-5 m/s
-    np.testing.assert_allclose(s_free[:L.N_MACHINE], s_sub[:L.N_MACHINE], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(s_free[L.ETA:L.ETA + L.N_PARTICLES], s_sub[L.ETA:L.ETA + L.N_PARTICLES],
-                               rtol=0, atol=1e-10)  # m
+    np.testing.assert_allclose(s_free[: L.N_MACHINE], s_sub[: L.N_MACHINE], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        s_free[L.ETA : L.ETA + L.N_PARTICLES],
+        s_sub[L.ETA : L.ETA + L.N_PARTICLES],
+        rtol=0,
+        atol=1e-10,
+    )  # m
 
 
 def test_free_flight_step_leaves_the_measured_operating_point_unchanged():
@@ -77,8 +82,10 @@ def test_free_flight_check_accepts_a_feed_clear_of_every_contact():
 
 def test_free_flight_check_refuses_a_step_in_which_a_particle_reaches_the_trough():
     f = _airborne_feed()
-    f[workspace.FEED_ETA + 2] = 1e-6        # 1 um above the trough ...
-    f[workspace.FEED_ETA_D + 2] = -0.2      # ... closing at 0.2 m/s: contact after 5 us, inside the step
+    f[workspace.FEED_ETA + 2] = 1e-6  # 1 um above the trough ...
+    f[
+        workspace.FEED_ETA_D + 2
+    ] = -0.2  # ... closing at 0.2 m/s: contact after 5 us, inside the step
     assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
     f[workspace.FEED_ETA_D + 2] = 0.1
     # the trough rising into the particle instead (0.3 m/s for 10 us = 3 um > 1 um)
@@ -89,10 +96,14 @@ def test_free_flight_check_refuses_a_step_in_which_two_particles_meet():
     f = _airborne_feed()
     upper = L.particle_index(3, 2)
     lower = L.particle_index(3, 1)
-    f[workspace.FEED_ETA + upper] = f[workspace.FEED_ETA + lower] + 1e-7   # 0.1 um apart ...
-    f[workspace.FEED_ETA_D + upper] = f[workspace.FEED_ETA_D + lower] - 0.02  # ... closing at 2 cm/s: 5 us
+    f[workspace.FEED_ETA + upper] = f[workspace.FEED_ETA + lower] + 1e-7  # 0.1 um apart ...
+    f[workspace.FEED_ETA_D + upper] = (
+        f[workspace.FEED_ETA_D + lower] - 0.02
+    )  # ... closing at 2 cm/s: 5 us
     assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
-    f[workspace.FEED_ETA_D + upper] = f[workspace.FEED_ETA_D + lower] - 0.005  # 20 us: after the step
+    f[workspace.FEED_ETA_D + upper] = (
+        f[workspace.FEED_ETA_D + lower] - 0.005
+    )  # 20 us: after the step
     assert _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
 
 
@@ -101,5 +112,7 @@ def test_free_flight_check_refuses_a_resting_stack():
     samples = np.zeros((2 * N_SUB + 1, workspace.N_SURF, L.N_COLUMNS))
     for j in range(2 * N_SUB + 1):
         s = sim.state
-        feed.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j])
-    assert not _feed_stays_free(sim.state[L.XI:].copy(), samples, DT, N_SUB, G)
+        feed.surface_kinematics(
+            s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j]
+        )
+    assert not _feed_stays_free(sim.state[L.XI :].copy(), samples, DT, N_SUB, G)

@@ -1,4 +1,5 @@
 """The layer rules of docs/architecture.md, read from the imports of every module (ast)."""
+
 import ast
 from pathlib import Path
 
@@ -23,8 +24,18 @@ ALLOWED = {
     "recording": {"errors"},
 }
 #: the ROS-free core never imports these, not even inside a function
-ROS = ("rclpy", "rosidl_runtime_py", "launch", "launch_ros", "rosgraph_msgs", "std_msgs",
-       "std_srvs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs")
+ROS = (
+    "rclpy",
+    "rosidl_runtime_py",
+    "launch",
+    "launch_ros",
+    "rosgraph_msgs",
+    "std_msgs",
+    "std_srvs",
+    "sensor_msgs",
+    "geometry_msgs",
+    "diagnostic_msgs",
+)
 
 
 def _layer(path: Path) -> str:
@@ -42,7 +53,7 @@ def _imports(path: Path) -> list[tuple[int, str]]:
             out += [(node.lineno, a.name) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             if node.level:
-                base = ".".join(package[:len(package) - node.level + 1])
+                base = ".".join(package[: len(package) - node.level + 1])
                 module = f"{base}.{node.module}" if node.module else base
             else:
                 module = node.module

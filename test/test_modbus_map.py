@@ -1,4 +1,5 @@
 """The register map itself (no TCP): scaling, saturation, the torque estimate, docs/modbus.md."""
+
 from pathlib import Path
 
 import pytest
@@ -44,7 +45,7 @@ def test_every_fault_has_its_own_code():
 def _doc_table(heading):
     """Rows (first cell, second cell, third cell) of the first table after ``heading``."""
     text = DOC.read_text()
-    section = text[text.index(heading):]
+    section = text[text.index(heading) :]
     rows = []
     for line in section.splitlines()[2:]:
         if not line.startswith("|"):
@@ -58,20 +59,32 @@ def _doc_table(heading):
 
 
 def test_the_manual_lists_every_register_with_its_address_and_unit():
-    for heading, registers in (("## Holding registers", M.HOLDING_REGISTERS),
-                               ("## Input registers", M.INPUT_REGISTERS)):
+    for heading, registers in (
+        ("## Holding registers", M.HOLDING_REGISTERS),
+        ("## Input registers", M.INPUT_REGISTERS),
+    ):
         rows = _doc_table(heading)
-        expected = [(str(r.address) if r.words == 1 else f"{r.address}-{r.address + r.words - 1}",
-                     r.name, r.unit) for r in registers]
+        expected = [
+            (
+                str(r.address) if r.words == 1 else f"{r.address}-{r.address + r.words - 1}",
+                r.name,
+                r.unit,
+            )
+            for r in registers
+        ]
         assert [(a, n, u) for a, n, u, *_ in rows] == expected, heading
 
 
 def test_the_manual_lists_every_status_bit_and_fault_code():
     rows = _doc_table("### Status word")
-    assert [(int(r[0]), r[1].lower()) for r in rows] == \
-        [(b.bit_length() - 1, b.name.lower().replace("_", " ")) for b in M.Status]
+    assert [(int(r[0]), r[1].lower()) for r in rows] == [
+        (b.bit_length() - 1, b.name.lower().replace("_", " ")) for b in M.Status
+    ]
     rows = _doc_table("## Fault codes")
     documented = {int(r[0]): r[1] for r in rows}
-    assert documented == {0: "none", **{code: f.value for f, code in M.FAULT_CODES.items()},
-                          M.OTHER_FAULT_CODE: "other"}
+    assert documented == {
+        0: "none",
+        **{code: f.value for f, code in M.FAULT_CODES.items()},
+        M.OTHER_FAULT_CODE: "other",
+    }
     assert "Bits 8-15 are 0" in DOC.read_text()

@@ -3,6 +3,7 @@
 Each node gets a free port of its own (not the shipped 5020) and 1 s ramps to 60 Hz. Waits are for
 states, never for times, so a busy machine only makes the tests slower.
 """
+
 import math
 import subprocess
 import sys
@@ -11,8 +12,16 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.drive import modbus_map as M
-from modbus_helpers import (BAD_REQUESTS, free_port, inputs, polling_hmi, refused_with,
-                            status, wait_listening, wait_until)
+from modbus_helpers import (
+    BAD_REQUESTS,
+    free_port,
+    inputs,
+    polling_hmi,
+    refused_with,
+    status,
+    wait_listening,
+    wait_until,
+)
 from processes import stop_process
 from test_drive_node import ROOT, Probe, start_drive, stop_drive
 
@@ -26,9 +35,14 @@ pytestmark = pytest.mark.usefixtures("graph")
 def node(tmp_path, request):
     """(probe, Modbus client, process) of a drive_node; indirect parameters add overrides."""
     port = free_port()
-    proc, log = start_drive(tmp_path, "accel_time_s:=1.0", "decel_time_s:=1.0",
-                            "stall_trip_time_s:=0.5", f"modbus_port:={port}",
-                            *getattr(request, "param", ()))
+    proc, log = start_drive(
+        tmp_path,
+        "accel_time_s:=1.0",
+        "decel_time_s:=1.0",
+        "stall_trip_time_s:=0.5",
+        f"modbus_port:={port}",
+        *getattr(request, "param", ()),
+    )
     probe = Probe("modbus_probe")
     try:
         c = wait_listening(port, alive=lambda: proc.poll() is None)
@@ -50,8 +64,9 @@ def test_modbus_run_ramps_to_the_reference_and_agrees_with_drive_output_frequenc
     assert c.read_input_registers(1, 1) == [5093]
     assert c.read_input_registers(5, 1) == [1600]  # 2*pi*50.93/2 = 160.0 rad/s
     # The ROS side reports the same drive.
-    probe.wait_output(lambda f: f == pytest.approx(50.93, abs=1e-9),
-                      "drive/output_frequency at 50.93 Hz")
+    probe.wait_output(
+        lambda f: f == pytest.approx(50.93, abs=1e-9), "drive/output_frequency at 50.93 Hz"
+    )
     probe.diagnostics.clear()
     probe.spin_until(lambda: probe.diagnostics, what="/diagnostics")
     assert probe.diagnostics[-1]["state"] == "at_reference"
@@ -63,8 +78,9 @@ def test_modbus_run_ramps_to_the_reference_and_agrees_with_drive_output_frequenc
     assert c.write_single_register(0, 1) and c.read_input_registers(0, 1) == [int(S.READY)]
     # A ROS setpoint shows in the Modbus reference register.
     probe.publish_setpoint(33.3)
-    probe.spin_until(lambda: c.read_holding_registers(1, 1) == [3330],
-                     what="the ROS setpoint over Modbus")
+    probe.spin_until(
+        lambda: c.read_holding_registers(1, 1) == [3330], what="the ROS setpoint over Modbus"
+    )
 
 
 def test_modbus_stop_fault_and_reset(node):
@@ -119,13 +135,16 @@ def test_every_bad_request_is_refused_with_its_exception_and_a_warn_and_the_node
     assert proc.poll() is None
 
 
-@pytest.mark.parametrize("node", [("modbus_timeout_s:=1.0",
-                                   "modbus_timeout_action:=ramp_to_stop")], indirect=True)
+@pytest.mark.parametrize(
+    "node", [("modbus_timeout_s:=1.0", "modbus_timeout_action:=ramp_to_stop")], indirect=True
+)
 def test_watchdog_ramps_to_stop_when_modbus_falls_silent(node):
     probe, c, _ = node
     c.write_multiple_registers(0, [1, 3000])  # and from here the client is silent
-    probe.spin_until(lambda: any("Modbus watchdog" in w and "ramping to stop" in w
-                                 for w in probe.warnings), what="the watchdog WARN")
+    probe.spin_until(
+        lambda: any("Modbus watchdog" in w and "ramping to stop" in w for w in probe.warnings),
+        what="the watchdog WARN",
+    )
     probe.wait_output(lambda f: f == 0.0, "the ramp down to 0")
     peak = probe.output.index(max(probe.output))
     assert max(probe.output) > 0.0
@@ -133,13 +152,15 @@ def test_watchdog_ramps_to_stop_when_modbus_falls_silent(node):
     assert c.read_input_registers(0, 3) == [int(S.READY), 0, 0]
 
 
-@pytest.mark.parametrize("node", [("modbus_timeout_s:=1.0", "modbus_timeout_action:=fault")],
-                         indirect=True)
+@pytest.mark.parametrize(
+    "node", [("modbus_timeout_s:=1.0", "modbus_timeout_action:=fault")], indirect=True
+)
 def test_watchdog_trips_communication_timeout(node):
     probe, c, _ = node
     c.write_multiple_registers(0, [1, 3000])
-    probe.spin_until(lambda: any("communication timeout" in w for w in probe.warnings),
-                     what="the fault ERROR")
+    probe.spin_until(
+        lambda: any("communication timeout" in w for w in probe.warnings), what="the fault ERROR"
+    )
     probe.wait_output(lambda f: f == 0.0, "the output off")
     words = c.read_input_registers(0, 3)
     assert S(words[0]) & S.FAULT and words[2] == 3
@@ -162,9 +183,20 @@ def test_two_clients_at_once(node):
 
 def test_a_taken_port_ends_the_node_with_one_line_naming_it(node, tmp_path):
     _, c, _ = node
-    result = subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.drive_node", "--ros-args",
-                             "-p", f"modbus_port:={c.port}"], cwd=ROOT, capture_output=True,
-                            text=True, timeout=120)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.nodes.drive_node",
+            "--ros-args",
+            "-p",
+            f"modbus_port:={c.port}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert lines[-1].startswith("drive_node: error: Modbus TCP server cannot listen on 127.0.0.1:")
@@ -174,9 +206,13 @@ def test_a_taken_port_ends_the_node_with_one_line_naming_it(node, tmp_path):
 
 def test_the_plc_example_runs_its_sequence_against_the_drive(node):
     probe, c, _ = node
-    plc = subprocess.Popen([sys.executable, "examples/plc_sequence.py", "--port", str(c.port),
-                            "--hold-s", "0.5"], cwd=ROOT, stdout=subprocess.PIPE,
-                           stderr=subprocess.PIPE, text=True)
+    plc = subprocess.Popen(
+        [sys.executable, "examples/plc_sequence.py", "--port", str(c.port), "--hold-s", "0.5"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         probe.spin_until(lambda: plc.poll() is not None, timeout_s=300.0, what="the PLC sequence")
     finally:
@@ -184,19 +220,33 @@ def test_the_plc_example_runs_its_sequence_against_the_drive(node):
     out, err = plc.communicate()
     assert plc.returncode == 0, out + err
     steps = [line for line in out.splitlines() if not line.startswith(" ")]
-    assert steps == ["drive ready", "run, up to the working point 50.93 Hz", "reference 50.93 Hz",
-                     "feed stop: down to the Frahm frequency 35.31 Hz", "reference 35.31 Hz",
-                     "feed on again: up to 50.93 Hz", "reference 50.93 Hz", "stop",
-                     "drive stopped: sequence done"]
+    assert steps == [
+        "drive ready",
+        "run, up to the working point 50.93 Hz",
+        "reference 50.93 Hz",
+        "feed stop: down to the Frahm frequency 35.31 Hz",
+        "reference 35.31 Hz",
+        "feed on again: up to 50.93 Hz",
+        "reference 50.93 Hz",
+        "stop",
+        "drive stopped: sequence done",
+    ]
     assert max(probe.output) == pytest.approx(50.93, abs=1e-9) and 35.31 in probe.output
     probe.wait_output(lambda f: f == 0.0, "the drive stopped")
 
 
 def test_the_plc_example_says_in_one_line_when_no_drive_answers():
     port = free_port()
-    result = subprocess.run([sys.executable, "examples/plc_sequence.py", "--port", str(port)],
-                            cwd=ROOT, capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        [sys.executable, "examples/plc_sequence.py", "--port", str(port)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 2
-    assert result.stderr.strip() == (f"plc_sequence: error: no Modbus TCP server at 127.0.0.1:"
-                                      f"{port}; start the twin (conveyor-twin up) or check "
-                                      "--host/--port")
+    assert result.stderr.strip() == (
+        f"plc_sequence: error: no Modbus TCP server at 127.0.0.1:"
+        f"{port}; start the twin (conveyor-twin up) or check "
+        "--host/--port"
+    )

@@ -5,6 +5,7 @@ The watchdog runs on a clock the test advances, so its timeouts are exact and ta
 Raw words are asserted for the fixed part of the map (SPEC section 5), so the test does not rely
 on the map's own scaling to read it back.
 """
+
 import logging
 import math
 import socket
@@ -17,8 +18,15 @@ from conveyor_twin.drive.modbus_server import ModbusDriveServer
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.vfd import Fault, Vfd, VfdConfig
 from conveyor_twin.errors import ConfigError
-from modbus_helpers import (BAD_REQUESTS, client, free_port, inputs, polling_hmi, refused_with,
-                            wait_until)
+from modbus_helpers import (
+    BAD_REQUESTS,
+    client,
+    free_port,
+    inputs,
+    polling_hmi,
+    refused_with,
+    wait_until,
+)
 
 S = M.Status
 DT = 0.01
@@ -36,11 +44,13 @@ class FakeClock:
 def bench(caplog):
     """(vfd, server, client, clock): 1 s ramps to 60 Hz, stall trip after 0.2 s, no skip band."""
     caplog.set_level(logging.INFO, logger="drive")
-    vfd = SharedVfd(Vfd(VfdConfig(accel_time_s=1.0, decel_time_s=1.0, skip_bands_hz=(),
-                                  stall_trip_time_s=0.2)))
+    vfd = SharedVfd(
+        Vfd(VfdConfig(accel_time_s=1.0, decel_time_s=1.0, skip_bands_hz=(), stall_trip_time_s=0.2))
+    )
     clock = FakeClock()
-    server = ModbusDriveServer(vfd, logging.getLogger("drive"), port=free_port(), timeout_s=0.5,
-                               clock=clock)
+    server = ModbusDriveServer(
+        vfd, logging.getLogger("drive"), port=free_port(), timeout_s=0.5, clock=clock
+    )
     server.start()
     c = client(server.port)
     yield vfd, server, c, clock
@@ -90,7 +100,7 @@ def test_speed_and_torque_estimates_follow_the_measured_vibrator_speeds(bench):
     assert S(int(values["status word"])) & S.SPEED_VALID
     s_k = 0.1
     for name, s in (("motor 1 torque estimate", 0.01), ("motor 2 torque estimate", 0.02)):
-        assert values[name] == pytest.approx(2 * s * s_k / (s_k ** 2 + s ** 2), abs=0.0005)
+        assert values[name] == pytest.approx(2 * s * s_k / (s_k**2 + s**2), abs=0.0005)
     step(vfd, 1.0)  # no fresh speed for longer than speed_timeout_s
     values = inputs(c)
     assert not S(int(values["status word"])) & S.SPEED_VALID
@@ -138,8 +148,9 @@ def test_fault_is_reported_with_its_code_and_history_and_reset_on_the_rising_edg
 
 
 @pytest.mark.parametrize("request_, code", BAD_REQUESTS)
-def test_bad_requests_get_the_modbus_exception_and_keep_the_last_good_values(bench, caplog,
-                                                                             request_, code):
+def test_bad_requests_get_the_modbus_exception_and_keep_the_last_good_values(
+    bench, caplog, request_, code
+):
     vfd, _, c, _ = bench
     assert c.write_single_register(1, 2000)
     caplog.clear()
@@ -172,8 +183,14 @@ def test_watchdog_ramps_to_stop_when_the_master_falls_silent(bench, caplog):
 def test_watchdog_fault_trips_with_its_own_fault_code(caplog):
     vfd = SharedVfd(Vfd(VfdConfig(accel_time_s=1.0, skip_bands_hz=())))
     clock = FakeClock()
-    server = ModbusDriveServer(vfd, logging.getLogger("drive"), port=free_port(), timeout_s=0.5,
-                               timeout_action="fault", clock=clock)
+    server = ModbusDriveServer(
+        vfd,
+        logging.getLogger("drive"),
+        port=free_port(),
+        timeout_s=0.5,
+        timeout_action="fault",
+        clock=clock,
+    )
     server.start()
     c = client(server.port)
     try:
@@ -208,8 +225,10 @@ def test_watchdog_leaves_a_run_started_elsewhere_alone(bench):
 def test_two_clients_at_once_and_a_misbehaving_one_do_not_disturb_each_other(bench):
     vfd, server, plc, _ = bench
     # A client that sends garbage, and one that connects and says nothing.
-    garbage, silent = socket.create_connection(("127.0.0.1", server.port)), \
-        socket.create_connection(("127.0.0.1", server.port))
+    garbage, silent = (
+        socket.create_connection(("127.0.0.1", server.port)),
+        socket.create_connection(("127.0.0.1", server.port)),
+    )
     garbage.sendall(b"\x00\x01\x12\x34\x00\x06\xff\x03" + bytes(range(256)) * 4)
     try:
         with polling_hmi(server.port) as (reads, errors):

@@ -4,6 +4,7 @@ The drive (wall clock, its own free Modbus port) is run up to 50.93 Hz (160 rad/
 over Modbus first; then sim_node starts pre-synchronised at 160 rad/s, so the vibrators are at the
 working point from the start and no ramp through the resonances has to be simulated.
 """
+
 import time
 
 import pytest
@@ -34,20 +35,30 @@ def test_input_register_3_is_the_sims_vibrator_1_speed(graph, tmp_path):
         while not status(c) & M.Status.AT_REFERENCE:
             assert time.monotonic() < deadline, "the drive did not reach 50.93 Hz"
             time.sleep(0.05)
-        nodes.append(start_node("sim_node", tmp_path, graph,
-                           f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"))
+        nodes.append(
+            start_node(
+                "sim_node", tmp_path, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}"
+            )
+        )
         probe = Probe()
         probe.record_streams(["joints"])
-        probe.spin_until(lambda: len(probe.joints) > RECENT and status(c) & M.Status.SPEED_VALID,
-                         timeout_s=120.0, what="vibrator speeds at the probe and at the drive")
+        probe.spin_until(
+            lambda: len(probe.joints) > RECENT and status(c) & M.Status.SPEED_VALID,
+            timeout_s=120.0,
+            what="vibrator speeds at the probe and at the drive",
+        )
         for _ in range(10):
             words = c.read_input_registers(3, 3)
             probe.spin_for(0.05)
             recent = probe.joints[-RECENT:]
             for register, joint in ((0, "vibrator_1"), (1, "vibrator_2")):
                 speeds = [abs(v[names.index(joint)]) for _, names, _, v in recent]
-                assert min(speeds) - QUANTUM <= words[register] / 10 <= max(speeds) + QUANTUM, \
-                    (joint, words[register], min(speeds), max(speeds))
+                assert min(speeds) - QUANTUM <= words[register] / 10 <= max(speeds) + QUANTUM, (
+                    joint,
+                    words[register],
+                    min(speeds),
+                    max(speeds),
+                )
             # at the working point, within the slip
             assert words[0] / 10 == pytest.approx(159.77, abs=0.5)
             assert words[2] == 1600  # synchronous speed 160.0 rad/s

@@ -4,6 +4,7 @@ The package is built and installed the way `colcon build` does it, the environme
 `source install/setup.bash` gives, and each executable is found the way `ros2 run` finds it
 (the package's prefix from the ament index, then <prefix>/lib/<package>/<executable>) and run.
 """
+
 import contextlib
 import os
 import signal
@@ -28,10 +29,25 @@ EXIT_LIMIT_S = 30.0
 def install_base(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("colcon")
     result = subprocess.run(
-        [sys.executable, "-m", "colcon", "--log-base", str(base / "log"), "build",
-         "--base-paths", str(REPO), "--build-base", str(base / "build"),
-         "--install-base", str(base / "install")],
-        cwd=base, capture_output=True, text=True, timeout=600)
+        [
+            sys.executable,
+            "-m",
+            "colcon",
+            "--log-base",
+            str(base / "log"),
+            "build",
+            "--base-paths",
+            str(REPO),
+            "--build-base",
+            str(base / "build"),
+            "--install-base",
+            str(base / "install"),
+        ],
+        cwd=base,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert result.returncode == 0, f"colcon build failed:\n{result.stdout}\n{result.stderr}"
     return base / "install"
 
@@ -39,11 +55,18 @@ def install_base(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def sourced(install_base) -> dict[str, str]:
     """The variables `source install/setup.bash` sets or changes, as a ROS user's shell has them."""
-    result = subprocess.run(["bash", "-c", 'source "$1" && env -0', "bash", str(install_base / "setup.bash")],
-                            capture_output=True, check=True, timeout=60)
+    result = subprocess.run(
+        ["bash", "-c", 'source "$1" && env -0', "bash", str(install_base / "setup.bash")],
+        capture_output=True,
+        check=True,
+        timeout=60,
+    )
     after = dict(item.split("=", 1) for item in result.stdout.decode().split("\0") if "=" in item)
-    return {k: v for k, v in after.items()
-            if os.environ.get(k) != v and k not in {"_", "SHLVL", "PWD", "OLDPWD"}}
+    return {
+        k: v
+        for k, v in after.items()
+        if os.environ.get(k) != v and k not in {"_", "SHLVL", "PWD", "OLDPWD"}
+    }
 
 
 @pytest.fixture
@@ -64,13 +87,23 @@ def package_prefix(sourced, monkeypatch) -> Path:
 
 def ros2_run_path(prefix: Path, executable: str) -> Path:
     path = prefix / "lib" / PACKAGE / executable
-    assert path.is_file() and os.access(path, os.X_OK), f"`ros2 run {PACKAGE} {executable}` would not find {path}"
+    assert path.is_file() and os.access(path, os.X_OK), (
+        f"`ros2 run {PACKAGE} {executable}` would not find {path}"
+    )
     return path
 
 
-def test_sourced_workspace_puts_the_installed_python_package_on_pythonpath(run_env, package_prefix, tmp_path):
-    result = subprocess.run([sys.executable, "-c", "import conveyor_twin; print(conveyor_twin.__file__)"],
-                            env=run_env, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+def test_sourced_workspace_puts_the_installed_python_package_on_pythonpath(
+    run_env, package_prefix, tmp_path
+):
+    result = subprocess.run(
+        [sys.executable, "-c", "import conveyor_twin; print(conveyor_twin.__file__)"],
+        env=run_env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 0, result.stderr
     assert Path(result.stdout.strip()).is_relative_to(package_prefix), result.stdout
 
@@ -85,8 +118,14 @@ def test_share_directory_holds_package_xml_config_and_launch_files(package_prefi
 
 
 def test_installed_cli_help_exits_0(run_env, package_prefix, tmp_path):
-    result = subprocess.run([str(ros2_run_path(package_prefix, "conveyor-twin")), "--help"],
-                            env=run_env, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [str(ros2_run_path(package_prefix, "conveyor-twin")), "--help"],
+        env=run_env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     assert "usage" in result.stdout.lower()
 
@@ -108,12 +147,20 @@ def graph_probe(run_env, monkeypatch):
 
 
 @pytest.mark.parametrize("executable", NODE_EXECUTABLES)
-def test_installed_node_stays_up_and_exits_0_on_sigint(executable, run_env, package_prefix, graph_probe, tmp_path):
+def test_installed_node_stays_up_and_exits_0_on_sigint(
+    executable, run_env, package_prefix, graph_probe, tmp_path
+):
     # Files, not pipes: a chatty node must not block on a full pipe while nobody reads it.
     out_file, err_file = tmp_path / "stdout", tmp_path / "stderr"
     with out_file.open("w") as out, err_file.open("w") as err:
-        proc = subprocess.Popen([str(ros2_run_path(package_prefix, executable))], env=run_env, cwd=tmp_path,
-                                stdout=out, stderr=err, start_new_session=True)
+        proc = subprocess.Popen(
+            [str(ros2_run_path(package_prefix, executable))],
+            env=run_env,
+            cwd=tmp_path,
+            stdout=out,
+            stderr=err,
+            start_new_session=True,
+        )
     try:
         # Interrupting a node before it is up would test Python's start-up, not the node.
         deadline = time.monotonic() + JOIN_GRAPH_LIMIT_S
@@ -124,7 +171,9 @@ def test_installed_node_stays_up_and_exits_0_on_sigint(executable, run_env, pack
         while proc.poll() is None and time.monotonic() - up_since < UP_S:
             time.sleep(0.1)
         if proc.poll() is not None:
-            pytest.fail(f"{executable} exited by itself with status {proc.returncode}:\n{err_file.read_text()}")
+            pytest.fail(
+                f"{executable} exited by itself with status {proc.returncode}:\n{err_file.read_text()}"
+            )
         # Ctrl-C in the terminal of `ros2 run` signals the whole process group.
         os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=EXIT_LIMIT_S)

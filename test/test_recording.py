@@ -95,8 +95,9 @@ def test_an_existing_path_is_never_overwritten(tmp_path):
 
 
 def test_an_unknown_message_type_is_refused_naming_it(tmp_path):
-    with BagWriter(tmp_path / "bag") as writer, pytest.raises(
-        ConfigError, match="'foo_msgs/msg/Bar'"
+    with (
+        BagWriter(tmp_path / "bag") as writer,
+        pytest.raises(ConfigError, match="'foo_msgs/msg/Bar'"),
     ):
         writer.add_topic("/x", "foo_msgs/msg/Bar")
 

@@ -5,6 +5,7 @@ test starts it, sends 50.93 Hz (2 pole pairs: 160 rad/s synchronous) through the
 uses, and follows the ramp in drive/motor_supply (stamped with simulation time) and the vibrator
 speeds in joint_states up to the working point; then every kind of bad input, while the twin runs.
 """
+
 import importlib.util
 import math
 import signal
@@ -32,9 +33,12 @@ SLIP = 0.1  # the drive's breakdown_slip (shipped)
 #: /clock, the sim takes the new supply at its next chunk
 SUPPLY_LATENCY_S = 0.1
 HAS_ANALYSIS = importlib.util.find_spec("conveyor_twin.nodes.analysis_node") is not None
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-LATCHED_HISTORY = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+LATCHED_HISTORY = QoSProfile(
+    depth=5000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 class TwinProbe(Probe):
@@ -45,13 +49,29 @@ class TwinProbe(Probe):
         self.vibration = []  # (stamp, frequency Hz, amplitude m, direction deg)
         self.logs = []  # (node, level, text) at WARN and above
         n = self.node
-        n.create_subscription(JointState, "drive/motor_supply", lambda m: self.supply.append(
-            (stamp_s(m.header.stamp), *m.velocity)), LATCHED_HISTORY)
-        n.create_subscription(Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 1000)
-        n.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: self.vibration.append(
-            (stamp_s(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z))), 100)  # topic: rad
-        n.create_subscription(Log, "/rosout", lambda m: self.logs.append((m.name, m.level, m.msg))
-                              if m.level >= Log.WARN else None, 1000)
+        n.create_subscription(
+            JointState,
+            "drive/motor_supply",
+            lambda m: self.supply.append((stamp_s(m.header.stamp), *m.velocity)),
+            LATCHED_HISTORY,
+        )
+        n.create_subscription(
+            Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 1000
+        )
+        n.create_subscription(
+            Vector3Stamped,
+            "analysis/vibration",
+            lambda m: self.vibration.append(
+                (stamp_s(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z))
+            ),
+            100,
+        )  # topic: rad
+        n.create_subscription(
+            Log,
+            "/rosout",
+            lambda m: self.logs.append((m.name, m.level, m.msg)) if m.level >= Log.WARN else None,
+            1000,
+        )
         # the QoS of the topics' subscribers (a volatile publisher would not reach them)
         self.bad_supply = n.create_publisher(JointState, "drive/motor_supply", LATCHED)
         self.setpoint = n.create_publisher(Float64, "drive/frequency_setpoint", LATCHED)
@@ -63,9 +83,19 @@ class TwinProbe(Probe):
 @pytest.fixture(scope="module")
 def twin(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("twin")
-    nodes = [start_node("sim_node", log_dir, graph, "diagnostics_period_s:=0.5"),
-             start_node("drive_node", log_dir, graph, "use_sim_time:=true", f"accel_time_s:={ACCEL_TIME_S}",
-                   f"decel_time_s:={ACCEL_TIME_S}", f"max_frequency_hz:={MAX_HZ}", "modbus_enabled:=false")]
+    nodes = [
+        start_node("sim_node", log_dir, graph, "diagnostics_period_s:=0.5"),
+        start_node(
+            "drive_node",
+            log_dir,
+            graph,
+            "use_sim_time:=true",
+            f"accel_time_s:={ACCEL_TIME_S}",
+            f"decel_time_s:={ACCEL_TIME_S}",
+            f"max_frequency_hz:={MAX_HZ}",
+            "modbus_enabled:=false",
+        ),
+    ]
     if HAS_ANALYSIS:
         nodes.append(start_node("analysis_node", log_dir, graph, "use_sim_time:=true"))
     probe = TwinProbe()
@@ -95,18 +125,28 @@ def test_drive_ramp_brings_the_vibrators_to_the_working_point_and_the_trough_vib
     assert reply.success, reply.message
     probe.client.send_setpoint(SETPOINT_HZ)
     w_set = 2 * math.pi * SETPOINT_HZ / POLE_PAIRS  # 160.0 rad/s
-    probe.spin_until(lambda: probe.supply and probe.supply[-1][1] == pytest.approx(w_set, rel=1e-9),
-                     timeout_s=90.0, what="the drive to reach the setpoint")
+    probe.spin_until(
+        lambda: probe.supply and probe.supply[-1][1] == pytest.approx(w_set, rel=1e-9),
+        timeout_s=90.0,
+        what="the drive to reach the setpoint",
+    )
     ramp_end = probe.supply[-1][0]
-    probe.spin_until(lambda: probe.sim_time() > ramp_end + 2.0, timeout_s=90.0, what="2 s at the working point")
+    probe.spin_until(
+        lambda: probe.sim_time() > ramp_end + 2.0, timeout_s=90.0, what="2 s at the working point"
+    )
     assert probe.output[-1] == pytest.approx(SETPOINT_HZ, rel=1e-9)
 
     # The ramp: 30 Hz/s in simulation time (through the skip band at the same rate).
-    ramp = [(t, w * POLE_PAIRS / (2 * math.pi)) for t, w, _ in probe.supply if 1.0 < w * POLE_PAIRS /
-            (2 * math.pi) < SETPOINT_HZ - 1.0]
+    ramp = [
+        (t, w * POLE_PAIRS / (2 * math.pi))
+        for t, w, _ in probe.supply
+        if 1.0 < w * POLE_PAIRS / (2 * math.pi) < SETPOINT_HZ - 1.0
+    ]
     t, f = np.array(ramp).T
     assert np.polyfit(t, f, 1)[0] == pytest.approx(MAX_HZ / ACCEL_TIME_S, rel=0.10)
-    assert all(w_ut == pytest.approx((1 - SLIP) * w_ss, rel=1e-9) for _, w_ss, w_ut in probe.supply)
+    assert all(
+        w_ut == pytest.approx((1 - SLIP) * w_ss, rel=1e-9) for _, w_ss, w_ut in probe.supply
+    )
 
     # The vibrators follow the synchronous speed within the slip, both of them, all the way up.
     joints = [(t, v[3], v[4]) for t, _, _, v in probe.joints]
@@ -129,15 +169,26 @@ def test_drive_ramp_brings_the_vibrators_to_the_working_point_and_the_trough_vib
     t, x, z = np.array(rows).T
     w = whole_periods(t, speed)
     vibration = motion_ellipse(harmonic(t[w], x[w], speed), harmonic(t[w], z[w], speed))
-    print(f"after the ramp: {speed:.3f} rad/s, trough {vibration.amplitude_m * 1e3:.3f} mm at "
-          f"{vibration.direction_deg:.1f} deg")
+    print(
+        f"after the ramp: {speed:.3f} rad/s, trough {vibration.amplitude_m * 1e3:.3f} mm at "
+        f"{vibration.direction_deg:.1f} deg"
+    )
     assert vibration.amplitude_m > 0.2e-3
-    assert vibration.direction_deg == pytest.approx(29.5, abs=5.0)  # still settling (seconds of time constant)
+    assert vibration.direction_deg == pytest.approx(
+        29.5, abs=5.0
+    )  # still settling (seconds of time constant)
     if HAS_ANALYSIS:
-        probe.spin_until(lambda: any(s > ramp_end + 2.0 for s, *_ in probe.vibration), timeout_s=60.0,
-                         what="a camera estimate of the steady vibration")
-        _, frequency_hz, amplitude_m, direction_deg = next(v for v in probe.vibration if v[0] > ramp_end + 2.0)
-        assert frequency_hz == pytest.approx(speed / (2 * math.pi), abs=0.5)  # 2 s window: 0.5 Hz bins
+        probe.spin_until(
+            lambda: any(s > ramp_end + 2.0 for s, *_ in probe.vibration),
+            timeout_s=60.0,
+            what="a camera estimate of the steady vibration",
+        )
+        _, frequency_hz, amplitude_m, direction_deg = next(
+            v for v in probe.vibration if v[0] > ramp_end + 2.0
+        )
+        assert frequency_hz == pytest.approx(
+            speed / (2 * math.pi), abs=0.5
+        )  # 2 s window: 0.5 Hz bins
         assert direction_deg == pytest.approx(29.5, abs=5.0)
 
 
@@ -146,24 +197,38 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
     client = probe.client
     for bad, shown in ((math.nan, "nan"), (-5.0, "-5.0")):
         probe.setpoint.publish(Float64(data=bad))
-        probe.spin_until(lambda: probe.warned("drive_node", shown, "refused"), what=f"the drive refusing {shown}")
+        probe.spin_until(
+            lambda: probe.warned("drive_node", shown, "refused"),
+            what=f"the drive refusing {shown}",
+        )
     for node, name, value, words in (
-            ("drive_node", "accel_time_s", -1.0, ("accel_time_s", "-1.0")),
-            ("sim_node", "feed_mass_kg", -1.0, ("feed_mass_kg", "-1.0", "allowed")),
-            ("sim_node", "feed_mass_kg", math.nan, ("feed_mass_kg", "nan")),
-            ("sim_node", "excitation_n", 50, ("excitation_n", "40, 80")),
-            ("sim_node", "real_time_factor", -1.0, ("real_time_factor", "-1.0")),
-            ("sim_node", "contact_stiffness_n_m", 1.0, ("read-only", "contact_stiffness_n_m"))):
+        ("drive_node", "accel_time_s", -1.0, ("accel_time_s", "-1.0")),
+        ("sim_node", "feed_mass_kg", -1.0, ("feed_mass_kg", "-1.0", "allowed")),
+        ("sim_node", "feed_mass_kg", math.nan, ("feed_mass_kg", "nan")),
+        ("sim_node", "excitation_n", 50, ("excitation_n", "40, 80")),
+        ("sim_node", "real_time_factor", -1.0, ("real_time_factor", "-1.0")),
+        ("sim_node", "contact_stiffness_n_m", 1.0, ("read-only", "contact_stiffness_n_m")),
+    ):
         result = client.set_parameter(node, name, value)
-        assert not result.successful and all(w in result.reason for w in words), (name, result.reason)
+        assert not result.successful and all(w in result.reason for w in words), (
+            name,
+            result.reason,
+        )
     # A supply the motors cannot have: break-down above synchronous, and not a number. The sim reads
     # the topic at depth 1, so the drive's next supply (100 Hz) may overwrite one before it is taken:
     # sent until refused.
-    for velocity, shown in (([100.0, 150.0], "above the synchronous speed"), ([math.nan, 0.0], "nan")):
+    for velocity, shown in (
+        ([100.0, 150.0], "above the synchronous speed"),
+        ([math.nan, 0.0], "nan"),
+    ):
+
         def refused():
-            probe.bad_supply.publish(JointState(name=["synchronous_speed", "breakdown_speed"], velocity=velocity))
+            probe.bad_supply.publish(
+                JointState(name=["synchronous_speed", "breakdown_speed"], velocity=velocity)
+            )
             probe.spin_for(0.2)
             return probe.warned("sim_node", "drive/motor_supply refused", shown)
+
         probe.spin_until(refused, what=f"the sim refusing a supply ({shown})")
     reply = client.trigger("sim/step")
     assert not reply.success and "sim/pause" in reply.message
@@ -178,7 +243,9 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
     assert velocities[L.PHI1] == pytest.approx(159.77, abs=0.5)
     assert all(proc.poll() is None for _, proc, _ in nodes)
     diag = probe.next_diagnostics()
-    assert diag[1] != 2 and float(diag[3]["feed_mass_kg"]) == 1.0 and diag[3]["excitation_n"] == "40"
+    assert (
+        diag[1] != 2 and float(diag[3]["feed_mass_kg"]) == 1.0 and diag[3]["excitation_n"] == "40"
+    )
 
 
 def test_twin_stops_cleanly_on_sigint_sim_first(twin):

@@ -74,8 +74,18 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
     headless = {p["name"]: p for p in Playback(load_scenario(path)).run().phases}
     for name in ("before", "after"):
         a, b = live[name], headless[name]
-        print(name, {k: (a[k], b[k]) for k in ("speed_rad_s", "trough_amplitude_m",
-                                                 "tau_amplitude_m", "transport_velocity_m_s")})
+        print(
+            name,
+            {
+                k: (a[k], b[k])
+                for k in (
+                    "speed_rad_s",
+                    "trough_amplitude_m",
+                    "tau_amplitude_m",
+                    "transport_velocity_m_s",
+                )
+            },
+        )
         assert a["synchronised"] and b["synchronised"]
         assert a["drive_output_hz"] == pytest.approx(b["drive_output_hz"], rel=1e-9)
         # Before the step both integrate the same start with the same supply: only the sampling
@@ -135,7 +145,10 @@ def test_live_samples_become_a_record_with_unwrapped_angles_and_the_travel_gives
     for k in range(0, 1000, 5):  # 200 Hz for 1 s, wrapped to [-pi, pi) as sim_node publishes
         t = k * 1e-3
         angle = (w * t + math.pi) % (2 * math.pi) - math.pi
-        joints[k] = ([1e-3 * math.cos(w * t), 0.0, 0.0, angle, angle, 0.0], [0.0, 0.0, 0.0, w, w, 0.0])
+        joints[k] = (
+            [1e-3 * math.cos(w * t), 0.0, 0.0, angle, angle, 0.0],
+            [0.0, 0.0, 0.0, w, w, 0.0],
+        )
     record = record_from_samples(joints)
     assert record.q[-1, L.PHI1] == pytest.approx(w * 0.995, rel=1e-9)  # unwrapped
     assert record.t[1] - record.t[0] == pytest.approx(5e-3)

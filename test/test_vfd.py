@@ -1,4 +1,5 @@
 """The VFD core (conveyor_twin.drive.vfd): ramps, limits, skip bands, run/stop, faults, bad setpoints."""
+
 import math
 
 import pytest
@@ -15,7 +16,9 @@ def run_until(vfd, done, t_max=100.0, dt=DT):
     """Step until ``done(vfd)``; return the time taken (s)."""
     t = 0.0
     while not done(vfd):
-        assert t < t_max, f"not done after {t_max} s: state {vfd.state}, output {vfd.output_frequency_hz} Hz"
+        assert t < t_max, (
+            f"not done after {t_max} s: state {vfd.state}, output {vfd.output_frequency_hz} Hz"
+        )
         vfd.step(dt)
         t += dt
     return t
@@ -37,7 +40,9 @@ def test_acceleration_0_to_50_hz_takes_50_over_60_of_the_accel_time():
 
 
 def test_deceleration_50_to_20_hz_follows_the_decel_time():
-    vfd = running_drive(50.0, accel_time_s=1.0, decel_time_s=5.0, max_frequency_hz=60.0, skip_bands_hz=())
+    vfd = running_drive(
+        50.0, accel_time_s=1.0, decel_time_s=5.0, max_frequency_hz=60.0, skip_bands_hz=()
+    )
     run_until(vfd, lambda v: v.state is DriveState.AT_REFERENCE)
     vfd.set_reference(20.0)
     assert vfd.state is DriveState.DECELERATING
@@ -65,7 +70,9 @@ def test_one_large_step_gives_the_same_output_as_many_small_ones():
 def test_synchronous_and_breakdown_speed_follow_pole_pairs_and_breakdown_slip():
     vfd = running_drive(50.0, accel_time_s=1.0, pole_pairs=2, breakdown_slip=0.1)
     run_until(vfd, lambda v: v.state is DriveState.AT_REFERENCE)
-    assert vfd.synchronous_speed_rad_s == pytest.approx(2 * math.pi * 50.0 / 2, rel=1e-12)  # 157.08 rad/s
+    assert vfd.synchronous_speed_rad_s == pytest.approx(
+        2 * math.pi * 50.0 / 2, rel=1e-12
+    )  # 157.08 rad/s
     assert vfd.breakdown_speed_rad_s == pytest.approx(0.9 * 2 * math.pi * 50.0 / 2, rel=1e-12)
     three = running_drive(50.0, accel_time_s=1.0, pole_pairs=3)
     run_until(three, lambda v: v.state is DriveState.AT_REFERENCE)
@@ -125,7 +132,12 @@ def test_states_through_a_run():
         vfd.step(DT)
         seen.append(vfd.state)
     order = [s for i, s in enumerate(seen) if i == 0 or s is not seen[i - 1]]
-    assert order == [DriveState.ACCELERATING, DriveState.AT_REFERENCE, DriveState.DECELERATING, DriveState.STOPPED]
+    assert order == [
+        DriveState.ACCELERATING,
+        DriveState.AT_REFERENCE,
+        DriveState.DECELERATING,
+        DriveState.STOPPED,
+    ]
 
 
 def time_inside(vfd, lo, hi, t_total, dt=DT):
@@ -139,7 +151,9 @@ def time_inside(vfd, lo, hi, t_total, dt=DT):
 
 def test_skip_band_is_crossed_at_the_ramp_rate_without_dwelling():
     lo, hi = 11.4, 16.3
-    vfd = running_drive(30.0, accel_time_s=6.0, decel_time_s=3.0, max_frequency_hz=60.0, skip_bands_hz=(lo, hi))
+    vfd = running_drive(
+        30.0, accel_time_s=6.0, decel_time_s=3.0, max_frequency_hz=60.0, skip_bands_hz=(lo, hi)
+    )
     up = time_inside(vfd, lo, hi, 5.0)
     assert vfd.output_frequency_hz == 30.0
     assert up <= (hi - lo) / 10.0 + DT  # 0.49 s at 10 Hz/s
@@ -176,7 +190,7 @@ def test_reference_moved_into_a_band_while_crossing_it_finishes_the_crossing():
 
 def test_default_skip_band_covers_the_first_resonance_zone():
     config = VfdConfig()
-    (lo, hi), = config.bands
+    ((lo, hi),) = config.bands
     to_rad_s = 2 * math.pi / config.pole_pairs
     assert lo * to_rad_s <= 36.0 and hi * to_rad_s >= 51.0  # SPEC section 1: ~36-51 rad/s
     assert (hi - lo) * to_rad_s < 17.0  # and not much more (15.4 rad/s)
@@ -359,7 +373,9 @@ def test_faults_are_remembered_newest_first_and_counted_with_the_starts_and_the_
     vfd.step(1.0)  # output off: no run time
     assert vfd.run_time_s == run_time
     vfd.trip(Fault.COMMUNICATION_TIMEOUT, "a second fault while one is active")
-    assert vfd.fault is Fault.MOTOR_STALLED and vfd.fault_count == 1  # the first one explains the stop
+    assert (
+        vfd.fault is Fault.MOTOR_STALLED and vfd.fault_count == 1
+    )  # the first one explains the stop
     assert vfd.reset_fault().success and vfd.start().success and vfd.start().success  # one start
     vfd.step(DT)  # from 0 Hz: the output comes on in this step
     vfd.step(0.5)

@@ -12,14 +12,43 @@ conveyor_twin/physics/machine.py: the tests evaluate both at random states and c
 
 Run ``python tools/derive_eom.py`` to print M and rhs.
 """
+
 from __future__ import annotations
 
 import sympy as sp
 
 Q_NAMES = ("x", "y", "alpha", "phi1", "phi2", "tau")
-PARAM_NAMES = ("m_r", "m_e", "m_1", "m_2", "J_r", "J_e", "J_1", "J_2", "e_1", "e_2", "a_1", "h_1", "a_2", "h_2",
-               "l_1", "l_2", "h", "beta", "k_x", "k_y", "k_tau", "b_x", "b_y", "b_tau", "b_s1", "b_s2", "g",
-               "M_1", "M_2")  # M_1, M_2: the motor torques at the current speeds (eq. 11 evaluated outside)
+PARAM_NAMES = (
+    "m_r",
+    "m_e",
+    "m_1",
+    "m_2",
+    "J_r",
+    "J_e",
+    "J_1",
+    "J_2",
+    "e_1",
+    "e_2",
+    "a_1",
+    "h_1",
+    "a_2",
+    "h_2",
+    "l_1",
+    "l_2",
+    "h",
+    "beta",
+    "k_x",
+    "k_y",
+    "k_tau",
+    "b_x",
+    "b_y",
+    "b_tau",
+    "b_s1",
+    "b_s2",
+    "g",
+    "M_1",
+    "M_2",
+)  # M_1, M_2: the motor torques at the current speeds (eq. 11 evaluated outside)
 
 
 def derive():
@@ -35,7 +64,9 @@ def derive():
     from_t = {**{sp.Derivative(f, t): v for f, v in zip(qt, qd)}, **{f: s for f, s in zip(qt, q)}}
 
     def rot(a, v):
-        return sp.Matrix([sp.cos(a) * v[0] - sp.sin(a) * v[1], sp.sin(a) * v[0] + sp.cos(a) * v[1]])
+        return sp.Matrix(
+            [sp.cos(a) * v[0] - sp.sin(a) * v[1], sp.sin(a) * v[0] + sp.cos(a) * v[1]]
+        )
 
     def velocity(r):
         return r.subs(to_t).diff(t).subs(from_t)
@@ -53,14 +84,19 @@ def derive():
         return sp.Rational(1, 2) * m * (v.T * v)[0]
 
     alpha_d, phi1_d, phi2_d = qd[2], qd[3], qd[4]
-    T = (ke(P["m_r"], centre) + ke(P["m_1"], r_u1) + ke(P["m_2"], r_u2) + ke(P["m_e"], r_e)
-         + sp.Rational(1, 2) * (P["J_r"] + P["J_e"]) * alpha_d ** 2
-         + sp.Rational(1, 2) * P["J_1"] * (alpha_d + phi1_d) ** 2
-         + sp.Rational(1, 2) * P["J_2"] * (alpha_d - phi2_d) ** 2)
+    T = (
+        ke(P["m_r"], centre)
+        + ke(P["m_1"], r_u1)
+        + ke(P["m_2"], r_u2)
+        + ke(P["m_e"], r_e)
+        + sp.Rational(1, 2) * (P["J_r"] + P["J_e"]) * alpha_d**2
+        + sp.Rational(1, 2) * P["J_1"] * (alpha_d + phi1_d) ** 2
+        + sp.Rational(1, 2) * P["J_2"] * (alpha_d - phi2_d) ** 2
+    )
 
     # suspension: two springs (each k_x, k_y) at (l_1, -h), (-l_2, -h); preloaded, so only the
     # displacement from the static position counts; the eccentric weight m_i g of the unbalances
-    V = sp.Rational(1, 2) * P["k_tau"] * tau ** 2
+    V = sp.Rational(1, 2) * P["k_tau"] * tau**2
     D = sp.Rational(1, 2) * P["b_tau"] * qd[5] ** 2
     for Px in (P["l_1"], -P["l_2"]):
         attach = sp.Matrix([Px, -P["h"]])
@@ -68,7 +104,9 @@ def derive():
         dd = velocity(d)
         V += sp.Rational(1, 2) * (P["k_x"] * d[0] ** 2 + P["k_y"] * d[1] ** 2)
         D += sp.Rational(1, 2) * (P["b_x"] * dd[0] ** 2 + P["b_y"] * dd[1] ** 2)
-    V += P["g"] * (P["m_1"] * rot(alpha, P["e_1"] * u1)[1] + P["m_2"] * rot(alpha, P["e_2"] * u2)[1])
+    V += P["g"] * (
+        P["m_1"] * rot(alpha, P["e_1"] * u1)[1] + P["m_2"] * rot(alpha, P["e_2"] * u2)[1]
+    )
 
     L = T - V
     Q_nc = [-sp.diff(D, v) for v in qd]
@@ -76,8 +114,12 @@ def derive():
     Q_nc[4] += P["M_2"] - P["b_s2"] * phi2_d
 
     M = sp.Matrix(6, 6, lambda i, j: sp.diff(T, qd[i], qd[j]))
-    rhs = sp.Matrix([Q_nc[i] - sum(sp.diff(L, qd[i], q[j]) * qd[j] for j in range(6)) + sp.diff(L, q[i])
-                     for i in range(6)])
+    rhs = sp.Matrix(
+        [
+            Q_nc[i] - sum(sp.diff(L, qd[i], q[j]) * qd[j] for j in range(6)) + sp.diff(L, q[i])
+            for i in range(6)
+        ]
+    )
     return q, qd, P, M, rhs
 
 

@@ -7,6 +7,7 @@ compares every number exactly with the stored ones (test/data/physics_reference.
 the code at bd895d0, before the physics files were split). A deliberate change of the numerics
 regenerates the fixture with this command and says so in its commit.
 """
+
 import argparse
 from pathlib import Path
 
@@ -17,15 +18,32 @@ WORKING_POINTS = {
     # default numerics: multirate, 4 contact sub-steps, exact free flight, at the working speed
     "multirate_1kg_40N_160": ({"feed_mass_kg": 1.0}, True, 160.0, 0.05),
     # light feed that flies, at 80 N; sub-steps only (the free-flight step switched off)
-    "multirate_substeps_0.3kg_80N_165": ({"feed_mass_kg": 0.3, "excitation_n": 80,
-                                          "exact_free_flight": False}, True, 165.0, 0.05),
+    "multirate_substeps_0.3kg_80N_165": (
+        {"feed_mass_kg": 0.3, "excitation_n": 80, "exact_free_flight": False},
+        True,
+        165.0,
+        0.05,
+    ),
     # heavy feed, non-linear contact law (pow branch), eliminator end stop engaged
-    "multirate_4kg_pow_stop_160": ({"feed_mass_kg": 4.0, "contact_exponent": 1.5,
-                                    "eliminator_stop_enabled": True, "eliminator_stroke_m": 0.0015,
-                                    "spring_depth_h_m": 0.03}, True, 160.0, 0.05),
+    "multirate_4kg_pow_stop_160": (
+        {
+            "feed_mass_kg": 4.0,
+            "contact_exponent": 1.5,
+            "eliminator_stop_enabled": True,
+            "eliminator_stroke_m": 0.0015,
+            "spring_depth_h_m": 0.03,
+        },
+        True,
+        160.0,
+        0.05,
+    ),
     # the paper's plain scheme: one RK4 over all 92 states
-    "monolithic_1kg_40N_160": ({"feed_mass_kg": 1.0, "integrator": "monolithic",
-                                "contact_substeps": 1}, True, 160.0, 0.02),
+    "monolithic_1kg_40N_160": (
+        {"feed_mass_kg": 1.0, "integrator": "monolithic", "contact_substeps": 1},
+        True,
+        160.0,
+        0.02,
+    ),
     # the empty machine (feed switched off), multirate
     "multirate_no_feed_40N_150": ({}, False, 150.0, 0.05),
 }

@@ -9,6 +9,7 @@ repository (docs/data/: the points the table uses, its first line ``# <sweep com
 Cells: measured speed / transport velocity / trough amplitude / eliminator amplitude, for the
 whole-number speeds 150-175 rad/s and the feed masses 0.3, 1, 2, 4 kg.
 """
+
 import argparse
 import csv
 import json
@@ -19,8 +20,17 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "steady_40N.md"
 MASSES = (0.3, 1.0, 2.0, 4.0)
 SPEEDS = range(150, 176)
-COLUMNS = ("excitation_n", "feed_mass_kg", "omega_ss_rad_s", "speed_rad_s", "transport_velocity_m_s",
-           "trough_amplitude_m", "tau_amplitude_m", "synchronised", "settled")
+COLUMNS = (
+    "excitation_n",
+    "feed_mass_kg",
+    "omega_ss_rad_s",
+    "speed_rad_s",
+    "transport_velocity_m_s",
+    "trough_amplitude_m",
+    "tau_amplitude_m",
+    "synchronised",
+    "settled",
+)
 
 
 def _shown(path: Path) -> str:
@@ -35,8 +45,11 @@ def load(source: Path) -> tuple[list[dict], str]:
     """The 40 N independent points of ``source`` and the sweep command that made them."""
     if source.is_dir():
         with (source / "sweep.csv").open() as f:
-            rows = [r for r in csv.DictReader(f)
-                    if r["continuation"] == "independent" and r["excitation_n"] == "40"]
+            rows = [
+                r
+                for r in csv.DictReader(f)
+                if r["continuation"] == "independent" and r["excitation_n"] == "40"
+            ]
         command = json.loads((source / "summary.json").read_text())["command"]
         return rows, command
     with source.open() as f:
@@ -48,26 +61,38 @@ def load(source: Path) -> tuple[list[dict], str]:
 def render(rows: list[dict], command: str, source: str) -> str:
     by_point = {(float(r["feed_mass_kg"]), float(r["omega_ss_rad_s"])): r for r in rows}
     used = [by_point[(m, float(w))] for w in SPEEDS for m in MASSES]
-    unsettled = [f"{float(r['feed_mass_kg']):g} kg/{float(r['omega_ss_rad_s']):g} rad/s"
-                 for r in used if r["settled"] != "true"]
+    unsettled = [
+        f"{float(r['feed_mass_kg']):g} kg/{float(r['omega_ss_rad_s']):g} rad/s"
+        for r in used
+        if r["settled"] != "true"
+    ]
     unsynchronised = sum(r["synchronised"] != "true" for r in used)
-    lines = ["# Steady states at 40 N, 150-175 rad/s (Table 1, default numerics)", "",
-             "Each cell: measured speed (rad/s) / transport velocity (m/s) / trough amplitude along "
-             f"the vibration (mm) / eliminator tau amplitude (mm). Written by `python "
-             f"tools/steady_table.py {source}` from the points of `{command}`; "
-             f"{len(used) - unsynchronised} of {len(used)} points synchronised, "
-             + (f"not detectably steady within the settle limit: {', '.join(unsettled)}" if unsettled
-                else "every point detectably steady")
-             + "; started pre-synchronised; eliminator end stop off.", "",
-             "| omega_ss rad/s | " + " | ".join(f"{m:g} kg" for m in MASSES) + " |",
-             "|---|" + "---|" * len(MASSES)]
+    lines = [
+        "# Steady states at 40 N, 150-175 rad/s (Table 1, default numerics)",
+        "",
+        "Each cell: measured speed (rad/s) / transport velocity (m/s) / trough amplitude along "
+        f"the vibration (mm) / eliminator tau amplitude (mm). Written by `python "
+        f"tools/steady_table.py {source}` from the points of `{command}`; "
+        f"{len(used) - unsynchronised} of {len(used)} points synchronised, "
+        + (
+            f"not detectably steady within the settle limit: {', '.join(unsettled)}"
+            if unsettled
+            else "every point detectably steady"
+        )
+        + "; started pre-synchronised; eliminator end stop off.",
+        "",
+        "| omega_ss rad/s | " + " | ".join(f"{m:g} kg" for m in MASSES) + " |",
+        "|---|" + "---|" * len(MASSES),
+    ]
     for w in SPEEDS:
         cells = []
         for m in MASSES:
             r = by_point[(m, float(w))]
-            cells.append(f"{float(r['speed_rad_s']):.2f} / {float(r['transport_velocity_m_s']):.3f} / "
-                         f"{float(r['trough_amplitude_m']) * 1e3:.2f} / "
-                         f"{float(r['tau_amplitude_m']) * 1e3:.2f}")
+            cells.append(
+                f"{float(r['speed_rad_s']):.2f} / {float(r['transport_velocity_m_s']):.3f} / "
+                f"{float(r['trough_amplitude_m']) * 1e3:.2f} / "
+                f"{float(r['tau_amplitude_m']) * 1e3:.2f}"
+            )
         lines.append(f"| {w} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -79,7 +104,9 @@ def write_data(rows: list[dict], command: str, out: Path) -> None:
         f.write(f"# {command}\n")
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         w.writeheader()
-        w.writerows(r for r in rows if (float(r["feed_mass_kg"]), float(r["omega_ss_rad_s"])) in keep)
+        w.writerows(
+            r for r in rows if (float(r["feed_mass_kg"]), float(r["omega_ss_rad_s"])) in keep
+        )
 
 
 def main() -> int:
@@ -95,8 +122,11 @@ def main() -> int:
         write_data(rows, command, args.data)
     if args.check:
         if not args.out.is_file() or args.out.read_text() != text:
-            print(f"{_shown(args.out)} is stale: run python tools/steady_table.py "
-                  f"{_shown(args.source)}", file=sys.stderr)
+            print(
+                f"{_shown(args.out)} is stale: run python tools/steady_table.py "
+                f"{_shown(args.source)}",
+                file=sys.stderr,
+            )
             return 1
         return 0
     args.out.write_text(text)

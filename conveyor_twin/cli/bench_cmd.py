@@ -1,18 +1,28 @@
 """conveyor-twin bench: physics-only speed of the full 46-DOF model on one core."""
+
 from __future__ import annotations
 
 from conveyor_twin.cli.common import add_model_arguments, emit_json, positive_float, sim_values
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("bench", help="physics-only speed (real-time factor, steps per second)",
-                       description="Integrates the full model (20 particles, 1 kg feed, near the working point) "
-                                   "after JIT warm-up, several times, and reports medians for the default "
-                                   "settings and for the paper's plain setting.")
-    p.add_argument("--duration", type=positive_float, default=2.0, metavar="S", help="simulated s per run")
+    p = sub.add_parser(
+        "bench",
+        help="physics-only speed (real-time factor, steps per second)",
+        description="Integrates the full model (20 particles, 1 kg feed, near the working point) "
+        "after JIT warm-up, several times, and reports medians for the default "
+        "settings and for the paper's plain setting.",
+    )
+    p.add_argument(
+        "--duration", type=positive_float, default=2.0, metavar="S", help="simulated s per run"
+    )
     p.add_argument("--repeats", type=int, default=5, help="runs per setting (median reported)")
-    p.add_argument("--omega-ss", type=positive_float, default=160.0, metavar="W", help="synchronous speed")
-    p.add_argument("--feed-mass", type=positive_float, default=1.0, metavar="M", help="feed mass, kg")
+    p.add_argument(
+        "--omega-ss", type=positive_float, default=160.0, metavar="W", help="synchronous speed"
+    )
+    p.add_argument(
+        "--feed-mass", type=positive_float, default=1.0, metavar="M", help="feed mass, kg"
+    )
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -30,7 +40,9 @@ def run(args) -> int:
         emit_json(result)
         return 0
     for label, r in (("default", result), ("plain (paper)", result["plain"])):
-        print(f"{label:14s} {r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} sub-steps: "
-              f"real-time factor {r['real_time_factor']:.2f} (min {r['real_time_factor_min']:.2f}, "
-              f"max {r['real_time_factor_max']:.2f}), {r['steps_per_second']:.3g} steps/s")
+        print(
+            f"{label:14s} {r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} sub-steps: "
+            f"real-time factor {r['real_time_factor']:.2f} (min {r['real_time_factor_min']:.2f}, "
+            f"max {r['real_time_factor_max']:.2f}), {r['steps_per_second']:.3g} steps/s"
+        )
     return 0

@@ -1,4 +1,5 @@
 """Argument helpers shared by the subcommands: parameters file, numeric checks, namespace, JSON output."""
+
 from __future__ import annotations
 
 import argparse
@@ -46,25 +47,40 @@ def ros_namespace(text: str) -> str:
     if not _NAMESPACE.fullmatch(ns):
         raise argparse.ArgumentTypeError(
             f"{text!r} is not a ROS namespace; allowed: tokens of letters, digits and '_' "
-            "separated by '/', none starting with a digit (e.g. /line2)")
+            "separated by '/', none starting with a digit (e.g. /line2)"
+        )
     return ns
 
 
 def add_namespace_argument(p: argparse.ArgumentParser) -> None:
     # a string default goes through `type` too: a bad $ROS_NAMESPACE is a usage error
-    p.add_argument("--namespace", type=ros_namespace, default=os.environ.get("ROS_NAMESPACE", ""), metavar="NS",
-                   help="namespace of the twin (default: $ROS_NAMESPACE, else the root)")
+    p.add_argument(
+        "--namespace",
+        type=ros_namespace,
+        default=os.environ.get("ROS_NAMESPACE", ""),
+        metavar="NS",
+        help="namespace of the twin (default: $ROS_NAMESPACE, else the root)",
+    )
 
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """Options that select the machine and the numerics (defaults: the parameters file)."""
-    p.add_argument("--params", metavar="FILE", help="ROS 2 parameters file (default: the shipped config)")
-    p.add_argument("--excitation", type=int, choices=(40, 80), help="nominal excitation, N (default: file)")
-    p.add_argument("--dt", type=positive_float, metavar="S", help="machine time step, s (default: file)")
+    p.add_argument(
+        "--params", metavar="FILE", help="ROS 2 parameters file (default: the shipped config)"
+    )
+    p.add_argument(
+        "--excitation", type=int, choices=(40, 80), help="nominal excitation, N (default: file)"
+    )
+    p.add_argument(
+        "--dt", type=positive_float, metavar="S", help="machine time step, s (default: file)"
+    )
     p.add_argument("--substeps", type=int, metavar="N", help="particle sub-steps per machine step")
     p.add_argument("--integrator", choices=("multirate", "monolithic"), help="integration scheme")
-    p.add_argument("--plain", action="store_true",
-                   help="the paper's plain setting: one monolithic RK4 at dt = 1e-5 s, no sub-steps")
+    p.add_argument(
+        "--plain",
+        action="store_true",
+        help="the paper's plain setting: one monolithic RK4 at dt = 1e-5 s, no sub-steps",
+    )
 
 
 def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
@@ -72,13 +88,29 @@ def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
 
     ``scope`` names what the settling and window apply to in the help (e.g. " of a point").
     """
-    p.add_argument("--settle", type=non_negative_float, default=60.0, metavar="S",
-                   help=f"longest settling time{scope} before measuring, simulated s (default 60)")
-    p.add_argument("--measure", type=positive_float, default=2.0, metavar="S",
-                   help=f"measurement window{scope}, simulated s (default 2)")
-    p.add_argument("--tolerance", type=positive_float, default=0.005,
-                   help="relative change still to come that counts as steady (default 0.005)")
-    p.add_argument("--eliminator-stop", action="store_true", help="model the eliminator's end stops")
+    p.add_argument(
+        "--settle",
+        type=non_negative_float,
+        default=60.0,
+        metavar="S",
+        help=f"longest settling time{scope} before measuring, simulated s (default 60)",
+    )
+    p.add_argument(
+        "--measure",
+        type=positive_float,
+        default=2.0,
+        metavar="S",
+        help=f"measurement window{scope}, simulated s (default 2)",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=positive_float,
+        default=0.005,
+        help="relative change still to come that counts as steady (default 0.005)",
+    )
+    p.add_argument(
+        "--eliminator-stop", action="store_true", help="model the eliminator's end stops"
+    )
 
 
 def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:
@@ -86,13 +118,19 @@ def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:
     from conveyor_twin.params.sim import SIM_PARAMS
     from conveyor_twin.params.spec import load_node_params
 
-    given = {"excitation_n": args.excitation, "time_step_s": args.dt, "contact_substeps": args.substeps,
-             "integrator": args.integrator,
-             "eliminator_stop_enabled": True if getattr(args, "eliminator_stop", False) else None}
+    given = {
+        "excitation_n": args.excitation,
+        "time_step_s": args.dt,
+        "contact_substeps": args.substeps,
+        "integrator": args.integrator,
+        "eliminator_stop_enabled": True if getattr(args, "eliminator_stop", False) else None,
+    }
     if args.plain:
         given.update(time_step_s=1.0e-5, contact_substeps=1, integrator="monolithic")
     given.update(overrides)
-    return load_node_params(SIM_PARAMS, "sim_node", args.params, {k: v for k, v in given.items() if v is not None})
+    return load_node_params(
+        SIM_PARAMS, "sim_node", args.params, {k: v for k, v in given.items() if v is not None}
+    )
 
 
 def breakdown_slip(args: argparse.Namespace) -> float:

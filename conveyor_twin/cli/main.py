@@ -5,6 +5,7 @@ A thin layer over the library: each subcommand lives in its own module under ``c
 the heavy imports happen inside ``run``, so ``--help`` answers at once. Typed core errors become
 one line on stderr and exit status 2.
 """
+
 from __future__ import annotations
 
 import argparse

@@ -1,17 +1,27 @@
 """conveyor-twin modes: linear natural frequencies of the machine and the Frahm frequency."""
+
 from __future__ import annotations
 
 from conveyor_twin.cli.common import add_model_arguments, emit_json, positive_float, sim_values
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("modes", help="linear natural frequencies and the Frahm frequency",
-                       description="Natural frequencies and damping ratios of the machine linearised about "
-                                   "static equilibrium (x, y, alpha, tau), and the Frahm frequency sqrt(k_tau/m_e).")
-    p.add_argument("--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)")
-    p.add_argument("--feed-coupling", choices=("vertical", "rigid", "none"), default="vertical",
-                   help="how the feed joins the machine: vertically only (the paper's 1/4 rule, default), "
-                        "rigidly, or not at all (empty machine)")
+    p = sub.add_parser(
+        "modes",
+        help="linear natural frequencies and the Frahm frequency",
+        description="Natural frequencies and damping ratios of the machine linearised about "
+        "static equilibrium (x, y, alpha, tau), and the Frahm frequency sqrt(k_tau/m_e).",
+    )
+    p.add_argument(
+        "--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)"
+    )
+    p.add_argument(
+        "--feed-coupling",
+        choices=("vertical", "rigid", "none"),
+        default="vertical",
+        help="how the feed joins the machine: vertically only (the paper's 1/4 rule, default), "
+        "rigidly, or not at all (empty machine)",
+    )
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -41,7 +51,9 @@ def run(args) -> int:
     print(f"linear modes, feed {values['feed_mass_kg']:g} kg coupled {args.feed_coupling}:")
     for m in modes:
         x, y, a, t = m.shape
-        print(f"  {m.natural_frequency_rad_s:8.3f} rad/s  zeta {m.damping_ratio:.5f}  shape x {x:+.3f} y {y:+.3f} "
-              f"alpha {a:+.3f} tau {t:+.3f}")
+        print(
+            f"  {m.natural_frequency_rad_s:8.3f} rad/s  zeta {m.damping_ratio:.5f}  shape x {x:+.3f} y {y:+.3f} "
+            f"alpha {a:+.3f} tau {t:+.3f}"
+        )
     print(f"Frahm frequency sqrt(k_tau/m_e) = {result['frahm_frequency_rad_s']:.3f} rad/s")
     return 0

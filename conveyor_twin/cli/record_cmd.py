@@ -43,7 +43,7 @@ def add_parser(sub) -> None:
         "--duration",
         type=positive_float,
         metavar="S",
-        help="stop after S wall seconds " "(default: at Ctrl-C)",
+        help="stop after S wall seconds (default: at Ctrl-C)",
     )
     p.add_argument(
         "--timeout",

@@ -1,21 +1,42 @@
 """conveyor-twin report: docs/validation.md from sweep results (each SPEC §3 claim beside the twin's number)."""
+
 from __future__ import annotations
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("report", help="write the validation report (Markdown + figures) from sweep directories",
-                       description="Reads the stored points of one or more `conveyor-twin sweep` directories "
-                                   "(e.g. one at 40 N and one at 80 N, and optionally sweeps of a calibrated "
-                                   "parameters file), redraws the figures into the report's figure directory and "
-                                   "writes the claims of SPEC §3 beside the twin's numbers, the linear modal "
-                                   "analysis and the calibration options.")
-    p.add_argument("--sweep", action="append", required=True, metavar="DIR", help="a sweep directory (repeatable)")
-    p.add_argument("--out", default="docs/validation.md", metavar="FILE",
-                   help="report file (default docs/validation.md; an existing file not made by report is refused)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file whatever made it")
-    p.add_argument("--figures", metavar="DIR", help="where the PNGs go (default: figures/ beside the report)")
-    p.add_argument("--calibrated", metavar="FILE",
-                   help="an alternative (calibrated) parameters file to include in the linear analysis")
+    p = sub.add_parser(
+        "report",
+        help="write the validation report (Markdown + figures) from sweep directories",
+        description="Reads the stored points of one or more `conveyor-twin sweep` directories "
+        "(e.g. one at 40 N and one at 80 N, and optionally sweeps of a calibrated "
+        "parameters file), redraws the figures into the report's figure directory and "
+        "writes the claims of SPEC §3 beside the twin's numbers, the linear modal "
+        "analysis and the calibration options.",
+    )
+    p.add_argument(
+        "--sweep",
+        action="append",
+        required=True,
+        metavar="DIR",
+        help="a sweep directory (repeatable)",
+    )
+    p.add_argument(
+        "--out",
+        default="docs/validation.md",
+        metavar="FILE",
+        help="report file (default docs/validation.md; an existing file not made by report is refused)",
+    )
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --out file whatever made it"
+    )
+    p.add_argument(
+        "--figures", metavar="DIR", help="where the PNGs go (default: figures/ beside the report)"
+    )
+    p.add_argument(
+        "--calibrated",
+        metavar="FILE",
+        help="an alternative (calibrated) parameters file to include in the linear analysis",
+    )
     p.set_defaults(run=run)
 
 
@@ -23,7 +44,9 @@ def run(args) -> int:
     from conveyor_twin.output_files import check_replaceable
     from conveyor_twin.sweep.report import generate
 
-    check_replaceable(args.out, args.overwrite, "pass --overwrite", mark="by `conveyor-twin report")
+    check_replaceable(
+        args.out, args.overwrite, "pass --overwrite", mark="by `conveyor-twin report"
+    )
     parts = ["conveyor-twin report"] + [f"--sweep {d}" for d in args.sweep] + [f"--out {args.out}"]
     if args.figures:
         parts.append(f"--figures {args.figures}")

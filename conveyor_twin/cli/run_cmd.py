@@ -3,6 +3,7 @@
 Writes DIR/summary.json, DIR/series.csv and DIR/signals.png. Exit status 0 when every expectation
 holds, 1 when one fails (or the simulation diverged), 2 for a bad file or bad arguments.
 """
+
 from __future__ import annotations
 
 import math

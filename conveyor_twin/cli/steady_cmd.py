@@ -1,17 +1,34 @@
 """conveyor-twin steady: one steady-state run at a synchronous speed and feed mass."""
+
 from __future__ import annotations
 
-from conveyor_twin.cli.common import (add_model_arguments, add_steady_arguments, breakdown_slip, emit_json,
-                                      positive_float, sim_values)
+from conveyor_twin.cli.common import (
+    add_model_arguments,
+    add_steady_arguments,
+    breakdown_slip,
+    emit_json,
+    positive_float,
+    sim_values,
+)
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("steady", help="one steady-state run (settles until steady, then measures)",
-                       description="Run the 46-DOF model at a fixed synchronous speed until it is detectably "
-                                   "steady, then measure over whole periods. Starts pre-synchronised.")
-    p.add_argument("--omega-ss", type=positive_float, required=True, metavar="W",
-                   help="synchronous speed of the motors, rad/s")
-    p.add_argument("--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)")
+    p = sub.add_parser(
+        "steady",
+        help="one steady-state run (settles until steady, then measures)",
+        description="Run the 46-DOF model at a fixed synchronous speed until it is detectably "
+        "steady, then measure over whole periods. Starts pre-synchronised.",
+    )
+    p.add_argument(
+        "--omega-ss",
+        type=positive_float,
+        required=True,
+        metavar="W",
+        help="synchronous speed of the motors, rad/s",
+    )
+    p.add_argument(
+        "--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)"
+    )
     add_steady_arguments(p)
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -25,20 +42,32 @@ def run(args) -> int:
     if args.feed_mass is not None:
         overrides["feed_mass_kg"] = args.feed_mass
     values = sim_values(args, **overrides)
-    result = run_steady(values, args.omega_ss, breakdown_slip(args), settle_max_s=args.settle,
-                        measure_s=args.measure, tolerance=args.tolerance)
+    result = run_steady(
+        values,
+        args.omega_ss,
+        breakdown_slip(args),
+        settle_max_s=args.settle,
+        measure_s=args.measure,
+        tolerance=args.tolerance,
+    )
     if args.json:
         emit_json(result)
         return 0
     r = result
-    print(f"omega_ss {r['omega_ss_rad_s']:.3f} rad/s, feed {r['feed_mass_kg']:g} kg, {r['excitation_n']} N "
-          f"({r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} sub-steps; started "
-          "pre-synchronised)")
+    print(
+        f"omega_ss {r['omega_ss_rad_s']:.3f} rad/s, feed {r['feed_mass_kg']:g} kg, {r['excitation_n']} N "
+        f"({r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} sub-steps; started "
+        "pre-synchronised)"
+    )
     state = "steady" if r["settled"] else "NOT steady (settle limit reached)"
     print(f"  {state} after {r['settle_time_s']:.1f} s; measured over {r['measure_s']:g} s")
-    print(f"  speed               {r['speed_rad_s']:.3f} rad/s  ({'synchronised' if r['synchronised'] else 'NOT synchronised'})")
+    print(
+        f"  speed               {r['speed_rad_s']:.3f} rad/s  ({'synchronised' if r['synchronised'] else 'NOT synchronised'})"
+    )
     print(f"  transport velocity  {r['transport_velocity_m_s']:.4f} m/s")
-    print(f"  trough amplitude    {r['trough_amplitude_m'] * 1e3:.4f} mm at {r['trough_direction_deg']:.2f} deg "
-          f"(minor/major {r['trough_minor_to_major']:.4f})")
+    print(
+        f"  trough amplitude    {r['trough_amplitude_m'] * 1e3:.4f} mm at {r['trough_direction_deg']:.2f} deg "
+        f"(minor/major {r['trough_minor_to_major']:.4f})"
+    )
     print(f"  eliminator tau      {r['tau_amplitude_m'] * 1e3:.4f} mm")
     return 0

@@ -1,41 +1,82 @@
 """conveyor-twin sweep: steady states over feed masses x speeds (paper Figs. 3-5, 8, 9), in parallel, resumable."""
+
 from __future__ import annotations
 
 import os
 import sys
 
-from conveyor_twin.cli.common import (add_model_arguments, add_steady_arguments, breakdown_slip, emit_json,
-                                      positive_float, sim_values)
+from conveyor_twin.cli.common import (
+    add_model_arguments,
+    add_steady_arguments,
+    breakdown_slip,
+    emit_json,
+    positive_float,
+    sim_values,
+)
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "sweep", help="steady states over feed masses x speeds: CSV, PNG, JSON (parallel, resumable)",
+        "sweep",
+        help="steady states over feed masses x speeds: CSV, PNG, JSON (parallel, resumable)",
         description="Steady-state runs over a grid of feed masses and synchronous speeds, on all cores (or a dask "
-                    "cluster), with a progress bar on stderr. Finished points are stored in DIR/points.jsonl as "
-                    "they complete; running the same command again continues an interrupted sweep. Writes "
-                    "DIR/sweep.csv (one row per point, all points stored in DIR), DIR/summary.json (self-attuning "
-                    "point, peaks, Fig. 9 values, linear modes) and one PNG per figure.")
-    p.add_argument("--feed-mass", default="0.3,1,2,3,4", metavar="LIST",
-                   help="feed masses, kg, comma-separated (default 0.3,1,2,3,4)")
-    p.add_argument("--omega-ss", required=True, metavar="SPEC",
-                   help="synchronous speeds, rad/s: START:STOP:STEP (STOP included), numbers, or a comma list "
-                        "of both, e.g. 100:150:5,150:172:0.5")
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="output directory (created; resumed if it exists; a directory of other files is refused)")
-    p.add_argument("--overwrite", action="store_true", help="write into an --out directory that is not a sweep's")
-    p.add_argument("-j", "--jobs", type=int, metavar="N", help="worker processes (default: all cores)")
-    p.add_argument("--mode", choices=("independent", "up", "down", "both"), default="independent",
-                   help="independent: every point pre-synchronised (as `steady`); up/down/both: each mass a chain "
-                        "over speed started from the previous point's end state, so hysteresis shows")
+        "cluster), with a progress bar on stderr. Finished points are stored in DIR/points.jsonl as "
+        "they complete; running the same command again continues an interrupted sweep. Writes "
+        "DIR/sweep.csv (one row per point, all points stored in DIR), DIR/summary.json (self-attuning "
+        "point, peaks, Fig. 9 values, linear modes) and one PNG per figure.",
+    )
+    p.add_argument(
+        "--feed-mass",
+        default="0.3,1,2,3,4",
+        metavar="LIST",
+        help="feed masses, kg, comma-separated (default 0.3,1,2,3,4)",
+    )
+    p.add_argument(
+        "--omega-ss",
+        required=True,
+        metavar="SPEC",
+        help="synchronous speeds, rad/s: START:STOP:STEP (STOP included), numbers, or a comma list "
+        "of both, e.g. 100:150:5,150:172:0.5",
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="output directory (created; resumed if it exists; a directory of other files is refused)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="write into an --out directory that is not a sweep's",
+    )
+    p.add_argument(
+        "-j", "--jobs", type=int, metavar="N", help="worker processes (default: all cores)"
+    )
+    p.add_argument(
+        "--mode",
+        choices=("independent", "up", "down", "both"),
+        default="independent",
+        help="independent: every point pre-synchronised (as `steady`); up/down/both: each mass a chain "
+        "over speed started from the previous point's end state, so hysteresis shows",
+    )
     add_steady_arguments(p, " of a point")
-    p.add_argument("--dask", metavar="ADDRESS", help="run the points on this dask.distributed scheduler")
-    p.add_argument("--ramp-down", metavar="FROM:TO[:RATE]",
-                   help="also make the Fig. 8 characteristic: settle at FROM rad/s, lower the synchronous speed "
-                        "uniformly to TO at RATE rad/s^2 (default 0.5), film the trough with the analysis "
-                        "node's camera settings and FFT it")
-    p.add_argument("--ramp-feed-mass", type=positive_float, default=0.3, metavar="M",
-                   help="feed mass of the ramp-down, kg (default 0.3, the paper's nearly empty conveyor)")
+    p.add_argument(
+        "--dask", metavar="ADDRESS", help="run the points on this dask.distributed scheduler"
+    )
+    p.add_argument(
+        "--ramp-down",
+        metavar="FROM:TO[:RATE]",
+        help="also make the Fig. 8 characteristic: settle at FROM rad/s, lower the synchronous speed "
+        "uniformly to TO at RATE rad/s^2 (default 0.5), film the trough with the analysis "
+        "node's camera settings and FFT it",
+    )
+    p.add_argument(
+        "--ramp-feed-mass",
+        type=positive_float,
+        default=0.3,
+        metavar="M",
+        help="feed mass of the ramp-down, kg (default 0.3, the paper's nearly empty conveyor)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write CSV and JSON only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_model_arguments(p)
@@ -66,8 +107,12 @@ def run(args) -> int:
     values = sim_values(args)
     excitation = int(values["excitation_n"])
     slip = breakdown_slip(args)
-    settings = SteadySettings(breakdown_slip=slip, settle_max_s=args.settle, measure_s=args.measure,
-                              tolerance=args.tolerance)
+    settings = SteadySettings(
+        breakdown_slip=slip,
+        settle_max_s=args.settle,
+        measure_s=args.measure,
+        tolerance=args.tolerance,
+    )
     fingerprint = physics_fingerprint(values, steady=asdict(settings))
     out = check_output_dir(args.out, args.overwrite, "pass --overwrite", "points.jsonl")
     store = PointStore(out)
@@ -76,13 +121,20 @@ def run(args) -> int:
     extras = []
     if args.ramp_down:
         start, stop, rate = parse_ramp(args.ramp_down)
-        rs = RampSettings(excitation_n=excitation, feed_mass_kg=args.ramp_feed_mass, start_rad_s=start,
-                          stop_rad_s=stop, rate_rad_s2=0.5 if rate is None else rate, breakdown_slip=slip,
-                          settle_max_s=args.settle)
+        rs = RampSettings(
+            excitation_n=excitation,
+            feed_mass_kg=args.ramp_feed_mass,
+            start_rad_s=start,
+            stop_rad_s=stop,
+            rate_rad_s2=0.5 if rate is None else rate,
+            breakdown_slip=slip,
+            settle_max_s=args.settle,
+        )
         analysis_values = load_node_params(ANALYSIS_PARAMS, "analysis_node", args.params)
         ramp_fp = physics_fingerprint(values, ramp=asdict(rs), analysis=analysis_values)
         path = out / ramp_file(excitation, rs.feed_mass_kg)
         if not _stored_ramp_matches(path, ramp_fp):
+
             def save(result, _path=path, _fp=ramp_fp):
                 import json
 
@@ -96,8 +148,17 @@ def run(args) -> int:
             return DaskBackend(args.dask)
         return ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel))
 
-    stats = run_grid(store, chains, values, settings, fingerprint, make_backend, sys.stderr,
-                     not args.no_progress, extras)
+    stats = run_grid(
+        store,
+        chains,
+        values,
+        settings,
+        fingerprint,
+        make_backend,
+        sys.stderr,
+        not args.no_progress,
+        extras,
+    )
     params_path = Path(args.params) if args.params else default_params_path()
     meta = {
         "command": "conveyor-twin sweep " + " ".join(_describe(args)),
@@ -107,9 +168,15 @@ def run(args) -> int:
         "fingerprint": fingerprint,
         "mode": args.mode,
         "grid": {"excitation_n": excitation, "feed_masses_kg": masses, "omega_ss_rad_s": speeds},
-        "run": {"total": stats.total, "reused": stats.reused, "computed": stats.computed, "errors": stats.errors,
-                "wall_time_s": stats.wall_time_s, "backend": f"dask {args.dask}" if args.dask else "processes",
-                "workers": stats.workers},
+        "run": {
+            "total": stats.total,
+            "reused": stats.reused,
+            "computed": stats.computed,
+            "errors": stats.errors,
+            "wall_time_s": stats.wall_time_s,
+            "backend": f"dask {args.dask}" if args.dask else "processes",
+            "workers": stats.workers,
+        },
     }
     doc = write_outputs(out, store.sorted_records(), values, meta, draw=not args.no_figures)
     if args.json:
@@ -129,9 +196,15 @@ def _stored_ramp_matches(path, fingerprint: str) -> bool:
 
 
 def _describe(args) -> list[str]:
-    parts = [f"--excitation {args.excitation}" if args.excitation else "", f"--feed-mass {args.feed_mass}",
-             f"--omega-ss {args.omega_ss}", f"--mode {args.mode}", f"--settle {args.settle:g}",
-             f"--measure {args.measure:g}", f"--out {args.out}"]
+    parts = [
+        f"--excitation {args.excitation}" if args.excitation else "",
+        f"--feed-mass {args.feed_mass}",
+        f"--omega-ss {args.omega_ss}",
+        f"--mode {args.mode}",
+        f"--settle {args.settle:g}",
+        f"--measure {args.measure:g}",
+        f"--out {args.out}",
+    ]
     # everything else that changes a result, so that the recorded command reproduces the sweep
     if args.tolerance != 0.005:
         parts.append(f"--tolerance {args.tolerance:g}")
@@ -139,7 +212,11 @@ def _describe(args) -> list[str]:
         parts.append("--eliminator-stop")
     if args.params:
         parts.append(f"--params {args.params}")
-    for flag, value in (("--dt", args.dt), ("--substeps", args.substeps), ("--integrator", args.integrator)):
+    for flag, value in (
+        ("--dt", args.dt),
+        ("--substeps", args.substeps),
+        ("--integrator", args.integrator),
+    ):
         if value is not None:
             parts.append(f"{flag} {value:g}" if isinstance(value, float) else f"{flag} {value}")
     if args.plain:
@@ -155,15 +232,22 @@ def _print_summary(doc: dict, out) -> None:
     from conveyor_twin.sweep.summary import COARSE_SPEEDS
 
     run = doc["run"]
-    print(f"sweep: {doc['points']} points in {out} ({run['computed']} computed now, {run['reused']} taken over, "
-          f"{len(run['errors'])} failed) in {run['wall_time_s']:.1f} s")
+    print(
+        f"sweep: {doc['points']} points in {out} ({run['computed']} computed now, {run['reused']} taken over, "
+        f"{len(run['errors'])} failed) in {run['wall_time_s']:.1f} s"
+    )
     for exc, per in doc["analysis"]["excitations"].items():
         for cont, a in per.items():
             mp = a.get("meeting_point")
-            where = (f"curves closest at {mp['speed_rad_s']:.2f} rad/s: {mp['velocity_m_s']:.3f} m/s, spread "
-                     f"{mp['spread_m_s']:.3f} m/s over {', '.join(f'{m:g}' for m in mp['feed_masses_kg'])} kg"
-                     if mp else f"no self-attuning point ({a.get('meeting_point_error', '')})")
+            where = (
+                f"curves closest at {mp['speed_rad_s']:.2f} rad/s: {mp['velocity_m_s']:.3f} m/s, spread "
+                f"{mp['spread_m_s']:.3f} m/s over {', '.join(f'{m:g}' for m in mp['feed_masses_kg'])} kg"
+                if mp
+                else f"no self-attuning point ({a.get('meeting_point_error', '')})"
+            )
             if mp and a["band_speeds_per_mass"] < COARSE_SPEEDS:
                 where += f" (coarse: {a['band_speeds_per_mass']} speeds per mass near resonance, indicative only)"
-            print(f"  {exc} N {cont}: {a['synchronised']}/{a['points']} synchronised, {a['settled']} settled; {where}")
+            print(
+                f"  {exc} N {cont}: {a['synchronised']}/{a['points']} synchronised, {a['settled']} settled; {where}"
+            )
     print(f"  files: {', '.join(['sweep.csv', 'summary.json', *doc['figures']])}")

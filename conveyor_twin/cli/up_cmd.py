@@ -8,6 +8,7 @@ still starting (a SIGINT there is a KeyboardInterrupt traceback from the middle 
 SIGKILL for one that hangs. A node that ends on its own stops the twin. The exit status is 0 only if every node
 ended cleanly.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,14 +37,25 @@ _STOP_GRACE_S = 10.0
 #: how long ``up`` looks for a twin of the same name already on the graph (discovery takes a moment)
 _GRAPH_LOOK_S = 2.0
 #: the twin's TCP ports, moved by --port-offset
-PORT_PARAMS = {"drive_node": ("modbus_port",), "viz_node": ("serve_grpc_port", "serve_web_port", "spawn_port")}
+PORT_PARAMS = {
+    "drive_node": ("modbus_port",),
+    "viz_node": ("serve_grpc_port", "serve_web_port", "spawn_port"),
+}
 #: the environment a client needs to find this twin
-_GRAPH_ENV = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS", "RMW_IMPLEMENTATION")
+_GRAPH_ENV = (
+    "ROS_DOMAIN_ID",
+    "ROS_AUTOMATIC_DISCOVERY_RANGE",
+    "ROS_STATIC_PEERS",
+    "RMW_IMPLEMENTATION",
+)
 
 #: (command, what it does): each line pastes into a shell as it is
 _HINTS = (
     ("conveyor-twin start", "run the drive"),
-    ("conveyor-twin set-frequency 50.9", "frequency setpoint, Hz (--unit rad_s: synchronous speed)"),
+    (
+        "conveyor-twin set-frequency 50.9",
+        "frequency setpoint, Hz (--unit rad_s: synchronous speed)",
+    ),
     ("conveyor-twin stop", "ramp the drive down to standstill (reset-fault clears a fault)"),
     ("conveyor-twin set-feed-mass 2.0", "feed mass, kg"),
     ("conveyor-twin pause", "hold simulation time (resume, step [--duration S], reset)"),
@@ -55,30 +67,66 @@ _HINTS = (
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("up", help="run the whole twin (sim, drive, analysis, visualisation)",
-                       description=__doc__.splitlines()[0].split(": ", 1)[1])
-    p.add_argument("--duration", type=positive_float, metavar="S", help="stop after S wall seconds")
-    p.add_argument("--params", metavar="FILE", help="ROS 2 parameters file for all nodes (default: the shipped one)")
-    p.add_argument("--rerun", metavar="MODE", help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
-                                                   "save=PATH[,overwrite], off; comma-separated)")
+    p = sub.add_parser(
+        "up",
+        help="run the whole twin (sim, drive, analysis, visualisation)",
+        description=__doc__.splitlines()[0].split(": ", 1)[1],
+    )
+    p.add_argument(
+        "--duration", type=positive_float, metavar="S", help="stop after S wall seconds"
+    )
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        help="ROS 2 parameters file for all nodes (default: the shipped one)",
+    )
+    p.add_argument(
+        "--rerun",
+        metavar="MODE",
+        help="viz_node's rerun_mode (spawn, serve, connect[=URL], "
+        "save=PATH[,overwrite], off; comma-separated)",
+    )
     p.add_argument("--no-viz", action="store_true", help="do not start the visualisation node")
     start = p.add_mutually_exclusive_group()
-    start.add_argument("--scenario", metavar="FILE",
-                       help="play this scenario file on the live twin (default: the shipped demo, "
-                            f"config/scenarios/{DEMO})")
-    start.add_argument("--idle", action="store_true",
-                       help="start at rest with the drive stopped and play nothing")
-    p.add_argument("--network", action="store_true",
-                   help="let DDS use the network as the environment says (default: this host only, sockets on "
-                        "127.0.0.1, unless ROS_AUTOMATIC_DISCOVERY_RANGE or a Fast DDS profile is set)")
-    p.add_argument("--namespace", type=ros_namespace, default="", metavar="NS",
-                   help="run the twin in namespace NS, with its own clock /NS/clock (default: the root)")
-    p.add_argument("--port-offset", type=int, default=0, metavar="N",
-                   help="add N to every TCP port of the twin (drive_node's modbus_port, viz_node's "
-                        "serve_grpc_port, serve_web_port, spawn_port), so that several twins can serve at "
-                        "once (default 0)")
-    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[], metavar="ARGS",
-                   help="the rest of the command line goes to every node, after up's own --ros-args")
+    start.add_argument(
+        "--scenario",
+        metavar="FILE",
+        help="play this scenario file on the live twin (default: the shipped demo, "
+        f"config/scenarios/{DEMO})",
+    )
+    start.add_argument(
+        "--idle", action="store_true", help="start at rest with the drive stopped and play nothing"
+    )
+    p.add_argument(
+        "--network",
+        action="store_true",
+        help="let DDS use the network as the environment says (default: this host only, sockets on "
+        "127.0.0.1, unless ROS_AUTOMATIC_DISCOVERY_RANGE or a Fast DDS profile is set)",
+    )
+    p.add_argument(
+        "--namespace",
+        type=ros_namespace,
+        default="",
+        metavar="NS",
+        help="run the twin in namespace NS, with its own clock /NS/clock (default: the root)",
+    )
+    p.add_argument(
+        "--port-offset",
+        type=int,
+        default=0,
+        metavar="N",
+        help="add N to every TCP port of the twin (drive_node's modbus_port, viz_node's "
+        "serve_grpc_port, serve_web_port, spawn_port), so that several twins can serve at "
+        "once (default 0)",
+    )
+    p.add_argument(
+        "--ros-args",
+        dest="ros_args",
+        nargs=argparse.REMAINDER,
+        default=[],
+        metavar="ARGS",
+        help="the rest of the command line goes to every node, after up's own --ros-args",
+    )
     p.set_defaults(run=run)
 
 
@@ -109,12 +157,25 @@ def _yaml_string(text: str) -> str:
     return "'" + text.replace("'", "''") + "'"
 
 
-def node_command(name: str, sim_time: bool, params: str | None, rerun: str | None, namespace: str = "",
-                 ports: dict[str, int] | None = None, ros_args: list[str] | None = None,
-                 overlay: str | None = None) -> list[str]:
+def node_command(
+    name: str,
+    sim_time: bool,
+    params: str | None,
+    rerun: str | None,
+    namespace: str = "",
+    ports: dict[str, int] | None = None,
+    ros_args: list[str] | None = None,
+    overlay: str | None = None,
+) -> list[str]:
     from conveyor_twin.nodes.interface import namespace_remaps
 
-    cmd = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args", *namespace_remaps(namespace)]
+    cmd = [
+        sys.executable,
+        "-m",
+        f"conveyor_twin.nodes.{name}",
+        "--ros-args",
+        *namespace_remaps(namespace),
+    ]
     if params is not None:
         cmd += ["--params-file", params]
     if overlay is not None and name != "viz_node":
@@ -130,7 +191,9 @@ def node_command(name: str, sim_time: bool, params: str | None, rerun: str | Non
 
 
 def _exit_text(code: int) -> str:
-    return f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
+    return (
+        f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
+    )
 
 
 def twin_ports(name: str, params: str | None, namespace: str, offset: int) -> dict[str, int]:
@@ -144,8 +207,10 @@ def twin_ports(name: str, params: str | None, namespace: str, offset: int) -> di
     ports = {p: values[p] + offset for p in PORT_PARAMS[name]}
     bad = {p: v for p, v in ports.items() if not 1 <= v <= 65535}
     if bad:
-        raise ConfigError(f"--port-offset {offset} moves {', '.join(f'{p} to {v}' for p, v in bad.items())}; "
-                          "allowed: ports in [1, 65535]")
+        raise ConfigError(
+            f"--port-offset {offset} moves {', '.join(f'{p} to {v}' for p, v in bad.items())}; "
+            "allowed: ports in [1, 65535]"
+        )
     return ports
 
 
@@ -168,10 +233,19 @@ def hints(namespace: str, environ=None) -> str:
     env.setdefault("ROS_DOMAIN_ID", "0")
     ns = f" --namespace {namespace}" if namespace else ""
     # the command as this shell found it: a venv's console script may not be on a new shell's PATH
-    prog = "conveyor-twin" if shutil.which("conveyor-twin") else f"{shlex.quote(sys.executable)} -m conveyor_twin.cli.main"
-    lines = ["talk to it from another shell (each line pastes as it is):",
-             "  export " + " ".join(f"{k}={shlex.quote(v)}" for k, v in env.items())]
-    lines += [f"  {command.replace('conveyor-twin', prog, 1) + ns:<56} # {what}" for command, what in _HINTS]
+    prog = (
+        "conveyor-twin"
+        if shutil.which("conveyor-twin")
+        else f"{shlex.quote(sys.executable)} -m conveyor_twin.cli.main"
+    )
+    lines = [
+        "talk to it from another shell (each line pastes as it is):",
+        "  export " + " ".join(f"{k}={shlex.quote(v)}" for k, v in env.items()),
+    ]
+    lines += [
+        f"  {command.replace('conveyor-twin', prog, 1) + ns:<56} # {what}"
+        for command, what in _HINTS
+    ]
     return "\n".join(lines + ["Ctrl-C stops the twin."])
 
 
@@ -214,12 +288,16 @@ def _wait(children: list[_Child]) -> None:
 
 
 def _nodes(args) -> list[tuple[str, bool]]:
-    return [(name, sim_time) for name, sim_time in NODES if not (name == "viz_node" and args.no_viz)]
+    return [
+        (name, sim_time) for name, sim_time in NODES if not (name == "viz_node" and args.no_viz)
+    ]
 
 
 def run(args) -> int:
     if args.params is not None and not os.path.isfile(args.params):
-        print(f"conveyor-twin up: error: parameters file '{args.params}' not found", file=sys.stderr)
+        print(
+            f"conveyor-twin up: error: parameters file '{args.params}' not found", file=sys.stderr
+        )
         return 2
     params = os.path.abspath(args.params) if args.params is not None else None
     ports = {}
@@ -236,7 +314,9 @@ def run(args) -> int:
     except ConfigError as exc:
         print(f"conveyor-twin up: error: {exc}", file=sys.stderr)
         return 2
-    env, dds_note = dds_scope.node_environment(os.environ, args.network, dds_scope.shipped_profile())
+    env, dds_note = dds_scope.node_environment(
+        os.environ, args.network, dds_scope.shipped_profile()
+    )
     user_environ = dict(os.environ)
     # up's own graph look-up and scenario player talk DDS as its nodes do
     os.environ.update(env)
@@ -244,9 +324,12 @@ def run(args) -> int:
     if running is not None:
         if staged is not None:
             staged.stop()
-        print(f"conveyor-twin up: error: {running} is already on the graph (ROS_DOMAIN_ID="
-              f"{os.environ.get('ROS_DOMAIN_ID', '0')}): start this twin in another namespace "
-              "(--namespace NS) or stop that one", file=sys.stderr)
+        print(
+            f"conveyor-twin up: error: {running} is already on the graph (ROS_DOMAIN_ID="
+            f"{os.environ.get('ROS_DOMAIN_ID', '0')}): start this twin in another namespace "
+            "(--namespace NS) or stop that one",
+            file=sys.stderr,
+        )
         return 2
     stop_requested: list[str] = []
 
@@ -260,16 +343,28 @@ def run(args) -> int:
     try:
         for name, sim_time in _nodes(args):
             if importlib.util.find_spec(f"conveyor_twin.nodes.{name}") is None:
-                print(f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
-                      file=sys.stderr)
+                print(
+                    f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
+                    file=sys.stderr,
+                )
                 continue
             overlay = staged.overlay if staged is not None else None
-            command = node_command(name, sim_time, params, args.rerun, args.namespace, ports[name], args.ros_args,
-                                   overlay)
+            command = node_command(
+                name,
+                sim_time,
+                params,
+                args.rerun,
+                args.namespace,
+                ports[name],
+                args.ros_args,
+                overlay,
+            )
             # own process group (Ctrl-C is ours to pass on, sim first); ends with this process
             process = subprocess.Popen(lifetime.command(command, new_group=True), env=env)
             children.append(_Child(name, process))
-        print(f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}")
+        print(
+            f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}"
+        )
         print(dds_note)
         print(hints(args.namespace, user_environ), flush=True)
         if staged is not None:
@@ -281,8 +376,11 @@ def run(args) -> int:
             failed = next((c for c in children if c.process.poll() is not None), None)
             time.sleep(_POLL_S)
         if failed is not None:
-            print(f"conveyor-twin up: error: {failed.name} {_exit_text(failed.process.returncode)}; "
-                  "stopping the twin", file=sys.stderr)
+            print(
+                f"conveyor-twin up: error: {failed.name} {_exit_text(failed.process.returncode)}; "
+                "stopping the twin",
+                file=sys.stderr,
+            )
         if staged is not None:
             staged.stop()
         killed = _stop(children)
@@ -296,7 +394,10 @@ def run(args) -> int:
         print(f"conveyor-twin up: {name} did not stop and was killed", file=sys.stderr)
     bad = [f"{c.name} ({c.process.returncode})" for c in children if not c.clean]
     if bad:
-        print(f"conveyor-twin up: error: nodes that did not end cleanly: {', '.join(bad)}", file=sys.stderr)
+        print(
+            f"conveyor-twin up: error: nodes that did not end cleanly: {', '.join(bad)}",
+            file=sys.stderr,
+        )
     if bad or failed is not None:
         return 1
     print("conveyor-twin up: all nodes stopped")

@@ -5,6 +5,7 @@ The scenario's start and parameter overrides become one extra ROS parameters fil
 its events are played from a thread of its own, with its own rclpy context, once the nodes run.
 The player prints what it does and each phase's result as one ``phase {json}`` line.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -56,7 +57,9 @@ class StagedScenario:
 
         context = rclpy.Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-        node = rclpy.create_node("scenario_player", namespace=self.namespace or "/", context=context)
+        node = rclpy.create_node(
+            "scenario_player", namespace=self.namespace or "/", context=context
+        )
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         try:
@@ -110,6 +113,10 @@ def prepare_scenario(path: str | None, params: str | None, namespace: str = "") 
     directory = tempfile.mkdtemp(prefix="conveyor_twin_up_")
     overlay = Path(directory) / "scenario_params.yaml"
     # '/**/node' reaches the node in any namespace (a plain 'node' section only the root one)
-    doc = {f"/**/{name}": {"ros__parameters": section} for name, section in sections.items() if section}
+    doc = {
+        f"/**/{name}": {"ros__parameters": section}
+        for name, section in sections.items()
+        if section
+    }
     overlay.write_text(yaml.safe_dump(doc))
     return StagedScenario(scenario, values, str(overlay), directory, namespace)

@@ -89,8 +89,11 @@ def read_yaml(path: Path, unreadable: str, invalid: str) -> Any:
 def read_sections(path: str | Path) -> list[Section]:
     """The node sections of a parameters file, in file order; ConfigError for a broken file."""
     path = Path(path)
-    doc = read_yaml(path, f"cannot read parameters file '{path}'",
-                    f"parameters file '{path}' is not valid YAML")
+    doc = read_yaml(
+        path,
+        f"cannot read parameters file '{path}'",
+        f"parameters file '{path}' is not valid YAML",
+    )
     if not isinstance(doc, dict):
         raise ConfigError(f"parameters file '{path}' must map node names to '{_PARAMS_KEY}'")
     sections: list[Section] = []

@@ -5,6 +5,7 @@ nodes turn the specs into ``ParameterDescriptor`` s; the CLI and the tests load 
 through :func:`load_params_file` (by rcl's rules: params/files.py). Both paths validate with
 :func:`validate_value`, so a value is judged the same way whether it comes from a file, the command line or ``ros2 param set``.
 """
+
 from __future__ import annotations
 
 import math
@@ -52,11 +53,17 @@ class ParamSpec:
 
 def _check_number(spec: ParamSpec, value: Any, where: str) -> None:
     if not math.isfinite(value):
-        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is not finite; allowed: {spec.allowed()}")
+        raise ConfigError(
+            f"{where}parameter '{spec.name}' = {value!r} is not finite; allowed: {spec.allowed()}"
+        )
     if spec.minimum is not None and value < spec.minimum:
-        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is below the minimum; allowed: {spec.allowed()}")
+        raise ConfigError(
+            f"{where}parameter '{spec.name}' = {value!r} is below the minimum; allowed: {spec.allowed()}"
+        )
     if spec.maximum is not None and value > spec.maximum:
-        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is above the maximum; allowed: {spec.allowed()}")
+        raise ConfigError(
+            f"{where}parameter '{spec.name}' = {value!r} is above the maximum; allowed: {spec.allowed()}"
+        )
 
 
 def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
@@ -68,37 +75,56 @@ def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
     kind = spec.kind
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, float):
-            hint = f" (write {float(value)!r}, not {value!r})" if isinstance(value, int) and not isinstance(value, bool) else ""
-            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be a double{hint}; allowed: {spec.allowed()}")
+            hint = (
+                f" (write {float(value)!r}, not {value!r})"
+                if isinstance(value, int) and not isinstance(value, bool)
+                else ""
+            )
+            raise ConfigError(
+                f"{where}parameter '{spec.name}' = {value!r} must be a double{hint}; allowed: {spec.allowed()}"
+            )
         _check_number(spec, value, where)
     elif kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be an integer; allowed: {spec.allowed()}")
+            raise ConfigError(
+                f"{where}parameter '{spec.name}' = {value!r} must be an integer; allowed: {spec.allowed()}"
+            )
         _check_number(spec, value, where)
     elif kind is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be true or false")
     elif kind is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be a string; allowed: {spec.allowed()}")
+            raise ConfigError(
+                f"{where}parameter '{spec.name}' = {value!r} must be a string; allowed: {spec.allowed()}"
+            )
     elif kind is list:
-        if not isinstance(value, (list, tuple)) or any(isinstance(v, bool) or not isinstance(v, float) for v in value):
-            raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} must be a list of doubles")
+        if not isinstance(value, (list, tuple)) or any(
+            isinstance(v, bool) or not isinstance(v, float) for v in value
+        ):
+            raise ConfigError(
+                f"{where}parameter '{spec.name}' = {value!r} must be a list of doubles"
+            )
         for v in value:
             _check_number(spec, v, where)
         value = list(value)
     if spec.choices is not None and value not in spec.choices:
-        raise ConfigError(f"{where}parameter '{spec.name}' = {value!r} is not allowed; allowed: {spec.allowed()}")
+        raise ConfigError(
+            f"{where}parameter '{spec.name}' = {value!r} is not allowed; allowed: {spec.allowed()}"
+        )
     return value
 
 
-def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], where: str = "") -> dict[str, Any]:
+def validate(
+    specs: Iterable[ParamSpec], values: Mapping[str, Any], where: str = ""
+) -> dict[str, Any]:
     """Defaults overlaid with ``values``; unknown names and bad values raise :class:`ConfigError`."""
     by_name = {s.name: s for s in specs}
     unknown = sorted(set(values) - set(by_name))
     if unknown:
         raise ConfigError(
-            f"{where}unknown parameter '{unknown[0]}'; known: {', '.join(sorted(by_name))}")
+            f"{where}unknown parameter '{unknown[0]}'; known: {', '.join(sorted(by_name))}"
+        )
     out = {name: spec.default for name, spec in by_name.items()}
     for name, value in values.items():
         out[name] = validate_value(by_name[name], value, where)
@@ -126,20 +152,31 @@ def default_params_path() -> Path:
     try:
         from ament_index_python.packages import get_package_share_directory
 
-        candidates.append(Path(get_package_share_directory("conveyor_twin")) / "config" / "conveyor_twin.yaml")
+        candidates.append(
+            Path(get_package_share_directory("conveyor_twin")) / "config" / "conveyor_twin.yaml"
+        )
     except Exception:  # noqa: BLE001 - no ament index in a plain checkout is normal
         pass
     import sys
 
-    candidates.append(Path(sys.prefix) / "share" / "conveyor_twin" / "config" / "conveyor_twin.yaml")
+    candidates.append(
+        Path(sys.prefix) / "share" / "conveyor_twin" / "config" / "conveyor_twin.yaml"
+    )
     for c in candidates:
         if c.is_file():
             return c
-    raise ConfigError("the shipped parameters file config/conveyor_twin.yaml was not found; pass --params FILE")
+    raise ConfigError(
+        "the shipped parameters file config/conveyor_twin.yaml was not found; pass --params FILE"
+    )
 
 
-def load_node_params(specs: Iterable[ParamSpec], node_name: str, path: str | Path | None = None,
-                     overrides: Mapping[str, Any] | None = None, namespace: str = "") -> dict[str, Any]:
+def load_node_params(
+    specs: Iterable[ParamSpec],
+    node_name: str,
+    path: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    namespace: str = "",
+) -> dict[str, Any]:
     """Validated parameters of one node: shipped (or given) file, then ``overrides``."""
     specs = list(specs)
     file_path = Path(path) if path is not None else default_params_path()

@@ -65,7 +65,7 @@ class SupplyWatchdog:
     ):
         if not (math.isfinite(timeout_s) and timeout_s > 0.0):
             raise ConfigError(
-                f"supply timeout {timeout_s!r} s is not allowed; allowed: a finite " "value > 0"
+                f"supply timeout {timeout_s!r} s is not allowed; allowed: a finite value > 0"
             )
         if initial is not None:
             check_supply(*initial)
