@@ -39,7 +39,8 @@ def main():
             }
         )
         print(
-            f"{w:9.2f} {d.speed_rad_s:9.3f} {d.rate_per_s:10.5f} {d.time_constant_s:13.1f} {d.stable}",
+            f"{w:9.2f} {d.speed_rad_s:9.3f} {d.rate_per_s:10.5f} {d.time_constant_s:13.1f} "
+            f"{d.stable}",
             flush=True,
         )
     print(json.dumps(rows))

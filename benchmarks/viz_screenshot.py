@@ -1,4 +1,5 @@
-"""Screenshot of the Rerun web viewer showing a live twin: viz_node in serve mode + headless Chromium.
+"""Screenshot of the Rerun web viewer showing a live twin: viz_node in serve mode + headless
+Chromium.
 
 By default the twin is benchmarks/viz_synthetic_twin.py (known signals); ``--sim`` runs the real
 sim_node (presynchronised), drive_node and analysis_node instead, the drive set and started with
@@ -54,7 +55,8 @@ def free_port() -> int:
 
 
 class Chromium:
-    """Headless Chromium driven over the DevTools protocol on fds 3/4 (``--remote-debugging-pipe``)."""
+    """Headless Chromium driven over the DevTools protocol on fds 3/4
+    (``--remote-debugging-pipe``)."""
 
     def __init__(self, width: int, height: int):
         exe = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -70,13 +72,14 @@ class Chromium:
             os.dup2(a, 3)
             os.dup2(b, 4)
 
+        profile = Path(os.environ.get("TMPDIR", "/tmp")) / f"viz_screenshot_{os.getpid()}"
         self._proc = subprocess.Popen(
             [
                 exe,
                 *CHROMIUM_FLAGS,
                 f"--window-size={width},{height}",
                 "--remote-debugging-pipe",
-                f"--user-data-dir={Path(os.environ.get('TMPDIR', '/tmp')) / f'viz_screenshot_{os.getpid()}'}",
+                f"--user-data-dir={profile}",
                 "about:blank",
             ],
             close_fds=False,
@@ -140,7 +143,8 @@ class Chromium:
 
 
 def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
-    """sim_node (presynchronised at omega), drive_node and analysis_node; the drive set to omega and started."""
+    """sim_node (presynchronised at omega), drive_node and analysis_node; the drive set to omega
+    and started."""
 
     def node(name: str, *params: str) -> subprocess.Popen:
         args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
@@ -164,7 +168,7 @@ def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n", 1)[0])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
     parser.add_argument(
         "--sim", action="store_true", help="the real sim_node, drive_node and analysis_node"

@@ -46,7 +46,8 @@ class GraphNode:
         timeout_s: float | None = None,
         what: str = "condition",
     ) -> None:
-        """Spin until ``condition()`` is true; fail the test after ``timeout_s`` naming ``what``."""
+        """Spin until ``condition()`` is true; fail the test after ``timeout_s`` naming
+        ``what``."""
         limit = self.client.timeout_s if timeout_s is None else timeout_s
         assert self.client.spin_until(lambda: bool(condition()), limit), (
             f"timed out after {limit:g} s waiting for {what}"

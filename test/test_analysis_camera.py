@@ -10,7 +10,8 @@ from conveyor_twin.errors import ConfigError
 
 
 def ramp_stream(rate_hz=1000.0, duration_s=1.0, offset_s=0.0003):
-    """A stream whose value is its own stamp: a frame's value tells which sample the camera took."""
+    """A stream whose value is its own stamp: a frame's value tells which sample the camera
+    took."""
     t = offset_s + np.arange(0.0, duration_s, 1.0 / rate_hz)
     return t, t.copy()
 

@@ -86,7 +86,8 @@ def amplitude_curve(f_hz):
 
 
 def test_a_slow_ramp_down_record_traces_the_characteristic():
-    """The lab's method on a synthetic 0.1 Hz/s ramp 26.6 Hz -> 0, filmed at the defaults: 5 % target."""
+    """The lab's method on a synthetic 0.1 Hz/s ramp 26.6 Hz -> 0, filmed at the defaults: 5 %
+    target."""
     rate_hz_s, f0 = 0.1, 26.6
     dt = 1e-3
     t = np.arange(0.0, f0 / rate_hz_s + 5.0, dt)

@@ -1,4 +1,5 @@
-"""The ROS-free measurement pipeline fed like analysis_node feeds it (1 kHz trough, 200 Hz feed, drive)."""
+"""The ROS-free measurement pipeline fed like analysis_node feeds it (1 kHz trough, 200 Hz feed,
+drive)."""
 
 import dataclasses
 import math
@@ -69,8 +70,8 @@ def test_without_a_reference_the_nyquist_check_is_unknown():
 def drive_ramp(
     p, t_start, f_start_hz, f_end_hz, rate_hz_s, hold_s=0.0, amplitude=lambda f: 1.5e-3
 ):
-    """Drive output ramps f_start -> f_end (electrical Hz, 20 Hz updates), vibrators follow at f/pole_pairs;
-    the trough is streamed at 1 kHz in chunks of 50 ms."""
+    """Drive output ramps f_start -> f_end (electrical Hz, 20 Hz updates), vibrators follow at
+    f/pole_pairs; the trough is streamed at 1 kHz in chunks of 50 ms."""
     dt = 1e-3
     duration = (f_start_hz - f_end_hz) / rate_hz_s + hold_s
     t = t_start + np.arange(0.0, duration, dt)

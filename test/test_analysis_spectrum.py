@@ -1,4 +1,5 @@
-"""FFT analysis of camera windows: accuracy targets, tapers, the motion ellipse, plain-array use."""
+"""FFT analysis of camera windows: accuracy targets, tapers, the motion ellipse, plain-array
+use."""
 
 import math
 
@@ -31,7 +32,8 @@ def filmed_vibration(
     phase=0.3,
     noise_std_m=DEFAULTS.noise_std_m,
 ):
-    """A rectilinear harmonic trough motion, streamed at 1 kHz and filmed with the default camera."""
+    """A rectilinear harmonic trough motion, streamed at 1 kHz and filmed with the default
+    camera."""
     duration_s = DEFAULTS.window_s if duration_s is None else duration_s
     t = np.arange(0.0, duration_s + 0.05, 1.0 / RAW_RATE_HZ)
     s = amplitude_m * np.sin(2 * np.pi * frequency_hz * t + phase)
@@ -88,8 +90,8 @@ def test_the_spectrum_is_single_sided_and_gain_corrected():
         assert np.abs(c).max() == pytest.approx(
             2e-3, rel=1e-3
         )  # (the linear detrend touches it a little)
-    # between bins the flat-top's spectrum keeps the amplitude, the Hann's loses ~15 % (scalloping) -
-    # which is why the scalar amplitude is read off the refined frequency, not off the bins
+    # between bins the flat-top's spectrum keeps the amplitude, the Hann's loses ~15 % (scalloping)
+    # - which is why the scalar amplitude is read off the refined frequency, not off the bins
     assert np.abs(amplitude_spectrum(half_bin, fs, "flattop")[1]).max() == pytest.approx(
         2e-3, rel=0.01
     )

@@ -19,7 +19,8 @@ COLUMNS = np.repeat(
 
 def hopping_feed(velocities, duration_s, rate_hz=200.0, seed=0):
     """Particle x: forward hops once a vibration period (a smooth step while in flight, still while
-    stuck), each particle at its own phase, plus the trough's 26 Hz horizontal motion under them."""
+    stuck), each particle at its own phase, plus the trough's 26 Hz horizontal motion under
+    them."""
     rng = np.random.default_rng(seed)
     phases = rng.uniform(0.0, 1.0, len(velocities))
     period = 1.0 / VIBRATION_HZ

@@ -191,12 +191,14 @@ def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env):
         (
             "sim_node:\n  ros__parameters:\n    feed_mass_kg: -1.0\n",
             [],
-            "conveyor-twin up: error: bad.yaml: sim_node: parameter 'feed_mass_kg' = -1.0 is below the minimum",
+            "conveyor-twin up: error: bad.yaml: sim_node: parameter 'feed_mass_kg' = -1.0 is "
+            "below the minimum",
         ),
         (
             "drive_node:\n  ros__parameters:\n    max_frequency_hz: 10.0\n",
             ["--namespace", "/line2"],
-            "conveyor-twin up: error: bad.yaml: section 'drive_node' applies to no node of this twin",
+            "conveyor-twin up: error: bad.yaml: section 'drive_node' applies to no node of this "
+            "twin",
         ),
         (
             "/**:\n  ros__parameters:\n    use_sim_time: false\n",

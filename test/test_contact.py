@@ -53,8 +53,8 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
 
 @pytest.mark.parametrize("feed_mass", [0.3, 4.0])
 def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
-    """Eq. 7 unloads along k R^2: round-off alone lets a resting contact creep deeper, but only within
-    its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest."""
+    """Eq. 7 unloads along k R^2: round-off alone lets a resting contact creep deeper, but only
+    within its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest."""
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     record = sim.advance(0.2, 1e-4)
     load_over_k = _load_over_k(feed_mass)
@@ -66,7 +66,8 @@ def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
 
 
 def _drop(feed_mass, height, values):
-    """Drop column 0's bottom particle from ``height`` onto the still trough; return v_out / v_in."""
+    """Drop column 0's bottom particle from ``height`` onto the still trough; return v_out /
+    v_in."""
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass, **values})
     s = sim.state
     for j in range(1, L.N_LAYERS):  # upper layers far above: they fall freely, out of the way
@@ -99,7 +100,8 @@ def test_dropped_particle_rebounds_with_the_restitution_of_eq_7_at_default_setti
 
 
 def test_plain_paper_step_overestimates_the_rebound_of_light_particles():
-    """dt = 1e-5 s under-resolves a contact period of ~1e-4 s: the effective restitution is far off."""
+    """dt = 1e-5 s under-resolves a contact period of ~1e-4 s: the effective restitution is far
+    off."""
     m = 0.3 / L.N_PARTICLES
     expected = _bilinear_rebound_ratio(m, math.sqrt(2 * G * 0.005))
     plain = _drop(0.3, 0.005, {"integrator": "monolithic", "contact_substeps": 1})

@@ -108,8 +108,8 @@ def ramp_rate_hz_s(supply, lo_hz, hi_hz):
 
 @pytest.fixture
 def drive():
-    """A drive_node in this process beside the probe, on the probe's executor (the tests on the wall
-    clock need no process of their own; the one on simulation time below starts one)."""
+    """A drive_node in this process beside the probe, on the probe's executor (the tests on the
+    wall clock need no process of their own; the one on simulation time below starts one)."""
     # 3 s to 60 Hz: 20 Hz/s. The default skip band stays in: the ramp crosses it at the same rate.
     node = DriveNode(
         {

@@ -11,8 +11,12 @@ import psutil
 from test_cli_clients import CLI, wait_for
 from test_sim_node import ROOT
 from processes import stop_process
-from test_viz_serve_loopback import _env, _free_port, served  # noqa: F401 - served is a fixture
+import test_viz_serve_loopback
+from test_viz_serve_loopback import _env, _free_port
 from test_viz_serve_loopback import _viz as _viz_cmd
+
+#: the fixture of a serve-mode viz_node (process, ports), taken over from the serve tests
+served = test_viz_serve_loopback.served
 
 
 def _gone(proc: psutil.Process) -> bool:

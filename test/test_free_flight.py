@@ -38,7 +38,8 @@ def test_free_flight_step_reproduces_the_substepped_feed_to_round_off_over_a_vib
     surface, _ = surface_under_columns(rec, sim.p)
     gaps = rec.eta - np.concatenate([surface, rec.eta[:, : L.N_PARTICLES - L.N_COLUMNS]], axis=1)
     assert (gaps > 0.0).all(axis=1).mean() > 0.3
-    # round-off, grown by the impacts; one missed contact would move the trough's velocity by ~1e-5 m/s
+    # round-off, grown by the impacts; one missed contact would move the trough's velocity by ~1e-5
+    # m/s
     np.testing.assert_allclose(s_free[: L.N_MACHINE], s_sub[: L.N_MACHINE], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(
         s_free[L.ETA : L.ETA + L.N_PARTICLES],

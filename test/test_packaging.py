@@ -54,7 +54,8 @@ def install_base(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def sourced(install_base) -> dict[str, str]:
-    """The variables `source install/setup.bash` sets or changes, as a ROS user's shell has them."""
+    """The variables `source install/setup.bash` sets or changes, as a ROS user's shell has
+    them."""
     result = subprocess.run(
         ["bash", "-c", 'source "$1" && env -0', "bash", str(install_base / "setup.bash")],
         capture_output=True,
@@ -172,7 +173,8 @@ def test_installed_node_stays_up_and_exits_0_on_sigint(
             time.sleep(0.1)
         if proc.poll() is not None:
             pytest.fail(
-                f"{executable} exited by itself with status {proc.returncode}:\n{err_file.read_text()}"
+                f"{executable} exited by itself with status "
+                f"{proc.returncode}:\n{err_file.read_text()}"
             )
         # Ctrl-C in the terminal of `ros2 run` signals the whole process group.
         os.killpg(proc.pid, signal.SIGINT)

@@ -115,7 +115,8 @@ def test_a_file_gives_each_node_what_rclpy_gives_it(tmp_path, namespace):
     [
         (
             "drive_nod:\n  ros__parameters:\n    max_frequency_hz: 10.0\n",
-            "p.yaml: unknown node section 'drive_nod'; known nodes: analysis_node, drive_node, sim_node, viz_node",
+            "p.yaml: unknown node section 'drive_nod'; known nodes: analysis_node, drive_node, "
+            "sim_node, viz_node",
         ),
         (
             "/**/drive_node:\n  ros__parameters:\n    max_frequency: 10.0\n",

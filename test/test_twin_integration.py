@@ -29,8 +29,8 @@ POLE_PAIRS = 2
 ACCEL_TIME_S = 2.0  # 0 -> 60 Hz: 30 Hz/s
 MAX_HZ = 60.0
 SLIP = 0.1  # the drive's breakdown_slip (shipped)
-#: how far (simulation time) the sim may apply a supply after the drive stamped it: the drive ticks on
-#: /clock, the sim takes the new supply at its next chunk
+#: how far (simulation time) the sim may apply a supply after the drive stamped it: the drive ticks
+#: on /clock, the sim takes the new supply at its next chunk
 SUPPLY_LATENCY_S = 0.1
 HAS_ANALYSIS = importlib.util.find_spec("conveyor_twin.nodes.analysis_node") is not None
 LATCHED = QoSProfile(
@@ -214,9 +214,9 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
             name,
             result.reason,
         )
-    # A supply the motors cannot have: break-down above synchronous, and not a number. The sim reads
-    # the topic at depth 1, so the drive's next supply (100 Hz) may overwrite one before it is taken:
-    # sent until refused.
+    # A supply the motors cannot have: break-down above synchronous, and not a number. The sim
+    # reads the topic at depth 1, so the drive's next supply (100 Hz) may overwrite one before it
+    # is taken: sent until refused.
     for velocity, shown in (
         ([100.0, 150.0], "above the synchronous speed"),
         ([math.nan, 0.0], "nan"),
@@ -249,7 +249,8 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
 
 
 def test_twin_stops_cleanly_on_sigint_sim_first(twin):
-    # The order `conveyor-twin up` uses: with the sim stopped no sample is in flight when the others stop.
+    # The order `conveyor-twin up` uses: with the sim stopped no sample is in flight when the
+    # others stop.
     _, nodes = twin
     for stage in (nodes[:1], nodes[1:]):
         for _, proc, _ in stage:

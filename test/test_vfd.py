@@ -1,4 +1,5 @@
-"""The VFD core (conveyor_twin.drive.vfd): ramps, limits, skip bands, run/stop, faults, bad setpoints."""
+"""The VFD core (conveyor_twin.drive.vfd): ramps, limits, skip bands, run/stop, faults, bad
+setpoints."""
 
 import math
 

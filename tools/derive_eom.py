@@ -5,7 +5,8 @@ phi1, phi2, tau], the kinetic energy T, the potential V and the Rayleigh dissipa
 derives
 
     M(q) = d^2 T / dq_dot^2,
-    rhs(q, q_dot) = Q_nc - sum_j d^2 L/(dq_dot_i dq_j) q_dot_j + dL/dq_i,   Q_nc = -dD/dq_dot + motors,
+    rhs(q, q_dot) = Q_nc - sum_j d^2 L/(dq_dot_i dq_j) q_dot_j + dL/dq_i,
+    Q_nc = -dD/dq_dot + motors,
 
 so that M q_ddot = rhs. Nothing here is shared with the numba kernels in
 conveyor_twin/physics/machine.py: the tests evaluate both at random states and compare.
@@ -124,7 +125,8 @@ def derive():
 
 
 def lambdified():
-    """Numerical functions M(q, params) and rhs(q, qd, params) (numpy), params in PARAM_NAMES order."""
+    """Numerical functions M(q, params) and rhs(q, qd, params) (numpy), params in PARAM_NAMES
+    order."""
     q, qd, P, M, rhs = derive()
     params = [P[n] for n in PARAM_NAMES]
     return (sp.lambdify([q, params], M, "numpy"), sp.lambdify([q, qd, params], rhs, "numpy"))

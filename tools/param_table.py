@@ -21,9 +21,10 @@ def render() -> str:
     lines = [
         "# Parameters",
         "",
-        "Generated from the `ParamSpec` declarations in `conveyor_twin/params/` by `tools/param_table.py`; "
-        "the values the twin runs with are in `config/conveyor_twin.yaml`. *dynamic*: may be changed while "
-        "the node runs (`ros2 param set`, or `conveyor-twin set-feed-mass`).",
+        "Generated from the `ParamSpec` declarations in `conveyor_twin/params/` by "
+        "`tools/param_table.py`; the values the twin runs with are in "
+        "`config/conveyor_twin.yaml`. *dynamic*: may be changed while the node runs (`ros2 param "
+        "set`, or `conveyor-twin set-feed-mass`).",
         "",
     ]
     for node, module, name in SECTIONS:

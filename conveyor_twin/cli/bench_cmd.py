@@ -41,8 +41,9 @@ def run(args) -> int:
         return 0
     for label, r in (("default", result), ("plain (paper)", result["plain"])):
         print(
-            f"{label:14s} {r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} sub-steps: "
-            f"real-time factor {r['real_time_factor']:.2f} (min {r['real_time_factor_min']:.2f}, "
-            f"max {r['real_time_factor_max']:.2f}), {r['steps_per_second']:.3g} steps/s"
+            f"{label:14s} {r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} "
+            f"sub-steps: real-time factor {r['real_time_factor']:.2f} (min "
+            f"{r['real_time_factor_min']:.2f}, max {r['real_time_factor_max']:.2f}), "
+            f"{r['steps_per_second']:.3g} steps/s"
         )
     return 0

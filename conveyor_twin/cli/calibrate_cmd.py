@@ -1,4 +1,5 @@
-"""conveyor-twin calibrate: fit chosen parameters on the linear model and write a separately named parameters file."""
+"""conveyor-twin calibrate: fit chosen parameters on the linear model and write a separately named
+parameters file."""
 
 from __future__ import annotations
 
@@ -8,11 +9,12 @@ from conveyor_twin.cli.common import emit_json, positive_float
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "calibrate",
-        help="fit parameters (e.g. k_tau) to a resonance or amplitude points; write a new params file",
-        description="An explicit calibration: fits the named parameters of the linearised machine to a target "
-        "second-resonance frequency at a feed mass and/or to measured amplitude-frequency points, and "
-        "writes a copy of the parameters file with the fitted lines changed and marked CALIBRATED. "
-        "The shipped Table 1 file is never changed.",
+        help="fit parameters (e.g. k_tau) to a resonance or amplitude points; write a new params "
+        "file",
+        description="An explicit calibration: fits the named parameters of the linearised machine "
+        "to a target second-resonance frequency at a feed mass and/or to measured "
+        "amplitude-frequency points, and writes a copy of the parameters file with the fitted "
+        "lines changed and marked CALIBRATED. The shipped Table 1 file is never changed.",
     )
     p.add_argument(
         "--parameter",
@@ -37,7 +39,8 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--points",
         metavar="CSV",
-        help="amplitude-frequency points: columns omega_rad_s, amplitude_m, feed_mass_kg, excitation_n",
+        help="amplitude-frequency points: columns omega_rad_s, amplitude_m, feed_mass_kg, "
+        "excitation_n",
     )
     p.add_argument(
         "--params", metavar="FILE", help="parameters file to start from (default: the shipped one)"
@@ -46,7 +49,8 @@ def add_parser(sub) -> None:
         "--out",
         required=True,
         metavar="FILE",
-        help="the calibrated parameters file to write (an existing file not made by calibrate is refused)",
+        help="the calibrated parameters file to write (an existing file not made by calibrate is "
+        "refused)",
     )
     p.add_argument(
         "--overwrite", action="store_true", help="replace an existing --out file whatever made it"
@@ -104,7 +108,8 @@ def run(args) -> int:
     masses = args.feed_mass or [0.3] * len(targets_w)
     if len(masses) != len(targets_w):
         raise ConfigError(
-            f"{len(targets_w)} --target-rad-s but {len(masses)} --feed-mass; give one mass per target"
+            f"{len(targets_w)} --target-rad-s but {len(masses)} --feed-mass; give one mass per "
+            "target"
         )
     points = _read_points(args.points) if args.points else []
     if not targets_w and not points:

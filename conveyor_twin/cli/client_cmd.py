@@ -1,9 +1,9 @@
 """Clients of a running twin: the drive, the simulation's world control, parameters and status.
 
 Each joins the ROS graph of the environment (ROS_DOMAIN_ID ...) in the twin's namespace
-(``--namespace``, default ``$ROS_NAMESPACE``), does one thing with a timeout and leaves. A twin that
-does not answer in time is one line on stderr and exit status 1; a request the twin refuses (a bad
-feed mass, a drive that cannot start, an unknown parameter) is its reason on stderr and exit 2.
+(``--namespace``, default ``$ROS_NAMESPACE``), does one thing with a timeout and leaves. A twin
+that does not answer in time is one line on stderr and exit status 1; a request the twin refuses (a
+bad feed mass, a drive that cannot start, an unknown parameter) is its reason on stderr and exit 2.
 """
 
 from __future__ import annotations
@@ -206,7 +206,7 @@ def _set_feed_mass(args, client: TwinClient) -> int:
     return _set_sim_parameter(args, client, "feed_mass_kg", float(args.kg), " kg")
 
 
-# --- param ----------------------------------------------------------------------------------------
+# --- param ---------------------------------------------------------------------------------------
 
 
 def _param(args, client: TwinClient) -> int:
@@ -288,11 +288,12 @@ def describe_text(d) -> str:
     return "\n".join(lines)
 
 
-# --- status ---------------------------------------------------------------------------------------
+# --- status --------------------------------------------------------------------------------------
 
 
 class _Observer:
-    """Subscriptions behind ``status``: the latest diagnostics of each node and a window of samples."""
+    """Subscriptions behind ``status``: the latest diagnostics of each node and a window of
+    samples."""
 
     def __init__(self, client: TwinClient):
         from diagnostic_msgs.msg import DiagnosticArray
@@ -424,10 +425,12 @@ def status_screen(obs: _Observer) -> str:
     lines = []
     if sim:
         lines.append(
-            f"simulation  {sim.get('state', '?')}, t = {_fmt(sim.get('sim_time_s'), '.3f', ' s')}, "
-            f"real-time factor {_fmt(sim.get('real_time_factor'), '.3f')} "
-            f"(target {sim.get('target_real_time_factor', '-')}), lag {_fmt(sim.get('lag_s'), '.3f', ' s')}"
-            f" [{_LEVELS.get(sim['level'], '?')}: {sim['message']}]"
+            f"simulation  {sim.get('state', '?')}, t = "
+            f"{_fmt(sim.get('sim_time_s'), '.3f', ' s')}, real-time factor "
+            f"{_fmt(sim.get('real_time_factor'), '.3f')} (target "
+            f"{sim.get('target_real_time_factor', '-')}), lag "
+            f"{_fmt(sim.get('lag_s'), '.3f', ' s')} [{_LEVELS.get(sim['level'], '?')}: "
+            f"{sim['message']}]"
         )
         lines.append(
             f"feed        {_fmt(sim.get('feed_mass_kg'), 'g', ' kg')}, "
@@ -449,7 +452,10 @@ def status_screen(obs: _Observer) -> str:
         lines.append(f"vibrators   {obs.speeds[0]:.2f} / {obs.speeds[1]:.2f} rad/s")
     amplitude = obs.trough_amplitude_m()
     if amplitude is not None:
-        line = f"trough      amplitude {amplitude * 1e3:.4f} mm (RMS x sqrt 2 over {len(obs.trough)} samples)"
+        line = (
+            f"trough      amplitude {amplitude * 1e3:.4f} mm "
+            f"(RMS x sqrt 2 over {len(obs.trough)} samples)"
+        )
         if obs.vibration is not None:
             f, a, d = obs.vibration
             line += f"; camera: {a * 1e3:.4f} mm at {math.degrees(d):.1f} deg, {f:.3f} Hz"

@@ -1,4 +1,5 @@
-"""Argument helpers shared by the subcommands: parameters file, numeric checks, namespace, JSON output."""
+"""Argument helpers shared by the subcommands: parameters file, numeric checks, namespace, JSON
+output."""
 
 from __future__ import annotations
 

@@ -52,8 +52,8 @@ def run(args) -> int:
     for m in modes:
         x, y, a, t = m.shape
         print(
-            f"  {m.natural_frequency_rad_s:8.3f} rad/s  zeta {m.damping_ratio:.5f}  shape x {x:+.3f} y {y:+.3f} "
-            f"alpha {a:+.3f} tau {t:+.3f}"
+            f"  {m.natural_frequency_rad_s:8.3f} rad/s  zeta {m.damping_ratio:.5f}  shape x "
+            f"{x:+.3f} y {y:+.3f} alpha {a:+.3f} tau {t:+.3f}"
         )
     print(f"Frahm frequency sqrt(k_tau/m_e) = {result['frahm_frequency_rad_s']:.3f} rad/s")
     return 0

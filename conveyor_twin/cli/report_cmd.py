@@ -1,4 +1,5 @@
-"""conveyor-twin report: docs/validation.md from sweep results (each SPEC §3 claim beside the twin's number)."""
+"""conveyor-twin report: docs/validation.md from sweep results (each SPEC §3 claim beside the
+twin's number)."""
 
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ def add_parser(sub) -> None:
         "--out",
         default="docs/validation.md",
         metavar="FILE",
-        help="report file (default docs/validation.md; an existing file not made by report is refused)",
+        help="report file (default docs/validation.md; an existing file not made by report is "
+        "refused)",
     )
     p.add_argument(
         "--overwrite", action="store_true", help="replace an existing --out file whatever made it"

@@ -55,19 +55,20 @@ def run(args) -> int:
         return 0
     r = result
     print(
-        f"omega_ss {r['omega_ss_rad_s']:.3f} rad/s, feed {r['feed_mass_kg']:g} kg, {r['excitation_n']} N "
-        f"({r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} sub-steps; started "
-        "pre-synchronised)"
+        f"omega_ss {r['omega_ss_rad_s']:.3f} rad/s, feed {r['feed_mass_kg']:g} kg, "
+        f"{r['excitation_n']} N ({r['integrator']}, dt {r['time_step_s']:g} s, "
+        f"{r['contact_substeps']} sub-steps; started pre-synchronised)"
     )
     state = "steady" if r["settled"] else "NOT steady (settle limit reached)"
     print(f"  {state} after {r['settle_time_s']:.1f} s; measured over {r['measure_s']:g} s")
     print(
-        f"  speed               {r['speed_rad_s']:.3f} rad/s  ({'synchronised' if r['synchronised'] else 'NOT synchronised'})"
+        f"  speed               {r['speed_rad_s']:.3f} rad/s  "
+        f"({'synchronised' if r['synchronised'] else 'NOT synchronised'})"
     )
     print(f"  transport velocity  {r['transport_velocity_m_s']:.4f} m/s")
     print(
-        f"  trough amplitude    {r['trough_amplitude_m'] * 1e3:.4f} mm at {r['trough_direction_deg']:.2f} deg "
-        f"(minor/major {r['trough_minor_to_major']:.4f})"
+        f"  trough amplitude    {r['trough_amplitude_m'] * 1e3:.4f} mm at "
+        f"{r['trough_direction_deg']:.2f} deg (minor/major {r['trough_minor_to_major']:.4f})"
     )
     print(f"  eliminator tau      {r['tau_amplitude_m'] * 1e3:.4f} mm")
     return 0

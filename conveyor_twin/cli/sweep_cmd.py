@@ -1,4 +1,5 @@
-"""conveyor-twin sweep: steady states over feed masses x speeds (paper Figs. 3-5, 8, 9), in parallel, resumable."""
+"""conveyor-twin sweep: steady states over feed masses x speeds (paper Figs. 3-5, 8, 9), in
+parallel, resumable."""
 
 from __future__ import annotations
 
@@ -19,11 +20,12 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "sweep",
         help="steady states over feed masses x speeds: CSV, PNG, JSON (parallel, resumable)",
-        description="Steady-state runs over a grid of feed masses and synchronous speeds, on all cores (or a dask "
-        "cluster), with a progress bar on stderr. Finished points are stored in DIR/points.jsonl as "
-        "they complete; running the same command again continues an interrupted sweep. Writes "
-        "DIR/sweep.csv (one row per point, all points stored in DIR), DIR/summary.json (self-attuning "
-        "point, peaks, Fig. 9 values, linear modes) and one PNG per figure.",
+        description="Steady-state runs over a grid of feed masses and synchronous speeds, on all "
+        "cores (or a dask cluster), with a progress bar on stderr. Finished points are stored in "
+        "DIR/points.jsonl as they complete; running the same command again continues an "
+        "interrupted sweep. Writes DIR/sweep.csv (one row per point, all points stored in DIR), "
+        "DIR/summary.json (self-attuning point, peaks, Fig. 9 values, linear modes) and one PNG "
+        "per figure.",
     )
     p.add_argument(
         "--feed-mass",
@@ -35,14 +37,15 @@ def add_parser(sub) -> None:
         "--omega-ss",
         required=True,
         metavar="SPEC",
-        help="synchronous speeds, rad/s: START:STOP:STEP (STOP included), numbers, or a comma list "
-        "of both, e.g. 100:150:5,150:172:0.5",
+        help="synchronous speeds, rad/s: START:STOP:STEP (STOP included), numbers, or a comma "
+        "list of both, e.g. 100:150:5,150:172:0.5",
     )
     p.add_argument(
         "--out",
         required=True,
         metavar="DIR",
-        help="output directory (created; resumed if it exists; a directory of other files is refused)",
+        help="output directory (created; resumed if it exists; a directory of other files is "
+        "refused)",
     )
     p.add_argument(
         "--overwrite",
@@ -56,8 +59,8 @@ def add_parser(sub) -> None:
         "--mode",
         choices=("independent", "up", "down", "both"),
         default="independent",
-        help="independent: every point pre-synchronised (as `steady`); up/down/both: each mass a chain "
-        "over speed started from the previous point's end state, so hysteresis shows",
+        help="independent: every point pre-synchronised (as `steady`); up/down/both: each mass a "
+        "chain over speed started from the previous point's end state, so hysteresis shows",
     )
     add_steady_arguments(p, " of a point")
     p.add_argument(
@@ -66,8 +69,8 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--ramp-down",
         metavar="FROM:TO[:RATE]",
-        help="also make the Fig. 8 characteristic: settle at FROM rad/s, lower the synchronous speed "
-        "uniformly to TO at RATE rad/s^2 (default 0.5), film the trough with the analysis "
+        help="also make the Fig. 8 characteristic: settle at FROM rad/s, lower the synchronous "
+        "speed uniformly to TO at RATE rad/s^2 (default 0.5), film the trough with the analysis "
         "node's camera settings and FFT it",
     )
     p.add_argument(
@@ -233,21 +236,26 @@ def _print_summary(doc: dict, out) -> None:
 
     run = doc["run"]
     print(
-        f"sweep: {doc['points']} points in {out} ({run['computed']} computed now, {run['reused']} taken over, "
-        f"{len(run['errors'])} failed) in {run['wall_time_s']:.1f} s"
+        f"sweep: {doc['points']} points in {out} ({run['computed']} computed now, {run['reused']} "
+        f"taken over, {len(run['errors'])} failed) in {run['wall_time_s']:.1f} s"
     )
     for exc, per in doc["analysis"]["excitations"].items():
         for cont, a in per.items():
             mp = a.get("meeting_point")
             where = (
-                f"curves closest at {mp['speed_rad_s']:.2f} rad/s: {mp['velocity_m_s']:.3f} m/s, spread "
-                f"{mp['spread_m_s']:.3f} m/s over {', '.join(f'{m:g}' for m in mp['feed_masses_kg'])} kg"
+                f"curves closest at {mp['speed_rad_s']:.2f} rad/s: {mp['velocity_m_s']:.3f} m/s, "
+                f"spread {mp['spread_m_s']:.3f} m/s over "
+                f"{', '.join(f'{m:g}' for m in mp['feed_masses_kg'])} kg"
                 if mp
                 else f"no self-attuning point ({a.get('meeting_point_error', '')})"
             )
             if mp and a["band_speeds_per_mass"] < COARSE_SPEEDS:
-                where += f" (coarse: {a['band_speeds_per_mass']} speeds per mass near resonance, indicative only)"
+                where += (
+                    f" (coarse: {a['band_speeds_per_mass']} speeds per mass near resonance, "
+                    "indicative only)"
+                )
             print(
-                f"  {exc} N {cont}: {a['synchronised']}/{a['points']} synchronised, {a['settled']} settled; {where}"
+                f"  {exc} N {cont}: {a['synchronised']}/{a['points']} synchronised, "
+                f"{a['settled']} settled; {where}"
             )
     print(f"  files: {', '.join(['sweep.csv', 'summary.json', *doc['figures']])}")

@@ -1,12 +1,13 @@
-"""conveyor-twin up: the whole twin (sim, drive, analysis, visualisation), one process a node, as ros2 launch would.
+"""conveyor-twin up: the whole twin (sim, drive, analysis, visualisation), one process a node,
+as ros2 launch would.
 
-sim_node publishes /clock; the other nodes run with use_sim_time. With ``--namespace NS`` every node
-runs in NS and the twin's clock is /NS/clock (remapped for every node), so several twins share a
-domain without sharing time; ``--port-offset N`` moves the twin's TCP ports (Modbus, Rerun) by N. Ctrl-C, SIGTERM or --duration stop
-all nodes, sim_node first: SIGINT, as ros2 launch sends, to a node whose rclpy is up; SIGTERM to one
-still starting (a SIGINT there is a KeyboardInterrupt traceback from the middle of its imports);
-SIGKILL for one that hangs. A node that ends on its own stops the twin. The exit status is 0 only if every node
-ended cleanly.
+sim_node publishes /clock; the other nodes run with use_sim_time. With ``--namespace NS`` every
+node runs in NS and the twin's clock is /NS/clock (remapped for every node), so several twins share
+a domain without sharing time; ``--port-offset N`` moves the twin's TCP ports (Modbus, Rerun) by N.
+Ctrl-C, SIGTERM or --duration stop all nodes, sim_node first: SIGINT, as ros2 launch sends, to a
+node whose rclpy is up; SIGTERM to one still starting (a SIGINT there is a KeyboardInterrupt
+traceback from the middle of its imports); SIGKILL for one that hangs. A node that ends on its own
+stops the twin. The exit status is 0 only if every node ended cleanly.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("v
 _POLL_S = 0.2
 #: how long a node may take to stop
 _STOP_GRACE_S = 10.0
-#: how long ``up`` looks for a twin of the same name already on the graph (discovery takes a moment)
+#: how long ``up`` looks for a twin of the same name already on the graph (discovery takes a
+#: moment)
 _GRAPH_LOOK_S = 2.0
 #: the twin's TCP ports, moved by --port-offset
 PORT_PARAMS = {
@@ -70,7 +72,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "up",
         help="run the whole twin (sim, drive, analysis, visualisation)",
-        description=__doc__.splitlines()[0].split(": ", 1)[1],
+        # the docstring's first paragraph; argparse joins its lines
+        description=__doc__.split("\n\n", 1)[0].split(": ", 1)[1],
     )
     p.add_argument(
         "--duration", type=positive_float, metavar="S", help="stop after S wall seconds"
@@ -100,8 +103,8 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--network",
         action="store_true",
-        help="let DDS use the network as the environment says (default: this host only, sockets on "
-        "127.0.0.1, unless ROS_AUTOMATIC_DISCOVERY_RANGE or a Fast DDS profile is set)",
+        help="let DDS use the network as the environment says (default: this host only, sockets "
+        "on 127.0.0.1, unless ROS_AUTOMATIC_DISCOVERY_RANGE or a Fast DDS profile is set)",
     )
     p.add_argument(
         "--namespace",
@@ -143,7 +146,8 @@ class _Child:
 
 
 def _rclpy_handles_signals(pid: int) -> bool:
-    """Whether the process catches SIGTERM: rclpy.init installs that handler, Python alone does not."""
+    """Whether the process catches SIGTERM: rclpy.init installs that handler, Python alone does
+    not."""
     try:
         with open(f"/proc/{pid}/status") as f:
             caught = next(int(line.split()[1], 16) for line in f if line.startswith("SigCgt:"))
@@ -267,7 +271,8 @@ def _stop(children: list[_Child]) -> list[str]:
                 c.stopped = True
                 c.process.send_signal(signal.SIGTERM)
         _wait(running)
-        # a SIGINT that lands while a node is still setting up rclpy can be lost; rclpy handles SIGTERM too
+        # a SIGINT that lands while a node is still setting up rclpy can be lost; rclpy handles
+        # SIGTERM too
         late = [c for c in running if c.process.poll() is None]
         for c in late:
             c.stopped = True
@@ -344,7 +349,8 @@ def run(args) -> int:
         for name, sim_time in _nodes(args):
             if importlib.util.find_spec(f"conveyor_twin.nodes.{name}") is None:
                 print(
-                    f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); starting without it",
+                    f"conveyor-twin up: {name} is not built (no conveyor_twin.nodes.{name}); "
+                    "starting without it",
                     file=sys.stderr,
                 )
                 continue
@@ -363,7 +369,8 @@ def run(args) -> int:
             process = subprocess.Popen(lifetime.command(command, new_group=True), env=env)
             children.append(_Child(name, process))
         print(
-            f"conveyor-twin up: started {', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}"
+            "conveyor-twin up: started "
+            f"{', '.join(f'{c.name} (pid {c.process.pid})' for c in children)}"
         )
         print(dds_note)
         print(hints(args.namespace, user_environ), flush=True)

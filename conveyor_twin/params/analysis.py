@@ -26,7 +26,8 @@ CAMERA_PARAMS = (
     P(
         "camera_sampling",
         "nearest",
-        "what a frame shows: the input sample nearest to the shutter instant, or the last one at or before it",
+        "what a frame shows: the input sample nearest to the shutter instant, or the last one at "
+        "or before it",
         choices=SAMPLING_MODES,
         dynamic=True,
     ),
@@ -50,8 +51,8 @@ CAMERA_PARAMS = (
     P(
         "max_gap_s",
         0.025,
-        "an input stream silent for longer than this (simulation time) restarts the record: no frame is "
-        "invented inside a gap",
+        "an input stream silent for longer than this (simulation time) restarts the record: no "
+        "frame is invented inside a gap",
         1e-4,
         10.0,
         dynamic=True,
@@ -94,8 +95,8 @@ SPECTRUM_PARAMS = (
     P(
         "nyquist_reference_rate_hz",
         1000.0,
-        "rate at which the raw trough stream is also sampled, noise-free, to find the true vibration frequency "
-        "for the Nyquist check (0: no check)",
+        "rate at which the raw trough stream is also sampled, noise-free, to find the true "
+        "vibration frequency for the Nyquist check (0: no check)",
         0.0,
         1.0e6,
         dynamic=True,
@@ -115,7 +116,8 @@ CHARACTERISTIC_PARAMS = (
     P(
         "characteristic_min_snr",
         10.0,
-        "a window adds a point only if its line stands this many times above the median of its spectrum",
+        "a window adds a point only if its line stands this many times above the median of its "
+        "spectrum",
         0.0,
         1.0e9,
         dynamic=True,
@@ -123,7 +125,8 @@ CHARACTERISTIC_PARAMS = (
     P(
         "ramp_end_hold_s",
         2.0,
-        "a ramp-down is over when the drive's output frequency has not fallen for this long (simulation time)",
+        "a ramp-down is over when the drive's output frequency has not fallen for this long "
+        "(simulation time)",
         0.0,
         3600.0,
         dynamic=True,

@@ -1,4 +1,5 @@
-"""Parameters of the variable-frequency drive (``drive_node``, core in ``conveyor_twin.drive.vfd``).
+"""Parameters of the variable-frequency drive (``drive_node``, core in
+``conveyor_twin.drive.vfd``).
 
 The defaults here are only the fallback and the documentation: the values the twin runs with come
 from ``config/conveyor_twin.yaml`` (section ``drive_node``).
@@ -42,13 +43,13 @@ VFD_PARAMS = (
         3600.0,
         dynamic=True,
     ),
-    # 36-51 rad/s synchronous speed (the first resonance zone, SPEC section 1) is 11.46-16.23 Hz with 2
-    # pole pairs; the band is rounded outwards so the zone's edges are skipped too.
+    # 36-51 rad/s synchronous speed (the first resonance zone, SPEC section 1) is 11.46-16.23 Hz
+    # with 2 pole pairs; the band is rounded outwards so the zone's edges are skipped too.
     P(
         "skip_bands_hz",
         [11.4, 16.3],
-        "frequency bands the output ramps through but never dwells in, flat list [lo1, hi1, lo2, hi2, ...] "
-        "(empty = none)",
+        "frequency bands the output ramps through but never dwells in, flat list [lo1, hi1, lo2, "
+        "hi2, ...] (empty = none)",
         0.0,
         1000.0,
         dynamic=True,
@@ -102,8 +103,8 @@ NODE_PARAMS = (
         "update_rate_hz",
         100.0,
         "rate (node clock, simulation time with use_sim_time) of the ramp update and of "
-        "drive/output_frequency and drive/motor_supply; the sim unpowers the motors between supplies further apart "
-        "than its supply_timeout_s (0.5 s: at least 2 Hz)",
+        "drive/output_frequency and drive/motor_supply; the sim unpowers the motors between "
+        "supplies further apart than its supply_timeout_s (0.5 s: at least 2 Hz)",
         1.0,
         10000.0,
     ),
@@ -126,7 +127,8 @@ NODE_PARAMS = (
     ),
 )
 
-#: The drive's Modbus TCP server (``conveyor_twin.drive.modbus_server``; register map: docs/modbus.md).
+#: The drive's Modbus TCP server (``conveyor_twin.drive.modbus_server``; register map:
+#: docs/modbus.md).
 MODBUS_PARAMS = (
     P("modbus_enabled", True, "serve the drive's register map over Modbus TCP"),
     P(

@@ -46,7 +46,8 @@ MODEL_PARAMS = (
     P(
         "eliminator_damping_speed_product_n_per_m",
         298.0,
-        "b_tau * |phi1_dot|: eliminator damping b_tau = value / |phi1_dot| in N s/m (Table 1: 298/phi1)",
+        "b_tau * |phi1_dot|: eliminator damping b_tau = value / |phi1_dot| in N s/m (Table 1: "
+        "298/phi1)",
         0.0,
         1e7,
         symbol="b_tau",
@@ -70,7 +71,8 @@ MODEL_PARAMS = (
     P(
         "suspension_damping_x_speed_product_n_per_m",
         1582.0,
-        "b_x * |phi1_dot|: damping b_x = value / |phi1_dot| in N s/m per spring (Table 1: 1582/phi1)",
+        "b_x * |phi1_dot|: damping b_x = value / |phi1_dot| in N s/m per spring (Table 1: "
+        "1582/phi1)",
         0.0,
         1e8,
         symbol="b_x",
@@ -78,7 +80,8 @@ MODEL_PARAMS = (
     P(
         "suspension_damping_y_speed_product_n_per_m",
         1582.0,
-        "b_y * |phi1_dot|: damping b_y = value / |phi1_dot| in N s/m per spring (Table 1: 1582/phi1)",
+        "b_y * |phi1_dot|: damping b_y = value / |phi1_dot| in N s/m per spring (Table 1: "
+        "1582/phi1)",
         0.0,
         1e8,
         symbol="b_y",
@@ -86,7 +89,8 @@ MODEL_PARAMS = (
     P(
         "damping_speed_floor_rad_s",
         10.0,
-        "floor on |phi1_dot| in the speed-dependent damping, so that start-up from rest stays finite",
+        "floor on |phi1_dot| in the speed-dependent damping, so that start-up from rest stays "
+        "finite",
         1e-3,
         1e4,
     ),
@@ -256,7 +260,8 @@ MODEL_PARAMS = (
     P(
         "friction_regularisation_m_s",
         1.0e-3,
-        "slip speed below which sgn() of eq. 8 is replaced by a linear ramp (numerical regularisation)",
+        "slip speed below which sgn() of eq. 8 is replaced by a linear ramp (numerical "
+        "regularisation)",
         1e-7,
         1.0,
     ),
@@ -301,16 +306,16 @@ NUMERICS_PARAMS = (
     P(
         "contact_substeps",
         4,
-        "RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain "
-        "setting)",
+        "RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the "
+        "paper's plain setting)",
         1,
         1000,
     ),
     P(
         "exact_free_flight",
         True,
-        "multirate: in a machine step where no contact can close, move the feed by its exact free flight "
-        "instead of the sub-steps (same result, fewer evaluations)",
+        "multirate: in a machine step where no contact can close, move the feed by its exact free "
+        "flight instead of the sub-steps (same result, fewer evaluations)",
     ),
     P(
         "integrator",
@@ -352,8 +357,8 @@ NODE_PARAMS = (
     P(
         "supply_timeout_s",
         0.5,
-        "simulation time after the stamp of the drive's last drive/motor_supply beyond which the motors are "
-        "unpowered and coast (the drive sends one every tick, at update_rate_hz)",
+        "simulation time after the stamp of the drive's last drive/motor_supply beyond which the "
+        "motors are unpowered and coast (the drive sends one every tick, at update_rate_hz)",
         0.001,
         3600.0,
     ),

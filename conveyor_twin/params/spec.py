@@ -3,7 +3,8 @@
 Every node parameter is declared once as a :class:`ParamSpec` (in ``params/<node>.py``). The ROS
 nodes turn the specs into ``ParameterDescriptor`` s; the CLI and the tests load the same YAML file
 through :func:`load_params_file` (by rcl's rules: params/files.py). Both paths validate with
-:func:`validate_value`, so a value is judged the same way whether it comes from a file, the command line or ``ros2 param set``.
+:func:`validate_value`, so a value is judged the same way whether it comes from a file, the command
+line or ``ros2 param set``.
 """
 
 from __future__ import annotations
@@ -58,11 +59,13 @@ def _check_number(spec: ParamSpec, value: Any, where: str) -> None:
         )
     if spec.minimum is not None and value < spec.minimum:
         raise ConfigError(
-            f"{where}parameter '{spec.name}' = {value!r} is below the minimum; allowed: {spec.allowed()}"
+            f"{where}parameter '{spec.name}' = {value!r} is below the minimum; allowed: "
+            f"{spec.allowed()}"
         )
     if spec.maximum is not None and value > spec.maximum:
         raise ConfigError(
-            f"{where}parameter '{spec.name}' = {value!r} is above the maximum; allowed: {spec.allowed()}"
+            f"{where}parameter '{spec.name}' = {value!r} is above the maximum; allowed: "
+            f"{spec.allowed()}"
         )
 
 
@@ -81,13 +84,15 @@ def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
                 else ""
             )
             raise ConfigError(
-                f"{where}parameter '{spec.name}' = {value!r} must be a double{hint}; allowed: {spec.allowed()}"
+                f"{where}parameter '{spec.name}' = {value!r} must be a double{hint}; allowed: "
+                f"{spec.allowed()}"
             )
         _check_number(spec, value, where)
     elif kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(
-                f"{where}parameter '{spec.name}' = {value!r} must be an integer; allowed: {spec.allowed()}"
+                f"{where}parameter '{spec.name}' = {value!r} must be an integer; allowed: "
+                f"{spec.allowed()}"
             )
         _check_number(spec, value, where)
     elif kind is bool:
@@ -96,7 +101,8 @@ def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
     elif kind is str:
         if not isinstance(value, str):
             raise ConfigError(
-                f"{where}parameter '{spec.name}' = {value!r} must be a string; allowed: {spec.allowed()}"
+                f"{where}parameter '{spec.name}' = {value!r} must be a string; allowed: "
+                f"{spec.allowed()}"
             )
     elif kind is list:
         if not isinstance(value, (list, tuple)) or any(
@@ -118,7 +124,8 @@ def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
 def validate(
     specs: Iterable[ParamSpec], values: Mapping[str, Any], where: str = ""
 ) -> dict[str, Any]:
-    """Defaults overlaid with ``values``; unknown names and bad values raise :class:`ConfigError`."""
+    """Defaults overlaid with ``values``; unknown names and bad values raise
+    :class:`ConfigError`."""
     by_name = {s.name: s for s in specs}
     unknown = sorted(set(values) - set(by_name))
     if unknown:

@@ -13,16 +13,16 @@ OUTPUT_PARAMS = (
     P(
         "rerun_mode",
         "auto",
-        "comma-separated Rerun outputs: 'spawn' (native viewer, needs a display), 'serve' (gRPC server + web "
-        "viewer), 'connect' or 'connect=URL' (stream to a running viewer), 'save=PATH' (.rrd file; an existing file "
-        "is refused unless the item 'overwrite' is given too), 'off'; "
-        "'auto' = spawn when a display is available, else serve",
+        "comma-separated Rerun outputs: 'spawn' (native viewer, needs a display), 'serve' (gRPC "
+        "server + web viewer), 'connect' or 'connect=URL' (stream to a running viewer), "
+        "'save=PATH' (.rrd file; an existing file is refused unless the item 'overwrite' is given "
+        "too), 'off'; 'auto' = spawn when a display is available, else serve",
     ),
     P(
         "bind_host",
         "127.0.0.1",
-        "address the serve-mode gRPC server and web viewer and a spawned viewer listen on (loopback by default; "
-        "'0.0.0.0' exposes the twin to the network)",
+        "address the serve-mode gRPC server and web viewer and a spawned viewer listen on "
+        "(loopback by default; '0.0.0.0' exposes the twin to the network)",
     ),
     P(
         "serve_grpc_port",
@@ -42,13 +42,14 @@ OUTPUT_PARAMS = (
     P(
         "server_memory_limit",
         "1GiB",
-        "memory the serve-mode gRPC server may use to buffer the recording for late viewers (Rerun size, e.g. "
-        "'512MiB' or '25%'); the oldest data is dropped beyond it",
+        "memory the serve-mode gRPC server may use to buffer the recording for late viewers "
+        "(Rerun size, e.g. '512MiB' or '25%'); the oldest data is dropped beyond it",
     ),
     P(
         "sim_node_name",
         "sim_node",
-        "node whose parameters give the machine geometry and feed_mass_kg (relative to this node's namespace)",
+        "node whose parameters give the machine geometry and feed_mass_kg (relative to this "
+        "node's namespace)",
     ),
 )
 
@@ -57,15 +58,16 @@ INPUT_PARAMS = (
     P(
         "fast_topics",
         False,
-        "read the sim's 1000 Hz topics trough/displacement, eliminator/tau and feed/velocity; false takes trough "
-        "x/z and tau from joint_states and the feed velocity from the motion of feed/particles (200 Hz), a third "
-        "of the messages (each one costs this node CPU, whatever is done with it)",
+        "read the sim's 1000 Hz topics trough/displacement, eliminator/tau and feed/velocity; "
+        "false takes trough x/z and tau from joint_states and the feed velocity from the motion "
+        "of feed/particles (200 Hz), a third of the messages (each one costs this node CPU, "
+        "whatever is done with it)",
     ),
     P(
         "queue_depth",
         100,
-        "history depth of the best-effort (sensor-data) subscriptions; it must hold one burst of the sim, which "
-        "publishes a chunk of samples at once",
+        "history depth of the best-effort (sensor-data) subscriptions; it must hold one burst of "
+        "the sim, which publishes a chunk of samples at once",
         1,
         10000,
     ),
@@ -76,8 +78,8 @@ RATE_PARAMS = (
     P(
         "series_rate_hz",
         250.0,
-        "rate (simulation time) of the fast time series: trough x/z, tau, feed velocity, vibrator speeds (at most "
-        "the rate of their topic)",
+        "rate (simulation time) of the fast time series: trough x/z, tau, feed velocity, vibrator "
+        "speeds (at most the rate of their topic)",
         0.1,
         100000.0,
         dynamic=True,
@@ -93,8 +95,8 @@ RATE_PARAMS = (
     P(
         "held_rate_hz",
         10.0,
-        "rate (simulation time) at which slowly changing values (drive frequencies, synchronous speed, feed mass, "
-        "real-time factor) are repeated, so their plots show steps",
+        "rate (simulation time) at which slowly changing values (drive frequencies, synchronous "
+        "speed, feed mass, real-time factor) are repeated, so their plots show steps",
         0.1,
         10000.0,
         dynamic=True,
@@ -125,7 +127,8 @@ RATE_PARAMS = (
     P(
         "velocity_average_window_s",
         1.0,
-        "window of the moving average of the instantaneous feed velocity (whole vibration periods fit in it)",
+        "window of the moving average of the instantaneous feed velocity (whole vibration periods "
+        "fit in it)",
         0.001,
         1000.0,
         dynamic=True,
@@ -137,7 +140,8 @@ LOOK_PARAMS = (
     P(
         "displacement_magnification",
         20.0,
-        "factor on the trough, eliminator and feed vibration displacements in the schematic (shown on screen)",
+        "factor on the trough, eliminator and feed vibration displacements in the schematic "
+        "(shown on screen)",
         1.0,
         10000.0,
         dynamic=True,
@@ -145,8 +149,9 @@ LOOK_PARAMS = (
     P(
         "trough_length_m",
         0.0,
-        "length of the drawn trough, over which the feed's horizontal position is wrapped (the model's trough is "
-        "endless); 0 = five column spacings, which keeps the columns evenly spaced across the wrap",
+        "length of the drawn trough, over which the feed's horizontal position is wrapped (the "
+        "model's trough is endless); 0 = five column spacings, which keeps the columns evenly "
+        "spaced across the wrap",
         0.0,
         100.0,
     ),
