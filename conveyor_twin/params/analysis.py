@@ -4,6 +4,7 @@ The defaults are the fallback and the documentation; the twin runs with the valu
 ``config/conveyor_twin.yaml`` (section ``analysis_node``).
 """
 
+from conveyor_twin.params.diagnostics import CLOCK_TIMEOUT, DIAGNOSTICS_PERIOD
 from conveyor_twin.params.spec import ParamSpec
 
 P = ParamSpec
@@ -143,15 +144,8 @@ CHARACTERISTIC_PARAMS = (
 
 #: ROS-side behaviour.
 NODE_PARAMS = (
-    P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
-    P(
-        "clock_timeout_s",
-        2.0,
-        "wall-clock time after which simulation time that has not advanced is reported "
-        "STALE in /diagnostics (checked at diagnostics_period_s)",
-        0.1,
-        3600.0,
-    ),
+    DIAGNOSTICS_PERIOD,
+    CLOCK_TIMEOUT,
 )
 
 ANALYSIS_PARAMS = CAMERA_PARAMS + SPECTRUM_PARAMS + CHARACTERISTIC_PARAMS + NODE_PARAMS

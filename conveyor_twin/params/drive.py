@@ -5,6 +5,7 @@ The defaults here are only the fallback and the documentation: the values the tw
 from ``config/conveyor_twin.yaml`` (section ``drive_node``).
 """
 
+from conveyor_twin.params.diagnostics import CLOCK_TIMEOUT, DIAGNOSTICS_PERIOD
 from conveyor_twin.params.spec import ParamSpec
 
 P = ParamSpec
@@ -108,7 +109,7 @@ NODE_PARAMS = (
         1.0,
         10000.0,
     ),
-    P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
+    DIAGNOSTICS_PERIOD,
     P(
         "initial_frequency_hz",
         0.0,
@@ -117,14 +118,7 @@ NODE_PARAMS = (
         0.0,
         1000.0,
     ),
-    P(
-        "clock_timeout_s",
-        2.0,
-        "wall-clock time after which simulation time that has not advanced is reported "
-        "STALE in /diagnostics (checked at diagnostics_period_s)",
-        0.1,
-        3600.0,
-    ),
+    CLOCK_TIMEOUT,
 )
 
 #: The drive's Modbus TCP server (``conveyor_twin.drive.modbus_server``; register map:

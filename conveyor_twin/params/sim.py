@@ -4,6 +4,7 @@ The defaults here are only the fallback and the documentation: the values the tw
 from ``config/conveyor_twin.yaml`` (section ``sim_node``), which holds every Table 1 value.
 """
 
+from conveyor_twin.params.diagnostics import DIAGNOSTICS_PERIOD
 from conveyor_twin.params.spec import ParamSpec
 
 P = ParamSpec
@@ -346,7 +347,7 @@ NODE_PARAMS = (
     P("joint_state_rate_hz", 200.0, "rate (simulation time) of joint_states", 1.0, 100000.0),
     P("particles_rate_hz", 200.0, "rate (simulation time) of feed/particles", 1.0, 100000.0),
     P("clock_rate_hz", 100.0, "rate (simulation time) of /clock", 1.0, 100000.0),
-    P("diagnostics_period_s", 1.0, "wall-clock period of /diagnostics", 0.05, 60.0),
+    DIAGNOSTICS_PERIOD,
     P(
         "initial_synchronous_speed_rad_s",
         0.0,
