@@ -230,9 +230,8 @@ def test_drive_with_sim_time_ramps_in_simulation_time(tmp_path):
     try:
         assert probe.trigger("start").success
         probe.publish_setpoint(5.0)  # 10 Hz/s, so 0.5 s of simulation time
-        t0 = (
-            1000.0  # a clock that starts far from zero: the first tick must not integrate the jump
-        )
+        # a clock that starts far from zero: the first tick must not integrate the jump
+        t0 = 1000.0
         sim_t = t0
         while not (probe.output and probe.output[-1] == 5.0):
             assert sim_t < t0 + 30.0, "no ramp in simulation time"
