@@ -1,4 +1,5 @@
 """Feed contact (eqs. 7-8) on a still trough: static deflection and restitution."""
+
 import math
 
 import numpy as np
@@ -14,7 +15,7 @@ STILL = {"breakdown_torque_n_m": 0.0}  # motors unpowered: the trough only moves
 def _compressions(sim, record):
     """Contact compression of every particle on the body below it, (n, 20)."""
     surface, _ = surface_under_columns(record, sim.p)
-    below = np.concatenate([surface, record.eta[:, :L.N_PARTICLES - L.N_COLUMNS]], axis=1)
+    below = np.concatenate([surface, record.eta[:, : L.N_PARTICLES - L.N_COLUMNS]], axis=1)
     return below - record.eta
 
 
@@ -24,40 +25,49 @@ def _load_over_k(feed_mass):
 
 
 @pytest.mark.parametrize("feed_mass", [0.3, 1.0, 4.0])
-def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_its_load_over_k(feed_mass):
+def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_its_load_over_k(
+    feed_mass,
+):
     from conveyor_twin.physics import feed, workspace
 
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     s, p = sim.state, sim.p
     samples = np.zeros((1, workspace.N_SURF, L.N_COLUMNS))
-    feed.surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0])
+    feed.surface_kinematics(
+        s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0]
+    )
     W = np.zeros(workspace.N_W)
     feed.load_stage(W, workspace.W_S, s, L.XI)
     feed.set_surface(W, workspace.W_S, samples, 0)
     feed.feed_acceleration(W, workspace.W_S, workspace.W_A, feed.feed_constants(p))
-    padded_eta = W[workspace.W_S + workspace.B_ETA:workspace.W_S + workspace.B_ETA + workspace.N_PADDED]
-    compression = padded_eta[:L.N_PARTICLES] - padded_eta[L.N_COLUMNS:]  # body below minus particle
+    padded_eta = W[
+        workspace.W_S + workspace.B_ETA : workspace.W_S + workspace.B_ETA + workspace.N_PADDED
+    ]
+    compression = (
+        padded_eta[: L.N_PARTICLES] - padded_eta[L.N_COLUMNS :]
+    )  # body below minus particle
     np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)
-    acc_eta = W[workspace.W_A + workspace.A_ETA:workspace.W_A + workspace.A_ETA + L.N_PARTICLES]
+    acc_eta = W[workspace.W_A + workspace.A_ETA : workspace.W_A + workspace.A_ETA + L.N_PARTICLES]
     assert np.abs(acc_eta).max() < 1e-9 * G  # vertical accelerations: round-off only
 
 
 @pytest.mark.parametrize("feed_mass", [0.3, 4.0])
 def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
-    """Eq. 7 unloads along k R^2: round-off alone lets a resting contact creep deeper, but only within
-    its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest."""
+    """Eq. 7 unloads along k R^2: round-off alone lets a resting contact creep deeper, but only
+    within its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest."""
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     record = sim.advance(0.2, 1e-4)
     load_over_k = _load_over_k(feed_mass)
     compressions = _compressions(sim, record)
     c = compressions[-1]
-    assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R ** 2)
+    assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R**2)
     # at rest: what remains is sub-nanometre chatter at the contact frequency
     assert np.ptp(compressions[-500:], axis=0).max() < 1e-8
 
 
 def _drop(feed_mass, height, values):
-    """Drop column 0's bottom particle from ``height`` onto the still trough; return v_out / v_in."""
+    """Drop column 0's bottom particle from ``height`` onto the still trough; return v_out /
+    v_in."""
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass, **values})
     s = sim.state
     for j in range(1, L.N_LAYERS):  # upper layers far above: they fall freely, out of the way
@@ -74,21 +84,24 @@ def _drop(feed_mass, height, values):
 
 def _bilinear_rebound_ratio(m, v_in):
     """Exact rebound of eq. 7 with gravity: compress with k, restitute with k R^2."""
-    d_max = (m * G + math.sqrt((m * G) ** 2 + K * m * v_in ** 2)) / K
-    return math.sqrt(max(K * R * R * d_max ** 2 - 2 * m * G * d_max, 0.0) / m) / v_in
+    d_max = (m * G + math.sqrt((m * G) ** 2 + K * m * v_in**2)) / K
+    return math.sqrt(max(K * R * R * d_max**2 - 2 * m * G * d_max, 0.0) / m) / v_in
 
 
 @pytest.mark.parametrize("feed_mass", [0.3, 1.0])
 def test_dropped_particle_rebounds_with_the_restitution_of_eq_7_at_default_settings(feed_mass):
     height = 0.005
     expected = _bilinear_rebound_ratio(feed_mass / L.N_PARTICLES, math.sqrt(2 * G * height))
-    assert expected == pytest.approx(R, rel=0.06)  # gravity during the ~0.3 ms contact lowers it a little
+    assert expected == pytest.approx(
+        R, rel=0.06
+    )  # gravity during the ~0.3 ms contact lowers it a little
     ratio = _drop(feed_mass, height, {})
     assert ratio == pytest.approx(expected, rel=0.08)
 
 
 def test_plain_paper_step_overestimates_the_rebound_of_light_particles():
-    """dt = 1e-5 s under-resolves a contact period of ~1e-4 s: the effective restitution is far off."""
+    """dt = 1e-5 s under-resolves a contact period of ~1e-4 s: the effective restitution is far
+    off."""
     m = 0.3 / L.N_PARTICLES
     expected = _bilinear_rebound_ratio(m, math.sqrt(2 * G * 0.005))
     plain = _drop(0.3, 0.005, {"integrator": "monolithic", "contact_substeps": 1})
