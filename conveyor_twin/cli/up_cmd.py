@@ -35,9 +35,12 @@ NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("v
 _POLL_S = 0.2
 #: how long a node may take to stop
 _STOP_GRACE_S = 10.0
-#: how long ``up`` looks for a twin of the same name already on the graph (discovery takes a
-#: moment)
-_GRAPH_LOOK_S = 2.0
+#: how long ``up`` looks for a twin of the same name already on the graph: at least the first
+#: figure (discovery takes a moment), up to the second while other nodes are still being
+#: discovered (a busy graph on a loaded machine names its nodes over several seconds)
+_GRAPH_LOOK_S = (2.0, 8.0)
+#: the graph counts as discovered once no new node has appeared for this long
+_GRAPH_SETTLED_S = 1.0
 #: the twin's TCP ports, moved by --port-offset
 PORT_PARAMS = {
     "drive_node": ("modbus_port",),
@@ -225,7 +228,22 @@ def twin_on_graph(namespace: str) -> str | None:
 
     with session(namespace, name="conveyor_twin_up") as client:
         sim = client.fqn(I.SIM_NODE)
-        client.spin_until(lambda: sim in client.node_names(), _GRAPH_LOOK_S)
+        start = time.monotonic()
+        seen, changed = client.node_names(), start
+
+        def decided() -> bool:
+            nonlocal seen, changed
+            names, now = client.node_names(), time.monotonic()
+            if names != seen:
+                seen, changed = names, now
+            minimum, maximum = _GRAPH_LOOK_S
+            return (
+                sim in names
+                or (now - start >= minimum and now - changed >= _GRAPH_SETTLED_S)
+                or now - start >= maximum
+            )
+
+        client.spin_until(decided, _GRAPH_LOOK_S[1] + 1.0)
         return sim if sim in client.node_names() else None
 
 
