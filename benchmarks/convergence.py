@@ -11,6 +11,7 @@ is checked by halving it twice at the default, and the exact free-flight step by
 
     .venv/bin/python benchmarks/convergence.py [--settle 6 --measure 3] [--out docs/convergence.json]
 """
+
 import argparse
 import json
 import time
@@ -30,14 +31,29 @@ POINTS = [  # (label, feed kg, excitation N, omega_ss rad/s)
 ]
 REFERENCE = "multirate dt=1e-5 x8 (reference, h=1.25e-6)"
 SETTINGS = [  # (label, overrides, perturbation of the start in m)
-    ("monolithic dt=1e-5 (paper's plain setting)",
-     dict(integrator="monolithic", time_step_s=1e-5, contact_substeps=1), 0.0),
-    ("multirate dt=1e-5 x2 (h=5e-6)", dict(integrator="multirate", time_step_s=1e-5, contact_substeps=2), 0.0),
+    (
+        "monolithic dt=1e-5 (paper's plain setting)",
+        dict(integrator="monolithic", time_step_s=1e-5, contact_substeps=1),
+        0.0,
+    ),
+    (
+        "multirate dt=1e-5 x2 (h=5e-6)",
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=2),
+        0.0,
+    ),
     ("multirate dt=1e-5 x4 (default, h=2.5e-6)", dict(), 0.0),
     ("default without the exact free-flight step", dict(exact_free_flight=False), 0.0),
     (REFERENCE, dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), 0.0),
-    ("reference, start +1 nm", dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), 1e-9),
-    ("reference, start -1 nm", dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), -1e-9),
+    (
+        "reference, start +1 nm",
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8),
+        1e-9,
+    ),
+    (
+        "reference, start -1 nm",
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8),
+        -1e-9,
+    ),
     ("default, v_reg/2", dict(friction_regularisation_m_s=0.5), 0.0),
     ("default, v_reg/4", dict(friction_regularisation_m_s=0.25), 0.0),
 ]
@@ -51,17 +67,27 @@ def run(values, omega_ss, settle_max, measure, perturbation):
     t0 = time.perf_counter()
     settled = settle(sim, settle_max)
     w = Window.of(sim.advance(measure, 1e-4))
-    return {"transport_velocity_m_s": w.transport_velocity_m_s, "trough_amplitude_m": w.trough.amplitude_m,
-            "tau_amplitude_m": w.tau_amplitude_m, "speed_rad_s": w.speed_rad_s, "settled": settled,
-            "settle_time_s": sim.time_s - measure, "wall_s": time.perf_counter() - t0}
+    return {
+        "transport_velocity_m_s": w.transport_velocity_m_s,
+        "trough_amplitude_m": w.trough.amplitude_m,
+        "tau_amplitude_m": w.tau_amplitude_m,
+        "speed_rad_s": w.speed_rad_s,
+        "settled": settled,
+        "settle_time_s": sim.time_s - measure,
+        "wall_s": time.perf_counter() - t0,
+    }
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--settle", type=float, default=30.0, help="longest settling time, simulated s")
+    ap.add_argument(
+        "--settle", type=float, default=30.0, help="longest settling time, simulated s"
+    )
     ap.add_argument("--measure", type=float, default=5.0)
     ap.add_argument("--out", default="docs/convergence.json")
-    ap.add_argument("--table", action="store_true", help="only print the table of an existing --out file")
+    ap.add_argument(
+        "--table", action="store_true", help="only print the table of an existing --out file"
+    )
     args = ap.parse_args()
     if not args.table:
         study(args)
@@ -78,12 +104,16 @@ def study(args):
             over = dict(over)
             if "friction_regularisation_m_s" in over:  # a fraction of the shipped regularisation
                 over["friction_regularisation_m_s"] *= base["friction_regularisation_m_s"]
-            values = load_node_params(SIM_PARAMS, "sim_node", None,
-                                      {"feed_mass_kg": mass, "excitation_n": exc, **over})
+            values = load_node_params(
+                SIM_PARAMS, "sim_node", None, {"feed_mass_kg": mass, "excitation_n": exc, **over}
+            )
             r = rows[s_label] = run(values, w, args.settle, args.measure, perturbation)
-            print(f"{label:22s} {s_label:44s} v={r['transport_velocity_m_s']:.4f} "
-                  f"A={r['trough_amplitude_m'] * 1e3:.4f} mm tau={r['tau_amplitude_m'] * 1e3:.4f} mm "
-                  f"settled={r['settled']} at {r['settle_time_s']:.1f} s wall={r['wall_s']:.1f}s", flush=True)
+            print(
+                f"{label:22s} {s_label:44s} v={r['transport_velocity_m_s']:.4f} "
+                f"A={r['trough_amplitude_m'] * 1e3:.4f} mm tau={r['tau_amplitude_m'] * 1e3:.4f} mm "
+                f"settled={r['settled']} at {r['settle_time_s']:.1f} s wall={r['wall_s']:.1f}s",
+                flush=True,
+            )
         ref = rows[REFERENCE]
         for r in rows.values():
             r["velocity_error"] = r["transport_velocity_m_s"] / ref["transport_velocity_m_s"] - 1.0
@@ -91,29 +121,58 @@ def study(args):
             r["tau_error"] = r["tau_amplitude_m"] / ref["tau_amplitude_m"] - 1.0
         refs = [rows[k] for k in (REFERENCE, "reference, start +1 nm", "reference, start -1 nm")]
         spread = {q: max(abs(r[q]) for r in refs) for q in ("velocity_error", "amplitude_error")}
-        results.append({"point": label, "feed_mass_kg": mass, "excitation_n": exc, "omega_ss_rad_s": w,
-                        "chaotic_spread": spread, "settings": rows})
+        results.append(
+            {
+                "point": label,
+                "feed_mass_kg": mass,
+                "excitation_n": exc,
+                "omega_ss_rad_s": w,
+                "chaotic_spread": spread,
+                "settings": rows,
+            }
+        )
     with open(args.out, "w") as f:
-        json.dump({"settle_max_s": args.settle, "measure_s": args.measure, "defaults": {
-            k: base[k] for k in ("integrator", "time_step_s", "contact_substeps", "exact_free_flight",
-                                 "friction_regularisation_m_s")},
-            "results": results}, f, indent=1)
+        json.dump(
+            {
+                "settle_max_s": args.settle,
+                "measure_s": args.measure,
+                "defaults": {
+                    k: base[k]
+                    for k in (
+                        "integrator",
+                        "time_step_s",
+                        "contact_substeps",
+                        "exact_free_flight",
+                        "friction_regularisation_m_s",
+                    )
+                },
+                "results": results,
+            },
+            f,
+            indent=1,
+        )
 
 
 def print_table(doc):
     """The markdown table of docs/convergence.md; a run that did not become steady is marked."""
-    print("| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error | steady |")
+    print(
+        "| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error | steady |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for res in doc["results"]:
         for s_label, r in res["settings"].items():
             steady = "yes" if r["settled"] else f"**no** ({doc['settle_max_s']:g} s)"
-            print(f"| {res['point']} ({res['feed_mass_kg']:g} kg, {res['excitation_n']} N, "
-                  f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | {r['transport_velocity_m_s']:.4f} "
-                  f"| {r['velocity_error']:+.1%} | {r['trough_amplitude_m'] * 1e3:.3f} | {r['amplitude_error']:+.2%} "
-                  f"| {r['tau_error']:+.2%} | {steady} |")
+            print(
+                f"| {res['point']} ({res['feed_mass_kg']:g} kg, {res['excitation_n']} N, "
+                f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | {r['transport_velocity_m_s']:.4f} "
+                f"| {r['velocity_error']:+.1%} | {r['trough_amplitude_m'] * 1e3:.3f} | {r['amplitude_error']:+.2%} "
+                f"| {r['tau_error']:+.2%} | {steady} |"
+            )
         s = res["chaotic_spread"]
-        print(f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | ±{s['velocity_error']:.1%} | "
-              f"| ±{s['amplitude_error']:.2%} | | |")
+        print(
+            f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | ±{s['velocity_error']:.1%} | "
+            f"| ±{s['amplitude_error']:.2%} | | |"
+        )
 
 
 if __name__ == "__main__":

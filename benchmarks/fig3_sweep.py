@@ -17,6 +17,7 @@ An existing --out directory is resumed (then the wall time covers only the point
 the default is a fresh temporary directory. Whether the points still agree with the sweep as the
 code at 864d6d9 computed it: ``python benchmarks/compare_sweep.py OUT/sweep.csv``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,13 +37,19 @@ TARGET_S = 45.0
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", help="sweep directory (default: a new temporary directory)")
-    ap.add_argument("--speeds", default=FIG3_SPEEDS, help=f"synchronous speeds (default {FIG3_SPEEDS})")
+    ap.add_argument(
+        "--speeds", default=FIG3_SPEEDS, help=f"synchronous speeds (default {FIG3_SPEEDS})"
+    )
     ap.add_argument("--masses", default=FIG3_MASSES, help=f"feed masses (default {FIG3_MASSES})")
     ap.add_argument("--mode", default="independent", choices=("independent", "up", "down", "both"))
-    ap.add_argument("--settle", default="60", help="longest settling time per point, s (default 60)")
+    ap.add_argument(
+        "--settle", default="60", help="longest settling time per point, s (default 60)"
+    )
     ap.add_argument("--measure", default="2", help="measurement window per point, s (default 2)")
     ap.add_argument("-j", "--jobs", type=int, help="worker processes (default: all cores)")
-    ap.add_argument("--smoke", action="store_true", help="2 points with short settling: checks that it runs")
+    ap.add_argument(
+        "--smoke", action="store_true", help="2 points with short settling: checks that it runs"
+    )
     args = ap.parse_args(argv)
     if args.smoke:
         args.speeds, args.masses, args.settle, args.measure = "160", "0.3,1", "1", "0.5"
@@ -50,8 +57,23 @@ def main(argv=None) -> int:
 
     from conveyor_twin.cli.main import main as cli
 
-    cmd = ["sweep", "--excitation", "40", "--feed-mass", args.masses, "--omega-ss", args.speeds, "--mode", args.mode,
-           "--settle", args.settle, "--measure", args.measure, "--out", str(out)]
+    cmd = [
+        "sweep",
+        "--excitation",
+        "40",
+        "--feed-mass",
+        args.masses,
+        "--omega-ss",
+        args.speeds,
+        "--mode",
+        args.mode,
+        "--settle",
+        args.settle,
+        "--measure",
+        args.measure,
+        "--out",
+        str(out),
+    ]
     if args.jobs:
         cmd += ["-j", str(args.jobs)]
     load0 = os.getloadavg()
@@ -61,7 +83,11 @@ def main(argv=None) -> int:
     if rc != 0:
         return rc
     summary = json.loads((out / "summary.json").read_text())
-    records = [json.loads(line) for line in (out / "points.jsonl").read_text().splitlines() if line.strip()]
+    records = [
+        json.loads(line)
+        for line in (out / "points.jsonl").read_text().splitlines()
+        if line.strip()
+    ]
     simulated = sum((r.get("settle_time_s") or 0.0) + (r.get("measure_s") or 0.0) for r in records)
     run = summary["run"]
     result = {
@@ -82,10 +108,16 @@ def main(argv=None) -> int:
         "target_met": None if args.smoke else wall < TARGET_S,
         "out": str(out),
     }
-    verdict = ("smoke run" if args.smoke
-               else ("meets" if result["target_met"] else "misses") + f" the {TARGET_S:.0f} s target")
-    print(f"fig3 sweep: {result['points']} points in {wall:.1f} s wall ({verdict}), "
-          f"{simulated:.0f} simulated s, load {load0[0]:.1f} -> {result['load_average_after']:.1f}", file=sys.stderr)
+    verdict = (
+        "smoke run"
+        if args.smoke
+        else ("meets" if result["target_met"] else "misses") + f" the {TARGET_S:.0f} s target"
+    )
+    print(
+        f"fig3 sweep: {result['points']} points in {wall:.1f} s wall ({verdict}), "
+        f"{simulated:.0f} simulated s, load {load0[0]:.1f} -> {result['load_average_after']:.1f}",
+        file=sys.stderr,
+    )
     json.dump(result, sys.stdout)
     sys.stdout.write("\n")
     return 0

@@ -1,14 +1,18 @@
 """A run split into chunks (as sim_node advances) repeats the unsplit run bit for bit."""
+
 import numpy as np
 import pytest
 
 from conveyor_twin.physics.simulation import Simulation
 
 
-@pytest.mark.parametrize("values, seconds", [
-    ({"feed_mass_kg": 1.0}, 0.6),                                           # default: sub-steps and free flight
-    ({"feed_mass_kg": 1.0, "integrator": "monolithic", "contact_substeps": 1}, 0.1),
-])
+@pytest.mark.parametrize(
+    "values, seconds",
+    [
+        ({"feed_mass_kg": 1.0}, 0.6),  # default: sub-steps and free flight
+        ({"feed_mass_kg": 1.0, "integrator": "monolithic", "contact_substeps": 1}, 0.1),
+    ],
+)
 def test_a_run_split_into_chunks_repeats_the_unsplit_run_exactly(values, seconds):
     whole, split = Simulation(values), Simulation(values)
     for sim in (whole, split):

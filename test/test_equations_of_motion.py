@@ -1,4 +1,5 @@
 """The compiled equations of motion equal an independent symbolic Lagrange derivation."""
+
 import math
 import sys
 from pathlib import Path
@@ -7,9 +8,15 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.machine import (exact_trig, machine_acceleration, machine_constants,
-                                           machine_parameters, mass_matrix_and_forces, motor_torque,
-                                           shifted_trig)
+from conveyor_twin.physics.machine import (
+    exact_trig,
+    machine_acceleration,
+    machine_constants,
+    machine_parameters,
+    mass_matrix_and_forces,
+    motor_torque,
+    shifted_trig,
+)
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.workspace import N_TRIG
 
@@ -50,7 +57,7 @@ def _random_state(rng, p):
     s[L.ALPHA] = rng.normal(0, 0.05)  # far beyond small angles: no linearisation anywhere
     s[L.PHI1], s[L.PHI2] = rng.uniform(-10, 10, 2)
     s[L.TAU] = rng.normal(0, 0.01)
-    s[L.V_X:L.V_TAU + 1] = rng.normal(0, 0.5, 6)
+    s[L.V_X : L.V_TAU + 1] = rng.normal(0, 0.5, 6)
     s[L.V_PHI1], s[L.V_PHI2] = rng.uniform(50, 200, 2)
     s[L.V_ALPHA] = rng.normal(0, 2.0)
     return s
@@ -58,20 +65,52 @@ def _random_state(rng, p):
 
 def _symbolic_params(p, s):
     speed = max(abs(s[L.V_PHI1]), p[L.P_SPEED_FLOOR])
-    torque = [motor_torque(p[L.P_M_UT], p[L.P_OMEGA_SS], p[L.P_OMEGA_UT], s[v]) for v in (L.V_PHI1, L.V_PHI2)]
-    values = dict(m_r=p[L.P_M_R], m_e=p[L.P_M_E], m_1=p[L.P_M1], m_2=p[L.P_M2], J_r=p[L.P_J_R], J_e=p[L.P_J_E],
-                  J_1=p[L.P_J1], J_2=p[L.P_J2], e_1=p[L.P_E1], e_2=p[L.P_E2], a_1=p[L.P_A1], h_1=p[L.P_H1],
-                  a_2=p[L.P_A2], h_2=p[L.P_H2], l_1=p[L.P_L1], l_2=p[L.P_L2], h=p[L.P_H], beta=p[L.P_BETA],
-                  k_x=p[L.P_K_X], k_y=p[L.P_K_Y], k_tau=p[L.P_K_TAU], b_x=p[L.P_B_X_NUM] / speed,
-                  b_y=p[L.P_B_Y_NUM] / speed, b_tau=p[L.P_B_TAU_NUM] / speed, b_s1=p[L.P_BS1], b_s2=p[L.P_BS2],
-                  g=p[L.P_G], M_1=torque[0], M_2=torque[1])
+    torque = [
+        motor_torque(p[L.P_M_UT], p[L.P_OMEGA_SS], p[L.P_OMEGA_UT], s[v])
+        for v in (L.V_PHI1, L.V_PHI2)
+    ]
+    values = dict(
+        m_r=p[L.P_M_R],
+        m_e=p[L.P_M_E],
+        m_1=p[L.P_M1],
+        m_2=p[L.P_M2],
+        J_r=p[L.P_J_R],
+        J_e=p[L.P_J_E],
+        J_1=p[L.P_J1],
+        J_2=p[L.P_J2],
+        e_1=p[L.P_E1],
+        e_2=p[L.P_E2],
+        a_1=p[L.P_A1],
+        h_1=p[L.P_H1],
+        a_2=p[L.P_A2],
+        h_2=p[L.P_H2],
+        l_1=p[L.P_L1],
+        l_2=p[L.P_L2],
+        h=p[L.P_H],
+        beta=p[L.P_BETA],
+        k_x=p[L.P_K_X],
+        k_y=p[L.P_K_Y],
+        k_tau=p[L.P_K_TAU],
+        b_x=p[L.P_B_X_NUM] / speed,
+        b_y=p[L.P_B_Y_NUM] / speed,
+        b_tau=p[L.P_B_TAU_NUM] / speed,
+        b_s1=p[L.P_BS1],
+        b_s2=p[L.P_BS2],
+        g=p[L.P_G],
+        M_1=torque[0],
+        M_2=torque[1],
+    )
     return [values[n] for n in derive_eom.PARAM_NAMES]
 
 
 @pytest.mark.parametrize("excitation", [40, 80])
-def test_mass_matrix_and_forces_equal_the_symbolic_derivation_at_random_states(symbolic, excitation):
+def test_mass_matrix_and_forces_equal_the_symbolic_derivation_at_random_states(
+    symbolic, excitation
+):
     M_sym, rhs_sym = symbolic
-    sim = Simulation({"excitation_n": excitation, "spring_depth_h_m": 0.03})  # h != 0 exercises every term
+    sim = Simulation(
+        {"excitation_n": excitation, "spring_depth_h_m": 0.03}
+    )  # h != 0 exercises every term
     p = sim.p
     p[L.P_OMEGA_SS], p[L.P_OMEGA_UT] = 160.0, 144.0
     rng = np.random.default_rng(7)
@@ -81,7 +120,7 @@ def test_mass_matrix_and_forces_equal_the_symbolic_derivation_at_random_states(s
         rhs = np.zeros(L.N_Q)
         mass_matrix_and_forces(s, p, np.zeros(L.N_FEED_FORCE), M, rhs, _trig(s))
         args = _symbolic_params(p, s)
-        q, qd = s[:L.N_Q], s[L.N_Q:L.N_MACHINE]
+        q, qd = s[: L.N_Q], s[L.N_Q : L.N_MACHINE]
         M_ref = np.array(M_sym(q, args), dtype=float)
         rhs_ref = np.array(rhs_sym(q, qd, args), dtype=float).ravel()
         np.testing.assert_allclose(M, M_ref, rtol=1e-12, atol=1e-14)
@@ -100,9 +139,17 @@ def test_mass_matrix_is_symmetric_positive_definite_and_the_reduced_solve_matche
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0.0
         qdd = np.zeros(L.N_Q)
-        machine_acceleration(s, machine_parameters(sim.p), machine_constants(sim.p),
-                             np.zeros(L.N_FEED_FORCE), _trig(s), qdd)
-        np.testing.assert_allclose(qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max())
+        machine_acceleration(
+            s,
+            machine_parameters(sim.p),
+            machine_constants(sim.p),
+            np.zeros(L.N_FEED_FORCE),
+            _trig(s),
+            qdd,
+        )
+        np.testing.assert_allclose(
+            qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max()
+        )
 
 
 def test_kloss_torque_peaks_at_the_breakdown_speed_and_vanishes_at_synchronism():
@@ -119,8 +166,13 @@ def test_kloss_torque_peaks_at_the_breakdown_speed_and_vanishes_at_synchronism()
 
 
 def test_eliminator_stop_pushes_back_only_beyond_the_stroke():
-    sim = Simulation({"eliminator_stop_enabled": True, "eliminator_stroke_m": 0.012,
-                      "eliminator_stop_stiffness_n_m": 1.0e7})
+    sim = Simulation(
+        {
+            "eliminator_stop_enabled": True,
+            "eliminator_stroke_m": 0.012,
+            "eliminator_stop_stiffness_n_m": 1.0e7,
+        }
+    )
     p = sim.p
     M = np.zeros((L.N_Q, L.N_Q))
     rhs = np.zeros(L.N_Q)

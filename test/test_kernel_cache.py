@@ -1,4 +1,5 @@
 """The kernels' disk cache is invalidated by an edit of any kernel file, not only its own."""
+
 import ast
 import os
 import subprocess
@@ -43,12 +44,20 @@ _PACKAGE = {
 
 def _run(root: Path) -> tuple[float, float, int]:
     """outer(1.0), plain_outer(1.0) in a fresh interpreter, and how many came from the cache."""
-    code = ("from pkg.outer import outer, plain_outer; a, b = outer(1.0), plain_outer(1.0); "
-            "print(a, b, sum(outer.stats.cache_hits.values()))")
+    code = (
+        "from pkg.outer import outer, plain_outer; a, b = outer(1.0), plain_outer(1.0); "
+        "print(a, b, sum(outer.stats.cache_hits.values()))"
+    )
     env = {**os.environ, "PYTHONPATH": f"{root}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     env.pop("NUMBA_CACHE_DIR", None)  # in-tree: the cache sits in the temporary package
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True, timeout=120).stdout.split()
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    ).stdout.split()
     return float(out[0]), float(out[1]), int(out[2])
 
 

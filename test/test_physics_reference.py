@@ -10,6 +10,7 @@ the physics files were split by concept) wrote it. Each working point takes anot
 the kernels (multirate with and without the free-flight step, the non-linear contact law and the
 eliminator's end stop, the monolithic scheme, the empty machine).
 """
+
 import sys
 from pathlib import Path
 

@@ -1,4 +1,5 @@
 """The one set of RK4 coefficients is the classical method, and its steppers converge as h^4."""
+
 from fractions import Fraction
 
 import numpy as np
@@ -8,8 +9,14 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics import workspace as WS
 from conveyor_twin.physics.feed import feed_constants
 from conveyor_twin.physics.integrator import _feed_rk4
-from conveyor_twin.physics.rk4 import (RK4_NODES, RK4_STAGES, RK4_WEIGHT_SUM, RK4_WEIGHTS,
-                                       rk4_next_stage, rk4_update)
+from conveyor_twin.physics.rk4 import (
+    RK4_NODES,
+    RK4_STAGES,
+    RK4_WEIGHT_SUM,
+    RK4_WEIGHTS,
+    rk4_next_stage,
+    rk4_update,
+)
 from conveyor_twin.physics.simulation import Simulation
 
 
@@ -23,7 +30,8 @@ def test_coefficients_satisfy_the_eight_order_conditions_of_order_four():
     n = range(RK4_STAGES)
     assert all(sum(a[i]) == c[i] for i in n)  # row sums are the nodes
     conditions = [
-        (sum(b), 1), (sum(b[i] * c[i] for i in n), Fraction(1, 2)),
+        (sum(b), 1),
+        (sum(b[i] * c[i] for i in n), Fraction(1, 2)),
         (sum(b[i] * c[i] ** 2 for i in n), Fraction(1, 3)),
         (sum(b[i] * a[i][j] * c[j] for i in n for j in n), Fraction(1, 6)),
         (sum(b[i] * c[i] ** 3 for i in n), Fraction(1, 4)),
@@ -44,7 +52,7 @@ def _oscillator_error(dt: float, omega: float = 2 * np.pi, t_end: float = 1.0) -
     for _ in range(int(round(t_end / dt))):
         stage[:] = s
         for r in range(RK4_STAGES):
-            k[r] = (stage[1], -omega ** 2 * stage[0])
+            k[r] = (stage[1], -(omega**2) * stage[0])
             rk4_next_stage(s, k, r, dt, 2, stage)
         rk4_update(s, k, dt, 2)
     return float(np.hypot(s[0] - np.cos(omega * t_end), s[1] / omega + np.sin(omega * t_end)))
@@ -62,8 +70,9 @@ def _chain_error(h: float, t_end: float = 2e-4) -> float:
     on a still trough: each column is a chain of four particles on linear contacts (R = 1, no
     friction) released 10 % off its static compression, a linear system with the exact solution
     of its modes."""
-    sim = Simulation({"feed_mass_kg": 1.0, "restitution_coefficient": 1.0,
-                      "friction_coefficient": 0.0})
+    sim = Simulation(
+        {"feed_mass_kg": 1.0, "restitution_coefficient": 1.0, "friction_coefficient": 0.0}
+    )
     p = sim.p
     m, k, g = p[L.P_M_N], p[L.P_K_S], p[L.P_G]
     layers = L.N_LAYERS
@@ -83,7 +92,9 @@ def _chain_error(h: float, t_end: float = 2e-4) -> float:
     fc = feed_constants(p)
     for _ in range(int(round(t_end / h))):
         _feed_rk4(W, samples, 0, fc, h)
-    eta = W[WS.W_Y + WS.FEED_ETA:WS.W_Y + WS.FEED_ETA + L.N_PARTICLES].reshape(layers, L.N_COLUMNS)
+    eta = W[WS.W_Y + WS.FEED_ETA : WS.W_Y + WS.FEED_ETA + L.N_PARTICLES].reshape(
+        layers, L.N_COLUMNS
+    )
     assert (np.diff(np.concatenate([[0.0], eta[:, 0]])) < 0).all()  # every contact stayed closed
     return float(np.abs(eta - exact[:, None]).max() / np.abs(u0).max())
 

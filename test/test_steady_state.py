@@ -1,4 +1,5 @@
 """Steady states of the full model at the working point and at the Frahm frequency (SPEC §3)."""
+
 import pytest
 
 from conveyor_twin.params.sim import SIM_PARAMS
@@ -18,7 +19,9 @@ def _values(**overrides):
 @pytest.fixture(scope="module")
 def working_point():
     """40 N, 1 kg, on the rising slope just below the twin's second resonance (~162 rad/s)."""
-    return run_steady(_values(feed_mass_kg=1.0, excitation_n=40), 160.0, settle_max_s=40.0, measure_s=2.0)
+    return run_steady(
+        _values(feed_mass_kg=1.0, excitation_n=40), 160.0, settle_max_s=40.0, measure_s=2.0
+    )
 
 
 def test_working_point_is_steady_synchronised_and_rectilinear_within_2_deg_of_30(working_point):

@@ -1,4 +1,5 @@
 """The self-attuning search and the curve helpers, on synthetic curves with a known answer."""
+
 import math
 
 import numpy as np
@@ -22,7 +23,7 @@ def test_resonance_curves_that_pass_through_one_point_are_found_to_meet_there():
     widths = (1.2, 1.6, 2.0, 2.4)
     cs = []
     for k, (m, c, g) in enumerate(zip(masses, centres, widths)):
-        speeds = np.arange(150.0, 175.0, 0.5) + 0.07 * k   # every mass measured at its own speeds
+        speeds = np.arange(150.0, 175.0, 0.5) + 0.07 * k  # every mass measured at its own speeds
         cs.append(Curve(m, speeds, _resonance_through(w0, v0, c, g, speeds)))
     mp = meeting_point(cs)
     # linear interpolation between 0.5 rad/s samples: the meeting point within a fraction of a step
@@ -35,7 +36,10 @@ def test_resonance_curves_that_pass_through_one_point_are_found_to_meet_there():
 
 def test_straight_lines_through_one_point_meet_exactly_there():
     speeds = np.linspace(150.0, 170.0, 41)
-    cs = [Curve(m, speeds, 0.3 + s * (speeds - 161.25)) for m, s in ((1.0, 0.01), (2.0, 0.02), (3.0, 0.04))]
+    cs = [
+        Curve(m, speeds, 0.3 + s * (speeds - 161.25))
+        for m, s in ((1.0, 0.01), (2.0, 0.02), (3.0, 0.04))
+    ]
     mp = meeting_point(cs, resolution_rad_s=0.005)
     assert mp.speed_rad_s == pytest.approx(161.25, abs=0.005)
     assert mp.spread_m_s == pytest.approx(0.0, abs=1e-3)
@@ -45,8 +49,10 @@ def test_straight_lines_through_one_point_meet_exactly_there():
 def test_where_nothing_moves_does_not_count_as_a_meeting():
     speeds = np.linspace(100.0, 180.0, 161)
     # all ~0 below 150 (spread 0 there), closest among the moving part at 165 with spread 0.02
-    cs = [Curve(m, speeds, np.where(speeds < 150.0, 0.0, 0.3 + d * (speeds - 165.0) ** 2 / 100 + d))
-          for m, d in ((1.0, 0.01), (2.0, 0.03))]
+    cs = [
+        Curve(m, speeds, np.where(speeds < 150.0, 0.0, 0.3 + d * (speeds - 165.0) ** 2 / 100 + d))
+        for m, d in ((1.0, 0.01), (2.0, 0.03))
+    ]
     mp = meeting_point(cs)
     assert mp.speed_rad_s == pytest.approx(165.0, abs=0.01)
     assert mp.spread_m_s == pytest.approx(0.02, abs=1e-6)
@@ -80,13 +86,30 @@ def test_the_peak_is_refined_by_the_parabola_through_unevenly_spaced_points():
 
 def test_curves_use_the_measured_speed_and_leave_out_failed_and_slipping_points():
     def rec(m, w, v, sync=True, err=""):
-        return {"excitation_n": 40, "feed_mass_kg": m, "continuation": "independent", "omega_ss_rad_s": w,
-                "speed_rad_s": w - 0.3, "transport_velocity_m_s": v, "synchronised": sync, "error": err}
+        return {
+            "excitation_n": 40,
+            "feed_mass_kg": m,
+            "continuation": "independent",
+            "omega_ss_rad_s": w,
+            "speed_rad_s": w - 0.3,
+            "transport_velocity_m_s": v,
+            "synchronised": sync,
+            "error": err,
+        }
 
-    rs = [rec(1.0, 161.0, 0.2), rec(1.0, 160.0, 0.1), rec(1.0, 162.0, 9.9, sync=False),
-          rec(1.0, 163.0, math.nan, err="diverged"), rec(2.0, 160.0, 0.05),
-          {**rec(1.0, 160.0, 0.7), "excitation_n": 80}]
+    rs = [
+        rec(1.0, 161.0, 0.2),
+        rec(1.0, 160.0, 0.1),
+        rec(1.0, 162.0, 9.9, sync=False),
+        rec(1.0, 163.0, math.nan, err="diverged"),
+        rec(2.0, 160.0, 0.05),
+        {**rec(1.0, 160.0, 0.7), "excitation_n": 80},
+    ]
     (c1, c2) = curves(rs, 40, "independent")
-    assert c1.feed_mass_kg == 1.0 and list(c1.speed_rad_s) == [159.7, 160.7] and list(c1.value) == [0.1, 0.2]
+    assert (
+        c1.feed_mass_kg == 1.0
+        and list(c1.speed_rad_s) == [159.7, 160.7]
+        and list(c1.value) == [0.1, 0.2]
+    )
     assert c1.at(160.2) == pytest.approx(0.15) and math.isnan(c1.at(170.0))
     assert c2.feed_mass_kg == 2.0

@@ -1,4 +1,5 @@
 """The explicit calibration on the linear model, and the separately named parameters file it writes."""
+
 import argparse
 import json
 import copy
@@ -8,8 +9,16 @@ import pytest
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import default_params_path, load_node_params
-from conveyor_twin.sweep.calibration import (AmplitudeTarget, ResonanceTarget, calibrate, calibration_note, frahm,
-                                             linear_trough_amplitude, second_resonance, write_calibrated_params)
+from conveyor_twin.sweep.calibration import (
+    AmplitudeTarget,
+    ResonanceTarget,
+    calibrate,
+    calibration_note,
+    frahm,
+    linear_trough_amplitude,
+    second_resonance,
+    write_calibrated_params,
+)
 
 TABLE1 = load_node_params(SIM_PARAMS, "sim_node")
 
@@ -33,8 +42,10 @@ def test_one_parameter_is_solved_exactly_for_a_resonance_target_and_table1_is_un
 
 def test_amplitude_points_from_a_known_stiffness_give_that_stiffness_back():
     truth = {**TABLE1, "eliminator_stiffness_n_m": 320002.0 * 1.04}
-    points = [AmplitudeTarget(w, linear_trough_amplitude(truth, w, 0.3, 80), 0.3, 80)
-              for w in (150.0, 160.0, 163.0, 166.0, 170.0)]
+    points = [
+        AmplitudeTarget(w, linear_trough_amplitude(truth, w, 0.3, 80), 0.3, 80)
+        for w in (150.0, 160.0, 163.0, 166.0, 170.0)
+    ]
     cal = calibrate(TABLE1, ["eliminator_stiffness_n_m"], amplitude_targets=points)
     assert cal.parameters["eliminator_stiffness_n_m"] == pytest.approx(320002.0 * 1.04, rel=1e-5)
     assert cal.rms_relative_residual < 1e-5
@@ -48,12 +59,23 @@ def test_two_parameters_fit_two_resonance_targets():
     assert second_resonance(v, 4.0) == pytest.approx(163.0, abs=1e-3)
 
 
-@pytest.mark.parametrize("names, targets, match", [
-    (["eliminator_stiffness_n_m", "trough_mass_kg"], [ResonanceTarget(0.3, 167.0)], "at least as many targets"),
-    (["no_such_parameter"], [ResonanceTarget(0.3, 167.0)], "not a numeric model parameter"),
-    (["eliminator_stop_enabled"], [ResonanceTarget(0.3, 167.0)], "not a numeric model parameter"),
-    (["eliminator_stiffness_n_m"], [ResonanceTarget(0.3, -1.0)], "positive"),
-])
+@pytest.mark.parametrize(
+    "names, targets, match",
+    [
+        (
+            ["eliminator_stiffness_n_m", "trough_mass_kg"],
+            [ResonanceTarget(0.3, 167.0)],
+            "at least as many targets",
+        ),
+        (["no_such_parameter"], [ResonanceTarget(0.3, 167.0)], "not a numeric model parameter"),
+        (
+            ["eliminator_stop_enabled"],
+            [ResonanceTarget(0.3, 167.0)],
+            "not a numeric model parameter",
+        ),
+        (["eliminator_stiffness_n_m"], [ResonanceTarget(0.3, -1.0)], "positive"),
+    ],
+)
 def test_ill_posed_calibrations_are_refused_with_a_reason(names, targets, match):
     with pytest.raises(ConfigError, match=match):
         calibrate(TABLE1, names, targets)
@@ -61,16 +83,28 @@ def test_ill_posed_calibrations_are_refused_with_a_reason(names, targets, match)
 
 def test_the_calibrated_file_is_the_source_with_only_the_fitted_line_changed_and_marked(tmp_path):
     cal = calibrate(TABLE1, ["eliminator_stiffness_n_m"], [ResonanceTarget(0.3, 167.0)])
-    out = write_calibrated_params(default_params_path(), tmp_path / "calibrated_resonance.yaml", cal, "test")
+    out = write_calibrated_params(
+        default_params_path(), tmp_path / "calibrated_resonance.yaml", cal, "test"
+    )
     src = default_params_path().read_text().splitlines()
     new = out.read_text().splitlines()
-    header = [line for line in new if line.startswith("# CALIBRATED") or line.startswith("# Made from")
-              or line.startswith("# Fit: converged") or line.startswith("# Every other")]
+    header = [
+        line
+        for line in new
+        if line.startswith("# CALIBRATED")
+        or line.startswith("# Made from")
+        or line.startswith("# Fit: converged")
+        or line.startswith("# Every other")
+    ]
     assert len(header) == 4
-    body = new[len(header):]
+    body = new[len(header) :]
     assert len(body) == len(src)
     changed = [(a, b) for a, b in zip(src, body) if a != b]
-    assert len(changed) == 1 and "eliminator_stiffness_n_m" in changed[0][1] and "CALIBRATED" in changed[0][1]
+    assert (
+        len(changed) == 1
+        and "eliminator_stiffness_n_m" in changed[0][1]
+        and "CALIBRATED" in changed[0][1]
+    )
     values = load_node_params(SIM_PARAMS, "sim_node", out)
     assert second_resonance(values, 0.3) == pytest.approx(167.0, abs=1e-4)
     assert calibration_note(out).startswith("CALIBRATED parameter set, not Table 1")
@@ -88,11 +122,24 @@ def test_the_calibrate_command_writes_the_file_and_refuses_unpaired_targets(tmp_
     result = json.loads(capsys.readouterr().out)
     assert out.exists() and list(result["parameters"]) == ["eliminator_stiffness_n_m"]
     assert result["converged"] is True and result["solver_status"].startswith("brentq: converged")
-    text = parser.parse_args(["calibrate", "--target-rad-s", "167", "--out", str(out), "--overwrite"])
+    text = parser.parse_args(
+        ["calibrate", "--target-rad-s", "167", "--out", str(out), "--overwrite"]
+    )
     assert text.run(text) == 0
     assert "  fit: converged (brentq: converged" in capsys.readouterr().out
-    bad = parser.parse_args(["calibrate", "--target-rad-s", "167", "--target-rad-s", "163", "--feed-mass", "0.3",
-                             "--out", str(out)])
+    bad = parser.parse_args(
+        [
+            "calibrate",
+            "--target-rad-s",
+            "167",
+            "--target-rad-s",
+            "163",
+            "--feed-mass",
+            "0.3",
+            "--out",
+            str(out),
+        ]
+    )
     with pytest.raises(ConfigError, match="one mass per target"):
         bad.run(bad)
 
@@ -119,8 +166,10 @@ def test_a_fit_reports_convergence_and_the_jacobian_uncertainty_of_noisy_points(
     truth = {**TABLE1, "eliminator_stiffness_n_m": 320002.0 * 1.04}
     speeds = (150.0, 155.0, 160.0, 163.0, 166.0, 170.0)
     scatter = (1.02, 0.99, 1.01, 0.98, 1.015, 0.985)  # +-2 % measurement error, known
-    points = [AmplitudeTarget(w, linear_trough_amplitude(truth, w, 0.3, 80) * e, 0.3, 80)
-              for w, e in zip(speeds, scatter)]
+    points = [
+        AmplitudeTarget(w, linear_trough_amplitude(truth, w, 0.3, 80) * e, 0.3, 80)
+        for w, e in zip(speeds, scatter)
+    ]
     cal = calibrate(TABLE1, ["eliminator_stiffness_n_m"], amplitude_targets=points)
     assert cal.converged and cal.status.startswith("least_squares")
     k = cal.parameters["eliminator_stiffness_n_m"]

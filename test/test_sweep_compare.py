@@ -1,4 +1,5 @@
 """benchmarks/compare_sweep.py: a new sweep.csv against a reference, point by point."""
+
 import csv
 import sys
 from pathlib import Path
@@ -36,8 +37,9 @@ def _scaled(rows, pick, quantity, factor):
 def test_the_stored_reference_holds_the_fig3_grid_with_both_classes_of_point():
     rows = _rows()
     assert len(rows) == 5 * 51
-    classes = compare_sweep.compare(compare_sweep.read_points(REFERENCE),
-                                    compare_sweep.read_points(REFERENCE))
+    classes = compare_sweep.compare(
+        compare_sweep.read_points(REFERENCE), compare_sweep.read_points(REFERENCE)
+    )
     assert len(classes["resting"]) > 100 and len(classes["hopping"]) > 30
     assert all(dev == 0.0 for points in classes.values() for dev, *_ in points)
 
@@ -57,8 +59,9 @@ def test_a_resting_point_within_the_tolerance_passes(tmp_path, capsys):
 
 
 def test_a_hopping_point_beyond_the_tolerance_is_reported_but_does_not_fail(tmp_path, capsys):
-    rows = _scaled(_rows(), lambda r: float(r["throw_number"]) > 1.5, "transport_velocity_m_s",
-                   1.05)
+    rows = _scaled(
+        _rows(), lambda r: float(r["throw_number"]) > 1.5, "transport_velocity_m_s", 1.05
+    )
     assert compare_sweep.main([str(_write(tmp_path / "s.csv", rows))]) == 0
     out = capsys.readouterr().out
     assert "hopping feed: 67 points, worst deviation 5.000%, 1 beyond 1.0%" in out

@@ -1,4 +1,5 @@
 """The Fig. 8 ramp-down: the supply is lowered uniformly, the trough is filmed and FFT'd the camera's way."""
+
 import math
 
 import numpy as np
@@ -13,9 +14,17 @@ from conveyor_twin.sweep.ramp import RampSettings, parse_ramp, run_ramp
 
 def test_a_short_ramp_gives_camera_windows_at_the_vibrators_measured_speed():
     # below the second resonance: near it a ramp this fast rings at the natural frequency instead
-    analysis = load_node_params(ANALYSIS_PARAMS, "analysis_node", overrides={"window_s": 0.5, "noise_std_m": 0.0})
-    rs = RampSettings(excitation_n=80, feed_mass_kg=0.3, start_rad_s=150.0, stop_rad_s=146.0, rate_rad_s2=4.0,
-                      settle_max_s=0.0)
+    analysis = load_node_params(
+        ANALYSIS_PARAMS, "analysis_node", overrides={"window_s": 0.5, "noise_std_m": 0.0}
+    )
+    rs = RampSettings(
+        excitation_n=80,
+        feed_mass_kg=0.3,
+        start_rad_s=150.0,
+        stop_rad_s=146.0,
+        rate_rad_s2=4.0,
+        settle_max_s=0.0,
+    )
     r = run_ramp((Simulation().values, analysis, rs))
     assert r["duration_s"] == pytest.approx(1.0, abs=0.01)
     tr = r["trace"]

@@ -9,6 +9,7 @@ two cameras with one rate (trough and feed markers) expose together.
 The camera cannot see above its Nyquist frequency: a vibration at ``f > rate/2`` shows up at its
 alias. :func:`nyquist_check` says whether a frequency is measurable and where it would appear.
 """
+
 from __future__ import annotations
 
 import math
@@ -40,13 +41,18 @@ class NyquistCheck:
     @property
     def alias_hz(self) -> float:
         """Where the camera's spectrum shows a vibration at ``frequency_hz``."""
-        return abs(self.frequency_hz - self.camera_rate_hz * round(self.frequency_hz / self.camera_rate_hz))
+        return abs(
+            self.frequency_hz
+            - self.camera_rate_hz * round(self.frequency_hz / self.camera_rate_hz)
+        )
 
     def message(self) -> str:
         if self.ok:
             return f"vibration {self.frequency_hz:.3f} Hz is below the camera's Nyquist limit {self.nyquist_hz:g} Hz"
-        return (f"vibration {self.frequency_hz:.3f} Hz is above the camera's Nyquist limit {self.nyquist_hz:g} Hz; "
-                f"the camera sees its alias at {self.alias_hz:.3f} Hz")
+        return (
+            f"vibration {self.frequency_hz:.3f} Hz is above the camera's Nyquist limit {self.nyquist_hz:g} Hz; "
+            f"the camera sees its alias at {self.alias_hz:.3f} Hz"
+        )
 
 
 def nyquist_check(frequency_hz: float, camera_rate_hz: float) -> NyquistCheck:
@@ -82,12 +88,20 @@ class Camera:
     Non-finite samples are dropped and counted in ``rejected``.
     """
 
-    def __init__(self, rate_hz: float, sampling: str = "nearest", noise_std_m: float = 0.0,
-                 seed: int | np.random.SeedSequence | None = None, max_gap_s: float = math.inf):
+    def __init__(
+        self,
+        rate_hz: float,
+        sampling: str = "nearest",
+        noise_std_m: float = 0.0,
+        seed: int | np.random.SeedSequence | None = None,
+        max_gap_s: float = math.inf,
+    ):
         if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
             raise ConfigError(f"camera rate {rate_hz!r} Hz must be positive and finite")
         if sampling not in SAMPLING_MODES:
-            raise ConfigError(f"camera sampling {sampling!r} is not one of {', '.join(SAMPLING_MODES)}")
+            raise ConfigError(
+                f"camera sampling {sampling!r} is not one of {', '.join(SAMPLING_MODES)}"
+            )
         if not noise_std_m >= 0.0:
             raise ConfigError(f"camera noise {noise_std_m!r} m must be >= 0")
         if not max_gap_s > 0.0:
@@ -118,8 +132,12 @@ class Camera:
         self.rejected += int((~finite).sum())
         times, values = times[finite], values[finite]
         src = self._src
-        if (len(times) == 1 and src is not None and not self._discontinuity(float(times[0]), values.shape[1:])
-                and times[0] + _TIME_EPS_S < src.next_tick / self.rate_hz):
+        if (
+            len(times) == 1
+            and src is not None
+            and not self._discontinuity(float(times[0]), values.shape[1:])
+            and times[0] + _TIME_EPS_S < src.next_tick / self.rate_hz
+        ):
             # the common case of a fast stream: no tick due yet, only remember the sample
             src.t, src.value = float(times[0]), values[0].copy()
             return []
@@ -132,7 +150,9 @@ class Camera:
             if restarted:
                 self.last_restart = reason
             if self._src is None or restarted:
-                self._src = _Source(t0, values[start].copy(), math.ceil((t0 - _TIME_EPS_S) * self.rate_hz))
+                self._src = _Source(
+                    t0, values[start].copy(), math.ceil((t0 - _TIME_EPS_S) * self.rate_hz)
+                )
             # the continuous run: stamps non-decreasing and no gap above max_gap_s
             seg_t = times[start:]
             steps = np.diff(np.r_[self._src.t, seg_t])
@@ -183,8 +203,14 @@ class Camera:
         return Frames(tick_t, frame_v)
 
 
-def sample_record(times, values, rate_hz: float, sampling: str = "nearest", noise_std_m: float = 0.0,
-                  seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def sample_record(
+    times,
+    values,
+    rate_hz: float,
+    sampling: str = "nearest",
+    noise_std_m: float = 0.0,
+    seed: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Camera frames ``(t, values)`` of a whole recorded stream (offline use: CLI, sweeps, tests)."""
     frames = Camera(rate_hz, sampling, noise_std_m, seed).feed(times, values)
     if not frames:

@@ -10,6 +10,7 @@ the x-axis of the paper's figures.
 :class:`Characteristic` collects and bins the points; :func:`characteristic_from_record` does the
 whole thing for a recorded camera record.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,7 +37,9 @@ class RampDownDetector:
 
     def __init__(self, hold_s: float, standstill_hz: float):
         if not (hold_s >= 0.0 and standstill_hz >= 0.0):
-            raise ConfigError(f"ramp hold {hold_s!r} s and standstill {standstill_hz!r} Hz must be >= 0")
+            raise ConfigError(
+                f"ramp hold {hold_s!r} s and standstill {standstill_hz!r} Hz must be >= 0"
+            )
         self.hold_s = float(hold_s)
         self.standstill_hz = float(standstill_hz)
         self.state = IDLE
@@ -55,8 +58,9 @@ class RampDownDetector:
             if self.state != RAMPING_DOWN and frequency_hz > self.standstill_hz:
                 self.state = RAMPING_DOWN
                 return "started"
-        elif self.state == RAMPING_DOWN and (frequency_hz > last + _FREQUENCY_EPS_HZ
-                                             or time_s - self._last_fall_s >= self.hold_s):
+        elif self.state == RAMPING_DOWN and (
+            frequency_hz > last + _FREQUENCY_EPS_HZ or time_s - self._last_fall_s >= self.hold_s
+        ):
             self.state = FINISHED
             return "finished"
         if self.state == RAMPING_DOWN and frequency_hz <= self.standstill_hz:
@@ -111,8 +115,11 @@ class Characteristic:
 
     def add(self, estimate: VibrationEstimate) -> bool:
         """Take one window's estimate; windows whose line does not clear the noise (``min_snr``) are refused."""
-        if not (estimate.snr >= self.min_snr and math.isfinite(estimate.frequency_hz)
-                and math.isfinite(estimate.amplitude_m)):
+        if not (
+            estimate.snr >= self.min_snr
+            and math.isfinite(estimate.frequency_hz)
+            and math.isfinite(estimate.amplitude_m)
+        ):
             self.rejected += 1
             return False
         self._f.append(float(estimate.frequency_hz))
@@ -124,18 +131,30 @@ class Characteristic:
         a = np.asarray(self._a)
         if f.size == 0:
             return CharacteristicCurve(np.empty(0), np.empty(0), np.empty(0, dtype=int))
-        _, inverse, counts = np.unique(np.floor(f / self._bin_hz).astype(np.int64), return_inverse=True,
-                                          return_counts=True)
+        _, inverse, counts = np.unique(
+            np.floor(f / self._bin_hz).astype(np.int64), return_inverse=True, return_counts=True
+        )
         mean_f = np.bincount(inverse, weights=f) / counts
         mean_a = np.bincount(inverse, weights=a) / counts
         return CharacteristicCurve(2.0 * math.pi * mean_f, mean_a, counts)
 
 
-def characteristic_from_record(times, x, z, rate_hz: float, window_s: float, overlap: float = 0.5,
-                               taper_name: str = "hann", min_frequency_hz: float = 0.0, bin_hz: float = 0.1,
-                               min_snr: float = 0.0) -> CharacteristicCurve:
+def characteristic_from_record(
+    times,
+    x,
+    z,
+    rate_hz: float,
+    window_s: float,
+    overlap: float = 0.5,
+    taper_name: str = "hann",
+    min_frequency_hz: float = 0.0,
+    bin_hz: float = 0.1,
+    min_snr: float = 0.0,
+) -> CharacteristicCurve:
     """The characteristic of a whole camera record of a ramp-down (every window is a point)."""
     characteristic = Characteristic(bin_hz, min_snr)
-    for estimate in sliding_analysis(times, x, z, rate_hz, window_s, overlap, taper_name, min_frequency_hz):
+    for estimate in sliding_analysis(
+        times, x, z, rate_hz, window_s, overlap, taper_name, min_frequency_hz
+    ):
         characteristic.add(estimate)
     return characteristic.curve()

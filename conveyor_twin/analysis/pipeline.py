@@ -13,6 +13,7 @@ trough estimates are collected into the characteristic. For the Nyquist check th
 stream is also sampled, noise-free, at a reference rate well above the camera's: that is the one
 thing the twin knows that the lab's camera could not.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,9 +23,17 @@ from typing import Any, Mapping
 import numpy as np
 
 from conveyor_twin.analysis.camera import Camera, NyquistCheck, nyquist_check
-from conveyor_twin.analysis.characteristic import (RAMPING_DOWN, Characteristic, CharacteristicCurve,
-                                                   RampDownDetector)
-from conveyor_twin.analysis.spectrum import VibrationEstimate, analyse_vibration, dominant_frequency
+from conveyor_twin.analysis.characteristic import (
+    RAMPING_DOWN,
+    Characteristic,
+    CharacteristicCurve,
+    RampDownDetector,
+)
+from conveyor_twin.analysis.spectrum import (
+    VibrationEstimate,
+    analyse_vibration,
+    dominant_frequency,
+)
 from conveyor_twin.analysis.transport import TransportEstimate, transport_velocity
 from conveyor_twin.analysis.window import SlidingWindow, window_frames
 from conveyor_twin.errors import ConfigError
@@ -69,12 +78,16 @@ class AnalysisConfig:
             validate_value(_SPECS[f.name], getattr(self, f.name))
         window_frames(self.window_s, self.camera_rate_hz, self.window_overlap)
         if self.min_frequency_hz >= 0.5 * self.camera_rate_hz:
-            raise ConfigError(f"min_frequency_hz {self.min_frequency_hz:g} must be below the camera's Nyquist "
-                              f"limit {0.5 * self.camera_rate_hz:g} Hz")
+            raise ConfigError(
+                f"min_frequency_hz {self.min_frequency_hz:g} must be below the camera's Nyquist "
+                f"limit {0.5 * self.camera_rate_hz:g} Hz"
+            )
         if self.nyquist_reference_rate_hz > 0.0:
             if self.nyquist_reference_rate_hz <= self.camera_rate_hz:
-                raise ConfigError(f"nyquist_reference_rate_hz {self.nyquist_reference_rate_hz:g} must exceed "
-                                  f"camera_rate_hz {self.camera_rate_hz:g} (or be 0 to switch the check off)")
+                raise ConfigError(
+                    f"nyquist_reference_rate_hz {self.nyquist_reference_rate_hz:g} must exceed "
+                    f"camera_rate_hz {self.camera_rate_hz:g} (or be 0 to switch the check off)"
+                )
             window_frames(self.window_s, self.nyquist_reference_rate_hz, self.window_overlap)
 
 
@@ -109,7 +122,9 @@ class _Record:
 
 class AnalysisPipeline:
     def __init__(self, config: AnalysisConfig):
-        self.characteristic = Characteristic(config.characteristic_bin_hz, config.characteristic_min_snr)
+        self.characteristic = Characteristic(
+            config.characteristic_bin_hz, config.characteristic_min_snr
+        )
         self.ramp = RampDownDetector(config.ramp_end_hold_s, config.standstill_frequency_hz)
         #: bumped whenever the characteristic changes, so a publisher knows when to send it again
         self.characteristic_version = 0
@@ -122,19 +137,28 @@ class AnalysisPipeline:
     def configure(self, config: AnalysisConfig) -> None:
         """Apply a new config: the camera records restart; the characteristic so far is kept (and re-binned)."""
         self.config = config
-        seeds = np.random.SeedSequence(None if config.noise_seed < 0 else config.noise_seed).spawn(2)
+        seeds = np.random.SeedSequence(None if config.noise_seed < 0 else config.noise_seed).spawn(
+            2
+        )
         length, hop = window_frames(config.window_s, config.camera_rate_hz, config.window_overlap)
 
         def camera(rate_hz: float, noise_std_m: float, seed) -> Camera:
             return Camera(rate_hz, config.camera_sampling, noise_std_m, seed, config.max_gap_s)
 
-        self.trough = _Record(camera(config.camera_rate_hz, config.noise_std_m, seeds[0]), length, hop)
-        self.feed = _Record(camera(config.camera_rate_hz, config.noise_std_m, seeds[1]), length, hop)
+        self.trough = _Record(
+            camera(config.camera_rate_hz, config.noise_std_m, seeds[0]), length, hop
+        )
+        self.feed = _Record(
+            camera(config.camera_rate_hz, config.noise_std_m, seeds[1]), length, hop
+        )
         self.reference = None
         if config.nyquist_reference_rate_hz > 0.0:
-            self.reference = _Record(camera(config.nyquist_reference_rate_hz, 0.0, None),
-                                     *window_frames(config.window_s, config.nyquist_reference_rate_hz,
-                                                    config.window_overlap))
+            self.reference = _Record(
+                camera(config.nyquist_reference_rate_hz, 0.0, None),
+                *window_frames(
+                    config.window_s, config.nyquist_reference_rate_hz, config.window_overlap
+                ),
+            )
         self.characteristic.bin_hz = config.characteristic_bin_hz
         self.characteristic.min_snr = config.characteristic_min_snr
         self.ramp.hold_s = config.ramp_end_hold_s
@@ -149,15 +173,25 @@ class AnalysisPipeline:
         xz = np.column_stack([np.atleast_1d(x), np.atleast_1d(z)]).astype(float)
         if self.reference is not None:
             for _, values in self.reference.windows(t, xz):
-                self.reference_frequency_hz = dominant_frequency(values, self.config.nyquist_reference_rate_hz,
-                                                                 self.config.min_frequency_hz)
+                self.reference_frequency_hz = dominant_frequency(
+                    values, self.config.nyquist_reference_rate_hz, self.config.min_frequency_hz
+                )
         out = []
         for times, values in self.trough.windows(t, xz):
-            estimate = analyse_vibration(values[:, 0], values[:, 1], self.config.camera_rate_hz, self.config.taper,
-                                         self.config.min_frequency_hz, float(times[-1]))
+            estimate = analyse_vibration(
+                values[:, 0],
+                values[:, 1],
+                self.config.camera_rate_hz,
+                self.config.taper,
+                self.config.min_frequency_hz,
+                float(times[-1]),
+            )
             out.append(estimate)
             if self.ramp.state == RAMPING_DOWN:
-                self._ramp_points = [*self._ramp_points[-1:], (estimate.time_s, estimate.frequency_hz)]
+                self._ramp_points = [
+                    *self._ramp_points[-1:],
+                    (estimate.time_s, estimate.frequency_hz),
+                ]
                 if self.characteristic.add(estimate):
                     self.characteristic_version += 1
         if out:
@@ -169,8 +203,10 @@ class AnalysisPipeline:
         positions_x = np.asarray(positions_x, dtype=float)
         if np.ndim(t) == 0:
             t, positions_x = np.array([t], dtype=float), positions_x.reshape(1, -1)
-        out = [transport_velocity(times, values, float(times[-1]))
-               for times, values in self.feed.windows(np.asarray(t, dtype=float), positions_x)]
+        out = [
+            transport_velocity(times, values, float(times[-1]))
+            for times, values in self.feed.windows(np.asarray(t, dtype=float), positions_x)
+        ]
         if out:
             self.last_transport = out[-1]
         return out
@@ -213,6 +249,7 @@ class AnalysisPipeline:
 
     def status(self) -> dict[str, str]:
         """Key/value state for diagnostics."""
+
         def num(v: float, fmt: str = ".6g") -> str:
             return format(v, fmt) if v is not None and math.isfinite(v) else "nan"
 
@@ -235,8 +272,11 @@ class AnalysisPipeline:
             "transport_velocity_m_s": num(tr.velocity_m_s if tr else math.nan),
             "frames": str(self.trough.camera.frames_taken),
             "record_restarts": str(self.trough.camera.restarts + self.feed.camera.restarts),
-            "last_restart": "; ".join(f"{name}: {c.last_restart}" for name, c in
-                                      (("trough", self.trough.camera), ("feed", self.feed.camera)) if c.last_restart),
+            "last_restart": "; ".join(
+                f"{name}: {c.last_restart}"
+                for name, c in (("trough", self.trough.camera), ("feed", self.feed.camera))
+                if c.last_restart
+            ),
             "rejected_samples": str(self.trough.camera.rejected + self.feed.camera.rejected),
             "ramp_state": self.ramp.state,
             "ramp_sweep_per_window_hz": num(math.nan if sweep is None else sweep),

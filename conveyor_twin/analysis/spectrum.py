@@ -15,6 +15,7 @@ amplitude along the vibration direction, the minor/major ratio says how rectilin
 
 Every function takes plain arrays (``(n,)`` or ``(n, channels)``) and a sample rate.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,6 +26,7 @@ import numpy as np
 from conveyor_twin.analysis.window import MIN_WINDOW_FRAMES, window_frames, window_starts
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.analysis import TAPERS
+
 #: flat-top coefficients (Stanford Research Systems / MATLAB 'flattopwin'): < 0.01 dB scalloping
 _FLATTOP = (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368)
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -74,7 +76,9 @@ def _check_rate(rate_hz: float) -> None:
         raise ConfigError(f"sample rate {rate_hz!r} Hz must be positive and finite")
 
 
-def amplitude_spectrum(signal, rate_hz: float, taper_name: str = "hann") -> tuple[np.ndarray, np.ndarray]:
+def amplitude_spectrum(
+    signal, rate_hz: float, taper_name: str = "hann"
+) -> tuple[np.ndarray, np.ndarray]:
     """``(frequencies_hz, complex single-sided amplitudes)`` of each channel.
 
     ``|C[k]|`` is the amplitude of a cosine exactly at bin ``k`` (coherent gain of the taper removed);
@@ -119,8 +123,10 @@ def _search_band(n: int, rate_hz: float, min_frequency_hz: float) -> tuple[int, 
     lo = max(1, math.ceil(min_frequency_hz / df - 1e-9))
     hi = n // 2 - 1
     if lo > hi:
-        raise ConfigError(f"no frequency bin between {min_frequency_hz:g} Hz and the Nyquist limit "
-                          f"{rate_hz / 2:g} Hz in a {n}-sample window")
+        raise ConfigError(
+            f"no frequency bin between {min_frequency_hz:g} Hz and the Nyquist limit "
+            f"{rate_hz / 2:g} Hz in a {n}-sample window"
+        )
     return lo, hi
 
 
@@ -130,9 +136,9 @@ def _peak(a: np.ndarray, rate_hz: float, min_frequency_hz: float) -> float:
     aw, w_sum = _tapered(a, "hann")
     power = (np.abs(np.fft.rfft(aw, axis=0)) ** 2).sum(axis=1)
     lo, hi = _search_band(n, rate_hz, min_frequency_hz)
-    k = lo + int(np.argmax(power[lo:hi + 1]))
+    k = lo + int(np.argmax(power[lo : hi + 1]))
     tiny = np.finfo(float).tiny
-    y0, y1, y2 = np.log(np.maximum(power[k - 1:k + 2], tiny))
+    y0, y1, y2 = np.log(np.maximum(power[k - 1 : k + 2], tiny))
     curvature = y0 - 2.0 * y1 + y2
     delta = 0.5 * (y0 - y2) / curvature if curvature < 0.0 else 0.0
     df = rate_hz / n
@@ -234,8 +240,14 @@ class VibrationEstimate:
         return self.ellipse.direction_deg
 
 
-def analyse_vibration(x, z, rate_hz: float, taper_name: str = "hann", min_frequency_hz: float = 0.0,
-                      time_s: float = math.nan) -> VibrationEstimate:
+def analyse_vibration(
+    x,
+    z,
+    rate_hz: float,
+    taper_name: str = "hann",
+    min_frequency_hz: float = 0.0,
+    time_s: float = math.nan,
+) -> VibrationEstimate:
     """Frequency, amplitude and direction of the trough motion in one window of ``x``, ``z`` (m)."""
     _check_rate(rate_hz)
     a, _ = _detrend(np.column_stack([x, z]))
@@ -247,22 +259,39 @@ def analyse_vibration(x, z, rate_hz: float, taper_name: str = "hann", min_freque
     n = aw.shape[0]
     along = np.abs(c[:, 0] * math.cos(ell.direction_rad) + c[:, 1] * math.sin(ell.direction_rad))
     lo, hi = _search_band(n, rate_hz, min_frequency_hz)
-    floor = float(np.median(along[lo:hi + 1]))
+    floor = float(np.median(along[lo : hi + 1]))
     if floor > 0.0:
         snr = ell.major_m / floor
     else:  # a noise-free record: a line is infinitely clear of the (zero) floor, no motion is not
         snr = math.inf if ell.major_m > 0.0 else 0.0
-    return VibrationEstimate(f, ell, complex(cx), complex(cz), np.fft.rfftfreq(n, 1.0 / rate_hz), along, snr,
-                             time_s)
+    return VibrationEstimate(
+        f, ell, complex(cx), complex(cz), np.fft.rfftfreq(n, 1.0 / rate_hz), along, snr, time_s
+    )
 
 
-def sliding_analysis(times, x, z, rate_hz: float, window_s: float, overlap: float = 0.5,
-                     taper_name: str = "hann", min_frequency_hz: float = 0.0) -> list[VibrationEstimate]:
+def sliding_analysis(
+    times,
+    x,
+    z,
+    rate_hz: float,
+    window_s: float,
+    overlap: float = 0.5,
+    taper_name: str = "hann",
+    min_frequency_hz: float = 0.0,
+) -> list[VibrationEstimate]:
     """:func:`analyse_vibration` of every window of a uniformly sampled record (e.g. camera frames)."""
     times = np.asarray(times, dtype=float)
     x = np.asarray(x, dtype=float)
     z = np.asarray(z, dtype=float)
     length, hop = window_frames(window_s, rate_hz, overlap)
-    return [analyse_vibration(x[s:s + length], z[s:s + length], rate_hz, taper_name, min_frequency_hz,
-                              float(times[s + length - 1]))
-            for s in window_starts(len(times), length, hop)]
+    return [
+        analyse_vibration(
+            x[s : s + length],
+            z[s : s + length],
+            rate_hz,
+            taper_name,
+            min_frequency_hz,
+            float(times[s + length - 1]),
+        )
+        for s in window_starts(len(times), length, hop)
+    ]

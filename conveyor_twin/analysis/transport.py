@@ -7,6 +7,7 @@ least-squares line through each particle's whole window only sees the drift: a p
 amplitude ``a`` at (alias) frequency ``f`` biases the slope by at most ~ ``a / (pi f T^2)`` times a
 few over a window of ``T`` seconds.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,7 +36,9 @@ def particle_velocities(times, positions) -> np.ndarray:
     if x.ndim == 1:
         x = x[:, None]
     if t.ndim != 1 or x.ndim != 2 or x.shape[0] != t.shape[0]:
-        raise ConfigError(f"positions {np.shape(positions)} must be (n, particles) for {np.shape(times)} stamps")
+        raise ConfigError(
+            f"positions {np.shape(positions)} must be (n, particles) for {np.shape(times)} stamps"
+        )
     if t.shape[0] < 2 or not np.isfinite(t).all() or not np.isfinite(x).all():
         raise ConfigError("transport velocity needs at least two finite frames")
     tc = t - t.mean()

@@ -5,6 +5,7 @@ fraction of the paper-style analysis fixes the hop. The same rule is used for a 
 (:class:`SlidingWindow`) and for a recorded array (:func:`window_starts`), so the node and the
 offline tools cut a record into identical windows.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,14 +19,17 @@ MIN_WINDOW_FRAMES = 16
 def window_frames(window_s: float, rate_hz: float, overlap: float) -> tuple[int, int]:
     """``(length, hop)`` in frames of a ``window_s`` window with ``overlap`` at ``rate_hz``."""
     if not (window_s > 0.0 and rate_hz > 0.0):
-        raise ConfigError(f"window length {window_s!r} s and frame rate {rate_hz!r} Hz must be positive")
+        raise ConfigError(
+            f"window length {window_s!r} s and frame rate {rate_hz!r} Hz must be positive"
+        )
     if not 0.0 <= overlap < 1.0:
         raise ConfigError(f"window overlap {overlap!r} must be in [0, 1)")
     length = int(round(window_s * rate_hz))
     if length < MIN_WINDOW_FRAMES:
         raise ConfigError(
             f"a {window_s:g} s window at {rate_hz:g} Hz holds {length} frames; at least {MIN_WINDOW_FRAMES} "
-            f"are needed (window_s >= {MIN_WINDOW_FRAMES / rate_hz:g})")
+            f"are needed (window_s >= {MIN_WINDOW_FRAMES / rate_hz:g})"
+        )
     hop = max(1, int(round(length * (1.0 - overlap))))
     return length, hop
 
@@ -79,7 +83,7 @@ class SlidingWindow:
             self._write = (self._write + 1) % self.length
             self._count += 1
             if self._count >= self.length and (self._count - self.length) % self.hop == 0:
-                order = np.r_[self._write:self.length, 0:self._write]
+                order = np.r_[self._write : self.length, 0 : self._write]
                 out.append((self._times[order].copy(), self._values[order].copy()))
                 self.windows_emitted += 1
         return out

@@ -10,6 +10,7 @@ fault-reset bit acts on 0 -> 1; rewriting the same word (a PLC writes it cyclica
 nothing. So a drive stopped from elsewhere (ROS, a fault, the watchdog) restarts only on a new run
 edge, never on its own.
 """
+
 from __future__ import annotations
 
 import enum
@@ -109,8 +110,10 @@ INPUT_REGISTERS = (
     Register(14, "breakdown slip", "0.1 %", 1000.0),
     Register(15, "communication timeout", "0.1 s", 10.0),
     Register(16, "fault count", "1"),
-    *(Register(_FIRST_HISTORY + i, f"fault history {i + 1}", "code")
-      for i in range(FAULT_HISTORY_LENGTH)),
+    *(
+        Register(_FIRST_HISTORY + i, f"fault history {i + 1}", "code")
+        for i in range(FAULT_HISTORY_LENGTH)
+    ),
     Register(21, "start count", "1"),
     Register(22, "run time", "s", words=2),
     Register(24, "Modbus requests", "1", words=2),
@@ -134,8 +137,9 @@ def decode_signed(word: int) -> int:
     return word - 0x10000 if word & 0x8000 else word
 
 
-def kloss_torque_ratio(synchronous_rad_s: float, speed_rad_s: float,
-                       breakdown_slip: float) -> float:
+def kloss_torque_ratio(
+    synchronous_rad_s: float, speed_rad_s: float, breakdown_slip: float
+) -> float:
     """Motor torque / breakdown torque from the slip by the Kloss formula (the twin's motor model,
     SPEC section 2): what the drive can estimate from its own supply and the measured speed."""
     if synchronous_rad_s <= 0.0:
@@ -151,8 +155,10 @@ def _span(table: Table, address: int, count: int, size: int) -> str:
 
 
 def _no_table(what: str, table: Table, address: int) -> str:
-    return (f"{what} {table.value} {address}: the drive has none "
-            "(its map is in holding and input registers)")
+    return (
+        f"{what} {table.value} {address}: the drive has none "
+        "(its map is in holding and input registers)"
+    )
 
 
 class DriveRegisters:
@@ -162,8 +168,9 @@ class DriveRegisters:
     stamps the last request (wall clock: the communication runs in real time).
     """
 
-    def __init__(self, vfd: SharedVfd, timeout_s: float = 0.0,
-                 clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self, vfd: SharedVfd, timeout_s: float = 0.0, clock: Callable[[], float] = time.monotonic
+    ):
         self._vfd = vfd
         self._timeout_s = timeout_s
         self._clock = clock
@@ -188,14 +195,17 @@ class DriveRegisters:
         """The drive is running on the run command of a Modbus client (a later start elsewhere,
         or any stop, ends it)."""
         with self._vfd.lock:
-            return self._modbus_start is not None and self._vfd.running and \
-                self._vfd.start_count == self._modbus_start
+            return (
+                self._modbus_start is not None
+                and self._vfd.running
+                and self._vfd.start_count == self._modbus_start
+            )
 
     # --- requests -------------------------------------------------------------------------------
     def read(self, table: Table, address: int, count: int) -> list[int]:
         """``count`` words from ``address`` of ``table``."""
         words = self._table(table, address, count)
-        return words[address:address + count]
+        return words[address : address + count]
 
     def write(self, table: Table, address: int, words: Sequence[int]) -> list[Outcome]:
         """Write holding registers: all words are checked before any takes effect. Returns what
@@ -205,8 +215,10 @@ class DriveRegisters:
         if table is not Table.HOLDING:
             self._refuse(ILLEGAL_DATA_ADDRESS, _no_table("write to", table, address))
         if address < 0 or not words or address + len(words) > len(HOLDING_REGISTERS):
-            self._refuse(ILLEGAL_DATA_ADDRESS, "write of " + _span(table, address, len(words),
-                                                                   len(HOLDING_REGISTERS)))
+            self._refuse(
+                ILLEGAL_DATA_ADDRESS,
+                "write of " + _span(table, address, len(words), len(HOLDING_REGISTERS)),
+            )
         new = dict(zip(range(address, address + len(words)), words))
         with self._vfd.lock:
             reference_hz = self._check_reference(new[1]) if 1 in new else None
@@ -247,20 +259,28 @@ class DriveRegisters:
         hz = decode_signed(word) / FREQUENCY_REFERENCE.scale
         keep = f"keeping {self._vfd.reference_hz:.2f} Hz"
         if hz < 0.0:
-            self._refuse(ILLEGAL_DATA_VALUE, f"frequency reference {word} = {hz:.2f} Hz refused: "
-                                             f"negative (the drive does not reverse); {keep}")
+            self._refuse(
+                ILLEGAL_DATA_VALUE,
+                f"frequency reference {word} = {hz:.2f} Hz refused: "
+                f"negative (the drive does not reverse); {keep}",
+            )
         maximum = self._vfd.config.max_frequency_hz
         if hz > maximum:
-            self._refuse(ILLEGAL_DATA_VALUE, f"frequency reference {word} = {hz:.2f} Hz refused: "
-                                             f"above max_frequency_hz {maximum:g} Hz; {keep}")
+            self._refuse(
+                ILLEGAL_DATA_VALUE,
+                f"frequency reference {word} = {hz:.2f} Hz refused: "
+                f"above max_frequency_hz {maximum:g} Hz; {keep}",
+            )
         return hz
 
     def _check_control(self, word: int) -> int:
         reserved = word & ~int(Control.RUN | Control.FAULT_RESET)
         if reserved:
-            self._refuse(ILLEGAL_DATA_VALUE,
-                         f"control word 0x{word:04x} refused: reserved bits 0x{reserved:04x} set "
-                         f"(only bit 0 run and bit 1 fault reset); keeping 0x{self._control:04x}")
+            self._refuse(
+                ILLEGAL_DATA_VALUE,
+                f"control word 0x{word:04x} refused: reserved bits 0x{reserved:04x} set "
+                f"(only bit 0 run and bit 1 fault reset); keeping 0x{self._control:04x}",
+            )
         return word
 
     def _apply_control(self, word: int) -> list[Outcome]:
@@ -315,11 +335,28 @@ class DriveRegisters:
         torques = [kloss_torque_ratio(w_ss, s, c.breakdown_slip) if fresh else 0.0 for s in speeds]
         history = [fault_code(f) for f in v.fault_history]
         history += [0] * (FAULT_HISTORY_LENGTH - len(history))
-        values = [self._status_word(), v.output_frequency_hz, fault_code(v.fault), *speeds, w_ss,
-                  v.effective_reference_hz, *torques, c.max_frequency_hz, c.min_frequency_hz,
-                  c.accel_time_s, c.decel_time_s, c.pole_pairs, c.breakdown_slip, self._timeout_s,
-                  v.fault_count, *history, v.start_count, v.run_time_s, self.requests,
-                  self.refused]
+        values = [
+            self._status_word(),
+            v.output_frequency_hz,
+            fault_code(v.fault),
+            *speeds,
+            w_ss,
+            v.effective_reference_hz,
+            *torques,
+            c.max_frequency_hz,
+            c.min_frequency_hz,
+            c.accel_time_s,
+            c.decel_time_s,
+            c.pole_pairs,
+            c.breakdown_slip,
+            self._timeout_s,
+            v.fault_count,
+            *history,
+            v.start_count,
+            v.run_time_s,
+            self.requests,
+            self.refused,
+        ]
         words: list[int] = []
         for register, value in zip(INPUT_REGISTERS, values, strict=True):
             words += encode(register, value)

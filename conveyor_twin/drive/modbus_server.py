@@ -10,6 +10,7 @@ here and is refused with a reason this module can log; the map alone decides wha
 Every refused request is one WARN line; a client that floods gets at most ``_LOG_BURST`` lines per
 ``_LOG_WINDOW_S`` and then a count of those left out (input register 26 counts them all).
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -24,15 +25,28 @@ from pymodbus.pdu.device import ModbusDeviceIdentification
 from pymodbus.server import ModbusTcpServer
 from pymodbus.simulator import DataType, SimData, SimDevice
 
-from conveyor_twin.drive.modbus_map import (ILLEGAL_DATA_ADDRESS, DriveRegisters, ModbusRefusal,
-                                            Table)
+from conveyor_twin.drive.modbus_map import (
+    ILLEGAL_DATA_ADDRESS,
+    DriveRegisters,
+    ModbusRefusal,
+    Table,
+)
 from conveyor_twin.drive.modbus_watchdog import CommunicationWatchdog
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.errors import ConfigError
 
-_TABLES = {1: Table.COILS, 5: Table.COILS, 15: Table.COILS, 2: Table.DISCRETE_INPUTS,
-           3: Table.HOLDING, 6: Table.HOLDING, 16: Table.HOLDING, 22: Table.HOLDING,
-           23: Table.HOLDING, 4: Table.INPUT}
+_TABLES = {
+    1: Table.COILS,
+    5: Table.COILS,
+    15: Table.COILS,
+    2: Table.DISCRETE_INPUTS,
+    3: Table.HOLDING,
+    6: Table.HOLDING,
+    16: Table.HOLDING,
+    22: Table.HOLDING,
+    23: Table.HOLDING,
+    4: Table.INPUT,
+}
 _START_TIMEOUT_S = 10.0
 _STOP_TIMEOUT_S = 5.0
 _LOG_BURST = 5
@@ -70,8 +84,10 @@ class _ThrottledWarnings:
             return
         self._in_window += 1
         if self._left_out:
-            message += (f" ({self._left_out} more not logged: more than {_LOG_BURST} in "
-                        f"{_LOG_WINDOW_S:g} s)")
+            message += (
+                f" ({self._left_out} more not logged: more than {_LOG_BURST} in "
+                f"{_LOG_WINDOW_S:g} s)"
+            )
             self._left_out = 0
         self._logger.warning(message)
 
@@ -89,9 +105,11 @@ class _PymodbusToLogger(logging.Handler):
 
 
 def _cannot_listen(host: str, port: int, reason: str) -> ConfigError:
-    return ConfigError(f"Modbus TCP server cannot listen on {host}:{port}: {reason}; choose "
-                       "another port with the parameter modbus_port (or modbus_bind_address), or "
-                       "modbus_enabled:=false")
+    return ConfigError(
+        f"Modbus TCP server cannot listen on {host}:{port}: {reason}; choose "
+        "another port with the parameter modbus_port (or modbus_bind_address), or "
+        "modbus_enabled:=false"
+    )
 
 
 def _check_can_listen(host: str, port: int) -> None:
@@ -115,16 +133,24 @@ class ModbusDriveServer:
     """Serve ``vfd`` at ``host:port`` until :meth:`stop`. ``timeout_s`` > 0 arms the communication
     watchdog with ``timeout_action`` (ramp_to_stop or fault)."""
 
-    def __init__(self, vfd: SharedVfd, logger: Logger, host: str = "127.0.0.1",
-                 port: int = 5020, timeout_s: float = 0.0, timeout_action: str = "ramp_to_stop",
-                 clock=time.monotonic):
+    def __init__(
+        self,
+        vfd: SharedVfd,
+        logger: Logger,
+        host: str = "127.0.0.1",
+        port: int = 5020,
+        timeout_s: float = 0.0,
+        timeout_action: str = "ramp_to_stop",
+        clock=time.monotonic,
+    ):
         self.host, self.port = host, port
         self._vfd = vfd
         self._logger = logger
         self._warnings = _ThrottledWarnings(logger, clock)
         self.registers = DriveRegisters(vfd, timeout_s, clock)
-        self._watchdog = CommunicationWatchdog(vfd, self.registers, timeout_s, timeout_action,
-                                               clock)
+        self._watchdog = CommunicationWatchdog(
+            vfd, self.registers, timeout_s, timeout_action, clock
+        )
         self._pymodbus_log = _PymodbusToLogger(self._warnings)
         self._thread: threading.Thread | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -141,8 +167,9 @@ class ModbusDriveServer:
         self._thread = threading.Thread(target=self._run, name="modbus-server", daemon=True)
         self._thread.start()
         if not self._ready.wait(_START_TIMEOUT_S):
-            self._error = _cannot_listen(self.host, self.port,
-                                         f"not listening after {_START_TIMEOUT_S:g} s")
+            self._error = _cannot_listen(
+                self.host, self.port, f"not listening after {_START_TIMEOUT_S:g} s"
+            )
         if self._error is not None:
             self.stop()
             raise self._error
@@ -185,14 +212,21 @@ class ModbusDriveServer:
         bits = [False] * 65536
         device = SimDevice(
             id=0,  # any unit id: a Modbus TCP drive answers whatever id the PLC uses
-            simdata=([SimData(0, values=bits, datatype=DataType.BITS)],
-                     [SimData(0, values=bits, datatype=DataType.BITS)],
-                     [SimData(0, count=65536, datatype=DataType.REGISTERS)],
-                     [SimData(0, count=65536, datatype=DataType.REGISTERS)]),
-            action=self._on_request)
-        identity = ModbusDeviceIdentification(info_name={
-            "VendorName": "conveyor_twin", "ProductCode": "VFD",
-            "ProductName": "conveyor_twin drive"})
+            simdata=(
+                [SimData(0, values=bits, datatype=DataType.BITS)],
+                [SimData(0, values=bits, datatype=DataType.BITS)],
+                [SimData(0, count=65536, datatype=DataType.REGISTERS)],
+                [SimData(0, count=65536, datatype=DataType.REGISTERS)],
+            ),
+            action=self._on_request,
+        )
+        identity = ModbusDeviceIdentification(
+            info_name={
+                "VendorName": "conveyor_twin",
+                "ProductCode": "VFD",
+                "ProductName": "conveyor_twin drive",
+            }
+        )
         server = ModbusTcpServer(device, address=(self.host, self.port), identity=identity)
         try:
             await server.serve_forever(background=True)
@@ -219,18 +253,25 @@ class ModbusDriveServer:
         else:
             self._logger.warning(f"Modbus watchdog: {action}")
 
-    async def _on_request(self, function_code: int, start_address: int, address: int, count: int,
-                          registers: list[int],
-                          values: list[int] | list[bool] | None) -> ExcCodes | None:
+    async def _on_request(
+        self,
+        function_code: int,
+        start_address: int,
+        address: int,
+        count: int,
+        registers: list[int],
+        values: list[int] | list[bool] | None,
+    ) -> ExcCodes | None:
         """pymodbus' action: fill ``registers`` for a read, check and apply a write, or refuse."""
         table = _TABLES.get(function_code)
         try:
             if table is None:
-                raise ModbusRefusal(ILLEGAL_DATA_ADDRESS,
-                                    f"function code {function_code} has no register table")
+                raise ModbusRefusal(
+                    ILLEGAL_DATA_ADDRESS, f"function code {function_code} has no register table"
+                )
             if values is None:
                 words = self.registers.read(table, address, count)
-                registers[address - start_address:address - start_address + count] = words
+                registers[address - start_address : address - start_address + count] = words
                 return None
             for outcome in self.registers.write(table, address, [int(v) for v in values]):
                 if outcome.success:
@@ -241,18 +282,27 @@ class ModbusDriveServer:
             self._warnings.warning(f"Modbus: {exc}; answered exception {exc.code}")
             return ExcCodes(exc.code)
         except Exception as exc:  # noqa: BLE001 - nothing a client sends may end the server
-            self._logger.error(f"Modbus: request FC {function_code} at {address} failed: "
-                               f"{type(exc).__name__}: {exc}; answered exception 4")
+            self._logger.error(
+                f"Modbus: request FC {function_code} at {address} failed: "
+                f"{type(exc).__name__}: {exc}; answered exception 4"
+            )
             return ExcCodes.DEVICE_FAILURE
         return None
 
 
-def start_from_params(vfd: SharedVfd, logger: Logger,
-                      values: dict[str, Any]) -> ModbusDriveServer | None:
+def start_from_params(
+    vfd: SharedVfd, logger: Logger, values: dict[str, Any]
+) -> ModbusDriveServer | None:
     """The server the node parameters ask for, listening; None if ``modbus_enabled`` is false."""
     if not values["modbus_enabled"]:
         return None
-    server = ModbusDriveServer(vfd, logger, values["modbus_bind_address"], values["modbus_port"],
-                               values["modbus_timeout_s"], values["modbus_timeout_action"])
+    server = ModbusDriveServer(
+        vfd,
+        logger,
+        values["modbus_bind_address"],
+        values["modbus_port"],
+        values["modbus_timeout_s"],
+        values["modbus_timeout_action"],
+    )
     server.start()
     return server

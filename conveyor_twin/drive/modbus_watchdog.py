@@ -5,6 +5,7 @@ arrived for ``timeout_s`` of wall-clock time (a cable break, a PLC in STOP), it 
 drive to stop or trips the fault 'communication timeout' (fault code 3). A run started elsewhere
 (ROS) is not watched: its master is not on the fieldbus.
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -19,8 +20,14 @@ ACTIONS = next(s.choices for s in MODBUS_PARAMS if s.name == "modbus_timeout_act
 
 
 class CommunicationWatchdog:
-    def __init__(self, vfd: SharedVfd, registers: DriveRegisters, timeout_s: float, action: str,
-                 clock: Callable[[], float]):
+    def __init__(
+        self,
+        vfd: SharedVfd,
+        registers: DriveRegisters,
+        timeout_s: float,
+        action: str,
+        clock: Callable[[], float],
+    ):
         if action not in ACTIONS:
             raise ValueError(f"watchdog action {action!r}: allowed {', '.join(ACTIONS)}")
         self._vfd = vfd
@@ -37,11 +44,15 @@ class CommunicationWatchdog:
             silent_s = self._clock() - self._registers.last_request_s
             if not self._registers.modbus_in_control or silent_s <= self.timeout_s:
                 return None
-            why = (f"no Modbus request for {silent_s:.2f} s (modbus_timeout_s {self.timeout_s:g}) "
-                   "while running on a Modbus run command")
+            why = (
+                f"no Modbus request for {silent_s:.2f} s (modbus_timeout_s {self.timeout_s:g}) "
+                "while running on a Modbus run command"
+            )
             if self.action == "fault":
                 self._vfd.trip(Fault.COMMUNICATION_TIMEOUT, why)
-                return (f"fault '{Fault.COMMUNICATION_TIMEOUT.value}': {why}; output off (motors "
-                        "coast), reset with control word bit 1 or drive/reset_fault")
+                return (
+                    f"fault '{Fault.COMMUNICATION_TIMEOUT.value}': {why}; output off (motors "
+                    "coast), reset with control word bit 1 or drive/reset_fault"
+                )
             self._vfd.stop()
             return f"{why}: ramping to stop"

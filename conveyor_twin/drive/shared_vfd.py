@@ -7,6 +7,7 @@ one executor cycle, or need a second copy of the validation rules in the server 
 call takes microseconds, so holding a lock for the length of one call (or of one Modbus
 transaction) never stalls the other thread noticeably.
 """
+
 from __future__ import annotations
 
 import functools

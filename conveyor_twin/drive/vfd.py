@@ -10,6 +10,7 @@ Everything advances only in :meth:`Vfd.step`, so the drive is deterministic and 
 checked to the step. One module for one state machine: the ramps, the supervision, the faults and
 their history and counters all change the same few fields.
 """
+
 from __future__ import annotations
 
 import collections
@@ -70,8 +71,11 @@ class SetpointResult:
 
 def _spec_default(name: str):
     default = _SPECS[name].default
-    return dataclasses.field(default=tuple(default)) if isinstance(default, list) else dataclasses.field(
-        default=default)
+    return (
+        dataclasses.field(default=tuple(default))
+        if isinstance(default, list)
+        else dataclasses.field(default=default)
+    )
 
 
 @dataclass(frozen=True)
@@ -95,23 +99,33 @@ class VfdConfig:
             if isinstance(value, list):
                 object.__setattr__(self, f.name, tuple(value))
         if self.min_frequency_hz >= self.max_frequency_hz:
-            raise ConfigError(f"min_frequency_hz = {self.min_frequency_hz!r} must be below "
-                              f"max_frequency_hz = {self.max_frequency_hz!r}")
+            raise ConfigError(
+                f"min_frequency_hz = {self.min_frequency_hz!r} must be below "
+                f"max_frequency_hz = {self.max_frequency_hz!r}"
+            )
         flat = self.skip_bands_hz
         if len(flat) % 2:
-            raise ConfigError(f"parameter 'skip_bands_hz' = {list(flat)!r} must hold pairs [lo1, hi1, lo2, hi2, ...]")
+            raise ConfigError(
+                f"parameter 'skip_bands_hz' = {list(flat)!r} must hold pairs [lo1, hi1, lo2, hi2, ...]"
+            )
         bands = sorted(zip(flat[0::2], flat[1::2]))
         for lo, hi in bands:
             if not lo < hi:
-                raise ConfigError(f"skip band [{lo!r}, {hi!r}] Hz: the lower edge must be below the upper edge")
+                raise ConfigError(
+                    f"skip band [{lo!r}, {hi!r}] Hz: the lower edge must be below the upper edge"
+                )
             for name in ("min_frequency_hz", "max_frequency_hz"):
                 # The clamp would otherwise park the output inside the band.
                 if lo < getattr(self, name) < hi:
-                    raise ConfigError(f"skip band [{lo!r}, {hi!r}] Hz contains {name} = {getattr(self, name)!r}")
+                    raise ConfigError(
+                        f"skip band [{lo!r}, {hi!r}] Hz contains {name} = {getattr(self, name)!r}"
+                    )
         for (lo1, hi1), (lo2, hi2) in zip(bands, bands[1:]):
             if lo2 <= hi1:
-                raise ConfigError(f"skip bands [{lo1!r}, {hi1!r}] and [{lo2!r}, {hi2!r}] Hz overlap or touch; "
-                                  "merge them into one")
+                raise ConfigError(
+                    f"skip bands [{lo1!r}, {hi1!r}] and [{lo2!r}, {hi2!r}] Hz overlap or touch; "
+                    "merge them into one"
+                )
 
     @classmethod
     def from_params(cls, values: Mapping[str, Any]) -> "VfdConfig":
@@ -147,12 +161,16 @@ class Vfd:
         self._run = False
         self._fault: Fault | None = None
         self._fault_detail = ""
-        self._direction = 0  # sign of the last output change: which side a skip band was entered from
+        self._direction = (
+            0  # sign of the last output change: which side a skip band was entered from
+        )
         self._since_setpoint_s = 0.0
         self._speed_rad_s: float | None = None
         self._speed_age_s = 0.0
         self._slip_high_s = 0.0
-        self._fault_history: collections.deque[Fault] = collections.deque(maxlen=FAULT_HISTORY_LENGTH)
+        self._fault_history: collections.deque[Fault] = collections.deque(
+            maxlen=FAULT_HISTORY_LENGTH
+        )
         self._fault_count = 0
         self._start_count = 0
         self._run_time_s = 0.0
@@ -167,12 +185,19 @@ class Vfd:
         if ``value`` is not a finite number >= 0; a value above the maximum is clamped and says so."""
         keep = f"keeping {self._reference_hz:g} Hz"
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SetpointError(f"frequency setpoint {value!r} refused: not a number; {keep}", value)
+            raise SetpointError(
+                f"frequency setpoint {value!r} refused: not a number; {keep}", value
+            )
         if not math.isfinite(value):
-            raise SetpointError(f"frequency setpoint {value!r} Hz refused: not finite; {keep}", value)
+            raise SetpointError(
+                f"frequency setpoint {value!r} Hz refused: not finite; {keep}", value
+            )
         if value < 0.0:
-            raise SetpointError(f"frequency setpoint {value!r} Hz refused: negative (the drive does not reverse); "
-                                f"{keep}", value)
+            raise SetpointError(
+                f"frequency setpoint {value!r} Hz refused: negative (the drive does not reverse); "
+                f"{keep}",
+                value,
+            )
         requested = abs(float(value))  # abs: -0.0 is a valid zero
         # Kept as requested and limited where it is used, so a later rise of max_frequency_hz applies.
         self._reference_hz = requested
@@ -182,12 +207,17 @@ class Vfd:
 
     def start(self) -> Outcome:
         if self._fault is not None:
-            return Outcome(False, f"cannot start: fault '{self._fault.value}' is active; call reset_fault first")
+            return Outcome(
+                False,
+                f"cannot start: fault '{self._fault.value}' is active; call reset_fault first",
+            )
         if self._run:
             return Outcome(True, "already running")
         self._run = True
         self._start_count += 1
-        self._since_setpoint_s = 0.0  # the watchdog counts from the start, not from a latched old setpoint
+        self._since_setpoint_s = (
+            0.0  # the watchdog counts from the start, not from a latched old setpoint
+        )
         self._slip_high_s = 0.0
         return Outcome(True, f"running, reference {self._reference_hz:g} Hz")
 
@@ -195,14 +225,21 @@ class Vfd:
         """Run at ``frequency_hz`` from now on, as if the output had ramped there (a presynchronised
         start of the twin). Raises ConfigError for a frequency the drive could not hold."""
         c = self.config
-        if not (isinstance(frequency_hz, (int, float)) and math.isfinite(frequency_hz)
-                and c.min_frequency_hz <= frequency_hz <= c.max_frequency_hz):
-            raise ConfigError(f"start frequency {frequency_hz!r} Hz is not allowed; allowed: "
-                              f"{c.min_frequency_hz:g} to {c.max_frequency_hz:g} Hz")
+        if not (
+            isinstance(frequency_hz, (int, float))
+            and math.isfinite(frequency_hz)
+            and c.min_frequency_hz <= frequency_hz <= c.max_frequency_hz
+        ):
+            raise ConfigError(
+                f"start frequency {frequency_hz!r} Hz is not allowed; allowed: "
+                f"{c.min_frequency_hz:g} to {c.max_frequency_hz:g} Hz"
+            )
         band = c.skip_band_containing(frequency_hz)
         if band is not None:
-            raise ConfigError(f"start frequency {frequency_hz:g} Hz lies in the skip band "
-                              f"[{band[0]:g}, {band[1]:g}] Hz; allowed: outside the skip bands")
+            raise ConfigError(
+                f"start frequency {frequency_hz:g} Hz lies in the skip band "
+                f"[{band[0]:g}, {band[1]:g}] Hz; allowed: outside the skip bands"
+            )
         outcome = self.start()
         if not outcome.success:
             return outcome
@@ -212,9 +249,13 @@ class Vfd:
 
     def stop(self) -> Outcome:
         if self._fault is not None:
-            return Outcome(True, f"fault '{self._fault.value}' is active; the output is already off")
+            return Outcome(
+                True, f"fault '{self._fault.value}' is active; the output is already off"
+            )
         if not self._run:
-            return Outcome(True, "already stopped" if self._output_hz == 0.0 else "already ramping to stop")
+            return Outcome(
+                True, "already stopped" if self._output_hz == 0.0 else "already ramping to stop"
+            )
         self._run = False
         return Outcome(True, f"ramping to stop from {self._output_hz:g} Hz")
 
@@ -222,9 +263,12 @@ class Vfd:
         if self._fault is None:
             return Outcome(True, "no fault to reset")
         if self._fault is Fault.SETPOINT_TIMEOUT and self._watchdog_expired():
-            return Outcome(False, f"cannot reset '{self._fault.value}': still no setpoint for "
-                                  f"{self._since_setpoint_s:.3g} s (timeout {self.config.setpoint_timeout_s:g} s); "
-                                  "publish a frequency setpoint first")
+            return Outcome(
+                False,
+                f"cannot reset '{self._fault.value}': still no setpoint for "
+                f"{self._since_setpoint_s:.3g} s (timeout {self.config.setpoint_timeout_s:g} s); "
+                "publish a frequency setpoint first",
+            )
         # A stall is gone once the output is off, which a fault guarantees.
         cleared = self._fault
         self._fault = None
@@ -239,8 +283,11 @@ class Vfd:
 
     def measure_speed(self, speed_rad_s: float) -> bool:
         """The measured vibrator speed magnitude (rad/s) for stall supervision; non-finite values are ignored."""
-        if isinstance(speed_rad_s, bool) or not isinstance(speed_rad_s, (int, float)) or not math.isfinite(
-                speed_rad_s):
+        if (
+            isinstance(speed_rad_s, bool)
+            or not isinstance(speed_rad_s, (int, float))
+            or not math.isfinite(speed_rad_s)
+        ):
             return False
         self._speed_rad_s = abs(float(speed_rad_s))
         self._speed_age_s = 0.0
@@ -273,19 +320,27 @@ class Vfd:
     def _supervise(self, dt: float) -> None:
         c = self.config
         if self._run and self._watchdog_expired():
-            self._trip(Fault.SETPOINT_TIMEOUT,
-                       f"no valid frequency setpoint for {self._since_setpoint_s:.3g} s "
-                       f"(setpoint_timeout_s {c.setpoint_timeout_s:g})")
+            self._trip(
+                Fault.SETPOINT_TIMEOUT,
+                f"no valid frequency setpoint for {self._since_setpoint_s:.3g} s "
+                f"(setpoint_timeout_s {c.setpoint_timeout_s:g})",
+            )
             return
         slip = self.slip
-        if c.stall_trip_time_s > 0.0 and self._output_hz > c.min_frequency_hz and slip is not None \
-                and slip > c.breakdown_slip:
+        if (
+            c.stall_trip_time_s > 0.0
+            and self._output_hz > c.min_frequency_hz
+            and slip is not None
+            and slip > c.breakdown_slip
+        ):
             self._slip_high_s += dt
             if self._slip_high_s >= c.stall_trip_time_s:
-                self._trip(Fault.MOTOR_STALLED,
-                           f"slip {slip:.3f} above breakdown_slip {c.breakdown_slip:g} for {self._slip_high_s:.3g} s "
-                           f"at {self._output_hz:g} Hz (speed {self._speed_rad_s:.4g} rad/s, "
-                           f"synchronous {self.synchronous_speed_rad_s:.4g} rad/s)")
+                self._trip(
+                    Fault.MOTOR_STALLED,
+                    f"slip {slip:.3f} above breakdown_slip {c.breakdown_slip:g} for {self._slip_high_s:.3g} s "
+                    f"at {self._output_hz:g} Hz (speed {self._speed_rad_s:.4g} rad/s, "
+                    f"synchronous {self.synchronous_speed_rad_s:.4g} rad/s)",
+                )
         else:
             self._slip_high_s = 0.0
 

@@ -1,4 +1,5 @@
 """Physics-only speed: simulated seconds per wall second of the full model, after JIT warm-up."""
+
 from __future__ import annotations
 
 import os
@@ -8,7 +9,9 @@ import time
 from conveyor_twin.physics.simulation import Simulation
 
 
-def measure(values: dict, omega_ss: float, duration_s: float, repeats: int, breakdown_slip: float = 0.1) -> dict:
+def measure(
+    values: dict, omega_ss: float, duration_s: float, repeats: int, breakdown_slip: float = 0.1
+) -> dict:
     sim = Simulation(values)
     sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
     sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
@@ -23,7 +26,9 @@ def measure(values: dict, omega_ss: float, duration_s: float, repeats: int, brea
         "real_time_factor_min": min(factors),
         "real_time_factor_max": max(factors),
         "steps_per_second": rtf / sim.dt,
-        "particle_substeps_per_second": rtf / sim.dt * (sim.n_sub if sim.scheme == "multirate" else 1),
+        "particle_substeps_per_second": rtf
+        / sim.dt
+        * (sim.n_sub if sim.scheme == "multirate" else 1),
         "repeats": len(factors),
         "duration_s": duration_s,
         "integrator": sim.scheme,

@@ -17,6 +17,7 @@ force laws (``physics.machine``), so the figures are those the integration used.
 - throw number ``Gamma = A_z w^2 / g``: the trough's vertical acceleration amplitude over g
   (horizontal trough); above 1 the feed leaves the trough every period.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,6 +27,7 @@ import numpy as np
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.machine import _suspension_spring, motor_torque
 from conveyor_twin.physics.simulation import Record, static_sag
+
 
 def motor_signals(
     record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.ndarray
@@ -49,6 +51,7 @@ def motor_signals(
         out[f"motor_{n}_power_w"] = torque * speed
     return out
 
+
 def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Force (x, z) of both suspension spring-dampers on the foundation, N, per sample."""
 
@@ -70,9 +73,11 @@ def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndar
         fx[i], fz[i] = -total_x, -total_z  # the reaction: what the foundation carries
     return fx, fz
 
+
 def throw_number(z_amplitude_m: float, speed_rad_s: float, gravity_m_s2: float) -> float:
     """Vertical acceleration amplitude of the trough over g."""
     return float(z_amplitude_m * speed_rad_s**2 / gravity_m_s2) if gravity_m_s2 > 0 else math.nan
+
 
 def summary(
     record: Record,

@@ -7,15 +7,45 @@ each particle then moves by eq. 10. The layer-0 forces are the feed's reaction o
 (x, y, alpha) (``q_feed``, taken by machine.py). The kernels work on the flat work array W of
 workspace.py.
 """
+
 import math
 
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import (
-    ALPHA, N_COLUMNS, N_PARTICLES, P_D, P_FEED_ON, P_G, P_H_SURF, P_K_S, P_M_N, P_MU, P_P_EXP, P_R,
-    P_V_REG, X, Y)
+    ALPHA,
+    N_COLUMNS,
+    N_PARTICLES,
+    P_D,
+    P_FEED_ON,
+    P_G,
+    P_H_SURF,
+    P_K_S,
+    P_M_N,
+    P_MU,
+    P_P_EXP,
+    P_R,
+    P_V_REG,
+    X,
+    Y,
+)
 from conveyor_twin.physics.workspace import (
-    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI_D, SURF_ARM_X, SURF_ARM_Y,
-    SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, W_F, W_T)
+    A_ETA,
+    A_XI,
+    B_ETA,
+    B_ETA_D,
+    B_XI_D,
+    FEED_ETA,
+    FEED_ETA_D,
+    FEED_XI_D,
+    SURF_ARM_X,
+    SURF_ARM_Y,
+    SURF_ETA,
+    SURF_ETA_D,
+    SURF_XI,
+    SURF_XI_D,
+    W_F,
+    W_T,
+)
 
 
 @kernel
@@ -61,7 +91,7 @@ def contact_force(delta, delta_d, k_s, p_exp, R2):
     """
     pen = max(delta, 0.0)
     if p_exp != 1.0:
-        pen = pen ** p_exp
+        pen = pen**p_exp
     factor = R2 if delta_d < 0.0 else 1.0
     return k_s * pen * factor
 
@@ -113,18 +143,30 @@ def feed_acceleration(W, blk, acc, constants):
     up = N_COLUMNS  # from the body below to the particle on it
     if p_exp == 1.0:  # the linear law as its own loop: no pow in the common case
         for i in range(N_PARTICLES):
-            f = contact_force(W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
-                              W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i], k_s, 1.0, R2)
+            f = contact_force(
+                W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
+                W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i],
+                k_s,
+                1.0,
+                R2,
+            )
             W[W_F + i] = f
-            W[W_T + i] = -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i],
-                                               inv_v_reg)
+            W[W_T + i] = (
+                -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i], inv_v_reg)
+            )
     else:
         for i in range(N_PARTICLES):
-            f = contact_force(W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
-                              W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i], k_s, p_exp, R2)
+            f = contact_force(
+                W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
+                W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i],
+                k_s,
+                p_exp,
+                R2,
+            )
             W[W_F + i] = f
-            W[W_T + i] = -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i],
-                                               inv_v_reg)
+            W[W_T + i] = (
+                -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i], inv_v_reg)
+            )
     for i in range(N_COLUMNS):
         W[W_F + N_PARTICLES + i] = 0.0
         W[W_T + N_PARTICLES + i] = 0.0
@@ -148,4 +190,3 @@ def feed_reaction(W, normal, tangential, surf, q_feed):
     q_feed[X] = qx
     q_feed[Y] = qy
     q_feed[ALPHA] = qa
-

@@ -23,25 +23,89 @@ tuples gathered once per call (``machine_parameters``, ``machine_constants``, ``
 read from the parameter vector in every evaluation they cost a third of the machine's time, since
 the compiler cannot tell the vector from the arrays the stages write.
 """
+
 import numpy as np
 
 from conveyor_twin.physics.feed import (
-    feed_acceleration, feed_constants, feed_reaction, load_stage, set_surface, surface_from_trig)
+    feed_acceleration,
+    feed_constants,
+    feed_reaction,
+    load_stage,
+    set_surface,
+    surface_from_trig,
+)
 from conveyor_twin.physics.kernel import checked_kernel, kernel
 from conveyor_twin.physics.layout import (
-    ALPHA, ETA, N_COLUMNS, N_FEED_FORCE, N_MACHINE, N_PARTICLES, N_Q, N_STATE, P_G, PHI1, PHI2,
-    REC_ETA, REC_FEED_V, REC_XI, V_ALPHA, V_X, V_Y, X, XI, XI_DOT, Y)
+    ALPHA,
+    ETA,
+    N_COLUMNS,
+    N_FEED_FORCE,
+    N_MACHINE,
+    N_PARTICLES,
+    N_Q,
+    N_STATE,
+    P_G,
+    PHI1,
+    PHI2,
+    REC_ETA,
+    REC_FEED_V,
+    REC_XI,
+    V_ALPHA,
+    V_X,
+    V_Y,
+    X,
+    XI,
+    XI_DOT,
+    Y,
+)
 from conveyor_twin.physics.machine import (
-    exact_trig, machine_acceleration, machine_constants, machine_parameters, machine_rates,
-    shifted_trig)
+    exact_trig,
+    machine_acceleration,
+    machine_constants,
+    machine_parameters,
+    machine_rates,
+    shifted_trig,
+)
 from conveyor_twin.physics.model import full_derivative
 from conveyor_twin.physics.rk4 import (
-    RK4_NODES, RK4_STAGES, RK4_WEIGHT_SUM, RK4_WEIGHTS, rk4_combination, rk4_next_stage,
-    rk4_update)
+    RK4_NODES,
+    RK4_STAGES,
+    RK4_WEIGHT_SUM,
+    RK4_WEIGHTS,
+    rk4_combination,
+    rk4_next_stage,
+    rk4_update,
+)
 from conveyor_twin.physics.workspace import (
-    A_ETA, A_XI, B_ETA, B_ETA_D, B_XI_D, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, N_ACC, N_BLOCK,
-    N_FEED, N_SURF, N_TRIG, N_W, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D, TRIG_C_ALPHA,
-    TRIG_S_ALPHA, W_A, W_F, W_IMPULSE_F, W_IMPULSE_T, W_S, W_T, W_Y)
+    A_ETA,
+    A_XI,
+    B_ETA,
+    B_ETA_D,
+    B_XI_D,
+    FEED_ETA,
+    FEED_ETA_D,
+    FEED_XI,
+    FEED_XI_D,
+    N_ACC,
+    N_BLOCK,
+    N_FEED,
+    N_SURF,
+    N_TRIG,
+    N_W,
+    SURF_ETA,
+    SURF_ETA_D,
+    SURF_XI,
+    SURF_XI_D,
+    TRIG_C_ALPHA,
+    TRIG_S_ALPHA,
+    W_A,
+    W_F,
+    W_IMPULSE_F,
+    W_IMPULSE_T,
+    W_S,
+    W_T,
+    W_Y,
+)
 
 #: steps between checks for a non-finite state (a checkpoint copy each time)
 CHECK_EVERY = 16
@@ -114,8 +178,9 @@ def _machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
             for i in range(N_TRIG):
                 trig[i] = trig0[i]
         else:
-            shifted_trig(trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1],
-                         stage[PHI2] - s[PHI2], trig)
+            shifted_trig(
+                trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1], stage[PHI2] - s[PHI2], trig
+            )
         machine_acceleration(stage, mp, mc, q_feed, trig, qdd)
         machine_rates(stage, qdd, k[r])
         rk4_next_stage(s, k, r, dt, N_MACHINE, stage)
@@ -137,8 +202,15 @@ def _hermite(th, dt):
     th2 = th * th
     th3 = th2 * th
     d00 = (6.0 * th2 - 6.0 * th) / dt
-    return ((2.0 * th3 - 3.0 * th2 + 1.0, (th3 - 2.0 * th2 + th) * dt, -2.0 * th3 + 3.0 * th2,
-             (th3 - th2) * dt), (d00, 3.0 * th2 - 4.0 * th + 1.0, -d00, 3.0 * th2 - 2.0 * th))
+    return (
+        (
+            2.0 * th3 - 3.0 * th2 + 1.0,
+            (th3 - 2.0 * th2 + th) * dt,
+            -2.0 * th3 + 3.0 * th2,
+            (th3 - th2) * dt,
+        ),
+        (d00, 3.0 * th2 - 4.0 * th + 1.0, -d00, 3.0 * th2 - 2.0 * th),
+    )
 
 
 @kernel
@@ -155,8 +227,12 @@ def _interpolate_heights(s0, s1, dt, n_sub, samples):
     for j in range(end + 1):
         (h00, h10, h01, h11), _ = _hermite(j / (2.0 * n_sub), dt)
         for k in range(N_COLUMNS):
-            samples[j, SURF_ETA, k] = (h00 * s0[SURF_ETA, k] + h10 * s0[SURF_ETA_D, k]
-                                       + h01 * s1[SURF_ETA, k] + h11 * s1[SURF_ETA_D, k])
+            samples[j, SURF_ETA, k] = (
+                h00 * s0[SURF_ETA, k]
+                + h10 * s0[SURF_ETA_D, k]
+                + h01 * s1[SURF_ETA, k]
+                + h11 * s1[SURF_ETA_D, k]
+            )
     for k in range(N_COLUMNS):  # the Hermite rate at the ends is the end rate itself
         samples[0, SURF_ETA_D, k] = s0[SURF_ETA_D, k]
         samples[end, SURF_ETA_D, k] = s1[SURF_ETA_D, k]
@@ -170,10 +246,18 @@ def _interpolate_rates(s0, s1, dt, n_sub, samples):
     for j in range(2 * n_sub + 1):
         _, (d00, d10, d01, d11) = _hermite(j / (2.0 * n_sub), dt)
         for k in range(N_COLUMNS):
-            samples[j, SURF_ETA_D, k] = (d00 * s0[SURF_ETA, k] + d10 * s0[SURF_ETA_D, k]
-                                         + d01 * s1[SURF_ETA, k] + d11 * s1[SURF_ETA_D, k])
-            samples[j, SURF_XI_D, k] = (d00 * s0[SURF_XI, k] + d10 * s0[SURF_XI_D, k]
-                                        + d01 * s1[SURF_XI, k] + d11 * s1[SURF_XI_D, k])
+            samples[j, SURF_ETA_D, k] = (
+                d00 * s0[SURF_ETA, k]
+                + d10 * s0[SURF_ETA_D, k]
+                + d01 * s1[SURF_ETA, k]
+                + d11 * s1[SURF_ETA_D, k]
+            )
+            samples[j, SURF_XI_D, k] = (
+                d00 * s0[SURF_XI, k]
+                + d10 * s0[SURF_XI_D, k]
+                + d01 * s1[SURF_XI, k]
+                + d11 * s1[SURF_XI_D, k]
+            )
 
 
 @kernel
@@ -207,8 +291,12 @@ def _feed_rk4(W, samples, j0, fc, h):
     """
     S0, S1, S2, S3 = W_S, W_S + N_BLOCK, W_S + 2 * N_BLOCK, W_S + 3 * N_BLOCK
     A0, A1, A2, A3 = W_A, W_A + N_ACC, W_A + 2 * N_ACC, W_A + 3 * N_ACC
-    J0, J1, J2, J3 = (j0 + _SAMPLE_OF_STAGE[0], j0 + _SAMPLE_OF_STAGE[1], j0 + _SAMPLE_OF_STAGE[2],
-                      j0 + _SAMPLE_OF_STAGE[3])
+    J0, J1, J2, J3 = (
+        j0 + _SAMPLE_OF_STAGE[0],
+        j0 + _SAMPLE_OF_STAGE[1],
+        j0 + _SAMPLE_OF_STAGE[2],
+        j0 + _SAMPLE_OF_STAGE[3],
+    )
     load_stage(W, S0, W, W_Y)
     _feed_stage(W, S0, A0, samples, J0, fc, h * RK4_WEIGHTS[0] / RK4_WEIGHT_SUM)
     _next_stage(W, S0, A0, S1, RK4_NODES[1] * h)
@@ -221,15 +309,23 @@ def _feed_rk4(W, samples, j0, fc, h):
     w = h / RK4_WEIGHT_SUM
     for i in range(N_PARTICLES):
         W[W_Y + FEED_XI + i] += w * rk4_combination(
-            W[S0 + B_XI_D + up + i], W[S1 + B_XI_D + up + i], W[S2 + B_XI_D + up + i],
-            W[S3 + B_XI_D + up + i])
+            W[S0 + B_XI_D + up + i],
+            W[S1 + B_XI_D + up + i],
+            W[S2 + B_XI_D + up + i],
+            W[S3 + B_XI_D + up + i],
+        )
         W[W_Y + FEED_ETA + i] += w * rk4_combination(
-            W[S0 + B_ETA_D + up + i], W[S1 + B_ETA_D + up + i], W[S2 + B_ETA_D + up + i],
-            W[S3 + B_ETA_D + up + i])
+            W[S0 + B_ETA_D + up + i],
+            W[S1 + B_ETA_D + up + i],
+            W[S2 + B_ETA_D + up + i],
+            W[S3 + B_ETA_D + up + i],
+        )
         W[W_Y + FEED_XI_D + i] += w * rk4_combination(
-            W[A0 + A_XI + i], W[A1 + A_XI + i], W[A2 + A_XI + i], W[A3 + A_XI + i])
+            W[A0 + A_XI + i], W[A1 + A_XI + i], W[A2 + A_XI + i], W[A3 + A_XI + i]
+        )
         W[W_Y + FEED_ETA_D + i] += w * rk4_combination(
-            W[A0 + A_ETA + i], W[A1 + A_ETA + i], W[A2 + A_ETA + i], W[A3 + A_ETA + i])
+            W[A0 + A_ETA + i], W[A1 + A_ETA + i], W[A2 + A_ETA + i], W[A3 + A_ETA + i]
+        )
 
 
 @kernel
@@ -257,8 +353,12 @@ def _feed_stays_free(f, samples, dt, n_sub, g):
         # the Hermite cubic's acceleration is linear in time: its largest magnitude is at an end
         end = n_times - 1
         rise = (samples[end, SURF_ETA, k] - samples[0, SURF_ETA, k]) / dt
-        a0 = (6.0 * rise - 4.0 * samples[0, SURF_ETA_D, k] - 2.0 * samples[end, SURF_ETA_D, k]) / dt
-        a1 = (-6.0 * rise + 2.0 * samples[0, SURF_ETA_D, k] + 4.0 * samples[end, SURF_ETA_D, k]) / dt
+        a0 = (
+            6.0 * rise - 4.0 * samples[0, SURF_ETA_D, k] - 2.0 * samples[end, SURF_ETA_D, k]
+        ) / dt
+        a1 = (
+            -6.0 * rise + 2.0 * samples[0, SURF_ETA_D, k] + 4.0 * samples[end, SURF_ETA_D, k]
+        ) / dt
         margin = dts * dts * (g + max(abs(a0), abs(a1)))
         eta0 = f[FEED_ETA + k]
         v0 = f[FEED_ETA_D + k]
@@ -313,8 +413,17 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
         if step >= 0:
             _machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
         exact_trig(s, trig0)
-        surface_from_trig(s[X], s[Y], trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA], s[V_X], s[V_Y],
-                          s[V_ALPHA], p, surf1)
+        surface_from_trig(
+            s[X],
+            s[Y],
+            trig0[TRIG_C_ALPHA],
+            trig0[TRIG_S_ALPHA],
+            s[V_X],
+            s[V_Y],
+            s[V_ALPHA],
+            p,
+            surf1,
+        )
         if step < 0:
             _copy_surface(surf1, surf0)
             continue

@@ -11,6 +11,7 @@ of any of them recompiles every kernel; test_kernel_cache.py checks this end to 
 Every module of physics/ that defines a kernel is listed in :data:`KERNEL_MODULES` (a test checks
 that too); a kernel module imports kernels only from the listed ones.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -21,13 +22,25 @@ from numba import njit
 from numba.core.caching import FunctionCache, IndexDataCacheFile
 
 #: the files of physics/ whose code ends up in the compiled kernels
-KERNEL_MODULES = ("layout.py", "kernel.py", "workspace.py", "rk4.py", "machine.py", "feed.py",
-                  "model.py", "integrator.py")
+KERNEL_MODULES = (
+    "layout.py",
+    "kernel.py",
+    "workspace.py",
+    "rk4.py",
+    "machine.py",
+    "feed.py",
+    "model.py",
+    "integrator.py",
+)
 
 #: numba options of the physics kernels. ``fastmath`` lets LLVM contract and reassociate (the
 #: particle loops vectorise); the result is still deterministic for a given build.
-KERNEL_OPTIONS = dict(nogil=True, inline="always", error_model="numpy",
-                      fastmath={"nsz", "arcp", "contract", "reassoc"})
+KERNEL_OPTIONS = dict(
+    nogil=True,
+    inline="always",
+    error_model="numpy",
+    fastmath={"nsz", "arcp", "contract", "reassoc"},
+)
 #: for the finiteness check: no fastmath, under which LLVM may fold a NaN test away
 CHECK_OPTIONS = dict(nogil=True)
 
@@ -50,9 +63,11 @@ def kernel_decorator(files: Iterable[Path], options: dict) -> Callable:
     class _SetCache(FunctionCache):
         def __init__(self, py_func):
             super().__init__(py_func)
-            self._cache_file = IndexDataCacheFile(cache_path=self._cache_path,
-                                                  filename_base=self._impl.filename_base,
-                                                  source_stamp=stamp)
+            self._cache_file = IndexDataCacheFile(
+                cache_path=self._cache_path,
+                filename_base=self._impl.filename_base,
+                source_stamp=stamp,
+            )
 
     def decorate(fn):
         dispatcher = njit(**options)(fn)

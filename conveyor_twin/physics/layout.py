@@ -40,7 +40,14 @@ N_STATE = ETA_DOT + N_PARTICLES
 #: q_feed has these N_FEED_FORCE entries, indexed by X, Y, ALPHA (the first three coordinates).
 N_FEED_FORCE = ALPHA + 1
 
-JOINT_NAMES = ("trough_x", "trough_z", "trough_pitch", "vibrator_1", "vibrator_2", "eliminator_tau")
+JOINT_NAMES = (
+    "trough_x",
+    "trough_z",
+    "trough_pitch",
+    "vibrator_1",
+    "vibrator_2",
+    "eliminator_tau",
+)
 
 
 def particle_index(column: int, layer: int) -> int:
@@ -48,10 +55,53 @@ def particle_index(column: int, layer: int) -> int:
 
 
 # --- the parameter vector p (paper symbols; SI units)
-(P_M_R, P_J_R, P_M_E, P_J_E, P_K_TAU, P_B_TAU_NUM, P_K_X, P_K_Y, P_B_X_NUM, P_B_Y_NUM, P_SPEED_FLOOR,
- P_L1, P_L2, P_H, P_A1, P_H1, P_A2, P_H2, P_E1, P_E2, P_M1, P_M2, P_J1, P_J2, P_BS1, P_BS2, P_M_UT,
- P_BETA, P_D, P_H_SURF, P_K_S, P_P_EXP, P_R, P_MU, P_V_REG, P_G, P_STOP_ON, P_STROKE, P_K_STOP,
- P_M_N, P_FEED_ON, P_OMEGA_SS, P_OMEGA_UT, P_COS_BETA, P_SIN_BETA) = range(45)
+(
+    P_M_R,
+    P_J_R,
+    P_M_E,
+    P_J_E,
+    P_K_TAU,
+    P_B_TAU_NUM,
+    P_K_X,
+    P_K_Y,
+    P_B_X_NUM,
+    P_B_Y_NUM,
+    P_SPEED_FLOOR,
+    P_L1,
+    P_L2,
+    P_H,
+    P_A1,
+    P_H1,
+    P_A2,
+    P_H2,
+    P_E1,
+    P_E2,
+    P_M1,
+    P_M2,
+    P_J1,
+    P_J2,
+    P_BS1,
+    P_BS2,
+    P_M_UT,
+    P_BETA,
+    P_D,
+    P_H_SURF,
+    P_K_S,
+    P_P_EXP,
+    P_R,
+    P_MU,
+    P_V_REG,
+    P_G,
+    P_STOP_ON,
+    P_STROKE,
+    P_K_STOP,
+    P_M_N,
+    P_FEED_ON,
+    P_OMEGA_SS,
+    P_OMEGA_UT,
+    P_COS_BETA,
+    P_SIN_BETA,
+) = range(45)
 N_P = 45
 
 #: Parameter-vector slot of each model parameter (its name in config/conveyor_twin.yaml).
@@ -94,9 +144,9 @@ MODEL_SLOTS = {
 }
 
 # --- a recorded sample (one row of the arrays the integrators return)
-REC_Q = 0                      # the six coordinates q
-REC_QD = N_Q                   # their velocities
-REC_FEED_V = N_MACHINE         # mean horizontal velocity of the 20 particles
-REC_XI = REC_FEED_V + 1        # xi of the 20 particles
+REC_Q = 0  # the six coordinates q
+REC_QD = N_Q  # their velocities
+REC_FEED_V = N_MACHINE  # mean horizontal velocity of the 20 particles
+REC_XI = REC_FEED_V + 1  # xi of the 20 particles
 REC_ETA = REC_XI + N_PARTICLES  # eta of the 20 particles
 N_REC = REC_ETA + N_PARTICLES

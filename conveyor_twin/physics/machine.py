@@ -17,16 +17,68 @@ linear bearing resistance, the weight of the unbalances' eccentricity, and the f
 ``q_feed`` (on x, y, alpha; from feed.py). Gravity on the rigid parts is carried by the preloaded
 suspension: coordinates are measured from static equilibrium, as in the paper's eq. 6.
 """
+
 import math
 
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import (
-    ALPHA, N_Q, P_A1, P_A2, P_B_TAU_NUM, P_B_X_NUM, P_B_Y_NUM, P_BS1, P_BS2, P_COS_BETA, P_E1,
-    P_E2, P_G, P_H, P_H1, P_H2, P_J1, P_J2, P_J_E, P_J_R, P_K_STOP, P_K_TAU, P_K_X, P_K_Y, P_L1,
-    P_L2, P_M1, P_M2, P_M_E, P_M_R, P_M_UT, P_OMEGA_SS, P_OMEGA_UT, P_SIN_BETA, P_SPEED_FLOOR,
-    P_STOP_ON, P_STROKE, PHI1, PHI2, TAU, V_ALPHA, V_PHI1, V_PHI2, V_TAU, V_X, V_Y, X, Y)
+    ALPHA,
+    N_Q,
+    P_A1,
+    P_A2,
+    P_B_TAU_NUM,
+    P_B_X_NUM,
+    P_B_Y_NUM,
+    P_BS1,
+    P_BS2,
+    P_COS_BETA,
+    P_E1,
+    P_E2,
+    P_G,
+    P_H,
+    P_H1,
+    P_H2,
+    P_J1,
+    P_J2,
+    P_J_E,
+    P_J_R,
+    P_K_STOP,
+    P_K_TAU,
+    P_K_X,
+    P_K_Y,
+    P_L1,
+    P_L2,
+    P_M1,
+    P_M2,
+    P_M_E,
+    P_M_R,
+    P_M_UT,
+    P_OMEGA_SS,
+    P_OMEGA_UT,
+    P_SIN_BETA,
+    P_SPEED_FLOOR,
+    P_STOP_ON,
+    P_STROKE,
+    PHI1,
+    PHI2,
+    TAU,
+    V_ALPHA,
+    V_PHI1,
+    V_PHI2,
+    V_TAU,
+    V_X,
+    V_Y,
+    X,
+    Y,
+)
 from conveyor_twin.physics.workspace import (
-    TRIG_C_ALPHA, TRIG_C_PHI1, TRIG_C_PHI2, TRIG_S_ALPHA, TRIG_S_PHI1, TRIG_S_PHI2)
+    TRIG_C_ALPHA,
+    TRIG_C_PHI1,
+    TRIG_C_PHI2,
+    TRIG_S_ALPHA,
+    TRIG_S_PHI1,
+    TRIG_S_PHI2,
+)
 
 
 @kernel
@@ -38,7 +90,6 @@ def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
     if den == 0.0:
         return 0.0
     return 2.0 * M_ut * slip * s_k / den
-
 
 
 @kernel
@@ -73,11 +124,42 @@ def machine_parameters(p):
     """The machine's parameters as the kernels take them, gathered once per run (a tuple: the
     evaluations then read registers, not the parameter vector). Unpacked by name in
     :func:`machine_terms`."""
-    return (p[P_M_E], p[P_M1], p[P_M2], p[P_E1], p[P_E2], p[P_J1], p[P_J2], p[P_J_R], p[P_J_E],
-            p[P_G], p[P_A1], p[P_H1], p[P_A2], p[P_H2], p[P_COS_BETA], p[P_SIN_BETA],
-            p[P_SPEED_FLOOR], p[P_B_X_NUM], p[P_B_Y_NUM], p[P_B_TAU_NUM], p[P_K_X], p[P_K_Y],
-            p[P_L1], p[P_L2], p[P_H], p[P_M_UT], p[P_OMEGA_SS], p[P_OMEGA_UT], p[P_BS1], p[P_BS2],
-            p[P_K_TAU], p[P_STOP_ON] != 0.0, p[P_STROKE], p[P_K_STOP])
+    return (
+        p[P_M_E],
+        p[P_M1],
+        p[P_M2],
+        p[P_E1],
+        p[P_E2],
+        p[P_J1],
+        p[P_J2],
+        p[P_J_R],
+        p[P_J_E],
+        p[P_G],
+        p[P_A1],
+        p[P_H1],
+        p[P_A2],
+        p[P_H2],
+        p[P_COS_BETA],
+        p[P_SIN_BETA],
+        p[P_SPEED_FLOOR],
+        p[P_B_X_NUM],
+        p[P_B_Y_NUM],
+        p[P_B_TAU_NUM],
+        p[P_K_X],
+        p[P_K_Y],
+        p[P_L1],
+        p[P_L2],
+        p[P_H],
+        p[P_M_UT],
+        p[P_OMEGA_SS],
+        p[P_OMEGA_UT],
+        p[P_BS1],
+        p[P_BS2],
+        p[P_K_TAU],
+        p[P_STOP_ON] != 0.0,
+        p[P_STROKE],
+        p[P_K_STOP],
+    )
 
 
 @kernel
@@ -101,9 +183,42 @@ def machine_terms(s, mp, q_feed, trig):
     reaction on (x, y, alpha); ``trig`` the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig``
     or ``shifted_trig``).
     """
-    (m_e, m_1, m_2, e_1, e_2, J_1, J_2, J_r, J_e, g, a_1, h_1, a_2, h_2, cb, sb, speed_floor,
-     b_x_num, b_y_num, b_tau_num, k_x, k_y, l_1, l_2, h, M_ut, omega_ss, omega_ut, b_s1, b_s2,
-     k_tau, stop_on, stroke, k_stop) = mp
+    (
+        m_e,
+        m_1,
+        m_2,
+        e_1,
+        e_2,
+        J_1,
+        J_2,
+        J_r,
+        J_e,
+        g,
+        a_1,
+        h_1,
+        a_2,
+        h_2,
+        cb,
+        sb,
+        speed_floor,
+        b_x_num,
+        b_y_num,
+        b_tau_num,
+        k_x,
+        k_y,
+        l_1,
+        l_2,
+        h,
+        M_ut,
+        omega_ss,
+        omega_ut,
+        b_s1,
+        b_s2,
+        k_tau,
+        stop_on,
+        stroke,
+        k_stop,
+    ) = mp
 
     tau = s[TAU]
     alpha_d = s[V_ALPHA]
@@ -133,8 +248,15 @@ def machine_terms(s, mp, q_feed, trig):
 
     M_xa = -(m_1 * w1y + m_2 * w2y + m_e * wey)
     M_ya = m_1 * w1x + m_2 * w2x + m_e * wex
-    M_aa = (J_r + J_e + J_1 + J_2 + m_1 * (w1x * w1x + w1y * w1y)
-            + m_2 * (w2x * w2x + w2y * w2y) + m_e * tau * tau)
+    M_aa = (
+        J_r
+        + J_e
+        + J_1
+        + J_2
+        + m_1 * (w1x * w1x + w1y * w1y)
+        + m_2 * (w2x * w2x + w2y * w2y)
+        + m_e * tau * tau
+    )
     M_x1 = -m_1 * r1y
     M_y1 = m_1 * r1x
     M_x2 = m_2 * r2y
@@ -156,8 +278,11 @@ def machine_terms(s, mp, q_feed, trig):
     acey = -a2 * wey + 2.0 * alpha_d * tau_d * nx
     h_x = m_1 * ac1x + m_2 * ac2x + m_e * acex
     h_y = m_1 * ac1y + m_2 * ac2y + m_e * acey
-    h_alpha = (m_1 * (w1x * ac1y - w1y * ac1x) + m_2 * (w2x * ac2y - w2y * ac2x)
-               + m_e * 2.0 * alpha_d * tau_d * tau)
+    h_alpha = (
+        m_1 * (w1x * ac1y - w1y * ac1x)
+        + m_2 * (w2x * ac2y - w2y * ac2x)
+        + m_e * 2.0 * alpha_d * tau_d * tau
+    )
     h_phi1 = -m_1 * a2 * (r1x * w1y - r1y * w1x)
     h_phi2 = m_2 * a2 * (r2x * w2y - r2y * w2x)
     h_tau = -m_e * a2 * tau
@@ -189,9 +314,25 @@ def machine_terms(s, mp, q_feed, trig):
         if over > 0.0:
             Q_tau -= math.copysign(k_stop * over, tau)
 
-    return (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
-            Q_x - h_x, Q_y - h_y, Q_alpha - h_alpha, Q_phi1 - h_phi1, Q_phi2 - h_phi2,
-            Q_tau - h_tau)
+    return (
+        M_xa,
+        M_ya,
+        M_aa,
+        M_x1,
+        M_y1,
+        M_a1,
+        M_x2,
+        M_y2,
+        M_a2,
+        M_xt,
+        M_yt,
+        Q_x - h_x,
+        Q_y - h_y,
+        Q_alpha - h_alpha,
+        Q_phi1 - h_phi1,
+        Q_phi2 - h_phi2,
+        Q_tau - h_tau,
+    )
 
 
 @kernel
@@ -209,8 +350,25 @@ def machine_constants(p):
 @kernel
 def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
     """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``."""
-    (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
-     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, machine_parameters(p), q_feed, trig)
+    (
+        M_xa,
+        M_ya,
+        M_aa,
+        M_x1,
+        M_y1,
+        M_a1,
+        M_x2,
+        M_y2,
+        M_a2,
+        M_xt,
+        M_yt,
+        r_x,
+        r_y,
+        r_a,
+        r_1,
+        r_2,
+        r_t,
+    ) = machine_terms(s, machine_parameters(p), q_feed, trig)
     rhs[X] = r_x
     rhs[Y] = r_y
     rhs[ALPHA] = r_a
@@ -250,8 +408,25 @@ def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
     phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
     complement) and a 3x3 symmetric system remains — no general 6x6 solve.
     """
-    (M_xa, M_ya, M_aa, M_x1, M_y1, M_a1, M_x2, M_y2, M_a2, M_xt, M_yt,
-     r_x, r_y, r_a, r_1, r_2, r_t) = machine_terms(s, mp, q_feed, trig)
+    (
+        M_xa,
+        M_ya,
+        M_aa,
+        M_x1,
+        M_y1,
+        M_a1,
+        M_x2,
+        M_y2,
+        M_a2,
+        M_xt,
+        M_yt,
+        r_x,
+        r_y,
+        r_a,
+        r_1,
+        r_2,
+        r_t,
+    ) = machine_terms(s, mp, q_feed, trig)
     m_tot, _, _, _, i_1, i_2, i_t = mc
     # reduced 3x3 system S a = b on (x, y, alpha): S = M_qq - sum_k c_k c_k^T / M_kk
     S00 = m_tot - M_x1 * M_x1 * i_1 - M_x2 * M_x2 * i_2 - M_xt * M_xt * i_t
@@ -283,7 +458,6 @@ def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
     qdd[PHI1] = (r_1 - M_x1 * a0 - M_y1 * a1 - M_a1 * a2) * i_1
     qdd[PHI2] = (r_2 - M_x2 * a0 - M_y2 * a1 - M_a2 * a2) * i_2
     qdd[TAU] = (r_t - M_xt * a0 - M_yt * a1) * i_t
-
 
 
 @kernel

@@ -5,14 +5,31 @@ layout in workspace.py; the state and parameter vectors in layout.py. The monoli
 evaluates this derivative of all 92 states; the multirate one steps the machine and the feed
 separately (integrator.py).
 """
+
 from conveyor_twin.physics.feed import (
-    feed_acceleration, feed_reaction, load_stage, set_surface, surface_from_trig)
+    feed_acceleration,
+    feed_reaction,
+    load_stage,
+    set_surface,
+    surface_from_trig,
+)
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import N_PARTICLES, V_ALPHA, V_X, V_Y, X, XI, Y
 from conveyor_twin.physics.machine import exact_trig, machine_acceleration, machine_rates
 from conveyor_twin.physics.workspace import (
-    A_ETA, A_XI, FEED_ETA, FEED_ETA_D, FEED_XI, FEED_XI_D, TRIG_C_ALPHA, TRIG_S_ALPHA, W_A, W_F,
-    W_S, W_T)
+    A_ETA,
+    A_XI,
+    FEED_ETA,
+    FEED_ETA_D,
+    FEED_XI,
+    FEED_XI_D,
+    TRIG_C_ALPHA,
+    TRIG_S_ALPHA,
+    W_A,
+    W_F,
+    W_S,
+    W_T,
+)
 
 
 @kernel
@@ -24,8 +41,9 @@ def full_derivative(s, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
     under the columns).
     """
     exact_trig(s, trig)
-    surface_from_trig(s[X], s[Y], trig[TRIG_C_ALPHA], trig[TRIG_S_ALPHA], s[V_X], s[V_Y],
-                      s[V_ALPHA], p, surf)
+    surface_from_trig(
+        s[X], s[Y], trig[TRIG_C_ALPHA], trig[TRIG_S_ALPHA], s[V_X], s[V_Y], s[V_ALPHA], p, surf
+    )
     load_stage(W, W_S, s, XI)
     set_surface(W, W_S, samples, 0)
     feed_acceleration(W, W_S, W_A, fc)

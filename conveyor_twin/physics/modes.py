@@ -6,6 +6,7 @@ masses at their shafts (their orbit averaged over a turn). The feed is added eit
 vertically only (``'vertical'``: it rides on the trough vertically and slides freely along it — the
 paper's rule that sin^2(beta) = 1/4 of it joins the motion along beta) or rigidly (``'rigid'``).
 """
+
 from __future__ import annotations
 
 import math
@@ -34,8 +35,14 @@ def linear_matrices(p: np.ndarray, speed_rad_s: float, feed_coupling: str = "ver
     M[0, 0] = M[1, 1] = m_tot
     M[0, 2] = -(m1 * h1 + m2 * h2)
     M[1, 2] = m1 * a1 + m2 * a2
-    M[2, 2] = (p[L.P_J_R] + p[L.P_J_E] + p[L.P_J1] + p[L.P_J2]
-               + m1 * (a1 ** 2 + h1 ** 2 + e1 ** 2) + m2 * (a2 ** 2 + h2 ** 2 + e2 ** 2))
+    M[2, 2] = (
+        p[L.P_J_R]
+        + p[L.P_J_E]
+        + p[L.P_J1]
+        + p[L.P_J2]
+        + m1 * (a1**2 + h1**2 + e1**2)
+        + m2 * (a2**2 + h2**2 + e2**2)
+    )
     M[0, 3] = me * math.cos(beta)
     M[1, 3] = me * math.sin(beta)
     M[3, 3] = me
@@ -46,11 +53,11 @@ def linear_matrices(p: np.ndarray, speed_rad_s: float, feed_coupling: str = "ver
         per_column = m_n * L.N_LAYERS
         M[1, 1] += per_column * L.N_COLUMNS
         M[1, 2] += per_column * c.sum()
-        M[2, 2] += per_column * (c ** 2).sum()
+        M[2, 2] += per_column * (c**2).sum()
         if feed_coupling == "rigid":
             M[0, 0] += per_column * L.N_COLUMNS
             M[0, 2] -= per_column * L.N_COLUMNS * H
-            M[2, 2] += per_column * L.N_COLUMNS * H ** 2
+            M[2, 2] += per_column * L.N_COLUMNS * H**2
     M = np.triu(M) + np.triu(M, 1).T
 
     speed = max(abs(speed_rad_s), p[L.P_SPEED_FLOOR])
@@ -101,8 +108,9 @@ def frahm_frequency(p: np.ndarray) -> float:
     return math.sqrt(p[L.P_K_TAU] / p[L.P_M_E])
 
 
-def harmonic_response(p: np.ndarray, omega: float, phi1_0: float, phi2_0: float,
-                      feed_coupling: str = "vertical") -> np.ndarray:
+def harmonic_response(
+    p: np.ndarray, omega: float, phi1_0: float, phi2_0: float, feed_coupling: str = "vertical"
+) -> np.ndarray:
     """Complex amplitudes Z of (x, y, alpha, tau), q(t) = Re(Z e^{i omega t}), for the two
     unbalances turning at ``omega`` from phases ``phi1_0``, ``phi2_0`` (vibrator 2 clockwise)."""
     M, C, K = linear_matrices(p, omega, feed_coupling)
@@ -116,6 +124,7 @@ def harmonic_response(p: np.ndarray, omega: float, phi1_0: float, phi2_0: float,
     F = np.zeros(4, dtype=complex)
     F[0] = w2 * (m1 * r1x + m2 * r2x)
     F[1] = w2 * (m1 * r1y + m2 * r2y)
-    F[2] = (w2 * (m1 * (p[L.P_A1] * r1y - p[L.P_H1] * r1x) + m2 * (p[L.P_A2] * r2y - p[L.P_H2] * r2x))
-            - p[L.P_G] * (m1 * r1x + m2 * r2x))
+    F[2] = w2 * (
+        m1 * (p[L.P_A1] * r1y - p[L.P_H1] * r1x) + m2 * (p[L.P_A2] * r2y - p[L.P_H2] * r2x)
+    ) - p[L.P_G] * (m1 * r1x + m2 * r2x)
     return np.linalg.solve(K - w2 * M + 1j * omega * C, F)

@@ -15,6 +15,7 @@ weights are kept as the integers (1, 2, 2, 1) over their sum 6, so that every st
 ``h / 6 * (k0 + 2 k1 + 2 k2 + k3)``: one rounding pattern everywhere (test_rk4.py checks the order
 conditions and the h^4 convergence).
 """
+
 from conveyor_twin.physics.kernel import kernel
 
 RK4_STAGES = 4
@@ -28,8 +29,7 @@ RK4_WEIGHT_SUM = 6.0
 @kernel
 def rk4_combination(k0, k1, k2, k3):
     """sum_r 6 b_r k_r (to be scaled by h / RK4_WEIGHT_SUM)."""
-    return (RK4_WEIGHTS[0] * k0 + RK4_WEIGHTS[1] * k1 + RK4_WEIGHTS[2] * k2
-            + RK4_WEIGHTS[3] * k3)
+    return RK4_WEIGHTS[0] * k0 + RK4_WEIGHTS[1] * k1 + RK4_WEIGHTS[2] * k2 + RK4_WEIGHTS[3] * k3
 
 
 @kernel

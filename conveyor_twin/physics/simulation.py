@@ -4,6 +4,7 @@ This is the ROS-free object that sim_node, the CLI and the sweeps drive. Inputs 
 and break-down speed from the drive, feed mass, excitation) change between chunks without any
 jump in the machine state.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,9 @@ def pack_parameters(values: Mapping[str, Any]) -> np.ndarray:
     return p
 
 
-def packed_parameters(values: Mapping[str, Any], feed_mass_kg: float | None = None,
-                      excitation_n: int | None = None) -> np.ndarray:
+def packed_parameters(
+    values: Mapping[str, Any], feed_mass_kg: float | None = None, excitation_n: int | None = None
+) -> np.ndarray:
     """:func:`pack_parameters` of sim parameters ``values`` (validated here), with the feed mass
     and / or the excitation replaced."""
     v = dict(values)
@@ -52,7 +54,9 @@ def packed_parameters(values: Mapping[str, Any], feed_mass_kg: float | None = No
 
 
 def set_excitation(p: np.ndarray, values: Mapping[str, Any], excitation_n: int) -> None:
-    m_u = values["unbalance_mass_40n_kg"] if excitation_n == 40 else values["unbalance_mass_80n_kg"]
+    m_u = (
+        values["unbalance_mass_40n_kg"] if excitation_n == 40 else values["unbalance_mass_80n_kg"]
+    )
     p[L.P_M1] = m_u
     p[L.P_M2] = m_u
 
@@ -67,8 +71,10 @@ def rest_state(p: np.ndarray) -> np.ndarray:
     """
     s = np.zeros(L.N_STATE)
     s[[L.X, L.Y, L.ALPHA]] = static_sag(p)
-    s[L.PHI1] = -0.5 * math.pi - s[L.ALPHA]  # u_1 = (cos phi1, sin phi1) turned by alpha points down
-    s[L.PHI2] = 0.5 * math.pi + s[L.ALPHA]   # u_2 = (cos phi2, -sin phi2) likewise
+    s[L.PHI1] = (
+        -0.5 * math.pi - s[L.ALPHA]
+    )  # u_1 = (cos phi1, sin phi1) turned by alpha points down
+    s[L.PHI2] = 0.5 * math.pi + s[L.ALPHA]  # u_2 = (cos phi2, -sin phi2) likewise
     seat_feed(s, p)
     return s
 
@@ -109,7 +115,9 @@ def check_supply(omega_ss: float, omega_ut: float) -> None:
         if not math.isfinite(v) or v < 0.0:
             raise ConfigError(f"{name} {v!r} rad/s is not allowed; allowed: a finite value >= 0")
     if omega_ut > omega_ss:
-        raise ConfigError(f"break-down speed {omega_ut!r} rad/s is above the synchronous speed {omega_ss!r}")
+        raise ConfigError(
+            f"break-down speed {omega_ut!r} rad/s is above the synchronous speed {omega_ss!r}"
+        )
 
 
 @dataclass
@@ -121,11 +129,11 @@ class Record:
 
     @property
     def q(self) -> np.ndarray:
-        return self.data[:, L.REC_Q:L.REC_Q + L.N_Q]
+        return self.data[:, L.REC_Q : L.REC_Q + L.N_Q]
 
     @property
     def qd(self) -> np.ndarray:
-        return self.data[:, L.REC_QD:L.REC_QD + L.N_Q]
+        return self.data[:, L.REC_QD : L.REC_QD + L.N_Q]
 
     @property
     def feed_velocity(self) -> np.ndarray:
@@ -133,15 +141,17 @@ class Record:
 
     @property
     def xi(self) -> np.ndarray:
-        return self.data[:, L.REC_XI:L.REC_XI + L.N_PARTICLES]
+        return self.data[:, L.REC_XI : L.REC_XI + L.N_PARTICLES]
 
     @property
     def eta(self) -> np.ndarray:
-        return self.data[:, L.REC_ETA:L.REC_ETA + L.N_PARTICLES]
+        return self.data[:, L.REC_ETA : L.REC_ETA + L.N_PARTICLES]
 
     @staticmethod
     def concatenate(records: list["Record"]) -> "Record":
-        return Record(np.concatenate([r.t for r in records]), np.concatenate([r.data for r in records]))
+        return Record(
+            np.concatenate([r.t for r in records]), np.concatenate([r.data for r in records])
+        )
 
 
 class Simulation:
@@ -219,9 +229,13 @@ class Simulation:
         s[L.PHI2] = -2.0 * self.p[L.P_BETA]
         s[L.V_PHI1] = omega
         s[L.V_PHI2] = omega
-        z = harmonic_response(self.p, omega, s[L.PHI1], s[L.PHI2])  # complex amplitudes of x, y, alpha, tau
+        z = harmonic_response(
+            self.p, omega, s[L.PHI1], s[L.PHI2]
+        )  # complex amplitudes of x, y, alpha, tau
         sag = np.append(static_sag(self.p), 0.0)
-        for n, (idx, vidx) in enumerate(((L.X, L.V_X), (L.Y, L.V_Y), (L.ALPHA, L.V_ALPHA), (L.TAU, L.V_TAU))):
+        for n, (idx, vidx) in enumerate(
+            ((L.X, L.V_X), (L.Y, L.V_Y), (L.ALPHA, L.V_ALPHA), (L.TAU, L.V_TAU))
+        ):
             s[idx] = sag[n] + z[n].real
             s[vidx] = (1j * omega * z[n]).real
         seat_feed(s, self.p)
@@ -240,8 +254,17 @@ class Simulation:
         if self.scheme == "monolithic":
             done = run_monolithic(self.state, self.p, n_steps, self.dt, decimation, out)
         else:
-            done = run_multirate(self.state, self.q_feed, self.p, n_steps, self.dt, self.n_sub, self.exact_flight,
-                                 decimation, out)
+            done = run_multirate(
+                self.state,
+                self.q_feed,
+                self.p,
+                n_steps,
+                self.dt,
+                self.n_sub,
+                self.exact_flight,
+                decimation,
+                out,
+            )
         t0 = self.time_s
         self.time_s = t0 + done * self.dt
         n_rec = done // decimation
@@ -249,7 +272,9 @@ class Simulation:
         if done < n_steps:
             raise DivergenceError(
                 f"the simulation diverged (non-finite state) after t = {self.time_s:.6f} s; "
-                "the last good state is kept; reset to continue", self.time_s)
+                "the last good state is kept; reset to continue",
+                self.time_s,
+            )
         return Record(t, out[:n_rec])
 
 

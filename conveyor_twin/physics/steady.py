@@ -6,6 +6,7 @@ extrapolates each block-to-block change as a geometric series (Aitken): it is st
 still to come is below the tolerance for the trough amplitude, the eliminator amplitude and the
 speed, twice in a row. Measurements are taken over whole vibration periods.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,9 +25,9 @@ from conveyor_twin.physics.simulation import Record, Simulation
 class Vibration:
     """Fundamental harmonic of the trough's planar motion (x horizontal, z vertical)."""
 
-    amplitude_m: float        # major semi-axis of the motion ellipse
-    direction_deg: float      # angle of the major axis from the horizontal, in (-90, 90]
-    minor_to_major: float     # 0 = rectilinear
+    amplitude_m: float  # major semi-axis of the motion ellipse
+    direction_deg: float  # angle of the major axis from the horizontal, in (-90, 90]
+    minor_to_major: float  # 0 = rectilinear
     x_amplitude_m: float
     z_amplitude_m: float
 
@@ -83,8 +84,8 @@ class Window:
 
     speed_rad_s: float
     speed_difference_rad_s: float
-    phase_swing_rad: float          # peak-to-peak of phi1 - phi2 over the window: small = locked
-    force_direction_deg: float      # direction of the resultant unbalance force, from the phases
+    phase_swing_rad: float  # peak-to-peak of phi1 - phi2 over the window: small = locked
+    force_direction_deg: float  # direction of the resultant unbalance force, from the phases
     trough: Vibration
     tau_amplitude_m: float
     transport_velocity_m_s: float
@@ -106,15 +107,23 @@ class Window:
         force_dir = math.degrees(0.5 * float(np.mean(psi))) % 180.0
         if force_dir > 90.0:
             force_dir -= 180.0
-        return Window(speed_rad_s=speed, speed_difference_rad_s=w1 - w2, phase_swing_rad=float(np.ptp(psi)),
-                      force_direction_deg=force_dir, trough=trough,
-                      tau_amplitude_m=abs(harmonic(t, q[:, L.TAU], speed)),
-                      transport_velocity_m_s=float(np.mean(record.feed_velocity[sl])),
-                      duration_s=float(t[-1] - t[0]))
+        return Window(
+            speed_rad_s=speed,
+            speed_difference_rad_s=w1 - w2,
+            phase_swing_rad=float(np.ptp(psi)),
+            force_direction_deg=force_dir,
+            trough=trough,
+            tau_amplitude_m=abs(harmonic(t, q[:, L.TAU], speed)),
+            transport_velocity_m_s=float(np.mean(record.feed_velocity[sl])),
+            duration_s=float(t[-1] - t[0]),
+        )
 
     def synchronised(self) -> bool:
         """Both vibrators at one speed with a bounded phase difference (no slipping)."""
-        return abs(self.speed_difference_rad_s) < 1e-3 * self.speed_rad_s and self.phase_swing_rad < math.pi / 2
+        return (
+            abs(self.speed_difference_rad_s) < 1e-3 * self.speed_rad_s
+            and self.phase_swing_rad < math.pi / 2
+        )
 
 
 class _Settling:
@@ -152,15 +161,22 @@ class SteadyDetector:
         checks["trough"].add(w.trough.amplitude_m)
         checks["tau"].add(w.tau_amplitude_m)
         checks["speed"].add(w.speed_rad_s)
-        ok = (checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
-              and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
-              and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s)
+        ok = (
+            checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
+            and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
+            and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s
+        )
         self.steady_blocks = self.steady_blocks + 1 if ok else 0
         return self.steady_blocks >= 2
 
 
-def settle(sim: Simulation, settle_max_s: float = 60.0, block_s: float = 0.5, tolerance: float = 0.005,
-           record_every_s: float = 1e-4) -> bool:
+def settle(
+    sim: Simulation,
+    settle_max_s: float = 60.0,
+    block_s: float = 0.5,
+    tolerance: float = 0.005,
+    record_every_s: float = 1e-4,
+) -> bool:
     """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
     passed (False). Works from any state: a fresh start or the end of a previous operating point."""
     detector = SteadyDetector(tolerance)
@@ -226,16 +242,28 @@ class SteadyPoint:
 
 #: the engineering outputs of :func:`engineering_figures`, in a :class:`SteadyPoint`'s order
 ENGINEERING_FIELDS = (
-    "motor_1_torque_n_m", "motor_1_slip", "motor_1_power_w",
-    "motor_2_torque_n_m", "motor_2_slip", "motor_2_power_w",
-    "foundation_force_x_mean_n", "foundation_force_x_peak_n", "foundation_force_x_rms_n",
-    "foundation_force_z_mean_n", "foundation_force_z_peak_n", "foundation_force_z_rms_n",
-    "trough_peak_m", "tau_peak_m", "tau_stop_margin_m", "throw_number",
+    "motor_1_torque_n_m",
+    "motor_1_slip",
+    "motor_1_power_w",
+    "motor_2_torque_n_m",
+    "motor_2_slip",
+    "motor_2_power_w",
+    "foundation_force_x_mean_n",
+    "foundation_force_x_peak_n",
+    "foundation_force_x_rms_n",
+    "foundation_force_z_mean_n",
+    "foundation_force_z_peak_n",
+    "foundation_force_z_rms_n",
+    "trough_peak_m",
+    "tau_peak_m",
+    "tau_stop_margin_m",
+    "throw_number",
 )
 
 
-def engineering_figures(p: np.ndarray, record: Record, omega_ss, omega_ut,
-                        window: Window | None = None) -> dict[str, float]:
+def engineering_figures(
+    p: np.ndarray, record: Record, omega_ss, omega_ut, window: Window | None = None
+) -> dict[str, float]:
     """The engineering outputs (``physics.engineering.summary``) of a stretch, over the samples
     its :class:`Window` measures (whole periods), with the window's vertical amplitude and speed
     for the throw number. ``omega_ss``, ``omega_ut``: the supply, constant or per sample of
@@ -251,8 +279,14 @@ def engineering_figures(p: np.ndarray, record: Record, omega_ss, omega_ut,
     if window is None:
         window = Window.of(record)
     sl = measured_slice(record)
-    return engineering.summary(Record(record.t[sl], record.data[sl]), p, omega_ss[sl],
-                               omega_ut[sl], window.trough.z_amplitude_m, window.speed_rad_s)
+    return engineering.summary(
+        Record(record.t[sl], record.data[sl]),
+        p,
+        omega_ss[sl],
+        omega_ut[sl],
+        window.trough.z_amplitude_m,
+        window.speed_rad_s,
+    )
 
 
 def window_values(w: Window) -> dict:
@@ -274,8 +308,9 @@ def window_values(w: Window) -> dict:
     }
 
 
-def steady_point(sim: Simulation, record: Record, settled: bool,
-                 settle_time_s: float) -> SteadyPoint:
+def steady_point(
+    sim: Simulation, record: Record, settled: bool, settle_time_s: float
+) -> SteadyPoint:
     """The operating point ``record`` (the measurement stretch) shows on ``sim``: its
     :class:`Window` and its engineering outputs (:func:`engineering_figures`) at ``sim``'s
     supply."""
@@ -303,17 +338,30 @@ def operating_point(sim: Simulation, record: Record, settled: bool, settle_time_
     return steady_point(sim, record, settled, settle_time_s).as_dict()
 
 
-def run_steady(values: dict, omega_ss: float, breakdown_slip: float = 0.1, settle_max_s: float = 60.0,
-               measure_s: float = 2.0, block_s: float = 0.5, tolerance: float = 0.005,
-               record_every_s: float = 1e-4) -> dict:
+def run_steady(
+    values: dict,
+    omega_ss: float,
+    breakdown_slip: float = 0.1,
+    settle_max_s: float = 60.0,
+    measure_s: float = 2.0,
+    block_s: float = 0.5,
+    tolerance: float = 0.005,
+    record_every_s: float = 1e-4,
+) -> dict:
     """One steady-state run (pre-synchronised start); returns the measured operating point
     (:func:`operating_point` and :data:`RUN_FIELDS`)."""
-    for name, v, lo in (("omega_ss", omega_ss, 1.0), ("settle", settle_max_s, 0.0), ("measure", measure_s, 0.1),
-                        ("block", block_s, 0.05)):
+    for name, v, lo in (
+        ("omega_ss", omega_ss, 1.0),
+        ("settle", settle_max_s, 0.0),
+        ("measure", measure_s, 0.1),
+        ("block", block_s, 0.05),
+    ):
         if not math.isfinite(v) or v < lo:
             raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
     if not 0.0 < breakdown_slip < 1.0:
-        raise ConfigError(f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
+        raise ConfigError(
+            f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1"
+        )
     wall0 = time.perf_counter()
     sim = Simulation(values)
     sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)

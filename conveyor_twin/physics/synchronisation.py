@@ -7,6 +7,7 @@ gives the pull-in time constant; a positive one means the lock along beta is uns
 The motors are stiff (Kloss slope 2 M_ut / (s_k w_ss) ~ 0.6 N m s against a synchronising torque
 of ~1e-3 N m), so these rates are slow: time constants of tens of seconds to minutes.
 """
+
 from __future__ import annotations
 
 import math
@@ -23,8 +24,8 @@ class PhaseDrift:
     omega_ss_rad_s: float
     speed_rad_s: float
     offset_rad: float
-    rate_per_s: float            # d ln|psi - 2 beta| / dt
-    deviations_rad: list         # per-second means of psi - 2 beta
+    rate_per_s: float  # d ln|psi - 2 beta| / dt
+    deviations_rad: list  # per-second means of psi - 2 beta
 
     @property
     def stable(self) -> bool:
@@ -35,8 +36,13 @@ class PhaseDrift:
         return math.inf if self.rate_per_s == 0.0 else -1.0 / self.rate_per_s
 
 
-def phase_drift(values: dict, omega_ss: float, offset_rad: float = 0.3, duration_s: float = 5.0,
-                breakdown_slip: float = 0.1) -> PhaseDrift:
+def phase_drift(
+    values: dict,
+    omega_ss: float,
+    offset_rad: float = 0.3,
+    duration_s: float = 5.0,
+    breakdown_slip: float = 0.1,
+) -> PhaseDrift:
     sim = Simulation(values)
     sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
     sim.state[L.PHI2] -= offset_rad

@@ -4,6 +4,7 @@ The feed kernels work on one flat array W with fixed offsets: with compile-time 
 prove that the pieces do not overlap, and the particle loops vectorise. The offsets are
 structural integers, like those of layout.py.
 """
+
 from conveyor_twin.physics.layout import N_COLUMNS, N_PARTICLES
 from conveyor_twin.physics.rk4 import RK4_STAGES
 
@@ -25,9 +26,9 @@ N_FEED = 4 * N_PARTICLES
 # reads both sides of every contact at fixed offsets, without gathering them first. No stage needs
 # xi (no force depends on it; its derivative is the stage's xi_dot).
 N_PADDED = N_COLUMNS + N_PARTICLES
-B_ETA = 0                               # eta: the surface under the 5 columns, then the particles
-B_ETA_D = B_ETA + N_PADDED              # eta_dot, likewise
-B_XI_D = B_ETA_D + N_PADDED             # xi_dot, likewise
+B_ETA = 0  # eta: the surface under the 5 columns, then the particles
+B_ETA_D = B_ETA + N_PADDED  # eta_dot, likewise
+B_XI_D = B_ETA_D + N_PADDED  # xi_dot, likewise
 N_BLOCK = B_XI_D + N_PADDED
 
 # --- an acceleration block: xi_ddot and eta_ddot of the 20 particles
@@ -38,8 +39,8 @@ N_ACC = 2 * N_PARTICLES
 # normal and tangential force of each contact on its upper body (padded with zeros: nothing rests
 # on the top layer)
 W_Y = 0
-W_S = W_Y + N_FEED                        # stage block r at W_S + r * N_BLOCK
-W_A = W_S + RK4_STAGES * N_BLOCK          # acceleration block r at W_A + r * N_ACC
+W_S = W_Y + N_FEED  # stage block r at W_S + r * N_BLOCK
+W_A = W_S + RK4_STAGES * N_BLOCK  # acceleration block r at W_A + r * N_ACC
 W_F = W_A + RK4_STAGES * N_ACC
 W_T = W_F + N_PADDED
 #: the layer-0 forces summed over a step with the RK4 weights

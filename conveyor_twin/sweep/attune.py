@@ -10,6 +10,7 @@ A curve is one feed mass' points of one continuation (independent, up or down), 
 speed axis (the actual vibrator speed, as in the paper), points that failed or did not
 synchronise left out.
 """
+
 from __future__ import annotations
 
 import math
@@ -23,7 +24,7 @@ from conveyor_twin.errors import ConfigError
 @dataclass(frozen=True)
 class Curve:
     feed_mass_kg: float
-    speed_rad_s: np.ndarray      # ascending
+    speed_rad_s: np.ndarray  # ascending
     value: np.ndarray
 
     def at(self, speed: float) -> float:
@@ -33,12 +34,18 @@ class Curve:
         return float(np.interp(speed, self.speed_rad_s, self.value))
 
 
-def curves(records, excitation_n: int, continuation: str, quantity: str = "transport_velocity_m_s") -> list[Curve]:
+def curves(
+    records, excitation_n: int, continuation: str, quantity: str = "transport_velocity_m_s"
+) -> list[Curve]:
     """One curve per feed mass (ascending), from the usable points of one excitation and continuation."""
     by_mass: dict[float, list[tuple[float, float]]] = {}
     for r in records:
-        if (int(r["excitation_n"]) != int(excitation_n) or r["continuation"] != continuation or r.get("error")
-                or not r.get("synchronised")):
+        if (
+            int(r["excitation_n"]) != int(excitation_n)
+            or r["continuation"] != continuation
+            or r.get("error")
+            or not r.get("synchronised")
+        ):
             continue
         s, v = r["speed_rad_s"], r[quantity]
         if math.isfinite(s) and math.isfinite(v):
@@ -64,8 +71,8 @@ def peak(curve: Curve) -> Peak:
         return Peak(curve.feed_mass_kg, math.nan, math.nan)
     k = int(np.argmax(v))
     if 0 < k < len(s) - 1:
-        x0, x1, x2 = s[k - 1:k + 2]
-        y0, y1, y2 = v[k - 1:k + 2]
+        x0, x1, x2 = s[k - 1 : k + 2]
+        y0, y1, y2 = v[k - 1 : k + 2]
         # vertex of the parabola through three (unevenly spaced) points
         d = (x0 - x1) * (x0 - x2) * (x1 - x2)
         a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d
@@ -95,8 +102,12 @@ class MeetingPoint:
     searched_rad_s: tuple[float, float]
 
 
-def meeting_point(curve_list: list[Curve], min_fraction: float = 0.5, band: tuple[float, float] | None = None,
-                  resolution_rad_s: float = 0.01) -> MeetingPoint:
+def meeting_point(
+    curve_list: list[Curve],
+    min_fraction: float = 0.5,
+    band: tuple[float, float] | None = None,
+    resolution_rad_s: float = 0.01,
+) -> MeetingPoint:
     """The speed where the masses' values are closest (smallest max - min).
 
     Searched on a fine grid over the speeds every curve covers (optionally only within ``band``),
@@ -122,6 +133,12 @@ def meeting_point(curve_list: list[Curve], min_fraction: float = 0.5, band: tupl
     k = int(best[len(best) // 2])
     v = vals[:, k]
     cv = float(v.std() / v.mean()) if v.mean() != 0.0 else math.inf
-    return MeetingPoint(float(grid[k]), float(mean[k]), float(spread[k]), cv,
-                        tuple(c.feed_mass_kg for c in curve_list), tuple(float(x) for x in v),
-                        (float(grid[substantial][0]), float(grid[substantial][-1])))
+    return MeetingPoint(
+        float(grid[k]),
+        float(mean[k]),
+        float(spread[k]),
+        cv,
+        tuple(c.feed_mass_kg for c in curve_list),
+        tuple(float(x) for x in v),
+        (float(grid[substantial][0]), float(grid[substantial][-1])),
+    )

@@ -16,6 +16,7 @@ ranges, on the logarithms of the parameters with relative residuals, started fro
 of a coarse scan of +-30 % per parameter). The result says whether the solver converged and, for
 an over-determined fit, each parameter's relative standard uncertainty from the Jacobian.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,17 +40,22 @@ from conveyor_twin.physics.steady import motion_ellipse
 RESONANCE_PARAMETERS = ("eliminator_stiffness_n_m", "eliminator_mass_kg", "trough_mass_kg")
 
 
-def second_resonance(values: Mapping[str, Any], feed_mass_kg: float, coupling: str = "vertical") -> float:
+def second_resonance(
+    values: Mapping[str, Any], feed_mass_kg: float, coupling: str = "vertical"
+) -> float:
     """Linear second natural frequency (rad/s) with ``feed_mass_kg`` of feed coupled as ``coupling``."""
-    return natural_modes(packed_parameters(values, feed_mass_kg), coupling)[-1].natural_frequency_rad_s
+    return natural_modes(packed_parameters(values, feed_mass_kg), coupling)[
+        -1
+    ].natural_frequency_rad_s
 
 
 def frahm(values: Mapping[str, Any]) -> float:
     return frahm_frequency(packed_parameters(values))
 
 
-def linear_trough_amplitude(values: Mapping[str, Any], omega_rad_s: float, feed_mass_kg: float,
-                            excitation_n: int) -> float:
+def linear_trough_amplitude(
+    values: Mapping[str, Any], omega_rad_s: float, feed_mass_kg: float, excitation_n: int
+) -> float:
     """Major semi-axis of the trough's linear harmonic response (vibrators phased as in a steady run), m."""
     p = packed_parameters(values, feed_mass_kg, excitation_n)
     z = harmonic_response(p, omega_rad_s, 0.0, -2.0 * p[L.P_BETA])
@@ -72,8 +78,8 @@ class AmplitudeTarget:
 
 @dataclass
 class Calibration:
-    parameters: dict[str, float]          # fitted values
-    original: dict[str, float]            # the values before
+    parameters: dict[str, float]  # fitted values
+    original: dict[str, float]  # the values before
     resonance_targets: list[ResonanceTarget] = field(default_factory=list)
     amplitude_targets: list[AmplitudeTarget] = field(default_factory=list)
     #: model values at the targets after the fit (same order as the targets)
@@ -91,21 +97,28 @@ class Calibration:
         return {**base, **self.parameters}
 
     def describe(self) -> str:
-        changes = ", ".join(f"{k} {self.original[k]:.7g} -> {v:.7g} ({(v / self.original[k] - 1) * 100:+.2f} %)"
-                            for k, v in self.parameters.items())
-        targets = [f"2nd resonance {t.frequency_rad_s:g} rad/s at {t.feed_mass_kg:g} kg feed"
-                   for t in self.resonance_targets]
+        changes = ", ".join(
+            f"{k} {self.original[k]:.7g} -> {v:.7g} ({(v / self.original[k] - 1) * 100:+.2f} %)"
+            for k, v in self.parameters.items()
+        )
+        targets = [
+            f"2nd resonance {t.frequency_rad_s:g} rad/s at {t.feed_mass_kg:g} kg feed"
+            for t in self.resonance_targets
+        ]
         if self.amplitude_targets:
             targets.append(f"{len(self.amplitude_targets)} amplitude-frequency points")
         return f"{changes}; fitted to {', '.join(targets)} (linear model, feed coupled vertically)"
 
     def fit_summary(self) -> str:
         """Convergence, rms residual and the parameters' uncertainties, in one line."""
-        text = (f"{'converged' if self.converged else 'NOT CONVERGED'} ({self.status}), rms "
-                f"relative residual {self.rms_relative_residual:.2e}")
+        text = (
+            f"{'converged' if self.converged else 'NOT CONVERGED'} ({self.status}), rms "
+            f"relative residual {self.rms_relative_residual:.2e}"
+        )
         if self.relative_uncertainty:
-            text += "; 1-sigma: " + ", ".join(f"{k} +-{u * 100:.2g} %"
-                                               for k, u in self.relative_uncertainty.items())
+            text += "; 1-sigma: " + ", ".join(
+                f"{k} +-{u * 100:.2g} %" for k, u in self.relative_uncertainty.items()
+            )
         else:
             text += "; the targets determine the parameters exactly (no uncertainty estimate)"
         return text
@@ -119,8 +132,10 @@ def _check_parameters(names: Sequence[str]) -> None:
     specs = _specs()
     for n in names:
         if n not in specs or specs[n].kind is not float:
-            raise ConfigError(f"cannot calibrate {n!r}: not a numeric model parameter; "
-                              f"e.g. {', '.join(RESONANCE_PARAMETERS)}")
+            raise ConfigError(
+                f"cannot calibrate {n!r}: not a numeric model parameter; "
+                f"e.g. {', '.join(RESONANCE_PARAMETERS)}"
+            )
     if len(set(names)) != len(names) or not names:
         raise ConfigError("name each parameter to calibrate once, at least one")
 
@@ -128,8 +143,13 @@ def _check_parameters(names: Sequence[str]) -> None:
 def _residuals(values, names, x, res_t, amp_t) -> np.ndarray:
     v = {**values, **{n: float(math.exp(xi)) for n, xi in zip(names, x)}}
     r = [second_resonance(v, t.feed_mass_kg) / t.frequency_rad_s - 1.0 for t in res_t]
-    r += [math.log(linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n) / t.amplitude_m)
-          for t in amp_t]
+    r += [
+        math.log(
+            linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n)
+            / t.amplitude_m
+        )
+        for t in amp_t
+    ]
     return np.array(r)
 
 
@@ -143,8 +163,12 @@ def _bounds(names) -> tuple[np.ndarray, np.ndarray]:
 def _solve_one(values, name, target: ResonanceTarget) -> tuple[float, bool, str]:
     """The value of ``name`` that puts the second resonance on ``target`` (bracket in log, then
     brentq), whether brentq converged, and its flag."""
+
     def f(logv):
-        return second_resonance({**values, name: float(math.exp(logv))}, target.feed_mass_kg) - target.frequency_rad_s
+        return (
+            second_resonance({**values, name: float(math.exp(logv))}, target.feed_mass_kg)
+            - target.frequency_rad_s
+        )
 
     lo_b, hi_b = (b[0] for b in _bounds([name]))
     x0 = math.log(values[name])
@@ -154,28 +178,37 @@ def _solve_one(values, name, target: ResonanceTarget) -> tuple[float, bool, str]
         a, b = max(lo_b, a - 2 * (b - a)), min(hi_b, b + 2 * (b - a))
         fa, fb = f(a), f(b)
         if (a <= lo_b and b >= hi_b) and fa * fb > 0.0:
-            raise ConfigError(f"no value of {name} within its range puts the second resonance at "
-                              f"{target.frequency_rad_s:g} rad/s")
+            raise ConfigError(
+                f"no value of {name} within its range puts the second resonance at "
+                f"{target.frequency_rad_s:g} rad/s"
+            )
     root, result = brentq(f, a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps, full_output=True)
     status = f"brentq: {result.flag} ({result.iterations} iterations)"
     return float(math.exp(root)), result.converged, status
 
 
-def calibrate(values: Mapping[str, Any], parameters: Sequence[str],
-              resonance_targets: Sequence[ResonanceTarget] = (),
-              amplitude_targets: Sequence[AmplitudeTarget] = ()) -> Calibration:
+def calibrate(
+    values: Mapping[str, Any],
+    parameters: Sequence[str],
+    resonance_targets: Sequence[ResonanceTarget] = (),
+    amplitude_targets: Sequence[AmplitudeTarget] = (),
+) -> Calibration:
     """Fit ``parameters`` of ``values`` to the targets with the linear model."""
     names = list(parameters)
     _check_parameters(names)
     res_t, amp_t = list(resonance_targets), list(amplitude_targets)
     if len(res_t) + len(amp_t) < len(names):
-        raise ConfigError(f"{len(names)} parameters need at least as many targets, got {len(res_t) + len(amp_t)}")
+        raise ConfigError(
+            f"{len(names)} parameters need at least as many targets, got {len(res_t) + len(amp_t)}"
+        )
     for t in res_t:
         if not (t.frequency_rad_s > 0.0 and t.feed_mass_kg > 0.0):
             raise ConfigError(f"resonance target {t} needs a positive frequency and feed mass")
     for t in amp_t:
         if not (t.omega_rad_s > 0.0 and t.amplitude_m > 0.0 and t.feed_mass_kg > 0.0):
-            raise ConfigError(f"amplitude target {t} needs a positive speed, amplitude and feed mass")
+            raise ConfigError(
+                f"amplitude target {t} needs a positive speed, amplitude and feed mass"
+            )
     values = dict(values)
     original = {n: float(values[n]) for n in names}
     uncertainty: dict[str, float] = {}
@@ -186,14 +219,23 @@ def calibrate(values: Mapping[str, Any], parameters: Sequence[str],
         fitted, converged, status, uncertainty = _least_squares(values, names, res_t, amp_t)
     v = {**values, **fitted}
     r = _residuals(values, names, [math.log(fitted[n]) for n in names], res_t, amp_t)
-    return Calibration(fitted, original, res_t, amp_t,
-                       [second_resonance(v, t.feed_mass_kg) for t in res_t],
-                       [linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n) for t in amp_t],
-                       float(np.sqrt(np.mean(r ** 2))) if len(r) else 0.0, converged, status,
-                       uncertainty)
+    return Calibration(
+        fitted,
+        original,
+        res_t,
+        amp_t,
+        [second_resonance(v, t.feed_mass_kg) for t in res_t],
+        [linear_trough_amplitude(v, t.omega_rad_s, t.feed_mass_kg, t.excitation_n) for t in amp_t],
+        float(np.sqrt(np.mean(r**2))) if len(r) else 0.0,
+        converged,
+        status,
+        uncertainty,
+    )
 
 
-def _coarse_start(values, names, res_t, amp_t, lo, hi, span: float = 0.3, n: int = 61, rounds: int = 2):
+def _coarse_start(
+    values, names, res_t, amp_t, lo, hi, span: float = 0.3, n: int = 61, rounds: int = 2
+):
     """Best point of a coordinate-wise scan over +-``span`` (log) of each parameter.
 
     Amplitude residuals near a sharp resonance have a local minimum wherever a point sits on the
@@ -218,8 +260,15 @@ def _least_squares(values, names, res_t, amp_t):
     uncertainties)."""
     lo, hi = _bounds(names)
     x0 = _coarse_start(values, names, res_t, amp_t, lo, hi)
-    fit = least_squares(lambda x: _residuals(values, names, x, res_t, amp_t), x0, bounds=(lo, hi),
-                        method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    fit = least_squares(
+        lambda x: _residuals(values, names, x, res_t, amp_t),
+        x0,
+        bounds=(lo, hi),
+        method="trf",
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+    )
     uncertainty = {}
     dof = len(fit.fun) - len(names)
     if dof > 0:
@@ -233,18 +282,28 @@ def _least_squares(values, names, res_t, amp_t):
     return fitted, bool(fit.success), status, uncertainty
 
 
-def resonance_candidates(values: Mapping[str, Any], target: ResonanceTarget, check_feed_mass_kg: float = 4.0,
-                         parameters: Sequence[str] = RESONANCE_PARAMETERS) -> list[dict]:
+def resonance_candidates(
+    values: Mapping[str, Any],
+    target: ResonanceTarget,
+    check_feed_mass_kg: float = 4.0,
+    parameters: Sequence[str] = RESONANCE_PARAMETERS,
+) -> list[dict]:
     """What each single parameter would have to be to hit ``target``, and what else that moves."""
     out = []
     for name in parameters:
         cal = calibrate(values, [name], [target])
         v = cal.values(values)
-        out.append({"parameter": name, "table1": cal.original[name], "value": cal.parameters[name],
-                    "change_percent": (cal.parameters[name] / cal.original[name] - 1.0) * 100.0,
-                    "frahm_rad_s": frahm(v),
-                    "second_resonance_at_check_rad_s": second_resonance(v, check_feed_mass_kg),
-                    "check_feed_mass_kg": check_feed_mass_kg})
+        out.append(
+            {
+                "parameter": name,
+                "table1": cal.original[name],
+                "value": cal.parameters[name],
+                "change_percent": (cal.parameters[name] / cal.original[name] - 1.0) * 100.0,
+                "frahm_rad_s": frahm(v),
+                "second_resonance_at_check_rad_s": second_resonance(v, check_feed_mass_kg),
+                "check_feed_mass_kg": check_feed_mass_kg,
+            }
+        )
     return out
 
 
@@ -256,7 +315,9 @@ def _yaml_double(v: float) -> str:
     return text
 
 
-def write_calibrated_params(source: str | Path, out: str | Path, calibration: Calibration, command: str = "") -> Path:
+def write_calibrated_params(
+    source: str | Path, out: str | Path, calibration: Calibration, command: str = ""
+) -> Path:
     """A copy of the parameters file ``source`` with the calibrated sim_node lines changed and marked."""
     src = Path(source)
     lines = src.read_text().splitlines()
@@ -271,16 +332,21 @@ def write_calibrated_params(source: str | Path, out: str | Path, calibration: Ca
         if section == "sim_node" and m and m.group(2) in pending:
             name = m.group(2)
             comment = (m.group(4) or "#").rstrip()
-            lines[i] = (f"{m.group(1)}{name}: {_yaml_double(pending.pop(name))}  {comment} "
-                        f"[CALIBRATED; was {calibration.original[name]:.9g} in {src.name}]")
+            lines[i] = (
+                f"{m.group(1)}{name}: {_yaml_double(pending.pop(name))}  {comment} "
+                f"[CALIBRATED; was {calibration.original[name]:.9g} in {src.name}]"
+            )
     if pending:
         raise ConfigError(f"{src}: no sim_node line for {', '.join(pending)} to calibrate")
-    header = ["# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",
-              f"# Made from {src.name} by the explicit calibration (conveyor_twin.sweep.calibration)"
-              + (f": {command}" if command else "") + ".",
-              "# Fit: " + calibration.fit_summary() + ".",
-              "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' "
-              "parameters file."]
+    header = [
+        "# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",
+        f"# Made from {src.name} by the explicit calibration (conveyor_twin.sweep.calibration)"
+        + (f": {command}" if command else "")
+        + ".",
+        "# Fit: " + calibration.fit_summary() + ".",
+        "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' "
+        "parameters file.",
+    ]
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(header + lines) + "\n")

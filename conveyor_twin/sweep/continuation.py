@@ -5,6 +5,7 @@ prints). Continuation points use the same ``physics.steady.settle`` / ``operatin
 Simulation that starts from the previous point's end state, only the supply changed, so that a
 chain over speed shows hysteresis the way a slowly turned drive would.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -35,13 +36,21 @@ class SteadySettings:
     record_every_s: float = 1e-4
 
     def __post_init__(self):
-        for name, v, lo in (("settle", self.settle_max_s, 0.0), ("measure", self.measure_s, 0.1),
-                            ("block", self.block_s, 0.05), ("tolerance", self.tolerance, 1e-12),
-                            ("record interval", self.record_every_s, 1e-7)):
+        for name, v, lo in (
+            ("settle", self.settle_max_s, 0.0),
+            ("measure", self.measure_s, 0.1),
+            ("block", self.block_s, 0.05),
+            ("tolerance", self.tolerance, 1e-12),
+            ("record interval", self.record_every_s, 1e-7),
+        ):
             if not (math.isfinite(v) and v >= lo):
-                raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
+                raise ConfigError(
+                    f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}"
+                )
         if not 0.0 < self.breakdown_slip < 1.0:
-            raise ConfigError(f"breakdown slip {self.breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1")
+            raise ConfigError(
+                f"breakdown slip {self.breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1"
+            )
 
 
 def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:
@@ -68,7 +77,9 @@ def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchroni
     else:
         sim.set_supply(omega_ss, omega_ut)
     t0 = sim.time_s
-    settled = settle(sim, settings.settle_max_s, settings.block_s, settings.tolerance, settings.record_every_s)
+    settled = settle(
+        sim, settings.settle_max_s, settings.block_s, settings.tolerance, settings.record_every_s
+    )
     settle_time = sim.time_s - t0
     record = sim.advance(settings.measure_s, settings.record_every_s)
     result = operating_point(sim, record, settled, settle_time)
@@ -96,15 +107,29 @@ def run_point(job: PointJob) -> dict:
     point does not end the sweep; anything else is a bug and propagates.
     """
     spec, s = job.spec, job.settings
-    values = dict(job.values, feed_mass_kg=float(spec.feed_mass_kg), excitation_n=int(spec.excitation_n))
-    record = {"key": spec.key, "fingerprint": job.fingerprint, "continuation": spec.continuation,
-              "previous_omega_ss_rad_s": spec.previous_omega_ss_rad_s, "error": ""}
+    values = dict(
+        job.values, feed_mass_kg=float(spec.feed_mass_kg), excitation_n=int(spec.excitation_n)
+    )
+    record = {
+        "key": spec.key,
+        "fingerprint": job.fingerprint,
+        "continuation": spec.continuation,
+        "previous_omega_ss_rad_s": spec.previous_omega_ss_rad_s,
+        "error": "",
+    }
     wall0 = time.perf_counter()
     try:
         if spec.continuation == INDEPENDENT:
-            result = run_steady(values, spec.omega_ss_rad_s, s.breakdown_slip, settle_max_s=s.settle_max_s,
-                                measure_s=s.measure_s, block_s=s.block_s, tolerance=s.tolerance,
-                                record_every_s=s.record_every_s)
+            result = run_steady(
+                values,
+                spec.omega_ss_rad_s,
+                s.breakdown_slip,
+                settle_max_s=s.settle_max_s,
+                measure_s=s.measure_s,
+                block_s=s.block_s,
+                tolerance=s.tolerance,
+                record_every_s=s.record_every_s,
+            )
         else:
             sim = Simulation(values)
             if job.start is not None:
@@ -112,16 +137,34 @@ def run_point(job: PointJob) -> dict:
                 sim.q_feed = np.array(job.start["q_feed"], dtype=float)
                 sim.time_s = float(job.start["time_s"])
             result = continue_steady(sim, spec.omega_ss_rad_s, s, presynchronise=job.start is None)
-            record["end_state"] = {"state": sim.state.tolist(), "q_feed": sim.q_feed.tolist(), "time_s": sim.time_s}
+            record["end_state"] = {
+                "state": sim.state.tolist(),
+                "q_feed": sim.q_feed.tolist(),
+                "time_s": sim.time_s,
+            }
     except ConveyorTwinError as exc:
         nan = math.nan
-        result = {"omega_ss_rad_s": spec.omega_ss_rad_s, "feed_mass_kg": spec.feed_mass_kg,
-                  "excitation_n": spec.excitation_n, "speed_rad_s": nan, "transport_velocity_m_s": nan,
-                  "trough_amplitude_m": nan, "trough_direction_deg": nan, "tau_amplitude_m": nan,
-                  "synchronised": False, "settled": False, "settle_time_s": nan,
-                  "presynchronised": job.start is None, "wall_time_s": time.perf_counter() - wall0}
+        result = {
+            "omega_ss_rad_s": spec.omega_ss_rad_s,
+            "feed_mass_kg": spec.feed_mass_kg,
+            "excitation_n": spec.excitation_n,
+            "speed_rad_s": nan,
+            "transport_velocity_m_s": nan,
+            "trough_amplitude_m": nan,
+            "trough_direction_deg": nan,
+            "tau_amplitude_m": nan,
+            "synchronised": False,
+            "settled": False,
+            "settle_time_s": nan,
+            "presynchronised": job.start is None,
+            "wall_time_s": time.perf_counter() - wall0,
+        }
         record["error"] = str(exc)
     record.update(result)
     # the grid coordinates exactly as named (the simulation reports the feed mass via 20 particles)
-    record.update(feed_mass_kg=spec.feed_mass_kg, excitation_n=spec.excitation_n, omega_ss_rad_s=spec.omega_ss_rad_s)
+    record.update(
+        feed_mass_kg=spec.feed_mass_kg,
+        excitation_n=spec.excitation_n,
+        omega_ss_rad_s=spec.omega_ss_rad_s,
+    )
     return record

@@ -6,6 +6,7 @@ of a continuation chain ``up`` / ``down`` in speed, started from the previous po
 that hysteresis near the resonance shows. A chain point also names its predecessor: a stored point
 only counts as done when it was reached from the same predecessor.
 """
+
 from __future__ import annotations
 
 import math
@@ -48,7 +49,9 @@ def parse_speeds(text: str) -> list[float]:
             raise ConfigError(f"speed range {item!r} needs STEP > 0 and STOP >= START")
         n = int(math.floor((stop - start) / step + 1e-9))
         if n > 100000:
-            raise ConfigError(f"speed range {item!r} has {n + 1} points; at most 100001 are allowed")
+            raise ConfigError(
+                f"speed range {item!r} has {n + 1} points; at most 100001 are allowed"
+            )
         speeds.update(round(start + i * step, _DECIMALS) for i in range(n + 1))
     out = sorted(speeds)
     if out[0] <= 0.0:
@@ -58,7 +61,9 @@ def parse_speeds(text: str) -> list[float]:
 
 def parse_masses(text: str) -> list[float]:
     """A comma list of feed masses, kg (> 0); sorted, unique."""
-    masses = sorted({round(_number(t.strip(), "feed mass"), _DECIMALS) for t in text.split(",") if t.strip()})
+    masses = sorted(
+        {round(_number(t.strip(), "feed mass"), _DECIMALS) for t in text.split(",") if t.strip()}
+    )
     if not masses:
         raise ConfigError(f"no feed mass in {text!r}")
     if masses[0] <= 0.0:
@@ -77,10 +82,14 @@ class PointSpec:
 
     @property
     def key(self) -> str:
-        return point_key(self.excitation_n, self.feed_mass_kg, self.omega_ss_rad_s, self.continuation)
+        return point_key(
+            self.excitation_n, self.feed_mass_kg, self.omega_ss_rad_s, self.continuation
+        )
 
 
-def point_key(excitation_n: int, feed_mass_kg: float, omega_ss_rad_s: float, continuation: str) -> str:
+def point_key(
+    excitation_n: int, feed_mass_kg: float, omega_ss_rad_s: float, continuation: str
+) -> str:
     m, w = round(feed_mass_kg, _DECIMALS), round(omega_ss_rad_s, _DECIMALS)
     return f"{int(excitation_n)}N/{m:g}kg/{w:.9g}/{continuation}"
 

@@ -3,6 +3,7 @@
 Within a set, the sweeps of both excitations are merged and analysed together (summary.py), so
 that the claims (claims.py) and the report (report.py) see one set of data per parameter set.
 """
+
 from __future__ import annotations
 
 import json
@@ -18,12 +19,12 @@ from conveyor_twin.sweep.store import PointStore
 
 @dataclass
 class ParameterSet:
-    label: str                     # "Table 1" or the calibrated file's name
-    tag: str                       # file-name tag of its figures ('' for Table 1)
+    label: str  # "Table 1" or the calibrated file's name
+    tag: str  # file-name tag of its figures ('' for Table 1)
     values: dict
     params_file: str
     note: str
-    sweeps: list[dict] = field(default_factory=list)     # summary.json of each sweep
+    sweeps: list[dict] = field(default_factory=list)  # summary.json of each sweep
     directories: list[Path] = field(default_factory=list)
     records: dict = field(default_factory=dict)
     ramps: list[dict] = field(default_factory=list)
@@ -37,9 +38,11 @@ def load_sweeps(directories) -> list[ParameterSet]:
         try:
             doc = json.loads((d / SUMMARY_FILE).read_text())
         except (OSError, json.JSONDecodeError):
-            raise ConfigError(f"{d} is not a finished sweep directory (no readable "
-                              f"{SUMMARY_FILE}); "
-                              "run `conveyor-twin sweep --out DIR` first") from None
+            raise ConfigError(
+                f"{d} is not a finished sweep directory (no readable "
+                f"{SUMMARY_FILE}); "
+                "run `conveyor-twin sweep --out DIR` first"
+            ) from None
         table1 = doc["parameter_set"]["table1"]
         label = "Table 1" if table1 else Path(doc["params_file"]).stem
         if not table1 and Path(doc["params_file"]).name == "conveyor_twin.yaml":
@@ -47,9 +50,13 @@ def load_sweeps(directories) -> list[ParameterSet]:
             changed = doc["parameter_set"].get("differences", {})
             label = "Table 1 with " + ", ".join(f"{k} = {v['value']}" for k, v in changed.items())
         if label not in sets:
-            sets[label] = ParameterSet(label, "" if table1 else _tag(label),
-                                       dict(doc["sim_values"]),
-                                       doc["params_file"], doc.get("calibration_note", ""))
+            sets[label] = ParameterSet(
+                label,
+                "" if table1 else _tag(label),
+                dict(doc["sim_values"]),
+                doc["params_file"],
+                doc.get("calibration_note", ""),
+            )
         ps = sets[label]
         ps.sweeps.append(doc)
         ps.directories.append(d)

@@ -3,6 +3,7 @@
 On a terminal the bar redraws in place; otherwise (a log file, a test) each finished point is one
 line. Points taken over from an earlier run count as done but not into the throughput.
 """
+
 from __future__ import annotations
 
 import sys
@@ -17,8 +18,16 @@ def _clock(seconds: float) -> str:
 
 
 class Progress:
-    def __init__(self, total: int, already_done: int = 0, stream=None, width: int = 28, enabled: bool = True,
-                 label: str = "sweep", unit: str = "points"):
+    def __init__(
+        self,
+        total: int,
+        already_done: int = 0,
+        stream=None,
+        width: int = 28,
+        enabled: bool = True,
+        label: str = "sweep",
+        unit: str = "points",
+    ):
         self.total = total
         self.done = already_done
         self.reused = already_done
@@ -46,13 +55,17 @@ class Progress:
         bar = "#" * filled + "." * (self.width - filled)
         eta = self.eta_s()
         left = "--" if eta is None else _clock(eta)
-        text = (f"{self.label} [{bar}] {self.done}/{self.total} {self.unit}, elapsed {_clock(time.monotonic() - self.t0)}, "
-                f"~{left} left")
+        text = (
+            f"{self.label} [{bar}] {self.done}/{self.total} {self.unit}, elapsed {_clock(time.monotonic() - self.t0)}, "
+            f"~{left} left"
+        )
         return f"{text}  {note}" if note else text
 
     def start(self) -> None:
         if self.enabled:
-            self._emit(self.line(f"({self.reused} taken over from an earlier run)" if self.reused else ""))
+            self._emit(
+                self.line(f"({self.reused} taken over from an earlier run)" if self.reused else "")
+            )
 
     def advance(self, note: str = "") -> None:
         self.done += 1

@@ -11,6 +11,7 @@ A ramp crossing a lightly damped resonance faster than its time constant lags be
 steady-state curve (lower, later peak); ``sweep_per_window_hz`` against the FFT resolution
 says how quasi-stable the ramp was.
 """
+
 from __future__ import annotations
 
 import math
@@ -43,14 +44,18 @@ class RampSettings:
 
     def __post_init__(self):
         if not (self.start_rad_s > self.stop_rad_s >= 0.0):
-            raise ConfigError(f"ramp from {self.start_rad_s!r} to {self.stop_rad_s!r} rad/s must go down, to >= 0")
+            raise ConfigError(
+                f"ramp from {self.start_rad_s!r} to {self.stop_rad_s!r} rad/s must go down, to >= 0"
+            )
         if not (self.rate_rad_s2 > 0.0 and math.isfinite(self.rate_rad_s2)):
             raise ConfigError(f"ramp rate {self.rate_rad_s2!r} rad/s^2 must be positive")
 
     @property
     def label(self) -> str:
-        return (f"ramp-down {self.excitation_n} N, {self.feed_mass_kg:g} kg, {self.start_rad_s:g} -> "
-                f"{self.stop_rad_s:g} rad/s at {self.rate_rad_s2:g} rad/s^2")
+        return (
+            f"ramp-down {self.excitation_n} N, {self.feed_mass_kg:g} kg, {self.start_rad_s:g} -> "
+            f"{self.stop_rad_s:g} rad/s at {self.rate_rad_s2:g} rad/s^2"
+        )
 
 
 def parse_ramp(text: str) -> tuple[float, float, float | None]:
@@ -70,7 +75,9 @@ def run_ramp(job: tuple[dict, dict, RampSettings]) -> dict:
     values, analysis_values, rs = job
     cfg = AnalysisConfig.from_params(analysis_values)
     wall0 = time.perf_counter()
-    sim = Simulation(dict(values, feed_mass_kg=float(rs.feed_mass_kg), excitation_n=int(rs.excitation_n)))
+    sim = Simulation(
+        dict(values, feed_mass_kg=float(rs.feed_mass_kg), excitation_n=int(rs.excitation_n))
+    )
     sim.presynchronise(rs.start_rad_s, (1.0 - rs.breakdown_slip) * rs.start_rad_s)
     settled = settle(sim, rs.settle_max_s)
     t0 = settle_time = sim.time_s
@@ -86,34 +93,70 @@ def run_ramp(job: tuple[dict, dict, RampSettings]) -> dict:
     rec = Record.concatenate(records)
     supply_per_sample = np.concatenate([np.full(len(r.t), w) for r, w in zip(records, supply)])
     t = rec.t - t0
-    frames_t, frames = sample_record(t, np.column_stack([rec.q[:, L.X], rec.q[:, L.Y]]), cfg.camera_rate_hz,
-                                     cfg.camera_sampling, cfg.noise_std_m,
-                                     None if cfg.noise_seed < 0 else cfg.noise_seed)
+    frames_t, frames = sample_record(
+        t,
+        np.column_stack([rec.q[:, L.X], rec.q[:, L.Y]]),
+        cfg.camera_rate_hz,
+        cfg.camera_sampling,
+        cfg.noise_std_m,
+        None if cfg.noise_seed < 0 else cfg.noise_seed,
+    )
     characteristic = Characteristic(cfg.characteristic_bin_hz, cfg.characteristic_min_snr)
     windows = []
-    for e in sliding_analysis(frames_t, frames[:, 0], frames[:, 1], cfg.camera_rate_hz, cfg.window_s,
-                              cfg.window_overlap, cfg.taper, cfg.min_frequency_hz):
+    for e in sliding_analysis(
+        frames_t,
+        frames[:, 0],
+        frames[:, 1],
+        cfg.camera_rate_hz,
+        cfg.window_s,
+        cfg.window_overlap,
+        cfg.taper,
+        cfg.min_frequency_hz,
+    ):
         accepted = characteristic.add(e)
-        windows.append({"time_s": e.time_s, "speed_rad_s": 2.0 * math.pi * e.frequency_hz,
-                        "amplitude_m": e.amplitude_m, "direction_deg": e.direction_deg, "snr": e.snr,
-                        "accepted": accepted})
+        windows.append(
+            {
+                "time_s": e.time_s,
+                "speed_rad_s": 2.0 * math.pi * e.frequency_hz,
+                "amplitude_m": e.amplitude_m,
+                "direction_deg": e.direction_deg,
+                "snr": e.snr,
+                "accepted": accepted,
+            }
+        )
     curve = characteristic.curve()
     step = max(1, int(round(0.1 / rs.record_every_s)))
     return {
         "settings": asdict(rs),
-        "analysis": {k: getattr(cfg, k) for k in ("camera_rate_hz", "camera_sampling", "noise_std_m", "window_s",
-                                                  "window_overlap", "taper", "min_frequency_hz",
-                                                  "characteristic_bin_hz", "characteristic_min_snr")},
+        "analysis": {
+            k: getattr(cfg, k)
+            for k in (
+                "camera_rate_hz",
+                "camera_sampling",
+                "noise_std_m",
+                "window_s",
+                "window_overlap",
+                "taper",
+                "min_frequency_hz",
+                "characteristic_bin_hz",
+                "characteristic_min_snr",
+            )
+        },
         "settled_before_ramp": settled,
         "settle_time_s": settle_time,
         "duration_s": float(t[-1]) if len(t) else 0.0,
         "sweep_per_window_hz": rs.rate_rad_s2 * cfg.window_s / (2.0 * math.pi),
         "fft_resolution_hz": 1.0 / cfg.window_s,
-        "trace": {"time_s": t[::step].tolist(),
-                  "speed_rad_s": (0.5 * (rec.qd[::step, L.PHI1] + rec.qd[::step, L.PHI2])).tolist(),
-                  "omega_ss_rad_s": supply_per_sample[::step].tolist()},
+        "trace": {
+            "time_s": t[::step].tolist(),
+            "speed_rad_s": (0.5 * (rec.qd[::step, L.PHI1] + rec.qd[::step, L.PHI2])).tolist(),
+            "omega_ss_rad_s": supply_per_sample[::step].tolist(),
+        },
         "windows": windows,
-        "characteristic": {"speed_rad_s": curve.speed_rad_s.tolist(), "amplitude_m": curve.amplitude_m.tolist(),
-                           "counts": curve.counts.tolist()},
+        "characteristic": {
+            "speed_rad_s": curve.speed_rad_s.tolist(),
+            "amplitude_m": curve.amplitude_m.tolist(),
+            "counts": curve.counts.tolist(),
+        },
         "wall_time_s": time.perf_counter() - wall0,
     }

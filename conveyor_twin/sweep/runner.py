@@ -4,6 +4,7 @@ Every chain has at most one point in flight (a continuation point needs its pred
 state); independent points are single-point chains, so they all run at once. Each finished point is
 stored before the next is handed out, so an interruption loses only the points being computed.
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -33,16 +34,20 @@ class ProcessBackend:
 
     def __init__(self, workers: int | None = None):
         self.workers = max(1, workers or os.cpu_count() or 1)
-        self.pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_worker_setup,
-                                                              initargs=(os.getpid(),))
+        self.pool = multiprocessing.get_context("spawn").Pool(
+            self.workers, initializer=_worker_setup, initargs=(os.getpid(),)
+        )
 
     def submit(self, fn: Callable, arg: Any, done: Callable) -> None:
         def failed(exc, _done=done):
             def raise_it():
                 raise exc
+
             _done(raise_it)
 
-        self.pool.apply_async(fn, (arg,), callback=lambda r, _done=done: _done(lambda: r), error_callback=failed)
+        self.pool.apply_async(
+            fn, (arg,), callback=lambda r, _done=done: _done(lambda: r), error_callback=failed
+        )
 
     def close(self) -> None:
         self.pool.close()
@@ -109,19 +114,31 @@ class RunStats:
 
 
 def _note(rec: dict) -> str:
-    where = (f"{rec['excitation_n']} N, {rec['feed_mass_kg']:g} kg, {rec['omega_ss_rad_s']:g} rad/s "
-             f"{rec['continuation']}")
+    where = (
+        f"{rec['excitation_n']} N, {rec['feed_mass_kg']:g} kg, {rec['omega_ss_rad_s']:g} rad/s "
+        f"{rec['continuation']}"
+    )
     if rec.get("error"):
         return f"{where}: error: {rec['error']}"
     flags = "" if rec["synchronised"] else " NOT synchronised"
     flags += "" if rec["settled"] else " not settled"
-    return (f"{where}: speed {rec['speed_rad_s']:.2f} rad/s, v {rec['transport_velocity_m_s']:.3f} m/s, "
-            f"A {rec['trough_amplitude_m'] * 1e3:.3f} mm{flags}")
+    return (
+        f"{where}: speed {rec['speed_rad_s']:.2f} rad/s, v {rec['transport_velocity_m_s']:.3f} m/s, "
+        f"A {rec['trough_amplitude_m'] * 1e3:.3f} mm{flags}"
+    )
 
 
-def run_grid(store: PointStore, chains: list[list[PointSpec]], values: dict, settings: SteadySettings,
-             fingerprint: str, make_backend: Callable[[int], Any], progress_stream=None, show_progress: bool = True,
-             extras: list[Extra] = ()) -> RunStats:
+def run_grid(
+    store: PointStore,
+    chains: list[list[PointSpec]],
+    values: dict,
+    settings: SteadySettings,
+    fingerprint: str,
+    make_backend: Callable[[int], Any],
+    progress_stream=None,
+    show_progress: bool = True,
+    extras: list[Extra] = (),
+) -> RunStats:
     """Compute every point of ``chains`` not yet in ``store`` (and the ``extras``), storing as they finish.
 
     ``make_backend(n)`` is called only if there is work, with the number of jobs that can run at once.
@@ -137,7 +154,9 @@ def run_grid(store: PointStore, chains: list[list[PointSpec]], values: dict, set
             c.pos += 1
             c.start = rec.get("end_state")
         state.append(c)
-    stats = RunStats(total=sum(len(s) for s in chains) + len(extras), reused=sum(c.pos for c in state))
+    stats = RunStats(
+        total=sum(len(s) for s in chains) + len(extras), reused=sum(c.pos for c in state)
+    )
     progress = Progress(stats.total, stats.reused, progress_stream, enabled=show_progress)
     results: queue.Queue = queue.Queue()
     in_flight: dict[int, Any] = {}
@@ -163,7 +182,9 @@ def run_grid(store: PointStore, chains: list[list[PointSpec]], values: dict, set
         for j, extra in enumerate(extras):
             token = -1 - j
             in_flight[token] = extra
-            backend.submit(extra.fn, extra.arg, lambda outcome, _t=token: results.put((_t, outcome)))
+            backend.submit(
+                extra.fn, extra.arg, lambda outcome, _t=token: results.put((_t, outcome))
+            )
         while in_flight:
             try:
                 token, outcome = results.get(timeout=0.5)

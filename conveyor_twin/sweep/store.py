@@ -5,6 +5,7 @@ fingerprint is stored (a chain point also needs the same predecessor). The last 
 wins; a line cut short by a kill is ignored. Points of other settings (another fingerprint) are
 refused rather than mixed in.
 """
+
 from __future__ import annotations
 
 import csv
@@ -22,12 +23,32 @@ CSV_FILE = "sweep.csv"
 #: sweep.csv columns, in order (the point's identity first, then what was measured; the
 #: engineering outputs, as a scenario phase reports them, last)
 CSV_COLUMNS = (
-    "excitation_n", "feed_mass_kg", "omega_ss_rad_s", "continuation", "previous_omega_ss_rad_s",
-    "speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "trough_direction_deg",
-    "trough_minor_to_major", "trough_x_amplitude_m", "trough_z_amplitude_m", "tau_amplitude_m",
-    "synchronised", "speed_difference_rad_s", "phase_swing_rad", "force_direction_deg",
-    "settled", "settle_time_s", "measure_s", "presynchronised", "integrator", "time_step_s",
-    "contact_substeps", "wall_time_s", "error",
+    "excitation_n",
+    "feed_mass_kg",
+    "omega_ss_rad_s",
+    "continuation",
+    "previous_omega_ss_rad_s",
+    "speed_rad_s",
+    "transport_velocity_m_s",
+    "trough_amplitude_m",
+    "trough_direction_deg",
+    "trough_minor_to_major",
+    "trough_x_amplitude_m",
+    "trough_z_amplitude_m",
+    "tau_amplitude_m",
+    "synchronised",
+    "speed_difference_rad_s",
+    "phase_swing_rad",
+    "force_direction_deg",
+    "settled",
+    "settle_time_s",
+    "measure_s",
+    "presynchronised",
+    "integrator",
+    "time_step_s",
+    "contact_substeps",
+    "wall_time_s",
+    "error",
 ) + ENGINEERING_FIELDS
 
 
@@ -59,7 +80,8 @@ class PointStore:
         if other:
             raise ConfigError(
                 f"{self.path} holds points of other settings (model, numerics or --settle/--measure/--tolerance "
-                f"differ: fingerprint {sorted(map(str, other))[0]} vs {fingerprint}); use another --out or remove it")
+                f"differ: fingerprint {sorted(map(str, other))[0]} vs {fingerprint}); use another --out or remove it"
+            )
 
     def done(self, spec, fingerprint: str) -> dict | None:
         """The stored record of ``spec`` if it counts as done under ``fingerprint``."""

@@ -5,6 +5,7 @@ and the Frahm point; plus the linear modes for the same parameters.
 Pure functions of the stored records (and the sim parameters), shared by ``conveyor-twin sweep``
 (DIR/summary.json) and ``conveyor-twin report``.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,18 +35,28 @@ def _finite(x) -> float | None:
 
 
 def linear_modes(values: Mapping[str, Any], masses) -> dict:
-    out = {"frahm_rad_s": frahm_frequency(packed_parameters(values)), "empty_machine": [], "by_feed_mass": []}
+    out = {
+        "frahm_rad_s": frahm_frequency(packed_parameters(values)),
+        "empty_machine": [],
+        "by_feed_mass": [],
+    }
     empty = natural_modes(packed_parameters(values, 1e-4), "none")
-    out["empty_machine"] = [{"natural_frequency_rad_s": m.natural_frequency_rad_s, "damping_ratio": m.damping_ratio}
-                            for m in empty]
+    out["empty_machine"] = [
+        {"natural_frequency_rad_s": m.natural_frequency_rad_s, "damping_ratio": m.damping_ratio}
+        for m in empty
+    ]
     for m in masses:
         modes = natural_modes(packed_parameters(values, m), "vertical")
         rigid = natural_modes(packed_parameters(values, m), "rigid")
-        out["by_feed_mass"].append({"feed_mass_kg": m,
-                                    "second_resonance_rad_s": modes[-1].natural_frequency_rad_s,
-                                    "second_resonance_rigid_rad_s": rigid[-1].natural_frequency_rad_s,
-                                    "second_damping_ratio": modes[-1].damping_ratio,
-                                    "natural_frequencies_rad_s": [x.natural_frequency_rad_s for x in modes]})
+        out["by_feed_mass"].append(
+            {
+                "feed_mass_kg": m,
+                "second_resonance_rad_s": modes[-1].natural_frequency_rad_s,
+                "second_resonance_rigid_rad_s": rigid[-1].natural_frequency_rad_s,
+                "second_damping_ratio": modes[-1].damping_ratio,
+                "natural_frequencies_rad_s": [x.natural_frequency_rad_s for x in modes],
+            }
+        )
     return out
 
 
@@ -54,30 +65,58 @@ def continuations_present(records, excitation_n: int) -> list[str]:
     return [c for c in (INDEPENDENT, UP, DOWN) if c in have]
 
 
-def analyse_continuation(records, excitation_n: int, continuation: str, frahm_rad_s: float) -> dict:
-    sel = [r for r in records if int(r["excitation_n"]) == excitation_n and r["continuation"] == continuation]
+def analyse_continuation(
+    records, excitation_n: int, continuation: str, frahm_rad_s: float
+) -> dict:
+    sel = [
+        r
+        for r in records
+        if int(r["excitation_n"]) == excitation_n and r["continuation"] == continuation
+    ]
     ok = [r for r in sel if not r.get("error")]
     vel = curves(records, excitation_n, continuation)
     amp = curves(records, excitation_n, continuation, "trough_amplitude_m")
     tau = curves(records, excitation_n, continuation, "tau_amplitude_m")
     out: dict[str, Any] = {
-        "points": len(sel), "errors": len(sel) - len(ok),
+        "points": len(sel),
+        "errors": len(sel) - len(ok),
         "synchronised": sum(bool(r.get("synchronised")) for r in ok),
         "settled": sum(bool(r.get("settled")) for r in ok),
         "feed_masses_kg": [c.feed_mass_kg for c in vel],
         # how finely the resonance zone was sampled: the fewest speeds any mass has in the band
-        "band_speeds_per_mass": min((int(np.sum((c.speed_rad_s >= ATTUNE_BAND_RAD_S[0])
-                                                & (c.speed_rad_s <= ATTUNE_BAND_RAD_S[1]))) for c in vel), default=0),
-        "peaks": [], "meeting_point": None, "meeting_point_error": "",
-        "at_paper_speed": {"speed_rad_s": paper.FIG9_SPEED_RAD_S,
-                           "velocity_m_s": [_finite(c.at(paper.FIG9_SPEED_RAD_S)) for c in vel]},
+        "band_speeds_per_mass": min(
+            (
+                int(
+                    np.sum(
+                        (c.speed_rad_s >= ATTUNE_BAND_RAD_S[0])
+                        & (c.speed_rad_s <= ATTUNE_BAND_RAD_S[1])
+                    )
+                )
+                for c in vel
+            ),
+            default=0,
+        ),
+        "peaks": [],
+        "meeting_point": None,
+        "meeting_point_error": "",
+        "at_paper_speed": {
+            "speed_rad_s": paper.FIG9_SPEED_RAD_S,
+            "velocity_m_s": [_finite(c.at(paper.FIG9_SPEED_RAD_S)) for c in vel],
+        },
     }
     for cv, ca, ct in zip(vel, amp, tau):
         pv, pa, pt = peak(cv), peak(ca), peak(ct)
-        out["peaks"].append({"feed_mass_kg": cv.feed_mass_kg, "velocity_peak_speed_rad_s": pv.speed_rad_s,
-                             "velocity_peak_m_s": pv.value, "amplitude_peak_speed_rad_s": pa.speed_rad_s,
-                             "amplitude_peak_m": pa.value, "tau_peak_m": pt.value,
-                             "speed_range_rad_s": [float(cv.speed_rad_s[0]), float(cv.speed_rad_s[-1])]})
+        out["peaks"].append(
+            {
+                "feed_mass_kg": cv.feed_mass_kg,
+                "velocity_peak_speed_rad_s": pv.speed_rad_s,
+                "velocity_peak_m_s": pv.value,
+                "amplitude_peak_speed_rad_s": pa.speed_rad_s,
+                "amplitude_peak_m": pa.value,
+                "tau_peak_m": pt.value,
+                "speed_range_rad_s": [float(cv.speed_rad_s[0]), float(cv.speed_rad_s[-1])],
+            }
+        )
     max_mass = ATTUNE_MAX_MASS_KG.get(excitation_n, math.inf)
     chosen = [c for c in vel if c.feed_mass_kg <= max_mass + 1e-9]
     for label, subset in (("meeting_point", chosen), ("meeting_point_all_masses", vel)):
@@ -87,30 +126,54 @@ def analyse_continuation(records, excitation_n: int, continuation: str, frahm_ra
             out[label] = None
             out[label + "_error"] = str(exc)
             continue
-        out[label] = {"speed_rad_s": mp.speed_rad_s, "velocity_m_s": mp.velocity_m_s, "spread_m_s": mp.spread_m_s,
-                      "coefficient_of_variation": mp.coefficient_of_variation,
-                      "feed_masses_kg": list(mp.feed_masses_kg), "velocities_m_s": list(mp.velocities_m_s),
-                      "searched_rad_s": list(mp.searched_rad_s)}
+        out[label] = {
+            "speed_rad_s": mp.speed_rad_s,
+            "velocity_m_s": mp.velocity_m_s,
+            "spread_m_s": mp.spread_m_s,
+            "coefficient_of_variation": mp.coefficient_of_variation,
+            "feed_masses_kg": list(mp.feed_masses_kg),
+            "velocities_m_s": list(mp.velocities_m_s),
+            "searched_rad_s": list(mp.searched_rad_s),
+        }
     if out["meeting_point"]:
         w = out["meeting_point"]["speed_rad_s"]
         out["at_twin_speed"] = {"speed_rad_s": w, "velocity_m_s": [_finite(c.at(w)) for c in vel]}
     # the motion's direction and shape wherever the trough visibly moves
     if ok:
-        dirs = [r["trough_direction_deg"] for r in ok if r.get("synchronised") and r["trough_amplitude_m"] > 1e-5]
-        ratios = [r["trough_minor_to_major"] for r in ok
-                  if r.get("synchronised") and r["trough_amplitude_m"] > 1e-5 and "trough_minor_to_major" in r]
-        out["direction_deg"] = ({"min": _finite(min(dirs)), "max": _finite(max(dirs)),
-                                 "median": _finite(float(np.median(dirs)))} if dirs else {})
+        dirs = [
+            r["trough_direction_deg"]
+            for r in ok
+            if r.get("synchronised") and r["trough_amplitude_m"] > 1e-5
+        ]
+        ratios = [
+            r["trough_minor_to_major"]
+            for r in ok
+            if r.get("synchronised")
+            and r["trough_amplitude_m"] > 1e-5
+            and "trough_minor_to_major" in r
+        ]
+        out["direction_deg"] = (
+            {
+                "min": _finite(min(dirs)),
+                "max": _finite(max(dirs)),
+                "median": _finite(float(np.median(dirs))),
+            }
+            if dirs
+            else {}
+        )
         out["max_minor_to_major"] = _finite(max(ratios)) if ratios else None
         near = [r for r in ok if abs(r["speed_rad_s"] - frahm_rad_s) <= FRAHM_TOLERANCE_RAD_S]
         if near:
             r = min(near, key=lambda r: abs(r["speed_rad_s"] - frahm_rad_s))
             top = max(ok, key=lambda r: r["trough_amplitude_m"])
-            out["frahm"] = {"speed_rad_s": r["speed_rad_s"], "feed_mass_kg": r["feed_mass_kg"],
-                            "trough_amplitude_m": r["trough_amplitude_m"],
-                            "transport_velocity_m_s": r["transport_velocity_m_s"],
-                            "tau_amplitude_m": r["tau_amplitude_m"],
-                            "max_trough_amplitude_m": top["trough_amplitude_m"]}
+            out["frahm"] = {
+                "speed_rad_s": r["speed_rad_s"],
+                "feed_mass_kg": r["feed_mass_kg"],
+                "trough_amplitude_m": r["trough_amplitude_m"],
+                "transport_velocity_m_s": r["transport_velocity_m_s"],
+                "tau_amplitude_m": r["tau_amplitude_m"],
+                "max_trough_amplitude_m": top["trough_amplitude_m"],
+            }
     return out
 
 
@@ -121,8 +184,10 @@ def analyse(records, values: Mapping[str, Any]) -> dict:
     lin = linear_modes(values, masses or [0.3])
     out = {"linear": lin, "excitations": {}}
     for exc in sorted({int(r["excitation_n"]) for r in records}):
-        out["excitations"][str(exc)] = {c: analyse_continuation(records, exc, c, lin["frahm_rad_s"])
-                                        for c in continuations_present(records, exc)}
+        out["excitations"][str(exc)] = {
+            c: analyse_continuation(records, exc, c, lin["frahm_rad_s"])
+            for c in continuations_present(records, exc)
+        }
     return out
 
 
