@@ -9,7 +9,8 @@ is therefore repeated from starts perturbed by 1 nm, and the spread of those run
 ("chaotic spread") that discretisation errors are to be read against. The friction regularisation
 is checked by halving it twice at the default, and the exact free-flight step by switching it off.
 
-    .venv/bin/python benchmarks/convergence.py [--settle 6 --measure 3] [--out docs/convergence.json]
+    .venv/bin/python benchmarks/convergence.py [--settle 6 --measure 3]
+        [--out docs/convergence.json]
 """
 
 import argparse
@@ -110,8 +111,8 @@ def study(args):
             r = rows[s_label] = run(values, w, args.settle, args.measure, perturbation)
             print(
                 f"{label:22s} {s_label:44s} v={r['transport_velocity_m_s']:.4f} "
-                f"A={r['trough_amplitude_m'] * 1e3:.4f} mm tau={r['tau_amplitude_m'] * 1e3:.4f} mm "
-                f"settled={r['settled']} at {r['settle_time_s']:.1f} s wall={r['wall_s']:.1f}s",
+                f"A={r['trough_amplitude_m'] * 1e3:.4f} mm tau={r['tau_amplitude_m'] * 1e3:.4f} "
+                f"mm settled={r['settled']} at {r['settle_time_s']:.1f} s wall={r['wall_s']:.1f}s",
                 flush=True,
             )
         ref = rows[REFERENCE]
@@ -156,7 +157,8 @@ def study(args):
 def print_table(doc):
     """The markdown table of docs/convergence.md; a run that did not become steady is marked."""
     print(
-        "| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error | steady |"
+        "| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error | "
+        "steady |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for res in doc["results"]:
@@ -164,14 +166,15 @@ def print_table(doc):
             steady = "yes" if r["settled"] else f"**no** ({doc['settle_max_s']:g} s)"
             print(
                 f"| {res['point']} ({res['feed_mass_kg']:g} kg, {res['excitation_n']} N, "
-                f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | {r['transport_velocity_m_s']:.4f} "
-                f"| {r['velocity_error']:+.1%} | {r['trough_amplitude_m'] * 1e3:.3f} | {r['amplitude_error']:+.2%} "
-                f"| {r['tau_error']:+.2%} | {steady} |"
+                f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | "
+                f"{r['transport_velocity_m_s']:.4f} | {r['velocity_error']:+.1%} | "
+                f"{r['trough_amplitude_m'] * 1e3:.3f} | {r['amplitude_error']:+.2%} | "
+                f"{r['tau_error']:+.2%} | {steady} |"
             )
         s = res["chaotic_spread"]
         print(
-            f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | ±{s['velocity_error']:.1%} | "
-            f"| ±{s['amplitude_error']:.2%} | | |"
+            f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | "
+            f"±{s['velocity_error']:.1%} | | ±{s['amplitude_error']:.2%} | | |"
         )
 
 

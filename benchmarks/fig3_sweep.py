@@ -9,8 +9,8 @@ Every point settles until detectably steady (at most --settle simulated s) and i
 Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
 the throughput, the machine's load, and whether the target (TARGET_S) was met.
 
-    python benchmarks/fig3_sweep.py                      # the full sweep (minutes to tens of minutes)
-    python benchmarks/fig3_sweep.py --smoke              # 2 points, to check that it runs
+    python benchmarks/fig3_sweep.py                   # the full sweep (minutes to tens of minutes)
+    python benchmarks/fig3_sweep.py --smoke           # 2 points, to check that it runs
     python benchmarks/fig3_sweep.py --mode down --out /tmp/fig3_down
 
 An existing --out directory is resumed (then the wall time covers only the points still missing);

@@ -1,4 +1,5 @@
-"""conveyor-twin sweep: the grid machinery on tiny grids (CSV, resumption, fingerprints, the dask path).
+"""conveyor-twin sweep: the grid machinery on tiny grids
+(CSV, resumption, fingerprints, the dask path).
 
 Points are deliberately short (no settling, 0.3 s measured): the physics is tested elsewhere; here
 what matters is that every point is computed once, stored as it finishes, and that a resumed sweep
@@ -190,7 +191,7 @@ def test_an_independent_sweep_point_is_exactly_the_steady_command(tmp_path, caps
         assert float(row[k]) == steady[k], k
 
 
-def test_an_interrupted_continuation_resumes_from_the_stored_state_and_matches_an_uninterrupted_run(
+def test_an_interrupted_continuation_resumes_from_the_stored_state_and_matches_an_uninterrupted_run(  # noqa: E501
     tmp_path, capsys
 ):
     out = tmp_path / "s"

@@ -1,4 +1,5 @@
-"""The explicit calibration on the linear model, and the separately named parameters file it writes."""
+"""The explicit calibration on the linear model, and the separately named parameters file it
+writes."""
 
 import argparse
 import json
@@ -145,9 +146,9 @@ def test_the_calibrate_command_writes_the_file_and_refuses_unpaired_targets(tmp_
 
 
 def test_the_shipped_calibrated_file_is_the_shipped_file_with_only_marked_lines_changed():
-    """config/calibrated_resonance.yaml must not drift from config/conveyor_twin.yaml; if this fails,
-    regenerate it: conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167
-    --feed-mass 0.3 --out config/calibrated_resonance.yaml"""
+    """config/calibrated_resonance.yaml must not drift from config/conveyor_twin.yaml; if this
+    fails, regenerate it: conveyor-twin calibrate --parameter eliminator_stiffness_n_m
+    --target-rad-s 167 --feed-mass 0.3 --out config/calibrated_resonance.yaml"""
     shipped = default_params_path()
     calibrated = shipped.parent / "calibrated_resonance.yaml"
     if not calibrated.exists():

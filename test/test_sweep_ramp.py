@@ -1,4 +1,5 @@
-"""The Fig. 8 ramp-down: the supply is lowered uniformly, the trough is filmed and FFT'd the camera's way."""
+"""The Fig. 8 ramp-down: the supply is lowered uniformly, the trough is filmed and FFT'd the
+camera's way."""
 
 import math
 
@@ -28,7 +29,8 @@ def test_a_short_ramp_gives_camera_windows_at_the_vibrators_measured_speed():
     r = run_ramp((Simulation().values, analysis, rs))
     assert r["duration_s"] == pytest.approx(1.0, abs=0.01)
     tr = r["trace"]
-    # a staircase of 0.05 s chunks centred on the line 166 - 4 t: within half a chunk's change of it
+    # a staircase of 0.05 s chunks centred on the line 166 - 4 t: within half a chunk's change of
+    # it
     line = 150.0 - 4.0 * np.array(tr["time_s"])
     assert np.max(np.abs(np.array(tr["omega_ss_rad_s"]) - line)) <= 4.0 * 0.025 + 1e-9
     assert np.all(np.diff(tr["omega_ss_rad_s"]) <= 0.0)

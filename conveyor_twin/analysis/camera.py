@@ -48,10 +48,13 @@ class NyquistCheck:
 
     def message(self) -> str:
         if self.ok:
-            return f"vibration {self.frequency_hz:.3f} Hz is below the camera's Nyquist limit {self.nyquist_hz:g} Hz"
+            return (
+                f"vibration {self.frequency_hz:.3f} Hz is below the camera's Nyquist limit "
+                f"{self.nyquist_hz:g} Hz"
+            )
         return (
-            f"vibration {self.frequency_hz:.3f} Hz is above the camera's Nyquist limit {self.nyquist_hz:g} Hz; "
-            f"the camera sees its alias at {self.alias_hz:.3f} Hz"
+            f"vibration {self.frequency_hz:.3f} Hz is above the camera's Nyquist limit "
+            f"{self.nyquist_hz:g} Hz; the camera sees its alias at {self.alias_hz:.3f} Hz"
         )
 
 
@@ -63,7 +66,8 @@ def nyquist_check(frequency_hz: float, camera_rate_hz: float) -> NyquistCheck:
 
 @dataclass
 class Frames:
-    """Frames of one continuous record; ``restarted``: the record before these is not continuous with them."""
+    """Frames of one continuous record; ``restarted``: the record before these is not continuous
+    with them."""
 
     times: np.ndarray
     values: np.ndarray
@@ -82,9 +86,9 @@ class _Source:
 class Camera:
     """Samples a stamped stream of marker coordinates at ``rate_hz``.
 
-    ``feed`` takes one sample or a batch (times ``(m,)``, values ``(m, ...)``) and returns the list of
-    :class:`Frames` that became due. A stamp that goes backwards (the simulation was reset) or a gap
-    longer than ``max_gap_s`` starts a new record: no frame is invented inside a gap.
+    ``feed`` takes one sample or a batch (times ``(m,)``, values ``(m, ...)``) and returns the list
+    of :class:`Frames` that became due. A stamp that goes backwards (the simulation was reset) or a
+    gap longer than ``max_gap_s`` starts a new record: no frame is invented inside a gap.
     Non-finite samples are dropped and counted in ``rejected``.
     """
 
@@ -170,7 +174,8 @@ class Camera:
         return out
 
     def _discontinuity(self, t: float, shape: tuple) -> str:
-        """Why a sample at ``t`` cannot continue the current record ('' if it can, or if there is none)."""
+        """Why a sample at ``t`` cannot continue the current record ('' if it can, or if there is
+        none)."""
         src = self._src
         if src is None:
             return ""
@@ -211,7 +216,8 @@ def sample_record(
     noise_std_m: float = 0.0,
     seed: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Camera frames ``(t, values)`` of a whole recorded stream (offline use: CLI, sweeps, tests)."""
+    """Camera frames ``(t, values)`` of a whole recorded stream (offline use: CLI, sweeps,
+    tests)."""
     frames = Camera(rate_hz, sampling, noise_std_m, seed).feed(times, values)
     if not frames:
         shape = np.asarray(values).shape[1:]

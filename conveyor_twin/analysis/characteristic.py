@@ -31,8 +31,8 @@ class RampDownDetector:
     """State of the drive: ``idle`` -> ``ramping_down`` -> ``finished`` (-> ``ramping_down`` ...).
 
     A ramp-down starts with the first fall of the output frequency and finishes at standstill
-    (``<= standstill_hz``), when the frequency rises again, or when it has not fallen for ``hold_s``
-    (a ramp down to a lower, non-zero setpoint).
+    (``<= standstill_hz``), when the frequency rises again, or when it has not fallen for
+    ``hold_s`` (a ramp down to a lower, non-zero setpoint).
     """
 
     def __init__(self, hold_s: float, standstill_hz: float):
@@ -85,7 +85,8 @@ class CharacteristicCurve:
 
 
 class Characteristic:
-    """(frequency, amplitude) points of one ramp-down; binned on request (so the bin may change)."""
+    """(frequency, amplitude) points of one ramp-down; binned on request (so the bin may
+    change)."""
 
     def __init__(self, bin_hz: float, min_snr: float = 0.0):
         self.bin_hz = bin_hz
@@ -114,7 +115,8 @@ class Characteristic:
         return len(self._f)
 
     def add(self, estimate: VibrationEstimate) -> bool:
-        """Take one window's estimate; windows whose line does not clear the noise (``min_snr``) are refused."""
+        """Take one window's estimate; windows whose line does not clear the noise (``min_snr``)
+        are refused."""
         if not (
             estimate.snr >= self.min_snr
             and math.isfinite(estimate.frequency_hz)

@@ -50,7 +50,8 @@ def _spec_default(name: str):
 
 @dataclass(frozen=True)
 class AnalysisConfig:
-    """The pipeline's settings; names, meanings and ranges are those of ``params.analysis.ANALYSIS_PARAMS``."""
+    """The pipeline's settings; names, meanings and ranges are those of
+    ``params.analysis.ANALYSIS_PARAMS``."""
 
     camera_rate_hz: float = _spec_default("camera_rate_hz")
     camera_sampling: str = _spec_default("camera_sampling")
@@ -135,7 +136,8 @@ class AnalysisPipeline:
         self.configure(config)
 
     def configure(self, config: AnalysisConfig) -> None:
-        """Apply a new config: the camera records restart; the characteristic so far is kept (and re-binned)."""
+        """Apply a new config: the camera records restart; the characteristic so far is kept (and
+        re-binned)."""
         self.config = config
         seeds = np.random.SeedSequence(None if config.noise_seed < 0 else config.noise_seed).spawn(
             2
@@ -168,7 +170,8 @@ class AnalysisPipeline:
 
     # --- inputs -------------------------------------------------------------------------------
     def add_trough(self, t, x, z) -> list[VibrationEstimate]:
-        """Trough displacement samples (one or a batch); returns the estimates of the windows that became due."""
+        """Trough displacement samples (one or a batch); returns the estimates of the windows that
+        became due."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         xz = np.column_stack([np.atleast_1d(x), np.atleast_1d(z)]).astype(float)
         if self.reference is not None:
@@ -199,7 +202,8 @@ class AnalysisPipeline:
         return out
 
     def add_particles(self, t, positions_x) -> list[TransportEstimate]:
-        """Horizontal positions (unwrapped, m) of the feed markers at one stamp ``t`` (or ``(m, particles)``)."""
+        """Horizontal positions (unwrapped, m) of the feed markers at one stamp ``t``
+        (or ``(m, particles)``)."""
         positions_x = np.asarray(positions_x, dtype=float)
         if np.ndim(t) == 0:
             t, positions_x = np.array([t], dtype=float), positions_x.reshape(1, -1)
@@ -242,7 +246,8 @@ class AnalysisPipeline:
         return abs(f1 - f0) / (t1 - t0) * self.config.window_s if t1 > t0 else None
 
     def nyquist(self) -> NyquistCheck | None:
-        """The Nyquist check of the true vibration frequency, once a reference window has been analysed."""
+        """The Nyquist check of the true vibration frequency, once a reference window has been
+        analysed."""
         if not math.isfinite(self.reference_frequency_hz):
             return None
         return nyquist_check(self.reference_frequency_hz, self.config.camera_rate_hz)

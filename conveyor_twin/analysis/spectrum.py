@@ -81,8 +81,8 @@ def amplitude_spectrum(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(frequencies_hz, complex single-sided amplitudes)`` of each channel.
 
-    ``|C[k]|`` is the amplitude of a cosine exactly at bin ``k`` (coherent gain of the taper removed);
-    ``C`` has the shape of the input with ``n // 2 + 1`` rows.
+    ``|C[k]|`` is the amplitude of a cosine exactly at bin ``k`` (coherent gain of the taper
+    removed); ``C`` has the shape of the input with ``n // 2 + 1`` rows.
     """
     _check_rate(rate_hz)
     a, one_d = _detrend(signal)
@@ -100,13 +100,15 @@ def _single_sided(aw: np.ndarray, w_sum: float) -> np.ndarray:
 
 
 def _dtft(aw: np.ndarray, w_sum: float, rate_hz: float, frequency_hz: float) -> np.ndarray:
-    """Single-sided complex amplitudes of the tapered ``aw`` at one frequency (phase at the first sample)."""
+    """Single-sided complex amplitudes of the tapered ``aw`` at one frequency (phase at the first
+    sample)."""
     e = np.exp(-2j * np.pi * frequency_hz / rate_hz * np.arange(aw.shape[0]))
     return (e @ aw) * (2.0 / w_sum)
 
 
 def complex_amplitude(signal, rate_hz: float, frequency_hz: float, taper_name: str = "hann"):
-    """Complex amplitude ``A`` of each channel at ``frequency_hz``: ``x(t) ~ Re(A exp(i 2 pi f (t - t0)))``.
+    """Complex amplitude ``A`` of each channel at ``frequency_hz``:
+    ``x(t) ~ Re(A exp(i 2 pi f (t - t0)))``.
 
     ``t0`` is the first sample's time. A scalar for a 1-D signal, else one value per channel.
     """
@@ -165,7 +167,8 @@ def _peak(a: np.ndarray, rate_hz: float, min_frequency_hz: float) -> float:
 
 
 def dominant_frequency(signal, rate_hz: float, min_frequency_hz: float = 0.0) -> float:
-    """Frequency (Hz) of the strongest spectral line at or above ``min_frequency_hz``, all channels together."""
+    """Frequency (Hz) of the strongest spectral line at or above ``min_frequency_hz``, all channels
+    together."""
     _check_rate(rate_hz)
     return _peak(_detrend(signal)[0], rate_hz, min_frequency_hz)
 
@@ -248,7 +251,8 @@ def analyse_vibration(
     min_frequency_hz: float = 0.0,
     time_s: float = math.nan,
 ) -> VibrationEstimate:
-    """Frequency, amplitude and direction of the trough motion in one window of ``x``, ``z`` (m)."""
+    """Frequency, amplitude and direction of the trough motion in one window of ``x``, ``z``
+    (m)."""
     _check_rate(rate_hz)
     a, _ = _detrend(np.column_stack([x, z]))
     f = _peak(a, rate_hz, min_frequency_hz)
@@ -279,7 +283,8 @@ def sliding_analysis(
     taper_name: str = "hann",
     min_frequency_hz: float = 0.0,
 ) -> list[VibrationEstimate]:
-    """:func:`analyse_vibration` of every window of a uniformly sampled record (e.g. camera frames)."""
+    """:func:`analyse_vibration` of every window of a uniformly sampled record (e.g. camera
+    frames)."""
     times = np.asarray(times, dtype=float)
     x = np.asarray(x, dtype=float)
     z = np.asarray(z, dtype=float)

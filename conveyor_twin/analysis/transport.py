@@ -30,7 +30,8 @@ class TransportEstimate:
 
 
 def particle_velocities(times, positions) -> np.ndarray:
-    """Least-squares slope (m/s) of each column of ``positions`` ``(n, particles)`` over ``times`` ``(n,)``."""
+    """Least-squares slope (m/s) of each column of ``positions`` ``(n, particles)`` over ``times``
+    ``(n,)``."""
     t = np.asarray(times, dtype=float)
     x = np.asarray(positions, dtype=float)
     if x.ndim == 1:
@@ -49,6 +50,7 @@ def particle_velocities(times, positions) -> np.ndarray:
 
 
 def transport_velocity(times, positions, time_s: float = math.nan) -> TransportEstimate:
-    """Mean forward velocity of the feed markers over one window (SPEC §3: mean of all particles)."""
+    """Mean forward velocity of the feed markers over one window (SPEC §3: mean of all
+    particles)."""
     v = particle_velocities(times, positions)
     return TransportEstimate(float(v.mean()), float(v.std()), int(v.size), time_s)

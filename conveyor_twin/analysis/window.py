@@ -27,8 +27,8 @@ def window_frames(window_s: float, rate_hz: float, overlap: float) -> tuple[int,
     length = int(round(window_s * rate_hz))
     if length < MIN_WINDOW_FRAMES:
         raise ConfigError(
-            f"a {window_s:g} s window at {rate_hz:g} Hz holds {length} frames; at least {MIN_WINDOW_FRAMES} "
-            f"are needed (window_s >= {MIN_WINDOW_FRAMES / rate_hz:g})"
+            f"a {window_s:g} s window at {rate_hz:g} Hz holds {length} frames; at least "
+            f"{MIN_WINDOW_FRAMES} are needed (window_s >= {MIN_WINDOW_FRAMES / rate_hz:g})"
         )
     hop = max(1, int(round(length * (1.0 - overlap))))
     return length, hop

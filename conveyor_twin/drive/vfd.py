@@ -80,7 +80,8 @@ def _spec_default(name: str):
 
 @dataclass(frozen=True)
 class VfdConfig:
-    """The drive's settings; the names, meanings and ranges are those of ``params.drive.VFD_PARAMS``."""
+    """The drive's settings; the names, meanings and ranges are those of
+    ``params.drive.VFD_PARAMS``."""
 
     max_frequency_hz: float = _spec_default("max_frequency_hz")
     min_frequency_hz: float = _spec_default("min_frequency_hz")
@@ -106,7 +107,8 @@ class VfdConfig:
         flat = self.skip_bands_hz
         if len(flat) % 2:
             raise ConfigError(
-                f"parameter 'skip_bands_hz' = {list(flat)!r} must hold pairs [lo1, hi1, lo2, hi2, ...]"
+                f"parameter 'skip_bands_hz' = {list(flat)!r} must hold pairs [lo1, hi1, lo2, hi2, "
+                "...]"
             )
         bands = sorted(zip(flat[0::2], flat[1::2]))
         for lo, hi in bands:
@@ -181,8 +183,9 @@ class Vfd:
         self.config = dataclasses.replace(self.config, **changes)
 
     def set_reference(self, value: Any) -> SetpointResult:
-        """Take a new frequency reference (Hz). Raises :class:`SetpointError` and keeps the last one
-        if ``value`` is not a finite number >= 0; a value above the maximum is clamped and says so."""
+        """Take a new frequency reference (Hz). Raises :class:`SetpointError` and keeps the last
+        one if ``value`` is not a finite number >= 0; a value above the maximum is clamped and says
+        so."""
         keep = f"keeping {self._reference_hz:g} Hz"
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SetpointError(
@@ -199,7 +202,8 @@ class Vfd:
                 value,
             )
         requested = abs(float(value))  # abs: -0.0 is a valid zero
-        # Kept as requested and limited where it is used, so a later rise of max_frequency_hz applies.
+        # Kept as requested and limited where it is used, so a later rise of max_frequency_hz
+        # applies.
         self._reference_hz = requested
         self._since_setpoint_s = 0.0
         reference = min(requested, self.config.max_frequency_hz)
@@ -222,8 +226,9 @@ class Vfd:
         return Outcome(True, f"running, reference {self._reference_hz:g} Hz")
 
     def start_at(self, frequency_hz: float) -> Outcome:
-        """Run at ``frequency_hz`` from now on, as if the output had ramped there (a presynchronised
-        start of the twin). Raises ConfigError for a frequency the drive could not hold."""
+        """Run at ``frequency_hz`` from now on, as if the output had ramped there (a
+        presynchronised start of the twin). Raises ConfigError for a frequency the drive could not
+        hold."""
         c = self.config
         if not (
             isinstance(frequency_hz, (int, float))
@@ -282,7 +287,8 @@ class Vfd:
             self._trip(fault, detail)
 
     def measure_speed(self, speed_rad_s: float) -> bool:
-        """The measured vibrator speed magnitude (rad/s) for stall supervision; non-finite values are ignored."""
+        """The measured vibrator speed magnitude (rad/s) for stall supervision; non-finite values
+        are ignored."""
         if (
             isinstance(speed_rad_s, bool)
             or not isinstance(speed_rad_s, (int, float))
@@ -337,9 +343,10 @@ class Vfd:
             if self._slip_high_s >= c.stall_trip_time_s:
                 self._trip(
                     Fault.MOTOR_STALLED,
-                    f"slip {slip:.3f} above breakdown_slip {c.breakdown_slip:g} for {self._slip_high_s:.3g} s "
-                    f"at {self._output_hz:g} Hz (speed {self._speed_rad_s:.4g} rad/s, "
-                    f"synchronous {self.synchronous_speed_rad_s:.4g} rad/s)",
+                    f"slip {slip:.3f} above breakdown_slip {c.breakdown_slip:g} for "
+                    f"{self._slip_high_s:.3g} s at {self._output_hz:g} Hz (speed "
+                    f"{self._speed_rad_s:.4g} rad/s, synchronous "
+                    f"{self.synchronous_speed_rad_s:.4g} rad/s)",
                 )
         else:
             self._slip_high_s = 0.0
@@ -362,7 +369,8 @@ class Vfd:
     # --- read-outs ------------------------------------------------------------------------------
     @property
     def effective_reference_hz(self) -> float:
-        """What the output ramps to now: the reference clamped to the limits and kept out of skip bands."""
+        """What the output ramps to now: the reference clamped to the limits and kept out of skip
+        bands."""
         if self._fault is not None or not self._run:
             return 0.0
         r = self._limited_reference_hz()

@@ -18,10 +18,10 @@ non-finite state they restore the last checked (good) state in ``s`` and return 
 up to it (otherwise ``n_steps``). A run split into calls repeats the unsplit run bit for bit.
 
 Both take the RK4 coefficients from rk4.py. The machine's and the feed's kernels are inlined here
-(``inline="always"``; kernel.py keeps their disk cache consistent), and the parameters reach them as
-tuples gathered once per call (``machine_parameters``, ``machine_constants``, ``feed_constants``):
-read from the parameter vector in every evaluation they cost a third of the machine's time, since
-the compiler cannot tell the vector from the arrays the stages write.
+(``inline="always"``; kernel.py keeps their disk cache consistent), and the parameters reach them
+as tuples gathered once per call (``machine_parameters``, ``machine_constants``,
+``feed_constants``): read from the parameter vector in every evaluation they cost a third of the
+machine's time, since the compiler cannot tell the vector from the arrays the stages write.
 """
 
 import numpy as np
@@ -283,7 +283,8 @@ def _next_stage(W, blk, acc, nxt, c):
 
 @kernel
 def _feed_rk4(W, samples, j0, fc, h):
-    """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples j0 .. j0 + 2.
+    """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples
+    j0 .. j0 + 2.
 
     The stages are written out so that every block offset is a compile-time constant (the loops
     then vectorise); the derivative of a stage's positions is its velocities, read where they are.

@@ -10,7 +10,8 @@ State ``s`` (length :data:`N_STATE`)::
     s[N_Q + i]                                 their velocities (V_X ... V_TAU)
     s[XI + k], s[ETA + k]                      feed particle k: along the trough / vertical, m
     s[XI_DOT + k], s[ETA_DOT + k]              their velocities
-    k = layer * N_COLUMNS + column             column 0 at -2d ... column 4 at +2d; layer 0 on the trough
+    k = layer * N_COLUMNS + column             column 0 at -2d ... column 4 at +2d;
+                                               layer 0 on the trough
                                                (layer-major: a layer's five columns are contiguous)
 
 x, y: trough mass-centre displacement (y vertical; ROS z). alpha: pitch, counter-clockwise.

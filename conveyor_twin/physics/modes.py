@@ -24,7 +24,8 @@ def _column_offsets(p: np.ndarray) -> np.ndarray:
 
 
 def linear_matrices(p: np.ndarray, speed_rad_s: float, feed_coupling: str = "vertical"):
-    """M, C, K (4x4 over x, y, alpha, tau) linearised at rest; dampers evaluated at ``speed_rad_s``."""
+    """M, C, K (4x4 over x, y, alpha, tau) linearised at rest; dampers evaluated at
+    ``speed_rad_s``."""
     if feed_coupling not in FEED_COUPLINGS:
         raise ValueError(f"feed coupling {feed_coupling!r}; allowed: {', '.join(FEED_COUPLINGS)}")
     m1, m2, me = p[L.P_M1], p[L.P_M2], p[L.P_M_E]
@@ -116,7 +117,8 @@ def harmonic_response(
     M, C, K = linear_matrices(p, omega, feed_coupling)
     m1, m2, e1, e2 = p[L.P_M1], p[L.P_M2], p[L.P_E1], p[L.P_E2]
     w2 = omega * omega
-    # unbalance arms as phasors: r_1 = e1 (cos, sin)(wt + phi1_0), r_2 = e2 (cos, -sin)(wt + phi2_0)
+    # unbalance arms as phasors: r_1 = e1 (cos, sin)(wt + phi1_0), r_2 = e2 (cos, -sin)(wt +
+    # phi2_0)
     r1x = e1 * np.exp(1j * phi1_0)
     r1y = -1j * r1x
     r2x = e2 * np.exp(1j * phi2_0)

@@ -80,7 +80,8 @@ def rest_state(p: np.ndarray) -> np.ndarray:
 
 
 def static_sag(p: np.ndarray) -> np.ndarray:
-    """(x, y, alpha) of static equilibrium under the feed's weight (the suspension carries the rest)."""
+    """(x, y, alpha) of static equilibrium under the feed's weight (the suspension carries the
+    rest)."""
     _, _, K = linear_matrices(p, 1.0, "none")
     weight = static_feed_reaction(p)
     # least squares: a direction without a spring (k = 0 is allowed) has no sag; it stays 0

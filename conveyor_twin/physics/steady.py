@@ -2,9 +2,9 @@
 
 Near the second resonance the machine is very lightly damped (damping ratio ~0.002, time
 constant of seconds), so a fixed settling time is a guess. Instead the run advances in blocks and
-extrapolates each block-to-block change as a geometric series (Aitken): it is steady when the change
-still to come is below the tolerance for the trough amplitude, the eliminator amplitude and the
-speed, twice in a row. Measurements are taken over whole vibration periods.
+extrapolates each block-to-block change as a geometric series (Aitken): it is steady when the
+change still to come is below the tolerance for the trough amplitude, the eliminator amplitude and
+the speed, twice in a row. Measurements are taken over whole vibration periods.
 """
 
 from __future__ import annotations
@@ -56,7 +56,8 @@ def measured_slice(record: Record) -> slice:
 
 
 def harmonic(t: np.ndarray, signal: np.ndarray, omega: float) -> complex:
-    """Complex amplitude c of the fundamental, signal ~ Re(c e^{i omega t}) + const (least squares)."""
+    """Complex amplitude c of the fundamental, signal ~ Re(c e^{i omega t}) + const (least
+    squares)."""
     A = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
     a, b, _ = np.linalg.lstsq(A, signal, rcond=None)[0]
     return complex(a, -b)
@@ -148,7 +149,8 @@ class _Settling:
 
 class SteadyDetector:
     """Whether a sequence of block windows is detectably steady: the change still to come in the
-    trough amplitude, the eliminator amplitude and the speed below ``tolerance``, twice in a row."""
+    trough amplitude, the eliminator amplitude and the speed below ``tolerance``, twice in a
+    row."""
 
     def __init__(self, tolerance: float = 0.005):
         self.tolerance = tolerance
@@ -178,7 +180,8 @@ def settle(
     record_every_s: float = 1e-4,
 ) -> bool:
     """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
-    passed (False). Works from any state: a fresh start or the end of a previous operating point."""
+    passed (False). Works from any state: a fresh start or the end of a previous operating
+    point."""
     detector = SteadyDetector(tolerance)
     end = sim.time_s + settle_max_s
     while sim.time_s < end - 1e-9:

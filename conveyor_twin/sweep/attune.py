@@ -37,7 +37,8 @@ class Curve:
 def curves(
     records, excitation_n: int, continuation: str, quantity: str = "transport_velocity_m_s"
 ) -> list[Curve]:
-    """One curve per feed mass (ascending), from the usable points of one excitation and continuation."""
+    """One curve per feed mass (ascending), from the usable points of one excitation and
+    continuation."""
     by_mass: dict[float, list[tuple[float, float]]] = {}
     for r in records:
         if (

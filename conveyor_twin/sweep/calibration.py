@@ -43,7 +43,8 @@ RESONANCE_PARAMETERS = ("eliminator_stiffness_n_m", "eliminator_mass_kg", "troug
 def second_resonance(
     values: Mapping[str, Any], feed_mass_kg: float, coupling: str = "vertical"
 ) -> float:
-    """Linear second natural frequency (rad/s) with ``feed_mass_kg`` of feed coupled as ``coupling``."""
+    """Linear second natural frequency (rad/s) with ``feed_mass_kg`` of feed coupled as
+    ``coupling``."""
     return natural_modes(packed_parameters(values, feed_mass_kg), coupling)[
         -1
     ].natural_frequency_rad_s
@@ -56,7 +57,8 @@ def frahm(values: Mapping[str, Any]) -> float:
 def linear_trough_amplitude(
     values: Mapping[str, Any], omega_rad_s: float, feed_mass_kg: float, excitation_n: int
 ) -> float:
-    """Major semi-axis of the trough's linear harmonic response (vibrators phased as in a steady run), m."""
+    """Major semi-axis of the trough's linear harmonic response (vibrators phased as in a steady
+    run), m."""
     p = packed_parameters(values, feed_mass_kg, excitation_n)
     z = harmonic_response(p, omega_rad_s, 0.0, -2.0 * p[L.P_BETA])
     return motion_ellipse(complex(z[0]), complex(z[1])).amplitude_m
@@ -318,7 +320,8 @@ def _yaml_double(v: float) -> str:
 def write_calibrated_params(
     source: str | Path, out: str | Path, calibration: Calibration, command: str = ""
 ) -> Path:
-    """A copy of the parameters file ``source`` with the calibrated sim_node lines changed and marked."""
+    """A copy of the parameters file ``source`` with the calibrated sim_node lines changed and
+    marked."""
     src = Path(source)
     lines = src.read_text().splitlines()
     section = None
@@ -344,8 +347,8 @@ def write_calibrated_params(
         + (f": {command}" if command else "")
         + ".",
         "# Fit: " + calibration.fit_summary() + ".",
-        "# Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' "
-        "parameters file.",
+        "# Every other value is the source file's. Use it with --params FILE (CLI) or as the "
+        "nodes' parameters file.",
     ]
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -68,7 +68,8 @@ def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:
 def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchronise: bool) -> dict:
     """Set the supply to ``omega_ss`` (pre-synchronising first if asked), settle, measure.
 
-    With ``presynchronise`` this is ``run_steady`` on a Simulation the caller keeps (for its end state).
+    With ``presynchronise`` this is ``run_steady`` on a Simulation the caller keeps (for its end
+    state).
     """
     wall0 = time.perf_counter()
     omega_ut = (1.0 - settings.breakdown_slip) * omega_ss

@@ -91,7 +91,8 @@ def _plot_curves(
 
 
 def zoom_range(records, excitation_n, fraction: float = 0.25, pad_rad_s: float = 1.0):
-    """Speeds where some curve's velocity is at least ``fraction`` of the largest: the resonance zone."""
+    """Speeds where some curve's velocity is at least ``fraction`` of the largest: the resonance
+    zone."""
     sel = [
         r
         for r in records
@@ -110,7 +111,8 @@ def zoom_range(records, excitation_n, fraction: float = 0.25, pad_rad_s: float =
 
 
 def _marks(ax, marks):
-    """Vertical lines at named speeds, only those within the plotted range (they must not widen it)."""
+    """Vertical lines at named speeds, only those within the plotted range (they must not widen
+    it)."""
     lo, hi = ax.get_xlim()
     for x, label, style in marks:
         if x is not None and math.isfinite(x) and lo <= x <= hi:
@@ -131,7 +133,8 @@ def _marks(ax, marks):
 def velocity_figure(
     records, excitation_n: int, path: str | Path, title: str = "", marks=(), meeting=None
 ) -> Path:
-    """Velocity vs speed, all masses; right: the resonance zone magnified. ``marks``: (speed, label, linestyle)."""
+    """Velocity vs speed, all masses; right: the resonance zone magnified. ``marks``: (speed,
+    label, linestyle)."""
     plt = _pyplot()
     sel = [r for r in records if int(r["excitation_n"]) == excitation_n]
     masses = sorted({float(r["feed_mass_kg"]) for r in sel})

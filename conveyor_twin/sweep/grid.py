@@ -32,7 +32,8 @@ def _number(text: str, what: str) -> float:
 
 
 def parse_speeds(text: str) -> list[float]:
-    """``START:STOP:STEP`` (STOP included), a number, or a comma list of both; sorted, unique, rad/s."""
+    """``START:STOP:STEP`` (STOP included), a number, or a comma list of both; sorted, unique,
+    rad/s."""
     speeds: set[float] = set()
     for item in text.split(","):
         item = item.strip()
@@ -77,7 +78,8 @@ class PointSpec:
     feed_mass_kg: float
     omega_ss_rad_s: float
     continuation: str = INDEPENDENT
-    #: synchronous speed of the chain's previous point (None: the chain's first point, or independent)
+    #: synchronous speed of the chain's previous point (None: the chain's first point, or
+    #: independent)
     previous_omega_ss_rad_s: float | None = None
 
     @property

@@ -1,4 +1,5 @@
-"""What a sweep directory holds besides points.jsonl: sweep.csv, summary.json, the figures, the ramps.
+"""What a sweep directory holds besides points.jsonl:
+sweep.csv, summary.json, the figures, the ramps.
 
 ``write_outputs`` regenerates all of it from the stored records, so it is the same after a fresh
 run, a resumed one, or a run that only added points.
@@ -29,7 +30,8 @@ def ramp_file(excitation_n: int, feed_mass_kg: float) -> str:
 
 
 def parameter_set(values: Mapping[str, Any]) -> dict:
-    """How ``values`` differ from Table 1 (the ParamSpec defaults) in the model, and the numerics used."""
+    """How ``values`` differ from Table 1 (the ParamSpec defaults) in the model, and the numerics
+    used."""
     diff = {
         s.name: {"table1": s.default, "value": values[s.name]}
         for s in MODEL_PARAMS
@@ -137,7 +139,8 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
             if a.get("at_twin_speed"):
                 load_series.append(
                     (
-                        f"{exc} N at {a['at_twin_speed']['speed_rad_s']:.2f} rad/s (twin's self-attuning)",
+                        f"{exc} N at {a['at_twin_speed']['speed_rad_s']:.2f} rad/s (twin's "
+                        "self-attuning)",
                         a["feed_masses_kg"],
                         a["at_twin_speed"]["velocity_m_s"],
                         "--",
@@ -170,8 +173,8 @@ def draw_figures(records, values, analysis, ramps, fig_dir: Path, label: str = "
                 steady,
                 linear,
                 fig_dir / f"fig8_characteristic_{where}{tag}.png",
-                f"Amplitude-frequency characteristic, {s['excitation_n']} N, {s['feed_mass_kg']:g} kg "
-                f"(paper Fig. 8){suffix}",
+                f"Amplitude-frequency characteristic, {s['excitation_n']} N, "
+                f"{s['feed_mass_kg']:g} kg (paper Fig. 8){suffix}",
             )
         )
     return out
@@ -228,7 +231,8 @@ def load_ramps(directory: Path) -> list[dict]:
 def write_outputs(
     directory: str | Path, records, values, meta: Mapping[str, Any], draw: bool = True
 ) -> dict:
-    """sweep.csv, summary.json and the figures of ``directory`` from ``records``; returns the summary."""
+    """sweep.csv, summary.json and the figures of ``directory`` from ``records``; returns the
+    summary."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     records = list(records)

@@ -56,8 +56,8 @@ class Progress:
         eta = self.eta_s()
         left = "--" if eta is None else _clock(eta)
         text = (
-            f"{self.label} [{bar}] {self.done}/{self.total} {self.unit}, elapsed {_clock(time.monotonic() - self.t0)}, "
-            f"~{left} left"
+            f"{self.label} [{bar}] {self.done}/{self.total} {self.unit}, elapsed "
+            f"{_clock(time.monotonic() - self.t0)}, ~{left} left"
         )
         return f"{text}  {note}" if note else text
 

@@ -45,7 +45,8 @@ class RampSettings:
     def __post_init__(self):
         if not (self.start_rad_s > self.stop_rad_s >= 0.0):
             raise ConfigError(
-                f"ramp from {self.start_rad_s!r} to {self.stop_rad_s!r} rad/s must go down, to >= 0"
+                f"ramp from {self.start_rad_s!r} to {self.stop_rad_s!r} rad/s must go down, to >= "
+                "0"
             )
         if not (self.rate_rad_s2 > 0.0 and math.isfinite(self.rate_rad_s2)):
             raise ConfigError(f"ramp rate {self.rate_rad_s2!r} rad/s^2 must be positive")
@@ -85,7 +86,8 @@ def run_ramp(job: tuple[dict, dict, RampSettings]) -> dict:
     n_chunks = int(math.ceil(duration / rs.chunk_s))
     records, supply = [], []
     for k in range(n_chunks):
-        # the supply of a chunk is the ramp's value at the chunk's middle: a staircase centred on the line
+        # the supply of a chunk is the ramp's value at the chunk's middle: a staircase centred on
+        # the line
         w = max(rs.stop_rad_s, rs.start_rad_s - rs.rate_rad_s2 * (k + 0.5) * rs.chunk_s)
         sim.set_supply(w, (1.0 - rs.breakdown_slip) * w)
         records.append(sim.advance(rs.chunk_s, rs.record_every_s))

@@ -33,17 +33,19 @@ from conveyor_twin.sweep.store import PointStore
 
 #: the sweeps behind a complete report (hours of CPU on 2 cores; minutes on a cluster with --dask)
 FULL_RUN = (
-    "conveyor-twin sweep --excitation 40 --feed-mass 0.3,1,2,3,4 --omega-ss 100:150:5,151:170:0.5,172 --out sweeps/40N",
-    "conveyor-twin sweep --excitation 80 --feed-mass 0.3,1,2,3,4,5 --omega-ss 100:150:5,151:170:0.5,172 "
-    "--ramp-down 172:100:0.25 --out sweeps/80N",
-    "conveyor-twin sweep --excitation 40 --feed-mass 0.3,1,2,3,4 --omega-ss 155:170:0.5 --mode both "
-    "--out sweeps/40N_hysteresis",
-    "conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167 --feed-mass 0.3 "
-    "--out config/calibrated_resonance.yaml",
-    "conveyor-twin sweep --params config/calibrated_resonance.yaml --excitation 40 --feed-mass 0.3,1,2,3,4 "
-    "--omega-ss 100:150:5,151:175:0.5 --out sweeps/40N_calibrated",
+    "conveyor-twin sweep --excitation 40 --feed-mass 0.3,1,2,3,4 --omega-ss "
+    "100:150:5,151:170:0.5,172 --out sweeps/40N",
+    "conveyor-twin sweep --excitation 80 --feed-mass 0.3,1,2,3,4,5 --omega-ss "
+    "100:150:5,151:170:0.5,172 --ramp-down 172:100:0.25 --out sweeps/80N",
+    "conveyor-twin sweep --excitation 40 --feed-mass 0.3,1,2,3,4 --omega-ss 155:170:0.5 --mode "
+    "both --out sweeps/40N_hysteresis",
+    "conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167 --feed-mass "
+    "0.3 --out config/calibrated_resonance.yaml",
+    "conveyor-twin sweep --params config/calibrated_resonance.yaml --excitation 40 --feed-mass "
+    "0.3,1,2,3,4 --omega-ss 100:150:5,151:175:0.5 --out sweeps/40N_calibrated",
     "conveyor-twin report --sweep sweeps/40N --sweep sweeps/80N --sweep sweeps/40N_hysteresis "
-    "--sweep sweeps/40N_calibrated --calibrated config/calibrated_resonance.yaml --out docs/validation.md",
+    "--sweep sweeps/40N_calibrated --calibrated config/calibrated_resonance.yaml --out "
+    "docs/validation.md",
 )
 
 
@@ -93,7 +95,8 @@ def _sweep_table(sets) -> list[str]:
                     f"{min(sp):g}-{max(sp):g} ({len(sp)})",
                     doc["mode"],
                     f"{st['settle_max_s']:g} / {st['measure_s']:g} / {st['tolerance']:g}",
-                    f"{num['integrator']}, dt {num['time_step_s']:g} s, {num['contact_substeps']} sub-steps",
+                    f"{num['integrator']}, dt {num['time_step_s']:g} s, {num['contact_substeps']} "
+                    "sub-steps",
                     doc["points"],
                     f"{_compute_time(d):.0f} s",
                 )
@@ -177,7 +180,10 @@ def _curve_tables(ps: ParameterSet) -> list[str]:
                     )
                 )
             mp = a.get("meeting_point")
-            title = f"{exc_s} N, {cont}: {a['points']} points, {a['synchronised']} synchronised, {a['settled']} settled"
+            title = (
+                f"{exc_s} N, {cont}: {a['points']} points, {a['synchronised']} synchronised, "
+                f"{a['settled']} settled"
+            )
             if mp:
                 title += (
                     f"; self-attuning point {mp['speed_rad_s']:.2f} rad/s (searched "
@@ -220,7 +226,8 @@ def _hysteresis(ps: ParameterSet) -> list[str]:
                         )
                     )
             lines += [
-                f"Hysteresis at {exc_s} N (continuation up vs down, each from the previous point's state):",
+                f"Hysteresis at {exc_s} N (continuation up vs down, each from the previous "
+                "point's state):",
                 "",
             ]
             lines += _md_table(
@@ -263,8 +270,8 @@ def _unsettled(ps: ParameterSet) -> list[str]:
         for r in bad[:40]
     ]
     lines = [
-        f"{len(bad)} of {len(ps.records)} points did not settle or synchronise (shown hollow or as crosses "
-        "in the figures); their values are the state at the settle limit:",
+        f"{len(bad)} of {len(ps.records)} points did not settle or synchronise (shown hollow or "
+        "as crosses in the figures); their values are the state at the settle limit:",
         "",
     ]
     lines += _md_table(("N", "feed kg", "omega_ss", "continuation", "state"), rows)
@@ -276,9 +283,10 @@ def _unsettled(ps: ParameterSet) -> list[str]:
 def _calibration_section(sets, table1_values, calibrated_file: str | None) -> list[str]:
     t = ResonanceTarget(0.3, paper.PEAK_LIGHT_RAD_S)
     lines = [
-        "Table 1 stays the default. To see what it would take to put the twin's resonance where the paper's "
-        f"curves peak ({paper.PEAK_LIGHT_RAD_S:g} rad/s at light feed), each candidate parameter alone is "
-        "solved for on the linear model (`conveyor_twin.sweep.calibration`):",
+        "Table 1 stays the default. To see what it would take to put the twin's resonance where "
+        f"the paper's curves peak ({paper.PEAK_LIGHT_RAD_S:g} rad/s at light feed), each "
+        "candidate parameter alone is solved for on the linear model "
+        "(`conveyor_twin.sweep.calibration`):",
         "",
     ]
     rows = [
@@ -310,11 +318,12 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
     )
     lines += [
         "",
-        "Fitting both of the paper's resonance positions (167 rad/s at 0.3 kg and 163 rad/s at 4 kg) needs "
+        "Fitting both of the paper's resonance positions (167 rad/s at 0.3 kg and 163 rad/s at 4 "
+        "kg) needs "
         + both.describe()
         + ": far from the built machine, so the paper's 4 rad/s shift is not what "
-        "the linear model with 1/4 of the feed joining gives; the twin does not try to reproduce it by "
-        "tuning.",
+        "the linear model with 1/4 of the feed joining gives; the twin does not try to reproduce "
+        "it by tuning.",
         "",
     ]
     cal = [ps for ps in sets if ps.label != "Table 1"]
@@ -325,9 +334,9 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
             f"Alternative parameter set `{calibrated_file}`"
             + (f" ({note})" if note else "")
             + ": Frahm "
-            f"{frahm(values):.2f} rad/s, linear 2nd resonance {second_resonance(values, 0.3):.2f} rad/s "
-            "at 0.3 kg, "
-            f"{second_resonance(values, 4.0):.2f} at 4 kg. No sweep of it was given to this report.",
+            f"{frahm(values):.2f} rad/s, linear 2nd resonance {second_resonance(values, 0.3):.2f} "
+            f"rad/s at 0.3 kg, {second_resonance(values, 4.0):.2f} at 4 kg. No sweep of it was "
+            "given to this report.",
             "",
         ]
     for ps in cal:
@@ -338,9 +347,10 @@ def _calibration_section(sets, table1_values, calibrated_file: str | None) -> li
             "",
         ]
     lines += [
-        "Make one: `conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167 "
-        "--feed-mass 0.3 --out config/calibrated_resonance.yaml` (or with `--points FILE` of measured "
-        "amplitude-frequency points); then sweep with `--params config/calibrated_resonance.yaml`."
+        "Make one: `conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s "
+        "167 --feed-mass 0.3 --out config/calibrated_resonance.yaml` (or with `--points FILE` of "
+        "measured amplitude-frequency points); then sweep with `--params "
+        "config/calibrated_resonance.yaml`."
     ]
     return lines
 
@@ -392,14 +402,15 @@ def generate(
     L = [
         "# Validation: the twin against the paper",
         "",
-        f"Generated {now} by `{shown_command(command) or 'conveyor-twin report'}` from the stored points of the sweeps below; "
-        "regenerate rather than edit. Paper: *Transport features of a new, self-attuned conveyor*, §4-5; the "
-        "claims as SPEC §3 lists them.",
+        f"Generated {now} by `{shown_command(command) or 'conveyor-twin report'}` from the stored "
+        "points of the sweeps below; regenerate rather than edit. Paper: *Transport features of "
+        "a new, self-attuned conveyor*, §4-5; the claims as SPEC §3 lists them.",
         "",
-        "Every point is a steady state: the model runs at a fixed synchronous speed until the change still to come "
-        "(Aitken extrapolation of block-to-block changes of trough amplitude, eliminator amplitude and speed) is "
-        "below the tolerance, then is measured over whole vibration periods. The x-axis is the measured speed of "
-        "the synchronised vibrators, as in the paper. Transport velocity = mean horizontal velocity of the 20 "
+        "Every point is a steady state: the model runs at a fixed synchronous speed until the "
+        "change still to come (Aitken extrapolation of block-to-block changes of trough "
+        "amplitude, eliminator amplitude and speed) is below the tolerance, then is measured "
+        "over whole vibration periods. The x-axis is the measured speed of the synchronised "
+        "vibrators, as in the paper. Transport velocity = mean horizontal velocity of the 20 "
         "particles.",
         "",
     ]
@@ -412,8 +423,9 @@ def generate(
     ]
     if coarse_sets:
         L += [
-            f"> **Preliminary.** These sweeps sample the resonance zone ({S.ATTUNE_BAND_RAD_S[0]:g}-"
-            f"{S.ATTUNE_BAND_RAD_S[1]:g} rad/s) too coarsely for the self-attuning point and the peaks: "
+            "> **Preliminary.** These sweeps sample the resonance zone "
+            f"({S.ATTUNE_BAND_RAD_S[0]:g}-{S.ATTUNE_BAND_RAD_S[1]:g} rad/s) too coarsely for the "
+            "self-attuning point and the peaks: "
             + ", ".join(coarse_sets)
             + f" (at least {S.COARSE_SPEEDS} needed). Run the sweeps listed under "
             "*Regenerate* with the grids given there and regenerate this report.",
@@ -446,8 +458,8 @@ def generate(
     L += [
         "## Linear modal analysis",
         "",
-        "Machine linearised about static equilibrium (x, y, alpha, tau); dampers at each mode's own frequency; "
-        "feed coupled vertically only (the paper's 1/4 rule) unless noted.",
+        "Machine linearised about static equilibrium (x, y, alpha, tau); dampers at each mode's "
+        "own frequency; feed coupled vertically only (the paper's 1/4 rule) unless noted.",
         "",
     ]
     L += _modes_section(sets)
@@ -462,8 +474,9 @@ def generate(
         L += [
             f"### Fig. 9: velocity vs load ({ps.label})",
             "",
-            "Velocities interpolated along each mass' curve at the measured speed 165 rad/s (the paper's nominal "
-            "speed, set with a stroboscope) and at the twin's own self-attuning speed.",
+            "Velocities interpolated along each mass' curve at the measured speed 165 rad/s (the "
+            "paper's nominal speed, set with a stroboscope) and at the twin's own self-attuning "
+            "speed.",
             "",
         ]
         L += _figure_block(figs, out_dir, ("fig9",))
@@ -477,8 +490,8 @@ def generate(
         L += [
             "## Fig. 8",
             "",
-            "No ramp-down in these sweeps: run `conveyor-twin sweep --excitation 80 --feed-mass 0.3 "
-            "--ramp-down 172:100 ...` to add the camera-measured characteristic.",
+            "No ramp-down in these sweeps: run `conveyor-twin sweep --excitation 80 --feed-mass "
+            "0.3 --ramp-down 172:100 ...` to add the camera-measured characteristic.",
             "",
         ]
     L += ["## Calibration (explicit, optional)", ""]

@@ -123,8 +123,8 @@ def _note(rec: dict) -> str:
     flags = "" if rec["synchronised"] else " NOT synchronised"
     flags += "" if rec["settled"] else " not settled"
     return (
-        f"{where}: speed {rec['speed_rad_s']:.2f} rad/s, v {rec['transport_velocity_m_s']:.3f} m/s, "
-        f"A {rec['trough_amplitude_m'] * 1e3:.3f} mm{flags}"
+        f"{where}: speed {rec['speed_rad_s']:.2f} rad/s, v {rec['transport_velocity_m_s']:.3f} "
+        f"m/s, A {rec['trough_amplitude_m'] * 1e3:.3f} mm{flags}"
     )
 
 
@@ -139,9 +139,11 @@ def run_grid(
     show_progress: bool = True,
     extras: list[Extra] = (),
 ) -> RunStats:
-    """Compute every point of ``chains`` not yet in ``store`` (and the ``extras``), storing as they finish.
+    """Compute every point of ``chains`` not yet in ``store`` (and the ``extras``),
+    storing as they finish.
 
-    ``make_backend(n)`` is called only if there is work, with the number of jobs that can run at once.
+    ``make_backend(n)`` is called only if there is work, with the number of jobs that can run at
+    once.
     """
     store.check_fingerprint(fingerprint)
     state = []

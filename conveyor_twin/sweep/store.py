@@ -1,4 +1,5 @@
-"""Finished points on disk: ``DIR/points.jsonl``, one JSON record a line, appended as points finish.
+"""Finished points on disk: ``DIR/points.jsonl``,
+one JSON record a line, appended as points finish.
 
 An interrupted sweep resumes from it: a point is done when a record with its key and the sweep's
 fingerprint is stored (a chain point also needs the same predecessor). The last record of a key
@@ -79,8 +80,9 @@ class PointStore:
         other = {r.get("fingerprint") for r in self.records.values()} - {fingerprint}
         if other:
             raise ConfigError(
-                f"{self.path} holds points of other settings (model, numerics or --settle/--measure/--tolerance "
-                f"differ: fingerprint {sorted(map(str, other))[0]} vs {fingerprint}); use another --out or remove it"
+                f"{self.path} holds points of other settings (model, numerics or "
+                f"--settle/--measure/--tolerance differ: fingerprint {sorted(map(str, other))[0]} "
+                f"vs {fingerprint}); use another --out or remove it"
             )
 
     def done(self, spec, fingerprint: str) -> dict | None:

@@ -1,6 +1,6 @@
-"""The numbers a sweep yields for SPEC §3: per excitation and continuation, the self-attuning point,
-peaks, velocities at 165 rad/s and at the twin's own point (Fig. 9), synchronisation, direction,
-and the Frahm point; plus the linear modes for the same parameters.
+"""The numbers a sweep yields for SPEC §3: per excitation and continuation, the self-attuning
+point, peaks, velocities at 165 rad/s and at the twin's own point (Fig. 9), synchronisation,
+direction, and the Frahm point; plus the linear modes for the same parameters.
 
 Pure functions of the stored records (and the sim parameters), shared by ``conveyor-twin sweep``
 (DIR/summary.json) and ``conveyor-twin report``.
@@ -24,7 +24,8 @@ from conveyor_twin.sweep.grid import DOWN, INDEPENDENT, UP
 ATTUNE_BAND_RAD_S = (140.0, 190.0)
 #: masses counted for the self-attuning claim at 40 N (the paper: "up to a mass exceeding 2 kg")
 ATTUNE_MAX_MASS_KG = {40: 3.0, 80: 5.0}
-#: fewer speeds than this per mass in the band: the curves are too coarse for a reliable meeting point
+#: fewer speeds than this per mass in the band: the curves are too coarse for a reliable meeting
+#: point
 COARSE_SPEEDS = 8
 #: a point this close to the Frahm frequency counts as "at Frahm"
 FRAHM_TOLERANCE_RAD_S = 3.0
@@ -192,7 +193,8 @@ def analyse(records, values: Mapping[str, Any]) -> dict:
 
 
 def preferred_continuation(per_exc: Mapping[str, Any]) -> str | None:
-    """Which continuation speaks for an excitation: independent (as `steady`), else down, else up."""
+    """Which continuation speaks for an excitation: independent (as `steady`), else down, else
+    up."""
     for c in (INDEPENDENT, DOWN, UP):
         if c in per_exc:
             return c
