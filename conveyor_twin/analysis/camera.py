@@ -9,6 +9,7 @@ two cameras with one rate (trough and feed markers) expose together.
 The camera cannot see above its Nyquist frequency: a vibration at ``f > rate/2`` shows up at its
 alias. :func:`nyquist_check` says whether a frequency is measurable and where it would appear.
 """
+
 from __future__ import annotations
 
 import math
@@ -40,13 +41,21 @@ class NyquistCheck:
     @property
     def alias_hz(self) -> float:
         """Where the camera's spectrum shows a vibration at ``frequency_hz``."""
-        return abs(self.frequency_hz - self.camera_rate_hz * round(self.frequency_hz / self.camera_rate_hz))
+        return abs(
+            self.frequency_hz
+            - self.camera_rate_hz * round(self.frequency_hz / self.camera_rate_hz)
+        )
 
     def message(self) -> str:
         if self.ok:
-            return f"vibration {self.frequency_hz:.3f} Hz is below the camera's Nyquist limit {self.nyquist_hz:g} Hz"
-        return (f"vibration {self.frequency_hz:.3f} Hz is above the camera's Nyquist limit {self.nyquist_hz:g} Hz; "
-                f"the camera sees its alias at {self.alias_hz:.3f} Hz")
+            return (
+                f"vibration {self.frequency_hz:.3f} Hz is below the camera's Nyquist limit "
+                f"{self.nyquist_hz:g} Hz"
+            )
+        return (
+            f"vibration {self.frequency_hz:.3f} Hz is above the camera's Nyquist limit "
+            f"{self.nyquist_hz:g} Hz; the camera sees its alias at {self.alias_hz:.3f} Hz"
+        )
 
 
 def nyquist_check(frequency_hz: float, camera_rate_hz: float) -> NyquistCheck:
@@ -57,7 +66,8 @@ def nyquist_check(frequency_hz: float, camera_rate_hz: float) -> NyquistCheck:
 
 @dataclass
 class Frames:
-    """Frames of one continuous record; ``restarted``: the record before these is not continuous with them."""
+    """Frames of one continuous record; ``restarted``: the record before these is not continuous
+    with them."""
 
     times: np.ndarray
     values: np.ndarray
@@ -76,18 +86,26 @@ class _Source:
 class Camera:
     """Samples a stamped stream of marker coordinates at ``rate_hz``.
 
-    ``feed`` takes one sample or a batch (times ``(m,)``, values ``(m, ...)``) and returns the list of
-    :class:`Frames` that became due. A stamp that goes backwards (the simulation was reset) or a gap
-    longer than ``max_gap_s`` starts a new record: no frame is invented inside a gap.
+    ``feed`` takes one sample or a batch (times ``(m,)``, values ``(m, ...)``) and returns the list
+    of :class:`Frames` that became due. A stamp that goes backwards (the simulation was reset) or a
+    gap longer than ``max_gap_s`` starts a new record: no frame is invented inside a gap.
     Non-finite samples are dropped and counted in ``rejected``.
     """
 
-    def __init__(self, rate_hz: float, sampling: str = "nearest", noise_std_m: float = 0.0,
-                 seed: int | np.random.SeedSequence | None = None, max_gap_s: float = math.inf):
+    def __init__(
+        self,
+        rate_hz: float,
+        sampling: str = "nearest",
+        noise_std_m: float = 0.0,
+        seed: int | np.random.SeedSequence | None = None,
+        max_gap_s: float = math.inf,
+    ):
         if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
             raise ConfigError(f"camera rate {rate_hz!r} Hz must be positive and finite")
         if sampling not in SAMPLING_MODES:
-            raise ConfigError(f"camera sampling {sampling!r} is not one of {', '.join(SAMPLING_MODES)}")
+            raise ConfigError(
+                f"camera sampling {sampling!r} is not one of {', '.join(SAMPLING_MODES)}"
+            )
         if not noise_std_m >= 0.0:
             raise ConfigError(f"camera noise {noise_std_m!r} m must be >= 0")
         if not max_gap_s > 0.0:
@@ -118,8 +136,12 @@ class Camera:
         self.rejected += int((~finite).sum())
         times, values = times[finite], values[finite]
         src = self._src
-        if (len(times) == 1 and src is not None and not self._discontinuity(float(times[0]), values.shape[1:])
-                and times[0] + _TIME_EPS_S < src.next_tick / self.rate_hz):
+        if (
+            len(times) == 1
+            and src is not None
+            and not self._discontinuity(float(times[0]), values.shape[1:])
+            and times[0] + _TIME_EPS_S < src.next_tick / self.rate_hz
+        ):
             # the common case of a fast stream: no tick due yet, only remember the sample
             src.t, src.value = float(times[0]), values[0].copy()
             return []
@@ -132,7 +154,9 @@ class Camera:
             if restarted:
                 self.last_restart = reason
             if self._src is None or restarted:
-                self._src = _Source(t0, values[start].copy(), math.ceil((t0 - _TIME_EPS_S) * self.rate_hz))
+                self._src = _Source(
+                    t0, values[start].copy(), math.ceil((t0 - _TIME_EPS_S) * self.rate_hz)
+                )
             # the continuous run: stamps non-decreasing and no gap above max_gap_s
             seg_t = times[start:]
             steps = np.diff(np.r_[self._src.t, seg_t])
@@ -150,7 +174,8 @@ class Camera:
         return out
 
     def _discontinuity(self, t: float, shape: tuple) -> str:
-        """Why a sample at ``t`` cannot continue the current record ('' if it can, or if there is none)."""
+        """Why a sample at ``t`` cannot continue the current record ('' if it can, or if there is
+        none)."""
         src = self._src
         if src is None:
             return ""
@@ -183,9 +208,16 @@ class Camera:
         return Frames(tick_t, frame_v)
 
 
-def sample_record(times, values, rate_hz: float, sampling: str = "nearest", noise_std_m: float = 0.0,
-                  seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Camera frames ``(t, values)`` of a whole recorded stream (offline use: CLI, sweeps, tests)."""
+def sample_record(
+    times,
+    values,
+    rate_hz: float,
+    sampling: str = "nearest",
+    noise_std_m: float = 0.0,
+    seed: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Camera frames ``(t, values)`` of a whole recorded stream (offline use: CLI, sweeps,
+    tests)."""
     frames = Camera(rate_hz, sampling, noise_std_m, seed).feed(times, values)
     if not frames:
         shape = np.asarray(values).shape[1:]

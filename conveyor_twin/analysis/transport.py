@@ -7,6 +7,7 @@ least-squares line through each particle's whole window only sees the drift: a p
 amplitude ``a`` at (alias) frequency ``f`` biases the slope by at most ~ ``a / (pi f T^2)`` times a
 few over a window of ``T`` seconds.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,13 +30,16 @@ class TransportEstimate:
 
 
 def particle_velocities(times, positions) -> np.ndarray:
-    """Least-squares slope (m/s) of each column of ``positions`` ``(n, particles)`` over ``times`` ``(n,)``."""
+    """Least-squares slope (m/s) of each column of ``positions`` ``(n, particles)`` over ``times``
+    ``(n,)``."""
     t = np.asarray(times, dtype=float)
     x = np.asarray(positions, dtype=float)
     if x.ndim == 1:
         x = x[:, None]
     if t.ndim != 1 or x.ndim != 2 or x.shape[0] != t.shape[0]:
-        raise ConfigError(f"positions {np.shape(positions)} must be (n, particles) for {np.shape(times)} stamps")
+        raise ConfigError(
+            f"positions {np.shape(positions)} must be (n, particles) for {np.shape(times)} stamps"
+        )
     if t.shape[0] < 2 or not np.isfinite(t).all() or not np.isfinite(x).all():
         raise ConfigError("transport velocity needs at least two finite frames")
     tc = t - t.mean()
@@ -46,6 +50,7 @@ def particle_velocities(times, positions) -> np.ndarray:
 
 
 def transport_velocity(times, positions, time_s: float = math.nan) -> TransportEstimate:
-    """Mean forward velocity of the feed markers over one window (SPEC §3: mean of all particles)."""
+    """Mean forward velocity of the feed markers over one window (SPEC §3: mean of all
+    particles)."""
     v = particle_velocities(times, positions)
     return TransportEstimate(float(v.mean()), float(v.std()), int(v.size), time_s)
