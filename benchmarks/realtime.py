@@ -18,6 +18,7 @@ record restarts during the window (a restart means lost samples) and the median 
 the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time after
 the setpoint was sent.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,12 +46,22 @@ ESTIMATES_S = 10.0
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=60.0, help="measured wall seconds (default 60)")
-    parser.add_argument("--params", metavar="FILE", help="parameters file passed to `conveyor-twin up`")
-    parser.add_argument("--with-viz", action="store_true", help="also run viz_node (saving to a temporary .rrd)")
-    parser.add_argument("--real-time-factor", type=float, metavar="F",
-                        help="sim_node's real_time_factor for the run (0: as fast as possible; "
-                             "default: the shipped value)")
+    parser.add_argument(
+        "--duration", type=float, default=60.0, help="measured wall seconds (default 60)"
+    )
+    parser.add_argument(
+        "--params", metavar="FILE", help="parameters file passed to `conveyor-twin up`"
+    )
+    parser.add_argument(
+        "--with-viz", action="store_true", help="also run viz_node (saving to a temporary .rrd)"
+    )
+    parser.add_argument(
+        "--real-time-factor",
+        type=float,
+        metavar="F",
+        help="sim_node's real_time_factor for the run (0: as fast as possible; "
+        "default: the shipped value)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
 
@@ -70,14 +81,20 @@ def main(argv=None) -> int:
     params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
     import tempfile
 
-    viz = (["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")] if args.with_viz
-           else ["--no-viz"])
+    viz = (
+        ["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")]
+        if args.with_viz
+        else ["--no-viz"]
+    )
     nodes = NODES + (("viz_node",) if args.with_viz else ())
     # own TCP ports (Modbus, Rerun): twins of tests running beside it use the shipped ones
     ports = ["--port-offset", str(random.randint(100, 900))]
-    up = subprocess.Popen([sys.executable, "-m", "conveyor_twin.cli.main", "up", "--idle", *viz, *params, *ports],
-                          cwd=ROOT,
-                          stdout=log, stderr=subprocess.STDOUT)
+    up = subprocess.Popen(
+        [sys.executable, "-m", "conveyor_twin.cli.main", "up", "--idle", *viz, *params, *ports],
+        cwd=ROOT,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     rclpy.init()
     node = rclpy.create_node("realtime_benchmark")
     executor = SingleThreadedExecutor()
@@ -99,18 +116,32 @@ def main(argv=None) -> int:
     def stamp(m):
         return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
 
-    node.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: estimates["vibration"].append(
-        (stamp(m), m.vector.x, m.vector.y, np.degrees(m.vector.z))), 100)
-    node.create_subscription(TwistStamped, "analysis/transport_velocity", lambda m: estimates[
-        "transport"].append((stamp(m), m.twist.linear.x)), 100)
+    node.create_subscription(
+        Vector3Stamped,
+        "analysis/vibration",
+        lambda m: estimates["vibration"].append(
+            (stamp(m), m.vector.x, m.vector.y, np.degrees(m.vector.z))
+        ),
+        100,
+    )
+    node.create_subscription(
+        TwistStamped,
+        "analysis/transport_velocity",
+        lambda m: estimates["transport"].append((stamp(m), m.twist.linear.x)),
+        100,
+    )
 
-    node.create_subscription(Clock, "/clock", lambda m: latest.update(t=m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    node.create_subscription(
+        Clock, "/clock", lambda m: latest.update(t=m.clock.sec + m.clock.nanosec * 1e-9), 10
+    )
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
     try:
         if not client.spin_until(lambda: "t" in latest, 120.0):
             raise SystemExit("realtime: no /clock within 120 s")
         if args.real_time_factor is not None:
-            result = client.set_parameter("sim_node", "real_time_factor", float(args.real_time_factor))
+            result = client.set_parameter(
+                "sim_node", "real_time_factor", float(args.real_time_factor)
+            )
             if not result.successful:
                 raise SystemExit(f"realtime: real_time_factor refused: {result.reason}")
         if not client.trigger("drive/start").success:
@@ -148,13 +179,16 @@ def main(argv=None) -> int:
 
     w, t = (np.array(c) for c in zip(*samples))
     w -= w[0]
-    lag = w - (t - t[0])  # wall seconds the simulation is behind a schedule that started with the window
+    lag = w - (
+        t - t[0]
+    )  # wall seconds the simulation is behind a schedule that started with the window
     segments = []
     for lo in np.arange(0.0, w[-1] - 1e-9, SEGMENT_S):
         seg = (w >= lo) & (w <= lo + SEGMENT_S)
         if seg.sum() > 2:
             segments.append(float((t[seg][-1] - t[seg][0]) / (w[seg][-1] - w[seg][0])))
     last = diagnostics[-1] if diagnostics else {}
+
     def taken(t_s):
         return settled_from <= t_s <= settled_from + ESTIMATES_S
 
@@ -164,7 +198,11 @@ def main(argv=None) -> int:
     def spread(values, digits):
         if len(values) == 0:
             return None
-        return {"median": round(float(np.median(values)), digits), "std": round(float(np.std(values)), digits)}
+        return {
+            "median": round(float(np.median(values)), digits),
+            "std": round(float(np.std(values)), digits),
+        }
+
     result = {
         "duration_s": round(wall, 3),
         "sim_time_advanced_s": round(float(t[-1] - t[0]), 4),
@@ -174,7 +212,9 @@ def main(argv=None) -> int:
         "lag_trend_s_per_s": round(float(np.polyfit(w, lag, 1)[0]), 5),
         "sim_chunk_overruns": int(last.get("chunk_overruns", -1)),
         "sim_schedule_slipped_s": float(last.get("slipped_s", "nan")),
-        "camera_record_restarts": (int(camera[-1]["record_restarts"]) - restarts0) if camera else None,
+        "camera_record_restarts": (int(camera[-1]["record_restarts"]) - restarts0)
+        if camera
+        else None,
         "estimates_after_s": [SETTLED_S, SETTLED_S + ESTIMATES_S],
         "motor_supply_losses": int(last.get("motor_supply_losses", -1)),
         "vibration_estimates": len(vibration),
@@ -182,11 +222,18 @@ def main(argv=None) -> int:
         "amplitude_m": spread(vibration[:, 1], 8),
         "direction_deg": spread(vibration[:, 2], 3),
         "transport_velocity_m_s": spread(transport, 5),
-        "cpu_cores": {name: round((sum(cpu1[name][:2]) - sum(cpu0[name][:2])) / wall, 3) for name in cpu1},
-        "twin_cpu_cores": round(sum(sum(cpu1[n][:2]) - sum(cpu0[n][:2]) for n in children) / wall, 3),
+        "cpu_cores": {
+            name: round((sum(cpu1[name][:2]) - sum(cpu0[name][:2])) / wall, 3) for name in cpu1
+        },
+        "twin_cpu_cores": round(
+            sum(sum(cpu1[n][:2]) - sum(cpu0[n][:2]) for n in children) / wall, 3
+        ),
         # the cost of one simulated second: comparable between runs that reach different factors
-        "cpu_core_s_per_sim_s": {n: round((sum(cpu1[n][:2]) - sum(cpu0[n][:2])) / (t[-1] - t[0]), 3)
-                                 for n in children} if t[-1] > t[0] else None,
+        "cpu_core_s_per_sim_s": {
+            n: round((sum(cpu1[n][:2]) - sum(cpu0[n][:2])) / (t[-1] - t[0]), 3) for n in children
+        }
+        if t[-1] > t[0]
+        else None,
         "machine_cores": psutil.cpu_count(),
         "load_average_1min": round(os.getloadavg()[0], 2),
     }
@@ -195,19 +242,27 @@ def main(argv=None) -> int:
         sys.stdout.write("\n")
     else:
         r = result
-        print(f"{r['duration_s']:.0f} s wall, {r['sim_time_advanced_s']:.2f} s simulated: real-time factor "
-              f"{r['real_time_factor']:.4f} (per 10 s: {', '.join(f'{v:.3f}' for v in r['real_time_factor_per_10s'])})")
-        print(f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend "
-              f"{r['lag_trend_s_per_s']:+.5f} s/s; sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule "
-              f"slipped {r['sim_schedule_slipped_s']:.2f} s")
-        print(f"camera record restarts in the window: {r['camera_record_restarts']}; motor supply "
-              f"losses {r['motor_supply_losses']}; estimates {r['estimates_after_s']} s after the "
-              f"setpoint (median, std): frequency "
-              f"{r['frequency_hz']}, amplitude {r['amplitude_m']}, direction {r['direction_deg']}, "
-              f"transport velocity {r['transport_velocity_m_s']}")
-        print(f"CPU (cores): twin {r['twin_cpu_cores']:.2f}: "
-              + ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_cores"].items())
-              + f"; machine {r['machine_cores']} cores, load average {r['load_average_1min']}")
+        print(
+            f"{r['duration_s']:.0f} s wall, {r['sim_time_advanced_s']:.2f} s simulated: real-time factor "
+            f"{r['real_time_factor']:.4f} (per 10 s: {', '.join(f'{v:.3f}' for v in r['real_time_factor_per_10s'])})"
+        )
+        print(
+            f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend "
+            f"{r['lag_trend_s_per_s']:+.5f} s/s; sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule "
+            f"slipped {r['sim_schedule_slipped_s']:.2f} s"
+        )
+        print(
+            f"camera record restarts in the window: {r['camera_record_restarts']}; motor supply "
+            f"losses {r['motor_supply_losses']}; estimates {r['estimates_after_s']} s after the "
+            f"setpoint (median, std): frequency "
+            f"{r['frequency_hz']}, amplitude {r['amplitude_m']}, direction {r['direction_deg']}, "
+            f"transport velocity {r['transport_velocity_m_s']}"
+        )
+        print(
+            f"CPU (cores): twin {r['twin_cpu_cores']:.2f}: "
+            + ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_cores"].items())
+            + f"; machine {r['machine_cores']} cores, load average {r['load_average_1min']}"
+        )
         print(f"CPU core-seconds per simulated second: {r['cpu_core_s_per_sim_s']}")
     return 0
 

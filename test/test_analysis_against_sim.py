@@ -5,6 +5,7 @@ films it with the shipped camera settings (100 Hz, default noise). The truth is 
 publishes at 1 kHz over the same stretch: the vibrators' speed, the trough's fundamental along its
 major axis, the mean horizontal velocity of the 20 particles.
 """
+
 import math
 
 import numpy as np
@@ -17,8 +18,8 @@ from test_sim_node import Probe, stamp_s, stop_process
 from processes import start_node
 
 SPEED_RAD_S = 160.0
-SETTLE_S = 14.0   # simulated s: the working point is steady after ~9 s (see test_steady_state)
-WINDOW_S = 2.0    # the camera's shipped FFT window
+SETTLE_S = 14.0  # simulated s: the working point is steady after ~9 s (see test_steady_state)
+WINDOW_S = 2.0  # the camera's shipped FFT window
 #: the sim's 1 kHz streams at half rate: still 20 samples a vibration period for the truth and 5
 #: for each camera frame, and half the callbacks for this test's probe, which must take them all
 TRUTH_RATE_HZ = 500.0
@@ -27,21 +28,51 @@ TRUTH_RATE_HZ = 500.0
 @pytest.fixture(scope="module")
 def filmed(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("filmed")
-    nodes = [start_node("sim_node", log_dir, graph, f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}",
-                   f"displacement_rate_hz:={TRUTH_RATE_HZ}"),
-             start_node("analysis_node", log_dir, graph, "use_sim_time:=true",
-                   f"nyquist_reference_rate_hz:={TRUTH_RATE_HZ}")]
+    nodes = [
+        start_node(
+            "sim_node",
+            log_dir,
+            graph,
+            f"initial_synchronous_speed_rad_s:={SPEED_RAD_S}",
+            f"displacement_rate_hz:={TRUTH_RATE_HZ}",
+        ),
+        start_node(
+            "analysis_node",
+            log_dir,
+            graph,
+            "use_sim_time:=true",
+            f"nyquist_reference_rate_hz:={TRUTH_RATE_HZ}",
+        ),
+    ]
     probe = Probe()
     probe.record_streams(["displacement", "feed_velocity", "joints"])
     vibration, transport = [], []
-    probe.node.create_subscription(Vector3Stamped, "analysis/vibration", lambda m: vibration.append(
-        (stamp_s(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z))), 100)  # topic: rad
-    probe.node.create_subscription(TwistStamped, "analysis/transport_velocity", lambda m: transport.append(
-        (stamp_s(m.header.stamp), m.twist.linear.x)), 100)
+    probe.node.create_subscription(
+        Vector3Stamped,
+        "analysis/vibration",
+        lambda m: vibration.append(
+            (stamp_s(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z))
+        ),
+        100,
+    )  # topic: rad
+    probe.node.create_subscription(
+        TwistStamped,
+        "analysis/transport_velocity",
+        lambda m: transport.append((stamp_s(m.header.stamp), m.twist.linear.x)),
+        100,
+    )
     try:
-        probe.spin_until(lambda: probe.sim_time() > SETTLE_S and vibration and vibration[-1][0] > SETTLE_S
-                         and transport and transport[-1][0] > SETTLE_S, timeout_s=180.0,
-                         what="the camera's estimates after the settling time")
+        probe.spin_until(
+            lambda: (
+                probe.sim_time() > SETTLE_S
+                and vibration
+                and vibration[-1][0] > SETTLE_S
+                and transport
+                and transport[-1][0] > SETTLE_S
+            ),
+            timeout_s=180.0,
+            what="the camera's estimates after the settling time",
+        )
         yield probe, vibration[-1], transport[-1]
     finally:
         probe.close()
@@ -68,9 +99,11 @@ def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(
     truth = motion_ellipse(harmonic(t[window], x, speed), harmonic(t[window], z, speed))
     feed = _truth_window(probe.feed_velocity, t_t)
     true_velocity = float(np.mean([v for _, v in feed]))
-    print(f"camera: {frequency_hz:.4f} Hz, {amplitude_m * 1e3:.4f} mm at {direction_deg:.2f} deg, "
-          f"{velocity_m_s:.4f} m/s; sim: {speed / (2 * math.pi):.4f} Hz, {truth.amplitude_m * 1e3:.4f} mm at "
-          f"{truth.direction_deg:.2f} deg, {true_velocity:.4f} m/s")
+    print(
+        f"camera: {frequency_hz:.4f} Hz, {amplitude_m * 1e3:.4f} mm at {direction_deg:.2f} deg, "
+        f"{velocity_m_s:.4f} m/s; sim: {speed / (2 * math.pi):.4f} Hz, {truth.amplitude_m * 1e3:.4f} mm at "
+        f"{truth.direction_deg:.2f} deg, {true_velocity:.4f} m/s"
+    )
     assert len(disp) > 0.9 * WINDOW_S * TRUTH_RATE_HZ  # the truth itself is complete
     assert frequency_hz == pytest.approx(speed / (2 * math.pi), rel=0.005)
     assert amplitude_m == pytest.approx(truth.amplitude_m, rel=0.05)

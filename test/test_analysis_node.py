@@ -7,6 +7,7 @@ frequency; then a slow ramp-down, then a vibration above the camera's Nyquist li
 runs once (module fixture); the tests check what the node published. Default node parameters
 (shipped config) except use_sim_time and the diagnostics period.
 """
+
 import math
 import time
 
@@ -33,13 +34,19 @@ FREQUENCY_HZ, AMPLITUDE_M, DIRECTION_DEG = 26.0, 1.5e-3, 30.0
 POLE_PAIRS = 2  # the test's "drive": vibration frequency = output frequency / 2
 VELOCITIES = np.linspace(0.25, 0.45, 20)  # mean 0.35 m/s
 STEADY_S = 4.0
-RAMP_RATE_HZ_S = 0.4  # of the drive output: 0.2 Hz/s of vibration, 0.4 Hz per 2 s window (< 0.5 Hz bins)
+RAMP_RATE_HZ_S = (
+    0.4  # of the drive output: 0.2 Hz/s of vibration, 0.4 Hz per 2 s window (< 0.5 Hz bins)
+)
 RAMP_END_HZ = 48.8
 HOLD_S = 3.0  # > ramp_end_hold_s (2 s): the ramp counts as finished
 ABOVE_NYQUIST_HZ = 60.0
 
-SENSOR = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+SENSOR = QoSProfile(
+    depth=200, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE
+)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def stamp_s(stamp):
@@ -56,11 +63,18 @@ class Rig(GraphNode):
         self.displacement = n.create_publisher(Vector3Stamped, "trough/displacement", SENSOR)
         self.particles = n.create_publisher(PoseArray, "feed/particles", SENSOR)
         self.drive = n.create_publisher(Float64, "drive/output_frequency", 10)
-        self.got = {k: [] for k in ("vibration", "transport", "spectrum", "characteristic", "diagnostics", "log")}
+        self.got = {
+            k: []
+            for k in ("vibration", "transport", "spectrum", "characteristic", "diagnostics", "log")
+        }
         n.create_subscription(Vector3Stamped, "analysis/vibration", self._keep("vibration"), 100)
-        n.create_subscription(TwistStamped, "analysis/transport_velocity", self._keep("transport"), 100)
+        n.create_subscription(
+            TwistStamped, "analysis/transport_velocity", self._keep("transport"), 100
+        )
         n.create_subscription(PolygonStamped, "analysis/spectrum", self._keep("spectrum"), 100)
-        n.create_subscription(PolygonStamped, "analysis/characteristic", self._keep("characteristic"), LATCHED)
+        n.create_subscription(
+            PolygonStamped, "analysis/characteristic", self._keep("characteristic"), LATCHED
+        )
         n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
         n.create_subscription(Log, "/rosout", self._on_log, 100)
         self.set_parameters = n.create_client(SetParameters, "analysis_node/set_parameters")
@@ -87,8 +101,13 @@ class Rig(GraphNode):
         while t < t_start + duration_s - 1e-9:
             t_next = t + CHUNK_S
             self.clock.publish(Clock(clock=rclpy.time.Time(seconds=t_next).to_msg()))
-            for ti in np.arange(math.ceil(t * DISPLACEMENT_HZ - 1e-6), math.ceil(t_next * DISPLACEMENT_HZ - 1e-6)) \
-                    / DISPLACEMENT_HZ:
+            for ti in (
+                np.arange(
+                    math.ceil(t * DISPLACEMENT_HZ - 1e-6),
+                    math.ceil(t_next * DISPLACEMENT_HZ - 1e-6),
+                )
+                / DISPLACEMENT_HZ
+            ):
                 s = AMPLITUDE_M * math.sin(self.phase_rad(ti))
                 msg = Vector3Stamped()
                 msg.header.stamp = rclpy.time.Time(seconds=ti).to_msg()
@@ -96,8 +115,12 @@ class Rig(GraphNode):
                 b = math.radians(DIRECTION_DEG)
                 msg.vector.x, msg.vector.z = s * math.cos(b), s * math.sin(b)
                 self.displacement.publish(msg)
-            for ti in np.arange(math.ceil(t * PARTICLES_HZ - 1e-6), math.ceil(t_next * PARTICLES_HZ - 1e-6)) \
-                    / PARTICLES_HZ:
+            for ti in (
+                np.arange(
+                    math.ceil(t * PARTICLES_HZ - 1e-6), math.ceil(t_next * PARTICLES_HZ - 1e-6)
+                )
+                / PARTICLES_HZ
+            ):
                 msg = PoseArray()
                 msg.header.stamp = rclpy.time.Time(seconds=ti).to_msg()
                 hop = 1e-3 * math.sin(2 * math.pi * FREQUENCY_HZ * ti)
@@ -126,13 +149,22 @@ class Rig(GraphNode):
 @pytest.fixture(scope="module")
 def scenario(graph, tmp_path_factory):
     log_dir = tmp_path_factory.mktemp("analysis")
-    _, proc, log = start_node("analysis_node", log_dir, graph, "use_sim_time:=true",
-                              "diagnostics_period_s:=0.25")
+    _, proc, log = start_node(
+        "analysis_node", log_dir, graph, "use_sim_time:=true", "diagnostics_period_s:=0.25"
+    )
     rig = Rig()
     try:
-        rig.spin_until(lambda: rig.displacement.get_subscription_count() and rig.particles.get_subscription_count()
-                       and rig.drive.get_subscription_count() and rig.clock.get_subscription_count()
-                       and rig.node.count_publishers("analysis/characteristic"), 30.0, "analysis_node to start")
+        rig.spin_until(
+            lambda: (
+                rig.displacement.get_subscription_count()
+                and rig.particles.get_subscription_count()
+                and rig.drive.get_subscription_count()
+                and rig.clock.get_subscription_count()
+                and rig.node.count_publishers("analysis/characteristic")
+            ),
+            30.0,
+            "analysis_node to start",
+        )
         time.sleep(0.5)  # let the node's subscriptions see our publishers too
         f_drive = FREQUENCY_HZ * POLE_PAIRS
         rig.phase = "steady"
@@ -141,13 +173,24 @@ def scenario(graph, tmp_path_factory):
         ramp_start = t
         ramp_s = (f_drive - RAMP_END_HZ) / RAMP_RATE_HZ_S
         rig.phase = "ramp"
-        t = rig.publish_segment(t, ramp_s + HOLD_S,
-                                lambda ti: max(f_drive - RAMP_RATE_HZ_S * (ti - ramp_start), RAMP_END_HZ))
-        rig.spin_until(lambda: any("finished" in m for _, m in rig.got["log"]), 10.0, "the ramp-down to finish")
+        t = rig.publish_segment(
+            t,
+            ramp_s + HOLD_S,
+            lambda ti: max(f_drive - RAMP_RATE_HZ_S * (ti - ramp_start), RAMP_END_HZ),
+        )
+        rig.spin_until(
+            lambda: any("finished" in m for _, m in rig.got["log"]),
+            10.0,
+            "the ramp-down to finish",
+        )
         rig.phase = "above_nyquist"
 
         def warned():
-            return any(s.level == DiagnosticStatus.WARN for p, s, _ in rig.got["diagnostics"] if p == "above_nyquist")
+            return any(
+                s.level == DiagnosticStatus.WARN
+                for p, s, _ in rig.got["diagnostics"]
+                if p == "above_nyquist"
+            )
 
         above_start = t
         while not warned():  # the reference window needs 2 s of the new vibration, then a report
@@ -175,8 +218,12 @@ def test_vibration_of_the_steady_trough_is_measured_within_the_targets(scenario)
     for msg in vib:
         assert msg.vector.x == pytest.approx(FREQUENCY_HZ, rel=0.005)
         assert msg.vector.y == pytest.approx(AMPLITUDE_M, rel=0.05)
-        assert msg.vector.z == pytest.approx(math.radians(DIRECTION_DEG), abs=math.radians(2.0))  # REP-103: rad
-        assert T0 + 1.9 <= stamp_s(msg.header.stamp) <= scenario.t_end  # simulation time, not wall time
+        assert msg.vector.z == pytest.approx(
+            math.radians(DIRECTION_DEG), abs=math.radians(2.0)
+        )  # REP-103: rad
+        assert (
+            T0 + 1.9 <= stamp_s(msg.header.stamp) <= scenario.t_end
+        )  # simulation time, not wall time
 
 
 def test_transport_velocity_of_the_tracked_markers_is_within_the_target(scenario):
@@ -194,9 +241,13 @@ def test_spectrum_along_the_vibration_direction_peaks_at_the_vibration(scenario)
     points = spectra[-1].polygon.points
     f = np.array([p.x for p in points])
     a = np.array([p.y for p in points])
-    assert len(points) == 101 and f[0] == 0.0 and f[-1] == pytest.approx(50.0)  # 200 frames at 100 Hz
+    assert (
+        len(points) == 101 and f[0] == 0.0 and f[-1] == pytest.approx(50.0)
+    )  # 200 frames at 100 Hz
     assert f[np.argmax(a)] == pytest.approx(FREQUENCY_HZ, abs=0.5)
-    assert a.max() == pytest.approx(AMPLITUDE_M, rel=0.05)  # 26 Hz sits on a bin of the 0.5 Hz grid
+    assert a.max() == pytest.approx(
+        AMPLITUDE_M, rel=0.05
+    )  # 26 Hz sits on a bin of the 0.5 Hz grid
 
 
 def test_ramp_down_is_collected_into_the_characteristic_and_latched(scenario):
@@ -211,7 +262,9 @@ def test_ramp_down_is_collected_into_the_characteristic_and_latched(scenario):
     np.testing.assert_allclose(a, AMPLITUDE_M, rtol=0.05)
     # a subscriber that joins later still gets it (transient local)
     late = []
-    sub = scenario.node.create_subscription(PolygonStamped, "analysis/characteristic", late.append, LATCHED)
+    sub = scenario.node.create_subscription(
+        PolygonStamped, "analysis/characteristic", late.append, LATCHED
+    )
     scenario.spin_until(lambda: late, 10.0, "the latched characteristic")
     assert [p.x for p in late[-1].polygon.points] == [p.x for p in points]
     scenario.node.destroy_subscription(sub)
@@ -225,10 +278,19 @@ def test_diagnostics_report_the_window_state_and_the_nyquist_warning(scenario):
     ready = [v for v in values if v["window_state"] == "ready"]
     assert ready and ready[-1]["nyquist_ok"] == "true"
     assert float(ready[-1]["frequency_hz"]) == pytest.approx(FREQUENCY_HZ, rel=0.005)
-    assert steady[-1][0].level == DiagnosticStatus.OK and steady[-1][0].name == "/analysis_node: camera"
+    assert (
+        steady[-1][0].level == DiagnosticStatus.OK
+        and steady[-1][0].name == "/analysis_node: camera"
+    )
     # the ramp is slow enough for the window: no "ramp too fast" warning
-    assert all(s.level == DiagnosticStatus.OK for p, s, _ in scenario.got["diagnostics"] if p == "ramp")
-    warn = [s for p, s, _ in scenario.got["diagnostics"] if p == "above_nyquist" and s.level == DiagnosticStatus.WARN]
+    assert all(
+        s.level == DiagnosticStatus.OK for p, s, _ in scenario.got["diagnostics"] if p == "ramp"
+    )
+    warn = [
+        s
+        for p, s, _ in scenario.got["diagnostics"]
+        if p == "above_nyquist" and s.level == DiagnosticStatus.WARN
+    ]
     assert "Nyquist" in warn[-1].message
     assert {kv.key: kv.value for kv in warn[-1].values}["nyquist_ok"] == "false"
     assert any(level == Log.WARN and "Nyquist" in m for level, m in scenario.got["log"])
@@ -243,10 +305,21 @@ def set_parameter(rig, name, value):
 
 
 def test_runtime_parameters_are_validated_with_the_reason(scenario):
-    bad = set_parameter(scenario, "taper", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="blackman"))
+    bad = set_parameter(
+        scenario,
+        "taper",
+        ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="blackman"),
+    )
     assert not bad.successful and "taper" in bad.reason and "blackman" in bad.reason
-    combo = set_parameter(scenario, "nyquist_reference_rate_hz",
-                          ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=50.0))
+    combo = set_parameter(
+        scenario,
+        "nyquist_reference_rate_hz",
+        ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=50.0),
+    )
     assert not combo.successful and "camera_rate_hz" in combo.reason
-    good = set_parameter(scenario, "taper", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="flattop"))
+    good = set_parameter(
+        scenario,
+        "taper",
+        ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="flattop"),
+    )
     assert good.successful

@@ -18,7 +18,6 @@ from conveyor_twin.runner.twin import TwinRunner, static_equilibrium
 SHIPPED = load_node_params(SIM_PARAMS, "sim_node")
 
 
-
 def plan(**overrides):
     return SamplingPlan({**load_node_params(SIM_PARAMS, "sim_node"), **overrides})
 

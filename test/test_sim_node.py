@@ -6,6 +6,7 @@ core run in this process with the same parameters; the later tests change the ru
 (pacing, feed mass, pause/step, divergence and reset), each from the state the module started it
 in (the ``running`` fixture), so they do not depend on their order.
 """
+
 import math
 import subprocess
 import sys
@@ -34,8 +35,12 @@ ROOT = Path(__file__).resolve().parent.parent
 SPEED = 160.0
 FEED_KG = 1.0
 _SHIPPED = load_node_params(SIM_PARAMS, "sim_node")
-RATES = {"displacement": _SHIPPED["displacement_rate_hz"], "joint_states": _SHIPPED["joint_state_rate_hz"],
-         "particles": _SHIPPED["particles_rate_hz"], "clock": _SHIPPED["clock_rate_hz"]}
+RATES = {
+    "displacement": _SHIPPED["displacement_rate_hz"],
+    "joint_states": _SHIPPED["joint_state_rate_hz"],
+    "particles": _SHIPPED["particles_rate_hz"],
+    "clock": _SHIPPED["clock_rate_hz"],
+}
 CHUNK_S = 0.01
 RECORD_S = 2.5  # simulation time recorded for the comparison with the core
 SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -58,25 +63,60 @@ class Probe(GraphNode):
         self.particles = []  # (stamp, n poses, frame, xs, zs)
         self.diagnostics = []  # (wall s, level, message, values)
         n = self.node
-        n.create_subscription(Clock, "/clock", lambda m: self.clock.append((time.monotonic(), stamp_s(m.clock))), 5000)
+        n.create_subscription(
+            Clock,
+            "/clock",
+            lambda m: self.clock.append((time.monotonic(), stamp_s(m.clock))),
+            5000,
+        )
         n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
         self._streams = []
 
-    def record_streams(self, names=("displacement", "tau", "feed_velocity", "joints", "particles")):
+    def record_streams(
+        self, names=("displacement", "tau", "feed_velocity", "joints", "particles")
+    ):
         """Subscribe the sample streams (a Python executor cannot take all of them for long on a busy machine)."""
         n = self.node
         subscriptions = {
-            "displacement": (Vector3Stamped, "trough/displacement", lambda m: self.displacement.append(
-                (stamp_s(m.header.stamp), m.vector.x, m.vector.z, m.header.frame_id))),
-            "tau": (JointState, "eliminator/tau", lambda m: self.tau.append(
-                (stamp_s(m.header.stamp), m.position[0], m.velocity[0], m.effort[0]))),
-            "feed_velocity": (TwistStamped, "feed/velocity", lambda m: self.feed_velocity.append(
-                (stamp_s(m.header.stamp), m.twist.linear.x))),
-            "joints": (JointState, "joint_states", lambda m: self.joints.append(
-                (stamp_s(m.header.stamp), list(m.name), list(m.position), list(m.velocity)))),
-            "particles": (PoseArray, "feed/particles", lambda m: self.particles.append(
-                (stamp_s(m.header.stamp), len(m.poses), m.header.frame_id, [p.position.x for p in m.poses],
-                 [p.position.z for p in m.poses]))),
+            "displacement": (
+                Vector3Stamped,
+                "trough/displacement",
+                lambda m: self.displacement.append(
+                    (stamp_s(m.header.stamp), m.vector.x, m.vector.z, m.header.frame_id)
+                ),
+            ),
+            "tau": (
+                JointState,
+                "eliminator/tau",
+                lambda m: self.tau.append(
+                    (stamp_s(m.header.stamp), m.position[0], m.velocity[0], m.effort[0])
+                ),
+            ),
+            "feed_velocity": (
+                TwistStamped,
+                "feed/velocity",
+                lambda m: self.feed_velocity.append((stamp_s(m.header.stamp), m.twist.linear.x)),
+            ),
+            "joints": (
+                JointState,
+                "joint_states",
+                lambda m: self.joints.append(
+                    (stamp_s(m.header.stamp), list(m.name), list(m.position), list(m.velocity))
+                ),
+            ),
+            "particles": (
+                PoseArray,
+                "feed/particles",
+                lambda m: self.particles.append(
+                    (
+                        stamp_s(m.header.stamp),
+                        len(m.poses),
+                        m.header.frame_id,
+                        [p.position.x for p in m.poses],
+                        [p.position.z for p in m.poses],
+                    )
+                ),
+            ),
         }
         for name in names:
             self._streams.append(n.create_subscription(*subscriptions[name], SENSOR))
@@ -89,8 +129,14 @@ class Probe(GraphNode):
     def _on_diagnostics(self, msg):
         for s in msg.status:
             if s.name == "/sim_node: simulation":
-                self.diagnostics.append((time.monotonic(), ord(s.level), s.message,
-                                         {kv.key: kv.value for kv in s.values}))
+                self.diagnostics.append(
+                    (
+                        time.monotonic(),
+                        ord(s.level),
+                        s.message,
+                        {kv.key: kv.value for kv in s.values},
+                    )
+                )
 
     def sim_time(self):
         return self.clock[-1][1] if self.clock else 0.0
@@ -117,8 +163,11 @@ def core_reference(until_s):
 
 def runner_reference(until_s):
     """The TwinRunner with the node's parameters, chunk by chunk as the node runs it."""
-    values = load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": FEED_KG,
-                                                                 "initial_synchronous_speed_rad_s": SPEED})
+    values = load_node_params(
+        SIM_PARAMS,
+        "sim_node",
+        overrides={"feed_mass_kg": FEED_KG, "initial_synchronous_speed_rad_s": SPEED},
+    )
     runner = TwinRunner(values)
     chunks = []
     while runner.time_s < until_s - 1e-9:
@@ -132,10 +181,23 @@ def sim(graph, tmp_path_factory):
     log_path = tmp_path_factory.mktemp("sim") / "sim_node.log"
     log = open(log_path, "w")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args",
-         "-p", f"initial_synchronous_speed_rad_s:={SPEED}", "-p", f"feed_mass_kg:={FEED_KG}",
-         "-p", "diagnostics_period_s:=0.5"],
-        cwd=ROOT, env=graph, stdout=log, stderr=subprocess.STDOUT)
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.nodes.sim_node",
+            "--ros-args",
+            "-p",
+            f"initial_synchronous_speed_rad_s:={SPEED}",
+            "-p",
+            f"feed_mass_kg:={FEED_KG}",
+            "-p",
+            "diagnostics_period_s:=0.5",
+        ],
+        cwd=ROOT,
+        env=graph,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     probe = Probe()
     probe.record_streams()
     reference = {}
@@ -147,21 +209,34 @@ def sim(graph, tmp_path_factory):
         start = probe.clock[0][1]
         probe.window = (start, start + RECORD_S)
         # The numba kernels release the GIL: the core integrates while this thread receives.
-        worker = threading.Thread(target=lambda: reference.update(
-            zip(("sim", "record"), core_reference(probe.window[1]))))
+        worker = threading.Thread(
+            target=lambda: reference.update(
+                zip(("sim", "record"), core_reference(probe.window[1]))
+            )
+        )
         worker.start()
-        probe.spin_until(lambda: probe.sim_time() >= probe.window[1] + 0.05, timeout_s=90.0,
-                         what=f"{RECORD_S} s of simulation time")
+        probe.spin_until(
+            lambda: probe.sim_time() >= probe.window[1] + 0.05,
+            timeout_s=90.0,
+            what=f"{RECORD_S} s of simulation time",
+        )
         # The best-effort 1 kHz streams trail the reliable /clock on a slow machine: take what is
         # still on its way before judging what arrived.
-        probe.spin_until(lambda: all(getattr(probe, name) and getattr(probe, name)[-1][0] >= probe.window[1]
-                                     for name in ("displacement", "tau", "feed_velocity")),
-                         timeout_s=20.0, what="the fast streams up to the end of the recorded stretch")
+        probe.spin_until(
+            lambda: all(
+                getattr(probe, name) and getattr(probe, name)[-1][0] >= probe.window[1]
+                for name in ("displacement", "tau", "feed_velocity")
+            ),
+            timeout_s=20.0,
+            what="the fast streams up to the end of the recorded stretch",
+        )
         worker.join()
         probe.reference = reference
         probe.stop_streams()
-        probe.recorded = {name: list(getattr(probe, name)) for name in
-                          ("clock", "displacement", "tau", "feed_velocity", "joints", "particles")}
+        probe.recorded = {
+            name: list(getattr(probe, name))
+            for name in ("clock", "displacement", "tau", "feed_velocity", "joints", "particles")
+        }
         yield probe
     finally:
         if worker is not None:
@@ -190,9 +265,17 @@ def running(sim):
     sim.spin_until(lambda: sim.sim_time() > t + 0.05, what="the simulation to run")
 
 
-@pytest.mark.parametrize("stream, attr", [("displacement", "displacement"), ("displacement", "tau"),
-                                          ("displacement", "feed_velocity"), ("joint_states", "joints"),
-                                          ("particles", "particles"), ("clock", "clock")])
+@pytest.mark.parametrize(
+    "stream, attr",
+    [
+        ("displacement", "displacement"),
+        ("displacement", "tau"),
+        ("displacement", "feed_velocity"),
+        ("joint_states", "joints"),
+        ("particles", "particles"),
+        ("clock", "clock"),
+    ],
+)
 def test_every_topic_arrives_with_simulation_stamps_at_its_configured_rate(sim, stream, attr):
     start, end = sim.window
     t = np.array(sorted({s[1] if attr == "clock" else s[0] for s in sim.recorded[attr]}))
@@ -229,10 +312,15 @@ def test_messages_carry_the_documented_frames_names_and_force(sim):
 
 def test_published_motion_is_the_cores_from_static_equilibrium(sim):
     ref_sim, record = sim.reference["sim"], sim.reference["record"]
-    sag = -FEED_KG * ref_sim.p[L.P_G] / (2 * ref_sim.p[L.P_K_Y])  # y at rest under the feed: -m g / (2 k_y)
+    sag = (
+        -FEED_KG * ref_sim.p[L.P_G] / (2 * ref_sim.p[L.P_K_Y])
+    )  # y at rest under the feed: -m g / (2 k_y)
     by_time = {round(t * 1000): i for i, t in enumerate(record.t)}
-    pairs = [(by_time[round(t * 1000)], x, z) for t, x, z, _ in sim.recorded["displacement"]
-             if round(t * 1000) in by_time]
+    pairs = [
+        (by_time[round(t * 1000)], x, z)
+        for t, x, z, _ in sim.recorded["displacement"]
+        if round(t * 1000) in by_time
+    ]
     assert len(pairs) > 0.9 * RECORD_S * RATES["displacement"]
     i, x, z = (np.array(c) for c in zip(*pairs))
     assert np.allclose(x, record.q[i, L.X], rtol=0, atol=1e-12)
@@ -242,17 +330,27 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
     # The trough amplitude over whole periods of the recorded stretch, from the topic and from the core.
     start, end = sim.window
     speed = float(np.mean(record.qd[:, L.PHI1]))
-    t, x, z = (np.array(c) for c in zip(*[(s[0], s[1], s[2]) for s in sim.recorded["displacement"]
-                                           if start <= s[0] <= end]))
+    t, x, z = (
+        np.array(c)
+        for c in zip(
+            *[(s[0], s[1], s[2]) for s in sim.recorded["displacement"] if start <= s[0] <= end]
+        )
+    )
     window = whole_periods(t, speed)
-    amplitude = motion_ellipse(harmonic(t[window], x[window], speed), harmonic(t[window], z[window], speed))
+    amplitude = motion_ellipse(
+        harmonic(t[window], x[window], speed), harmonic(t[window], z[window], speed)
+    )
     # the core over exactly the same sample times (the motion still settles: another window differs)
     core = np.array([by_time[round(ti * 1000)] for ti in t[window]])
-    core_amplitude = motion_ellipse(harmonic(record.t[core], record.q[core, L.X], speed),
-                                    harmonic(record.t[core], record.q[core, L.Y], speed))
-    print(f"trough amplitude over {t[window][-1] - t[window][0]:.3f} s: topic {amplitude.amplitude_m * 1e3:.5f} mm at "
-          f"{amplitude.direction_deg:.2f} deg, core {core_amplitude.amplitude_m * 1e3:.5f} mm; largest sample "
-          f"difference {difference:.2e} m")
+    core_amplitude = motion_ellipse(
+        harmonic(record.t[core], record.q[core, L.X], speed),
+        harmonic(record.t[core], record.q[core, L.Y], speed),
+    )
+    print(
+        f"trough amplitude over {t[window][-1] - t[window][0]:.3f} s: topic {amplitude.amplitude_m * 1e3:.5f} mm at "
+        f"{amplitude.direction_deg:.2f} deg, core {core_amplitude.amplitude_m * 1e3:.5f} mm; largest sample "
+        f"difference {difference:.2e} m"
+    )
     assert amplitude.amplitude_m == pytest.approx(core_amplitude.amplitude_m, rel=1e-3)
     # about 1.09 mm at 29.5 deg near 160 rad/s with 1 kg; it beats by some +-5 % while it settles
     assert amplitude.amplitude_m == pytest.approx(1.09e-3, rel=0.10)
@@ -262,18 +360,24 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
 def test_published_samples_are_the_runners_bit_for_bit(sim):
     record, q = runner_reference(sim.window[1])
     by_time = {round(t * 1000): i for i, t in enumerate(record.t)}
-    pairs = [(by_time[round(t * 1000)], x, z) for t, x, z, _ in sim.recorded["displacement"]
-             if round(t * 1000) in by_time]
+    pairs = [
+        (by_time[round(t * 1000)], x, z)
+        for t, x, z, _ in sim.recorded["displacement"]
+        if round(t * 1000) in by_time
+    ]
     # what arrived (best effort drops samples on a loaded machine) equals the runner's exactly
     assert len(pairs) > 0.1 * RECORD_S * RATES["displacement"]
     i, x, z = (np.array(c) for c in zip(*pairs))
     assert np.array_equal(x, q[i, L.X]) and np.array_equal(z, q[i, L.Y])
     core = sim.reference["record"]
     # the runner's chunks are the unsplit core run, sample for sample
-    assert np.allclose(record.t, core.t[:len(record.t)], rtol=0, atol=1e-12)
-    assert np.array_equal(record.data, core.data[:len(record.t)])
-    joints = [(by_time[round(t * 1000)], pos, vel) for t, _, pos, vel in sim.recorded["joints"]
-              if round(t * 1000) in by_time]
+    assert np.allclose(record.t, core.t[: len(record.t)], rtol=0, atol=1e-12)
+    assert np.array_equal(record.data, core.data[: len(record.t)])
+    joints = [
+        (by_time[round(t * 1000)], pos, vel)
+        for t, _, pos, vel in sim.recorded["joints"]
+        if round(t * 1000) in by_time
+    ]
     i = np.array([j[0] for j in joints])
     assert np.array_equal(np.array([j[1] for j in joints]), q[i])
     assert np.array_equal(np.array([j[2] for j in joints]), record.qd[i])
@@ -283,10 +387,20 @@ def test_joint_efforts_are_the_motor_torques_and_the_foundation_force_is_publish
     from geometry_msgs.msg import WrenchStamped
 
     efforts, forces = [], []
-    subs = [sim.node.create_subscription(JointState, "joint_states", lambda m: efforts.append(
-                (list(m.position), list(m.effort))), 100),
-            sim.node.create_subscription(WrenchStamped, "foundation/force", lambda m: forces.append(
-                (m.wrench.force.x, m.wrench.force.z)), SENSOR)]
+    subs = [
+        sim.node.create_subscription(
+            JointState,
+            "joint_states",
+            lambda m: efforts.append((list(m.position), list(m.effort))),
+            100,
+        ),
+        sim.node.create_subscription(
+            WrenchStamped,
+            "foundation/force",
+            lambda m: forces.append((m.wrench.force.x, m.wrench.force.z)),
+            SENSOR,
+        ),
+    ]
     try:
         sim.spin_until(lambda: len(efforts) > 50 and len(forces) > 50, what="efforts and forces")
     finally:
@@ -310,7 +424,11 @@ def pacing(sim, seconds=3.0):
     start = len(sim.clock)
     sim.spin_for(seconds)
     (w0, t0), (w1, t1) = sim.clock[start], sim.clock[-1]
-    return (t1 - t0) / (w1 - w0), sim.diagnostics[first_diag:], np.array([c[1] for c in sim.clock[start:]])
+    return (
+        (t1 - t0) / (w1 - w0),
+        sim.diagnostics[first_diag:],
+        np.array([c[1] for c in sim.clock[start:]]),
+    )
 
 
 def at_real_time_factor(sim, factor):
@@ -321,8 +439,10 @@ def at_real_time_factor(sim, factor):
         ratio, diags, clock = pacing(sim)
     finally:
         assert sim.set("real_time_factor", 1.0).successful
-    print(f"real_time_factor {factor}: /clock advanced {ratio:.4f} s per wall s; diagnostics "
-          f"{[d[2] for d in diags]}")
+    print(
+        f"real_time_factor {factor}: /clock advanced {ratio:.4f} s per wall s; diagnostics "
+        f"{[d[2] for d in diags]}"
+    )
     # continuous whatever the pace: no simulation time is ever dropped
     assert np.all(np.diff(clock) > 0) and np.diff(clock).max() <= CHUNK_S + 1e-9
     return ratio, diags
@@ -348,17 +468,25 @@ def test_an_unreachable_real_time_factor_runs_flat_out_and_says_it_cannot_keep_p
 def test_feed_mass_changes_at_run_time_and_bad_values_are_refused_with_the_reason(sim):
     result = sim.set("feed_mass_kg", 2.0)
     assert result.successful, result.reason
-    sim.spin_until(lambda: sim.diagnostics and float(sim.diagnostics[-1][3]["feed_mass_kg"]) == 2.0,
-                   what="diagnostics with 2 kg")
+    sim.spin_until(
+        lambda: sim.diagnostics and float(sim.diagnostics[-1][3]["feed_mass_kg"]) == 2.0,
+        what="diagnostics with 2 kg",
+    )
     assert sim.client.get_parameters("sim_node", ["feed_mass_kg"])["feed_mass_kg"] == 2.0
     for bad, shown in ((-1.0, "-1.0"), (math.nan, "nan")):
         result = sim.set("feed_mass_kg", bad)
         assert not result.successful
-        assert "feed_mass_kg" in result.reason and shown in result.reason and "allowed" in result.reason
+        assert (
+            "feed_mass_kg" in result.reason
+            and shown in result.reason
+            and "allowed" in result.reason
+        )
     result = sim.set("excitation_n", 50)
     assert not result.successful and "excitation_n" in result.reason and "40, 80" in result.reason
     result = sim.set("time_step_s", 1e-6)
-    assert not result.successful and "read-only" in result.reason and "time_step_s" in result.reason
+    assert (
+        not result.successful and "read-only" in result.reason and "time_step_s" in result.reason
+    )
     assert sim.client.get_parameters("sim_node", ["feed_mass_kg"])["feed_mass_kg"] == 2.0
     t_before = sim.sim_time()
     sim.spin_until(lambda: sim.sim_time() > t_before + 0.1, what="the simulation to keep running")
@@ -398,12 +526,19 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     # 0.1 g of feed is allowed but far too light for the contact at the default numerics: the
     # particles' contact frequency is beyond the stability of the RK4 sub-steps.
     sim.record_streams(["displacement"])
-    sim.spin_until(lambda: sim.displacement and sim.displacement[-1][0] > sim.window[1], what="displacement again")
+    sim.spin_until(
+        lambda: sim.displacement and sim.displacement[-1][0] > sim.window[1],
+        what="displacement again",
+    )
     seen = len(sim.displacement)
     # at least one sample after the snapshot, so the finiteness check below has something to check
-    sim.spin_until(lambda: len(sim.displacement) > seen, what="a displacement sample before the change")
+    sim.spin_until(
+        lambda: len(sim.displacement) > seen, what="a displacement sample before the change"
+    )
     assert sim.set("feed_mass_kg", 1e-4).successful
-    sim.spin_until(lambda: sim.diagnostics and sim.diagnostics[-1][1] == 2, what="ERROR diagnostics")
+    sim.spin_until(
+        lambda: sim.diagnostics and sim.diagnostics[-1][1] == 2, what="ERROR diagnostics"
+    )
     _, level, message, values = sim.diagnostics[-1]
     assert "diverged" in message and values["state"] == "diverged"
     last_good = float(values["last_good_time_s"])
@@ -411,7 +546,9 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     sim.spin_for(0.5)
     stopped_at = sim.sim_time()
     sim.spin_for(0.5)
-    assert sim.sim_time() == stopped_at and stopped_at <= last_good + CHUNK_S  # integration stopped
+    assert (
+        sim.sim_time() == stopped_at and stopped_at <= last_good + CHUNK_S
+    )  # integration stopped
     sim.stop_streams()
     published = np.array([s[1:3] for s in sim.displacement[seen:]])
     assert len(published) > 0 and np.isfinite(published).all()  # nothing non-finite was handed on
@@ -424,20 +561,36 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     restarted = sim.sim_time()
     sim.spin_until(lambda: sim.sim_time() > restarted + 0.1, what="time to run after the reset")
     _, level, message, values = sim.next_diagnostics()
-    assert level != 2 and values["state"] == "running" and values["last_good_time_s"] == "", message
+    assert level != 2 and values["state"] == "running" and values["last_good_time_s"] == "", (
+        message
+    )
 
 
 def run_node(*ros_args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args", *ros_args],
-                          cwd=ROOT, env=private_env(), capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args", *ros_args],
+        cwd=ROOT,
+        env=private_env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
-@pytest.mark.parametrize("section, expected", [
-    ("time_step_s: 1", "sim.yaml: parameter 'time_step_s' = 1 must be a double (write 1.0, not 1)"),
-    ("time_step_s: 0.001\n    displacement_rate_hz: 2000.0",
-     "sim.yaml: parameter 'displacement_rate_hz' = 2000.0 is above the integration rate 1/time_step_s = 1000 Hz"),
-    ("no_such_parameter: 1.0", "sim.yaml: unknown parameter 'no_such_parameter'"),
-])
+@pytest.mark.parametrize(
+    "section, expected",
+    [
+        (
+            "time_step_s: 1",
+            "sim.yaml: parameter 'time_step_s' = 1 must be a double (write 1.0, not 1)",
+        ),
+        (
+            "time_step_s: 0.001\n    displacement_rate_hz: 2000.0",
+            "sim.yaml: parameter 'displacement_rate_hz' = 2000.0 is above the integration rate 1/time_step_s = 1000 Hz",
+        ),
+        ("no_such_parameter: 1.0", "sim.yaml: unknown parameter 'no_such_parameter'"),
+    ],
+)
 def test_bad_parameters_file_is_one_line_on_stderr_and_exit_2(tmp_path, section, expected):
     path = tmp_path / "sim.yaml"
     path.write_text(f"sim_node:\n  ros__parameters:\n    {section}\n")
@@ -450,5 +603,7 @@ def test_bad_parameters_file_is_one_line_on_stderr_and_exit_2(tmp_path, section,
 def test_bad_override_is_one_line_on_stderr_and_exit_2():
     run = run_node("-p", "feed_mass_kg:=-1.0")
     assert run.returncode == 2
-    assert run.stderr.strip() == ("sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum; "
-                                  "allowed: a finite double in [0.0001, 50]")
+    assert run.stderr.strip() == (
+        "sim_node: error: parameter 'feed_mass_kg' = -1.0 is below the minimum; "
+        "allowed: a finite double in [0.0001, 50]"
+    )

@@ -1,4 +1,5 @@
 """The ROS-free visualisation core: decimation, mode parsing, schematic geometry, recorder -> .rrd -> back."""
+
 import math
 from pathlib import Path
 
@@ -64,29 +65,38 @@ def test_moving_average_of_a_sinusoid_over_whole_periods_is_its_mean():
 
 
 # --------------------------------------------------------------------------- rerun_mode
-@pytest.mark.parametrize("text, display, expected", [
-    ("auto", False, Outputs(serve=True)),
-    ("auto", True, Outputs(spawn=True)),
-    ("spawn", False, Outputs(spawn=True)),
-    ("serve, save=/tmp/a.rrd", True, Outputs(serve=True, save=("/tmp/a.rrd",))),
-    ("connect", False, Outputs(connect=(DEFAULT_CONNECT_URL,))),
-    ("connect=rerun+http://10.0.0.2:9877/proxy,save=b.rrd,save=c.rrd", False,
-     Outputs(connect=("rerun+http://10.0.0.2:9877/proxy",), save=("b.rrd", "c.rrd"))),
-    ("off", True, Outputs()),
-])
+@pytest.mark.parametrize(
+    "text, display, expected",
+    [
+        ("auto", False, Outputs(serve=True)),
+        ("auto", True, Outputs(spawn=True)),
+        ("spawn", False, Outputs(spawn=True)),
+        ("serve, save=/tmp/a.rrd", True, Outputs(serve=True, save=("/tmp/a.rrd",))),
+        ("connect", False, Outputs(connect=(DEFAULT_CONNECT_URL,))),
+        (
+            "connect=rerun+http://10.0.0.2:9877/proxy,save=b.rrd,save=c.rrd",
+            False,
+            Outputs(connect=("rerun+http://10.0.0.2:9877/proxy",), save=("b.rrd", "c.rrd")),
+        ),
+        ("off", True, Outputs()),
+    ],
+)
 def test_rerun_mode_items_combine(text, display, expected):
     assert parse_mode(text, display=display) == expected
 
 
-@pytest.mark.parametrize("text, words", [
-    ("bogus", "unknown"),
-    ("off,save=a.rrd", "cannot be combined"),
-    ("save", "needs a path"),
-    ("save=a.rrd,save=a.rrd", "twice"),
-    ("connect=http://127.0.0.1:9876", "must start with"),
-    ("serve=1", "takes no value"),
-    (" , ", "empty"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("bogus", "unknown"),
+        ("off,save=a.rrd", "cannot be combined"),
+        ("save", "needs a path"),
+        ("save=a.rrd,save=a.rrd", "twice"),
+        ("connect=http://127.0.0.1:9876", "must start with"),
+        ("serve=1", "takes no value"),
+        (" , ", "empty"),
+    ],
+)
 def test_bad_rerun_mode_is_refused_with_a_one_line_reason(text, words):
     with pytest.raises(ConfigError) as err:
         parse_mode(text, display=False)
@@ -157,17 +167,30 @@ def _feed_twin(rec: TwinRecorder, duration_s: float) -> None:
         rec.on_trough(t, x, z)
         rec.on_tau(t, tau)
         if k % 5 == 0:
-            rec.on_joints(t, dict(trough_x=x, trough_z=z, trough_pitch=1e-4 * s, vibrator_1=W * t,
-                                  vibrator_2=W * t, eliminator_tau=tau), dict(vibrator_1=W, vibrator_2=W))
-            rec.on_particles(t, [(c - 2) * 0.35 + 0.35 * t for c in range(5) for _ in range(4)],
-                             [0.12 + j * 0.01 for _ in range(5) for j in range(4)])
+            rec.on_joints(
+                t,
+                dict(
+                    trough_x=x,
+                    trough_z=z,
+                    trough_pitch=1e-4 * s,
+                    vibrator_1=W * t,
+                    vibrator_2=W * t,
+                    eliminator_tau=tau,
+                ),
+                dict(vibrator_1=W, vibrator_2=W),
+            )
+            rec.on_particles(
+                t,
+                [(c - 2) * 0.35 + 0.35 * t for c in range(5) for _ in range(4)],
+                [0.12 + j * 0.01 for _ in range(5) for j in range(4)],
+            )
         if k % 20 == 0:
             rec.on_output_frequency(26.4)
         if k % 100 == 0:
             rec.on_vibration(t, W / (2 * math.pi), A, 30.0)
             rec.on_transport_velocity(t, 0.35)
             f = np.linspace(0.0, 50.0, 64)
-            rec.on_spectrum(t, f, A * np.exp(-(f - 26.4) ** 2))
+            rec.on_spectrum(t, f, A * np.exp(-((f - 26.4) ** 2)))
             rec.on_characteristic(t, W - np.arange(k // 100 + 1), np.full(k // 100 + 1, A))
         if k % 1000 == 0:
             rec.on_real_time_factor(t, 0.9)
@@ -181,7 +204,9 @@ def _feed_twin(rec: TwinRecorder, duration_s: float) -> None:
 def recording(tmp_path_factory, geometry, viz_params):
     path = tmp_path_factory.mktemp("viz") / "core.rrd"
     stream = rr.RecordingStream(E.APPLICATION_ID, recording_id="test_viz_core")
-    stream.set_sinks(rr.FileSink(str(path)), default_blueprint=build_blueprint(geometry, 0.5, 30.0))
+    stream.set_sinks(
+        rr.FileSink(str(path)), default_blueprint=build_blueprint(geometry, 0.5, 30.0)
+    )
     rec = TwinRecorder(stream, viz_params, geometry, velocity_from_particles=True)
     _feed_twin(rec, 3.0)
     rec.close()
@@ -235,7 +260,7 @@ def test_values_are_what_was_fed(recording, viz_params):
     assert np.array_equal(speeds, W - np.arange(31)[::-1]) and np.all(amplitudes == A)
     _, spectra = recording.bars(E.SPECTRUM)
     f, a = spectra[-1]
-    assert np.allclose(a, A * np.exp(-(f - 26.4) ** 2), rtol=1e-12)
+    assert np.allclose(a, A * np.exp(-((f - 26.4) ** 2)), rtol=1e-12)
 
 
 def test_the_newest_chart_is_logged_even_inside_a_decimation_slot(tmp_path, geometry, viz_params):
@@ -252,4 +277,8 @@ def test_the_newest_chart_is_logged_even_inside_a_decimation_slot(tmp_path, geom
 
 def test_status_names_the_current_values(recording):
     _, texts = recording.texts(E.STATUS)
-    assert "| feed mass | 2 kg |" in texts[-1] and "166.0 / 166.0 rad/s" in texts[-1] and "x20" in texts[-1]
+    assert (
+        "| feed mass | 2 kg |" in texts[-1]
+        and "166.0 / 166.0 rad/s" in texts[-1]
+        and "x20" in texts[-1]
+    )

@@ -4,6 +4,7 @@ Two viz_nodes record the same run: one with the defaults (200 Hz topics), one wi
 (the 1000 Hz topics). Read back with rerun.chunk.RrdReader: every documented entity is present,
 sample counts are duration x rate, values are what was published.
 """
+
 import json
 import math
 import os
@@ -35,21 +36,41 @@ def _expect(times, rate_hz: float, what: str, end_s: float, offset: int = 1) -> 
     ways, at its own pace on a loaded machine), which says nothing about this node. That span must
     start within the first simulated second and end at the last sample.
     """
-    assert times[0] <= 1.0 and times[-1] == pytest.approx(end_s, abs=1.0 / rate_hz), \
+    assert times[0] <= 1.0 and times[-1] == pytest.approx(end_s, abs=1.0 / rate_hz), (
         f"{what}: received {times[0]:.3f}..{times[-1]:.3f} s"
-    expected = math.floor(times[-1] * rate_hz + 1e-6) - math.floor(times[0] * rate_hz + 1e-6) + offset  # slots
+    )
+    expected = (
+        math.floor(times[-1] * rate_hz + 1e-6) - math.floor(times[0] * rate_hz + 1e-6) + offset
+    )  # slots
     allowed = max(1, math.ceil(LOSS * expected))
-    assert expected - allowed <= len(times) <= expected, \
+    assert expected - allowed <= len(times) <= expected, (
         f"{what}: {len(times)} samples, expected {expected} (<= {allowed} lost)"
+    )
 
 
 def _viz(env, name: str, path: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "conveyor_twin.nodes.viz_node", "--ros-args",
-                             "-r", f"__node:={name}", "-p", f"rerun_mode:=save={path}",
-                             "-p", f"displacement_magnification:={MAGNIFICATION}",
-                             # a deep queue rides out the scheduler stalls of a loaded 2-core machine
-                             "-p", "queue_depth:=1000", *extra],
-                            cwd=ROOT, env=env, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.nodes.viz_node",
+            "--ros-args",
+            "-r",
+            f"__node:={name}",
+            "-p",
+            f"rerun_mode:=save={path}",
+            "-p",
+            f"displacement_magnification:={MAGNIFICATION}",
+            # a deep queue rides out the scheduler stalls of a loaded 2-core machine
+            "-p",
+            "queue_depth:=1000",
+            *extra,
+        ],
+        cwd=ROOT,
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _stop(proc: subprocess.Popen) -> tuple[int, str]:
@@ -68,12 +89,27 @@ def run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("viz_recording")
     env = private_env(PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     paths = {"default": tmp / "default.rrd", "fast": tmp / "fast.rrd"}
-    viz = {"default": _viz(env, "viz_node", paths["default"]),
-           "fast": _viz(env, "viz_fast", paths["fast"], "-p", "fast_topics:=true")}
+    viz = {
+        "default": _viz(env, "viz_node", paths["default"]),
+        "fast": _viz(env, "viz_fast", paths["fast"], "-p", "fast_topics:=true"),
+    }
     try:
-        twin = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "viz_synthetic_twin.py"),
-                               "--duration", str(DURATION_S), "--rtf", str(RTF), "--wait-fast-topics"],
-                              cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+        twin = subprocess.run(
+            [
+                sys.executable,
+                str(ROOT / "benchmarks" / "viz_synthetic_twin.py"),
+                "--duration",
+                str(DURATION_S),
+                "--rtf",
+                str(RTF),
+                "--wait-fast-topics",
+            ],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     finally:
         stopped = {name: _stop(proc) for name, proc in viz.items()}
     assert twin.returncode == 0, twin.stderr
@@ -121,8 +157,12 @@ def test_sample_counts_are_duration_times_rate(run):
     for name, rec in recordings.items():
         _expect(rec.rows(E.TROUGH, "Transform3D:translation")[0], 50.0, name + " schematic", D)
         _expect(rec.rows(E.FEED, "Points2D:positions")[0], 50.0, name + " feed", D)
-        _expect(rec.scalars(E.DOMINANT_FREQUENCY)[0], 10.0, name + " analysis", D)  # published at 10 Hz
-        _expect(rec.bars(E.SPECTRUM)[0], 4.0, name + " spectrum", D)  # published at 4 Hz, under the 5 Hz cap
+        _expect(
+            rec.scalars(E.DOMINANT_FREQUENCY)[0], 10.0, name + " analysis", D
+        )  # published at 10 Hz
+        _expect(
+            rec.bars(E.SPECTRUM)[0], 4.0, name + " spectrum", D
+        )  # published at 4 Hz, under the 5 Hz cap
         # held values: logged when they arrive (change), then repeated once per 10 Hz slot
         _expect(rec.scalars(E.DRIVE_OUTPUT)[0], 10.0, name + " drive output", D, offset=2)
 
@@ -139,7 +179,10 @@ def test_trough_and_tau_are_the_published_sinusoids(run):
         t, tau = rec.scalars(E.TAU)
         amplitude = truth["tau_ratio"] * A
         # stamps carry whole nanoseconds: a sample may sit up to 1 ns off its k/1000 s
-        assert np.max(np.abs(tau - amplitude * np.sin(w * t - truth["tau_phase_rad"]))) < w * amplitude * 2e-9
+        assert (
+            np.max(np.abs(tau - amplitude * np.sin(w * t - truth["tau_phase_rad"])))
+            < w * amplitude * 2e-9
+        )
         t, v = rec.scalars(E.SPEED_VIBRATORS[1])
         assert np.all(v == w)
 
@@ -150,8 +193,12 @@ def test_schematic_moves_the_trough_by_the_magnified_displacement(run):
     for rec in recordings.values():
         t, moves = rec.rows(E.TROUGH, "Transform3D:translation")
         moves = np.array(moves)[:, 0, :]
-        assert np.allclose(moves[:, 0], MAGNIFICATION * A * math.cos(beta) * np.sin(w * t), atol=1e-8)  # float32
-        assert np.allclose(moves[:, 1], MAGNIFICATION * A * math.sin(beta) * np.sin(w * t), atol=1e-8)
+        assert np.allclose(
+            moves[:, 0], MAGNIFICATION * A * math.cos(beta) * np.sin(w * t), atol=1e-8
+        )  # float32
+        assert np.allclose(
+            moves[:, 1], MAGNIFICATION * A * math.sin(beta) * np.sin(w * t), atol=1e-8
+        )
         t, travel = rec.rows(E.ELIMINATOR, "Transform3D:translation")
         along = np.linalg.norm(np.array(travel)[:, 0, :2], axis=1)
         tau = truth["tau_ratio"] * A * np.sin(w * t - truth["tau_phase_rad"])
@@ -165,7 +212,9 @@ def test_feed_velocity_instantaneous_and_averaged(run):
     # dt apart the mean velocity at the midpoint t is v_mean + v_swing sin(wt) sin(w dt/2) / (w dt/2)
     t, v = recordings["default"].scalars(E.VELOCITY_INSTANT)
     dt = 1.0 / 200.0
-    consecutive = np.isclose(np.mod(t, dt), dt / 2, atol=1e-7)  # a lost sample widens dt (and moves t)
+    consecutive = np.isclose(
+        np.mod(t, dt), dt / 2, atol=1e-7
+    )  # a lost sample widens dt (and moves t)
     assert consecutive.mean() >= 1.0 - LOSS
     u = w * dt / 2
     expected = v_mean + v_swing * np.sin(w * t) * math.sin(u) / u
@@ -206,7 +255,9 @@ def test_analysis_charts_are_the_published_ones(run):
     for rec in recordings.values():
         _, spectra = rec.bars(E.SPECTRUM)
         f, a = spectra[-1]
-        assert np.allclose(a, A * np.exp(-((f - f0) / 1.5) ** 2), rtol=1e-6, atol=1e-12)  # Point32: float32
+        assert np.allclose(
+            a, A * np.exp(-(((f - f0) / 1.5) ** 2)), rtol=1e-6, atol=1e-12
+        )  # Point32: float32
         _, charts = rec.bars(E.CHARACTERISTIC)
         speeds, _ = charts[-1]
         assert len(speeds) == truth["characteristic_points"]

@@ -3,6 +3,7 @@
 Also: the web viewer answers, the node stops its web viewer with it, and bad outputs are one-line
 errors with exit status 2.
 """
+
 import os
 import re
 import signal
@@ -68,8 +69,13 @@ def _proc_net_tcp_listeners(port: int) -> set[str]:
 @pytest.fixture
 def served():
     grpc_port, web_port = _free_port(), _free_port()
-    proc = subprocess.Popen(_viz("rerun_mode:=serve", f"serve_grpc_port:={grpc_port}", f"serve_web_port:={web_port}"),
-                            cwd=ROOT, env=_env(), stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        _viz("rerun_mode:=serve", f"serve_grpc_port:={grpc_port}", f"serve_web_port:={web_port}"),
+        cwd=ROOT,
+        env=_env(),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     url, lines = None, []
     deadline = time.monotonic() + 60.0
     while url is None and time.monotonic() < deadline:
@@ -98,30 +104,47 @@ def test_serve_mode_listens_on_loopback_only(served):
     # the kernel's own table agrees: both ports listen on 127.0.0.1 (0100007F) and nothing else
     assert _proc_net_tcp_listeners(grpc_port) == {"0100007F"}
     assert _proc_net_tcp_listeners(web_port) == {"0100007F"}
-    assert url.startswith(f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc_port}%2Fproxy")
+    assert url.startswith(
+        f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc_port}%2Fproxy"
+    )
     with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=10) as page:
         assert page.status == 200 and b"<html" in page.read(4096).lower()
 
 
 def test_stopping_the_node_stops_its_web_viewer(served):
     proc, _, _, web_port = served
-    web = [c for c in psutil.Process(proc.pid).children(recursive=True)
-           if any(l.laddr.port == web_port for l in c.net_connections(kind="tcp"))]
+    web = [
+        c
+        for c in psutil.Process(proc.pid).children(recursive=True)
+        if any(l.laddr.port == web_port for l in c.net_connections(kind="tcp"))
+    ]
     assert len(web) == 1
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=30) == 0
     assert not web[0].is_running() or web[0].status() == psutil.STATUS_ZOMBIE
 
 
-@pytest.mark.parametrize("params, words", [
-    (("rerun_mode:=bogus",), "rerun_mode item 'bogus' is unknown"),
-    (("rerun_mode:='off,save=/tmp/x.rrd'",), "cannot be combined"),
-    (("rerun_mode:='spawn,serve'", "spawn_port:=9876", "serve_grpc_port:=9876"), "need different ports"),
-])
+@pytest.mark.parametrize(
+    "params, words",
+    [
+        (("rerun_mode:=bogus",), "rerun_mode item 'bogus' is unknown"),
+        (("rerun_mode:='off,save=/tmp/x.rrd'",), "cannot be combined"),
+        (
+            ("rerun_mode:='spawn,serve'", "spawn_port:=9876", "serve_grpc_port:=9876"),
+            "need different ports",
+        ),
+    ],
+)
 def test_bad_outputs_are_one_line_errors(params, words):
-    r = subprocess.run(_viz(*params), cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        _viz(*params), cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 2
-    assert r.stderr.count("\n") == 1 and r.stderr.startswith("viz_node: error: ") and words in r.stderr
+    assert (
+        r.stderr.count("\n") == 1
+        and r.stderr.startswith("viz_node: error: ")
+        and words in r.stderr
+    )
 
 
 def test_a_port_in_use_is_a_one_line_error():
@@ -129,7 +152,15 @@ def test_a_port_in_use_is_a_one_line_error():
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         port = busy.getsockname()[1]
-        r = subprocess.run(_viz("rerun_mode:=serve", f"serve_grpc_port:={port}", f"serve_web_port:={_free_port()}"),
-                           cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=60)
+        r = subprocess.run(
+            _viz(
+                "rerun_mode:=serve", f"serve_grpc_port:={port}", f"serve_web_port:={_free_port()}"
+            ),
+            cwd=ROOT,
+            env=_env(),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     assert r.returncode == 2
     assert r.stderr.startswith(f"viz_node: error: serve_grpc_port 127.0.0.1:{port} cannot be used")

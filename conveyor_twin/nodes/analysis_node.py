@@ -8,6 +8,7 @@ measured (latched), and ``/diagnostics``. Outputs are stamped with the node cloc
 under use_sim_time); /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
 Interfaces: docs/architecture.md.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,12 +57,16 @@ class AnalysisNode(TwinNode):
         self._pub_transport = self.create_publisher(TwistStamped, I.TRANSPORT_VELOCITY, 10)
         self._pub_spectrum = self.create_publisher(PolygonStamped, I.SPECTRUM, 10)
         # The characteristic is a result, not a stream: a late subscriber gets the last one.
-        self._pub_characteristic = self.create_publisher(PolygonStamped, I.CHARACTERISTIC, I.latched_qos())
+        self._pub_characteristic = self.create_publisher(
+            PolygonStamped, I.CHARACTERISTIC, I.latched_qos()
+        )
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
-        inputs = BatchedInput(self, {"displacement": self._on_trough_table,
-                                     "particles": self._on_particle_table})
-        inputs.spec("displacement", Vector3Stamped, I.TROUGH_DISPLACEMENT, _SENSOR,
-                    self._on_displacement)
+        inputs = BatchedInput(
+            self, {"displacement": self._on_trough_table, "particles": self._on_particle_table}
+        )
+        inputs.spec(
+            "displacement", Vector3Stamped, I.TROUGH_DISPLACEMENT, _SENSOR, self._on_displacement
+        )
         inputs.spec("particles", PoseArray, I.FEED_PARTICLES, _SENSOR, self._on_particles)
         self.create_subscription(Float64, I.OUTPUT_FREQUENCY, self._on_drive_frequency, 10)
 
@@ -76,20 +81,27 @@ class AnalysisNode(TwinNode):
         # Wall clock: processing and health reports must go on when simulation time stalls.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(_FLUSH_PERIOD_S, self._flush, clock=steady)
-        self.create_timer(self._values["diagnostics_period_s"], self._publish_diagnostics, clock=steady)
+        self.create_timer(
+            self._values["diagnostics_period_s"], self._publish_diagnostics, clock=steady
+        )
         c = self._pipeline.config
         self.get_logger().info(
             f"camera {c.camera_rate_hz:g} Hz ({c.camera_sampling}, noise {c.noise_std_m:g} m), "
-            f"{c.window_s:g} s windows with {c.window_overlap:g} overlap, {c.taper} taper")
+            f"{c.window_s:g} s windows with {c.window_overlap:g} overlap, {c.taper} taper"
+        )
 
     def _reconfigure(self, changes: dict[str, Any]) -> None:
         values = {**self._values, **changes}
-        config = AnalysisConfig.from_params(values)  # a ConfigError refuses the change with its message
+        config = AnalysisConfig.from_params(
+            values
+        )  # a ConfigError refuses the change with its message
         self._flush()
         self._pipeline.configure(config)
         self._restarts_reported.clear()
         self._values = values
-        self.get_logger().info(f"reconfigured ({', '.join(sorted(changes))}); the camera records restart")
+        self.get_logger().info(
+            f"reconfigured ({', '.join(sorted(changes))}); the camera records restart"
+        )
 
     # --- inputs -----------------------------------------------------------------------------------
     def _on_displacement(self, msg: Vector3Stamped) -> None:
@@ -114,13 +126,15 @@ class AnalysisNode(TwinNode):
 
     def _on_particle_table(self, table: np.ndarray) -> None:
         self._flush_feed()
-        self._take_particles(table[:, 0], table[:, 1:1 + N_PARTICLES])
+        self._take_particles(table[:, 0], table[:, 1 : 1 + N_PARTICLES])
 
     def _on_drive_frequency(self, msg: Float64) -> None:
         event = self._guarded(self._pipeline.add_drive_frequency, self._now_s(), msg.data)
         if event:
-            self.get_logger().info(f"ramp-down {event} at {msg.data:.3f} Hz output; characteristic has "
-                                   f"{self._pipeline.characteristic.points} points")
+            self.get_logger().info(
+                f"ramp-down {event} at {msg.data:.3f} Hz output; characteristic has "
+                f"{self._pipeline.characteristic.points} points"
+            )
         self._publish_characteristic_if_changed()
 
     def _flush(self) -> None:
@@ -186,13 +200,19 @@ class AnalysisNode(TwinNode):
             msg = Vector3Stamped()
             msg.header.stamp = stamp
             # REP-103: the angle on the topic in radians
-            msg.vector.x, msg.vector.y, msg.vector.z = e.frequency_hz, e.amplitude_m, math.radians(e.direction_deg)
+            msg.vector.x, msg.vector.y, msg.vector.z = (
+                e.frequency_hz,
+                e.amplitude_m,
+                math.radians(e.direction_deg),
+            )
             self._pub_vibration.publish(msg)
         last = estimates[-1]
         spectrum = PolygonStamped()
         spectrum.header.stamp = stamp
-        spectrum.polygon.points = [Point32(x=float(f), y=float(a), z=0.0)
-                                   for f, a in zip(last.spectrum_frequencies_hz, last.spectrum_amplitude_m)]
+        spectrum.polygon.points = [
+            Point32(x=float(f), y=float(a), z=0.0)
+            for f, a in zip(last.spectrum_frequencies_hz, last.spectrum_amplitude_m)
+        ]
         self._pub_spectrum.publish(spectrum)
 
     def _publish_characteristic_if_changed(self) -> None:
@@ -202,8 +222,10 @@ class AnalysisNode(TwinNode):
         curve = self._pipeline.curve()
         msg = PolygonStamped()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.polygon.points = [Point32(x=float(w), y=float(a), z=0.0)
-                              for w, a in zip(curve.speed_rad_s, curve.amplitude_m)]
+        msg.polygon.points = [
+            Point32(x=float(w), y=float(a), z=0.0)
+            for w, a in zip(curve.speed_rad_s, curve.amplitude_m)
+        ]
         self._pub_characteristic.publish(msg)
 
     def _check_nyquist(self) -> None:
@@ -225,8 +247,10 @@ class AnalysisNode(TwinNode):
             level, message = DiagnosticStatus.WARN, check.message()
         elif sweep is not None and sweep > p.frequency_resolution_hz:
             level = DiagnosticStatus.WARN
-            message = (f"ramp too fast for the window: {sweep:.3g} Hz swept per window, resolution "
-                       f"{p.frequency_resolution_hz:.3g} Hz (slow the drive's deceleration)")
+            message = (
+                f"ramp too fast for the window: {sweep:.3g} Hz swept per window, resolution "
+                f"{p.frequency_resolution_hz:.3g} Hz (slow the drive's deceleration)"
+            )
         elif p.trough.camera.frames_taken == 0:
             level, message = DiagnosticStatus.OK, f"waiting for {I.TROUGH_DISPLACEMENT}"
         elif values["window_state"] == "filling":
@@ -235,16 +259,23 @@ class AnalysisNode(TwinNode):
         else:
             v = p.last_vibration
             level = DiagnosticStatus.OK
-            message = (f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
-                       f"{v.direction_deg:.1f} deg" if v else "ready")
+            message = (
+                f"ready: {v.frequency_hz:.3f} Hz, {v.amplitude_m * 1e3:.3f} mm at "
+                f"{v.direction_deg:.1f} deg"
+                if v
+                else "ready"
+            )
         clock = self._clock_watch.observe(self._now_s(), time.monotonic(), self.get_logger())
         if clock.stale:
             level, message = DiagnosticStatus.STALE, f"{clock.describe()}; results not current"
         values["clock_still_s"] = f"{clock.still_for_s:.1f}"
-        values["trough_input_age_s"] = f"{time.monotonic() - self._last_input_wall_s:.3f}"  # wall clock; nan: never
+        values["trough_input_age_s"] = (
+            f"{time.monotonic() - self._last_input_wall_s:.3f}"  # wall clock; nan: never
+        )
         values["last_error"] = self._last_error
-        self._pub_diagnostics.publish(I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "camera", level, message,
-                                                    values.items()))
+        self._pub_diagnostics.publish(
+            I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "camera", level, message, values.items())
+        )
 
 
 def main(args=None):

@@ -7,6 +7,7 @@ columns; ``runner.samples.COLUMNS``), the tables follow each other row-major in 
 The data go in and out as one buffer copy: building or reading them costs no Python work per
 sample. :class:`BatchedInput` is how a node of the twin reads them.
 """
+
 from __future__ import annotations
 
 import array
@@ -24,8 +25,9 @@ def fill(msg: Float64MultiArray, tables: Mapping[str, np.ndarray]) -> Float64Mul
     """Put ``{stream: (rows, columns)}`` into ``msg`` in place."""
     dims = msg.layout.dim
     if [d.label for d in dims] != [_label(s) for s in tables]:
-        dims[:] = [MultiArrayDimension(label=_label(s), size=0, stride=len(COLUMNS[s]))
-                   for s in tables]
+        dims[:] = [
+            MultiArrayDimension(label=_label(s), size=0, stride=len(COLUMNS[s])) for s in tables
+        ]
     for d, table in zip(dims, tables.values()):
         d.size = len(table)
     data = np.concatenate([np.ravel(t) for t in tables.values()]) if tables else np.empty(0)
@@ -46,11 +48,13 @@ def read(msg: Float64MultiArray) -> dict[str, np.ndarray]:
         stream = d.label.partition(":")[0]
         stop = start + d.size * d.stride
         if stream in COLUMNS and d.stride != len(COLUMNS[stream]):
-            raise ValueError(f"table '{stream}' has {d.stride} columns; expected "
-                             f"{len(COLUMNS[stream])}")
+            raise ValueError(
+                f"table '{stream}' has {d.stride} columns; expected {len(COLUMNS[stream])}"
+            )
         if stop > len(data):
-            raise ValueError(f"table '{stream}' of {d.size} x {d.stride} runs past the "
-                             f"{len(data)} values")
+            raise ValueError(
+                f"table '{stream}' of {d.size} x {d.stride} runs past the {len(data)} values"
+            )
         if stream in COLUMNS:
             out[stream] = data[start:stop].reshape(d.size, d.stride)
         start = stop
@@ -79,27 +83,31 @@ class BatchedInput:
 
     def spec(self, stream: str, msg_type, topic: str, qos, callback: Callable) -> None:
         """Read ``topic`` (stamped messages of ``stream``) with ``callback`` until batches come."""
+
         def taken(msg) -> None:
             stamp = msg.header.stamp
             latest = self._latest_s
             latest[stream] = max(latest[stream], stamp.sec + stamp.nanosec * 1e-9)
             callback(msg)
+
         self._spec.append(self._node.create_subscription(msg_type, topic, taken, qos))
 
     def _on_batch(self, msg: Float64MultiArray) -> None:
         try:
             tables = read(msg)
         except ValueError as exc:
-            self._node.get_logger().warning(f"{I.BATCHED}: dropped ({exc})",
-                                            throttle_duration_sec=10.0)
+            self._node.get_logger().warning(
+                f"{I.BATCHED}: dropped ({exc})", throttle_duration_sec=10.0
+            )
             return
         if not self.batched:
             self.batched = True
             for subscription in self._spec:
                 self._node.destroy_subscription(subscription)
             self._spec = []
-            tables = {s: t[t[:, 0] > self._latest_s[s]] for s, t in tables.items()
-                      if s in self._latest_s}
+            tables = {
+                s: t[t[:, 0] > self._latest_s[s]] for s, t in tables.items() if s in self._latest_s
+            }
         for stream, on_table in self._on_table.items():
             table = tables.get(stream)
             if table is not None and len(table):

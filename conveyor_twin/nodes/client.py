@@ -77,7 +77,7 @@ class TwinClient:
             )
         if not self.spin_until(client.services_are_ready):
             raise TwinUnreachable(
-                f"{self.fqn(node_name)} has no parameter services within " f"{self.timeout_s:g} s"
+                f"{self.fqn(node_name)} has no parameter services within {self.timeout_s:g} s"
             )
         return client
 

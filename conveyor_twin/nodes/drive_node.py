@@ -9,6 +9,7 @@ every ``heartbeat_period_s`` while they hold (the supply is the sim's heartbeat)
 With ``modbus_enabled`` the same drive is also served over Modbus TCP (``drive.modbus_server``;
 register map: docs/modbus.md). Interfaces: docs/architecture.md.
 """
+
 from __future__ import annotations
 
 import collections
@@ -65,7 +66,8 @@ class DriveNode(TwinNode):
         for qos in (I.latched_qos(), I.reliable_qos(10)):
             self.create_subscription(Float64, I.FREQUENCY_SETPOINT, self._on_setpoint_message, qos)
         BatchedInput(self, {"joint_state": self._on_joint_table}).spec(
-            "joint_state", JointState, I.JOINT_STATES, 10, self._on_joint_states)
+            "joint_state", JointState, I.JOINT_STATES, 10, self._on_joint_states
+        )
         for command in (self._vfd.start, self._vfd.stop, self._vfd.reset_fault):
             service = I.DRIVE_SERVICES[command.__name__.replace("_", "-")]
             self.create_service(Trigger, service, self._service(command))
@@ -73,15 +75,22 @@ class DriveNode(TwinNode):
         self.create_timer(1.0 / values["update_rate_hz"], self._tick)
         self._clock_watch = ClockWatchdog(values["clock_timeout_s"], time.monotonic())
         # Wall clock: health reports must keep coming when simulation time stalls.
-        self.create_timer(values["diagnostics_period_s"], self._publish_diagnostics,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(
+            values["diagnostics_period_s"],
+            self._publish_diagnostics,
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
         c = self._vfd.config
-        state = (f"running at {self._vfd.output_frequency_hz:g} Hz" if self._vfd.running
-                 else "stopped (call drive/start)")
+        state = (
+            f"running at {self._vfd.output_frequency_hz:g} Hz"
+            if self._vfd.running
+            else "stopped (call drive/start)"
+        )
         self.get_logger().info(
             f"VFD ready: {c.min_frequency_hz:g}-{c.max_frequency_hz:g} Hz, accel {c.accel_time_s:g} s, "
             f"decel {c.decel_time_s:g} s, skip bands {[list(b) for b in c.bands]} Hz, {c.pole_pairs} pole pairs; "
-            f"{state}")
+            f"{state}"
+        )
         self._modbus = modbus_server.start_from_params(self._vfd, self.get_logger(), values)
 
     # --- inputs -----------------------------------------------------------------------------------
@@ -100,25 +109,40 @@ class DriveNode(TwinNode):
             return
         c = self._vfd.config
         if result.clamped:
-            self.get_logger().warn(f"frequency setpoint {result.requested_hz:g} Hz is above max_frequency_hz "
-                                   f"{c.max_frequency_hz:g} Hz; clamped to {result.reference_hz:g} Hz")
+            self.get_logger().warn(
+                f"frequency setpoint {result.requested_hz:g} Hz is above max_frequency_hz "
+                f"{c.max_frequency_hz:g} Hz; clamped to {result.reference_hz:g} Hz"
+            )
         band = c.skip_band_containing(result.reference_hz)
         # Once per band entered: a slow sweep sends many references through the same band.
         if band is not None and band != self._reference_band:
-            self.get_logger().info(f"frequency setpoint {result.reference_hz:g} Hz lies in the skip band "
-                                   f"[{band[0]:g}, {band[1]:g}] Hz; the output is held at the band edge")
+            self.get_logger().info(
+                f"frequency setpoint {result.reference_hz:g} Hz lies in the skip band "
+                f"[{band[0]:g}, {band[1]:g}] Hz; the output is held at the band edge"
+            )
         self._reference_band = band
 
     def _on_joint_states(self, msg: JointState) -> None:
-        self._measure({name: abs(msg.velocity[i]) for i, name in enumerate(msg.name)
-                       if name in I.VIBRATOR_JOINTS and i < len(msg.velocity)
-                       and math.isfinite(msg.velocity[i])})
+        self._measure(
+            {
+                name: abs(msg.velocity[i])
+                for i, name in enumerate(msg.name)
+                if name in I.VIBRATOR_JOINTS
+                and i < len(msg.velocity)
+                and math.isfinite(msg.velocity[i])
+            }
+        )
 
     def _on_joint_table(self, table) -> None:
         # the drive keeps only the latest measurement: the chunk's last sample is what counts
         last = dict(zip(JOINT_STATE_COLUMNS, table[-1].tolist()))
-        self._measure({name: abs(last[f"{name}_velocity"]) for name in I.VIBRATOR_JOINTS
-                       if math.isfinite(last[f"{name}_velocity"])})
+        self._measure(
+            {
+                name: abs(last[f"{name}_velocity"])
+                for name in I.VIBRATOR_JOINTS
+                if math.isfinite(last[f"{name}_velocity"])
+            }
+        )
 
     def _measure(self, speeds: dict[str, float]) -> None:
         if speeds:
@@ -138,6 +162,7 @@ class DriveNode(TwinNode):
             else:
                 self.get_logger().warn(f"{command.__name__}: {outcome.message}")
             return response
+
         return callback
 
     # --- outputs ----------------------------------------------------------------------------------
@@ -151,14 +176,20 @@ class DriveNode(TwinNode):
         fault_before = self._vfd.fault
         self._vfd.step(dt)
         if self._vfd.fault is not None and fault_before is None:
-            self.get_logger().error(f"fault '{self._vfd.fault.value}': {self._vfd.fault_detail}; output off "
-                                    "(motors coast), call drive/reset_fault")
+            self.get_logger().error(
+                f"fault '{self._vfd.fault.value}': {self._vfd.fault_detail}; output off "
+                "(motors coast), call drive/reset_fault"
+            )
         v = self._vfd
         output = (v.output_frequency_hz, v.synchronous_speed_rad_s, v.breakdown_speed_rad_s)
         sent = self._last_sent
         # an unchanged output is a heartbeat: it need not go out at every update
-        if (sent is not None and output == self._sent_output and not now < sent
-                and (now - sent).nanoseconds < self._heartbeat_ns):
+        if (
+            sent is not None
+            and output == self._sent_output
+            and not now < sent
+            and (now - sent).nanoseconds < self._heartbeat_ns
+        ):
             return
         self._last_sent, self._sent_output = now, output
         self._m_frequency.data = output[0]
@@ -178,14 +209,19 @@ class DriveNode(TwinNode):
         elif v.held_at_skip_band:
             level, message = DiagnosticStatus.WARN, f"{state.value}, held at a skip band edge"
         elif v.running and v.output_frequency_hz > 0.0 and v.measured_speed_rad_s is None:
-            level, message = DiagnosticStatus.WARN, f"{state.value}, no vibrator speed: stall " \
-                                                    "supervision suspended"
+            level, message = (
+                DiagnosticStatus.WARN,
+                f"{state.value}, no vibrator speed: stall supervision suspended",
+            )
         else:
             level, message = DiagnosticStatus.OK, state.value
         now_s = self.get_clock().now().nanoseconds * 1e-9
         clock = self._clock_watch.observe(now_s, time.monotonic(), self.get_logger())
         if clock.stale:
-            level, message = DiagnosticStatus.STALE, f"{clock.describe()}; last state {state.value}"
+            level, message = (
+                DiagnosticStatus.STALE,
+                f"{clock.describe()}; last state {state.value}",
+            )
         speed, slip = v.measured_speed_rad_s, v.slip
         values = (
             ("state", state.value),
@@ -200,9 +236,9 @@ class DriveNode(TwinNode):
             ("slip", "" if slip is None else f"{slip:.4f}"),
             ("clock_still_s", f"{clock.still_for_s:.1f}"),
         )
-        self._pub_diagnostics.publish(I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "vfd", level, message,
-                                                    values))
-
+        self._pub_diagnostics.publish(
+            I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "vfd", level, message, values)
+        )
 
     def destroy_node(self) -> None:
         if self._modbus is not None:

@@ -16,6 +16,7 @@ A node module uses it as::
 
 where ``MyNode(defaults)`` declares ``node_main.with_defaults(MY_PARAMS, defaults)``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -68,8 +69,13 @@ def resolved_name(node_name: str, argv: Sequence[str]) -> tuple[str, str]:
     return namespace, name
 
 
-def file_values(path: str | Path, node_name: str, specs: Iterable[ParamSpec],
-                check: Check | None = None, namespace: str = "") -> dict[str, Any]:
+def file_values(
+    path: str | Path,
+    node_name: str,
+    specs: Iterable[ParamSpec],
+    check: Check | None = None,
+    namespace: str = "",
+) -> dict[str, Any]:
     """The validated values a parameters file sets for ``node_name`` in ``namespace``."""
     where = f"{Path(path).name}: "
     specs = list(specs)
@@ -86,7 +92,9 @@ def file_values(path: str | Path, node_name: str, specs: Iterable[ParamSpec],
     return {k: validated[k] for k in values}
 
 
-def shipped_defaults(node_name: str, specs: Iterable[ParamSpec], check: Check | None = None) -> dict[str, Any]:
+def shipped_defaults(
+    node_name: str, specs: Iterable[ParamSpec], check: Check | None = None
+) -> dict[str, Any]:
     """The node's values in the shipped parameters file ({} when none is installed).
 
     They are the node's defaults in every namespace: this file is read here, not handed to rcl
@@ -99,10 +107,15 @@ def shipped_defaults(node_name: str, specs: Iterable[ParamSpec], check: Check | 
     return file_values(path, node_name, specs, check)
 
 
-def with_defaults(specs: Iterable[ParamSpec], defaults: Mapping[str, Any] | None) -> list[ParamSpec]:
+def with_defaults(
+    specs: Iterable[ParamSpec], defaults: Mapping[str, Any] | None
+) -> list[ParamSpec]:
     """``specs`` with their defaults replaced by ``defaults`` where given."""
     defaults = defaults or {}
-    return [dataclasses.replace(s, default=defaults[s.name]) if s.name in defaults else s for s in specs]
+    return [
+        dataclasses.replace(s, default=defaults[s.name]) if s.name in defaults else s
+        for s in specs
+    ]
 
 
 def fail(node_name: str, message: str) -> NoReturn:
@@ -110,8 +123,13 @@ def fail(node_name: str, message: str) -> NoReturn:
     sys.exit(2)
 
 
-def run(node_name: str, specs: Sequence[ParamSpec], make_node: Callable[[dict[str, Any]], Any],
-        args: Sequence[str] | None = None, check: Check | None = None) -> None:
+def run(
+    node_name: str,
+    specs: Sequence[ParamSpec],
+    make_node: Callable[[dict[str, Any]], Any],
+    args: Sequence[str] | None = None,
+    check: Check | None = None,
+) -> None:
     """Check parameters, ``rclpy.init``, spin ``make_node(shipped_defaults)``, shut down cleanly."""
     import rclpy
     from rclpy.executors import ExternalShutdownException

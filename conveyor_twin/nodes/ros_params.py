@@ -1,19 +1,29 @@
 """ParamSpec -> rclpy parameters: declare with descriptors, validate changes in one place."""
+
 from __future__ import annotations
 
 from typing import Any, Callable, Iterable, Mapping
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.node import Node
 
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.files import ROS_OWNED
 from conveyor_twin.params.spec import ParamSpec, validate_value
 
-_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
-              bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
-              list: ParameterType.PARAMETER_DOUBLE_ARRAY}
+_ROS_TYPES = {
+    float: ParameterType.PARAMETER_DOUBLE,
+    int: ParameterType.PARAMETER_INTEGER,
+    bool: ParameterType.PARAMETER_BOOL,
+    str: ParameterType.PARAMETER_STRING,
+    list: ParameterType.PARAMETER_DOUBLE_ARRAY,
+}
 
 
 def _from_ros(spec: ParamSpec, value: Any) -> Any:
@@ -25,14 +35,21 @@ def _from_ros(spec: ParamSpec, value: Any) -> Any:
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """The spec as rclpy sees it: type, description, read-only and the range (what describe shows)."""
-    d = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.kind],
-                            description=spec.description + (f" [{spec.symbol}]" if spec.symbol else ""),
-                            additional_constraints=f"allowed: {spec.allowed()}",
-                            read_only=not spec.dynamic)
+    d = ParameterDescriptor(
+        name=spec.name,
+        type=_ROS_TYPES[spec.kind],
+        description=spec.description + (f" [{spec.symbol}]" if spec.symbol else ""),
+        additional_constraints=f"allowed: {spec.allowed()}",
+        read_only=not spec.dynamic,
+    )
     if spec.kind is float and spec.minimum is not None and spec.maximum is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(spec.minimum), to_value=float(spec.maximum))]
+        d.floating_point_range = [
+            FloatingPointRange(from_value=float(spec.minimum), to_value=float(spec.maximum))
+        ]
     elif spec.kind is int and spec.minimum is not None and spec.maximum is not None:
-        d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)]
+        d.integer_range = [
+            IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)
+        ]
     return d
 
 
@@ -52,7 +69,9 @@ def declare_and_read(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
         try:
             param = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         except Exception as exc:  # noqa: BLE001 - rclpy raises several types for a wrongly typed override
-            raise ConfigError(f"parameter '{spec.name}': {exc}; allowed: {spec.allowed()}") from None
+            raise ConfigError(
+                f"parameter '{spec.name}': {exc}; allowed: {spec.allowed()}"
+            ) from None
         values[spec.name] = validate_value(spec, _from_ros(spec, param.value))
     return values
 
@@ -64,8 +83,10 @@ def refusal(node_fqn: str, by_name: Mapping[str, ParamSpec], params) -> str | No
         if spec is None:
             if p.name in ROS_OWNED:
                 continue
-            return (f"parameter '{p.name}' is not a parameter of {node_fqn}; known: "
-                    f"{', '.join(sorted(by_name))}")
+            return (
+                f"parameter '{p.name}' is not a parameter of {node_fqn}; known: "
+                f"{', '.join(sorted(by_name))}"
+            )
         if not spec.dynamic:
             return f"parameter '{p.name}' cannot change while the node runs (read-only)"
         try:
@@ -75,8 +96,9 @@ def refusal(node_fqn: str, by_name: Mapping[str, ParamSpec], params) -> str | No
     return None
 
 
-def on_change(node: Node, specs: Iterable[ParamSpec],
-              apply: Callable[[Mapping[str, Any]], None]) -> None:
+def on_change(
+    node: Node, specs: Iterable[ParamSpec], apply: Callable[[Mapping[str, Any]], None]
+) -> None:
     """Judge every set-parameters request with the ParamSpec validator, then ``apply(changes)``.
 
     ``apply`` may raise :class:`ConfigError` to refuse a combination; its message is the reason.
@@ -96,8 +118,11 @@ def on_change(node: Node, specs: Iterable[ParamSpec],
     node.set_parameters_atomically = set_parameters_atomically
 
     def callback(params) -> SetParametersResult:
-        changes = {p.name: validate_value(by_name[p.name], _from_ros(by_name[p.name], p.value))
-                   for p in params if p.name in by_name}
+        changes = {
+            p.name: validate_value(by_name[p.name], _from_ros(by_name[p.name], p.value))
+            for p in params
+            if p.name in by_name
+        }
         if changes:
             try:
                 apply(changes)

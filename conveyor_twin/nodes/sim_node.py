@@ -12,6 +12,7 @@ are the true speeds. A topic nobody reads is not built or published; the twin's 
 ``batched/samples`` instead (every ``batch_period_s``; ``nodes/batched.py``). Interfaces:
 docs/architecture.md.
 """
+
 from __future__ import annotations
 
 import math
@@ -70,25 +71,42 @@ class SimNode(Node):
             # Deep enough for a whole burst (a group of chunks when fast-forwarding): a shallow
             # writer history would drop most of it.
             depth = max(10, 2 * plan.burst[stream] * group_chunks)
-            return QoSProfile(depth=depth, reliability=reliability,
-                              durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+            return QoSProfile(
+                depth=depth,
+                reliability=reliability,
+                durability=DurabilityPolicy.VOLATILE,
+                history=HistoryPolicy.KEEP_LAST,
+            )
 
         best, reliable = ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE
         self._pub_clock = self.create_publisher(Clock, "/clock", qos("clock", reliable))
-        self._pub_displacement = self.create_publisher(Vector3Stamped, "trough/displacement",
-                                                       qos("displacement", best))
-        self._pub_tau = self.create_publisher(JointState, "eliminator/tau", qos("displacement", best))
-        self._pub_feed_velocity = self.create_publisher(TwistStamped, "feed/velocity",
-                                                        qos("displacement", best))
-        self._pub_joints = self.create_publisher(JointState, "joint_states", qos("joint_state", reliable))
-        self._pub_foundation = self.create_publisher(WrenchStamped, "foundation/force",
-                                                     qos("joint_state", best))
-        self._pub_particles = self.create_publisher(PoseArray, "feed/particles", qos("particles", best))
+        self._pub_displacement = self.create_publisher(
+            Vector3Stamped, "trough/displacement", qos("displacement", best)
+        )
+        self._pub_tau = self.create_publisher(
+            JointState, "eliminator/tau", qos("displacement", best)
+        )
+        self._pub_feed_velocity = self.create_publisher(
+            TwistStamped, "feed/velocity", qos("displacement", best)
+        )
+        self._pub_joints = self.create_publisher(
+            JointState, "joint_states", qos("joint_state", reliable)
+        )
+        self._pub_foundation = self.create_publisher(
+            WrenchStamped, "foundation/force", qos("joint_state", best)
+        )
+        self._pub_particles = self.create_publisher(
+            PoseArray, "feed/particles", qos("particles", best)
+        )
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._pub_batched = self.create_publisher(Float64MultiArray, I.BATCHED, I.batched_qos())
         self.create_subscription(JointState, "drive/motor_supply", self._on_supply, _LATCHED)
-        for name, handler in (("pause", runner.pause), ("resume", runner.resume), ("step", runner.step),
-                              ("reset", self._reset)):
+        for name, handler in (
+            ("pause", runner.pause),
+            ("resume", runner.resume),
+            ("step", runner.step),
+            ("reset", self._reset),
+        ):
             self.create_service(Trigger, f"sim/{name}", self._service(name, handler))
         on_change(self, SIM_PARAMS, self._on_parameters)
         self._make_messages()
@@ -99,16 +117,23 @@ class SimNode(Node):
 
         self._last_report = (time.monotonic(), 0.0, 0.0)  # wall, integrated s, slipped s
         # Wall clock: health reports must keep coming when simulation time stalls.
-        self.create_timer(self._diagnostics_period_s, self._publish_diagnostics,
-                          clock=RclClock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(
+            self._diagnostics_period_s,
+            self._publish_diagnostics,
+            clock=RclClock(clock_type=ClockType.STEADY_TIME),
+        )
         sim = runner.sim
         self._publish_clock(sim.time_s)
-        start = (f"presynchronised at {runner.initial_speed_rad_s:g} rad/s" if runner.initial_speed_rad_s > 0
-                 else "at rest, motors unpowered until drive/motor_supply")
+        start = (
+            f"presynchronised at {runner.initial_speed_rad_s:g} rad/s"
+            if runner.initial_speed_rad_s > 0
+            else "at rest, motors unpowered until drive/motor_supply"
+        )
         self.get_logger().info(
             f"simulation ready: {sim.scheme}, dt {sim.dt:g} s, {sim.n_sub} sub-steps, chunks of "
             f"{plan.chunk_s:g} s, real-time factor {runner.pacer.real_time_factor:g}, feed "
-            f"{sim.feed_mass_kg:g} kg, {sim.values['excitation_n']} N; {start}")
+            f"{sim.feed_mass_kg:g} kg, {sim.values['excitation_n']} N; {start}"
+        )
         self._worker = threading.Thread(target=self._work, name="sim_worker", daemon=True)
         self._worker.start()
 
@@ -141,6 +166,7 @@ class SimNode(Node):
             # held chunks go out as they were (before a reset, a new feed mass or a pause)
             self._flush()
             return run()
+
         return self._runner.ask(published_first, wait)
 
     def _service(self, name, handler):
@@ -148,23 +174,29 @@ class SimNode(Node):
             response.success, response.message = self._ask(handler)
             self.get_logger().info(f"sim/{name}: {response.message}")
             return response
+
         return callback
 
     def _on_supply(self, msg: JointState) -> None:
         speeds = dict(zip(msg.name, msg.velocity))
         if not all(n in speeds for n in SUPPLY_NAMES):
-            self.get_logger().warning(f"drive/motor_supply refused: names {list(msg.name)} with "
-                                      f"{len(msg.velocity)} velocities; expected {list(SUPPLY_NAMES)}",
-                                      throttle_duration_sec=5.0)
+            self.get_logger().warning(
+                f"drive/motor_supply refused: names {list(msg.name)} with "
+                f"{len(msg.velocity)} velocities; expected {list(SUPPLY_NAMES)}",
+                throttle_duration_sec=5.0,
+            )
             return
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        self._runner.set_supply(float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]]), stamp)
+        self._runner.set_supply(
+            float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]]), stamp
+        )
 
     def _on_parameters(self, changes: Mapping[str, Any]) -> None:
         def apply() -> tuple[bool, str]:
             reply = self._runner.apply_changes(changes)
             self.get_logger().info(reply[1])
             return reply
+
         self._ask(apply, wait=False)
 
     # --- outputs ---------------------------------------------------------------------------------------
@@ -185,11 +217,15 @@ class SimNode(Node):
         self._m_batched = Float64MultiArray()
         #: each stream's SPEC topics (publisher, reused message)
         self._spec = {
-            "displacement": ((self._pub_displacement, self._m_displacement),
-                             (self._pub_tau, self._m_tau),
-                             (self._pub_feed_velocity, self._m_velocity)),
-            "joint_state": ((self._pub_joints, self._m_joints),
-                            (self._pub_foundation, self._m_foundation)),
+            "displacement": (
+                (self._pub_displacement, self._m_displacement),
+                (self._pub_tau, self._m_tau),
+                (self._pub_feed_velocity, self._m_velocity),
+            ),
+            "joint_state": (
+                (self._pub_joints, self._m_joints),
+                (self._pub_foundation, self._m_foundation),
+            ),
             "particles": ((self._pub_particles, self._m_particles),),
         }
 
@@ -218,7 +254,9 @@ class SimNode(Node):
         if self._held:
             self._publish_samples()
         if self._unbatched and (complete or self._spans_batch(self._unbatched_chunks)):
-            tables = {s: np.concatenate([u[s] for u in self._unbatched]) for s in I.BATCHED_STREAMS}
+            tables = {
+                s: np.concatenate([u[s] for u in self._unbatched]) for s in I.BATCHED_STREAMS
+            }
             self._unbatched, self._unbatched_chunks = [], 0
             self._pub_batched.publish(batched_msg.fill(self._m_batched, tables))
 
@@ -227,8 +265,10 @@ class SimNode(Node):
         chunks, self._held = len(self._held), []
         runner = self._runner
         # nobody reads a topic: nothing to build (checked per flush, so a new reader gets the next)
-        read = {s: [(p, m) for p, m in outs if p.get_subscription_count()]
-                for s, outs in self._spec.items()}
+        read = {
+            s: [(p, m) for p, m in outs if p.get_subscription_count()]
+            for s, outs in self._spec.items()
+        }
         batched = I.BATCHED_STREAMS if self._pub_batched.get_subscription_count() else ()
         tables = samples.tables(runner, record, {"clock", *batched, *(s for s in read if read[s])})
         if runner.pacer.real_time_factor == 0.0:
@@ -271,12 +311,13 @@ class SimNode(Node):
         for publisher, msg in publishers:
             publisher.publish(msg)
 
-    def _publish_joints(self, row: list[float], effort: np.ndarray, force: np.ndarray,
-                        publishers) -> None:
+    def _publish_joints(
+        self, row: list[float], effort: np.ndarray, force: np.ndarray, publishers
+    ) -> None:
         t_s = row[0]
         m = self._m_joints
         _stamp(m.header.stamp, t_s)
-        m.position, m.velocity, m.effort = row[1:1 + L.N_Q], row[1 + L.N_Q:], effort.tolist()
+        m.position, m.velocity, m.effort = row[1 : 1 + L.N_Q], row[1 + L.N_Q :], effort.tolist()
         m = self._m_foundation
         _stamp(m.header.stamp, t_s)
         m.wrench.force.x, m.wrench.force.z = float(force[0]), float(force[1])
@@ -287,7 +328,7 @@ class SimNode(Node):
         m = self._m_particles
         _stamp(m.header.stamp, row[0])
         n = L.N_PARTICLES
-        for pose, x, z in zip(m.poses, row[1:1 + n], row[1 + n:]):
+        for pose, x, z in zip(m.poses, row[1 : 1 + n], row[1 + n :]):
             pose.position.x, pose.position.z = x, z
         for publisher, msg in publishers:
             publisher.publish(msg)
@@ -300,13 +341,24 @@ class SimNode(Node):
         self._last_report = (now, runner.integrated_s, pacer.slipped_s)
         achieved = (runner.integrated_s - integrated0) / (now - wall0) if now > wall0 else 0.0
         if self._worker_error:
-            state, level, message = "stopped", 2, f"simulation worker stopped: {self._worker_error}"
+            state, level, message = (
+                "stopped",
+                2,
+                f"simulation worker stopped: {self._worker_error}",
+            )
         else:
-            state, level, message = runner.health(achieved, pacer.slipped_s - slipped0, now - wall0)
-        status = DiagnosticStatus(name=I.status_name(self.get_fully_qualified_name(), I.STATUS_WHAT[NODE_NAME]),
-                                  hardware_id="simulation",
-                                  level=bytes([level]), message=message)
-        status.values = [KeyValue(key=k, value=v) for k, v in runner.status_values(state, achieved)]
+            state, level, message = runner.health(
+                achieved, pacer.slipped_s - slipped0, now - wall0
+            )
+        status = DiagnosticStatus(
+            name=I.status_name(self.get_fully_qualified_name(), I.STATUS_WHAT[NODE_NAME]),
+            hardware_id="simulation",
+            level=bytes([level]),
+            message=message,
+        )
+        status.values = [
+            KeyValue(key=k, value=v) for k, v in runner.status_values(state, achieved)
+        ]
         msg = DiagnosticArray(status=[status])
         _stamp(msg.header.stamp, sim.time_s)
         self._pub_diagnostics.publish(msg)

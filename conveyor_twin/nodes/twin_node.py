@@ -12,6 +12,7 @@ sim_node stays a plain Node: its executor is nearly idle (its worker thread publ
 TwinNode a newly started participant did not see its name on the graph within 8 s (not
 understood; ``up``'s check for a twin already running, test_several_twins, caught it).
 """
+
 from __future__ import annotations
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks

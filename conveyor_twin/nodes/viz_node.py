@@ -9,6 +9,7 @@ topics: trough x/z and tau from joint_states, the feed velocity from the motion 
 feed/particles; ``fast_topics`` adds the sim's 1000 Hz topics instead. From the twin's sim_node
 each of these streams comes batched, one message per chunk (``nodes/batched.BatchedInput``).
 """
+
 from __future__ import annotations
 
 import math
@@ -62,15 +63,23 @@ class VizNode(TwinNode):
             self.get_logger().info("rerun_mode is 'off': nothing is recorded")
             return
         name = self._p["sim_node_name"]
-        self._sim_fqn = name if name.startswith("/") else I.fully_qualified(self.get_namespace(), name)
+        self._sim_fqn = (
+            name if name.startswith("/") else I.fully_qualified(self.get_namespace(), name)
+        )
         self._sim_status = I.status_name(self._sim_fqn, I.STATUS_WHAT[I.SIM_NODE])
 
         geometry = self._shipped_geometry()
         self._rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=str(uuid.uuid4()))
         self._outputs = open_outputs(
-            self._rec, outputs, bind_host=self._p["bind_host"], serve_grpc_port=self._p["serve_grpc_port"],
-            serve_web_port=self._p["serve_web_port"], spawn_port=self._p["spawn_port"],
-            server_memory_limit=self._p["server_memory_limit"], blueprint=self._blueprint(geometry))
+            self._rec,
+            outputs,
+            bind_host=self._p["bind_host"],
+            serve_grpc_port=self._p["serve_grpc_port"],
+            serve_web_port=self._p["serve_web_port"],
+            spawn_port=self._p["spawn_port"],
+            server_memory_limit=self._p["server_memory_limit"],
+            blueprint=self._blueprint(geometry),
+        )
         try:
             self._start(geometry)
         except BaseException:  # also Ctrl-C while starting: the web viewer process is ours to stop
@@ -81,7 +90,9 @@ class VizNode(TwinNode):
 
     def _start(self, geometry: Geometry) -> None:
         """Recorder, subscriptions and timers, once the outputs are open."""
-        self._recorder = TwinRecorder(self._rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"])
+        self._recorder = TwinRecorder(
+            self._rec, self._p, geometry, velocity_from_particles=not self._p["fast_topics"]
+        )
         r = self._recorder
         sensor = I.sensor_qos(self._p["queue_depth"])
         tables = {"particles": self._on_particle_table, "joint_state": self._on_joint_table}
@@ -91,40 +102,95 @@ class VizNode(TwinNode):
 
         def spec(stream, msg_type, topic, callback):
             inputs.spec(stream, msg_type, topic, sensor, self._guard(topic, callback))
+
         if self._p["fast_topics"]:
-            spec("displacement", Vector3Stamped, I.TROUGH_DISPLACEMENT,
-                 lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z))
+            spec(
+                "displacement",
+                Vector3Stamped,
+                I.TROUGH_DISPLACEMENT,
+                lambda m: r.on_trough(_seconds(m.header.stamp), m.vector.x, m.vector.z),
+            )
             spec("displacement", JointState, I.ELIMINATOR_TAU, self._on_tau)
-            spec("displacement", TwistStamped, I.FEED_VELOCITY,
-                 lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x))
-        spec("particles", PoseArray, I.FEED_PARTICLES,
-             lambda m: r.on_particles(_seconds(m.header.stamp), [p.position.x for p in m.poses],
-                                      [p.position.z for p in m.poses]))
+            spec(
+                "displacement",
+                TwistStamped,
+                I.FEED_VELOCITY,
+                lambda m: r.on_feed_velocity(_seconds(m.header.stamp), m.twist.linear.x),
+            )
+        spec(
+            "particles",
+            PoseArray,
+            I.FEED_PARTICLES,
+            lambda m: r.on_particles(
+                _seconds(m.header.stamp),
+                [p.position.x for p in m.poses],
+                [p.position.z for p in m.poses],
+            ),
+        )
         spec("joint_state", JointState, I.JOINT_STATES, self._on_joints)
-        self._subscribe(Float64, I.FREQUENCY_SETPOINT, I.latched_qos(), lambda m: r.on_frequency_setpoint(m.data))
-        self._subscribe(Float64, I.OUTPUT_FREQUENCY, sensor, lambda m: r.on_output_frequency(m.data))
+        self._subscribe(
+            Float64,
+            I.FREQUENCY_SETPOINT,
+            I.latched_qos(),
+            lambda m: r.on_frequency_setpoint(m.data),
+        )
+        self._subscribe(
+            Float64, I.OUTPUT_FREQUENCY, sensor, lambda m: r.on_output_frequency(m.data)
+        )
         self._subscribe(JointState, I.MOTOR_SUPPLY, I.latched_qos(), self._on_motor_supply)
         # the topic's angle is in radians (REP-103); the plot, read by a person, in degrees
-        self._subscribe(Vector3Stamped, I.VIBRATION, sensor,
-                        lambda m: r.on_vibration(_seconds(m.header.stamp), m.vector.x, m.vector.y,
-                                                 math.degrees(m.vector.z)))
-        self._subscribe(TwistStamped, I.TRANSPORT_VELOCITY, sensor,
-                        lambda m: r.on_transport_velocity(_seconds(m.header.stamp), m.twist.linear.x))
-        self._subscribe(PolygonStamped, I.SPECTRUM, sensor,
-                        lambda m: r.on_spectrum(_seconds(m.header.stamp), [p.x for p in m.polygon.points],
-                                                [p.y for p in m.polygon.points]))
-        self._subscribe(PolygonStamped, I.CHARACTERISTIC, sensor,
-                        lambda m: r.on_characteristic(_seconds(m.header.stamp), [p.x for p in m.polygon.points],
-                                                      [p.y for p in m.polygon.points]))
+        self._subscribe(
+            Vector3Stamped,
+            I.VIBRATION,
+            sensor,
+            lambda m: r.on_vibration(
+                _seconds(m.header.stamp), m.vector.x, m.vector.y, math.degrees(m.vector.z)
+            ),
+        )
+        self._subscribe(
+            TwistStamped,
+            I.TRANSPORT_VELOCITY,
+            sensor,
+            lambda m: r.on_transport_velocity(_seconds(m.header.stamp), m.twist.linear.x),
+        )
+        self._subscribe(
+            PolygonStamped,
+            I.SPECTRUM,
+            sensor,
+            lambda m: r.on_spectrum(
+                _seconds(m.header.stamp),
+                [p.x for p in m.polygon.points],
+                [p.y for p in m.polygon.points],
+            ),
+        )
+        self._subscribe(
+            PolygonStamped,
+            I.CHARACTERISTIC,
+            sensor,
+            lambda m: r.on_characteristic(
+                _seconds(m.header.stamp),
+                [p.x for p in m.polygon.points],
+                [p.y for p in m.polygon.points],
+            ),
+        )
         self._subscribe(DiagnosticArray, I.DIAGNOSTICS, sensor, self._on_diagnostics)
-        self._subscribe(ParameterEvent, I.PARAMETER_EVENTS, qos_profile_parameter_events, self._on_parameter_event)
+        self._subscribe(
+            ParameterEvent,
+            I.PARAMETER_EVENTS,
+            qos_profile_parameter_events,
+            self._on_parameter_event,
+        )
 
-        steady = Clock(clock_type=ClockType.STEADY_TIME)  # flush on wall time, whatever the node's clock
+        steady = Clock(
+            clock_type=ClockType.STEADY_TIME
+        )  # flush on wall time, whatever the node's clock
         self.create_timer(self._p["flush_period_s"], self._guard("flush", r.flush), clock=steady)
         # One client, dropped once answered: every entity makes each executor wait dearer.
         self._sim_params = self.create_client(GetParameters, f"{self._sim_fqn}/get_parameters")
         self._sim_params_pending = False
-        self._sim_params_timer = self.create_timer(_SIM_PARAM_POLL_S, self._ask_sim_params, clock=steady)
+        self._sim_params_timer = self.create_timer(
+            _SIM_PARAM_POLL_S, self._ask_sim_params, clock=steady
+        )
 
     # ------------------------------------------------------------------ helpers
     def _update_params(self, changes: Mapping[str, Any]) -> None:
@@ -139,22 +205,29 @@ class VizNode(TwinNode):
             try:
                 fn(*args)
             except Exception as exc:  # noqa: BLE001 - bad input must not take the node down
-                logger.warning(f"{what}: dropped ({type(exc).__name__}: {exc})",
-                               throttle_duration_sec=_WARN_THROTTLE_S)
+                logger.warning(
+                    f"{what}: dropped ({type(exc).__name__}: {exc})",
+                    throttle_duration_sec=_WARN_THROTTLE_S,
+                )
+
         return guarded
 
     def _subscribe(self, msg_type, topic: str, qos, callback: Callable) -> None:
         self.create_subscription(msg_type, topic, self._guard(topic, callback), qos)
 
     def _blueprint(self, geometry: Geometry):
-        return build_blueprint(geometry, self._p["fast_plot_window_s"], self._p["trend_plot_window_s"])
+        return build_blueprint(
+            geometry, self._p["fast_plot_window_s"], self._p["trend_plot_window_s"]
+        )
 
     def _shipped_geometry(self) -> Geometry:
         """Geometry from the shipped parameters file, until the running sim tells its own."""
         try:
             sim = load_node_params(SIM_PARAMS, I.SIM_NODE)
         except ConfigError as exc:
-            self.get_logger().warning(f"{exc}; drawing with the built-in defaults until {self._sim_fqn} answers")
+            self.get_logger().warning(
+                f"{exc}; drawing with the built-in defaults until {self._sim_fqn} answers"
+            )
             sim = {s.name: s.default for s in SIM_PARAMS}
         return Geometry.from_sim_params(sim, self._p["trough_length_m"])
 
@@ -169,17 +242,21 @@ class VizNode(TwinNode):
     def _on_particle_table(self, table) -> None:
         n = N_PARTICLES
         for row in table.tolist():
-            self._recorder.on_particles(row[0], row[1:1 + n], row[1 + n:])
+            self._recorder.on_particles(row[0], row[1 : 1 + n], row[1 + n :])
 
     def _on_joint_table(self, table) -> None:
         n = len(I.JOINT_NAMES)
         for row in table.tolist():
-            self._joints(row[0], dict(zip(I.JOINT_NAMES, row[1:1 + n])),
-                         dict(zip(I.JOINT_NAMES, row[1 + n:])))
+            self._joints(
+                row[0],
+                dict(zip(I.JOINT_NAMES, row[1 : 1 + n])),
+                dict(zip(I.JOINT_NAMES, row[1 + n :])),
+            )
 
     def _on_joints(self, m: JointState) -> None:
-        self._joints(_seconds(m.header.stamp), dict(zip(m.name, m.position)),
-                     dict(zip(m.name, m.velocity)))
+        self._joints(
+            _seconds(m.header.stamp), dict(zip(m.name, m.position)), dict(zip(m.name, m.velocity))
+        )
 
     def _joints(self, t: float, positions: dict, velocities: dict) -> None:
         self._recorder.on_joints(t, positions, velocities)
@@ -195,14 +272,18 @@ class VizNode(TwinNode):
 
     def _on_motor_supply(self, m: JointState) -> None:
         speeds = dict(zip(m.name, m.velocity))
-        self._recorder.on_motor_supply(_seconds(m.header.stamp), *(speeds.get(n) for n in I.SUPPLY_NAMES))
+        self._recorder.on_motor_supply(
+            _seconds(m.header.stamp), *(speeds.get(n) for n in I.SUPPLY_NAMES)
+        )
 
     def _on_diagnostics(self, m: DiagnosticArray) -> None:
         for status in m.status:
             if status.name == self._sim_status:
                 for kv in status.values:
                     if kv.key == "real_time_factor":
-                        self._recorder.on_real_time_factor(_seconds(m.header.stamp), float(kv.value))
+                        self._recorder.on_real_time_factor(
+                            _seconds(m.header.stamp), float(kv.value)
+                        )
 
     def _on_parameter_event(self, m: ParameterEvent) -> None:
         if m.node != self._sim_fqn:
@@ -217,14 +298,17 @@ class VizNode(TwinNode):
         self._sim_params_pending = True
         names = [*Geometry.SIM_PARAMETERS, "feed_mass_kg"]
         self._sim_params.call_async(GetParameters.Request(names=names)).add_done_callback(
-            self._guard("sim parameters", lambda future: self._got_sim_params(names, future)))
+            self._guard("sim parameters", lambda future: self._got_sim_params(names, future))
+        )
 
     def _got_sim_params(self, names: list[str], future) -> None:
         self._sim_params_pending = False
         result = future.result()
         if result is None or len(result.values) != len(names):
             return
-        values: dict[str, Any] = {n: parameter_value_to_python(v) for n, v in zip(names, result.values)}
+        values: dict[str, Any] = {
+            n: parameter_value_to_python(v) for n, v in zip(names, result.values)
+        }
         feed = values.pop("feed_mass_kg", None)
         if feed is not None:
             self._recorder.on_feed_mass(float(feed))
@@ -242,7 +326,9 @@ class VizNode(TwinNode):
         if self._recorder.set_geometry(geometry):
             self.get_logger().info(f"schematic redrawn with the geometry of {self._sim_fqn}")
             if geometry.view_bounds() != old_bounds:
-                self._rec.send_blueprint(self._blueprint(geometry), make_active=True, make_default=True)
+                self._rec.send_blueprint(
+                    self._blueprint(geometry), make_active=True, make_default=True
+                )
 
     def _close(self) -> None:
         try:
@@ -265,8 +351,10 @@ def check(values: Mapping[str, Any]) -> None:
     """The combinations single-value ranges let through (run before rclpy, so a bad file fails fast)."""
     outputs = parse_mode(values["rerun_mode"])
     if outputs.spawn and outputs.serve and values["spawn_port"] == values["serve_grpc_port"]:
-        raise ConfigError(f"spawn and serve need different ports (spawn_port = serve_grpc_port = "
-                          f"{values['spawn_port']})")
+        raise ConfigError(
+            f"spawn and serve need different ports (spawn_port = serve_grpc_port = "
+            f"{values['spawn_port']})"
+        )
 
 
 def main(args=None):

@@ -1,4 +1,5 @@
 """What a headless run leaves behind: summary.json, the CSV time series and the PNG of it."""
+
 from __future__ import annotations
 
 import csv
@@ -24,8 +25,7 @@ def prepare_directory(out: str | Path, overwrite: bool) -> Path:
         raise ConfigError(f"--out {out}: exists and is not a directory")
     if out.is_dir() and any(out.iterdir()) and not overwrite:
         raise ConfigError(
-            f"--out {out}: the directory is not empty; pass --overwrite to replace "
-            "its run files"
+            f"--out {out}: the directory is not empty; pass --overwrite to replace its run files"
         )
     out.mkdir(parents=True, exist_ok=True)
     return out

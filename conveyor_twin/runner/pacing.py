@@ -2,6 +2,7 @@
 
 Both were sim_node's; the live twin and the headless runs share them (``runner.twin.TwinRunner``).
 """
+
 from __future__ import annotations
 
 import math

@@ -7,6 +7,7 @@ velocity), so a phase and a steady state at the same point agree. Waits are judg
 blocks, the blocks ``steady`` settles in. One module for the run loop and its bookkeeping (events,
 waits, phases, series and camera estimates share the loop's state), hence its length.
 """
+
 from __future__ import annotations
 
 import math
@@ -261,9 +262,7 @@ class Playback:
         out["feed_mass_kg"] = float(np.mean(stretch.feed))
         out.update(self._camera_means(record.t[0] - runner.plan.period_s, record.t[-1]))
         out.update(
-            engineering_results(
-                runner.sim, record, stretch.per_sample(0), stretch.per_sample(1)
-            )
+            engineering_results(runner.sim, record, stretch.per_sample(0), stretch.per_sample(1))
         )
         return out
 
@@ -354,8 +353,7 @@ class Playback:
                     last_progress = int(runner.time_s)
                     self.on_progress(
                         scenario_s,
-                        f"waiting: {state.wait.name} "
-                        f"({runner.time_s - state.started_s:.0f} s)",
+                        f"waiting: {state.wait.name} ({runner.time_s - state.started_s:.0f} s)",
                     )
                 continue
             for p in sc.phases:

@@ -10,6 +10,7 @@ simulation time, except while a ``wait`` holds it: everything after a wait happe
 in simulation time (the summary gives both). The whole format and its checks live here, in one
 place, hence the module's length.
 """
+
 from __future__ import annotations
 
 import math

@@ -3,6 +3,7 @@
 Both ``conveyor-twin run`` and ``conveyor-twin up --scenario`` start from :func:`node_parameters`,
 so a headless and a live run begin in the same state.
 """
+
 from __future__ import annotations
 
 import math

@@ -10,6 +10,7 @@ Threading: the thread that calls :meth:`TwinRunner.chunk` (or runs :meth:`TwinRu
 the only user of the Simulation. Other threads hand it changes through :meth:`ask` (run between
 chunks) and motor supplies through :meth:`set_supply` (queued, judged in order at the next chunk).
 """
+
 from __future__ import annotations
 
 import collections
@@ -98,7 +99,9 @@ class TwinRunner:
         self.start_state()
         # An external drive's supply is a heartbeat (watchdog/supply.py); the pre-synchronised
         # start's supply stands in for it until the drive first speaks.
-        initial = (self.sim.omega_ss, self.sim.p[L.P_OMEGA_UT]) if self.initial_speed_rad_s > 0 else None
+        initial = (
+            (self.sim.omega_ss, self.sim.p[L.P_OMEGA_UT]) if self.initial_speed_rad_s > 0 else None
+        )
         self.supply = SupplyWatchdog(values["supply_timeout_s"], initial)
         self.supply_state = self.supply.state(self.sim.time_s)
 

@@ -1,4 +1,5 @@
 """Decimation in simulation time and a moving average (plain Python, no Rerun, no ROS)."""
+
 from __future__ import annotations
 
 import math
@@ -38,7 +39,11 @@ class Decimator:
 
     def accept(self, t: float) -> bool:
         slot = math.floor(t * self.rate_hz + _SLOT_EPS)
-        if self._slot is not None and slot <= self._slot and not is_reset(t, self._slot / self.rate_hz):
+        if (
+            self._slot is not None
+            and slot <= self._slot
+            and not is_reset(t, self._slot / self.rate_hz)
+        ):
             return False
         self._slot = slot
         return True

@@ -1,4 +1,5 @@
 """Read a saved recording (.rrd) back into numpy, per entity and component (rerun.chunk.RrdReader)."""
+
 from __future__ import annotations
 
 from collections import defaultdict
@@ -64,7 +65,9 @@ class Recording:
         t_x, abscissa = self.rows(entity, "BarChart:abscissa")
         if not np.array_equal(t, t_x):
             raise ValueError(f"{entity}: values and abscissa are logged at different times")
-        return t, [(np.array(x[0]["buffer"]), np.array(v[0]["buffer"])) for x, v in zip(abscissa, values)]
+        return t, [
+            (np.array(x[0]["buffer"]), np.array(v[0]["buffer"])) for x, v in zip(abscissa, values)
+        ]
 
     def texts(self, entity: str) -> tuple[np.ndarray, list[str]]:
         """(sim times, texts) of a TextDocument entity."""

@@ -9,6 +9,7 @@ Timeline: ``sim_time`` (a duration), taken from the message stamps. Samples with
 their own (the drive's Float64 topics, the feed mass) are placed at the latest simulation time
 seen on the sim's topics.
 """
+
 from __future__ import annotations
 
 import math
@@ -66,8 +67,11 @@ class _Scalars:
 
     def send(self, rec: rr.RecordingStream) -> None:
         if self.t:
-            rec.send_columns(self.path, indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self.t))],
-                             columns=rr.Scalars.columns(scalars=np.asarray(self.v, dtype=np.float64)))
+            rec.send_columns(
+                self.path,
+                indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self.t))],
+                columns=rr.Scalars.columns(scalars=np.asarray(self.v, dtype=np.float64)),
+            )
             self.t.clear()
             self.v.clear()
 
@@ -93,8 +97,14 @@ class _Frames:
 class TwinRecorder:
     """The twin's recording: call the ``on_*`` methods with samples, :meth:`flush` periodically."""
 
-    def __init__(self, rec: rr.RecordingStream, params: Mapping[str, Any], geometry: Geometry, *,
-                 velocity_from_particles: bool = False):
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        params: Mapping[str, Any],
+        geometry: Geometry,
+        *,
+        velocity_from_particles: bool = False,
+    ):
         """``velocity_from_particles``: derive the feed velocity from :meth:`on_particles` (when the
         feed/velocity topic is not read): the mean of the particles' displacements over the time
         between two samples, at the midpoint of that time."""
@@ -112,7 +122,9 @@ class TwinRecorder:
         self._feed_t: list[float] = []
         self._feed_xy: list[np.ndarray] = []
         self._now = 0.0
-        self._trough_x = 0.0  # latest trough x (m, not magnified), to place the feed relative to the trough
+        self._trough_x = (
+            0.0  # latest trough x (m, not magnified), to place the feed relative to the trough
+        )
         #: last value of the slowly changing signals, repeated at held_rate_hz
         self._held: dict[str, float] = {}
         self._pending_charts: dict[str, tuple] = {}
@@ -145,22 +157,49 @@ class TwinRecorder:
         rec = self._rec
         # The 2-D view's y axis points down; one flip here lets everything below use z up.
         rec.log(E.BASE, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
-        rec.log(E.GROUND, rr.LineStrips2D(g.ground_outline(), colors=[_TROUGH_COLOR], radii=0.004), static=True)
-        rec.log(E.TROUGH, rr.LineStrips2D(g.trough_outline(), colors=[_TROUGH_COLOR], radii=[0.004, 0.007, 0.004]),
-                static=True)
-        rec.log(E.ELIMINATOR, rr.LineStrips2D([g.eliminator_outline()], colors=[_ELIMINATOR_COLOR], radii=0.005),
-                static=True)
-        rec.log(E.SPRINGS, rr.LineStrips2D.from_fields(colors=[_SPRING_COLOR], radii=0.003), static=True)
+        rec.log(
+            E.GROUND,
+            rr.LineStrips2D(g.ground_outline(), colors=[_TROUGH_COLOR], radii=0.004),
+            static=True,
+        )
+        rec.log(
+            E.TROUGH,
+            rr.LineStrips2D(
+                g.trough_outline(), colors=[_TROUGH_COLOR], radii=[0.004, 0.007, 0.004]
+            ),
+            static=True,
+        )
+        rec.log(
+            E.ELIMINATOR,
+            rr.LineStrips2D([g.eliminator_outline()], colors=[_ELIMINATOR_COLOR], radii=0.005),
+            static=True,
+        )
+        rec.log(
+            E.SPRINGS,
+            rr.LineStrips2D.from_fields(colors=[_SPRING_COLOR], radii=0.003),
+            static=True,
+        )
         for i, (vib, unb) in enumerate(zip(E.VIBRATORS, E.UNBALANCES)):
             color = _VIBRATOR_COLORS[i]
             rec.log(vib, rr.Transform3D(translation=[*g.vibrator_shafts_m[i], 0.0]), static=True)
             rec.log(vib, rr.LineStrips2D([g.housing()], colors=[color], radii=0.003), static=True)
             arm = g.arm_length_m(i)
-            rec.log(unb, rr.Arrows2D(origins=[[0.0, 0.0]], vectors=[[arm, 0.0]], colors=[color], radii=0.004),
-                    static=True)
+            rec.log(
+                unb,
+                rr.Arrows2D(
+                    origins=[[0.0, 0.0]], vectors=[[arm, 0.0]], colors=[color], radii=0.004
+                ),
+                static=True,
+            )
         layers = np.arange(N_FEED_COLUMNS * N_FEED_LAYERS) % N_FEED_LAYERS
-        rec.log(E.FEED, rr.Points2D.from_fields(colors=[_FEED_LAYER_COLORS[k] for k in layers],
-                                                radii=[_FEED_RADIUS_M] * len(layers)), static=True)
+        rec.log(
+            E.FEED,
+            rr.Points2D.from_fields(
+                colors=[_FEED_LAYER_COLORS[k] for k in layers],
+                radii=[_FEED_RADIUS_M] * len(layers),
+            ),
+            static=True,
+        )
         for path, (name, color) in SERIES_STYLE.items():
             if path == E.VELOCITY_INSTANT and self._velocity_from_particles:
                 name = "mean of the 20 particles between two samples"
@@ -170,13 +209,27 @@ class TwinRecorder:
     def _log_scaled(self) -> None:
         """The static parts that depend on the magnification: the note and the eliminator's stops."""
         g = self.geometry
-        self._rec.log(E.ELIMINATOR_GUIDE, rr.LineStrips2D(g.eliminator_guide(self._mag), colors=[(120, 170, 120)],
-                                                          radii=0.003), static=True)
+        self._rec.log(
+            E.ELIMINATOR_GUIDE,
+            rr.LineStrips2D(g.eliminator_guide(self._mag), colors=[(120, 170, 120)], radii=0.003),
+            static=True,
+        )
         _, (_, z1) = g.view_bounds()
-        text = (f"displacements x{self._mag:g} (not to scale); unbalance arms x{ARM_SCALE:g}; "
-                f"feed wrapped over {g.length_m:g} m of trough")
-        self._rec.log(E.NOTE, rr.Points2D([[0.0, z1 - 0.03]], radii=0.001, labels=[text], show_labels=True,
-                                          colors=[(0, 0, 0)]), static=True)
+        text = (
+            f"displacements x{self._mag:g} (not to scale); unbalance arms x{ARM_SCALE:g}; "
+            f"feed wrapped over {g.length_m:g} m of trough"
+        )
+        self._rec.log(
+            E.NOTE,
+            rr.Points2D(
+                [[0.0, z1 - 0.03]],
+                radii=0.001,
+                labels=[text],
+                show_labels=True,
+                colors=[(0, 0, 0)],
+            ),
+            static=True,
+        )
 
     # ------------------------------------------------------------------ inputs
     def _advance(self, t: float) -> None:
@@ -212,7 +265,9 @@ class TwinRecorder:
             self._series[E.VELOCITY_INSTANT].add(t, v)
             self._series[E.VELOCITY_AVERAGE].add(t, mean)
 
-    def on_joints(self, t: float, positions: Mapping[str, float], velocities: Mapping[str, float]) -> None:
+    def on_joints(
+        self, t: float, positions: Mapping[str, float], velocities: Mapping[str, float]
+    ) -> None:
         """joint_states: the machine pose for the schematic, the vibrator speeds for the plots."""
         self._advance(t)
         if "trough_x" in positions:
@@ -241,14 +296,21 @@ class TwinRecorder:
         xs = np.asarray(xs, dtype=float)
         if self._velocity_from_particles:
             previous, self._previous_particles = self._previous_particles, (t, xs)
-            if previous is not None and previous[1].shape == xs.shape and 0.0 < t - previous[0] < RESET_JUMP_S:
+            if (
+                previous is not None
+                and previous[1].shape == xs.shape
+                and 0.0 < t - previous[0] < RESET_JUMP_S
+            ):
                 dt = t - previous[0]
                 self.on_feed_velocity(t - 0.5 * dt, float(np.mean(xs - previous[1])) / dt)
         self._advance(t)
         if self._dec["feed"].accept(t):
             self._feed_t.append(t)
-            self._feed_xy.append(self.geometry.feed_positions(xs, np.asarray(zs, dtype=float), self._trough_x,
-                                                              self._mag))
+            self._feed_xy.append(
+                self.geometry.feed_positions(
+                    xs, np.asarray(zs, dtype=float), self._trough_x, self._mag
+                )
+            )
 
     def _set_held(self, path: str, t: float, value: float) -> None:
         if self._held.get(path) != value:
@@ -261,7 +323,9 @@ class TwinRecorder:
     def on_output_frequency(self, hz: float) -> None:
         self._set_held(E.DRIVE_OUTPUT, self._now, hz)
 
-    def on_motor_supply(self, t: float | None, synchronous_rad_s: float | None, breakdown_rad_s: float | None) -> None:
+    def on_motor_supply(
+        self, t: float | None, synchronous_rad_s: float | None, breakdown_rad_s: float | None
+    ) -> None:
         t = self._stamp(t)
         if synchronous_rad_s is not None:
             self._set_held(E.SPEED_SYNCHRONOUS, t, synchronous_rad_s)
@@ -274,7 +338,9 @@ class TwinRecorder:
     def on_real_time_factor(self, t: float | None, rtf: float) -> None:
         self._set_held(E.REAL_TIME_FACTOR, self._stamp(t), rtf)
 
-    def on_vibration(self, t: float, frequency_hz: float, amplitude_m: float, direction_deg: float) -> None:
+    def on_vibration(
+        self, t: float, frequency_hz: float, amplitude_m: float, direction_deg: float
+    ) -> None:
         t = self._stamp(t)
         self._latest.update(frequency=frequency_hz, amplitude=amplitude_m, direction=direction_deg)
         if self._dec["vibration"].accept(t):
@@ -324,17 +390,30 @@ class TwinRecorder:
         n = len(f.t)
         times = [rr.TimeColumn(E.TIMELINE, duration=np.asarray(f.t))]
         pose = np.asarray(f.trough)
-        rec.send_columns(E.TROUGH, indexes=times, columns=rr.Transform3D.columns(
-            translation=np.c_[pose[:, :2], np.zeros(n)], quaternion=_z_rotation(pose[:, 2])))
+        rec.send_columns(
+            E.TROUGH,
+            indexes=times,
+            columns=rr.Transform3D.columns(
+                translation=np.c_[pose[:, :2], np.zeros(n)], quaternion=_z_rotation(pose[:, 2])
+            ),
+        )
         travel = np.outer(f.tau, self.geometry.direction)
-        rec.send_columns(E.ELIMINATOR, indexes=times, columns=rr.Transform3D.columns(
-            translation=np.c_[travel, np.zeros(n)]))
+        rec.send_columns(
+            E.ELIMINATOR,
+            indexes=times,
+            columns=rr.Transform3D.columns(translation=np.c_[travel, np.zeros(n)]),
+        )
         phi = np.asarray(f.phi)
         # phi1 turns counter-clockwise, phi2 clockwise (counter-rotation): u2 = (cos phi2, -sin phi2)
         for path, angle in zip(E.UNBALANCES, (phi[:, 0], -phi[:, 1])):
-            rec.send_columns(path, indexes=times, columns=rr.Transform3D.columns(quaternion=_z_rotation(angle)))
-        rec.send_columns(E.SPRINGS, indexes=times, columns=rr.LineStrips2D.columns(strips=f.springs).partition(
-            [len(f.springs) // n] * n))
+            rec.send_columns(
+                path, indexes=times, columns=rr.Transform3D.columns(quaternion=_z_rotation(angle))
+            )
+        rec.send_columns(
+            E.SPRINGS,
+            indexes=times,
+            columns=rr.LineStrips2D.columns(strips=f.springs).partition([len(f.springs) // n] * n),
+        )
         self._frames = _Frames()
 
     def _log_status(self, t: float) -> None:
@@ -347,15 +426,26 @@ class TwinRecorder:
         rows = [
             ("simulation time", fmt(t, ".3f", " s")),
             ("real-time factor", fmt(h(E.REAL_TIME_FACTOR), ".2f")),
-            ("drive setpoint / output", f"{fmt(h(E.DRIVE_SETPOINT), '.2f')} / {fmt(h(E.DRIVE_OUTPUT), '.2f', ' Hz')}"),
+            (
+                "drive setpoint / output",
+                f"{fmt(h(E.DRIVE_SETPOINT), '.2f')} / {fmt(h(E.DRIVE_OUTPUT), '.2f', ' Hz')}",
+            ),
             ("synchronous speed", fmt(h(E.SPEED_SYNCHRONOUS), ".1f", " rad/s")),
-            ("vibrator speeds", f"{fmt(l('vibrator_1'), '.1f')} / {fmt(l('vibrator_2'), '.1f', ' rad/s')}"),
+            (
+                "vibrator speeds",
+                f"{fmt(l('vibrator_1'), '.1f')} / {fmt(l('vibrator_2'), '.1f', ' rad/s')}",
+            ),
             ("feed mass", fmt(h(E.FEED_MASS), ".3g", " kg")),
-            (f"transport velocity (mean over {self._average.window_s:g} s / analysis)",
-             f"{fmt(l('velocity_average'), '.3f')} / {fmt(l('velocity_analysis'), '.3f', ' m/s')}"),
+            (
+                f"transport velocity (mean over {self._average.window_s:g} s / analysis)",
+                f"{fmt(l('velocity_average'), '.3f')} / {fmt(l('velocity_analysis'), '.3f', ' m/s')}",
+            ),
             ("dominant frequency", fmt(l("frequency"), ".2f", " Hz")),
-            ("amplitude, direction", f"{fmt(None if amp is None else amp * 1e3, '.2f', ' mm')} at "
-                                     f"{fmt(l('direction'), '.1f', ' deg')}"),
+            (
+                "amplitude, direction",
+                f"{fmt(None if amp is None else amp * 1e3, '.2f', ' mm')} at "
+                f"{fmt(l('direction'), '.1f', ' deg')}",
+            ),
             ("schematic magnification", f"x{self._mag:g}"),
         ]
         text = "| | |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in rows)
@@ -373,8 +463,13 @@ class TwinRecorder:
         self._pending_charts.clear()
         if self._feed_t:
             xy = self._feed_xy
-            rec.send_columns(E.FEED, indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self._feed_t))],
-                             columns=rr.Points2D.columns(positions=np.vstack(xy)).partition([len(p) for p in xy]))
+            rec.send_columns(
+                E.FEED,
+                indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self._feed_t))],
+                columns=rr.Points2D.columns(positions=np.vstack(xy)).partition(
+                    [len(p) for p in xy]
+                ),
+            )
             self._feed_t = []
             self._feed_xy = []
 
@@ -385,9 +480,16 @@ class TwinRecorder:
 
 #: decimator name -> the rate parameter it follows
 _DECIMATORS = {
-    "trough": "series_rate_hz", "tau": "series_rate_hz", "velocity": "series_rate_hz", "speeds": "series_rate_hz",
-    "vibration": "series_rate_hz", "transport": "series_rate_hz",
-    "schematic": "schematic_rate_hz", "feed": "schematic_rate_hz",
-    "held": "held_rate_hz", "status": "status_rate_hz",
-    "spectrum": "analysis_rate_hz", "characteristic": "analysis_rate_hz",
+    "trough": "series_rate_hz",
+    "tau": "series_rate_hz",
+    "velocity": "series_rate_hz",
+    "speeds": "series_rate_hz",
+    "vibration": "series_rate_hz",
+    "transport": "series_rate_hz",
+    "schematic": "schematic_rate_hz",
+    "feed": "schematic_rate_hz",
+    "held": "held_rate_hz",
+    "status": "status_rate_hz",
+    "spectrum": "analysis_rate_hz",
+    "characteristic": "analysis_rate_hz",
 }

@@ -10,6 +10,7 @@ Displacements are drawn magnified (``magnification``); the feed's transport alon
 not (it is not a vibration), and it is wrapped over the drawn trough length because the model's
 trough is endless.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,16 +54,29 @@ class Geometry:
     trough_length_m: float = 0.0  # drawn length; 0 = N_FEED_COLUMNS * column spacing
 
     #: sim parameter names this geometry is read from
-    SIM_PARAMETERS = ("vibrator1_offset_a_m", "vibrator1_height_h_m", "vibrator2_offset_a_m", "vibrator2_height_h_m",
-                      "unbalance_radius_1_m", "unbalance_radius_2_m", "spring_offset_l1_m", "spring_offset_l2_m",
-                      "spring_depth_h_m", "vibration_angle_deg", "feed_surface_height_m", "column_spacing_m",
-                      "eliminator_stroke_m")
+    SIM_PARAMETERS = (
+        "vibrator1_offset_a_m",
+        "vibrator1_height_h_m",
+        "vibrator2_offset_a_m",
+        "vibrator2_height_h_m",
+        "unbalance_radius_1_m",
+        "unbalance_radius_2_m",
+        "spring_offset_l1_m",
+        "spring_offset_l2_m",
+        "spring_depth_h_m",
+        "vibration_angle_deg",
+        "feed_surface_height_m",
+        "column_spacing_m",
+        "eliminator_stroke_m",
+    )
 
     @classmethod
     def from_sim_params(cls, p: Mapping[str, Any], trough_length_m: float = 0.0) -> "Geometry":
         return cls(
-            vibrator_shafts_m=((float(p["vibrator1_offset_a_m"]), float(p["vibrator1_height_h_m"])),
-                               (float(p["vibrator2_offset_a_m"]), float(p["vibrator2_height_h_m"]))),
+            vibrator_shafts_m=(
+                (float(p["vibrator1_offset_a_m"]), float(p["vibrator1_height_h_m"])),
+                (float(p["vibrator2_offset_a_m"]), float(p["vibrator2_height_h_m"])),
+            ),
             unbalance_radii_m=(float(p["unbalance_radius_1_m"]), float(p["unbalance_radius_2_m"])),
             spring_offsets_m=(float(p["spring_offset_l1_m"]), float(p["spring_offset_l2_m"])),
             spring_depth_m=float(p["spring_depth_h_m"]),
@@ -76,7 +90,11 @@ class Geometry:
     # --- derived sizes
     @property
     def length_m(self) -> float:
-        return self.trough_length_m if self.trough_length_m > 0.0 else N_FEED_COLUMNS * self.column_spacing_m
+        return (
+            self.trough_length_m
+            if self.trough_length_m > 0.0
+            else N_FEED_COLUMNS * self.column_spacing_m
+        )
 
     @property
     def direction(self) -> np.ndarray:
@@ -99,7 +117,11 @@ class Geometry:
     def view_bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """(x range, z range) that frames the machine with room for magnified motion."""
         half = 0.5 * self.length_m + 0.1
-        top = self.feed_surface_height_m + max(_WALL_HEIGHT_M, N_FEED_LAYERS * FEED_LAYER_SPACING_M) + 0.12
+        top = (
+            self.feed_surface_height_m
+            + max(_WALL_HEIGHT_M, N_FEED_LAYERS * FEED_LAYER_SPACING_M)
+            + 0.12
+        )
         top = max(top, max(h for _, h in self.vibrator_shafts_m) + _HOUSING_RADIUS_M + 0.05)
         return (-half, half), (self.ground_z_m - 0.05, top)
 
@@ -121,8 +143,17 @@ class Geometry:
         z = self.ground_z_m
         strips = [np.array([[-half, z], [half, z]])]
         for x, _ in self.spring_points_m:
-            strips.append(np.array([[x - 0.05, z], [x + 0.05, z], [x + 0.03, z - 0.02], [x - 0.03, z - 0.02],
-                                    [x - 0.05, z]]))
+            strips.append(
+                np.array(
+                    [
+                        [x - 0.05, z],
+                        [x + 0.05, z],
+                        [x + 0.03, z - 0.02],
+                        [x - 0.03, z - 0.02],
+                        [x - 0.05, z],
+                    ]
+                )
+            )
         return strips
 
     def eliminator_outline(self) -> np.ndarray:
@@ -142,7 +173,9 @@ class Geometry:
         strips = [np.array([-reach * n, reach * n])]
         for side in (-1.0, 1.0):
             centre = side * reach * n
-            strips.append(np.array([centre - _STOP_HALF_WIDTH_M * m, centre + _STOP_HALF_WIDTH_M * m]))
+            strips.append(
+                np.array([centre - _STOP_HALF_WIDTH_M * m, centre + _STOP_HALF_WIDTH_M * m])
+            )
         return strips
 
     def housing(self) -> np.ndarray:
@@ -154,9 +187,14 @@ class Geometry:
     def springs(self, x: float, z: float, pitch: float) -> list[np.ndarray]:
         """The two suspension springs, ground to trough, for the trough at an (already magnified) pose."""
         tops = _to_base(self.spring_points_m, x, z, pitch)
-        return [_zigzag(np.array([px, self.ground_z_m]), top) for (px, _), top in zip(self.spring_points_m, tops)]
+        return [
+            _zigzag(np.array([px, self.ground_z_m]), top)
+            for (px, _), top in zip(self.spring_points_m, tops)
+        ]
 
-    def feed_positions(self, px: np.ndarray, pz: np.ndarray, trough_x: float, magnification: float) -> np.ndarray:
+    def feed_positions(
+        self, px: np.ndarray, pz: np.ndarray, trough_x: float, magnification: float
+    ) -> np.ndarray:
         """Display positions (N x 2, conveyor_base) of the published feed particles.
 
         The position along the trough, relative to the trough, is wrapped over the drawn length and
@@ -167,7 +205,9 @@ class Geometry:
         pz = np.asarray(pz, dtype=float)
         L = self.length_m
         rel = np.mod(px - trough_x + 0.5 * L, L) - 0.5 * L
-        nominal = self.feed_surface_height_m + FEED_LAYER_SPACING_M * (np.arange(px.size) % N_FEED_LAYERS)
+        nominal = self.feed_surface_height_m + FEED_LAYER_SPACING_M * (
+            np.arange(px.size) % N_FEED_LAYERS
+        )
         return np.c_[rel + magnification * trough_x, nominal + magnification * (pz - nominal)]
 
 

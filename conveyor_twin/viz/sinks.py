@@ -11,6 +11,7 @@ neither send usage data nor write their first-run file under the user's home. Th
 this process itself writes and sends nothing. ``CONVEYOR_TWIN_RERUN_ANALYTICS=on`` leaves the
 viewers to Rerun's own setting.
 """
+
 from __future__ import annotations
 
 import os
@@ -85,8 +86,10 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
         elif key == "connect":
             url = value or DEFAULT_CONNECT_URL
             if not url.startswith(_URL_SCHEMES) or not url.rstrip("/").endswith("/proxy"):
-                raise ConfigError(f"rerun_mode item '{item}': the URL must start with one of "
-                                  f"{', '.join(_URL_SCHEMES)} and end with /proxy")
+                raise ConfigError(
+                    f"rerun_mode item '{item}': the URL must start with one of "
+                    f"{', '.join(_URL_SCHEMES)} and end with /proxy"
+                )
             if url in connect:
                 raise ConfigError(f"rerun_mode names '{item}' twice")
             connect.append(url)
@@ -100,7 +103,9 @@ def parse_mode(text: str, display: bool | None = None) -> Outputs:
             raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: {_ITEMS}")
     if overwrite and not save:
         raise ConfigError("rerun_mode item 'overwrite' applies to save=PATH, and there is none")
-    outputs = Outputs(spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save), overwrite=overwrite)
+    outputs = Outputs(
+        spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save), overwrite=overwrite
+    )
     if off and not outputs.off:
         raise ConfigError("rerun_mode 'off' cannot be combined with other outputs")
     return outputs
@@ -115,14 +120,18 @@ def rerun_executable() -> str:
     except ImportError:
         rerun_cli = None
     if rerun_cli is not None:
-        path = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform.startswith("win") else "rerun")
+        path = Path(rerun_cli.__file__).parent / (
+            "rerun.exe" if sys.platform.startswith("win") else "rerun"
+        )
         if path.is_file():
             return str(path)
     from shutil import which
 
     found = which("rerun")
     if found is None:
-        raise ConfigError("the Rerun viewer executable was not found (install rerun-sdk, or set RERUN_CLI_PATH)")
+        raise ConfigError(
+            "the Rerun viewer executable was not found (install rerun-sdk, or set RERUN_CLI_PATH)"
+        )
     return found
 
 
@@ -135,8 +144,10 @@ def viewer_environment() -> dict[str, str]:
         return env
     config_home = default_params_path().parent / _ANALYTICS_OFF_DIR
     if not (config_home / "rerun" / "analytics.json").is_file():
-        raise ConfigError(f"the shipped Rerun analytics setting {config_home}/rerun/analytics.json is missing; "
-                          f"reinstall, or set {ANALYTICS_OPT_IN}=on to use Rerun's own setting")
+        raise ConfigError(
+            f"the shipped Rerun analytics setting {config_home}/rerun/analytics.json is missing; "
+            f"reinstall, or set {ANALYTICS_OPT_IN}=on to use Rerun's own setting"
+        )
     env["XDG_CONFIG_HOME"] = str(config_home)
     return env
 
@@ -165,7 +176,9 @@ def _check_free(host: str, port: int, what: str) -> None:
         try:
             s.bind((host, port))
         except OSError as exc:
-            raise ConfigError(f"{what} {host}:{port} cannot be used: {exc.strerror or exc}") from None
+            raise ConfigError(
+                f"{what} {host}:{port} cannot be used: {exc.strerror or exc}"
+            ) from None
 
 
 def _wait_listening(proc: subprocess.Popen, host: str, port: int, what: str) -> None:
@@ -174,7 +187,9 @@ def _wait_listening(proc: subprocess.Popen, host: str, port: int, what: str) -> 
         if _accepting(host, port):
             return
         if proc.poll() is not None:
-            raise ConfigError(f"{what} exited with status {proc.returncode} before listening on {host}:{port}")
+            raise ConfigError(
+                f"{what} exited with status {proc.returncode} before listening on {host}:{port}"
+            )
         time.sleep(0.05)
     raise ConfigError(f"{what} did not listen on {host}:{port} within {_PORT_WAIT_S:g} s")
 
@@ -201,9 +216,17 @@ class OpenOutputs:
         self._owned.clear()
 
 
-def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, serve_grpc_port: int,
-                 serve_web_port: int, spawn_port: int, server_memory_limit: str,
-                 blueprint=None) -> OpenOutputs:
+def open_outputs(
+    rec: rr.RecordingStream,
+    outputs: Outputs,
+    *,
+    bind_host: str,
+    serve_grpc_port: int,
+    serve_web_port: int,
+    spawn_port: int,
+    server_memory_limit: str,
+    blueprint=None,
+) -> OpenOutputs:
     """Attach every sink ``outputs`` names to ``rec`` (replacing its sinks); raise :class:`ConfigError`."""
     if outputs.off:
         raise ConfigError("rerun_mode is 'off': there is nothing to open")
@@ -214,15 +237,27 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
         if outputs.serve:
             _check_free(bind_host, serve_grpc_port, "serve_grpc_port")
             _check_free(bind_host, serve_web_port, "serve_web_port")
-            server = rr.GrpcServerSink(bind_ip=bind_host, port=serve_grpc_port, server_memory_limit=server_memory_limit)
+            server = rr.GrpcServerSink(
+                bind_ip=bind_host, port=serve_grpc_port, server_memory_limit=server_memory_limit
+            )
             sinks.append(server)
             opened.grpc_url = f"rerun+http://{_url_host(client_host)}:{serve_grpc_port}/proxy"
         if outputs.spawn:
             if not _accepting(client_host, spawn_port):
                 # Detached like rr.spawn(): the viewer outlives the node, for the user to close.
-                proc = subprocess.Popen([rerun_executable(), "--bind", bind_host, "--port", str(spawn_port),
-                                         "--expect-data-soon"], stdin=subprocess.DEVNULL,
-                                        start_new_session=True, env=viewer_environment())
+                proc = subprocess.Popen(
+                    [
+                        rerun_executable(),
+                        "--bind",
+                        bind_host,
+                        "--port",
+                        str(spawn_port),
+                        "--expect-data-soon",
+                    ],
+                    stdin=subprocess.DEVNULL,
+                    start_new_session=True,
+                    env=viewer_environment(),
+                )
                 _wait_listening(proc, client_host, spawn_port, "the spawned Rerun viewer")
             url = f"rerun+http://{_url_host(client_host)}:{spawn_port}/proxy"
             sinks.append(rr.GrpcSink(url))
@@ -231,20 +266,37 @@ def open_outputs(rec: rr.RecordingStream, outputs: Outputs, *, bind_host: str, s
             sinks.append(rr.GrpcSink(url))
             opened.messages.append(f"streaming to the Rerun viewer at {url}")
         for path in outputs.save:
-            claim_new(path, outputs.overwrite, "add ',overwrite' to rerun_mode (save=PATH,overwrite)")
+            claim_new(
+                path, outputs.overwrite, "add ',overwrite' to rerun_mode (save=PATH,overwrite)"
+            )
             sinks.append(rr.FileSink(path))
             opened.messages.append(f"saving the recording to {path}")
         rec.set_sinks(*sinks, default_blueprint=blueprint)
         if outputs.serve:
             # ends with this node, also on kill -9 (it would keep the port)
-            proc = subprocess.Popen(lifetime.command([rerun_executable(), "--serve-web", "--bind", bind_host,
-                                                      "--web-viewer-port", str(serve_web_port), opened.grpc_url]),
-                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, env=viewer_environment())
+            proc = subprocess.Popen(
+                lifetime.command(
+                    [
+                        rerun_executable(),
+                        "--serve-web",
+                        "--bind",
+                        bind_host,
+                        "--web-viewer-port",
+                        str(serve_web_port),
+                        opened.grpc_url,
+                    ]
+                ),
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                env=viewer_environment(),
+            )
             opened._owned.append(proc)
             _wait_listening(proc, client_host, serve_web_port, "the Rerun web viewer")
             opened.web_url = f"http://{_url_host(client_host)}:{serve_web_port}/?url={quote(opened.grpc_url, safe='')}"
-            opened.messages.append(f"open {opened.web_url} in a browser (web viewer), or run "
-                                   f"'rerun {opened.grpc_url}' (native viewer)")
+            opened.messages.append(
+                f"open {opened.web_url} in a browser (web viewer), or run "
+                f"'rerun {opened.grpc_url}' (native viewer)"
+            )
     except RuntimeError as exc:  # Rerun reports bad URLs and unwritable files this way
         opened.close()
         raise ConfigError(f"cannot open the Rerun output: {exc}") from None
