@@ -1,4 +1,5 @@
-"""Does the live twin keep real time? sim + drive + analysis, as `conveyor-twin up --no-viz` starts them.
+"""Does the live twin keep real time? sim + drive + analysis, as `conveyor-twin up --no-viz` starts
+them.
 
     .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--with-viz]
         [--real-time-factor F] [--json]
@@ -15,8 +16,8 @@ Reports the achieved real-time factor (overall and per 10 s), the lag of simulat
 the wall-clock schedule and its trend, sim_node's own diagnostics (overruns, schedule slips) and
 the CPU each node used (psutil), in cores (1.0 = one core busy), the analysis node's camera
 record restarts during the window (a restart means lost samples) and the median (and spread) of
-the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time after
-the setpoint was sent.
+the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time
+after the setpoint was sent.
 """
 
 from __future__ import annotations
@@ -243,13 +244,15 @@ def main(argv=None) -> int:
     else:
         r = result
         print(
-            f"{r['duration_s']:.0f} s wall, {r['sim_time_advanced_s']:.2f} s simulated: real-time factor "
-            f"{r['real_time_factor']:.4f} (per 10 s: {', '.join(f'{v:.3f}' for v in r['real_time_factor_per_10s'])})"
+            f"{r['duration_s']:.0f} s wall, {r['sim_time_advanced_s']:.2f} s simulated: "
+            f"real-time factor {r['real_time_factor']:.4f} (per 10 s: "
+            f"{', '.join(f'{v:.3f}' for v in r['real_time_factor_per_10s'])})"
         )
         print(
-            f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, trend "
-            f"{r['lag_trend_s_per_s']:+.5f} s/s; sim_node: {r['sim_chunk_overruns']} chunk overruns, schedule "
-            f"slipped {r['sim_schedule_slipped_s']:.2f} s"
+            f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, "
+            f"trend {r['lag_trend_s_per_s']:+.5f} s/s; "
+            f"sim_node: {r['sim_chunk_overruns']} chunk overruns, "
+            f"schedule slipped {r['sim_schedule_slipped_s']:.2f} s"
         )
         print(
             f"camera record restarts in the window: {r['camera_record_restarts']}; motor supply "

@@ -101,7 +101,8 @@ def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(
     true_velocity = float(np.mean([v for _, v in feed]))
     print(
         f"camera: {frequency_hz:.4f} Hz, {amplitude_m * 1e3:.4f} mm at {direction_deg:.2f} deg, "
-        f"{velocity_m_s:.4f} m/s; sim: {speed / (2 * math.pi):.4f} Hz, {truth.amplitude_m * 1e3:.4f} mm at "
+        f"{velocity_m_s:.4f} m/s; sim: {speed / (2 * math.pi):.4f} Hz, "
+        f"{truth.amplitude_m * 1e3:.4f} mm at "
         f"{truth.direction_deg:.2f} deg, {true_velocity:.4f} m/s"
     )
     assert len(disp) > 0.9 * WINDOW_S * TRUTH_RATE_HZ  # the truth itself is complete

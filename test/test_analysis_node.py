@@ -79,7 +79,8 @@ class Rig(GraphNode):
         n.create_subscription(Log, "/rosout", self._on_log, 100)
         self.set_parameters = n.create_client(SetParameters, "analysis_node/set_parameters")
         self.phase = "start"
-        # The vibration phase is integrated chunk by chunk from the drive's frequency, as in a machine.
+        # The vibration phase is integrated chunk by chunk from the drive's frequency, as in a
+        # machine.
         self._phase_at, self._phase_t, self._phase_f = 0.0, T0, FREQUENCY_HZ
 
     def _keep(self, key):
@@ -95,7 +96,8 @@ class Rig(GraphNode):
             self.got["log"].append((msg.level, msg.msg))
 
     def publish_segment(self, t_start, duration_s, drive_hz):
-        """``duration_s`` of simulation from ``t_start``; ``drive_hz(t)`` is the drive output (Hz)."""
+        """``duration_s`` of simulation from ``t_start``; ``drive_hz(t)`` is the drive output
+        (Hz)."""
         t = t_start
         wall0, sim0 = time.monotonic(), t_start
         while t < t_start + duration_s - 1e-9:
@@ -211,7 +213,8 @@ def in_phase(rig, key, phase):
 
 
 def test_vibration_of_the_steady_trough_is_measured_within_the_targets(scenario):
-    # the first window (2 s) is ready after 2 s, then one every 1 s: 3 within the 4 s of steady running
+    # the first window (2 s) is ready after 2 s, then one every 1 s: 3 within the 4 s of steady
+    # running
     # (the node may publish the last of them after the rig has moved on to the ramp)
     vib = [m for _, m in scenario.got["vibration"]][:3]
     assert len(vib) == 3

@@ -1,4 +1,5 @@
-"""The ROS-free runner: sampling plan, pacing, requests between chunks, drive and camera in loop."""
+"""The ROS-free runner: sampling plan, pacing, requests between chunks, drive and camera in
+loop."""
 
 import math
 import threading

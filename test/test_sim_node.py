@@ -75,7 +75,8 @@ class Probe(GraphNode):
     def record_streams(
         self, names=("displacement", "tau", "feed_velocity", "joints", "particles")
     ):
-        """Subscribe the sample streams (a Python executor cannot take all of them for long on a busy machine)."""
+        """Subscribe the sample streams (a Python executor cannot take all of them for long on a
+        busy machine)."""
         n = self.node
         subscriptions = {
             "displacement": (
@@ -154,7 +155,8 @@ class Probe(GraphNode):
 
 
 def core_reference(until_s):
-    """The ROS-free core with the node's parameters over the recorded stretch (runs while the test spins)."""
+    """The ROS-free core with the node's parameters over the recorded stretch (runs while the test
+    spins)."""
     values = load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": FEED_KG})
     sim = Simulation(values)
     sim.presynchronise(SPEED, 0.9 * SPEED)
@@ -281,7 +283,8 @@ def test_every_topic_arrives_with_simulation_stamps_at_its_configured_rate(sim, 
     t = np.array(sorted({s[1] if attr == "clock" else s[0] for s in sim.recorded[attr]}))
     t = t[(t >= start) & (t <= end)]
     rate = RATES[stream]
-    # own stamps on the simulation grid: multiples of the period (whole chunks are published at once)
+    # own stamps on the simulation grid: multiples of the period (whole chunks are published at
+    # once)
     assert np.allclose(t * rate, np.rint(t * rate), atol=1e-6)
     # sensor-data QoS may lose a sample; the node sends them all, so nearly all arrive
     expected = round(RECORD_S * rate)
@@ -300,7 +303,8 @@ def test_messages_carry_the_documented_frames_names_and_force(sim):
         assert effort == pytest.approx(-k_tau * tau, rel=1e-12, abs=1e-12)
     _, n, frame, xs, zs = sim.recorded["particles"][-1]
     assert n == 20 and frame == "conveyor_base"
-    # index = column * 4 + layer, column 0 at x = -2d: columns 0.35 m apart, layers drawn 0.01 m apart
+    # index = column * 4 + layer, column 0 at x = -2d: columns 0.35 m apart, layers drawn 0.01 m
+    # apart
     assert np.allclose(np.diff(np.array(xs).reshape(5, 4).mean(axis=1)), 0.35, atol=0.05)
     assert np.allclose(np.diff(np.array(zs).reshape(5, 4), axis=1), 0.01, atol=2e-3)
     # vibrator angles wrapped to [-pi, pi), both speeds near 160 rad/s less the slip
@@ -327,7 +331,8 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
     assert np.allclose(z, record.q[i, L.Y] - sag, rtol=0, atol=1e-12)
     difference = max(np.abs(x - record.q[i, L.X]).max(), np.abs(z - record.q[i, L.Y] + sag).max())
 
-    # The trough amplitude over whole periods of the recorded stretch, from the topic and from the core.
+    # The trough amplitude over whole periods of the recorded stretch, from the topic and from the
+    # core.
     start, end = sim.window
     speed = float(np.mean(record.qd[:, L.PHI1]))
     t, x, z = (
@@ -340,15 +345,17 @@ def test_published_motion_is_the_cores_from_static_equilibrium(sim):
     amplitude = motion_ellipse(
         harmonic(t[window], x[window], speed), harmonic(t[window], z[window], speed)
     )
-    # the core over exactly the same sample times (the motion still settles: another window differs)
+    # the core over exactly the same sample times (the motion still settles: another window
+    # differs)
     core = np.array([by_time[round(ti * 1000)] for ti in t[window]])
     core_amplitude = motion_ellipse(
         harmonic(record.t[core], record.q[core, L.X], speed),
         harmonic(record.t[core], record.q[core, L.Y], speed),
     )
     print(
-        f"trough amplitude over {t[window][-1] - t[window][0]:.3f} s: topic {amplitude.amplitude_m * 1e3:.5f} mm at "
-        f"{amplitude.direction_deg:.2f} deg, core {core_amplitude.amplitude_m * 1e3:.5f} mm; largest sample "
+        f"trough amplitude over {t[window][-1] - t[window][0]:.3f} s: "
+        f"topic {amplitude.amplitude_m * 1e3:.5f} mm at {amplitude.direction_deg:.2f} deg, "
+        f"core {core_amplitude.amplitude_m * 1e3:.5f} mm; largest sample "
         f"difference {difference:.2e} m"
     )
     assert amplitude.amplitude_m == pytest.approx(core_amplitude.amplitude_m, rel=1e-3)
@@ -413,7 +420,8 @@ def test_joint_efforts_are_the_motor_torques_and_the_foundation_force_is_publish
         assert 0.05 < effort[3] < 0.3 and 0.05 < effort[4] < 0.3
         assert effort[5] == pytest.approx(-k_tau * positions[5], rel=1e-12)
     fx, fz = np.array(forces).T
-    # springs of 2 x 71040 N/m under a ~1 mm motion and 1 kg of feed: some 100 N, the feed's weight mean
+    # springs of 2 x 71040 N/m under a ~1 mm motion and 1 kg of feed: some 100 N, the feed's weight
+    # mean
     assert 30.0 < np.abs(fz - fz.mean()).max() < 400.0
     assert np.abs(fx).max() < 400.0
 
@@ -586,7 +594,8 @@ def run_node(*ros_args, timeout=60):
         ),
         (
             "time_step_s: 0.001\n    displacement_rate_hz: 2000.0",
-            "sim.yaml: parameter 'displacement_rate_hz' = 2000.0 is above the integration rate 1/time_step_s = 1000 Hz",
+            "sim.yaml: parameter 'displacement_rate_hz' = 2000.0 is above the integration rate "
+            "1/time_step_s = 1000 Hz",
         ),
         ("no_such_parameter: 1.0", "sim.yaml: unknown parameter 'no_such_parameter'"),
     ],

@@ -1,4 +1,6 @@
-"""The ROS-free visualisation core: decimation, mode parsing, schematic geometry, recorder -> .rrd -> back."""
+"""The ROS-free visualisation core: decimation, mode parsing, schematic geometry,
+recorder -> .rrd -> back.
+"""
 
 import math
 from pathlib import Path
@@ -114,7 +116,8 @@ def test_geometry_comes_from_the_sim_parameters(geometry):
 def test_the_drawn_force_line_of_the_shafts_passes_through_the_mass_centre(geometry):
     (a1, h1), (a2, h2) = geometry.vibrator_shafts_m
     n = geometry.direction
-    # shafts' joining line perpendicular to beta; their midpoint on the beta line through the centre
+    # shafts' joining line perpendicular to beta; their midpoint on the beta line through the
+    # centre
     assert abs(np.dot([a1 - a2, h1 - h2], n)) < 1e-3
     mid = np.array([(a1 + a2) / 2, (h1 + h2) / 2])
     assert abs(mid[0] * n[1] - mid[1] * n[0]) < 1e-3
@@ -221,7 +224,8 @@ def test_recording_holds_every_entity_and_the_blueprint(recording):
 
 
 def test_sample_counts_are_duration_times_rate(recording):
-    # 3 s; series 250 Hz on 1000 Hz input, 200 Hz input passes; schematic 50 Hz; held 10 Hz (+ changes)
+    # 3 s; series 250 Hz on 1000 Hz input, 200 Hz input passes; schematic 50 Hz;
+    # held 10 Hz (+ changes)
     counts = {path: len(recording.scalars(path)[0]) for path in SERIES_STYLE}
     assert counts[E.TROUGH_X] == counts[E.TAU] == 3 * 250 + 1
     assert counts[E.SPEED_VIBRATORS[0]] == 3 * 200 + 1

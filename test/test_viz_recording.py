@@ -23,7 +23,8 @@ from ros_graph import private_env
 ROOT = Path(__file__).resolve().parents[1]
 DURATION_S = 4.0
 RTF = 0.25  # simulated seconds per wall second: three processes on two (shared) cores must keep up
-#: best-effort DDS may drop samples under load; at most this fraction (or one sample) may be missing
+#: best-effort DDS may drop samples under load; at most this fraction (or one sample) may be
+#: missing
 LOSS = 0.03
 MAGNIFICATION = 20.0
 
@@ -209,7 +210,8 @@ def test_feed_velocity_instantaneous_and_averaged(run):
     truth, recordings = run
     v_mean, v_swing, w = truth["v_mean_m_s"], truth["v_swing_m_s"], truth["omega_rad_s"]
     # default: from the particles' motion, x = v_mean t + v_swing (1 - cos wt) / w: between samples
-    # dt apart the mean velocity at the midpoint t is v_mean + v_swing sin(wt) sin(w dt/2) / (w dt/2)
+    # dt apart the mean velocity at the midpoint t is v_mean + v_swing sin(wt) sin(w dt/2)
+    # / (w dt/2)
     t, v = recordings["default"].scalars(E.VELOCITY_INSTANT)
     dt = 1.0 / 200.0
     consecutive = np.isclose(

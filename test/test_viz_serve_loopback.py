@@ -53,7 +53,8 @@ def _listening(procs) -> set[tuple[str, int, int]]:
 
 
 def _proc_net_tcp_listeners(port: int) -> set[str]:
-    """Local addresses (hex, as the kernel writes them) of listening sockets on ``port``, all processes."""
+    """Local addresses (hex, as the kernel writes them) of listening sockets on ``port``, all
+    processes."""
     found = set()
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         with open(table) as f:
@@ -116,7 +117,7 @@ def test_stopping_the_node_stops_its_web_viewer(served):
     web = [
         c
         for c in psutil.Process(proc.pid).children(recursive=True)
-        if any(l.laddr.port == web_port for l in c.net_connections(kind="tcp"))
+        if any(conn.laddr.port == web_port for conn in c.net_connections(kind="tcp"))
     ]
     assert len(web) == 1
     proc.send_signal(signal.SIGINT)

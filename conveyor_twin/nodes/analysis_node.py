@@ -1,11 +1,13 @@
-"""analysis_node: the lab's high-speed camera and its FFT analysis (thin wrapper around ``analysis.pipeline``).
+"""analysis_node: the lab's high-speed camera and its FFT analysis (thin wrapper around
+``analysis.pipeline``).
 
 Subscribes ``trough/displacement`` and ``feed/particles`` (sensor-data QoS) until the twin's
 sim_node sends their batched twins (``nodes/batched.BatchedInput``), and
 ``drive/output_frequency``; publishes ``analysis/vibration``, ``analysis/transport_velocity``,
 ``analysis/spectrum`` after every window, ``analysis/characteristic`` while a ramp-down is being
 measured (latched), and ``/diagnostics``. Outputs are stamped with the node clock (simulation time
-under use_sim_time); /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
+under use_sim_time); /diagnostics is STALE while simulation time stands still
+(``clock_timeout_s``).
 Interfaces: docs/architecture.md.
 """
 
@@ -36,7 +38,8 @@ NODE_NAME = I.ANALYSIS_NODE
 #: input samples handed to the pipeline at once: the camera is vectorised, and a batch of 20 costs
 #: about a tenth per sample of one-by-one (the latency, 20 ms at 1 kHz, is far below a window hop)
 _BATCH = 20
-#: wall-clock period at which a partial batch is processed anyway (a paused stream must not hold it)
+#: wall-clock period at which a partial batch is processed anyway (a paused stream must not hold
+#: it)
 _FLUSH_PERIOD_S = 0.1
 
 # Sensor-data reliability (best effort, volatile), but deep: sim_node publishes a whole integration
@@ -103,7 +106,7 @@ class AnalysisNode(TwinNode):
             f"reconfigured ({', '.join(sorted(changes))}); the camera records restart"
         )
 
-    # --- inputs -----------------------------------------------------------------------------------
+    # --- inputs ----------------------------------------------------------------------------------
     def _on_displacement(self, msg: Vector3Stamped) -> None:
         self._last_input_wall_s = time.monotonic()
         self._trough_batch.append((I.seconds(msg.header.stamp), msg.vector.x, msg.vector.z))
@@ -114,7 +117,8 @@ class AnalysisNode(TwinNode):
         if not msg.poses:
             return
         if self._feed_batch and len(self._feed_batch[-1][1]) != len(msg.poses):
-            self._flush_feed()  # a new marker set starts a new record; keep the batches rectangular
+            # a new marker set starts a new record; keep the batches rectangular
+            self._flush_feed()
         self._feed_batch.append((I.seconds(msg.header.stamp), [p.position.x for p in msg.poses]))
         if len(self._feed_batch) >= _BATCH:
             self._flush_feed()
@@ -180,7 +184,8 @@ class AnalysisNode(TwinNode):
             self.get_logger().warn(f"{topic}: the camera record restarts, {camera.last_restart}")
 
     def _guarded(self, call, *args):
-        """Run a pipeline call; bad input is logged once per distinct message and the last good state kept."""
+        """Run a pipeline call; bad input is logged once per distinct message and the last good
+        state kept."""
         try:
             return call(*args)
         except (ConfigError, ValueError, FloatingPointError) as exc:
@@ -190,7 +195,7 @@ class AnalysisNode(TwinNode):
             self._last_error = text
             return None
 
-    # --- outputs ----------------------------------------------------------------------------------
+    # --- outputs ---------------------------------------------------------------------------------
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 

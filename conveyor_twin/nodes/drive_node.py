@@ -1,11 +1,13 @@
-"""drive_node: the variable-frequency drive of the twin (thin ROS wrapper around ``drive.vfd.Vfd``).
+"""drive_node: the variable-frequency drive of the twin (thin ROS wrapper around
+``drive.vfd.Vfd``).
 
 Subscribes ``drive/frequency_setpoint`` (Hz; from latched and volatile publishers alike) and
 ``joint_states`` (vibrator speeds, for stall supervision; from the twin's sim_node its batched
 twin, ``nodes/batched.BatchedInput``); publishes ``drive/output_frequency`` and
 ``drive/motor_supply`` (w_ss, w_ut) on the node clock at ``update_rate_hz`` while they change,
 every ``heartbeat_period_s`` while they hold (the supply is the sim's heartbeat), and
-``/diagnostics``; serves ``drive/start``, ``drive/stop``, ``drive/reset_fault``. /diagnostics is STALE while simulation time stands still (``clock_timeout_s``).
+``/diagnostics``; serves ``drive/start``, ``drive/stop``, ``drive/reset_fault``. /diagnostics is
+STALE while simulation time stands still (``clock_timeout_s``).
 With ``modbus_enabled`` the same drive is also served over Modbus TCP (``drive.modbus_server``;
 register map: docs/modbus.md). Interfaces: docs/architecture.md.
 """
@@ -37,7 +39,8 @@ from conveyor_twin.watchdog.clock import ClockWatchdog
 
 NODE_NAME = I.DRIVE_NODE
 
-#: setpoints remembered to drop the second delivery of one from a latched writer (it reaches both readers)
+#: setpoints remembered to drop the second delivery of one from a latched writer (it reaches both
+#: readers)
 _SEEN_SETPOINTS = 32
 
 
@@ -45,7 +48,8 @@ class DriveNode(TwinNode):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         values = declare_and_read(self, node_main.with_defaults(DRIVE_PARAMS, defaults))
-        # Shared: the Modbus server thread uses the same drive (drive/shared_vfd.py says why a lock).
+        # Shared: the Modbus server thread uses the same drive (drive/shared_vfd.py says why a
+        # lock).
         self._vfd = SharedVfd(Vfd(VfdConfig.from_params(values)))
         if values["initial_frequency_hz"] > 0.0:
             self._vfd.start_at(values["initial_frequency_hz"])
@@ -61,8 +65,9 @@ class DriveNode(TwinNode):
         self._pub_supply = self.create_publisher(JointState, I.MOTOR_SUPPLY, I.latched_qos())
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
         self._seen_setpoints: collections.deque = collections.deque(maxlen=_SEEN_SETPOINTS)
-        # A latched reader does not match a volatile writer (what `ros2 topic pub`, a PLC bridge and a
-        # plain publisher use), so the setpoint has a second, volatile reader; a latched writer matches both.
+        # A latched reader does not match a volatile writer (what `ros2 topic pub`, a PLC bridge
+        # and a plain publisher use), so the setpoint has a second, volatile reader; a latched
+        # writer matches both.
         for qos in (I.latched_qos(), I.reliable_qos(10)):
             self.create_subscription(Float64, I.FREQUENCY_SETPOINT, self._on_setpoint_message, qos)
         BatchedInput(self, {"joint_state": self._on_joint_table}).spec(
@@ -87,13 +92,14 @@ class DriveNode(TwinNode):
             else "stopped (call drive/start)"
         )
         self.get_logger().info(
-            f"VFD ready: {c.min_frequency_hz:g}-{c.max_frequency_hz:g} Hz, accel {c.accel_time_s:g} s, "
-            f"decel {c.decel_time_s:g} s, skip bands {[list(b) for b in c.bands]} Hz, {c.pole_pairs} pole pairs; "
+            f"VFD ready: {c.min_frequency_hz:g}-{c.max_frequency_hz:g} Hz, "
+            f"accel {c.accel_time_s:g} s, decel {c.decel_time_s:g} s, "
+            f"skip bands {[list(b) for b in c.bands]} Hz, {c.pole_pairs} pole pairs; "
             f"{state}"
         )
         self._modbus = modbus_server.start_from_params(self._vfd, self.get_logger(), values)
 
-    # --- inputs -----------------------------------------------------------------------------------
+    # --- inputs ----------------------------------------------------------------------------------
     def _on_setpoint_message(self, msg: Float64, info) -> None:
         key = (info["source_timestamp"], info["publication_sequence_number"])
         if key in self._seen_setpoints:
@@ -165,7 +171,7 @@ class DriveNode(TwinNode):
 
         return callback
 
-    # --- outputs ----------------------------------------------------------------------------------
+    # --- outputs ---------------------------------------------------------------------------------
     def _tick(self) -> None:
         now = self.get_clock().now()
         if now.nanoseconds == 0:

@@ -1,9 +1,10 @@
-"""The one ``main()`` of the twin's nodes: parameters checked before rclpy, one-line errors, spin, shutdown.
+"""The one ``main()`` of the twin's nodes: parameters checked before rclpy, one-line errors, spin,
+shutdown.
 
-rcl reports a bad parameters file with a multi-line log and a traceback, and rclpy refuses a wrongly
-typed override with one. So what the shipped file and every ``--params-file`` set for this node (by
-rcl's rules, for the node's name and namespace after ``-r __ns:=``/``__node:=`` remaps) is
-validated with the ParamSpec validator (plus the node's own combination check) before
+rcl reports a bad parameters file with a multi-line log and a traceback, and rclpy refuses a
+wrongly typed override with one. So what the shipped file and every ``--params-file`` set for
+this node (by rcl's rules, for the node's name and namespace after ``-r __ns:=``/``__node:=``
+remaps) is validated with the ParamSpec validator (plus the node's own combination check) before
 ``rclpy.init``, and a section for no node of the twin or an unknown parameter is refused; the
 shipped values become the declared defaults, so a node started without arguments runs with
 config/conveyor_twin.yaml. Any :class:`ConfigError` becomes ``<node>: error: <message>`` on stderr
@@ -30,7 +31,8 @@ from conveyor_twin.params import files
 from conveyor_twin.params.spec import ParamSpec, default_params_path, validate
 from conveyor_twin.params.twin import parameter_names
 
-#: ``check(validated_values)`` raises ConfigError for a combination the single-value ranges let through
+#: ``check(validated_values)`` raises ConfigError for a combination the single-value ranges let
+#: through
 Check = Callable[[Mapping[str, Any]], object]
 
 
@@ -130,7 +132,8 @@ def run(
     args: Sequence[str] | None = None,
     check: Check | None = None,
 ) -> None:
-    """Check parameters, ``rclpy.init``, spin ``make_node(shipped_defaults)``, shut down cleanly."""
+    """Check parameters, ``rclpy.init``, spin ``make_node(shipped_defaults)``, shut down
+    cleanly."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
@@ -160,9 +163,10 @@ def run(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        # A shutdown by signal (SIGTERM, SIGINT) can race a message take inside rclpy and surface as
-        # a RuntimeError from spin (seen under load; cf. ros/joint_state_publisher#117): the node is
-        # stopping anyway. With the context still up it is a real error and keeps its traceback.
+        # A shutdown by signal (SIGTERM, SIGINT) can race a message take inside rclpy and surface
+        # as a RuntimeError from spin (seen under load; cf. ros/joint_state_publisher#117): the
+        # node is stopping anyway. With the context still up it is a real error and keeps its
+        # traceback.
         if rclpy.ok():
             raise
     finally:

@@ -34,7 +34,8 @@ def _from_ros(spec: ParamSpec, value: Any) -> Any:
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """The spec as rclpy sees it: type, description, read-only and the range (what describe shows)."""
+    """The spec as rclpy sees it: type, description, read-only and the range (what describe
+    shows)."""
     d = ParameterDescriptor(
         name=spec.name,
         type=_ROS_TYPES[spec.kind],

@@ -1,4 +1,5 @@
-"""sim_node: the 46-DOF conveyor in simulated time (thin ROS adapter over ``runner.twin.TwinRunner``).
+"""sim_node: the 46-DOF conveyor in simulated time (thin ROS adapter over
+``runner.twin.TwinRunner``).
 
 The runner (ROS-free, shared with the headless ``conveyor-twin run``) owns the worker loop, the
 pacing to ``real_time_factor``, the sampling plan, pause/step/reset and the changes queued between
@@ -157,7 +158,7 @@ class SimNode(Node):
         self._publish_clock(self._runner.time_s)
         return reply
 
-    # --- callbacks (executor thread) -------------------------------------------------------------------
+    # --- callbacks (executor thread) -------------------------------------------------------------
     def _ask(self, run, wait: bool = True) -> tuple[bool, str]:
         if self._worker_error:
             return False, f"the simulation worker stopped: {self._worker_error}"
@@ -199,7 +200,7 @@ class SimNode(Node):
 
         self._ask(apply, wait=False)
 
-    # --- outputs ---------------------------------------------------------------------------------------
+    # --- outputs ---------------------------------------------------------------------------------
     def _make_messages(self) -> None:
         """Messages reused for every sample (publish serialises at once)."""
         self._m_clock = Clock()

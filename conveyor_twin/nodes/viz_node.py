@@ -198,7 +198,8 @@ class VizNode(TwinNode):
             self._recorder.update_params(changes)
 
     def _guard(self, what: str, fn: Callable) -> Callable:
-        """Run ``fn``; a malformed message is dropped with a (throttled) warning, never a traceback."""
+        """Run ``fn``; a malformed message is dropped with a (throttled) warning, never a
+        traceback."""
         logger = self.get_logger()
 
         def guarded(*args):
@@ -336,7 +337,8 @@ class VizNode(TwinNode):
                 self._recorder.close()
                 self._recorder = None
             if self._outputs is not None:
-                self._rec.disconnect()  # closes the sinks: the .rrd gets its footer, the gRPC server stops
+                # closes the sinks: the .rrd gets its footer, the gRPC server stops
+                self._rec.disconnect()
         finally:
             if self._outputs is not None:
                 self._outputs.close()
@@ -348,7 +350,8 @@ class VizNode(TwinNode):
 
 
 def check(values: Mapping[str, Any]) -> None:
-    """The combinations single-value ranges let through (run before rclpy, so a bad file fails fast)."""
+    """The combinations single-value ranges let through (run before rclpy, so a bad file fails
+    fast)."""
     outputs = parse_mode(values["rerun_mode"])
     if outputs.spawn and outputs.serve and values["spawn_port"] == values["serve_grpc_port"]:
         raise ConfigError(

@@ -42,7 +42,8 @@ def build_blueprint(
     geometry: Geometry, fast_window_s: float, trend_window_s: float
 ) -> rrb.Blueprint:
     (x0, x1), (z0, z1) = geometry.view_bounds()
-    # The 2-D view's y axis points down; the schematic flips it at schematic/base, so z up is -y here.
+    # The 2-D view's y axis points down; the schematic flips it at schematic/base, so z up is -y
+    # here.
     schematic = rrb.Spatial2DView(
         name="Machine (conveyor_base: x along transport, z up)",
         origin=E.SCHEMATIC,

@@ -50,7 +50,8 @@ class Decimator:
 
 
 class MovingAverage:
-    """Mean of the samples of the last ``window_s`` of simulation time (every sample, not decimated)."""
+    """Mean of the samples of the last ``window_s`` of simulation time (every sample, not
+    decimated)."""
 
     def __init__(self, window_s: float):
         self.set_window(window_s)

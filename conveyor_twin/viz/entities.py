@@ -41,7 +41,8 @@ SPECTRUM = "analysis/spectrum"
 CHARACTERISTIC = "analysis/characteristic"
 STATUS = "status"
 
-#: Entities that carry data on the timeline (checked by the recording test and listed in docs/rerun.md).
+#: Entities that carry data on the timeline (checked by the recording test and listed in
+#: docs/rerun.md).
 TEMPORAL = (
     TROUGH,
     ELIMINATOR,

@@ -1,4 +1,5 @@
-"""Read a saved recording (.rrd) back into numpy, per entity and component (rerun.chunk.RrdReader)."""
+"""Read a saved recording (.rrd) back into numpy, per entity and component
+(rerun.chunk.RrdReader)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from conveyor_twin.viz.entities import TIMELINE
 
 
 class Recording:
-    """The temporal and static rows of one recording, grouped by entity path (without the leading '/')."""
+    """The temporal and static rows of one recording, grouped by entity path (without the leading
+    '/')."""
 
     def __init__(self, path: str | Path):
         reader = RrdReader(path)

@@ -105,9 +105,9 @@ class TwinRecorder:
         *,
         velocity_from_particles: bool = False,
     ):
-        """``velocity_from_particles``: derive the feed velocity from :meth:`on_particles` (when the
-        feed/velocity topic is not read): the mean of the particles' displacements over the time
-        between two samples, at the midpoint of that time."""
+        """``velocity_from_particles``: derive the feed velocity from :meth:`on_particles` (when
+        the feed/velocity topic is not read): the mean of the particles' displacements over the
+        time between two samples, at the midpoint of that time."""
         self._rec = rec
         rec.set_log_tick_enabled(False)
         rec.set_log_time_enabled(False)  # sim_time is the one timeline
@@ -207,7 +207,8 @@ class TwinRecorder:
         self._log_scaled()
 
     def _log_scaled(self) -> None:
-        """The static parts that depend on the magnification: the note and the eliminator's stops."""
+        """The static parts that depend on the magnification: the note and the eliminator's
+        stops."""
         g = self.geometry
         self._rec.log(
             E.ELIMINATOR_GUIDE,
@@ -233,7 +234,8 @@ class TwinRecorder:
 
     # ------------------------------------------------------------------ inputs
     def _advance(self, t: float) -> None:
-        """A sim topic arrived: repeat held values, refresh the status (topics may arrive slightly out of order)."""
+        """A sim topic arrived: repeat held values, refresh the status (topics may arrive slightly
+        out of order)."""
         if t <= self._now and not is_reset(t, self._now):
             return
         self._now = t
@@ -365,7 +367,8 @@ class TwinRecorder:
             self._pending_charts.pop(path, None)
             self._log_bars(path, t, x, y)
         else:
-            # the newest chart matters most (the characteristic is cumulative): it goes out at the next flush
+            # the newest chart matters most (the characteristic is cumulative): it goes out at the
+            # next flush
             self._pending_charts[path] = (t, x, y)
 
     def _log_bars(self, path: str, t: float, x, y) -> None:
@@ -404,7 +407,8 @@ class TwinRecorder:
             columns=rr.Transform3D.columns(translation=np.c_[travel, np.zeros(n)]),
         )
         phi = np.asarray(f.phi)
-        # phi1 turns counter-clockwise, phi2 clockwise (counter-rotation): u2 = (cos phi2, -sin phi2)
+        # phi1 turns counter-clockwise, phi2 clockwise (counter-rotation):
+        # u2 = (cos phi2, -sin phi2)
         for path, angle in zip(E.UNBALANCES, (phi[:, 0], -phi[:, 1])):
             rec.send_columns(
                 path, indexes=times, columns=rr.Transform3D.columns(quaternion=_z_rotation(angle))
@@ -421,8 +425,8 @@ class TwinRecorder:
             return "–" if value is None or not math.isfinite(value) else f"{value:{spec}}{unit}"
 
         h = self._held.get
-        l = self._latest.get
-        amp = l("amplitude")
+        latest = self._latest.get
+        amp = latest("amplitude")
         rows = [
             ("simulation time", fmt(t, ".3f", " s")),
             ("real-time factor", fmt(h(E.REAL_TIME_FACTOR), ".2f")),
@@ -433,18 +437,20 @@ class TwinRecorder:
             ("synchronous speed", fmt(h(E.SPEED_SYNCHRONOUS), ".1f", " rad/s")),
             (
                 "vibrator speeds",
-                f"{fmt(l('vibrator_1'), '.1f')} / {fmt(l('vibrator_2'), '.1f', ' rad/s')}",
+                f"{fmt(latest('vibrator_1'), '.1f')} / "
+                f"{fmt(latest('vibrator_2'), '.1f', ' rad/s')}",
             ),
             ("feed mass", fmt(h(E.FEED_MASS), ".3g", " kg")),
             (
                 f"transport velocity (mean over {self._average.window_s:g} s / analysis)",
-                f"{fmt(l('velocity_average'), '.3f')} / {fmt(l('velocity_analysis'), '.3f', ' m/s')}",
+                f"{fmt(latest('velocity_average'), '.3f')} / "
+                f"{fmt(latest('velocity_analysis'), '.3f', ' m/s')}",
             ),
-            ("dominant frequency", fmt(l("frequency"), ".2f", " Hz")),
+            ("dominant frequency", fmt(latest("frequency"), ".2f", " Hz")),
             (
                 "amplitude, direction",
                 f"{fmt(None if amp is None else amp * 1e3, '.2f', ' mm')} at "
-                f"{fmt(l('direction'), '.1f', ' deg')}",
+                f"{fmt(latest('direction'), '.1f', ' deg')}",
             ),
             ("schematic magnification", f"x{self._mag:g}"),
         ]

@@ -98,12 +98,14 @@ class Geometry:
 
     @property
     def direction(self) -> np.ndarray:
-        """Unit vector of the vibration direction beta (the eliminator's line) in the trough frame."""
+        """Unit vector of the vibration direction beta (the eliminator's line) in the trough
+        frame."""
         return np.array([math.cos(self.vibration_angle_rad), math.sin(self.vibration_angle_rad)])
 
     @property
     def spring_points_m(self) -> np.ndarray:
-        """Where the two suspension springs hold the trough, trough frame: (l_1, -h), (-l_2, -h)."""
+        """Where the two suspension springs hold the trough, trough frame: (l_1, -h),
+        (-l_2, -h)."""
         l1, l2 = self.spring_offsets_m
         return np.array([[l1, -self.spring_depth_m], [-l2, -self.spring_depth_m]])
 
@@ -127,7 +129,8 @@ class Geometry:
 
     # --- static outlines (trough frame unless said otherwise)
     def trough_outline(self) -> list[np.ndarray]:
-        """The channel (side wall with the feed floor) and the body that carries springs and vibrators."""
+        """The channel (side wall with the feed floor) and the body that carries springs and
+        vibrators."""
         half = 0.5 * self.length_m
         H = self.feed_surface_height_m
         bottom = H - _FLOOR_THICKNESS_M
@@ -185,7 +188,8 @@ class Geometry:
 
     # --- moving parts
     def springs(self, x: float, z: float, pitch: float) -> list[np.ndarray]:
-        """The two suspension springs, ground to trough, for the trough at an (already magnified) pose."""
+        """The two suspension springs, ground to trough, for the trough at an (already magnified)
+        pose."""
         tops = _to_base(self.spring_points_m, x, z, pitch)
         return [
             _zigzag(np.array([px, self.ground_z_m]), top)
@@ -233,7 +237,8 @@ def _zigzag(start: np.ndarray, end: np.ndarray) -> np.ndarray:
 
 
 def _to_base(points: np.ndarray, x: float, z: float, pitch: float) -> np.ndarray:
-    """Trough-frame points to conveyor_base for the trough at (x, z) pitched by ``pitch`` (counter-clockwise)."""
+    """Trough-frame points to conveyor_base for the trough at (x, z) pitched by ``pitch``
+    (counter-clockwise)."""
     c, s = math.cos(pitch), math.sin(pitch)
     p = np.asarray(points, dtype=float)
     return np.c_[c * p[:, 0] - s * p[:, 1] + x, s * p[:, 0] + c * p[:, 1] + z]

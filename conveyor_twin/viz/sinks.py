@@ -204,7 +204,8 @@ class OpenOutputs:
     _owned: list[subprocess.Popen] = field(default_factory=list)
 
     def close(self) -> None:
-        """Stop the processes this node owns (the web viewer); a spawned viewer stays open for the user."""
+        """Stop the processes this node owns (the web viewer); a spawned viewer stays open for the
+        user."""
         for proc in self._owned:
             if proc.poll() is None:
                 proc.terminate()
@@ -227,7 +228,8 @@ def open_outputs(
     server_memory_limit: str,
     blueprint=None,
 ) -> OpenOutputs:
-    """Attach every sink ``outputs`` names to ``rec`` (replacing its sinks); raise :class:`ConfigError`."""
+    """Attach every sink ``outputs`` names to ``rec`` (replacing its sinks); raise
+    :class:`ConfigError`."""
     if outputs.off:
         raise ConfigError("rerun_mode is 'off': there is nothing to open")
     opened = OpenOutputs()
@@ -292,7 +294,10 @@ def open_outputs(
             )
             opened._owned.append(proc)
             _wait_listening(proc, client_host, serve_web_port, "the Rerun web viewer")
-            opened.web_url = f"http://{_url_host(client_host)}:{serve_web_port}/?url={quote(opened.grpc_url, safe='')}"
+            opened.web_url = (
+                f"http://{_url_host(client_host)}:{serve_web_port}/"
+                f"?url={quote(opened.grpc_url, safe='')}"
+            )
             opened.messages.append(
                 f"open {opened.web_url} in a browser (web viewer), or run "
                 f"'rerun {opened.grpc_url}' (native viewer)"
