@@ -16,6 +16,7 @@ absolute in units of the floor. Points are judged in two classes by the referenc
 benchmarks/data/fig3_sweep_864d6d9.csv is the Fig. 3 sweep (benchmarks/fig3_sweep.py) as the code
 at 864d6d9 computed it, before the speed-ups of issue 12.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -69,8 +70,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("new", type=Path, help="the sweep.csv to check")
     ap.add_argument("--reference", type=Path, default=REFERENCE, help=f"default {REFERENCE}")
-    ap.add_argument("--tolerance", type=float, default=0.01,
-                    help="allowed deviation (default 0.01)")
+    ap.add_argument(
+        "--tolerance", type=float, default=0.01, help="allowed deviation (default 0.01)"
+    )
     ap.add_argument("--show", type=int, default=5, help="worst points to list per class")
     args = ap.parse_args(argv)
     try:
@@ -82,14 +84,19 @@ def main(argv=None) -> int:
     for cls, points in classes.items():
         beyond = [p for p in points if p[0] > args.tolerance]
         worst = points[0][0] if points else 0.0
-        print(f"{cls} feed: {len(points)} points, worst deviation {worst:.3%}, "
-              f"{len(beyond)} beyond {args.tolerance:.1%}")
-        for dev, q, key, devs in points[:args.show]:
+        print(
+            f"{cls} feed: {len(points)} points, worst deviation {worst:.3%}, "
+            f"{len(beyond)} beyond {args.tolerance:.1%}"
+        )
+        for dev, q, key, devs in points[: args.show]:
             others = ", ".join(f"{k} {v:.2%}" for k, v in devs.items() if k != q)
             print(f"  {key[0]:g} N, {key[1]:g} kg, {key[2]:g} rad/s: {q} {dev:.3%} ({others})")
         failed |= cls == "resting" and bool(beyond)
-    print("regular (resting-feed) points " + ("DIFFER beyond" if failed else "all within")
-          + f" {args.tolerance:.1%} of the reference")
+    print(
+        "regular (resting-feed) points "
+        + ("DIFFER beyond" if failed else "all within")
+        + f" {args.tolerance:.1%} of the reference"
+    )
     return 1 if failed else 0
 
 

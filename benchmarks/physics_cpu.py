@@ -7,6 +7,7 @@ JIT warm-up, then one run of --duration simulated seconds with the default numer
 
     .venv/bin/python benchmarks/physics_cpu.py --feed-mass 1 --omega-ss 160 --duration 30
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,11 +30,20 @@ def main(argv=None) -> int:
     cpu0, wall0 = time.process_time(), time.perf_counter()
     sim.advance(args.duration, 1e-3)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-    print(json.dumps({"feed_mass_kg": args.feed_mass, "omega_ss_rad_s": args.omega_ss,
-                      "duration_s": args.duration, "cpu_s": cpu, "wall_s": wall,
-                      "cpu_real_time_factor": args.duration / cpu,
-                      "real_time_factor": args.duration / wall,
-                      "load_average_1min": os.getloadavg()[0]}))
+    print(
+        json.dumps(
+            {
+                "feed_mass_kg": args.feed_mass,
+                "omega_ss_rad_s": args.omega_ss,
+                "duration_s": args.duration,
+                "cpu_s": cpu,
+                "wall_s": wall,
+                "cpu_real_time_factor": args.duration / cpu,
+                "real_time_factor": args.duration / wall,
+                "load_average_1min": os.getloadavg()[0],
+            }
+        )
+    )
     return 0
 
 

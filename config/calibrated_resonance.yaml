@@ -1,5 +1,6 @@
 # CALIBRATED parameter set, not Table 1: eliminator_stiffness_n_m 320002 -> 340855.1 (+6.52 %); fitted to 2nd resonance 167 rad/s at 0.3 kg feed (linear model, feed coupled vertically).
 # Made from conveyor_twin.yaml by the explicit calibration (conveyor_twin.sweep.calibration): conveyor-twin calibrate --parameter eliminator_stiffness_n_m --target-rad-s 167 --feed-mass 0.3 --out config/calibrated_resonance.yaml.
+# Fit: converged (brentq: converged (7 iterations)), rms relative residual 4.44e-16; the targets determine the parameters exactly (no uncertainty estimate).
 # Every other value is the source file's. Use it with --params FILE (CLI) or as the nodes' parameters file.
 # conveyor_twin parameters (ROS 2 parameters file). SI units; the unit is in each name.
 # Doubles are written with a decimal point: rclpy refuses an integer for a double parameter.
@@ -60,6 +61,7 @@ sim_node:
     joint_state_rate_hz: 200.0  # rate (simulation time) of joint_states
     particles_rate_hz: 200.0  # rate (simulation time) of feed/particles
     clock_rate_hz: 100.0  # rate (simulation time) of /clock
+    batch_period_s: 0.1  # simulated time per batched/samples message (the twin's own nodes read it); fast-forwarding also the stretch every topic is published in at once, /clock once at its end
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
     supply_timeout_s: 0.5  # motors unpowered when the drive's last motor supply is older than this (simulation time)
@@ -78,6 +80,7 @@ drive_node:
     speed_timeout_s: 0.5  # a measured vibrator speed older than this suspends stall supervision
     # --- Node
     update_rate_hz: 100.0  # rate (node clock) of the ramp update, drive/output_frequency and drive/motor_supply
+    heartbeat_period_s: 0.1  # longest interval between two drive/output_frequency and drive/motor_supply while the output holds (0 = every update)
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_frequency_hz: 0.0  # output frequency the drive starts running at (0 = stopped until drive/start)
     # --- Modbus TCP server (register map: docs/modbus.md)

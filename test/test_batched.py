@@ -15,8 +15,9 @@ SPEED = 160.0
 
 @pytest.fixture(scope="module")
 def chunk():
-    values = load_node_params(SIM_PARAMS, "sim_node",
-                              overrides={"initial_synchronous_speed_rad_s": SPEED})
+    values = load_node_params(
+        SIM_PARAMS, "sim_node", overrides={"initial_synchronous_speed_rad_s": SPEED}
+    )
     runner = TwinRunner(values)
     records = [runner.chunk() for _ in range(3)]
     return runner, records[-1]
@@ -26,8 +27,12 @@ def test_each_stream_has_its_rate_and_its_named_columns(chunk):
     runner, record = chunk
     tables = samples.tables(runner, record, samples.COLUMNS)
     chunk_s = runner.plan.chunk_s
-    for stream, rate_hz in (("displacement", 1000.0), ("joint_state", 200.0),
-                            ("particles", 200.0), ("clock", 100.0)):
+    for stream, rate_hz in (
+        ("displacement", 1000.0),
+        ("joint_state", 200.0),
+        ("particles", 200.0),
+        ("clock", 100.0),
+    ):
         table = tables[stream]
         assert table.shape == (round(rate_hz * chunk_s), len(samples.COLUMNS[stream]))
         # stamps on the stream's own grid, inside the chunk
@@ -87,8 +92,9 @@ def test_a_batch_whose_layout_does_not_fit_its_data_is_refused_in_one_line(chunk
     msg.data = msg.data[:-1]
     with pytest.raises(ValueError) as info:
         batched.read(msg)
-    assert str(info.value) == (f"table 'joint_state' of {rows} x 13 runs past the "
-                               f"{rows * 13 - 1} values")
+    assert str(info.value) == (
+        f"table 'joint_state' of {rows} x 13 runs past the {rows * 13 - 1} values"
+    )
     msg.layout.dim[0].stride = 12
     with pytest.raises(ValueError, match="^table 'joint_state' has 12 columns; expected 13$"):
         batched.read(msg)

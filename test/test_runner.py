@@ -1,4 +1,5 @@
-"""The ROS-free runner: sampling plan, pacing, requests between chunks, drive and camera in loop."""
+"""The ROS-free runner: sampling plan, pacing, requests between chunks, drive and camera in
+loop."""
 
 import math
 import threading
@@ -16,7 +17,6 @@ from conveyor_twin.runner.pacing import Pacer, SamplingPlan
 from conveyor_twin.runner.twin import TwinRunner, static_equilibrium
 
 SHIPPED = load_node_params(SIM_PARAMS, "sim_node")
-
 
 
 def plan(**overrides):

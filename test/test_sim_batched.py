@@ -4,6 +4,7 @@ One sim_node at real_time_factor 0, presynchronised at 160 rad/s: the batches mu
 sample without a gap, equal the SPEC topic's messages bit for bit, and /clock must announce each
 stretch before its samples (once per batch_period_s).
 """
+
 import os
 import subprocess
 import sys
@@ -37,21 +38,44 @@ def received(tmp_path_factory):
     log_path = tmp_path_factory.mktemp("sim") / "sim_node.log"
     log = open(log_path, "w")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "conveyor_twin.nodes.sim_node", "--ros-args",
-         "-p", "initial_synchronous_speed_rad_s:=160.0", "-p", "real_time_factor:=0.0"],
-        cwd=ROOT, env=dict(os.environ), stdout=log, stderr=subprocess.STDOUT)
+        [
+            sys.executable,
+            "-m",
+            "conveyor_twin.nodes.sim_node",
+            "--ros-args",
+            "-p",
+            "initial_synchronous_speed_rad_s:=160.0",
+            "-p",
+            "real_time_factor:=0.0",
+        ],
+        cwd=ROOT,
+        env=dict(os.environ),
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     rclpy.init()
     node = rclpy.create_node("batched_probe")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     got = {"clock": [], "batches": [], "displacement": []}
-    node.create_subscription(Clock, "/clock", lambda m: got["clock"].append(stamp_s(m.clock)),
-                             QoSProfile(depth=1000))
+    node.create_subscription(
+        Clock, "/clock", lambda m: got["clock"].append(stamp_s(m.clock)), QoSProfile(depth=1000)
+    )
     # each batch with the latest clock taken before it: the clock must have announced it
-    node.create_subscription(Float64MultiArray, I.BATCHED, lambda m: got["batches"].append(
-        (got["clock"][-1] if got["clock"] else None, batched.read(m))), I.batched_qos())
-    node.create_subscription(Vector3Stamped, I.TROUGH_DISPLACEMENT, lambda m: got[
-        "displacement"].append((stamp_s(m.header.stamp), m.vector.x, m.vector.z)), SENSOR)
+    node.create_subscription(
+        Float64MultiArray,
+        I.BATCHED,
+        lambda m: got["batches"].append(
+            (got["clock"][-1] if got["clock"] else None, batched.read(m))
+        ),
+        I.batched_qos(),
+    )
+    node.create_subscription(
+        Vector3Stamped,
+        I.TROUGH_DISPLACEMENT,
+        lambda m: got["displacement"].append((stamp_s(m.header.stamp), m.vector.x, m.vector.z)),
+        SENSOR,
+    )
     try:
         deadline = time.monotonic() + 120.0
         while len(got["batches"]) < 40 and time.monotonic() < deadline:
@@ -80,10 +104,16 @@ def test_the_batches_hold_every_sample_without_a_gap(received):
 
 
 def test_a_batch_carries_the_spec_topics_values_bit_for_bit(received):
-    rows = {round(t * 1e6): (x, z) for _, b in received["batches"]
-            for t, x, z in b["displacement"][:, :3].tolist()}
-    pairs = [(rows[round(t * 1e6)], (x, z)) for t, x, z in received["displacement"]
-             if round(t * 1e6) in rows]
+    rows = {
+        round(t * 1e6): (x, z)
+        for _, b in received["batches"]
+        for t, x, z in b["displacement"][:, :3].tolist()
+    }
+    pairs = [
+        (rows[round(t * 1e6)], (x, z))
+        for t, x, z in received["displacement"]
+        if round(t * 1e6) in rows
+    ]
     # best effort may drop some single messages on a loaded machine; most arrive
     assert len(pairs) > 0.5 * len(received["displacement"]) > 100
     assert all(a == b for a, b in pairs)

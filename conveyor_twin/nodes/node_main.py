@@ -1,9 +1,10 @@
-"""The one ``main()`` of the twin's nodes: parameters checked before rclpy, one-line errors, spin, shutdown.
+"""The one ``main()`` of the twin's nodes: parameters checked before rclpy, one-line errors, spin,
+shutdown.
 
-rcl reports a bad parameters file with a multi-line log and a traceback, and rclpy refuses a wrongly
-typed override with one. So what the shipped file and every ``--params-file`` set for this node (by
-rcl's rules, for the node's name and namespace after ``-r __ns:=``/``__node:=`` remaps) is
-validated with the ParamSpec validator (plus the node's own combination check) before
+rcl reports a bad parameters file with a multi-line log and a traceback, and rclpy refuses a
+wrongly typed override with one. So what the shipped file and every ``--params-file`` set for
+this node (by rcl's rules, for the node's name and namespace after ``-r __ns:=``/``__node:=``
+remaps) is validated with the ParamSpec validator (plus the node's own combination check) before
 ``rclpy.init``, and a section for no node of the twin or an unknown parameter is refused; the
 shipped values become the declared defaults, so a node started without arguments runs with
 config/conveyor_twin.yaml. Any :class:`ConfigError` becomes ``<node>: error: <message>`` on stderr
@@ -16,6 +17,7 @@ A node module uses it as::
 
 where ``MyNode(defaults)`` declares ``node_main.with_defaults(MY_PARAMS, defaults)``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -29,7 +31,8 @@ from conveyor_twin.params import files
 from conveyor_twin.params.spec import ParamSpec, default_params_path, validate
 from conveyor_twin.params.twin import parameter_names
 
-#: ``check(validated_values)`` raises ConfigError for a combination the single-value ranges let through
+#: ``check(validated_values)`` raises ConfigError for a combination the single-value ranges let
+#: through
 Check = Callable[[Mapping[str, Any]], object]
 
 
@@ -68,8 +71,13 @@ def resolved_name(node_name: str, argv: Sequence[str]) -> tuple[str, str]:
     return namespace, name
 
 
-def file_values(path: str | Path, node_name: str, specs: Iterable[ParamSpec],
-                check: Check | None = None, namespace: str = "") -> dict[str, Any]:
+def file_values(
+    path: str | Path,
+    node_name: str,
+    specs: Iterable[ParamSpec],
+    check: Check | None = None,
+    namespace: str = "",
+) -> dict[str, Any]:
     """The validated values a parameters file sets for ``node_name`` in ``namespace``."""
     where = f"{Path(path).name}: "
     specs = list(specs)
@@ -86,7 +94,9 @@ def file_values(path: str | Path, node_name: str, specs: Iterable[ParamSpec],
     return {k: validated[k] for k in values}
 
 
-def shipped_defaults(node_name: str, specs: Iterable[ParamSpec], check: Check | None = None) -> dict[str, Any]:
+def shipped_defaults(
+    node_name: str, specs: Iterable[ParamSpec], check: Check | None = None
+) -> dict[str, Any]:
     """The node's values in the shipped parameters file ({} when none is installed).
 
     They are the node's defaults in every namespace: this file is read here, not handed to rcl
@@ -99,10 +109,15 @@ def shipped_defaults(node_name: str, specs: Iterable[ParamSpec], check: Check | 
     return file_values(path, node_name, specs, check)
 
 
-def with_defaults(specs: Iterable[ParamSpec], defaults: Mapping[str, Any] | None) -> list[ParamSpec]:
+def with_defaults(
+    specs: Iterable[ParamSpec], defaults: Mapping[str, Any] | None
+) -> list[ParamSpec]:
     """``specs`` with their defaults replaced by ``defaults`` where given."""
     defaults = defaults or {}
-    return [dataclasses.replace(s, default=defaults[s.name]) if s.name in defaults else s for s in specs]
+    return [
+        dataclasses.replace(s, default=defaults[s.name]) if s.name in defaults else s
+        for s in specs
+    ]
 
 
 def fail(node_name: str, message: str) -> NoReturn:
@@ -110,9 +125,15 @@ def fail(node_name: str, message: str) -> NoReturn:
     sys.exit(2)
 
 
-def run(node_name: str, specs: Sequence[ParamSpec], make_node: Callable[[dict[str, Any]], Any],
-        args: Sequence[str] | None = None, check: Check | None = None) -> None:
-    """Check parameters, ``rclpy.init``, spin ``make_node(shipped_defaults)``, shut down cleanly."""
+def run(
+    node_name: str,
+    specs: Sequence[ParamSpec],
+    make_node: Callable[[dict[str, Any]], Any],
+    args: Sequence[str] | None = None,
+    check: Check | None = None,
+) -> None:
+    """Check parameters, ``rclpy.init``, spin ``make_node(shipped_defaults)``, shut down
+    cleanly."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
@@ -142,9 +163,10 @@ def run(node_name: str, specs: Sequence[ParamSpec], make_node: Callable[[dict[st
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        # A shutdown by signal (SIGTERM, SIGINT) can race a message take inside rclpy and surface as
-        # a RuntimeError from spin (seen under load; cf. ros/joint_state_publisher#117): the node is
-        # stopping anyway. With the context still up it is a real error and keeps its traceback.
+        # A shutdown by signal (SIGTERM, SIGINT) can race a message take inside rclpy and surface
+        # as a RuntimeError from spin (seen under load; cf. ros/joint_state_publisher#117): the
+        # node is stopping anyway. With the context still up it is a real error and keeps its
+        # traceback.
         if rclpy.ok():
             raise
     finally:

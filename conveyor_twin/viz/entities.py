@@ -41,12 +41,33 @@ SPECTRUM = "analysis/spectrum"
 CHARACTERISTIC = "analysis/characteristic"
 STATUS = "status"
 
-#: Entities that carry data on the timeline (checked by the recording test and listed in docs/rerun.md).
+#: Entities that carry data on the timeline (checked by the recording test and listed in
+#: docs/rerun.md).
 TEMPORAL = (
-    TROUGH, ELIMINATOR, *UNBALANCES, SPRINGS, FEED,
-    TROUGH_X, TROUGH_Z, TAU, VELOCITY_INSTANT, VELOCITY_AVERAGE, VELOCITY_ANALYSIS,
-    *SPEED_VIBRATORS, SPEED_SYNCHRONOUS, SPEED_BREAKDOWN, DRIVE_SETPOINT, DRIVE_OUTPUT, FEED_MASS,
-    REAL_TIME_FACTOR, DOMINANT_FREQUENCY, AMPLITUDE, DIRECTION, SPECTRUM, CHARACTERISTIC, STATUS,
+    TROUGH,
+    ELIMINATOR,
+    *UNBALANCES,
+    SPRINGS,
+    FEED,
+    TROUGH_X,
+    TROUGH_Z,
+    TAU,
+    VELOCITY_INSTANT,
+    VELOCITY_AVERAGE,
+    VELOCITY_ANALYSIS,
+    *SPEED_VIBRATORS,
+    SPEED_SYNCHRONOUS,
+    SPEED_BREAKDOWN,
+    DRIVE_SETPOINT,
+    DRIVE_OUTPUT,
+    FEED_MASS,
+    REAL_TIME_FACTOR,
+    DOMINANT_FREQUENCY,
+    AMPLITUDE,
+    DIRECTION,
+    SPECTRUM,
+    CHARACTERISTIC,
+    STATUS,
 )
 
 #: Entities whose content is static (geometry, styles), logged once and again when it changes.

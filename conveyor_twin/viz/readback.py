@@ -1,4 +1,6 @@
-"""Read a saved recording (.rrd) back into numpy, per entity and component (rerun.chunk.RrdReader)."""
+"""Read a saved recording (.rrd) back into numpy, per entity and component
+(rerun.chunk.RrdReader)."""
+
 from __future__ import annotations
 
 from collections import defaultdict
@@ -11,7 +13,8 @@ from conveyor_twin.viz.entities import TIMELINE
 
 
 class Recording:
-    """The temporal and static rows of one recording, grouped by entity path (without the leading '/')."""
+    """The temporal and static rows of one recording, grouped by entity path (without the leading
+    '/')."""
 
     def __init__(self, path: str | Path):
         reader = RrdReader(path)
@@ -64,7 +67,9 @@ class Recording:
         t_x, abscissa = self.rows(entity, "BarChart:abscissa")
         if not np.array_equal(t, t_x):
             raise ValueError(f"{entity}: values and abscissa are logged at different times")
-        return t, [(np.array(x[0]["buffer"]), np.array(v[0]["buffer"])) for x, v in zip(abscissa, values)]
+        return t, [
+            (np.array(x[0]["buffer"]), np.array(v[0]["buffer"])) for x, v in zip(abscissa, values)
+        ]
 
     def texts(self, entity: str) -> tuple[np.ndarray, list[str]]:
         """(sim times, texts) of a TextDocument entity."""
