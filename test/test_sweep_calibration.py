@@ -154,7 +154,8 @@ def test_the_shipped_calibrated_file_is_the_shipped_file_with_only_marked_lines_
     if not calibrated.exists():
         pytest.skip("no calibrated parameter set shipped")
     src = shipped.read_text().splitlines()
-    body = [line for line in calibrated.read_text().splitlines()][3:]
+    lines = calibrated.read_text().splitlines()
+    body = lines[lines.index(src[0]) :]  # after the calibration's own header
     assert len(body) == len(src)
     changed = [b for a, b in zip(src, body) if a != b]
     assert changed and all("[CALIBRATED; was" in b for b in changed)

@@ -40,7 +40,7 @@ _STOP_GRACE_S = 10.0
 #: discovered (a busy graph on a loaded machine names its nodes over several seconds)
 _GRAPH_LOOK_S = (2.0, 8.0)
 #: the graph counts as discovered once no new node has appeared for this long
-_GRAPH_SETTLED_S = 1.0
+_GRAPH_SETTLED_S = 2.0
 #: the twin's TCP ports, moved by --port-offset
 PORT_PARAMS = {
     "drive_node": ("modbus_port",),
