@@ -5,58 +5,35 @@ sample without a gap, equal the SPEC topic's messages bit for bit, and /clock mu
 stretch before its samples (once per batch_period_s).
 """
 
-import os
-import subprocess
-import sys
-import time
-from pathlib import Path
-
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import Vector3Stamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
 from conveyor_twin.nodes import batched
 from conveyor_twin.nodes import interface as I
-from processes import stop_process
+from processes import start_node, stop_process
+from ros_graph import GraphNode
+from test_sim_node import stamp_s
 
-ROOT = Path(__file__).resolve().parent.parent
 BATCH_S = 0.1
 SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
-def stamp_s(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 @pytest.fixture(scope="module")
-def received(tmp_path_factory):
-    log_path = tmp_path_factory.mktemp("sim") / "sim_node.log"
-    log = open(log_path, "w")
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "conveyor_twin.nodes.sim_node",
-            "--ros-args",
-            "-p",
-            "initial_synchronous_speed_rad_s:=160.0",
-            "-p",
-            "real_time_factor:=0.0",
-        ],
-        cwd=ROOT,
-        env=dict(os.environ),
-        stdout=log,
-        stderr=subprocess.STDOUT,
+def received(graph, tmp_path_factory):
+    log_dir = tmp_path_factory.mktemp("sim")
+    _, proc, log = start_node(
+        "sim_node",
+        log_dir,
+        graph,
+        "initial_synchronous_speed_rad_s:=160.0",
+        "real_time_factor:=0.0",
     )
-    rclpy.init()
-    node = rclpy.create_node("batched_probe")
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    probe = GraphNode("batched_probe")
+    node = probe.node
     got = {"clock": [], "batches": [], "displacement": []}
     node.create_subscription(
         Clock, "/clock", lambda m: got["clock"].append(stamp_s(m.clock)), QoSProfile(depth=1000)
@@ -77,17 +54,14 @@ def received(tmp_path_factory):
         SENSOR,
     )
     try:
-        deadline = time.monotonic() + 120.0
-        while len(got["batches"]) < 40 and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.1)
+        # the test below says how many arrived: a shortfall is its failure, not this fixture's
+        probe.client.spin_until(lambda: len(got["batches"]) >= 40, 120.0)
         yield got
     finally:
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        probe.close()
         stop_process(proc, timeout_s=10)
         log.close()
-        text = log_path.read_text()
+        text = (log_dir / "sim_node.log").read_text()
         assert "Traceback" not in text, text
 
 

@@ -22,7 +22,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from processes import stop_process  # noqa: F401 - also used by the modules that import this one
+from processes import start_node, stop_process  # noqa: F401 - stop_process: modules import it
 from ros_graph import GraphNode, private_env
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -180,25 +180,14 @@ def runner_reference(until_s):
 
 @pytest.fixture(scope="module")
 def sim(graph, tmp_path_factory):
-    log_path = tmp_path_factory.mktemp("sim") / "sim_node.log"
-    log = open(log_path, "w")
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "conveyor_twin.nodes.sim_node",
-            "--ros-args",
-            "-p",
-            f"initial_synchronous_speed_rad_s:={SPEED}",
-            "-p",
-            f"feed_mass_kg:={FEED_KG}",
-            "-p",
-            "diagnostics_period_s:=0.5",
-        ],
-        cwd=ROOT,
-        env=graph,
-        stdout=log,
-        stderr=subprocess.STDOUT,
+    log_dir = tmp_path_factory.mktemp("sim")
+    _, proc, log = start_node(
+        "sim_node",
+        log_dir,
+        graph,
+        f"initial_synchronous_speed_rad_s:={SPEED}",
+        f"feed_mass_kg:={FEED_KG}",
+        "diagnostics_period_s:=0.5",
     )
     probe = Probe()
     probe.record_streams()
@@ -246,7 +235,7 @@ def sim(graph, tmp_path_factory):
         probe.close()
         code = stop_process(proc)
         log.close()
-        text = log_path.read_text()
+        text = (log_dir / "sim_node.log").read_text()
         assert "Traceback" not in text, text
         assert code == 0, text
 
