@@ -7,8 +7,8 @@ below or raises :class:`ConfigError` naming the file, the entry and what is allo
 
 Times: ``at_s``, ``from_s``, ``to_s`` and ``duration_s`` are scenario time. It runs with
 simulation time, except while a ``wait`` holds it: everything after a wait happens that much later
-in simulation time (the summary gives both). The whole format and its checks live here, in one
-place, hence the module's length.
+in simulation time (the summary gives both). Over 350 lines because the whole format and its checks
+live here, in one place.
 """
 
 from __future__ import annotations

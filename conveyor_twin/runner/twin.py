@@ -2,9 +2,9 @@
 
 ``sim_node`` (the live twin, whose drive and camera are nodes of their own) and the headless
 scenario runs (``runner.playback``, with the VFD core and the analysis pipeline inside) drive this
-one object, so they integrate, sample, pace, pause and reset the same way. It is one module past
-350 lines because the published conventions (coordinates, particles, loads, diagnostics values)
-belong with the state they are read from.
+one object, so they integrate, sample, pace, pause and reset the same way. Over 350 lines because
+the published conventions (coordinates, particles, loads, diagnostics values) belong with the
+state they are read from.
 
 Threading: the thread that calls :meth:`TwinRunner.chunk` (or runs :meth:`TwinRunner.work`) is
 the only user of the Simulation. Other threads hand it changes through :meth:`ask` (run between
