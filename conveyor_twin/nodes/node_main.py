@@ -137,6 +137,8 @@ def run(
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from conveyor_twin.nodes.executor import InlineExecutor
+
     argv = sys.argv if args is None else args
     namespace, name = resolved_name(node_name, argv)
     try:
@@ -155,9 +157,11 @@ def run(
     except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
         fail(node_name, str(exc).splitlines()[0])
     node = None
+    executor = InlineExecutor()
     try:
         node = make_node(defaults)
-        rclpy.spin(node)
+        executor.add_node(node)
+        executor.spin()
     except ConfigError as exc:
         fail(node_name, str(exc))
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -170,6 +174,7 @@ def run(
         if rclpy.ok():
             raise
     finally:
+        executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
