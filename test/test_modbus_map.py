@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from conveyor_twin.drive import modbus_map as M
-from conveyor_twin.drive.vfd import Fault
+from conveyor_twin.drive.faults import Fault
 from conveyor_twin.physics.machine import motor_torque
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "modbus.md"

@@ -16,7 +16,9 @@ import pytest
 from conveyor_twin.drive import modbus_map as M
 from conveyor_twin.drive.modbus_server import ModbusDriveServer
 from conveyor_twin.drive.shared_vfd import SharedVfd
-from conveyor_twin.drive.vfd import Fault, Vfd, VfdConfig
+from conveyor_twin.drive.faults import Fault
+from conveyor_twin.drive.vfd import Vfd
+from conveyor_twin.drive.vfd_config import VfdConfig
 from conveyor_twin.errors import ConfigError
 from modbus_helpers import (
     BAD_REQUESTS,

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
-from conveyor_twin.drive.vfd import Vfd, VfdConfig
+from conveyor_twin.drive.vfd import Vfd
+from conveyor_twin.drive.vfd_config import VfdConfig
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L

@@ -1,35 +1,14 @@
-"""The VFD core (conveyor_twin.drive.vfd): ramps, limits, skip bands, run/stop, faults, bad
-setpoints."""
+"""The VFD core's state machine (conveyor_twin.drive.vfd): ramps, limits, skip bands, run/stop,
+bad setpoints."""
 
 import math
 
 import pytest
 
-from conveyor_twin.drive.vfd import DriveState, Fault, SetpointError, Vfd, VfdConfig
-from conveyor_twin.errors import ConfigError
-from conveyor_twin.params.drive import DRIVE_PARAMS
-from conveyor_twin.params.spec import load_node_params
-
-DT = 0.01
-
-
-def run_until(vfd, done, t_max=100.0, dt=DT):
-    """Step until ``done(vfd)``; return the time taken (s)."""
-    t = 0.0
-    while not done(vfd):
-        assert t < t_max, (
-            f"not done after {t_max} s: state {vfd.state}, output {vfd.output_frequency_hz} Hz"
-        )
-        vfd.step(dt)
-        t += dt
-    return t
-
-
-def running_drive(reference_hz, **config):
-    vfd = Vfd(VfdConfig(**config))
-    vfd.set_reference(reference_hz)
-    assert vfd.start().success
-    return vfd
+from conveyor_twin.drive.setpoint import SetpointError
+from conveyor_twin.drive.vfd import DriveState, Vfd
+from conveyor_twin.drive.vfd_config import VfdConfig
+from vfd_helpers import DT, run_until, running_drive
 
 
 def test_acceleration_0_to_50_hz_takes_50_over_60_of_the_accel_time():
@@ -189,14 +168,6 @@ def test_reference_moved_into_a_band_while_crossing_it_finishes_the_crossing():
     assert vfd.output_frequency_hz == hi
 
 
-def test_default_skip_band_covers_the_first_resonance_zone():
-    config = VfdConfig()
-    ((lo, hi),) = config.bands
-    to_rad_s = 2 * math.pi / config.pole_pairs
-    assert lo * to_rad_s <= 36.0 and hi * to_rad_s >= 51.0  # SPEC section 1: ~36-51 rad/s
-    assert (hi - lo) * to_rad_s < 17.0  # and not much more (15.4 rad/s)
-
-
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, -1.0, -1e-9, "20", None, True])
 def test_bad_setpoint_is_refused_naming_it_and_the_last_reference_stays(bad):
     vfd = running_drive(20.0, accel_time_s=1.0)
@@ -217,106 +188,6 @@ def test_zero_and_negative_zero_are_valid_setpoints():
     assert vfd.set_reference(0).reference_hz == 0.0
 
 
-def stalling_drive(**config):
-    config = {"accel_time_s": 1.0, "stall_trip_time_s": 2.0, "skip_bands_hz": (), **config}
-    vfd = running_drive(50.0, **config)
-    run_until(vfd, lambda v: v.state is DriveState.AT_REFERENCE)
-    return vfd
-
-
-def test_motor_stall_trips_after_the_trip_time_and_coasts():
-    vfd = stalling_drive()
-    w_ss = vfd.synchronous_speed_rad_s
-    t = 0.0
-    while vfd.fault is None:
-        assert t < 10.0
-        vfd.measure_speed(0.8 * w_ss)  # slip 0.2 > breakdown slip 0.1
-        vfd.step(DT)
-        t += DT
-    assert t == pytest.approx(2.0, abs=DT)
-    assert vfd.fault is Fault.MOTOR_STALLED and vfd.fault.value == "motor stalled"
-    assert vfd.state is DriveState.FAULT
-    assert vfd.output_frequency_hz == 0.0
-    assert vfd.synchronous_speed_rad_s == 0.0 and vfd.breakdown_speed_rad_s == 0.0
-    assert "slip 0.200" in vfd.fault_detail
-
-
-def test_no_stall_trip_below_breakdown_slip_or_without_speed_measurement():
-    vfd = stalling_drive()
-    w_ss = vfd.synchronous_speed_rad_s
-    for _ in range(500):
-        vfd.measure_speed(0.95 * w_ss)  # slip 0.05: normal load
-        vfd.step(DT)
-    assert vfd.fault is None
-    for _ in range(500):  # no simulation feeding speeds: supervision suspended, not a stall
-        vfd.step(DT)
-    assert vfd.fault is None and vfd.measured_speed_rad_s is None
-
-
-def test_short_slip_excursion_does_not_trip():
-    vfd = stalling_drive()
-    w_ss = vfd.synchronous_speed_rad_s
-    for i in range(1000):  # 1.5 s high slip, 0.5 s normal, repeatedly
-        vfd.measure_speed((0.5 if i % 200 < 150 else 0.99) * w_ss)
-        vfd.step(DT)
-    assert vfd.fault is None
-
-
-def test_stall_supervision_is_off_with_zero_trip_time():
-    vfd = stalling_drive(stall_trip_time_s=0.0)
-    for _ in range(1000):
-        vfd.measure_speed(0.0)
-        vfd.step(DT)
-    assert vfd.fault is None
-
-
-def test_fault_refuses_start_and_reset_returns_to_stopped():
-    vfd = stalling_drive()
-    while vfd.fault is None:
-        vfd.measure_speed(0.0)
-        vfd.step(DT)
-    refused = vfd.start()
-    assert not refused.success and "motor stalled" in refused.message
-    assert vfd.state is DriveState.FAULT
-    reset = vfd.reset_fault()
-    assert reset.success
-    assert vfd.state is DriveState.STOPPED and vfd.fault is None
-    assert vfd.start().success
-    assert vfd.state is DriveState.ACCELERATING  # the reference was kept
-
-
-def test_setpoint_watchdog_trips_and_reset_needs_a_fresh_setpoint():
-    vfd = running_drive(20.0, accel_time_s=1.0, setpoint_timeout_s=0.5)
-    t = 0.0
-    while vfd.fault is None:
-        assert t < 10.0
-        vfd.step(DT)
-        t += DT
-    assert t == pytest.approx(0.5, abs=2 * DT)
-    assert vfd.fault is Fault.SETPOINT_TIMEOUT and vfd.output_frequency_hz == 0.0
-    refused = vfd.reset_fault()
-    assert not refused.success and "publish a frequency setpoint" in refused.message
-    assert vfd.state is DriveState.FAULT
-    vfd.set_reference(20.0)
-    assert vfd.reset_fault().success and vfd.state is DriveState.STOPPED
-
-
-def test_watchdog_is_fed_by_valid_setpoints_only_and_sleeps_while_stopped():
-    vfd = running_drive(20.0, accel_time_s=1.0, setpoint_timeout_s=0.5)
-    for _ in range(300):
-        vfd.set_reference(20.0)
-        vfd.step(DT)
-    assert vfd.fault is None
-    for _ in range(60):
-        with pytest.raises(SetpointError):
-            vfd.set_reference(math.nan)
-        vfd.step(DT)
-    assert vfd.fault is Fault.SETPOINT_TIMEOUT
-    idle = Vfd(VfdConfig(setpoint_timeout_s=0.5))
-    idle.step(10.0)
-    assert idle.fault is None
-
-
 def test_reset_without_fault_and_repeated_commands_are_harmless():
     vfd = Vfd()
     assert vfd.reset_fault().success
@@ -324,64 +195,8 @@ def test_reset_without_fault_and_repeated_commands_are_harmless():
     assert vfd.start().success and vfd.start().message == "already running"
 
 
-def test_invalid_configurations_are_refused_with_a_reason():
-    with pytest.raises(ConfigError, match="min_frequency_hz"):
-        VfdConfig(min_frequency_hz=60.0, max_frequency_hz=60.0)
-    with pytest.raises(ConfigError, match="pairs"):
-        VfdConfig(skip_bands_hz=(10.0, 12.0, 20.0))
-    with pytest.raises(ConfigError, match="overlap"):
-        VfdConfig(skip_bands_hz=(10.0, 15.0, 14.0, 20.0))
-    with pytest.raises(ConfigError, match="lower edge"):
-        VfdConfig(skip_bands_hz=(15.0, 10.0))
-    with pytest.raises(ConfigError, match="contains min_frequency_hz"):
-        VfdConfig(min_frequency_hz=12.0, skip_bands_hz=(11.4, 16.3))
-    with pytest.raises(ConfigError, match="accel_time_s"):
-        VfdConfig(accel_time_s=0.0)
-    with pytest.raises(ConfigError, match="pole_pairs"):
-        VfdConfig(pole_pairs=2.0)
-
-
-def test_bad_reconfiguration_keeps_the_old_settings():
-    vfd = Vfd(VfdConfig(accel_time_s=10.0))
-    with pytest.raises(ConfigError):
-        vfd.reconfigure(accel_time_s=-1.0)
-    assert vfd.config.accel_time_s == 10.0
-    vfd.reconfigure(accel_time_s=2.0, skip_bands_hz=[])
-    assert vfd.config.accel_rate_hz_s == 30.0 and vfd.config.bands == ()
-
-
-def test_shipped_parameters_file_builds_the_default_drive():
-    values = load_node_params(DRIVE_PARAMS, "drive_node")
-    assert VfdConfig.from_params(values) == VfdConfig()
-    assert {s.name for s in DRIVE_PARAMS} == set(values)
-
-
 def test_step_refuses_negative_or_non_finite_dt():
     vfd = Vfd()
     for bad in (-DT, math.nan, math.inf):
         with pytest.raises(ValueError):
             vfd.step(bad)
-
-
-def test_faults_are_remembered_newest_first_and_counted_with_the_starts_and_the_run_time():
-    vfd = running_drive(30.0, accel_time_s=1.0, skip_bands_hz=(), stall_trip_time_s=0.1)
-    run_until(vfd, lambda v: v.state is DriveState.AT_REFERENCE)
-    for _ in range(20):  # slip 0.5 for 0.2 s: stalled
-        vfd.measure_speed(0.5 * vfd.synchronous_speed_rad_s)
-        vfd.step(DT)
-    assert vfd.fault is Fault.MOTOR_STALLED
-    run_time = vfd.run_time_s
-    vfd.step(1.0)  # output off: no run time
-    assert vfd.run_time_s == run_time
-    vfd.trip(Fault.COMMUNICATION_TIMEOUT, "a second fault while one is active")
-    assert (
-        vfd.fault is Fault.MOTOR_STALLED and vfd.fault_count == 1
-    )  # the first one explains the stop
-    assert vfd.reset_fault().success and vfd.start().success and vfd.start().success  # one start
-    vfd.step(DT)  # from 0 Hz: the output comes on in this step
-    vfd.step(0.5)
-    assert vfd.run_time_s == pytest.approx(run_time + 0.5, abs=1e-12)
-    vfd.trip(Fault.COMMUNICATION_TIMEOUT, "fieldbus silent")
-    assert vfd.output_frequency_hz == 0.0 and not vfd.running
-    assert vfd.fault_history == (Fault.COMMUNICATION_TIMEOUT, Fault.MOTOR_STALLED)
-    assert vfd.fault_count == 2 and vfd.start_count == 2

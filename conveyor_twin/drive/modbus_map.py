@@ -20,7 +20,8 @@ from dataclasses import dataclass
 from typing import Callable, NoReturn, Sequence
 
 from conveyor_twin.drive.shared_vfd import SharedVfd
-from conveyor_twin.drive.vfd import FAULT_HISTORY_LENGTH, DriveState, Fault, Outcome
+from conveyor_twin.drive.faults import FAULT_HISTORY_LENGTH, Fault
+from conveyor_twin.drive.vfd import DriveState, Outcome
 from conveyor_twin.errors import ConveyorTwinError
 
 ILLEGAL_DATA_ADDRESS = 2

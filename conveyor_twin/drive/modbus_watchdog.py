@@ -12,7 +12,7 @@ from typing import Callable
 
 from conveyor_twin.drive.modbus_map import DriveRegisters
 from conveyor_twin.drive.shared_vfd import SharedVfd
-from conveyor_twin.drive.vfd import Fault
+from conveyor_twin.drive.faults import Fault
 from conveyor_twin.params.drive import MODBUS_PARAMS
 
 #: ramp_to_stop, fault

@@ -7,34 +7,23 @@ never dwells inside a skip band. The motors see it as the synchronous speed
 ``w_ut = (1 - breakdown_slip) * w_ss`` (the two inputs of the Kloss motor model, SPEC section 2).
 
 Everything advances only in :meth:`Vfd.step`, so the drive is deterministic and ramp times can be
-checked to the step. One module for one state machine: the ramps, the supervision, the faults and
-their history and counters all change the same few fields.
+checked to the step. This module is the state machine: commands, ramps, supervision and what a
+trip does. Its settings are in ``vfd_config.py``, the faults and their memory in ``faults.py``,
+the rules for a reference in ``setpoint.py``.
 """
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
-from conveyor_twin.errors import ConfigError, ConveyorTwinError
-from conveyor_twin.params.drive import VFD_PARAMS
-from conveyor_twin.params.spec import validate, validate_value
-
-_SPECS = {s.name: s for s in VFD_PARAMS}
-#: how many faults the drive remembers (newest first)
-FAULT_HISTORY_LENGTH = 4
-
-
-class SetpointError(ConveyorTwinError, ValueError):
-    """A frequency reference was refused (not a finite number >= 0); ``value`` is what was sent."""
-
-    def __init__(self, message: str, value: Any):
-        super().__init__(message)
-        self.value = value
+from conveyor_twin.drive.faults import Fault, FaultLog
+from conveyor_twin.drive.setpoint import SetpointResult, checked_reference_hz
+from conveyor_twin.drive.vfd_config import VfdConfig
+from conveyor_twin.errors import ConfigError
 
 
 class DriveState(str, enum.Enum):
@@ -45,111 +34,12 @@ class DriveState(str, enum.Enum):
     FAULT = "fault"
 
 
-class Fault(str, enum.Enum):
-    MOTOR_STALLED = "motor stalled"
-    SETPOINT_TIMEOUT = "setpoint timeout"
-    COMMUNICATION_TIMEOUT = "communication timeout"
-
-
 @dataclass(frozen=True)
 class Outcome:
     """Answer to a command (start, stop, reset_fault): whether it was done, and why (not)."""
 
     success: bool
     message: str
-
-
-@dataclass(frozen=True)
-class SetpointResult:
-    """An accepted reference; ``clamped`` says it is above the maximum, so the drive runs at
-    ``reference_hz`` = max_frequency_hz instead."""
-
-    requested_hz: float
-    reference_hz: float
-    clamped: bool
-
-
-def _spec_default(name: str):
-    default = _SPECS[name].default
-    return (
-        dataclasses.field(default=tuple(default))
-        if isinstance(default, list)
-        else dataclasses.field(default=default)
-    )
-
-
-@dataclass(frozen=True)
-class VfdConfig:
-    """The drive's settings; the names, meanings and ranges are those of
-    ``params.drive.VFD_PARAMS``."""
-
-    max_frequency_hz: float = _spec_default("max_frequency_hz")
-    min_frequency_hz: float = _spec_default("min_frequency_hz")
-    accel_time_s: float = _spec_default("accel_time_s")
-    decel_time_s: float = _spec_default("decel_time_s")
-    skip_bands_hz: tuple[float, ...] = _spec_default("skip_bands_hz")
-    pole_pairs: int = _spec_default("pole_pairs")
-    breakdown_slip: float = _spec_default("breakdown_slip")
-    stall_trip_time_s: float = _spec_default("stall_trip_time_s")
-    setpoint_timeout_s: float = _spec_default("setpoint_timeout_s")
-    speed_timeout_s: float = _spec_default("speed_timeout_s")
-
-    def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value = validate_value(_SPECS[f.name], getattr(self, f.name))
-            if isinstance(value, list):
-                object.__setattr__(self, f.name, tuple(value))
-        if self.min_frequency_hz >= self.max_frequency_hz:
-            raise ConfigError(
-                f"min_frequency_hz = {self.min_frequency_hz!r} must be below "
-                f"max_frequency_hz = {self.max_frequency_hz!r}"
-            )
-        flat = self.skip_bands_hz
-        if len(flat) % 2:
-            raise ConfigError(
-                f"parameter 'skip_bands_hz' = {list(flat)!r} must hold pairs [lo1, hi1, lo2, hi2, "
-                "...]"
-            )
-        bands = sorted(zip(flat[0::2], flat[1::2]))
-        for lo, hi in bands:
-            if not lo < hi:
-                raise ConfigError(
-                    f"skip band [{lo!r}, {hi!r}] Hz: the lower edge must be below the upper edge"
-                )
-            for name in ("min_frequency_hz", "max_frequency_hz"):
-                # The clamp would otherwise park the output inside the band.
-                if lo < getattr(self, name) < hi:
-                    raise ConfigError(
-                        f"skip band [{lo!r}, {hi!r}] Hz contains {name} = {getattr(self, name)!r}"
-                    )
-        for (lo1, hi1), (lo2, hi2) in zip(bands, bands[1:]):
-            if lo2 <= hi1:
-                raise ConfigError(
-                    f"skip bands [{lo1!r}, {hi1!r}] and [{lo2!r}, {hi2!r}] Hz overlap or touch; "
-                    "merge them into one"
-                )
-
-    @classmethod
-    def from_params(cls, values: Mapping[str, Any]) -> "VfdConfig":
-        """From a node's parameter values (unrelated keys such as update_rate_hz are ignored)."""
-        mine = {k: v for k, v in values.items() if k in _SPECS}
-        return cls(**validate(VFD_PARAMS, mine))
-
-    @property
-    def bands(self) -> tuple[tuple[float, float], ...]:
-        return tuple(sorted(zip(self.skip_bands_hz[0::2], self.skip_bands_hz[1::2])))
-
-    def skip_band_containing(self, frequency_hz: float) -> tuple[float, float] | None:
-        """The skip band strictly containing ``frequency_hz`` (its edges are allowed), if any."""
-        return next(((lo, hi) for lo, hi in self.bands if lo < frequency_hz < hi), None)
-
-    @property
-    def accel_rate_hz_s(self) -> float:
-        return self.max_frequency_hz / self.accel_time_s
-
-    @property
-    def decel_rate_hz_s(self) -> float:
-        return self.max_frequency_hz / self.decel_time_s
 
 
 class Vfd:
@@ -161,19 +51,13 @@ class Vfd:
         self._reference_hz = 0.0
         self._output_hz = 0.0
         self._run = False
-        self._fault: Fault | None = None
-        self._fault_detail = ""
-        self._direction = (
-            0  # sign of the last output change: which side a skip band was entered from
-        )
+        self._faults = FaultLog()
+        # sign of the last output change: which side a skip band was entered from
+        self._direction = 0
         self._since_setpoint_s = 0.0
         self._speed_rad_s: float | None = None
         self._speed_age_s = 0.0
         self._slip_high_s = 0.0
-        self._fault_history: collections.deque[Fault] = collections.deque(
-            maxlen=FAULT_HISTORY_LENGTH
-        )
-        self._fault_count = 0
         self._start_count = 0
         self._run_time_s = 0.0
 
@@ -183,25 +67,9 @@ class Vfd:
         self.config = dataclasses.replace(self.config, **changes)
 
     def set_reference(self, value: Any) -> SetpointResult:
-        """Take a new frequency reference (Hz). Raises :class:`SetpointError` and keeps the last
-        one if ``value`` is not a finite number >= 0; a value above the maximum is clamped and says
-        so."""
-        keep = f"keeping {self._reference_hz:g} Hz"
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SetpointError(
-                f"frequency setpoint {value!r} refused: not a number; {keep}", value
-            )
-        if not math.isfinite(value):
-            raise SetpointError(
-                f"frequency setpoint {value!r} Hz refused: not finite; {keep}", value
-            )
-        if value < 0.0:
-            raise SetpointError(
-                f"frequency setpoint {value!r} Hz refused: negative (the drive does not reverse); "
-                f"{keep}",
-                value,
-            )
-        requested = abs(float(value))  # abs: -0.0 is a valid zero
+        """Take a new frequency reference (Hz). Raises ``SetpointError`` and keeps the last one if
+        ``value`` is not a finite number >= 0; a value above the maximum is clamped and says so."""
+        requested = checked_reference_hz(value, self._reference_hz)
         # Kept as requested and limited where it is used, so a later rise of max_frequency_hz
         # applies.
         self._reference_hz = requested
@@ -210,18 +78,17 @@ class Vfd:
         return SetpointResult(requested, reference, reference < requested)
 
     def start(self) -> Outcome:
-        if self._fault is not None:
+        if self.fault is not None:
             return Outcome(
                 False,
-                f"cannot start: fault '{self._fault.value}' is active; call reset_fault first",
+                f"cannot start: fault '{self.fault.value}' is active; call reset_fault first",
             )
         if self._run:
             return Outcome(True, "already running")
         self._run = True
         self._start_count += 1
-        self._since_setpoint_s = (
-            0.0  # the watchdog counts from the start, not from a latched old setpoint
-        )
+        # the watchdog counts from the start, not from a latched old setpoint
+        self._since_setpoint_s = 0.0
         self._slip_high_s = 0.0
         return Outcome(True, f"running, reference {self._reference_hz:g} Hz")
 
@@ -253,9 +120,9 @@ class Vfd:
         return Outcome(True, f"running at {self._output_hz:g} Hz")
 
     def stop(self) -> Outcome:
-        if self._fault is not None:
+        if self.fault is not None:
             return Outcome(
-                True, f"fault '{self._fault.value}' is active; the output is already off"
+                True, f"fault '{self.fault.value}' is active; the output is already off"
             )
         if not self._run:
             return Outcome(
@@ -265,25 +132,23 @@ class Vfd:
         return Outcome(True, f"ramping to stop from {self._output_hz:g} Hz")
 
     def reset_fault(self) -> Outcome:
-        if self._fault is None:
+        if self.fault is None:
             return Outcome(True, "no fault to reset")
-        if self._fault is Fault.SETPOINT_TIMEOUT and self._watchdog_expired():
+        if self.fault is Fault.SETPOINT_TIMEOUT and self._watchdog_expired():
             return Outcome(
                 False,
-                f"cannot reset '{self._fault.value}': still no setpoint for "
+                f"cannot reset '{self.fault.value}': still no setpoint for "
                 f"{self._since_setpoint_s:.3g} s (timeout {self.config.setpoint_timeout_s:g} s); "
                 "publish a frequency setpoint first",
             )
         # A stall is gone once the output is off, which a fault guarantees.
-        cleared = self._fault
-        self._fault = None
-        self._fault_detail = ""
+        cleared = self._faults.clear()
         return Outcome(True, f"fault '{cleared.value}' reset; drive stopped, call start to run")
 
     def trip(self, fault: Fault, detail: str) -> None:
         """Trip on a fault found outside the drive core (a fieldbus watchdog); a fault already
         active is kept, as the first fault is the one that explains the stop."""
-        if self._fault is None:
+        if self.fault is None:
             self._trip(fault, detail)
 
     def measure_speed(self, speed_rad_s: float) -> bool:
@@ -307,7 +172,7 @@ class Vfd:
         self._since_setpoint_s += dt
         if self._output_hz > 0.0:
             self._run_time_s += dt
-        if self._fault is None:
+        if self.fault is None:
             self._ramp(dt)
             self._supervise(dt)
         self._speed_age_s += dt
@@ -357,10 +222,7 @@ class Vfd:
 
     def _trip(self, fault: Fault, detail: str) -> None:
         # Coast: the output is switched off at once, the motors are no longer driven.
-        self._fault = fault
-        self._fault_detail = detail
-        self._fault_history.appendleft(fault)
-        self._fault_count += 1
+        self._faults.record(fault, detail)
         self._run = False
         self._output_hz = 0.0
         self._direction = 0
@@ -371,7 +233,7 @@ class Vfd:
     def effective_reference_hz(self) -> float:
         """What the output ramps to now: the reference clamped to the limits and kept out of skip
         bands."""
-        if self._fault is not None or not self._run:
+        if self.fault is not None or not self._run:
             return 0.0
         r = self._limited_reference_hz()
         band = self.config.skip_band_containing(r)
@@ -389,7 +251,7 @@ class Vfd:
     @property
     def held_at_skip_band(self) -> bool:
         """The reference lies inside a skip band, so the output is held at one of its edges."""
-        if not self._run or self._fault is not None:
+        if not self._run or self.fault is not None:
             return False
         return self.config.skip_band_containing(self._limited_reference_hz()) is not None
 
@@ -399,7 +261,7 @@ class Vfd:
 
     @property
     def state(self) -> DriveState:
-        if self._fault is not None:
+        if self.fault is not None:
             return DriveState.FAULT
         if not self._run and self._output_hz == 0.0:
             return DriveState.STOPPED
@@ -417,21 +279,21 @@ class Vfd:
 
     @property
     def fault(self) -> Fault | None:
-        return self._fault
+        return self._faults.active
 
     @property
     def fault_detail(self) -> str:
-        return self._fault_detail
+        return self._faults.detail
 
     @property
     def fault_history(self) -> tuple[Fault, ...]:
         """The last FAULT_HISTORY_LENGTH faults, newest first (a reset does not clear them)."""
-        return tuple(self._fault_history)
+        return self._faults.history
 
     @property
     def fault_count(self) -> int:
         """Faults since the drive was created."""
-        return self._fault_count
+        return self._faults.count
 
     @property
     def start_count(self) -> int:

@@ -27,7 +27,9 @@ from std_srvs.srv import Trigger
 
 from conveyor_twin.drive import modbus_server
 from conveyor_twin.drive.shared_vfd import SharedVfd
-from conveyor_twin.drive.vfd import DriveState, SetpointError, Vfd, VfdConfig
+from conveyor_twin.drive.setpoint import SetpointError
+from conveyor_twin.drive.vfd import DriveState, Vfd
+from conveyor_twin.drive.vfd_config import VfdConfig
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main

@@ -10,9 +10,9 @@ line or ``ros2 param set``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 from conveyor_twin.errors import ConfigError
 
@@ -136,6 +136,19 @@ def validate(
     for name, value in values.items():
         out[name] = validate_value(by_name[name], value, where)
     return out
+
+
+def field_defaults(specs: Iterable[ParamSpec]) -> Callable[[str], Any]:
+    """``default(name)``: the dataclass field of parameter ``name`` holding its spec's default, for
+    a core config whose fields are parameters; a list default is held as a tuple, which a frozen
+    config can keep and no two instances share."""
+    by_name = {s.name: s for s in specs}
+
+    def default(name: str) -> Any:
+        value = by_name[name].default
+        return field(default=tuple(value) if isinstance(value, list) else value)
+
+    return default
 
 
 def load_params_file(path: str | Path, node_name: str, namespace: str = "") -> dict[str, Any]:

@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
-from conveyor_twin.drive.vfd import Vfd, VfdConfig
+from conveyor_twin.drive.vfd import Vfd
+from conveyor_twin.drive.vfd_config import VfdConfig
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
 from conveyor_twin.params.drive import DRIVE_PARAMS
