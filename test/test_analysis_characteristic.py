@@ -11,10 +11,10 @@ from conveyor_twin.analysis.characteristic import (
     IDLE,
     Characteristic,
     RampDownDetector,
-    characteristic_from_record,
+    characteristic_of,
 )
 from conveyor_twin.analysis.pipeline import AnalysisConfig
-from conveyor_twin.analysis.spectrum import Ellipse, VibrationEstimate
+from conveyor_twin.analysis.spectrum import Ellipse, VibrationEstimate, sliding_analysis
 from conveyor_twin.errors import ConfigError
 
 DEFAULTS = AnalysisConfig()
@@ -101,7 +101,7 @@ def test_a_slow_ramp_down_record_traces_the_characteristic():
         noise_std_m=DEFAULTS.noise_std_m,
         seed=3,
     )
-    curve = characteristic_from_record(
+    estimates = sliding_analysis(
         ft,
         fv[:, 0],
         fv[:, 1],
@@ -110,9 +110,8 @@ def test_a_slow_ramp_down_record_traces_the_characteristic():
         DEFAULTS.window_overlap,
         DEFAULTS.taper,
         DEFAULTS.min_frequency_hz,
-        bin_hz=0.5,
-        min_snr=DEFAULTS.characteristic_min_snr,
     )
+    curve = characteristic_of(estimates, bin_hz=0.5, min_snr=DEFAULTS.characteristic_min_snr)
     f_bins = curve.speed_rad_s / (2 * np.pi)
     inside = (f_bins > 1.5) & (f_bins < f0 - 0.5)  # away from standstill and the ramp's start
     assert inside.sum() >= 45

@@ -7,18 +7,19 @@ vibration frequency (the actual vibrator speed / 2 pi), not the drive's output f
 the x-axis of the paper's figures.
 
 :class:`RampDownDetector` tells from the drive's output frequency when such a ramp-down runs;
-:class:`Characteristic` collects and bins the points; :func:`characteristic_from_record` does the
-whole thing for a recorded camera record.
+:class:`Characteristic` collects and bins the points; :func:`characteristic_of` bins those of a
+whole record at once.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Iterable
 
 import numpy as np
 
-from conveyor_twin.analysis.spectrum import VibrationEstimate, sliding_analysis
+from conveyor_twin.analysis.spectrum import VibrationEstimate
 from conveyor_twin.errors import ConfigError
 
 #: a change of the output frequency smaller than this (Hz) is no change (float round-off)
@@ -141,22 +142,12 @@ class Characteristic:
         return CharacteristicCurve(2.0 * math.pi * mean_f, mean_a, counts)
 
 
-def characteristic_from_record(
-    times,
-    x,
-    z,
-    rate_hz: float,
-    window_s: float,
-    overlap: float = 0.5,
-    taper_name: str = "hann",
-    min_frequency_hz: float = 0.0,
-    bin_hz: float = 0.1,
-    min_snr: float = 0.0,
+def characteristic_of(
+    estimates: Iterable[VibrationEstimate], bin_hz: float = 0.1, min_snr: float = 0.0
 ) -> CharacteristicCurve:
-    """The characteristic of a whole camera record of a ramp-down (every window is a point)."""
+    """The characteristic of a whole record of a ramp-down, from its windows' estimates (every
+    window is a point; :func:`~conveyor_twin.analysis.spectrum.sliding_analysis` gives them)."""
     characteristic = Characteristic(bin_hz, min_snr)
-    for estimate in sliding_analysis(
-        times, x, z, rate_hz, window_s, overlap, taper_name, min_frequency_hz
-    ):
+    for estimate in estimates:
         characteristic.add(estimate)
     return characteristic.curve()

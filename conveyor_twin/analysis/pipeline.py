@@ -38,14 +38,10 @@ from conveyor_twin.analysis.transport import TransportEstimate, transport_veloci
 from conveyor_twin.analysis.window import SlidingWindow, window_frames
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.analysis import ANALYSIS_PARAMS
-from conveyor_twin.params.spec import validate_value
-
+from conveyor_twin.params.spec import field_defaults, validate_value
 
 _SPECS = {s.name: s for s in ANALYSIS_PARAMS}
-
-
-def _spec_default(name: str):
-    return _SPECS[name].default
+_default = field_defaults(ANALYSIS_PARAMS)
 
 
 @dataclass(frozen=True)
@@ -53,20 +49,20 @@ class AnalysisConfig:
     """The pipeline's settings; names, meanings and ranges are those of
     ``params.analysis.ANALYSIS_PARAMS``."""
 
-    camera_rate_hz: float = _spec_default("camera_rate_hz")
-    camera_sampling: str = _spec_default("camera_sampling")
-    noise_std_m: float = _spec_default("noise_std_m")
-    noise_seed: int = _spec_default("noise_seed")
-    max_gap_s: float = _spec_default("max_gap_s")
-    window_s: float = _spec_default("window_s")
-    window_overlap: float = _spec_default("window_overlap")
-    taper: str = _spec_default("taper")
-    min_frequency_hz: float = _spec_default("min_frequency_hz")
-    nyquist_reference_rate_hz: float = _spec_default("nyquist_reference_rate_hz")
-    characteristic_bin_hz: float = _spec_default("characteristic_bin_hz")
-    characteristic_min_snr: float = _spec_default("characteristic_min_snr")
-    ramp_end_hold_s: float = _spec_default("ramp_end_hold_s")
-    standstill_frequency_hz: float = _spec_default("standstill_frequency_hz")
+    camera_rate_hz: float = _default("camera_rate_hz")
+    camera_sampling: str = _default("camera_sampling")
+    noise_std_m: float = _default("noise_std_m")
+    noise_seed: int = _default("noise_seed")
+    max_gap_s: float = _default("max_gap_s")
+    window_s: float = _default("window_s")
+    window_overlap: float = _default("window_overlap")
+    taper: str = _default("taper")
+    min_frequency_hz: float = _default("min_frequency_hz")
+    nyquist_reference_rate_hz: float = _default("nyquist_reference_rate_hz")
+    characteristic_bin_hz: float = _default("characteristic_bin_hz")
+    characteristic_min_snr: float = _default("characteristic_min_snr")
+    ramp_end_hold_s: float = _default("ramp_end_hold_s")
+    standstill_frequency_hz: float = _default("standstill_frequency_hz")
 
     @classmethod
     def from_params(cls, values: Mapping[str, Any]) -> "AnalysisConfig":
