@@ -1,4 +1,4 @@
-"""The drive's Modbus TCP server: pymodbus in a thread of its own, ``modbus_map`` behind it.
+"""The drive's Modbus TCP server: pymodbus in a thread of its own, ``modbus_registers`` behind it.
 
 ROS-free. pymodbus serves every client on one asyncio loop in this thread, so a slow or silent
 client never blocks another. Each register request reaches :meth:`ModbusDriveServer._on_request`
@@ -25,12 +25,8 @@ from pymodbus.pdu.device import ModbusDeviceIdentification
 from pymodbus.server import ModbusTcpServer
 from pymodbus.simulator import DataType, SimData, SimDevice
 
-from conveyor_twin.drive.modbus_map import (
-    ILLEGAL_DATA_ADDRESS,
-    DriveRegisters,
-    ModbusRefusal,
-    Table,
-)
+from conveyor_twin.drive.modbus_map import ILLEGAL_DATA_ADDRESS, ModbusRefusal, Table
+from conveyor_twin.drive.modbus_registers import DriveRegisters
 from conveyor_twin.drive.modbus_watchdog import CommunicationWatchdog
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.errors import ConfigError

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from conveyor_twin.drive.modbus_map import DriveRegisters
+from conveyor_twin.drive.modbus_registers import DriveRegisters
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.faults import Fault
 from conveyor_twin.params.drive import MODBUS_PARAMS
