@@ -29,7 +29,8 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.params.sim import MODEL_PARAMS, SIM_PARAMS
+from conveyor_twin.params.machine import MODEL_PARAMS
+from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.modes import frahm_frequency, harmonic_response, natural_modes

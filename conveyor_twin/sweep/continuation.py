@@ -18,7 +18,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from conveyor_twin.errors import ConfigError, ConveyorTwinError
-from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
+from conveyor_twin.params.machine import MODEL_PARAMS
+from conveyor_twin.params.sim import NUMERICS_PARAMS
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.steady import operating_point, run_steady, settle
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec

@@ -15,7 +15,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from conveyor_twin.params.sim import MODEL_PARAMS, NUMERICS_PARAMS
+from conveyor_twin.params.machine import MODEL_PARAMS
+from conveyor_twin.params.sim import NUMERICS_PARAMS
 from conveyor_twin.sweep import figures, paper, summary
 from conveyor_twin.sweep.attune import curves
 from conveyor_twin.sweep.calibration import linear_trough_amplitude
