@@ -1,8 +1,6 @@
 """Parameters of ``sim_node``: the machine (``params/machine.py``), its operating point, the
-integrator's numerics and the node's publishing and pacing.
-
-The defaults here are only the fallback and the documentation: the values the twin runs with come
-from ``config/conveyor_twin.yaml`` (section ``sim_node``).
+integrator's numerics and the node's publishing and pacing; the twin runs with the values of
+``config/conveyor_twin.yaml`` (section ``sim_node``), these defaults are its fallback.
 """
 
 from conveyor_twin.params.diagnostics import DIAGNOSTICS_PERIOD
