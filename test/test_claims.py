@@ -6,41 +6,42 @@ import dataclasses
 from pathlib import Path
 
 from conveyor_twin.physics.steady import RUN_FIELDS, SteadyPoint
-from conveyor_twin.sweep import claims as C
+from conveyor_twin.sweep import verdicts as V
+from conveyor_twin.sweep.claim import Claim
 from conveyor_twin.sweep import paper
 from conveyor_twin.sweep.store import CSV_COLUMNS
 
-SWEEP = Path(C.__file__).parent
+SWEEP = Path(paper.__file__).parent
 
 
 def test_attune_verdict_agrees_only_within_both_tolerances():
     w, v = paper.ATTUNE_SPEED_RAD_S, paper.ATTUNE_VELOCITY_M_S
-    tol_w, tol_v = C.ATTUNE_SPEED_TOLERANCE_RAD_S, C.ATTUNE_VELOCITY_TOLERANCE
-    assert C.attune_verdict(w - 0.99 * tol_w, v * (1 + 0.99 * tol_v)) == C.AGREES
-    assert C.attune_verdict(w - 1.01 * tol_w, v) == C.DIFFERS
-    assert C.attune_verdict(w, v * (1 - 1.01 * tol_v)) == C.DIFFERS
+    tol_w, tol_v = V.ATTUNE_SPEED_TOLERANCE_RAD_S, V.ATTUNE_VELOCITY_TOLERANCE
+    assert V.attune_verdict(w - 0.99 * tol_w, v * (1 + 0.99 * tol_v)) == V.AGREES
+    assert V.attune_verdict(w - 1.01 * tol_w, v) == V.DIFFERS
+    assert V.attune_verdict(w, v * (1 - 1.01 * tol_v)) == V.DIFFERS
 
 
 def test_peak_verdict_needs_the_light_peak_and_its_shift_to_agree():
     light, shift = paper.PEAK_LIGHT_RAD_S, paper.PEAK_LIGHT_RAD_S - paper.PEAK_HEAVY_RAD_S
-    tol = C.PEAK_TOLERANCE_RAD_S
-    assert C.peak_verdict(light + 0.99 * tol, shift - 0.99 * tol) == C.AGREES
-    assert C.peak_verdict(light + 1.01 * tol, shift) == C.DIFFERS
+    tol = V.PEAK_TOLERANCE_RAD_S
+    assert V.peak_verdict(light + 0.99 * tol, shift - 0.99 * tol) == V.AGREES
+    assert V.peak_verdict(light + 1.01 * tol, shift) == V.DIFFERS
     # the twin's Table 1 case: peak 4.5 rad/s low, shift 0.7 rad/s instead of 4
-    assert C.peak_verdict(162.55, 0.66) == C.DIFFERS
+    assert V.peak_verdict(162.55, 0.66) == V.DIFFERS
 
 
 def test_linear_verdict_is_the_same_model_within_half_a_rad_per_second():
     w = paper.SPEC_LINEAR_EMPTY_RAD_S
-    assert C.linear_verdict(w - 0.99 * C.LINEAR_TOLERANCE_RAD_S) == C.AGREES
-    assert C.linear_verdict(w + 1.01 * C.LINEAR_TOLERANCE_RAD_S) == C.DIFFERS
+    assert V.linear_verdict(w - 0.99 * V.LINEAR_TOLERANCE_RAD_S) == V.AGREES
+    assert V.linear_verdict(w + 1.01 * V.LINEAR_TOLERANCE_RAD_S) == V.DIFFERS
 
 
 def test_fig9_verdict_needs_every_velocity_near_the_papers():
     v = paper.ATTUNE_VELOCITY_M_S
-    assert C.fig9_verdict([]) == C.NOT_MEASURED
-    assert C.fig9_verdict([v, v * (1 + 0.99 * C.ATTUNE_VELOCITY_TOLERANCE)]) == C.AGREES
-    assert C.fig9_verdict([v, v * (1 - 1.01 * C.ATTUNE_VELOCITY_TOLERANCE)]) == C.DIFFERS
+    assert V.fig9_verdict([]) == V.NOT_MEASURED
+    assert V.fig9_verdict([v, v * (1 + 0.99 * V.ATTUNE_VELOCITY_TOLERANCE)]) == V.AGREES
+    assert V.fig9_verdict([v, v * (1 - 1.01 * V.ATTUNE_VELOCITY_TOLERANCE)]) == V.DIFFERS
 
 
 def _sync(direction=(29.0, 31.0), ratio=0.01, synchronised=10, points=10, errors=0):
@@ -54,33 +55,33 @@ def _sync(direction=(29.0, 31.0), ratio=0.01, synchronised=10, points=10, errors
 
 
 def test_synchronisation_verdict_needs_every_point_locked_rectilinear_and_along_30_deg():
-    d, r = C.DIRECTION_TOLERANCE_DEG, C.RECTILINEAR_MAX_MINOR_TO_MAJOR
-    assert C.synchronisation_verdict([]) == C.NOT_MEASURED
-    assert C.synchronisation_verdict([_sync((30 - 0.99 * d, 30 + 0.99 * d), 0.99 * r)]) == C.AGREES
-    assert C.synchronisation_verdict([_sync(), _sync((27.5, 63.4))]) == C.DIFFERS
-    assert C.synchronisation_verdict([_sync(ratio=1.01 * r)]) == C.DIFFERS
-    assert C.synchronisation_verdict([_sync(synchronised=9)]) == C.DIFFERS
-    assert C.synchronisation_verdict([_sync(synchronised=9, errors=1)]) == C.AGREES
-    assert C.synchronisation_verdict([{**_sync(), "direction_deg": {}}]) == C.DIFFERS
+    d, r = V.DIRECTION_TOLERANCE_DEG, V.RECTILINEAR_MAX_MINOR_TO_MAJOR
+    assert V.synchronisation_verdict([]) == V.NOT_MEASURED
+    assert V.synchronisation_verdict([_sync((30 - 0.99 * d, 30 + 0.99 * d), 0.99 * r)]) == V.AGREES
+    assert V.synchronisation_verdict([_sync(), _sync((27.5, 63.4))]) == V.DIFFERS
+    assert V.synchronisation_verdict([_sync(ratio=1.01 * r)]) == V.DIFFERS
+    assert V.synchronisation_verdict([_sync(synchronised=9)]) == V.DIFFERS
+    assert V.synchronisation_verdict([_sync(synchronised=9, errors=1)]) == V.AGREES
+    assert V.synchronisation_verdict([{**_sync(), "direction_deg": {}}]) == V.DIFFERS
 
 
 def test_frahm_verdict_needs_the_trough_nearly_still():
     top = 8e-3
     point = {
-        "trough_amplitude_m": 0.99 * C.FRAHM_AMPLITUDE_FRACTION * top,
+        "trough_amplitude_m": 0.99 * V.FRAHM_AMPLITUDE_FRACTION * top,
         "max_trough_amplitude_m": top,
     }
-    assert C.frahm_verdict([]) == C.NOT_MEASURED
-    assert C.frahm_verdict([point]) == C.AGREES
-    point["trough_amplitude_m"] = 1.01 * C.FRAHM_AMPLITUDE_FRACTION * top
-    assert C.frahm_verdict([point]) == C.DIFFERS
+    assert V.frahm_verdict([]) == V.NOT_MEASURED
+    assert V.frahm_verdict([point]) == V.AGREES
+    point["trough_amplitude_m"] = 1.01 * V.FRAHM_AMPLITUDE_FRACTION * top
+    assert V.frahm_verdict([point]) == V.DIFFERS
 
 
 def test_ramp_verdict_compares_the_camera_peak_with_the_steady_peak():
-    tol = C.RAMP_PEAK_TOLERANCE_RAD_S
-    assert C.ramp_verdict(None, 162.5) == C.NOT_MEASURED
-    assert C.ramp_verdict(162.5 - 0.99 * tol, 162.5) == C.AGREES
-    assert C.ramp_verdict(162.5 - 1.01 * tol, 162.5) == C.DIFFERS
+    tol = V.RAMP_PEAK_TOLERANCE_RAD_S
+    assert V.ramp_verdict(None, 162.5) == V.NOT_MEASURED
+    assert V.ramp_verdict(162.5 - 0.99 * tol, 162.5) == V.AGREES
+    assert V.ramp_verdict(162.5 - 1.01 * tol, 162.5) == V.DIFFERS
 
 
 def _float_literals(path: Path) -> set[float]:
@@ -123,5 +124,5 @@ def test_a_steady_point_has_exactly_the_measured_columns_of_a_sweep_record():
 
 
 def test_a_claim_carries_statement_figures_verdict_and_reason():
-    fields = [f.name for f in dataclasses.fields(C.Claim)]
+    fields = [f.name for f in dataclasses.fields(Claim)]
     assert fields == ["statement", "paper", "twin", "difference", "verdict", "reason"]

@@ -17,7 +17,7 @@ from conveyor_twin.cli.main import main
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.sweep.outputs import ramp_file, write_outputs
-from conveyor_twin.sweep import claims, paper
+from conveyor_twin.sweep import paper, verdicts
 from conveyor_twin.sweep.report import generate
 from conveyor_twin.sweep.grid import point_key
 from conveyor_twin.sweep.store import PointStore, read_csv
@@ -234,7 +234,7 @@ def test_the_report_states_each_claim_beside_the_twins_number_and_links_existing
     assert float(re.match(r"([+-][\d.]+) rad/s", difference).group(1)) == pytest.approx(
         MEET[40][0] - paper.ATTUNE_SPEED_RAD_S, abs=0.1
     )
-    assert verdict == claims.DIFFERS  # 5 rad/s off, beyond ATTUNE_SPEED_TOLERANCE_RAD_S
+    assert verdict == verdicts.DIFFERS  # 5 rad/s off, beyond ATTUNE_SPEED_TOLERANCE_RAD_S
     assert (
         "162.49" in text and "110.94" in text
     )  # linear analysis of Table 1: empty machine, Frahm

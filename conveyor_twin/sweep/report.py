@@ -18,7 +18,8 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.sweep import summary as S
-from conveyor_twin.sweep.claims import claims, coarse
+from conveyor_twin.sweep.claim import coarse
+from conveyor_twin.sweep.claims import claims
 from conveyor_twin.sweep.markdown import md_table, shown_command, shown_path
 from conveyor_twin.sweep.outputs import draw_figures, keep_compact
 from conveyor_twin.sweep.parameter_sets import load_sweeps

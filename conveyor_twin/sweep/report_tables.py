@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from conveyor_twin.sweep.calibration import second_resonance
-from conveyor_twin.sweep.claims import format_value, peak_of
+from conveyor_twin.sweep.claim import format_value, peak_of
 from conveyor_twin.sweep.markdown import md_table, shown_path
 from conveyor_twin.sweep.parameter_sets import ParameterSet
 from conveyor_twin.sweep.store import PointStore
