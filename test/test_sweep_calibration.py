@@ -10,15 +10,14 @@ import pytest
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import default_params_path, load_node_params
+from conveyor_twin.sweep.calibrated_params import calibration_note, write_calibrated_params
 from conveyor_twin.sweep.calibration import (
     AmplitudeTarget,
     ResonanceTarget,
     calibrate,
-    calibration_note,
     frahm,
     linear_trough_amplitude,
     second_resonance,
-    write_calibrated_params,
 )
 
 TABLE1 = load_node_params(SIM_PARAMS, "sim_node")

@@ -92,12 +92,12 @@ def run(args) -> int:
     from conveyor_twin.output_files import check_replaceable
     from conveyor_twin.params.sim import SIM_PARAMS
     from conveyor_twin.params.spec import default_params_path, load_node_params
+    from conveyor_twin.sweep.calibrated_params import write_calibrated_params
     from conveyor_twin.sweep.calibration import (
         ResonanceTarget,
         calibrate,
         frahm,
         second_resonance,
-        write_calibrated_params,
     )
 
     check_replaceable(

@@ -95,7 +95,7 @@ def run(args) -> int:
     from conveyor_twin.output_files import check_output_dir
     from conveyor_twin.params.analysis import ANALYSIS_PARAMS
     from conveyor_twin.params.spec import default_params_path, load_node_params
-    from conveyor_twin.sweep.calibration import calibration_note
+    from conveyor_twin.sweep.calibrated_params import calibration_note
     from conveyor_twin.sweep.continuation import SteadySettings, physics_fingerprint
     from conveyor_twin.sweep.grid import build_chains, parse_masses, parse_speeds
     from conveyor_twin.sweep.outputs import ramp_file, write_outputs

@@ -8,29 +8,27 @@ parameters of the linearised machine (``physics.modes``) to targets the user nam
 - amplitude-frequency points (trough amplitude along the vibration direction at a speed, feed mass
   and excitation, e.g. read from a measured characteristic),
 
-and writes the result as a complete, separately named parameters file (the shipped file with the
-fitted lines changed and marked), e.g. ``config/calibrated_resonance.yaml``. One parameter and one
-resonance target is solved exactly (bracketed in log space, then scipy's brentq); anything else
-is a least-squares fit (scipy's least_squares, trust-region reflective within the parameters'
-ranges, on the logarithms of the parameters with relative residuals, started from the best point
-of a coarse scan of +-30 % per parameter). The result says whether the solver converged and, for
-an over-determined fit, each parameter's relative standard uncertainty from the Jacobian.
+and the result is written as a complete, separately named parameters file (calibrated_params.py:
+the shipped file with the fitted lines changed and marked), e.g.
+``config/calibrated_resonance.yaml``. One parameter and one resonance target is solved exactly
+(bracketed in log space, then scipy's brentq); anything else is a least-squares fit (scipy's
+least_squares, trust-region reflective within the parameters' ranges, on the logarithms of the
+parameters with relative residuals, started from the best point of a coarse scan of +-30 % per
+parameter). The result says whether the solver converged and, for an over-determined fit, each
+parameter's relative standard uncertainty from the Jacobian.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.params.sim import MODEL_PARAMS, SIM_PARAMS
-from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.params.sim import MODEL_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.modes import frahm_frequency, harmonic_response, natural_modes
 from conveyor_twin.physics.simulation import packed_parameters
@@ -307,60 +305,3 @@ def resonance_candidates(
             }
         )
     return out
-
-
-def _yaml_double(v: float) -> str:
-    text = repr(float(f"{v:.9g}"))
-    if "e" in text and "." not in text.split("e")[0]:
-        mantissa, exponent = text.split("e")
-        text = f"{mantissa}.0e{exponent}"  # YAML 1.1 reads 1e-05 as a string
-    return text
-
-
-def write_calibrated_params(
-    source: str | Path, out: str | Path, calibration: Calibration, command: str = ""
-) -> Path:
-    """A copy of the parameters file ``source`` with the calibrated sim_node lines changed and
-    marked."""
-    src = Path(source)
-    lines = src.read_text().splitlines()
-    section = None
-    pending = dict(calibration.parameters)
-    for i, line in enumerate(lines):
-        top = re.match(r"^(\S[^:]*):\s*$", line)
-        if top:
-            section = top.group(1).strip().strip("/")
-            continue
-        m = re.match(r"^(\s+)([A-Za-z0-9_]+):\s*([^#]*?)\s*(#.*)?$", line)
-        if section == "sim_node" and m and m.group(2) in pending:
-            name = m.group(2)
-            comment = (m.group(4) or "#").rstrip()
-            lines[i] = (
-                f"{m.group(1)}{name}: {_yaml_double(pending.pop(name))}  {comment} "
-                f"[CALIBRATED; was {calibration.original[name]:.9g} in {src.name}]"
-            )
-    if pending:
-        raise ConfigError(f"{src}: no sim_node line for {', '.join(pending)} to calibrate")
-    header = [
-        "# CALIBRATED parameter set, not Table 1: " + calibration.describe() + ".",
-        f"# Made from {src.name} by the explicit calibration (conveyor_twin.sweep.calibration)"
-        + (f": {command}" if command else "")
-        + ".",
-        "# Fit: " + calibration.fit_summary() + ".",
-        "# Every other value is the source file's. Use it with --params FILE (CLI) or as the "
-        "nodes' parameters file.",
-    ]
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(header + lines) + "\n")
-    load_node_params(SIM_PARAMS, "sim_node", out)  # the file must load as any parameters file does
-    return out
-
-
-def calibration_note(path: str | Path) -> str:
-    """The ``# CALIBRATED ...`` header line of a calibrated parameters file ('' if it has none)."""
-    try:
-        first = Path(path).read_text().splitlines()[:1]
-    except OSError:
-        return ""
-    return first[0][2:].rstrip(".") if first and first[0].startswith("# CALIBRATED") else ""

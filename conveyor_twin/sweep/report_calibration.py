@@ -6,10 +6,10 @@ from __future__ import annotations
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.sweep import paper
+from conveyor_twin.sweep.calibrated_params import calibration_note
 from conveyor_twin.sweep.calibration import (
     ResonanceTarget,
     calibrate,
-    calibration_note,
     frahm,
     resonance_candidates,
     second_resonance,
