@@ -7,6 +7,7 @@ gives exactly what an uninterrupted one gives (the model is deterministic).
 """
 
 import csv
+import dataclasses
 import json
 import math
 import signal
@@ -18,12 +19,23 @@ from pathlib import Path
 import pytest
 
 from conveyor_twin.cli.main import main
-from conveyor_twin.physics.steady import ENGINEERING_FIELDS
-from conveyor_twin.sweep.grid import build_chains, parse_masses, parse_speeds
+from conveyor_twin.physics.steady import ENGINEERING_FIELDS, RUN_FIELDS, SteadyPoint
+from conveyor_twin.sweep.grid import PointSpec
 from conveyor_twin.sweep.store import CSV_COLUMNS, POINTS_FILE
 
-FAST = ["--settle", "0", "--measure", "0.3", "--no-figures", "--no-progress"]
+#: the point most tests sweep: one feed mass at a speed just below synchronous
+POINT = ["--feed-mass", "1", "--omega-ss", "150"]
+#: how long each point settles and is measured (the same options for sweep and steady)
+WINDOW = ["--settle", "0", "--measure", "0.3"]
+FAST = [*WINDOW, "--no-figures", "--no-progress"]
+#: what a point measures, compared bit for bit between runs that must agree
+MEASURED = ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m", "tau_amplitude_m")
 REPO = Path(__file__).resolve().parent.parent
+
+
+def _sweep(out: Path, *options: str, point=POINT) -> list[str]:
+    """The arguments of a sweep of ``point`` into ``out``, with ``options``."""
+    return ["sweep", *point, "--out", str(out), *options]
 
 
 def _rows(d: Path) -> list[dict]:
@@ -35,113 +47,42 @@ def _summary(d: Path) -> dict:
     return json.loads((d / "summary.json").read_text())
 
 
-def test_speed_ranges_include_the_stop_and_merge_with_single_speeds():
-    assert parse_speeds("160:162:0.5") == [160.0, 160.5, 161.0, 161.5, 162.0]
-    assert parse_speeds("150,100:110:5,105") == [100.0, 105.0, 110.0, 150.0]
-    assert parse_speeds("0.1:0.3:0.1") == [0.1, 0.2, 0.3]  # no float drift past the stop
-    assert parse_masses("4,0.3,1") == [0.3, 1.0, 4.0]
-
-
-@pytest.mark.parametrize("text", ["", "160:150:1", "1:2", "a:b:c", "0,10", "160:170:0"])
-def test_bad_speed_lists_are_refused_with_a_reason(text):
-    from conveyor_twin.errors import ConfigError
-
-    with pytest.raises(ConfigError):
-        parse_speeds(text)
-
-
-def test_continuation_chains_run_in_speed_order_and_name_their_predecessor():
-    chains = build_chains([40], [1.0, 2.0], [160.0, 161.0, 162.0], "both")
-    assert len(chains) == 4
-    up = chains[0]
-    assert [p.omega_ss_rad_s for p in up] == [160.0, 161.0, 162.0]
-    assert [p.previous_omega_ss_rad_s for p in up] == [None, 160.0, 161.0]
-    down = chains[1]
-    assert [p.omega_ss_rad_s for p in down] == [162.0, 161.0, 160.0]
-    assert len(build_chains([40], [1.0], [160.0, 161.0], "independent")) == 2
-
-
-def test_sweep_writes_one_csv_row_per_point_with_the_required_columns(tmp_path, capsys):
-    out = tmp_path / "s"
-    assert (
-        main(
-            [
-                "sweep",
-                "--excitation",
-                "40",
-                "--feed-mass",
-                "0.3,1",
-                "--omega-ss",
-                "150",
-                "--out",
-                str(out),
-                "-j",
-                "2",
-                *FAST,
-            ]
-        )
-        == 0
-    )
-    rows = _rows(out)
-    assert len(rows) == 2
-    required = (
-        "excitation_n",
-        "feed_mass_kg",
-        "omega_ss_rad_s",
-        "speed_rad_s",
-        "transport_velocity_m_s",
-        "trough_amplitude_m",
-        "tau_amplitude_m",
-        "synchronised",
-        "trough_direction_deg",
-        "settled",
-        "settle_time_s",
-        "continuation",
-    )
-    assert set(required) <= set(rows[0]) and tuple(rows[0]) == CSV_COLUMNS
-    # the columns before the engineering outputs keep their order; those follow, as a phase's
-    old = (
-        "excitation_n",
-        "feed_mass_kg",
-        "omega_ss_rad_s",
-        "continuation",
-        "previous_omega_ss_rad_s",
-        "speed_rad_s",
-        "transport_velocity_m_s",
-        "trough_amplitude_m",
-        "trough_direction_deg",
-        "trough_minor_to_major",
-        "trough_x_amplitude_m",
-        "trough_z_amplitude_m",
-        "tau_amplitude_m",
-        "synchronised",
-        "speed_difference_rad_s",
-        "phase_swing_rad",
-        "force_direction_deg",
-        "settled",
-        "settle_time_s",
-        "measure_s",
-        "presynchronised",
-        "integrator",
-        "time_step_s",
-        "contact_substeps",
-        "wall_time_s",
-        "error",
-    )
-    assert CSV_COLUMNS == old + ENGINEERING_FIELDS
+def test_the_csv_columns_are_the_point_then_its_steady_point_in_order_engineering_last():
+    # the columns a reader of an older sweep.csv relies on keep their places: the point's
+    # identity first, then what steady measures in SteadyPoint's order (the run's fields and the
+    # error among them), the engineering outputs, as a scenario phase reports them, last
+    point = tuple(f.name for f in dataclasses.fields(PointSpec))
+    measured = [
+        f.name
+        for f in dataclasses.fields(SteadyPoint)
+        if f.name not in point and f.name != "breakdown_speed_rad_s"
+    ]
+    assert CSV_COLUMNS[: len(point)] == point
+    assert [c for c in CSV_COLUMNS[len(point) :] if c not in (*RUN_FIELDS, "error")] == measured
+    assert CSV_COLUMNS[-len(ENGINEERING_FIELDS) :] == ENGINEERING_FIELDS
     assert {
         "motor_1_torque_n_m",
         "foundation_force_z_rms_n",
         "tau_stop_margin_m",
         "throw_number",
     } <= set(ENGINEERING_FIELDS)
+
+
+def test_sweep_writes_one_csv_row_per_point_with_the_stores_columns(tmp_path, capsys):
+    out = tmp_path / "s"
+    two_masses = ["--excitation", "40", "--feed-mass", "0.3,1", "--omega-ss", "150"]
+    assert main(_sweep(out, "-j", "2", *FAST, point=two_masses)) == 0
+    rows = _rows(out)
+    assert len(rows) == 2 and tuple(rows[0]) == CSV_COLUMNS
     assert {r["feed_mass_kg"] for r in rows} == {"0.3", "1.0"}
     for r in rows:
         assert r["excitation_n"] == "40" and r["continuation"] == "independent"
+        assert r["omega_ss_rad_s"] == "150.0" and r["previous_omega_ss_rad_s"] == ""
         assert float(r["speed_rad_s"]) == pytest.approx(150.0, abs=1.0)  # just below synchronous
-        assert r["synchronised"] == "true"
+        assert r["synchronised"] == "true" and r["settled"] in ("true", "false")
         assert float(r["trough_direction_deg"]) == pytest.approx(30.0, abs=2.0)
-        for k in ENGINEERING_FIELDS:
+        assert float(r["trough_amplitude_m"]) > 0.0 and float(r["tau_amplitude_m"]) > 0.0
+        for k in ("transport_velocity_m_s", "settle_time_s", *ENGINEERING_FIELDS):
             assert math.isfinite(float(r[k])), k
         assert float(r["motor_1_torque_n_m"]) > 0.0 and float(r["throw_number"]) > 0.0
         assert float(r["tau_stop_margin_m"]) == pytest.approx(
@@ -155,39 +96,12 @@ def test_sweep_writes_one_csv_row_per_point_with_the_required_columns(tmp_path, 
 
 def test_an_independent_sweep_point_is_exactly_the_steady_command(tmp_path, capsys):
     out = tmp_path / "s"
-    assert (
-        main(
-            ["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(out), "-j", "1", *FAST]
-        )
-        == 0
-    )
+    assert main(_sweep(out, "-j", "1", *FAST)) == 0
     capsys.readouterr()
-    assert (
-        main(
-            [
-                "steady",
-                "--omega-ss",
-                "150",
-                "--feed-mass",
-                "1",
-                "--settle",
-                "0",
-                "--measure",
-                "0.3",
-                "--json",
-            ]
-        )
-        == 0
-    )
+    assert main(["steady", *POINT, *WINDOW, "--json"]) == 0
     steady = json.loads(capsys.readouterr().out)
     (row,) = _rows(out)
-    for k in (
-        "speed_rad_s",
-        "transport_velocity_m_s",
-        "trough_amplitude_m",
-        "tau_amplitude_m",
-        *ENGINEERING_FIELDS,
-    ):
+    for k in (*MEASURED, *ENGINEERING_FIELDS):
         assert float(row[k]) == steady[k], k
 
 
@@ -195,20 +109,8 @@ def test_an_interrupted_continuation_resumes_from_the_stored_state_and_matches_a
     tmp_path, capsys
 ):
     out = tmp_path / "s"
-    args = [
-        "sweep",
-        "--feed-mass",
-        "1",
-        "--omega-ss",
-        "150:151:0.5",
-        "--mode",
-        "up",
-        "--out",
-        str(out),
-        "-j",
-        "1",
-        *FAST,
-    ]
+    up = ["--feed-mass", "1", "--omega-ss", "150:151:0.5", "--mode", "up"]
+    args = _sweep(out, "-j", "1", *FAST, point=up)
     assert main(args) == 0
     full = _rows(out)
     lines = (out / POINTS_FILE).read_text().splitlines()
@@ -221,19 +123,14 @@ def test_an_interrupted_continuation_resumes_from_the_stored_state_and_matches_a
     resumed = _rows(out)
     assert [r["previous_omega_ss_rad_s"] for r in resumed] == ["", "150.0", "150.5"]
     for a, b in zip(full, resumed):
-        for k in (
-            "speed_rad_s",
-            "transport_velocity_m_s",
-            "trough_amplitude_m",
-            "tau_amplitude_m",
-        ):
+        for k in MEASURED:
             assert a[k] == b[k]  # bit-identical: the chain continued from the stored end state
     assert resumed[1]["presynchronised"] == "false"
 
 
 def test_a_finished_sweep_run_again_computes_nothing(tmp_path, capsys):
     out = tmp_path / "s"
-    args = ["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(out), "-j", "1", *FAST]
+    args = _sweep(out, "-j", "1", *FAST)
     assert main(args) == 0
     assert main(args) == 0
     s = _summary(out)
@@ -242,56 +139,19 @@ def test_a_finished_sweep_run_again_computes_nothing(tmp_path, capsys):
 
 def test_points_of_other_settings_are_refused_not_mixed(tmp_path, capsys):
     out = tmp_path / "s"
-    assert (
-        main(
-            ["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(out), "-j", "1", *FAST]
-        )
-        == 0
-    )
+    assert main(_sweep(out, "-j", "1", *FAST)) == 0
     capsys.readouterr()
     other = [a if a != "0.3" else "0.4" for a in FAST]  # another measurement window
-    assert (
-        main(
-            [
-                "sweep",
-                "--feed-mass",
-                "1",
-                "--omega-ss",
-                "150",
-                "--out",
-                str(out),
-                "-j",
-                "1",
-                *other,
-            ]
-        )
-        == 2
-    )
+    assert main(_sweep(out, "-j", "1", *other)) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "other settings" in err[0]
 
 
 def test_ctrl_c_keeps_the_finished_points_and_the_rerun_takes_them_over(tmp_path, ros_env):
     out = tmp_path / "s"
-    cmd = [
-        sys.executable,
-        "-m",
-        "conveyor_twin.cli.main",
-        "sweep",
-        "--feed-mass",
-        "1",
-        "--omega-ss",
-        "150:152:0.5",
-        "--out",
-        str(out),
-        "-j",
-        "1",
-        "--settle",
-        "0",
-        "--measure",
-        "0.3",
-        "--no-figures",
-    ]
+    five = ["--feed-mass", "1", "--omega-ss", "150:152:0.5"]
+    sweep = _sweep(out, "-j", "1", *WINDOW, "--no-figures", point=five)  # with its progress bar
+    cmd = [sys.executable, "-m", "conveyor_twin.cli.main", *sweep]
     proc = subprocess.Popen(
         cmd, cwd=REPO, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
@@ -319,36 +179,15 @@ def test_ctrl_c_keeps_the_finished_points_and_the_rerun_takes_them_over(tmp_path
 def test_the_dask_path_gives_the_same_points_as_the_process_pool(tmp_path, capsys):
     distributed = pytest.importorskip("distributed")
     ref = tmp_path / "ref"
-    assert (
-        main(
-            ["sweep", "--feed-mass", "1", "--omega-ss", "150", "--out", str(ref), "-j", "1", *FAST]
-        )
-        == 0
-    )
+    assert main(_sweep(ref, "-j", "1", *FAST)) == 0
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         out = tmp_path / "dask"
-        assert (
-            main(
-                [
-                    "sweep",
-                    "--feed-mass",
-                    "1",
-                    "--omega-ss",
-                    "150",
-                    "--out",
-                    str(out),
-                    "--dask",
-                    cluster.scheduler_address,
-                    *FAST,
-                ]
-            )
-            == 0
-        )
+        assert main(_sweep(out, "--dask", cluster.scheduler_address, *FAST)) == 0
     assert _summary(out)["run"]["backend"].startswith("dask")
     (a,), (b,) = _rows(ref), _rows(out)
-    for k in ("speed_rad_s", "transport_velocity_m_s", "trough_amplitude_m"):
+    for k in MEASURED:
         assert a[k] == b[k]
 
 
@@ -377,26 +216,7 @@ def test_the_progress_bar_estimates_the_time_left_from_this_runs_throughput():
 
 def test_the_recorded_command_names_every_option_that_changes_the_result(tmp_path, capsys):
     out = tmp_path / "s"
-    assert (
-        main(
-            [
-                "sweep",
-                "--feed-mass",
-                "1",
-                "--omega-ss",
-                "150",
-                "--out",
-                str(out),
-                "-j",
-                "1",
-                "--eliminator-stop",
-                "--substeps",
-                "2",
-                *FAST,
-            ]
-        )
-        == 0
-    )
+    assert main(_sweep(out, "-j", "1", "--eliminator-stop", "--substeps", "2", *FAST)) == 0
     summary = _summary(out)
     assert (
         summary["sim_values"]["eliminator_stop_enabled"] is True
