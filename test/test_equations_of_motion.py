@@ -8,16 +8,10 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.machine import (
-    exact_trig,
-    machine_acceleration,
-    machine_constants,
-    machine_parameters,
-    mass_matrix_and_forces,
-    motor_torque,
-    shifted_trig,
-)
+from conveyor_twin.physics.machine import machine_constants, machine_parameters, motor_torque
+from conveyor_twin.physics.machine_solve import machine_acceleration, mass_matrix_and_forces
 from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.trig import exact_trig, shifted_trig
 from conveyor_twin.physics.workspace import N_TRIG
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))

@@ -9,7 +9,8 @@ derives
     Q_nc = -dD/dq_dot + motors,
 
 so that M q_ddot = rhs. Nothing here is shared with the numba kernels in
-conveyor_twin/physics/machine.py: the tests evaluate both at random states and compare.
+conveyor_twin/physics/machine.py (as a matrix: machine_solve.py): the tests evaluate both at random
+states and compare.
 
 Run ``python tools/derive_eom.py`` to print M and rhs.
 """

@@ -6,7 +6,8 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.machine import exact_trig, mass_matrix_and_forces
+from conveyor_twin.physics.machine_solve import mass_matrix_and_forces
+from conveyor_twin.physics.trig import exact_trig
 from conveyor_twin.physics.workspace import N_TRIG
 
 

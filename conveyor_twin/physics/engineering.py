@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.machine import _suspension_spring, motor_torque
+from conveyor_twin.physics.machine import suspension_spring, motor_torque
 from conveyor_twin.physics.simulation import Record, static_sag
 
 
@@ -65,7 +65,7 @@ def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndar
         b_x, b_y = p[L.P_B_X_NUM] / speed, p[L.P_B_Y_NUM] / speed
         total_x = total_z = 0.0
         for px in (p[L.P_L1], -p[L.P_L2]):
-            f_x, f_y, _ = _suspension_spring(
+            f_x, f_y, _ = suspension_spring(
                 s, px, -p[L.P_H], p[L.P_K_X], p[L.P_K_Y], ca, sa, qd[L.ALPHA], b_x, b_y
             )
             total_x += f_x

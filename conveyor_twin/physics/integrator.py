@@ -58,15 +58,10 @@ from conveyor_twin.physics.layout import (
     XI_DOT,
     Y,
 )
-from conveyor_twin.physics.machine import (
-    exact_trig,
-    machine_acceleration,
-    machine_constants,
-    machine_parameters,
-    machine_rates,
-    shifted_trig,
-)
+from conveyor_twin.physics.machine import machine_constants, machine_parameters
+from conveyor_twin.physics.machine_solve import machine_acceleration, machine_rates
 from conveyor_twin.physics.model import full_derivative
+from conveyor_twin.physics.trig import exact_trig, shifted_trig
 from conveyor_twin.physics.rk4 import (
     RK4_NODES,
     RK4_STAGES,

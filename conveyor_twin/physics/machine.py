@@ -1,4 +1,8 @@
-"""The machine of the paper (§3): equations of motion (eqs. 3-6) and motors (eq. 11), as kernels.
+"""The machine of the paper (§3): the terms of its mass matrix and forces (eqs. 3-6) and its
+motors (eq. 11), as kernels.
+
+machine_solve.py makes them the matrix equation and solves it; trig.py gives the cos/sin of the
+angles they take.
 
 Derivation (reproduced symbolically by ``tools/derive_eom.py``, which test_equations_of_motion.py
 compares with these kernels): Lagrange's equations of the second kind for the machine
@@ -23,7 +27,6 @@ import math
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import (
     ALPHA,
-    N_Q,
     P_A1,
     P_A2,
     P_B_TAU_NUM,
@@ -59,8 +62,6 @@ from conveyor_twin.physics.layout import (
     P_SPEED_FLOOR,
     P_STOP_ON,
     P_STROKE,
-    PHI1,
-    PHI2,
     TAU,
     V_ALPHA,
     V_PHI1,
@@ -90,33 +91,6 @@ def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
     if den == 0.0:
         return 0.0
     return 2.0 * M_ut * slip * s_k / den
-
-
-@kernel
-def exact_trig(s, trig):
-    trig[TRIG_C_ALPHA] = math.cos(s[ALPHA])
-    trig[TRIG_S_ALPHA] = math.sin(s[ALPHA])
-    trig[TRIG_C_PHI1] = math.cos(s[PHI1])
-    trig[TRIG_S_PHI1] = math.sin(s[PHI1])
-    trig[TRIG_C_PHI2] = math.cos(s[PHI2])
-    trig[TRIG_S_PHI2] = math.sin(s[PHI2])
-
-
-@kernel
-def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
-    """cos/sin of the angles moved by small increments (|d| < ~1e-2 rad), by angle addition.
-
-    Within one RK4 step the angles move by < 2e-3 rad; the series below is then exact to
-    round-off, and the step needs 3 sin/cos pairs instead of 12.
-    """
-    for base, d in ((TRIG_C_ALPHA, d_alpha), (TRIG_C_PHI1, d_phi1), (TRIG_C_PHI2, d_phi2)):
-        d2 = d * d
-        cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
-        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
-        c0 = trig0[base]
-        s0 = trig0[base + 1]
-        trig[base] = c0 * cd - s0 * sd
-        trig[base + 1] = s0 * cd + c0 * sd
 
 
 @kernel
@@ -163,7 +137,7 @@ def machine_parameters(p):
 
 
 @kernel
-def _suspension_spring(s, Px, Py, k_x, k_y, ca, sa, alpha_d, b_x, b_y):
+def suspension_spring(s, Px, Py, k_x, k_y, ca, sa, alpha_d, b_x, b_y):
     """Force (x, y) and moment of the spring-damper attached at body point (Px, Py)."""
     wPx = ca * Px - sa * Py
     wPy = sa * Px + ca * Py
@@ -292,8 +266,8 @@ def machine_terms(s, mp, q_feed, trig):
     b_x = b_x_num * inv_speed
     b_y = b_y_num * inv_speed
     b_tau = b_tau_num * inv_speed
-    f1x, f1y, m1 = _suspension_spring(s, l_1, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
-    f2x, f2y, m2 = _suspension_spring(s, -l_2, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
+    f1x, f1y, m1 = suspension_spring(s, l_1, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
+    f2x, f2y, m2 = suspension_spring(s, -l_2, -h, k_x, k_y, ca, sa, alpha_d, b_x, b_y)
     Q_x = q_feed[X] + f1x + f2x
     Q_y = q_feed[Y] + f1y + f2y
     Q_alpha = q_feed[ALPHA] + m1 + m2
@@ -345,124 +319,3 @@ def machine_constants(p):
     M_22 = p[P_J2] + p[P_M2] * p[P_E2] * p[P_E2]
     M_tt = p[P_M_E]
     return m_tot, M_11, M_22, M_tt, 1.0 / M_11, 1.0 / M_22, 1.0 / M_tt
-
-
-@kernel
-def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
-    """Fill M (6x6, eq. 4) and rhs = Q - h (eqs. 3, 6) for the machine state in ``s``."""
-    (
-        M_xa,
-        M_ya,
-        M_aa,
-        M_x1,
-        M_y1,
-        M_a1,
-        M_x2,
-        M_y2,
-        M_a2,
-        M_xt,
-        M_yt,
-        r_x,
-        r_y,
-        r_a,
-        r_1,
-        r_2,
-        r_t,
-    ) = machine_terms(s, machine_parameters(p), q_feed, trig)
-    rhs[X] = r_x
-    rhs[Y] = r_y
-    rhs[ALPHA] = r_a
-    rhs[PHI1] = r_1
-    rhs[PHI2] = r_2
-    rhs[TAU] = r_t
-    m_tot, M_11, M_22, M_tt, _, _, _ = machine_constants(p)
-    for i in range(N_Q):
-        for j in range(N_Q):
-            M[i, j] = 0.0
-    M[X, X] = m_tot
-    M[Y, Y] = m_tot
-    M[ALPHA, ALPHA] = M_aa
-    M[PHI1, PHI1] = M_11
-    M[PHI2, PHI2] = M_22
-    M[TAU, TAU] = M_tt
-    M[X, ALPHA] = M_xa
-    M[Y, ALPHA] = M_ya
-    M[X, PHI1] = M_x1
-    M[Y, PHI1] = M_y1
-    M[ALPHA, PHI1] = M_a1
-    M[X, PHI2] = M_x2
-    M[Y, PHI2] = M_y2
-    M[ALPHA, PHI2] = M_a2
-    M[X, TAU] = M_xt
-    M[Y, TAU] = M_yt
-    for i in range(N_Q):
-        for j in range(i):
-            M[i, j] = M[j, i]
-
-
-@kernel
-def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
-    """q_ddot of the machine into ``qdd``: solve M q_ddot = Q - h (``mp``, ``mc``:
-    :func:`machine_parameters`, :func:`machine_constants`).
-
-    phi1, phi2 and tau couple only to (x, y, alpha) in M, so they are eliminated first (Schur
-    complement) and a 3x3 symmetric system remains — no general 6x6 solve.
-    """
-    (
-        M_xa,
-        M_ya,
-        M_aa,
-        M_x1,
-        M_y1,
-        M_a1,
-        M_x2,
-        M_y2,
-        M_a2,
-        M_xt,
-        M_yt,
-        r_x,
-        r_y,
-        r_a,
-        r_1,
-        r_2,
-        r_t,
-    ) = machine_terms(s, mp, q_feed, trig)
-    m_tot, _, _, _, i_1, i_2, i_t = mc
-    # reduced 3x3 system S a = b on (x, y, alpha): S = M_qq - sum_k c_k c_k^T / M_kk
-    S00 = m_tot - M_x1 * M_x1 * i_1 - M_x2 * M_x2 * i_2 - M_xt * M_xt * i_t
-    S01 = -M_x1 * M_y1 * i_1 - M_x2 * M_y2 * i_2 - M_xt * M_yt * i_t
-    S02 = M_xa - M_x1 * M_a1 * i_1 - M_x2 * M_a2 * i_2
-    S11 = m_tot - M_y1 * M_y1 * i_1 - M_y2 * M_y2 * i_2 - M_yt * M_yt * i_t
-    S12 = M_ya - M_y1 * M_a1 * i_1 - M_y2 * M_a2 * i_2
-    S22 = M_aa - M_a1 * M_a1 * i_1 - M_a2 * M_a2 * i_2
-    g_1 = r_1 * i_1
-    g_2 = r_2 * i_2
-    g_t = r_t * i_t
-    b0 = r_x - M_x1 * g_1 - M_x2 * g_2 - M_xt * g_t
-    b1 = r_y - M_y1 * g_1 - M_y2 * g_2 - M_yt * g_t
-    b2 = r_a - M_a1 * g_1 - M_a2 * g_2
-    # symmetric 3x3 by cofactors
-    C00 = S11 * S22 - S12 * S12
-    C01 = S02 * S12 - S01 * S22
-    C02 = S01 * S12 - S02 * S11
-    C11 = S00 * S22 - S02 * S02
-    C12 = S01 * S02 - S00 * S12
-    C22 = S00 * S11 - S01 * S01
-    inv_det = 1.0 / (S00 * C00 + S01 * C01 + S02 * C02)
-    a0 = (C00 * b0 + C01 * b1 + C02 * b2) * inv_det
-    a1 = (C01 * b0 + C11 * b1 + C12 * b2) * inv_det
-    a2 = (C02 * b0 + C12 * b1 + C22 * b2) * inv_det
-    qdd[X] = a0
-    qdd[Y] = a1
-    qdd[ALPHA] = a2
-    qdd[PHI1] = (r_1 - M_x1 * a0 - M_y1 * a1 - M_a1 * a2) * i_1
-    qdd[PHI2] = (r_2 - M_x2 * a0 - M_y2 * a1 - M_a2 * a2) * i_2
-    qdd[TAU] = (r_t - M_xt * a0 - M_yt * a1) * i_t
-
-
-@kernel
-def machine_rates(s, qdd, ds):
-    """ds/dt of the 12 machine states into ``ds``: the velocities in ``s``, then ``qdd``."""
-    for i in range(N_Q):
-        ds[i] = s[N_Q + i]
-        ds[N_Q + i] = qdd[i]

@@ -1,9 +1,9 @@
 """The coupled 46-DOF model of the paper (§3, eqs. 3-11): machine and feed in one derivative.
 
-The machine (eqs. 3-6, 11) is in machine.py, the feed (eqs. 7-10) in feed.py, the work arrays'
-layout in workspace.py; the state and parameter vectors in layout.py. The monolithic integrator
-evaluates this derivative of all 92 states; the multirate one steps the machine and the feed
-separately (integrator.py).
+The machine (eqs. 3-6, 11) is in machine.py and machine_solve.py, the feed (eqs. 7-10) in
+feed.py, the work arrays' layout in workspace.py; the state and parameter vectors in layout.py.
+The monolithic integrator evaluates this derivative of all 92 states; the multirate one steps
+the machine and the feed separately (integrator.py).
 """
 
 from conveyor_twin.physics.feed import (
@@ -15,7 +15,8 @@ from conveyor_twin.physics.feed import (
 )
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import N_PARTICLES, V_ALPHA, V_X, V_Y, X, XI, Y
-from conveyor_twin.physics.machine import exact_trig, machine_acceleration, machine_rates
+from conveyor_twin.physics.machine_solve import machine_acceleration, machine_rates
+from conveyor_twin.physics.trig import exact_trig
 from conveyor_twin.physics.workspace import (
     A_ETA,
     A_XI,
