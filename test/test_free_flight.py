@@ -5,7 +5,7 @@ import pytest
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics import feed, workspace
-from conveyor_twin.physics.integrator import _feed_stays_free
+from conveyor_twin.physics.feed_step import feed_stays_free
 from conveyor_twin.physics.simulation import Simulation, surface_under_columns
 from conveyor_twin.physics.steady import Window
 
@@ -78,7 +78,7 @@ def _airborne_feed():
 
 
 def test_free_flight_check_accepts_a_feed_clear_of_every_contact():
-    assert _feed_stays_free(_airborne_feed(), _still_surface(), DT, N_SUB, G)
+    assert feed_stays_free(_airborne_feed(), _still_surface(), DT, N_SUB, G)
 
 
 def test_free_flight_check_refuses_a_step_in_which_a_particle_reaches_the_trough():
@@ -87,10 +87,10 @@ def test_free_flight_check_refuses_a_step_in_which_a_particle_reaches_the_trough
     f[
         workspace.FEED_ETA_D + 2
     ] = -0.2  # ... closing at 0.2 m/s: contact after 5 us, inside the step
-    assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
+    assert not feed_stays_free(f, _still_surface(), DT, N_SUB, G)
     f[workspace.FEED_ETA_D + 2] = 0.1
     # the trough rising into the particle instead (0.3 m/s for 10 us = 3 um > 1 um)
-    assert not _feed_stays_free(f, _still_surface(velocity=0.3), DT, N_SUB, G)
+    assert not feed_stays_free(f, _still_surface(velocity=0.3), DT, N_SUB, G)
 
 
 def test_free_flight_check_refuses_a_step_in_which_two_particles_meet():
@@ -101,11 +101,11 @@ def test_free_flight_check_refuses_a_step_in_which_two_particles_meet():
     f[workspace.FEED_ETA_D + upper] = (
         f[workspace.FEED_ETA_D + lower] - 0.02
     )  # ... closing at 2 cm/s: 5 us
-    assert not _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
+    assert not feed_stays_free(f, _still_surface(), DT, N_SUB, G)
     f[workspace.FEED_ETA_D + upper] = (
         f[workspace.FEED_ETA_D + lower] - 0.005
     )  # 20 us: after the step
-    assert _feed_stays_free(f, _still_surface(), DT, N_SUB, G)
+    assert feed_stays_free(f, _still_surface(), DT, N_SUB, G)
 
 
 def test_free_flight_check_refuses_a_resting_stack():
@@ -116,4 +116,4 @@ def test_free_flight_check_refuses_a_resting_stack():
         feed.surface_kinematics(
             s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j]
         )
-    assert not _feed_stays_free(sim.state[L.XI :].copy(), samples, DT, N_SUB, G)
+    assert not feed_stays_free(sim.state[L.XI :].copy(), samples, DT, N_SUB, G)

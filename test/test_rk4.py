@@ -8,7 +8,7 @@ import pytest
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics import workspace as WS
 from conveyor_twin.physics.feed import feed_constants
-from conveyor_twin.physics.integrator import _feed_rk4
+from conveyor_twin.physics.feed_step import feed_rk4
 from conveyor_twin.physics.rk4 import (
     RK4_NODES,
     RK4_STAGES,
@@ -91,7 +91,7 @@ def _chain_error(h: float, t_end: float = 2e-4) -> float:
     samples = np.zeros((3, WS.N_SURF, L.N_COLUMNS))  # the surface at rest at eta = 0
     fc = feed_constants(p)
     for _ in range(int(round(t_end / h))):
-        _feed_rk4(W, samples, 0, fc, h)
+        feed_rk4(W, samples, 0, fc, h)
     eta = W[WS.W_Y + WS.FEED_ETA : WS.W_Y + WS.FEED_ETA + L.N_PARTICLES].reshape(
         layers, L.N_COLUMNS
     )

@@ -32,6 +32,8 @@ KERNEL_MODULES = (
     "machine_solve.py",
     "feed.py",
     "model.py",
+    "surface_interpolation.py",
+    "feed_step.py",
     "integrator.py",
 )
 

@@ -1,0 +1,155 @@
+"""The feed's motion across one machine step of the multirate scheme, on the surface samples of
+surface_interpolation.py: ``n_sub`` RK4 sub-steps, or, where no contact can close during the
+step, its exact free flight (what the sub-steps would give, without their evaluations).
+"""
+
+from conveyor_twin.physics.feed import feed_acceleration, load_stage, set_surface
+from conveyor_twin.physics.kernel import kernel
+from conveyor_twin.physics.layout import N_COLUMNS, N_PARTICLES
+from conveyor_twin.physics.rk4 import RK4_NODES, RK4_WEIGHT_SUM, RK4_WEIGHTS, rk4_combination
+from conveyor_twin.physics.workspace import (
+    A_ETA,
+    A_XI,
+    B_ETA,
+    B_ETA_D,
+    B_XI_D,
+    FEED_ETA,
+    FEED_ETA_D,
+    FEED_XI,
+    FEED_XI_D,
+    N_ACC,
+    N_BLOCK,
+    SURF_ETA,
+    SURF_ETA_D,
+    W_A,
+    W_F,
+    W_IMPULSE_F,
+    W_IMPULSE_T,
+    W_S,
+    W_T,
+    W_Y,
+)
+
+#: the surface sample each RK4 stage of a feed sub-step is evaluated on: the samples are half a
+#: sub-step apart, stage r sits at c_r of the sub-step (RK4_NODES)
+_SAMPLE_OF_STAGE = tuple(int(2 * c) for c in RK4_NODES)
+
+
+@kernel
+def _feed_stage(W, blk, acc, samples, j, fc, w):
+    """Evaluate one RK4 stage of the feed (block ``blk`` on surface sample ``j``) into ``acc``, and
+    add the layer-0 contact forces, weighted by ``w``, to the step's impulse on the trough."""
+    set_surface(W, blk, samples, j)
+    feed_acceleration(W, blk, acc, fc)
+    for k in range(N_COLUMNS):
+        W[W_IMPULSE_F + k] += w * W[W_F + k]
+        W[W_IMPULSE_T + k] += w * W[W_T + k]
+
+
+@kernel
+def _next_stage(W, blk, acc, nxt, c):
+    """Stage block ``nxt`` = the feed state W[W_Y:] + c * (derivative of stage ``blk``)."""
+    up = N_COLUMNS
+    for i in range(N_PARTICLES):
+        W[nxt + B_ETA + up + i] = W[W_Y + FEED_ETA + i] + c * W[blk + B_ETA_D + up + i]
+        W[nxt + B_XI_D + up + i] = W[W_Y + FEED_XI_D + i] + c * W[acc + A_XI + i]
+        W[nxt + B_ETA_D + up + i] = W[W_Y + FEED_ETA_D + i] + c * W[acc + A_ETA + i]
+
+
+@kernel
+def feed_rk4(W, samples, j0, fc, h):
+    """One RK4 sub-step ``h`` of the feed state W[W_Y:] (in place) on the surface samples
+    j0 .. j0 + 2.
+
+    The stages are written out so that every block offset is a compile-time constant (the loops
+    then vectorise); the derivative of a stage's positions is its velocities, read where they are.
+    The impulse the feed exchanges with the trough is summed with the RK4 weights.
+    """
+    S0, S1, S2, S3 = W_S, W_S + N_BLOCK, W_S + 2 * N_BLOCK, W_S + 3 * N_BLOCK
+    A0, A1, A2, A3 = W_A, W_A + N_ACC, W_A + 2 * N_ACC, W_A + 3 * N_ACC
+    J0, J1, J2, J3 = (
+        j0 + _SAMPLE_OF_STAGE[0],
+        j0 + _SAMPLE_OF_STAGE[1],
+        j0 + _SAMPLE_OF_STAGE[2],
+        j0 + _SAMPLE_OF_STAGE[3],
+    )
+    load_stage(W, S0, W, W_Y)
+    _feed_stage(W, S0, A0, samples, J0, fc, h * RK4_WEIGHTS[0] / RK4_WEIGHT_SUM)
+    _next_stage(W, S0, A0, S1, RK4_NODES[1] * h)
+    _feed_stage(W, S1, A1, samples, J1, fc, h * RK4_WEIGHTS[1] / RK4_WEIGHT_SUM)
+    _next_stage(W, S1, A1, S2, RK4_NODES[2] * h)
+    _feed_stage(W, S2, A2, samples, J2, fc, h * RK4_WEIGHTS[2] / RK4_WEIGHT_SUM)
+    _next_stage(W, S2, A2, S3, RK4_NODES[3] * h)
+    _feed_stage(W, S3, A3, samples, J3, fc, h * RK4_WEIGHTS[3] / RK4_WEIGHT_SUM)
+    up = N_COLUMNS
+    w = h / RK4_WEIGHT_SUM
+    for i in range(N_PARTICLES):
+        W[W_Y + FEED_XI + i] += w * rk4_combination(
+            W[S0 + B_XI_D + up + i],
+            W[S1 + B_XI_D + up + i],
+            W[S2 + B_XI_D + up + i],
+            W[S3 + B_XI_D + up + i],
+        )
+        W[W_Y + FEED_ETA + i] += w * rk4_combination(
+            W[S0 + B_ETA_D + up + i],
+            W[S1 + B_ETA_D + up + i],
+            W[S2 + B_ETA_D + up + i],
+            W[S3 + B_ETA_D + up + i],
+        )
+        W[W_Y + FEED_XI_D + i] += w * rk4_combination(
+            W[A0 + A_XI + i], W[A1 + A_XI + i], W[A2 + A_XI + i], W[A3 + A_XI + i]
+        )
+        W[W_Y + FEED_ETA_D + i] += w * rk4_combination(
+            W[A0 + A_ETA + i], W[A1 + A_ETA + i], W[A2 + A_ETA + i], W[A3 + A_ETA + i]
+        )
+
+
+@kernel
+def feed_stays_free(f, samples, dt, n_sub, g):
+    """True if, moving freely (gravity only), no particle touches another or the trough during the
+    step: then free flight *is* the feed's motion over the step, and exact.
+
+    Particle on particle: both fall with g, the gap is linear in time, so its two ends decide.
+    Particle on trough: the gap (a parabola minus the surface's Hermite cubic) is checked at the
+    2 n_sub + 1 surface samples, with a margin ``dts^2 (g + |a_surface|)`` (dts = sample spacing)
+    that covers its curvature between samples and the offset of the RK4 stage states the sub-steps
+    would have evaluated the contacts at — so those would all have found zero force too.
+    """
+    top = N_PARTICLES - N_COLUMNS
+    free = True
+    for i in range(top):
+        gap = f[FEED_ETA + N_COLUMNS + i] - f[FEED_ETA + i]
+        end = gap + dt * (f[FEED_ETA_D + N_COLUMNS + i] - f[FEED_ETA_D + i])
+        free = free & (gap > 0.0) & (end > 0.0)
+    if not free:  # resting or colliding feed: decided without the surface
+        return False
+    n_times = 2 * n_sub + 1
+    dts = dt / (n_times - 1)
+    for k in range(N_COLUMNS):
+        # the Hermite cubic's acceleration is linear in time: its largest magnitude is at an end
+        end = n_times - 1
+        rise = (samples[end, SURF_ETA, k] - samples[0, SURF_ETA, k]) / dt
+        a0 = (
+            6.0 * rise - 4.0 * samples[0, SURF_ETA_D, k] - 2.0 * samples[end, SURF_ETA_D, k]
+        ) / dt
+        a1 = (
+            -6.0 * rise + 2.0 * samples[0, SURF_ETA_D, k] + 4.0 * samples[end, SURF_ETA_D, k]
+        ) / dt
+        margin = dts * dts * (g + max(abs(a0), abs(a1)))
+        eta0 = f[FEED_ETA + k]
+        v0 = f[FEED_ETA_D + k]
+        for j in range(n_times):
+            t = j * dts
+            free = free & (eta0 + t * (v0 - 0.5 * g * t) - samples[j, SURF_ETA, k] > margin)
+        if not free:
+            return False
+    return True
+
+
+@kernel
+def free_flight(f, dt, g):
+    """The feed's exact motion over ``dt`` under gravity alone (what RK4 gives for it, too)."""
+    for i in range(N_PARTICLES):
+        f[FEED_XI + i] += dt * f[FEED_XI_D + i]
+        f[FEED_ETA + i] += dt * (f[FEED_ETA_D + i] - 0.5 * g * dt)
+        f[FEED_ETA_D + i] -= g * dt

@@ -1,0 +1,70 @@
+"""The trough surface under each column across one machine step, for the feed's sub-steps: cubic
+Hermite in time from the surface's displacement and velocity at the step's two ends.
+
+The samples are half a sub-step apart (2 n_sub + 1 of them), the times at which the RK4 stages of
+the feed's sub-steps evaluate the contacts (feed_step.py).
+"""
+
+from conveyor_twin.physics.kernel import kernel
+from conveyor_twin.physics.layout import N_COLUMNS
+from conveyor_twin.physics.workspace import SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
+
+
+@kernel
+def _hermite(th, dt):
+    """Cubic Hermite weights at the fraction ``th`` of a step ``dt``: of the value
+    (h00, h10, h01, h11: start value, start rate, end value, end rate) and of the rate
+    (d00, d10, d01, d11)."""
+    th2 = th * th
+    th3 = th2 * th
+    d00 = (6.0 * th2 - 6.0 * th) / dt
+    return (
+        (
+            2.0 * th3 - 3.0 * th2 + 1.0,
+            (th3 - 2.0 * th2 + th) * dt,
+            -2.0 * th3 + 3.0 * th2,
+            (th3 - th2) * dt,
+        ),
+        (d00, 3.0 * th2 - 4.0 * th + 1.0, -d00, 3.0 * th2 - 2.0 * th),
+    )
+
+
+@kernel
+def _hermite_sum(weights, s0, s1, value, rate, k):
+    """The Hermite combination ``weights`` (of :func:`_hermite`) of row ``value`` of column ``k``
+    and its rate row ``rate``, from the surface arrays at the step's start (``s0``) and end
+    (``s1``)."""
+    h0, h1, h2, h3 = weights
+    return h0 * s0[value, k] + h1 * s0[rate, k] + h2 * s1[value, k] + h3 * s1[rate, k]
+
+
+@kernel
+def interpolate_heights(s0, s1, dt, n_sub, samples):
+    """The height of the surface under each column at the 2*n_sub + 1 half-sub-step times of one
+    machine step, into ``samples[j, SURF_ETA]``, and its rate at the step's two ends
+    (``samples[0 / 2 n_sub, SURF_ETA_D]``): all that ``feed_stays_free`` (feed_step.py) reads.
+
+    Cubic Hermite in time of the surface trajectory itself, from its displacement and velocity at
+    the start (``s0``) and end (``s1``) of the step. The rates in between are left to
+    :func:`interpolate_rates`: a step of free flight does not need them.
+    """
+    end = 2 * n_sub
+    for j in range(end + 1):
+        h, _ = _hermite(j / (2.0 * n_sub), dt)
+        for k in range(N_COLUMNS):
+            samples[j, SURF_ETA, k] = _hermite_sum(h, s0, s1, SURF_ETA, SURF_ETA_D, k)
+    for k in range(N_COLUMNS):  # the Hermite rate at the ends is the end rate itself
+        samples[0, SURF_ETA_D, k] = s0[SURF_ETA_D, k]
+        samples[end, SURF_ETA_D, k] = s1[SURF_ETA_D, k]
+
+
+@kernel
+def interpolate_rates(s0, s1, dt, n_sub, samples):
+    """The rest of the surface samples of :func:`interpolate_heights`: the vertical and
+    horizontal velocity of the surface under each column (rows SURF_ETA_D, SURF_XI_D), the
+    derivative of the same Hermite cubics."""
+    for j in range(2 * n_sub + 1):
+        _, d = _hermite(j / (2.0 * n_sub), dt)
+        for k in range(N_COLUMNS):
+            samples[j, SURF_ETA_D, k] = _hermite_sum(d, s0, s1, SURF_ETA, SURF_ETA_D, k)
+            samples[j, SURF_XI_D, k] = _hermite_sum(d, s0, s1, SURF_XI, SURF_XI_D, k)
