@@ -6,14 +6,13 @@ import os
 import statistics
 import time
 
-from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.simulation import presynchronised
 
 
 def measure(
     values: dict, omega_ss: float, duration_s: float, repeats: int, breakdown_slip: float = 0.1
 ) -> dict:
-    sim = Simulation(values)
-    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
+    sim = presynchronised(values, omega_ss, breakdown_slip)
     sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
     factors = []
     for _ in range(max(1, repeats)):

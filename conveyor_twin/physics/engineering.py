@@ -28,6 +28,12 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.machine import suspension_spring, motor_torque
 from conveyor_twin.physics.simulation import Record, static_sag
 
+#: the foundation-force figures of :func:`summary` (N): per axis, the mean and the dynamic part's
+#: peak and RMS
+FOUNDATION_FORCE_FIELDS = tuple(
+    f"foundation_force_{axis}_{figure}_n" for axis in "xz" for figure in ("mean", "peak", "rms")
+)
+
 
 def motor_signals(
     record: Record, p: np.ndarray, omega_ss: np.ndarray, omega_ut: np.ndarray

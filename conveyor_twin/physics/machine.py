@@ -72,14 +72,7 @@ from conveyor_twin.physics.layout import (
     X,
     Y,
 )
-from conveyor_twin.physics.workspace import (
-    TRIG_C_ALPHA,
-    TRIG_C_PHI1,
-    TRIG_C_PHI2,
-    TRIG_S_ALPHA,
-    TRIG_S_PHI1,
-    TRIG_S_PHI2,
-)
+from conveyor_twin.physics.trig import angle_cos_sin
 
 
 @kernel
@@ -199,14 +192,9 @@ def machine_terms(s, mp, q_feed, trig):
     phi1_d = s[V_PHI1]
     phi2_d = s[V_PHI2]
     tau_d = s[V_TAU]
-    ca = trig[TRIG_C_ALPHA]
-    sa = trig[TRIG_S_ALPHA]
+    ca, sa, cp1, sp1, cp2, sp2 = angle_cos_sin(trig)
 
     # world-frame arms: r_i unbalance about its shaft, w_i unbalance about the mass centre
-    cp1 = trig[TRIG_C_PHI1]
-    sp1 = trig[TRIG_S_PHI1]
-    cp2 = trig[TRIG_C_PHI2]
-    sp2 = trig[TRIG_S_PHI2]
     r1x = e_1 * (ca * cp1 - sa * sp1)
     r1y = e_1 * (sa * cp1 + ca * sp1)
     r2x = e_2 * (ca * cp2 + sa * sp2)

@@ -121,6 +121,11 @@ def check_supply(omega_ss: float, omega_ut: float) -> None:
         )
 
 
+def _record_columns(start: int, n: int) -> property:
+    """A :class:`Record` property: the view of its ``n`` columns from ``start`` on."""
+    return property(lambda record: record.data[:, start : start + n])
+
+
 @dataclass
 class Record:
     """Decimated samples of a stretch of simulation: ``t`` (n,) and ``data`` (n, N_REC)."""
@@ -128,25 +133,14 @@ class Record:
     t: np.ndarray
     data: np.ndarray
 
-    @property
-    def q(self) -> np.ndarray:
-        return self.data[:, L.REC_Q : L.REC_Q + L.N_Q]
-
-    @property
-    def qd(self) -> np.ndarray:
-        return self.data[:, L.REC_QD : L.REC_QD + L.N_Q]
+    q = _record_columns(L.REC_Q, L.N_Q)
+    qd = _record_columns(L.REC_QD, L.N_Q)
+    xi = _record_columns(L.REC_XI, L.N_PARTICLES)
+    eta = _record_columns(L.REC_ETA, L.N_PARTICLES)
 
     @property
     def feed_velocity(self) -> np.ndarray:
         return self.data[:, L.REC_FEED_V]
-
-    @property
-    def xi(self) -> np.ndarray:
-        return self.data[:, L.REC_XI : L.REC_XI + L.N_PARTICLES]
-
-    @property
-    def eta(self) -> np.ndarray:
-        return self.data[:, L.REC_ETA : L.REC_ETA + L.N_PARTICLES]
 
     @staticmethod
     def concatenate(records: list["Record"]) -> "Record":
@@ -277,6 +271,17 @@ class Simulation:
                 self.time_s,
             )
         return Record(t, out[:n_rec])
+
+
+def presynchronised(
+    values: Mapping[str, Any], omega_ss: float, breakdown_slip: float
+) -> Simulation:
+    """A :class:`Simulation` of ``values`` started at speed and in phase
+    (:meth:`Simulation.presynchronise`) on a supply of ``omega_ss`` and the drive's break-down
+    speed ``(1 - breakdown_slip) omega_ss``."""
+    sim = Simulation(values)
+    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
+    return sim
 
 
 def surface_under_columns(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

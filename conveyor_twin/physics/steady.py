@@ -1,10 +1,7 @@
-"""Steady-state runs: settle until the machine is detectably steady, then measure.
+"""Steady-state runs: settle until the machine is detectably steady (settling.py), then measure.
 
-Near the second resonance the machine is very lightly damped (damping ratio ~0.002, time
-constant of seconds), so a fixed settling time is a guess. Instead the run advances in blocks and
-extrapolates each block-to-block change as a geometric series (Aitken): it is steady when the
-change still to come is below the tolerance for the trough amplitude, the eliminator amplitude and
-the speed, twice in a row. Measurements are taken over whole vibration periods.
+Measurements are taken over whole vibration periods (:class:`Window`); a measured operating point
+is a :class:`SteadyPoint`.
 """
 
 from __future__ import annotations
@@ -18,7 +15,8 @@ import numpy as np
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Record, Simulation
+from conveyor_twin.physics.settling import SteadyDetector
+from conveyor_twin.physics.simulation import Record, Simulation, presynchronised
 
 
 @dataclass
@@ -127,51 +125,6 @@ class Window:
         )
 
 
-class _Settling:
-    """Aitken extrapolation of a block-to-block sequence: how much change is still to come."""
-
-    def __init__(self):
-        self.values: list[float] = []
-
-    def add(self, v: float) -> None:
-        self.values.append(v)
-
-    def remaining(self) -> float:
-        if len(self.values) < 3:
-            return math.inf
-        d1 = self.values[-1] - self.values[-2]
-        d0 = self.values[-2] - self.values[-3]
-        if d1 == 0.0:
-            return 0.0
-        ratio = min(abs(d1 / d0), 0.95) if d0 != 0.0 else 0.95
-        return abs(d1) * ratio / (1.0 - ratio)
-
-
-class SteadyDetector:
-    """Whether a sequence of block windows is detectably steady: the change still to come in the
-    trough amplitude, the eliminator amplitude and the speed below ``tolerance``, twice in a
-    row."""
-
-    def __init__(self, tolerance: float = 0.005):
-        self.tolerance = tolerance
-        self.checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
-        self.steady_blocks = 0
-
-    def add(self, w: Window) -> bool:
-        """Take the next block's window; True once steady."""
-        checks, tolerance = self.checks, self.tolerance
-        checks["trough"].add(w.trough.amplitude_m)
-        checks["tau"].add(w.tau_amplitude_m)
-        checks["speed"].add(w.speed_rad_s)
-        ok = (
-            checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
-            and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
-            and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s
-        )
-        self.steady_blocks = self.steady_blocks + 1 if ok else 0
-        return self.steady_blocks >= 2
-
-
 def settle(
     sim: Simulation,
     settle_max_s: float = 60.0,
@@ -251,12 +204,7 @@ ENGINEERING_FIELDS = (
     "motor_2_torque_n_m",
     "motor_2_slip",
     "motor_2_power_w",
-    "foundation_force_x_mean_n",
-    "foundation_force_x_peak_n",
-    "foundation_force_x_rms_n",
-    "foundation_force_z_mean_n",
-    "foundation_force_z_peak_n",
-    "foundation_force_z_rms_n",
+    *engineering.FOUNDATION_FORCE_FIELDS,
     "trough_peak_m",
     "tau_peak_m",
     "tau_stop_margin_m",
@@ -366,8 +314,7 @@ def run_steady(
             f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1"
         )
     wall0 = time.perf_counter()
-    sim = Simulation(values)
-    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
+    sim = presynchronised(values, omega_ss, breakdown_slip)
     settled = settle(sim, settle_max_s, block_s, tolerance, record_every_s)
     settle_time = sim.time_s
     result = operating_point(sim, sim.advance(measure_s, record_every_s), settled, settle_time)

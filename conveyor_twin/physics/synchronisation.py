@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.simulation import presynchronised
 
 
 @dataclass
@@ -43,8 +43,7 @@ def phase_drift(
     duration_s: float = 5.0,
     breakdown_slip: float = 0.1,
 ) -> PhaseDrift:
-    sim = Simulation(values)
-    sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
+    sim = presynchronised(values, omega_ss, breakdown_slip)
     sim.state[L.PHI2] -= offset_rad
     locked = 2.0 * sim.p[L.P_BETA]
     times, devs, speeds = [], [], []

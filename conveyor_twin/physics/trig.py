@@ -1,6 +1,6 @@
 """cos and sin of the machine's three angles (alpha, phi1, phi2), as the machine kernels take
 them (workspace.py's TRIG_* layout): exactly, or for angles moved by a small increment within a
-step, by angle addition from the exact values at the step's start."""
+step, by angle addition from the exact values at the step's start; and read back as scalars."""
 
 import math
 
@@ -41,3 +41,16 @@ def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
         s0 = trig0[base + 1]
         trig[base] = c0 * cd - s0 * sd
         trig[base + 1] = s0 * cd + c0 * sd
+
+
+@kernel
+def angle_cos_sin(trig):
+    """``(cos alpha, sin alpha, cos phi1, sin phi1, cos phi2, sin phi2)`` from ``trig``."""
+    return (
+        trig[TRIG_C_ALPHA],
+        trig[TRIG_S_ALPHA],
+        trig[TRIG_C_PHI1],
+        trig[TRIG_S_PHI1],
+        trig[TRIG_C_PHI2],
+        trig[TRIG_S_PHI2],
+    )

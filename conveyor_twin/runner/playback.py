@@ -21,7 +21,8 @@ from conveyor_twin.physics import engineering
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
-from conveyor_twin.physics.steady import SteadyDetector, Window
+from conveyor_twin.physics.settling import SteadyDetector
+from conveyor_twin.physics.steady import Window
 from conveyor_twin.runner.measure import engineering_results, evaluate, window_results
 from conveyor_twin.runner.scenario import Event, Scenario, Wait
 from conveyor_twin.runner.start import build_runner

@@ -24,6 +24,7 @@ from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.params.files import read_yaml
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate_value
+from conveyor_twin.physics.engineering import FOUNDATION_FORCE_FIELDS
 
 DRIVE_COMMANDS = ("start", "stop", "reset_fault")
 #: the order in which the actions of one event are applied
@@ -67,12 +68,7 @@ NUMERIC_RESULTS = (
     "motor_2_slip",
     "motor_1_power_w",
     "motor_2_power_w",
-    "foundation_force_x_mean_n",
-    "foundation_force_x_peak_n",
-    "foundation_force_x_rms_n",
-    "foundation_force_z_mean_n",
-    "foundation_force_z_peak_n",
-    "foundation_force_z_rms_n",
+    *FOUNDATION_FORCE_FIELDS,
 )
 #: ... or require to be true or false
 BOOLEAN_RESULTS = ("synchronised",)

@@ -1,0 +1,62 @@
+"""When a run is detectably steady: the criterion of ``steady`` and of a scenario's wait for a
+steady state.
+
+Near the second resonance the machine is very lightly damped (damping ratio ~0.002, time
+constant of seconds), so a fixed settling time is a guess. Instead the run advances in blocks and
+extrapolates each block-to-block change as a geometric series (Aitken): it is steady when the
+change still to come is below the tolerance for the trough amplitude, the eliminator amplitude and
+the speed, twice in a row.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the blocks' measurements; steady.py imports this module
+    from conveyor_twin.physics.steady import Window
+
+
+class _Settling:
+    """Aitken extrapolation of a block-to-block sequence: how much change is still to come."""
+
+    def __init__(self):
+        self.values: list[float] = []
+
+    def add(self, v: float) -> None:
+        self.values.append(v)
+
+    def remaining(self) -> float:
+        if len(self.values) < 3:
+            return math.inf
+        d1 = self.values[-1] - self.values[-2]
+        d0 = self.values[-2] - self.values[-3]
+        if d1 == 0.0:
+            return 0.0
+        ratio = min(abs(d1 / d0), 0.95) if d0 != 0.0 else 0.95
+        return abs(d1) * ratio / (1.0 - ratio)
+
+
+class SteadyDetector:
+    """Whether a sequence of block windows is detectably steady: the change still to come in the
+    trough amplitude, the eliminator amplitude and the speed below ``tolerance``, twice in a
+    row."""
+
+    def __init__(self, tolerance: float = 0.005):
+        self.tolerance = tolerance
+        self.checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
+        self.steady_blocks = 0
+
+    def add(self, w: Window) -> bool:
+        """Take the next block's window; True once steady."""
+        checks, tolerance = self.checks, self.tolerance
+        checks["trough"].add(w.trough.amplitude_m)
+        checks["tau"].add(w.tau_amplitude_m)
+        checks["speed"].add(w.speed_rad_s)
+        ok = (
+            checks["trough"].remaining() < tolerance * max(w.trough.amplitude_m, 1e-6)
+            and checks["tau"].remaining() < tolerance * max(w.tau_amplitude_m, 1e-6)
+            and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s
+        )
+        self.steady_blocks = self.steady_blocks + 1 if ok else 0
+        return self.steady_blocks >= 2
