@@ -27,9 +27,13 @@ KERNEL_MODULES = (
     "kernel.py",
     "workspace.py",
     "rk4.py",
+    "trig.py",
     "machine.py",
+    "machine_solve.py",
     "feed.py",
     "model.py",
+    "surface_interpolation.py",
+    "feed_step.py",
     "integrator.py",
 )
 
