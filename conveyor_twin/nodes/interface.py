@@ -28,6 +28,7 @@ ELIMINATOR_TAU = "eliminator/tau"
 FEED_VELOCITY = "feed/velocity"
 FEED_PARTICLES = "feed/particles"
 JOINT_STATES = "joint_states"
+FOUNDATION_FORCE = "foundation/force"
 FREQUENCY_SETPOINT = "drive/frequency_setpoint"
 OUTPUT_FREQUENCY = "drive/output_frequency"
 MOTOR_SUPPLY = "drive/motor_supply"
@@ -72,27 +73,29 @@ def latched_qos():
     )
 
 
-def sensor_qos(depth: int):
-    """Sensor data (best effort, volatile) with a history deep enough for one burst of the sim."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+def volatile_qos(depth: int, reliability):
+    """A stream: volatile, the last ``depth`` samples kept, with ``reliability``."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile
 
     return QoSProfile(
         depth=depth,
-        reliability=ReliabilityPolicy.BEST_EFFORT,
+        reliability=reliability,
         durability=DurabilityPolicy.VOLATILE,
         history=HistoryPolicy.KEEP_LAST,
     )
+
+
+def sensor_qos(depth: int):
+    """Sensor data (best effort, volatile) with a history deep enough for one burst of the sim."""
+    from rclpy.qos import ReliabilityPolicy
+
+    return volatile_qos(depth, ReliabilityPolicy.BEST_EFFORT)
 
 
 def reliable_qos(depth: int):
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import ReliabilityPolicy
 
-    return QoSProfile(
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
-        history=HistoryPolicy.KEEP_LAST,
-    )
+    return volatile_qos(depth, ReliabilityPolicy.RELIABLE)
 
 
 def batched_qos():

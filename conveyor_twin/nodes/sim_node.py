@@ -6,8 +6,8 @@ pacing to ``real_time_factor``, the sampling plan, pause/step/reset and the chan
 chunks. This node hands it parameters, ``drive/motor_supply`` and the ``sim/*`` service calls, and
 publishes each chunk's samples stamped with their own simulation time: ``/clock``,
 ``trough/displacement``, ``eliminator/tau``, ``feed/velocity``, ``joint_states`` (efforts: motor
-torques, eliminator spring force), ``foundation/force`` and ``feed/particles``; ``/diagnostics``
-on the wall clock. Positions are from the static equilibrium under the current feed, in frame
+torques, eliminator spring force), ``foundation/force`` and ``feed/particles`` (their table and
+messages: ``nodes/sim_topics.py``); ``/diagnostics`` on the wall clock. Positions are from the static equilibrium under the current feed, in frame
 ``conveyor_base`` (model y = ROS z); vibrator angles are wrapped to [-pi, pi), their velocities
 are the true speeds. A topic nobody reads is not built or published; the twin's own nodes read
 ``batched/samples`` instead (every ``batch_period_s``; ``nodes/batched.py``). Interfaces:
@@ -23,11 +23,9 @@ from typing import Any, Mapping
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Pose, PoseArray, TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -37,15 +35,14 @@ from conveyor_twin.nodes import batched as batched_msg
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.nodes.sim_topics import SpecTopics
 from conveyor_twin.params.sim import SIM_PARAMS
-from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
 from conveyor_twin.runner import samples
 from conveyor_twin.runner.pacing import SamplingPlan
 from conveyor_twin.runner.twin import TwinRunner
 
 NODE_NAME = I.SIM_NODE
-FRAME_ID = I.FRAME_ID
 SUPPLY_NAMES = I.SUPPLY_NAMES
 _LATCHED = I.latched_qos()
 _stamp = I.stamp
@@ -68,37 +65,13 @@ class SimNode(Node):
         plan = runner.plan
         group_chunks = math.ceil(values["batch_period_s"] / plan.chunk_s)
 
-        def qos(stream, reliability):
+        def depth(stream: str) -> int:
             # Deep enough for a whole burst (a group of chunks when fast-forwarding): a shallow
             # writer history would drop most of it.
-            depth = max(10, 2 * plan.burst[stream] * group_chunks)
-            return QoSProfile(
-                depth=depth,
-                reliability=reliability,
-                durability=DurabilityPolicy.VOLATILE,
-                history=HistoryPolicy.KEEP_LAST,
-            )
+            return max(10, 2 * plan.burst[stream] * group_chunks)
 
-        best, reliable = ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE
-        self._pub_clock = self.create_publisher(Clock, "/clock", qos("clock", reliable))
-        self._pub_displacement = self.create_publisher(
-            Vector3Stamped, "trough/displacement", qos("displacement", best)
-        )
-        self._pub_tau = self.create_publisher(
-            JointState, "eliminator/tau", qos("displacement", best)
-        )
-        self._pub_feed_velocity = self.create_publisher(
-            TwistStamped, "feed/velocity", qos("displacement", best)
-        )
-        self._pub_joints = self.create_publisher(
-            JointState, "joint_states", qos("joint_state", reliable)
-        )
-        self._pub_foundation = self.create_publisher(
-            WrenchStamped, "foundation/force", qos("joint_state", best)
-        )
-        self._pub_particles = self.create_publisher(
-            PoseArray, "feed/particles", qos("particles", best)
-        )
+        self._pub_clock = self.create_publisher(Clock, I.CLOCK, I.reliable_qos(depth("clock")))
+        self._spec = SpecTopics(self, depth)
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._pub_batched = self.create_publisher(Float64MultiArray, I.BATCHED, I.batched_qos())
         self.create_subscription(JointState, "drive/motor_supply", self._on_supply, _LATCHED)
@@ -110,7 +83,8 @@ class SimNode(Node):
         ):
             self.create_service(Trigger, f"sim/{name}", self._service(name, handler))
         on_change(self, SIM_PARAMS, self._on_parameters)
-        self._make_messages()
+        self._m_clock = Clock()  # reused for every sample (publish serialises at once)
+        self._m_batched = Float64MultiArray()
         self._held: list[Record] = []  # chunks integrated, not yet published
         self._unbatched: list[dict] = []  # tables published, not yet sent on batched/samples
         self._unbatched_chunks = 0
@@ -201,35 +175,6 @@ class SimNode(Node):
         self._ask(apply, wait=False)
 
     # --- outputs ---------------------------------------------------------------------------------
-    def _make_messages(self) -> None:
-        """Messages reused for every sample (publish serialises at once)."""
-        self._m_clock = Clock()
-
-        def framed(msg):
-            msg.header.frame_id = FRAME_ID
-            return msg
-
-        self._m_displacement = framed(Vector3Stamped())
-        self._m_tau = framed(JointState(name=["eliminator_tau"]))
-        self._m_velocity = framed(TwistStamped())
-        self._m_joints = framed(JointState(name=list(L.JOINT_NAMES)))
-        self._m_foundation = framed(WrenchStamped())
-        self._m_particles = framed(PoseArray(poses=[Pose() for _ in range(L.N_PARTICLES)]))
-        self._m_batched = Float64MultiArray()
-        #: each stream's SPEC topics (publisher, reused message)
-        self._spec = {
-            "displacement": (
-                (self._pub_displacement, self._m_displacement),
-                (self._pub_tau, self._m_tau),
-                (self._pub_feed_velocity, self._m_velocity),
-            ),
-            "joint_state": (
-                (self._pub_joints, self._m_joints),
-                (self._pub_foundation, self._m_foundation),
-            ),
-            "particles": ((self._pub_particles, self._m_particles),),
-        }
-
     def _publish_clock(self, t_s: float) -> None:
         _stamp(self._m_clock.clock, t_s)
         self._pub_clock.publish(self._m_clock)
@@ -266,10 +211,7 @@ class SimNode(Node):
         chunks, self._held = len(self._held), []
         runner = self._runner
         # nobody reads a topic: nothing to build (checked per flush, so a new reader gets the next)
-        read = {
-            s: [(p, m) for p, m in outs if p.get_subscription_count()]
-            for s, outs in self._spec.items()
-        }
+        read = self._spec.read()
         batched = I.BATCHED_STREAMS if self._pub_batched.get_subscription_count() else ()
         tables = samples.tables(runner, record, {"clock", *batched, *(s for s in read if read[s])})
         if runner.pacer.real_time_factor == 0.0:
@@ -288,51 +230,13 @@ class SimNode(Node):
             stream = streams[k]
             if stream == "clock":
                 self._publish_clock(rows[k][r][0])
-            elif stream == "displacement":
-                self._publish_fast(rows[k][r], read[stream])
             elif stream == "joint_state":
-                self._publish_joints(rows[k][r], loads[0][r], loads[1][r], read[stream])
+                self._spec.publish(stream, rows[k][r], read[stream], (loads[0][r], loads[1][r]))
             else:
-                self._publish_particles(rows[k][r], read[stream])
+                self._spec.publish(stream, rows[k][r], read[stream])
         if batched:
             self._unbatched.append({s: tables[s] for s in batched})
             self._unbatched_chunks += chunks
-
-    def _publish_fast(self, row: list[float], publishers) -> None:
-        t_s, x, z, tau, tau_velocity, tau_force, feed_velocity = row
-        m = self._m_displacement
-        _stamp(m.header.stamp, t_s)
-        m.vector.x, m.vector.z = x, z
-        m = self._m_tau
-        _stamp(m.header.stamp, t_s)
-        m.position, m.velocity, m.effort = [tau], [tau_velocity], [tau_force]
-        m = self._m_velocity
-        _stamp(m.header.stamp, t_s)
-        m.twist.linear.x = feed_velocity
-        for publisher, msg in publishers:
-            publisher.publish(msg)
-
-    def _publish_joints(
-        self, row: list[float], effort: np.ndarray, force: np.ndarray, publishers
-    ) -> None:
-        t_s = row[0]
-        m = self._m_joints
-        _stamp(m.header.stamp, t_s)
-        m.position, m.velocity, m.effort = row[1 : 1 + L.N_Q], row[1 + L.N_Q :], effort.tolist()
-        m = self._m_foundation
-        _stamp(m.header.stamp, t_s)
-        m.wrench.force.x, m.wrench.force.z = float(force[0]), float(force[1])
-        for publisher, msg in publishers:
-            publisher.publish(msg)
-
-    def _publish_particles(self, row: list[float], publishers) -> None:
-        m = self._m_particles
-        _stamp(m.header.stamp, row[0])
-        n = L.N_PARTICLES
-        for pose, x, z in zip(m.poses, row[1 : 1 + n], row[1 + n :]):
-            pose.position.x, pose.position.z = x, z
-        for publisher, msg in publishers:
-            publisher.publish(msg)
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
