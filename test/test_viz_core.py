@@ -17,7 +17,8 @@ from conveyor_twin.viz import entities as E
 from conveyor_twin.viz.blueprint import build_blueprint
 from conveyor_twin.viz.decimation import Decimator, MovingAverage
 from conveyor_twin.viz.readback import Recording
-from conveyor_twin.viz.recorder import SERIES_STYLE, TwinRecorder
+from conveyor_twin.viz.recorder import TwinRecorder
+from conveyor_twin.viz.scene import SERIES_STYLE
 from conveyor_twin.viz.schematic import FEED_LAYER_SPACING_M, N_FEED_LAYERS, Geometry
 from conveyor_twin.viz.sinks import DEFAULT_CONNECT_URL, Outputs, parse_mode
 

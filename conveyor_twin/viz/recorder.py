@@ -1,9 +1,10 @@
 """Turns the twin's samples into a Rerun recording (no ROS here: the node passes plain numbers).
 
 Every input is decimated in simulation time (``conveyor_twin.viz.decimation``) and buffered; the
-buffers go to Rerun as columns (``send_columns``) on :meth:`TwinRecorder.flush`, which the node
-calls on a wall-clock timer. One ``send_columns`` per entity and flush is far cheaper than one
-``log`` per sample, which keeps the node light next to the sim.
+buffers (``viz/columns.py``) go to Rerun as columns (``send_columns``) on
+:meth:`TwinRecorder.flush`, which the node calls on a wall-clock timer. One ``send_columns`` per
+entity and flush is far cheaper than one ``log`` per sample, which keeps the node light next to
+the sim. The static parts are drawn by ``viz/scene.py``, the status table by ``viz/status.py``.
 
 Timeline: ``sim_time`` (a duration), taken from the message stamps. Samples without a stamp of
 their own (the drive's Float64 topics, the feed mass) are placed at the latest simulation time
@@ -12,86 +13,17 @@ seen on the sim's topics.
 
 from __future__ import annotations
 
-import math
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 import rerun as rr
 
 from conveyor_twin.viz import entities as E
+from conveyor_twin.viz.columns import FeedPoints, Frames, Scalars
 from conveyor_twin.viz.decimation import RESET_JUMP_S, Decimator, MovingAverage, is_reset
-from conveyor_twin.viz.schematic import ARM_SCALE, N_FEED_COLUMNS, N_FEED_LAYERS, Geometry
-
-#: Display style of each time series: entity -> (legend name, RGB).
-SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
-    E.TROUGH_X: ("x", (31, 119, 180)),
-    E.TROUGH_Z: ("z", (214, 39, 40)),
-    E.TAU: ("tau", (44, 160, 44)),
-    E.VELOCITY_INSTANT: ("instantaneous (mean of 20 particles)", (180, 180, 180)),
-    E.VELOCITY_AVERAGE: ("moving average", (31, 119, 180)),
-    E.VELOCITY_ANALYSIS: ("analysis estimate (camera)", (255, 127, 14)),
-    E.SPEED_VIBRATORS[0]: ("vibrator 1", (31, 119, 180)),
-    E.SPEED_VIBRATORS[1]: ("vibrator 2", (255, 127, 14)),
-    E.SPEED_SYNCHRONOUS: ("synchronous (drive)", (40, 40, 40)),
-    E.SPEED_BREAKDOWN: ("break-down (drive)", (150, 150, 150)),
-    E.DRIVE_SETPOINT: ("setpoint", (150, 150, 150)),
-    E.DRIVE_OUTPUT: ("output", (40, 40, 40)),
-    E.DOMINANT_FREQUENCY: ("dominant vibration frequency (analysis)", (214, 39, 40)),
-    E.FEED_MASS: ("feed mass", (140, 86, 75)),
-    E.REAL_TIME_FACTOR: ("real-time factor", (148, 103, 189)),
-    E.AMPLITUDE: ("amplitude along the vibration direction", (214, 39, 40)),
-    E.DIRECTION: ("direction from the horizontal", (44, 160, 44)),
-}
-
-_TROUGH_COLOR = (60, 60, 60)
-_ELIMINATOR_COLOR = (44, 160, 44)
-_SPRING_COLOR = (120, 120, 120)
-_VIBRATOR_COLORS = ((31, 119, 180), (255, 127, 14))
-_FEED_LAYER_COLORS = ((140, 86, 75), (176, 118, 90), (205, 150, 110), (230, 185, 140))
-_FEED_RADIUS_M = 0.005
-
-
-class _Scalars:
-    """Samples of one Scalars entity waiting to be sent."""
-
-    __slots__ = ("path", "t", "v")
-
-    def __init__(self, path: str):
-        self.path = path
-        self.t: list[float] = []
-        self.v: list[float] = []
-
-    def add(self, t: float, value: float) -> None:
-        self.t.append(t)
-        self.v.append(value)
-
-    def send(self, rec: rr.RecordingStream) -> None:
-        if self.t:
-            rec.send_columns(
-                self.path,
-                indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self.t))],
-                columns=rr.Scalars.columns(scalars=np.asarray(self.v, dtype=np.float64)),
-            )
-            self.t.clear()
-            self.v.clear()
-
-
-def _z_rotation(angles) -> np.ndarray:
-    """Quaternions (x, y, z, w) of rotations by ``angles`` about the drawing's normal."""
-    half = 0.5 * np.asarray(angles, dtype=float)
-    zero = np.zeros_like(half)
-    return np.c_[zero, zero, np.sin(half), np.cos(half)]
-
-
-class _Frames:
-    """Buffered frames of the animated schematic (machine pose from joint_states, magnified)."""
-
-    def __init__(self):
-        self.t: list[float] = []
-        self.trough: list[tuple[float, float, float]] = []  # x, z, pitch
-        self.tau: list[float] = []
-        self.phi: list[tuple[float, float]] = []
-        self.springs: list[np.ndarray] = []
+from conveyor_twin.viz.scene import SERIES_STYLE, log_scaled, log_static
+from conveyor_twin.viz.schematic import Geometry
+from conveyor_twin.viz.status import status_markdown
 
 
 class TwinRecorder:
@@ -113,14 +45,13 @@ class TwinRecorder:
         rec.set_log_time_enabled(False)  # sim_time is the one timeline
         self.geometry = geometry
         self._mag = float(params["displacement_magnification"])
-        self._series = {path: _Scalars(path) for path in SERIES_STYLE}
+        self._series = {path: Scalars(path) for path in SERIES_STYLE}
         self._dec = {name: Decimator(float(params[rate])) for name, rate in _DECIMATORS.items()}
         self._average = MovingAverage(float(params["velocity_average_window_s"]))
-        self._frames = _Frames()
+        self._frames = Frames()
         self._velocity_from_particles = velocity_from_particles
         self._previous_particles: tuple[float, np.ndarray] | None = None
-        self._feed_t: list[float] = []
-        self._feed_xy: list[np.ndarray] = []
+        self._feed = FeedPoints()
         self._now = 0.0
         self._trough_x = (
             0.0  # latest trough x (m, not magnified), to place the feed relative to the trough
@@ -129,7 +60,7 @@ class TwinRecorder:
         self._held: dict[str, float] = {}
         self._pending_charts: dict[str, tuple] = {}
         self._latest: dict[str, float] = {}
-        self.log_static()
+        self._log_static()
 
     # ------------------------------------------------------------------ settings
     def update_params(self, changes: Mapping[str, Any]) -> None:
@@ -141,96 +72,19 @@ class TwinRecorder:
             self._average.set_window(float(changes["velocity_average_window_s"]))
         if "displacement_magnification" in changes:
             self._mag = float(changes["displacement_magnification"])
-            self._log_scaled()
+            log_scaled(self._rec, self.geometry, self._mag)
 
     def set_geometry(self, geometry: Geometry) -> bool:
         """Redraw the static parts for a new geometry; True if it differed."""
         if geometry == self.geometry:
             return False
         self.geometry = geometry
-        self.log_static()
+        self._log_static()
         return True
 
     # ------------------------------------------------------------------ static content
-    def log_static(self) -> None:
-        g = self.geometry
-        rec = self._rec
-        # The 2-D view's y axis points down; one flip here lets everything below use z up.
-        rec.log(E.BASE, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
-        rec.log(
-            E.GROUND,
-            rr.LineStrips2D(g.ground_outline(), colors=[_TROUGH_COLOR], radii=0.004),
-            static=True,
-        )
-        rec.log(
-            E.TROUGH,
-            rr.LineStrips2D(
-                g.trough_outline(), colors=[_TROUGH_COLOR], radii=[0.004, 0.007, 0.004]
-            ),
-            static=True,
-        )
-        rec.log(
-            E.ELIMINATOR,
-            rr.LineStrips2D([g.eliminator_outline()], colors=[_ELIMINATOR_COLOR], radii=0.005),
-            static=True,
-        )
-        rec.log(
-            E.SPRINGS,
-            rr.LineStrips2D.from_fields(colors=[_SPRING_COLOR], radii=0.003),
-            static=True,
-        )
-        for i, (vib, unb) in enumerate(zip(E.VIBRATORS, E.UNBALANCES)):
-            color = _VIBRATOR_COLORS[i]
-            rec.log(vib, rr.Transform3D(translation=[*g.vibrator_shafts_m[i], 0.0]), static=True)
-            rec.log(vib, rr.LineStrips2D([g.housing()], colors=[color], radii=0.003), static=True)
-            arm = g.arm_length_m(i)
-            rec.log(
-                unb,
-                rr.Arrows2D(
-                    origins=[[0.0, 0.0]], vectors=[[arm, 0.0]], colors=[color], radii=0.004
-                ),
-                static=True,
-            )
-        layers = np.arange(N_FEED_COLUMNS * N_FEED_LAYERS) % N_FEED_LAYERS
-        rec.log(
-            E.FEED,
-            rr.Points2D.from_fields(
-                colors=[_FEED_LAYER_COLORS[k] for k in layers],
-                radii=[_FEED_RADIUS_M] * len(layers),
-            ),
-            static=True,
-        )
-        for path, (name, color) in SERIES_STYLE.items():
-            if path == E.VELOCITY_INSTANT and self._velocity_from_particles:
-                name = "mean of the 20 particles between two samples"
-            rec.log(path, rr.SeriesLines(names=name, colors=[color], widths=1.5), static=True)
-        self._log_scaled()
-
-    def _log_scaled(self) -> None:
-        """The static parts that depend on the magnification: the note and the eliminator's
-        stops."""
-        g = self.geometry
-        self._rec.log(
-            E.ELIMINATOR_GUIDE,
-            rr.LineStrips2D(g.eliminator_guide(self._mag), colors=[(120, 170, 120)], radii=0.003),
-            static=True,
-        )
-        _, (_, z1) = g.view_bounds()
-        text = (
-            f"displacements x{self._mag:g} (not to scale); unbalance arms x{ARM_SCALE:g}; "
-            f"feed wrapped over {g.length_m:g} m of trough"
-        )
-        self._rec.log(
-            E.NOTE,
-            rr.Points2D(
-                [[0.0, z1 - 0.03]],
-                radii=0.001,
-                labels=[text],
-                show_labels=True,
-                colors=[(0, 0, 0)],
-            ),
-            static=True,
-        )
+    def _log_static(self) -> None:
+        log_static(self._rec, self.geometry, self._mag, self._velocity_from_particles)
 
     # ------------------------------------------------------------------ inputs
     def _advance(self, t: float) -> None:
@@ -287,12 +141,8 @@ class TwinRecorder:
             except KeyError:
                 return  # a partial joint state cannot place the machine; skip the frame
             m = self._mag
-            f = self._frames
-            f.t.append(t)
-            f.trough.append((m * x, m * z, m * pitch))
-            f.tau.append(m * tau)
-            f.phi.append(phi)
-            f.springs.extend(self.geometry.springs(m * x, m * z, m * pitch))
+            springs = self.geometry.springs(m * x, m * z, m * pitch)
+            self._frames.add(t, (m * x, m * z, m * pitch), m * tau, phi, springs)
 
     def on_particles(self, t: float, xs: Iterable[float], zs: Iterable[float]) -> None:
         xs = np.asarray(xs, dtype=float)
@@ -307,11 +157,11 @@ class TwinRecorder:
                 self.on_feed_velocity(t - 0.5 * dt, float(np.mean(xs - previous[1])) / dt)
         self._advance(t)
         if self._dec["feed"].accept(t):
-            self._feed_t.append(t)
-            self._feed_xy.append(
+            self._feed.add(
+                t,
                 self.geometry.feed_positions(
                     xs, np.asarray(zs, dtype=float), self._trough_x, self._mag
-                )
+                ),
             )
 
     def _set_held(self, path: str, t: float, value: float) -> None:
@@ -385,76 +235,8 @@ class TwinRecorder:
         self._rec.log(path, rr.BarChart(values=y, abscissa=x, widths=widths))
 
     # ------------------------------------------------------------------ output
-    def _send_frames(self) -> None:
-        f = self._frames
-        if not f.t:
-            return
-        rec = self._rec
-        n = len(f.t)
-        times = [rr.TimeColumn(E.TIMELINE, duration=np.asarray(f.t))]
-        pose = np.asarray(f.trough)
-        rec.send_columns(
-            E.TROUGH,
-            indexes=times,
-            columns=rr.Transform3D.columns(
-                translation=np.c_[pose[:, :2], np.zeros(n)], quaternion=_z_rotation(pose[:, 2])
-            ),
-        )
-        travel = np.outer(f.tau, self.geometry.direction)
-        rec.send_columns(
-            E.ELIMINATOR,
-            indexes=times,
-            columns=rr.Transform3D.columns(translation=np.c_[travel, np.zeros(n)]),
-        )
-        phi = np.asarray(f.phi)
-        # phi1 turns counter-clockwise, phi2 clockwise (counter-rotation):
-        # u2 = (cos phi2, -sin phi2)
-        for path, angle in zip(E.UNBALANCES, (phi[:, 0], -phi[:, 1])):
-            rec.send_columns(
-                path, indexes=times, columns=rr.Transform3D.columns(quaternion=_z_rotation(angle))
-            )
-        rec.send_columns(
-            E.SPRINGS,
-            indexes=times,
-            columns=rr.LineStrips2D.columns(strips=f.springs).partition([len(f.springs) // n] * n),
-        )
-        self._frames = _Frames()
-
     def _log_status(self, t: float) -> None:
-        def fmt(value: float | None, spec: str, unit: str = "") -> str:
-            return "–" if value is None or not math.isfinite(value) else f"{value:{spec}}{unit}"
-
-        h = self._held.get
-        latest = self._latest.get
-        amp = latest("amplitude")
-        rows = [
-            ("simulation time", fmt(t, ".3f", " s")),
-            ("real-time factor", fmt(h(E.REAL_TIME_FACTOR), ".2f")),
-            (
-                "drive setpoint / output",
-                f"{fmt(h(E.DRIVE_SETPOINT), '.2f')} / {fmt(h(E.DRIVE_OUTPUT), '.2f', ' Hz')}",
-            ),
-            ("synchronous speed", fmt(h(E.SPEED_SYNCHRONOUS), ".1f", " rad/s")),
-            (
-                "vibrator speeds",
-                f"{fmt(latest('vibrator_1'), '.1f')} / "
-                f"{fmt(latest('vibrator_2'), '.1f', ' rad/s')}",
-            ),
-            ("feed mass", fmt(h(E.FEED_MASS), ".3g", " kg")),
-            (
-                f"transport velocity (mean over {self._average.window_s:g} s / analysis)",
-                f"{fmt(latest('velocity_average'), '.3f')} / "
-                f"{fmt(latest('velocity_analysis'), '.3f', ' m/s')}",
-            ),
-            ("dominant frequency", fmt(latest("frequency"), ".2f", " Hz")),
-            (
-                "amplitude, direction",
-                f"{fmt(None if amp is None else amp * 1e3, '.2f', ' mm')} at "
-                f"{fmt(latest('direction'), '.1f', ' deg')}",
-            ),
-            ("schematic magnification", f"x{self._mag:g}"),
-        ]
-        text = "| | |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in rows)
+        text = status_markdown(t, self._held, self._latest, self._average.window_s, self._mag)
         self._rec.set_time(E.TIMELINE, duration=t)
         self._rec.log(E.STATUS, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
 
@@ -463,21 +245,11 @@ class TwinRecorder:
         rec = self._rec
         for series in self._series.values():
             series.send(rec)
-        self._send_frames()
+        self._frames.send(rec, self.geometry.direction)
         for path, chart in self._pending_charts.items():
             self._log_bars(path, *chart)
         self._pending_charts.clear()
-        if self._feed_t:
-            xy = self._feed_xy
-            rec.send_columns(
-                E.FEED,
-                indexes=[rr.TimeColumn(E.TIMELINE, duration=np.asarray(self._feed_t))],
-                columns=rr.Points2D.columns(positions=np.vstack(xy)).partition(
-                    [len(p) for p in xy]
-                ),
-            )
-            self._feed_t = []
-            self._feed_xy = []
+        self._feed.send(rec)
 
     def close(self) -> None:
         self.flush()
