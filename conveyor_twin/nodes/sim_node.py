@@ -7,11 +7,11 @@ chunks. This node hands it parameters, ``drive/motor_supply`` and the ``sim/*`` 
 publishes each chunk's samples stamped with their own simulation time: ``/clock``,
 ``trough/displacement``, ``eliminator/tau``, ``feed/velocity``, ``joint_states`` (efforts: motor
 torques, eliminator spring force), ``foundation/force`` and ``feed/particles`` (their table and
-messages: ``nodes/sim_topics.py``); ``/diagnostics`` on the wall clock. Positions are from the static equilibrium under the current feed, in frame
-``conveyor_base`` (model y = ROS z); vibrator angles are wrapped to [-pi, pi), their velocities
-are the true speeds. A topic nobody reads is not built or published; the twin's own nodes read
-``batched/samples`` instead (every ``batch_period_s``; ``nodes/batched.py``). Interfaces:
-docs/architecture.md.
+messages: ``nodes/sim_topics.py``); ``/diagnostics`` on the wall clock. Positions are from the
+static equilibrium under the current feed, in frame ``conveyor_base`` (model y = ROS z); vibrator
+angles are wrapped to [-pi, pi), their velocities are the true speeds. A topic nobody reads is not
+built or published; the twin's own nodes read ``batched/samples`` instead (every
+``batch_period_s``; ``nodes/batched.py``). Interfaces: docs/architecture.md.
 """
 
 from __future__ import annotations

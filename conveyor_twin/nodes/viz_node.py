@@ -19,11 +19,7 @@ from typing import Any, Callable, Mapping
 import rerun as rr
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped, PoseArray, TwistStamped, Vector3Stamped
-from rcl_interfaces.msg import ParameterEvent
-from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
-from rclpy.parameter import parameter_value_to_python
-from rclpy.qos import qos_profile_parameter_events
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -32,6 +28,7 @@ from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
 from conveyor_twin.nodes.ros_params import declare_and_read, on_change
+from conveyor_twin.nodes.sim_parameters import SimParameters
 from conveyor_twin.nodes.twin_node import TwinNode
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -44,7 +41,6 @@ from conveyor_twin.viz.schematic import Geometry
 from conveyor_twin.viz.sinks import open_outputs, parse_mode
 
 NODE_NAME = I.VIZ_NODE
-_SIM_PARAM_POLL_S = 0.5
 _WARN_THROTTLE_S = 10.0
 _seconds = I.seconds
 
@@ -153,43 +149,19 @@ class VizNode(TwinNode):
             sensor,
             lambda m: r.on_transport_velocity(_seconds(m.header.stamp), m.twist.linear.x),
         )
-        self._subscribe(
-            PolygonStamped,
-            I.SPECTRUM,
-            sensor,
-            lambda m: r.on_spectrum(
-                _seconds(m.header.stamp),
-                [p.x for p in m.polygon.points],
-                [p.y for p in m.polygon.points],
-            ),
-        )
-        self._subscribe(
-            PolygonStamped,
-            I.CHARACTERISTIC,
-            sensor,
-            lambda m: r.on_characteristic(
-                _seconds(m.header.stamp),
-                [p.x for p in m.polygon.points],
-                [p.y for p in m.polygon.points],
-            ),
-        )
+        self._subscribe(PolygonStamped, I.SPECTRUM, sensor, _polygon(r.on_spectrum))
+        self._subscribe(PolygonStamped, I.CHARACTERISTIC, sensor, _polygon(r.on_characteristic))
         self._subscribe(DiagnosticArray, I.DIAGNOSTICS, sensor, self._on_diagnostics)
-        self._subscribe(
-            ParameterEvent,
-            I.PARAMETER_EVENTS,
-            qos_profile_parameter_events,
-            self._on_parameter_event,
-        )
-
-        steady = Clock(
-            clock_type=ClockType.STEADY_TIME
-        )  # flush on wall time, whatever the node's clock
+        # flush on wall time, whatever the node's clock
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(self._p["flush_period_s"], self._guard("flush", r.flush), clock=steady)
-        # One client, dropped once answered: every entity makes each executor wait dearer.
-        self._sim_params = self.create_client(GetParameters, f"{self._sim_fqn}/get_parameters")
-        self._sim_params_pending = False
-        self._sim_params_timer = self.create_timer(
-            _SIM_PARAM_POLL_S, self._ask_sim_params, clock=steady
+        self._sim_parameters = SimParameters(
+            self,
+            self._sim_fqn,
+            Geometry.SIM_PARAMETERS,
+            self._got_sim_params,
+            r.on_feed_mass,
+            self._guard,
         )
 
     # ------------------------------------------------------------------ helpers
@@ -286,40 +258,9 @@ class VizNode(TwinNode):
                             _seconds(m.header.stamp), float(kv.value)
                         )
 
-    def _on_parameter_event(self, m: ParameterEvent) -> None:
-        if m.node != self._sim_fqn:
-            return
-        for p in (*m.new_parameters, *m.changed_parameters):
-            if p.name == "feed_mass_kg":
-                self._recorder.on_feed_mass(float(parameter_value_to_python(p.value)))
-
-    def _ask_sim_params(self) -> None:
-        if self._sim_params_pending or not self._sim_params.service_is_ready():
-            return
-        self._sim_params_pending = True
-        names = [*Geometry.SIM_PARAMETERS, "feed_mass_kg"]
-        self._sim_params.call_async(GetParameters.Request(names=names)).add_done_callback(
-            self._guard("sim parameters", lambda future: self._got_sim_params(names, future))
-        )
-
-    def _got_sim_params(self, names: list[str], future) -> None:
-        self._sim_params_pending = False
-        result = future.result()
-        if result is None or len(result.values) != len(names):
-            return
-        values: dict[str, Any] = {
-            n: parameter_value_to_python(v) for n, v in zip(names, result.values)
-        }
-        feed = values.pop("feed_mass_kg", None)
-        if feed is not None:
-            self._recorder.on_feed_mass(float(feed))
+    def _got_sim_params(self, values: Mapping[str, Any]) -> None:
         if all(values.get(n) is not None for n in Geometry.SIM_PARAMETERS):
             self._use_geometry(values)
-        # The geometry is read-only on the sim (asking once is enough); later feed mass changes
-        # come as parameter events.
-        self._sim_params_timer.cancel()
-        self.destroy_timer(self._sim_params_timer)
-        self.destroy_client(self._sim_params)
 
     def _use_geometry(self, sim: Mapping[str, Any]) -> None:
         geometry = Geometry.from_sim_params(sim, self._p["trough_length_m"])
@@ -347,6 +288,13 @@ class VizNode(TwinNode):
     def destroy_node(self) -> None:
         self._close()
         super().destroy_node()
+
+
+def _polygon(on_chart: Callable) -> Callable[[PolygonStamped], None]:
+    """A chart's callback: its stamp and the points' x and y."""
+    return lambda m: on_chart(
+        _seconds(m.header.stamp), [p.x for p in m.polygon.points], [p.y for p in m.polygon.points]
+    )
 
 
 def check(values: Mapping[str, Any]) -> None:

@@ -20,6 +20,12 @@ def is_reset(t: float, latest: float) -> bool:
     return t < latest - RESET_JUMP_S
 
 
+def _positive(value: float, what: str, unit: str) -> float:
+    if not (value > 0.0 and math.isfinite(value)):
+        raise ConfigError(f"{what} {value!r} {unit} must be a positive finite number")
+    return float(value)
+
+
 class Decimator:
     """Keeps the first sample of each 1/rate slot of simulation time.
 
@@ -32,9 +38,7 @@ class Decimator:
         self.set_rate(rate_hz)
 
     def set_rate(self, rate_hz: float) -> None:
-        if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
-            raise ConfigError(f"decimation rate {rate_hz!r} Hz must be a positive finite number")
-        self.rate_hz = float(rate_hz)
+        self.rate_hz = _positive(rate_hz, "decimation rate", "Hz")
         self._slot: int | None = None
 
     def accept(self, t: float) -> bool:
@@ -57,9 +61,7 @@ class MovingAverage:
         self.set_window(window_s)
 
     def set_window(self, window_s: float) -> None:
-        if not (window_s > 0.0 and math.isfinite(window_s)):
-            raise ConfigError(f"averaging window {window_s!r} s must be a positive finite number")
-        self.window_s = float(window_s)
+        self.window_s = _positive(window_s, "averaging window", "s")
         self._samples: deque[tuple[float, float]] = deque()
         self._sum = 0.0
 
