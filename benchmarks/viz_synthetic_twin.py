@@ -41,12 +41,14 @@ from geometry_msgs.msg import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Header
 
+from conveyor_twin.nodes import interface as I
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.physics.layout import JOINT_NAMES
 from conveyor_twin.viz.schematic import Geometry
 
 BETA = math.radians(30.0)
@@ -64,9 +66,23 @@ POLE_PAIRS = 1
 SPECTRUM_BINS = 64
 #: viz_node reads these only with fast_topics
 OPTIONAL_TOPICS = ("trough/displacement", "eliminator/tau", "feed/velocity")
-_LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
+_LATCHED = I.latched_qos()
+#: every topic it publishes: name -> (message type, QoS), as the twin's nodes publish them
+TOPICS = {
+    "trough/displacement": (Vector3Stamped, qos_profile_sensor_data),
+    "eliminator/tau": (JointState, qos_profile_sensor_data),
+    "feed/velocity": (TwistStamped, qos_profile_sensor_data),
+    "feed/particles": (PoseArray, qos_profile_sensor_data),
+    "joint_states": (JointState, 10),
+    "drive/frequency_setpoint": (Float64, _LATCHED),
+    "drive/output_frequency": (Float64, 10),
+    "drive/motor_supply": (JointState, _LATCHED),
+    "analysis/vibration": (Vector3Stamped, 10),
+    "analysis/transport_velocity": (TwistStamped, 10),
+    "analysis/spectrum": (PolygonStamped, 10),
+    "analysis/characteristic": (PolygonStamped, 10),
+    "/diagnostics": (DiagnosticArray, 10),
+}
 
 
 def _stamp(t: float) -> Time:
@@ -84,31 +100,9 @@ class SyntheticTwin(Node):
         self.declare_parameter("feed_mass_kg", args.feed_mass)
         self.H = shipped["feed_surface_height_m"]
         self.d = shipped["column_spacing_m"]
-        sensor = qos_profile_sensor_data
         self.pubs = {
-            "trough/displacement": self.create_publisher(
-                Vector3Stamped, "trough/displacement", sensor
-            ),
-            "eliminator/tau": self.create_publisher(JointState, "eliminator/tau", sensor),
-            "feed/velocity": self.create_publisher(TwistStamped, "feed/velocity", sensor),
-            "feed/particles": self.create_publisher(PoseArray, "feed/particles", sensor),
-            "joint_states": self.create_publisher(JointState, "joint_states", 10),
-            "drive/frequency_setpoint": self.create_publisher(
-                Float64, "drive/frequency_setpoint", _LATCHED
-            ),
-            "drive/output_frequency": self.create_publisher(Float64, "drive/output_frequency", 10),
-            "drive/motor_supply": self.create_publisher(
-                JointState, "drive/motor_supply", _LATCHED
-            ),
-            "analysis/vibration": self.create_publisher(Vector3Stamped, "analysis/vibration", 10),
-            "analysis/transport_velocity": self.create_publisher(
-                TwistStamped, "analysis/transport_velocity", 10
-            ),
-            "analysis/spectrum": self.create_publisher(PolygonStamped, "analysis/spectrum", 10),
-            "analysis/characteristic": self.create_publisher(
-                PolygonStamped, "analysis/characteristic", 10
-            ),
-            "/diagnostics": self.create_publisher(DiagnosticArray, "/diagnostics", 10),
+            name: self.create_publisher(msg_type, name, qos)
+            for name, (msg_type, qos) in TOPICS.items()
         }
         self.frequency_hz = args.omega * POLE_PAIRS / (2.0 * math.pi)
         self.k = 0
@@ -193,14 +187,7 @@ class SyntheticTwin(Node):
                 "joint_states",
                 JointState(
                     header=h,
-                    name=[
-                        "trough_x",
-                        "trough_z",
-                        "trough_pitch",
-                        "vibrator_1",
-                        "vibrator_2",
-                        "eliminator_tau",
-                    ],
+                    name=list(JOINT_NAMES),
                     position=[x, z, PITCH_AMPLITUDE * s, w * t, w * t + 0.5, tau],
                     velocity=[
                         A * math.cos(BETA) * w * c,
@@ -236,19 +223,15 @@ class SyntheticTwin(Node):
         if k % CHART_DIVIDER == 0:
             f0 = w / (2 * math.pi)
             spectrum = PolygonStamped(header=h)
+            bins = [50.0 * i / SPECTRUM_BINS for i in range(SPECTRUM_BINS)]
             spectrum.polygon.points = [
-                Point32(
-                    x=50.0 * i / SPECTRUM_BINS,
-                    y=A * math.exp(-(((50.0 * i / SPECTRUM_BINS - f0) / 1.5) ** 2)),
-                    z=0.0,
-                )
-                for i in range(SPECTRUM_BINS)
+                Point32(x=f, y=A * math.exp(-(((f - f0) / 1.5) ** 2))) for f in bins
             ]
             self.publish("analysis/spectrum", spectrum)
             # a ramp-down seen by the camera: one more point each time, from w downwards
             omega_i = w - 2.0 * len(self.characteristic)
             self.characteristic.append(
-                Point32(x=omega_i, y=A / (1.0 + ((omega_i - w) / 20.0) ** 2), z=0.0)
+                Point32(x=omega_i, y=A / (1.0 + ((omega_i - w) / 20.0) ** 2))
             )
             ch = PolygonStamped(header=h)
             ch.polygon.points = list(self.characteristic)
