@@ -3,6 +3,7 @@
 import signal
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,3 +33,18 @@ def start_node(name: str, log_dir: Path, env: dict, *overrides: str):
         subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT),
         log,
     )
+
+
+@contextmanager
+def node_process(name: str, log_dir: Path, env: dict, *overrides: str, timeout_s: float = 20.0):
+    """:func:`start_node` for a with block: the process; at the block's end it is stopped
+    (:func:`stop_process`, then ``returncode`` holds its exit status) and a traceback in its log
+    fails the test."""
+    _, proc, log = start_node(name, log_dir, env, *overrides)
+    try:
+        yield proc
+    finally:
+        stop_process(proc, timeout_s)
+        log.close()
+        text = (log_dir / f"{name}.log").read_text()
+        assert "Traceback" not in text, text

@@ -11,11 +11,26 @@ from typing import Callable
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conveyor_twin.nodes.client import TwinClient
 
 #: keeps a test's ROS traffic on this machine
 ISOLATION = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+
+
+def latched(depth: int = 1) -> QoSProfile:
+    """A state's QoS (reliable, transient local): a late reader still gets the last ``depth``."""
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
+def stamp_s(stamp) -> float:
+    """A message's builtin_interfaces/Time in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def random_domain_id() -> str:

@@ -14,8 +14,9 @@ from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
-from test_sim_node import Probe, stamp_s, stop_process
-from processes import start_node
+from sim_probe import Probe
+from processes import start_node, stop_process
+from ros_graph import stamp_s
 
 SPEED_RAD_S = 160.0
 SETTLE_S = 14.0  # simulated s: the working point is steady after ~9 s (see test_steady_state)

@@ -22,8 +22,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from processes import start_node, stop_process
-from ros_graph import GraphNode
+from processes import node_process
+from ros_graph import GraphNode, latched, stamp_s
 
 T0 = 1000.0
 DISPLACEMENT_HZ = 500.0
@@ -44,13 +44,7 @@ ABOVE_NYQUIST_HZ = 60.0
 SENSOR = QoSProfile(
     depth=200, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE
 )
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
-
-
-def stamp_s(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
+LATCHED = latched()
 
 
 class Rig(GraphNode):
@@ -150,62 +144,64 @@ class Rig(GraphNode):
 
 @pytest.fixture(scope="module")
 def scenario(graph, tmp_path_factory):
-    log_dir = tmp_path_factory.mktemp("analysis")
-    _, proc, log = start_node(
-        "analysis_node", log_dir, graph, "use_sim_time:=true", "diagnostics_period_s:=0.25"
-    )
-    rig = Rig()
-    try:
-        rig.spin_until(
-            lambda: (
-                rig.displacement.get_subscription_count()
-                and rig.particles.get_subscription_count()
-                and rig.drive.get_subscription_count()
-                and rig.clock.get_subscription_count()
-                and rig.node.count_publishers("analysis/characteristic")
-            ),
-            30.0,
-            "analysis_node to start",
-        )
-        time.sleep(0.5)  # let the node's subscriptions see our publishers too
-        f_drive = FREQUENCY_HZ * POLE_PAIRS
-        rig.phase = "steady"
-        t = rig.publish_segment(T0, STEADY_S, lambda _: f_drive)
-        rig.steady_end = t
-        ramp_start = t
-        ramp_s = (f_drive - RAMP_END_HZ) / RAMP_RATE_HZ_S
-        rig.phase = "ramp"
-        t = rig.publish_segment(
-            t,
-            ramp_s + HOLD_S,
-            lambda ti: max(f_drive - RAMP_RATE_HZ_S * (ti - ramp_start), RAMP_END_HZ),
-        )
-        rig.spin_until(
-            lambda: any("finished" in m for _, m in rig.got["log"]),
-            10.0,
-            "the ramp-down to finish",
-        )
-        rig.phase = "above_nyquist"
-
-        def warned():
-            return any(
-                s.level == DiagnosticStatus.WARN
-                for p, s, _ in rig.got["diagnostics"]
-                if p == "above_nyquist"
+    with node_process(
+        "analysis_node",
+        tmp_path_factory.mktemp("analysis"),
+        graph,
+        "use_sim_time:=true",
+        "diagnostics_period_s:=0.25",
+        timeout_s=10,
+    ):
+        rig = Rig()
+        try:
+            rig.spin_until(
+                lambda: (
+                    rig.displacement.get_subscription_count()
+                    and rig.particles.get_subscription_count()
+                    and rig.drive.get_subscription_count()
+                    and rig.clock.get_subscription_count()
+                    and rig.node.count_publishers("analysis/characteristic")
+                ),
+                30.0,
+                "analysis_node to start",
             )
+            time.sleep(0.5)  # let the node's subscriptions see our publishers too
+            f_drive = FREQUENCY_HZ * POLE_PAIRS
+            rig.phase = "steady"
+            t = rig.publish_segment(T0, STEADY_S, lambda _: f_drive)
+            rig.steady_end = t
+            ramp_start = t
+            ramp_s = (f_drive - RAMP_END_HZ) / RAMP_RATE_HZ_S
+            rig.phase = "ramp"
+            t = rig.publish_segment(
+                t,
+                ramp_s + HOLD_S,
+                lambda ti: max(f_drive - RAMP_RATE_HZ_S * (ti - ramp_start), RAMP_END_HZ),
+            )
+            rig.spin_until(
+                lambda: any("finished" in m for _, m in rig.got["log"]),
+                10.0,
+                "the ramp-down to finish",
+            )
+            rig.phase = "above_nyquist"
 
-        above_start = t
-        while not warned():  # the reference window needs 2 s of the new vibration, then a report
-            assert t < above_start + 10.0, "no Nyquist WARN"
-            t = rig.publish_segment(t, 0.5, lambda _: ABOVE_NYQUIST_HZ * POLE_PAIRS)
-        rig.t_end = t
-        yield rig
-    finally:
-        rig.close()
-        stop_process(proc, timeout_s=10)
-        log.close()
-        text = (log_dir / "analysis_node.log").read_text()
-        assert "Traceback" not in text, text
+            def warned():
+                return any(
+                    s.level == DiagnosticStatus.WARN
+                    for p, s, _ in rig.got["diagnostics"]
+                    if p == "above_nyquist"
+                )
+
+            above_start = t
+            while (
+                not warned()
+            ):  # the reference window needs 2 s of the new vibration, then a report
+                assert t < above_start + 10.0, "no Nyquist WARN"
+                t = rig.publish_segment(t, 0.5, lambda _: ABOVE_NYQUIST_HZ * POLE_PAIRS)
+            rig.t_end = t
+            yield rig
+        finally:
+            rig.close()
 
 
 def in_phase(rig, key, phase):

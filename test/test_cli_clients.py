@@ -8,7 +8,7 @@ import time
 import psutil
 import pytest
 
-from test_sim_node import ROOT
+from processes import ROOT
 
 CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 CLIENT_TIMEOUT_S = "20"  # discovery on a busy machine; an absent twin is tested with a short one

@@ -8,7 +8,7 @@ import psutil
 
 from conveyor_twin.cli.dds_scope import PROFILE_VARS, RANGE, node_environment, shipped_profile
 from test_cli_clients import CLI, CLIENT_TIMEOUT_S, cli, wait_for
-from test_sim_node import ROOT
+from processes import ROOT
 
 PROFILE = Path("/share/conveyor_twin/config/fastdds_loopback.xml")
 

@@ -15,7 +15,6 @@ import pytest
 from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 import rclpy
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -23,17 +22,13 @@ from std_srvs.srv import Trigger
 
 from conveyor_twin.nodes.drive_node import DriveNode
 from processes import start_node, stop_process
-from ros_graph import GraphNode
+from ros_graph import GraphNode, latched
 
 ROOT = Path(__file__).resolve().parent.parent
 POLE_PAIRS = 2
 MAX_HZ = 60.0
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
-LATCHED_HISTORY = QoSProfile(
-    depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
+LATCHED = latched()
+LATCHED_HISTORY = latched(1000)
 
 
 class Probe(GraphNode):

@@ -9,7 +9,7 @@ import time
 import psutil
 
 from test_cli_clients import CLI, wait_for
-from test_sim_node import ROOT
+from processes import ROOT
 from processes import stop_process
 import test_viz_serve_loopback
 from test_viz_serve_loopback import _env, _free_port

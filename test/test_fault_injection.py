@@ -19,8 +19,8 @@ from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from test_sim_node import Probe, stop_process
-from processes import start_node
+from sim_probe import Probe
+from processes import start_node, stop_process
 
 SPEED_RAD_S = 160.0
 SETPOINT_HZ = SPEED_RAD_S * 2 / (2 * math.pi)  # 2 pole pairs

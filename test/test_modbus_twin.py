@@ -12,8 +12,8 @@ import pytest
 from conveyor_twin.drive import modbus_map as M
 from modbus_helpers import free_port, status, wait_listening
 from test_drive_node import start_drive, stop_drive
-from test_sim_node import Probe, stop_process
-from processes import start_node
+from sim_probe import Probe
+from processes import start_node, stop_process
 
 SPEED_RAD_S = 160.0
 #: the speed registers hold 0.1 rad/s: half a step of rounding

@@ -3,7 +3,7 @@
 import subprocess
 
 from test_cli_clients import CLI
-from test_sim_node import ROOT
+from processes import ROOT
 from test_viz_serve_loopback import _env, _viz
 
 

@@ -24,9 +24,9 @@ from sensor_msgs.msg import JointState
 
 from conveyor_twin.nodes import interface as I
 from processes import stop_process
-from ros_graph import GraphNode
+from ros_graph import GraphNode, stamp_s
 from test_cli_clients import CLI, one_line
-from test_sim_node import ROOT, stamp_s
+from processes import ROOT
 
 NAMESPACES = ("/line_a", "/line_b")
 SETPOINT_HZ = {"/line_a": 45.0, "/line_b": 50.93}

@@ -8,61 +8,61 @@ stretch before its samples (once per batch_period_s).
 import numpy as np
 import pytest
 from geometry_msgs.msg import Vector3Stamped
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
 from conveyor_twin.nodes import batched
 from conveyor_twin.nodes import interface as I
-from processes import start_node, stop_process
-from ros_graph import GraphNode
-from test_sim_node import stamp_s
+from processes import node_process
+from ros_graph import GraphNode, stamp_s
+from sim_probe import SENSOR
 
 BATCH_S = 0.1
-SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 @pytest.fixture(scope="module")
 def received(graph, tmp_path_factory):
-    log_dir = tmp_path_factory.mktemp("sim")
-    _, proc, log = start_node(
+    with node_process(
         "sim_node",
-        log_dir,
+        tmp_path_factory.mktemp("sim"),
         graph,
         "initial_synchronous_speed_rad_s:=160.0",
         "real_time_factor:=0.0",
-    )
-    probe = GraphNode("batched_probe")
-    node = probe.node
-    got = {"clock": [], "batches": [], "displacement": []}
-    node.create_subscription(
-        Clock, "/clock", lambda m: got["clock"].append(stamp_s(m.clock)), QoSProfile(depth=1000)
-    )
-    # each batch with the latest clock taken before it: the clock must have announced it
-    node.create_subscription(
-        Float64MultiArray,
-        I.BATCHED,
-        lambda m: got["batches"].append(
-            (got["clock"][-1] if got["clock"] else None, batched.read(m))
-        ),
-        I.batched_qos(),
-    )
-    node.create_subscription(
-        Vector3Stamped,
-        I.TROUGH_DISPLACEMENT,
-        lambda m: got["displacement"].append((stamp_s(m.header.stamp), m.vector.x, m.vector.z)),
-        SENSOR,
-    )
-    try:
-        # the test below says how many arrived: a shortfall is its failure, not this fixture's
-        probe.client.spin_until(lambda: len(got["batches"]) >= 40, 120.0)
-        yield got
-    finally:
-        probe.close()
-        stop_process(proc, timeout_s=10)
-        log.close()
-        text = (log_dir / "sim_node.log").read_text()
-        assert "Traceback" not in text, text
+        timeout_s=10,
+    ):
+        probe = GraphNode("batched_probe")
+        try:
+            node = probe.node
+            got = {"clock": [], "batches": [], "displacement": []}
+            node.create_subscription(
+                Clock,
+                "/clock",
+                lambda m: got["clock"].append(stamp_s(m.clock)),
+                QoSProfile(depth=1000),
+            )
+            # each batch with the latest clock taken before it: the clock must have announced it
+            node.create_subscription(
+                Float64MultiArray,
+                I.BATCHED,
+                lambda m: got["batches"].append(
+                    (got["clock"][-1] if got["clock"] else None, batched.read(m))
+                ),
+                I.batched_qos(),
+            )
+            node.create_subscription(
+                Vector3Stamped,
+                I.TROUGH_DISPLACEMENT,
+                lambda m: got["displacement"].append(
+                    (stamp_s(m.header.stamp), m.vector.x, m.vector.z)
+                ),
+                SENSOR,
+            )
+            # the test below says how many arrived: a shortfall is its failure, not this fixture's
+            probe.client.spin_until(lambda: len(got["batches"]) >= 40, 120.0)
+            yield got
+        finally:
+            probe.close()
 
 
 def test_the_batches_hold_every_sample_without_a_gap(received):

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from test_sim_node import ROOT
+from processes import ROOT
 
 
 @pytest.mark.slow

@@ -22,7 +22,8 @@ from std_msgs.msg import Float64
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
 from processes import start_node, stop_process
-from test_sim_node import Probe, stamp_s
+from ros_graph import stamp_s
+from sim_probe import Probe
 
 SETPOINT_HZ = 50.93
 POLE_PAIRS = 2

@@ -12,7 +12,7 @@ import yaml
 from conveyor_twin.runner.playback import Playback
 from conveyor_twin.runner.scenario import load_scenario
 from test_cli_clients import CLI, cli
-from test_sim_node import ROOT
+from processes import ROOT
 
 LIVE = {
     "name": "live and headless",
