@@ -16,53 +16,48 @@ def _times(t: list[float]) -> list[rr.TimeColumn]:
     return [rr.TimeColumn(E.TIMELINE, duration=np.asarray(t))]
 
 
-class Scalars:
-    """Samples of one Scalars entity waiting to be sent."""
+class _Samples:
+    """Samples of one entity waiting to be sent: times and one value each."""
 
-    __slots__ = ("path", "t", "v")
+    __slots__ = ("path", "t", "values")
 
     def __init__(self, path: str):
         self.path = path
         self.t: list[float] = []
-        self.v: list[float] = []
+        self.values: list = []
 
-    def add(self, t: float, value: float) -> None:
+    def add(self, t: float, value) -> None:
         self.t.append(t)
-        self.v.append(value)
+        self.values.append(value)
 
     def send(self, rec: rr.RecordingStream) -> None:
         if self.t:
-            rec.send_columns(
-                self.path,
-                indexes=_times(self.t),
-                columns=rr.Scalars.columns(scalars=np.asarray(self.v, dtype=np.float64)),
-            )
+            rec.send_columns(self.path, indexes=_times(self.t), columns=self._columns())
             self.t.clear()
-            self.v.clear()
+            self.values.clear()
 
 
-class FeedPoints:
-    """Frames of the feed's particles (one Points2D batch a frame)."""
+class Scalars(_Samples):
+    """The samples of one time series."""
+
+    __slots__ = ()
+
+    def _columns(self):
+        return rr.Scalars.columns(scalars=np.asarray(self.values, dtype=np.float64))
+
+
+class FeedPoints(_Samples):
+    """Frames of the feed's particles (the positions of one frame a value)."""
+
+    __slots__ = ()
 
     def __init__(self):
-        self.t: list[float] = []
-        self.xy: list[np.ndarray] = []
+        super().__init__(E.FEED)
 
-    def add(self, t: float, xy: np.ndarray) -> None:
-        self.t.append(t)
-        self.xy.append(xy)
-
-    def send(self, rec: rr.RecordingStream) -> None:
-        if self.t:
-            rec.send_columns(
-                E.FEED,
-                indexes=_times(self.t),
-                columns=rr.Points2D.columns(positions=np.vstack(self.xy)).partition(
-                    [len(p) for p in self.xy]
-                ),
-            )
-            self.t = []
-            self.xy = []
+    def _columns(self):
+        return rr.Points2D.columns(positions=np.vstack(self.values)).partition(
+            [len(p) for p in self.values]
+        )
 
 
 def _z_rotation(angles) -> np.ndarray:
