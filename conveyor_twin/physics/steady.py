@@ -240,23 +240,41 @@ def engineering_figures(
     )
 
 
+#: what a window measures, under its :class:`SteadyPoint` names and in their order (sweep.csv's
+#: measured columns and a scenario's results are these)
+WINDOW_FIELDS = (
+    "speed_rad_s",
+    "transport_velocity_m_s",
+    "trough_amplitude_m",
+    "trough_direction_deg",
+    "trough_minor_to_major",
+    "trough_x_amplitude_m",
+    "trough_z_amplitude_m",
+    "tau_amplitude_m",
+    "synchronised",
+    "speed_difference_rad_s",
+    "phase_swing_rad",
+    "force_direction_deg",
+)
+
+
 def window_values(w: Window) -> dict:
-    """What a window measures, under its :class:`SteadyPoint` names (``speed_rad_s`` through
-    ``force_direction_deg``)."""
-    return {
-        "speed_rad_s": w.speed_rad_s,
-        "transport_velocity_m_s": w.transport_velocity_m_s,
-        "trough_amplitude_m": w.trough.amplitude_m,
-        "trough_direction_deg": w.trough.direction_deg,
-        "trough_minor_to_major": w.trough.minor_to_major,
-        "trough_x_amplitude_m": w.trough.x_amplitude_m,
-        "trough_z_amplitude_m": w.trough.z_amplitude_m,
-        "tau_amplitude_m": w.tau_amplitude_m,
-        "synchronised": w.synchronised(),
-        "speed_difference_rad_s": w.speed_difference_rad_s,
-        "phase_swing_rad": w.phase_swing_rad,
-        "force_direction_deg": w.force_direction_deg,
-    }
+    """What a window measures, under its :data:`WINDOW_FIELDS` names."""
+    values = (
+        w.speed_rad_s,
+        w.transport_velocity_m_s,
+        w.trough.amplitude_m,
+        w.trough.direction_deg,
+        w.trough.minor_to_major,
+        w.trough.x_amplitude_m,
+        w.trough.z_amplitude_m,
+        w.tau_amplitude_m,
+        w.synchronised(),
+        w.speed_difference_rad_s,
+        w.phase_swing_rad,
+        w.force_direction_deg,
+    )
+    return dict(zip(WINDOW_FIELDS, values, strict=True))
 
 
 def steady_point(

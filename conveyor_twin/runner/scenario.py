@@ -25,6 +25,7 @@ from conveyor_twin.params.files import read_yaml
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate_value
 from conveyor_twin.physics.engineering import FOUNDATION_FORCE_FIELDS
+from conveyor_twin.physics.steady import WINDOW_FIELDS
 
 DRIVE_COMMANDS = ("start", "stop", "reset_fault")
 #: the order in which the actions of one event are applied
@@ -39,19 +40,11 @@ ACTIONS = (
     "wait",
 )
 WAIT_CONDITIONS = ("synchronised", "steady")
-#: measured phase results that an expectation or a wait may bound (numbers) ...
+#: measured phase results that an expectation may require to be true or false ...
+BOOLEAN_RESULTS = ("synchronised",)
+#: ... or bound (numbers)
 NUMERIC_RESULTS = (
-    "speed_rad_s",
-    "transport_velocity_m_s",
-    "trough_amplitude_m",
-    "trough_direction_deg",
-    "trough_minor_to_major",
-    "trough_x_amplitude_m",
-    "trough_z_amplitude_m",
-    "tau_amplitude_m",
-    "speed_difference_rad_s",
-    "phase_swing_rad",
-    "force_direction_deg",
+    *(f for f in WINDOW_FIELDS if f not in BOOLEAN_RESULTS),
     "drive_output_hz",
     "feed_mass_kg",
     "tau_peak_m",
@@ -70,10 +63,8 @@ NUMERIC_RESULTS = (
     "motor_2_power_w",
     *FOUNDATION_FORCE_FIELDS,
 )
-#: ... or require to be true or false
-BOOLEAN_RESULTS = ("synchronised",)
 #: what a wait condition can use: the machine's own measurement of one block (no camera, no drive)
-WAIT_RESULTS = NUMERIC_RESULTS[:11]
+WAIT_RESULTS = tuple(f for f in WINDOW_FIELDS if f not in BOOLEAN_RESULTS)
 WAIT_RESULT_KEYS = ("met", "waited_s", "at_s", "simulation_time_s")
 #: parameter sections a scenario may override, and what each takes
 PARAMETER_SECTIONS = {

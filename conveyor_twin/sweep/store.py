@@ -16,7 +16,7 @@ import os
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.physics.steady import ENGINEERING_FIELDS
+from conveyor_twin.physics.steady import ENGINEERING_FIELDS, WINDOW_FIELDS
 
 POINTS_FILE = "points.jsonl"
 CSV_FILE = "sweep.csv"
@@ -29,18 +29,7 @@ CSV_COLUMNS = (
     "omega_ss_rad_s",
     "continuation",
     "previous_omega_ss_rad_s",
-    "speed_rad_s",
-    "transport_velocity_m_s",
-    "trough_amplitude_m",
-    "trough_direction_deg",
-    "trough_minor_to_major",
-    "trough_x_amplitude_m",
-    "trough_z_amplitude_m",
-    "tau_amplitude_m",
-    "synchronised",
-    "speed_difference_rad_s",
-    "phase_swing_rad",
-    "force_direction_deg",
+    *WINDOW_FIELDS,
     "settled",
     "settle_time_s",
     "measure_s",
