@@ -1,9 +1,10 @@
 """TwinNode: the rclpy Node of the twin's nodes, without the default QoS-event handlers.
 
 rclpy 7.1 gives every publisher and subscription default handlers for incompatible QoS and
-incompatible types, and its executor walks every handler in Python at every wake-up, whatever
-woke it (measured here: some 20 us per handler per wake-up; 14 publishers and subscriptions
-made an idle wake-up about twice as dear, 0.9-1.1 ms instead of 0.4-0.55 ms). Those handlers
+incompatible types, and an executor visits every handler in Python at every wake-up, whatever
+woke it (measured with rclpy's SingleThreadedExecutor: some 20 us per handler per wake-up; 14
+publishers and subscriptions made an idle wake-up about twice as dear, 0.9-1.1 ms instead of
+0.4-0.55 ms; nodes/executor.InlineExecutor still adds and checks each one). Those handlers
 only log a warning when a peer's QoS does not match. So the twin's nodes create their
 publishers and subscriptions without them unless a caller passes its own ``event_callbacks``;
 ``ros2 topic info --verbose`` shows a QoS mismatch instead (README, Live twin CPU).
