@@ -10,10 +10,10 @@ import random
 from typing import Callable
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conveyor_twin.nodes.client import TwinClient
+from conveyor_twin.nodes.executor import InlineExecutor
 
 #: keeps a test's ROS traffic on this machine
 ISOLATION = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
@@ -51,7 +51,7 @@ class GraphNode:
 
     def __init__(self, name: str, timeout_s: float = 40.0):
         self.node = rclpy.create_node(name)
-        self.executor = SingleThreadedExecutor()
+        self.executor = InlineExecutor()
         self.executor.add_node(self.node)
         self.client = TwinClient(self.node, self.executor, timeout_s=timeout_s)
 

@@ -175,3 +175,17 @@ def test_spin_ends_when_the_context_shuts_down_from_another_thread(context):
     assert time.monotonic() - start < 5.0
     # the plan let go of the handles: the node can be destroyed now
     node.destroy_node()
+
+
+def test_an_entity_destroyed_between_two_spins_is_left_out_of_the_next_wait(context):
+    node = rclpy.create_node("shrinking", context=context)
+    sub = node.create_subscription(Int32, "numbers", lambda m: None, 10)
+    ticks = []
+    node.create_timer(0.01, lambda: ticks.append(1))
+    executor = InlineExecutor(context=context)
+    executor.add_node(node)
+    _spin_until(executor, lambda: ticks)
+    node.destroy_subscription(sub)  # its QoS event handlers go with it
+    _spin_until(executor, lambda: len(ticks) >= 5)
+    executor.shutdown()
+    assert list(node.subscriptions) == []

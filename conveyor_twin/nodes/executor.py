@@ -13,8 +13,9 @@ What it runs: subscriptions, timers (any clock), services, clients (their future
 futures' done-callbacks as tasks), guard conditions and waitables (QoS event handlers).
 Callbacks and tasks run in the spinning thread, one at a time, in rclpy's order per node
 (timers, subscriptions, guard conditions, clients, services). A coroutine callback is run as a
-task, as rclpy does. Holding the handles defers a destruction asked for from another thread
-until the next plan, so a wait never sees a freed entity.
+task, as rclpy does. Holding the handles defers a destruction until the next plan, so a wait
+never sees a freed entity; an entity whose destruction was asked for since the plan was made
+makes the plan anew before the next wait.
 """
 
 from __future__ import annotations
@@ -75,19 +76,12 @@ class InlineExecutor(Executor):
         if plan is None:  # an entity went away while the plan was made: make it again
             return
         ws = plan.wait_set
-        ws.clear_entities()
-        for pointer_map, add in (
-            (plan.subscriptions, ws.add_subscription),
-            (plan.timers, ws.add_timer),
-            (plan.clients, ws.add_client),
-            (plan.services, ws.add_service),
-        ):
-            for entity in pointer_map.values():
-                add(entity.handle)
-        for gc in (*plan.guards.values(), *plan.own_guards):
-            ws.add_guard_condition(gc.handle)
-        for waitable in plan.waitables:
-            waitable.add_to_wait_set(ws)
+        try:
+            self._fill(plan, ws)
+        except InvalidHandle:
+            # destroyed since the plan was made (the node's lists no longer hold it): remake it
+            self._drop_plan()
+            return
         ws.wait(_timeout_ns(timeout_sec))
         self.waits += 1
         if self._is_shutdown:
@@ -103,7 +97,10 @@ class InlineExecutor(Executor):
         if plan.own_guards[0].handle.pointer in guards:
             self._drop_plan()
             return
-        self._serve(plan, ws)
+        try:
+            self._serve(plan, ws)
+        except InvalidHandle:
+            self._drop_plan()
 
     def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
         self.spin_once(timeout_sec)
@@ -117,6 +114,22 @@ class InlineExecutor(Executor):
         self._drop_plan()
 
     # --- the plan ----------------------------------------------------------------------------
+    @staticmethod
+    def _fill(plan: _Plan, ws) -> None:
+        ws.clear_entities()
+        for pointer_map, add in (
+            (plan.subscriptions, ws.add_subscription),
+            (plan.timers, ws.add_timer),
+            (plan.clients, ws.add_client),
+            (plan.services, ws.add_service),
+        ):
+            for entity in pointer_map.values():
+                add(entity.handle)
+        for gc in (*plan.guards.values(), *plan.own_guards):
+            ws.add_guard_condition(gc.handle)
+        for waitable in plan.waitables:
+            waitable.add_to_wait_set(ws)
+
     def _make_plan(self) -> _Plan | None:
         handles = ExitStack()
         try:
