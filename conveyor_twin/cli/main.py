@@ -29,13 +29,14 @@ COMMANDS = {
     "stop": "client_cmd",
     "reset-fault": "client_cmd",
     "set-feed-mass": "client_cmd",
-    "status": "client_cmd",
     "pause": "client_cmd",
     "resume": "client_cmd",
     "step": "client_cmd",
     "reset": "client_cmd",
     "set-rtf": "client_cmd",
-    "param": "client_cmd",
+    # after client_cmd's verbs: `--help` lists the commands in the order they are loaded
+    "param": "param_cmd",
+    "status": "status_cmd",
     "record": "record_cmd",
 }
 
