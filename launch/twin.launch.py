@@ -7,6 +7,7 @@ sim_node publishes /clock; the other nodes run on that simulation time. With a n
 node runs in it and the clock is remapped to NS/clock for all of them, so that several twins on
 one domain keep their own time (as `conveyor-twin up --namespace NS`). A params file is read by
 rclpy's rules: a `sim_node:` section is the root sim_node only, `/**/sim_node:` any namespace.
+The nodes are those `conveyor-twin up` starts (conveyor_twin.cli.up_nodes.NODES).
 """
 
 import os
@@ -19,6 +20,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
+from conveyor_twin.cli.up_nodes import NODES
+
 
 def _clock_remap(context):
     """/clock -> NS/clock in a namespace; the root twin keeps /clock."""
@@ -27,33 +30,29 @@ def _clock_remap(context):
 
 
 def _nodes(context):
-    params_file = LaunchConfiguration("params_file")
     remappings = _clock_remap(context)
-    sim_time = {"use_sim_time": True}
 
-    def node(executable, parameters, **extra):
+    def node(executable, on_sim_time):
+        parameters = [LaunchConfiguration("params_file")]
+        if on_sim_time:  # all but the clock source
+            parameters.append({"use_sim_time": True})
+        extra = {}
+        if executable == "viz_node":
+            # rerun_mode as a string as it is: YAML would read a bare 'off' as false
+            mode = ParameterValue(LaunchConfiguration("rerun_mode"), value_type=str)
+            parameters.append({"rerun_mode": mode})
+            extra["condition"] = IfCondition(LaunchConfiguration("use_viz"))
         return Node(
             package="conveyor_twin",
             executable=executable,
             output="screen",
             namespace=LaunchConfiguration("namespace"),
-            parameters=[params_file, *parameters],
+            parameters=parameters,
             remappings=remappings,
             **extra,
         )
 
-    # rerun_mode as a string as it is: YAML would read a bare 'off' as false
-    rerun_mode = ParameterValue(LaunchConfiguration("rerun_mode"), value_type=str)
-    return [
-        node("sim_node", []),  # the clock source: not on simulation time
-        node("drive_node", [sim_time]),
-        node("analysis_node", [sim_time]),
-        node(
-            "viz_node",
-            [sim_time, {"rerun_mode": rerun_mode}],
-            condition=IfCondition(LaunchConfiguration("use_viz")),
-        ),
-    ]
+    return [node(executable, on_sim_time) for executable, on_sim_time in NODES]
 
 
 def generate_launch_description():

@@ -238,7 +238,7 @@ def test_up_with_a_duration_ends_by_itself(ros_env):
 
 
 def test_up_puts_each_node_in_the_namespace_on_its_clock_with_moved_ports():
-    from conveyor_twin.cli.up_cmd import node_command, twin_ports
+    from conveyor_twin.cli.up_nodes import node_command, twin_ports
 
     ports = twin_ports("viz_node", None, "/line2", 10)
     assert ports == {"serve_grpc_port": 9886, "serve_web_port": 9100, "spawn_port": 9886}

@@ -14,12 +14,13 @@ import tempfile
 import threading
 from pathlib import Path
 
+#: the scenario `up` plays without --scenario or --idle (under config/scenarios/)
+DEMO = "demo.yaml"
 #: how long the player waits for the twin's services and topics (the first start compiles)
 PLAYER_TIMEOUT_S = 60.0
 
 
 def demo_path() -> Path:
-    from conveyor_twin.cli.up_cmd import DEMO
     from conveyor_twin.params.spec import default_params_path
 
     return default_params_path().parent / "scenarios" / DEMO

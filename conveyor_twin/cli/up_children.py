@@ -1,0 +1,86 @@
+"""The node processes of ``conveyor-twin up``: how each ends, and how all are stopped.
+
+A node whose rclpy is up gets SIGINT, as ros2 launch sends; one still starting gets SIGTERM (a
+SIGINT there is a KeyboardInterrupt traceback from the middle of its imports); one that hangs,
+SIGKILL.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+
+from conveyor_twin.cli.up_nodes import NODES
+
+#: how long a node may take to stop
+_STOP_GRACE_S = 10.0
+
+
+@dataclass
+class Child:
+    name: str
+    process: subprocess.Popen
+    stopped: bool = False  # stopped while still starting (SIGTERM's default action ends it)
+
+    @property
+    def clean(self) -> bool:
+        code = self.process.returncode
+        return code == 0 or (self.stopped and code == -signal.SIGTERM)
+
+
+def _rclpy_handles_signals(pid: int) -> bool:
+    """Whether the process catches SIGTERM: rclpy.init installs that handler, Python alone does
+    not."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            caught = next(int(line.split()[1], 16) for line in f if line.startswith("SigCgt:"))
+    except (OSError, StopIteration, ValueError):
+        return True  # no /proc: assume a running node
+    return bool(caught & (1 << (signal.SIGTERM - 1)))
+
+
+def exit_text(code: int) -> str:
+    return (
+        f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
+    )
+
+
+def stop_children(children: list[Child]) -> list[str]:
+    """Stop every running child, the sim first; the names of those that needed SIGKILL.
+
+    With the sim gone no sample (and, on simulation time, no drive tick) is in flight, so the
+    others are stopped idle: a signal during a busy rclpy message take can end a node with a
+    RuntimeError instead of a clean exit.
+    """
+    killed = []
+    first = [c for c in children if c.name == NODES[0][0]]
+    for stage in (first, [c for c in children if c not in first]):
+        running = [c for c in stage if c.process.poll() is None]
+        for c in running:
+            if _rclpy_handles_signals(c.process.pid):
+                c.process.send_signal(signal.SIGINT)
+            else:
+                c.stopped = True
+                c.process.send_signal(signal.SIGTERM)
+        _wait(running)
+        # a SIGINT that lands while a node is still setting up rclpy can be lost; rclpy handles
+        # SIGTERM too
+        late = [c for c in running if c.process.poll() is None]
+        for c in late:
+            c.stopped = True
+            c.process.send_signal(signal.SIGTERM)
+        _wait(late)
+        for c in late:
+            if c.process.poll() is None:
+                c.process.kill()
+                c.process.wait()
+                killed.append(c.name)
+    return killed
+
+
+def _wait(children: list[Child]) -> None:
+    deadline = time.monotonic() + _STOP_GRACE_S
+    while any(c.process.poll() is None for c in children) and time.monotonic() < deadline:
+        time.sleep(0.05)

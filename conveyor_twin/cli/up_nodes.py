@@ -1,0 +1,74 @@
+"""The nodes of a twin and the command line that starts each (``conveyor-twin up``).
+
+launch/twin.launch.py starts the same :data:`NODES` on a ROS install.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from conveyor_twin.errors import ConfigError
+
+#: (executable module under conveyor_twin.nodes, runs on simulation time), the clock source first
+NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("viz_node", True))
+#: the twin's TCP ports, moved by --port-offset
+PORT_PARAMS = {
+    "drive_node": ("modbus_port",),
+    "viz_node": ("serve_grpc_port", "serve_web_port", "spawn_port"),
+}
+
+
+def _yaml_string(text: str) -> str:
+    """A -p value rcl reads as a string (a bare 'off' would be YAML's false)."""
+    return "'" + text.replace("'", "''") + "'"
+
+
+def node_command(
+    name: str,
+    sim_time: bool,
+    params: str | None,
+    rerun: str | None,
+    namespace: str = "",
+    ports: dict[str, int] | None = None,
+    ros_args: list[str] | None = None,
+    overlay: str | None = None,
+) -> list[str]:
+    from conveyor_twin.nodes.interface import namespace_remaps
+
+    cmd = [
+        sys.executable,
+        "-m",
+        f"conveyor_twin.nodes.{name}",
+        "--ros-args",
+        *namespace_remaps(namespace),
+    ]
+    if params is not None:
+        cmd += ["--params-file", params]
+    if overlay is not None and name != "viz_node":
+        cmd += ["--params-file", overlay]
+    if sim_time:
+        cmd += ["-p", "use_sim_time:=true"]
+    if name == "viz_node" and rerun is not None:
+        cmd += ["-p", f"rerun_mode:={_yaml_string(rerun)}"]
+    for parameter, port in (ports or {}).items():
+        cmd += ["-p", f"{parameter}:={port}"]
+    cmd += ros_args or []
+    return cmd
+
+
+def twin_ports(name: str, params: str | None, namespace: str, offset: int) -> dict[str, int]:
+    """The node's TCP port parameters moved by ``offset`` ({} for offset 0: nothing to pass)."""
+    if offset == 0 or name not in PORT_PARAMS:
+        return {}
+    from conveyor_twin.params.spec import load_node_params
+    from conveyor_twin.params.twin import TWIN_PARAMS
+
+    values = load_node_params(TWIN_PARAMS[name], name, params, namespace=namespace)
+    ports = {p: values[p] + offset for p in PORT_PARAMS[name]}
+    bad = {p: v for p, v in ports.items() if not 1 <= v <= 65535}
+    if bad:
+        raise ConfigError(
+            f"--port-offset {offset} moves {', '.join(f'{p} to {v}' for p, v in bad.items())}; "
+            "allowed: ports in [1, 65535]"
+        )
+    return ports
