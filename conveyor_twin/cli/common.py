@@ -84,6 +84,14 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_feed_mass_argument(p: argparse.ArgumentParser) -> None:
+    """``--feed-mass M``: the feed mass instead of the file's (None without it: pass it to
+    :func:`sim_values` as ``feed_mass_kg``)."""
+    p.add_argument(
+        "--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)"
+    )
+
+
 def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
     """How a steady state is reached and measured, and the end stop (``steady``, ``sweep``).
 
@@ -112,6 +120,17 @@ def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
     p.add_argument(
         "--eliminator-stop", action="store_true", help="model the eliminator's end stops"
     )
+
+
+def steady_keywords(args: argparse.Namespace) -> dict[str, float]:
+    """The options of :func:`add_steady_arguments` and the drive's break-down slip, as the keywords
+    of ``run_steady`` (the fields of a sweep's ``SteadySettings``)."""
+    return {
+        "breakdown_slip": breakdown_slip(args),
+        "settle_max_s": args.settle,
+        "measure_s": args.measure,
+        "tolerance": args.tolerance,
+    }
 
 
 def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-from conveyor_twin.cli.common import add_model_arguments, emit_json, positive_float, sim_values
+from conveyor_twin.cli.common import (
+    add_feed_mass_argument,
+    add_model_arguments,
+    emit_json,
+    sim_values,
+)
 
 
 def add_parser(sub) -> None:
@@ -12,9 +17,7 @@ def add_parser(sub) -> None:
         description="Natural frequencies and damping ratios of the machine linearised about "
         "static equilibrium (x, y, alpha, tau), and the Frahm frequency sqrt(k_tau/m_e).",
     )
-    p.add_argument(
-        "--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)"
-    )
+    add_feed_mass_argument(p)
     p.add_argument(
         "--feed-coupling",
         choices=("vertical", "rigid", "none"),
@@ -31,8 +34,7 @@ def run(args) -> int:
     from conveyor_twin.physics.modes import frahm_frequency, natural_modes
     from conveyor_twin.physics.simulation import pack_parameters
 
-    overrides = {} if args.feed_mass is None else {"feed_mass_kg": args.feed_mass}
-    values = sim_values(args, **overrides)
+    values = sim_values(args, feed_mass_kg=args.feed_mass)  # None: the file's
     p = pack_parameters(values)
     modes = natural_modes(p, args.feed_coupling)
     result = {

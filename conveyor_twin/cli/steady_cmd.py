@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from conveyor_twin.cli.common import (
+    add_feed_mass_argument,
     add_model_arguments,
     add_steady_arguments,
-    breakdown_slip,
     emit_json,
     positive_float,
     sim_values,
+    steady_keywords,
 )
 
 
@@ -26,9 +27,7 @@ def add_parser(sub) -> None:
         metavar="W",
         help="synchronous speed of the motors, rad/s",
     )
-    p.add_argument(
-        "--feed-mass", type=positive_float, metavar="M", help="feed mass, kg (default: file)"
-    )
+    add_feed_mass_argument(p)
     add_steady_arguments(p)
     add_model_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -38,18 +37,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from conveyor_twin.physics.steady import run_steady
 
-    overrides = {}
-    if args.feed_mass is not None:
-        overrides["feed_mass_kg"] = args.feed_mass
-    values = sim_values(args, **overrides)
-    result = run_steady(
-        values,
-        args.omega_ss,
-        breakdown_slip(args),
-        settle_max_s=args.settle,
-        measure_s=args.measure,
-        tolerance=args.tolerance,
-    )
+    values = sim_values(args, feed_mass_kg=args.feed_mass)  # None: the file's
+    result = run_steady(values, args.omega_ss, **steady_keywords(args))
     if args.json:
         emit_json(result)
         return 0

@@ -9,10 +9,10 @@ import sys
 from conveyor_twin.cli.common import (
     add_model_arguments,
     add_steady_arguments,
-    breakdown_slip,
     emit_json,
     positive_float,
     sim_values,
+    steady_keywords,
 )
 
 
@@ -109,13 +109,8 @@ def run(args) -> int:
     speeds = parse_speeds(args.omega_ss)
     values = sim_values(args)
     excitation = int(values["excitation_n"])
-    slip = breakdown_slip(args)
-    settings = SteadySettings(
-        breakdown_slip=slip,
-        settle_max_s=args.settle,
-        measure_s=args.measure,
-        tolerance=args.tolerance,
-    )
+    settings = SteadySettings(**steady_keywords(args))
+    slip = settings.breakdown_slip
     fingerprint = physics_fingerprint(values, steady=asdict(settings))
     out = check_output_dir(args.out, args.overwrite, "pass --overwrite", "points.jsonl")
     store = PointStore(out)
