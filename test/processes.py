@@ -32,3 +32,11 @@ def start_node(name: str, log_dir: Path, env: dict, *overrides: str):
         subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT),
         log,
     )
+
+
+def run_captured(args: list[str], env: dict | None, timeout_s: float, cwd: Path = ROOT):
+    """Run ``args`` to its end with its stdout and stderr captured as text; the
+    CompletedProcess."""
+    return subprocess.run(
+        args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout_s
+    )

@@ -8,6 +8,7 @@ import time
 import psutil
 import pytest
 
+from processes import run_captured
 from test_sim_node import ROOT
 
 CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
@@ -15,9 +16,7 @@ CLIENT_TIMEOUT_S = "20"  # discovery on a busy machine; an absent twin is tested
 
 
 def cli(env, *args, timeout=90):
-    return subprocess.run(
-        [*CLI, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout
-    )
+    return run_captured([*CLI, *args], env, timeout)
 
 
 def one_line(stream):
@@ -154,22 +153,10 @@ def test_up_runs_the_twin_the_clients_drive_it_and_ctrl_c_stops_everything(ros_e
 
 def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env):
     # --ros-args go to every node as they are (up itself does not judge them)
-    run = subprocess.run(
-        [
-            *CLI,
-            "up",
-            "--idle",
-            "--no-viz",
-            "--duration",
-            "120",
-            "--ros-args",
-            "-p",
-            "feed_mass_kg:=-1.0",
-        ],
-        cwd=ROOT,
-        env=ros_env,
-        capture_output=True,
-        text=True,
+    run = cli(
+        ros_env,
+        *("up", "--idle", "--no-viz", "--duration", "120"),
+        *("--ros-args", "-p", "feed_mass_kg:=-1.0"),
         timeout=120,
     )
     assert run.returncode == 1
@@ -212,27 +199,13 @@ def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(
 ):
     params = tmp_path / "bad.yaml"
     params.write_text(text)
-    run = subprocess.run(
-        [*CLI, "up", "--params", str(params), "--duration", "60", *args],
-        cwd=ROOT,
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    run = cli(ros_env, "up", "--params", str(params), "--duration", "60", *args, timeout=60)
     assert run.returncode == 2 and run.stdout == ""
     assert one_line(run.stderr).startswith(message)
 
 
 def test_up_with_a_duration_ends_by_itself(ros_env):
-    run = subprocess.run(
-        [*CLI, "up", "--idle", "--no-viz", "--duration", "6"],
-        cwd=ROOT,
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    run = cli(ros_env, "up", "--idle", "--no-viz", "--duration", "6", timeout=120)
     assert run.returncode == 0, run.stderr
     assert "all nodes stopped" in run.stdout and "Traceback" not in run.stderr
 

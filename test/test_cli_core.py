@@ -3,10 +3,12 @@
 import json
 import subprocess
 import sys
+from dataclasses import fields
 
 import pytest
 
 from conveyor_twin.cli.main import main
+from conveyor_twin.physics.steady import RUN_FIELDS, SteadyPoint
 
 
 def _run(*args, timeout=600):
@@ -90,15 +92,8 @@ def test_steady_json_reports_the_specified_fields(capsys):
         == 0
     )
     out = json.loads(capsys.readouterr().out)
-    for key in (
-        "speed_rad_s",
-        "transport_velocity_m_s",
-        "trough_amplitude_m",
-        "trough_direction_deg",
-        "tau_amplitude_m",
-        "synchronised",
-    ):
-        assert key in out
+    # field for field the measured operating point, and how it was run
+    assert set(out) == {f.name for f in fields(SteadyPoint)} | set(RUN_FIELDS)
     assert isinstance(out["synchronised"], bool)
     assert out["presynchronised"] is True
     assert 149.0 < out["speed_rad_s"] < 150.0

@@ -15,10 +15,13 @@ from pathlib import Path
 
 import pytest
 
+from conveyor_twin.cli.up_nodes import NODES
+from processes import run_captured
+
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = "conveyor_twin"
 # Each node's default name is its executable's name.
-NODE_EXECUTABLES = ("sim_node", "drive_node", "analysis_node", "viz_node")
+NODE_EXECUTABLES = tuple(name for name, _ in NODES)
 UP_S = 3.0
 # Bounds that only keep a broken node from hanging the suite; they are not timing assertions.
 JOIN_GRAPH_LIMIT_S = 120.0
@@ -28,7 +31,7 @@ EXIT_LIMIT_S = 30.0
 @pytest.fixture(scope="module")
 def install_base(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("colcon")
-    result = subprocess.run(
+    result = run_captured(
         [
             sys.executable,
             "-m",
@@ -43,10 +46,9 @@ def install_base(tmp_path_factory) -> Path:
             "--install-base",
             str(base / "install"),
         ],
+        None,
+        600,
         cwd=base,
-        capture_output=True,
-        text=True,
-        timeout=600,
     )
     assert result.returncode == 0, f"colcon build failed:\n{result.stdout}\n{result.stderr}"
     return base / "install"
@@ -97,13 +99,11 @@ def ros2_run_path(prefix: Path, executable: str) -> Path:
 def test_sourced_workspace_puts_the_installed_python_package_on_pythonpath(
     run_env, package_prefix, tmp_path
 ):
-    result = subprocess.run(
+    result = run_captured(
         [sys.executable, "-c", "import conveyor_twin; print(conveyor_twin.__file__)"],
-        env=run_env,
+        run_env,
+        60,
         cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=60,
     )
     assert result.returncode == 0, result.stderr
     assert Path(result.stdout.strip()).is_relative_to(package_prefix), result.stdout
@@ -119,13 +119,8 @@ def test_share_directory_holds_package_xml_config_and_launch_files(package_prefi
 
 
 def test_installed_cli_help_exits_0(run_env, package_prefix, tmp_path):
-    result = subprocess.run(
-        [str(ros2_run_path(package_prefix, "conveyor-twin")), "--help"],
-        env=run_env,
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    result = run_captured(
+        [str(ros2_run_path(package_prefix, "conveyor-twin")), "--help"], run_env, 120, cwd=tmp_path
     )
     assert result.returncode == 0, result.stderr
     assert "usage" in result.stdout.lower()

@@ -1,32 +1,18 @@
 """The short soak and storm of benchmarks/soak.py, as CI runs it (the README quotes a long one)."""
 
 import json
-import subprocess
 import sys
 
 import pytest
 
+from processes import run_captured
 from test_sim_node import ROOT
 
 
 @pytest.mark.slow
 def test_a_short_soak_and_storm_keep_the_ramps_and_the_clock_and_end_cleanly(ros_env):
-    run = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "benchmarks" / "soak.py"),
-            "--minutes",
-            "0.25",
-            "--storm-s",
-            "10",
-            "--json",
-        ],
-        cwd=ROOT,
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    soak = [sys.executable, str(ROOT / "benchmarks" / "soak.py")]
+    run = run_captured([*soak, "--minutes", "0.25", "--storm-s", "10", "--json"], ros_env, 600)
     assert run.returncode == 0, run.stderr
     r = json.loads(run.stdout.strip().splitlines()[-1])
     ramp = r["storm"]["ramp"]
