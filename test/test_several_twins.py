@@ -1,6 +1,6 @@
 """Two twins on one ROS domain, each `conveyor-twin up --namespace`, driven and recorded apart.
 
-One pair of twins for the module (real processes, real DDS): /line_a and /line_b, each with its
+One pair of twins for the module (twin_pair.py; real processes, real DDS): /line_a and /line_b, each with its
 own clock (/line_a/clock, /line_b/clock; no /clock at the root). The tests drive them to different
 setpoints with the CLI, check that each twin's status and camera follow its own drive and that
 no clock ever goes backwards, then exercise every client verb on /line_a (ending with sim/reset,
@@ -14,28 +14,22 @@ import os
 import re
 import signal
 import subprocess
-import time
 
 import pytest
 import yaml
-from rcl_interfaces.msg import Log
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.nodes import interface as I
-from processes import stop_process
-from ros_graph import GraphNode
+from processes import run_captured
 from test_cli_clients import CLI, one_line
 from test_sim_node import ROOT, stamp_s
+from twin_pair import NAMESPACES, RTF, TIMEOUT, cli, ok, running_twins, spin, status, wait_for
 
-NAMESPACES = ("/line_a", "/line_b")
 SETPOINT_HZ = {"/line_a": 45.0, "/line_b": 50.93}
 POLE_PAIRS = 2
 SLIP = (
     0.1  # the drive's breakdown_slip (shipped): the vibrators run between (1 - SLIP) w_ss and w_ss
 )
-TIMEOUT = "30"
-RTF = 0.5  # client discovery on a busy machine
 STATUS_KEYS = (
     "sim_time_s",
     "real_time_factor",
@@ -48,117 +42,10 @@ STATUS_KEYS = (
 )
 
 
-def cli(env, *args, timeout=120):
-    return subprocess.run(
-        [*CLI, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout
-    )
-
-
-def ok(run):
-    assert run.returncode == 0, (run.stdout, run.stderr)
-    return run.stdout
-
-
-def status(env, ns):
-    return json.loads(ok(cli(env, "status", "--json", "--namespace", ns, "--timeout", TIMEOUT)))
-
-
-def wait_for(condition, what, timeout_s=240.0):
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = condition()
-        if value:
-            return value
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(1.0)
-
-
-class Twins:
-    def __init__(self, env, tmp):
-        self.env, self.tmp = env, tmp
-        self.ups = {}
-        self.probe = self.node = None
-
-    def out(self, ns):
-        return (self.tmp / f"up{ns.replace('/', '_')}.out").read_text()
-
-    def err(self, ns):
-        return (self.tmp / f"up{ns.replace('/', '_')}.err").read_text()
-
-
 @pytest.fixture(scope="module")
 def twins(graph, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("twins")
-    params = tmp / "fast_ramps.yaml"
-    params.write_text(
-        "/**/drive_node:\n  ros__parameters:\n    accel_time_s: 2.0\n    decel_time_s: 2.0\n"
-    )
-    t = Twins(graph, tmp)
-    files = []
-    try:
-        for i, ns in enumerate(NAMESPACES):
-            out = open(tmp / f"up{ns.replace('/', '_')}.out", "w")
-            err = open(tmp / f"up{ns.replace('/', '_')}.err", "w")
-            files += [out, err]
-            # half real time: two twins and this test share two cores with whatever else runs
-            t.ups[ns] = subprocess.Popen(
-                [
-                    *CLI,
-                    "up",
-                    "--idle",
-                    "--namespace",
-                    ns,
-                    # each twin's own TCP ports (Modbus; Rerun is off)
-                    "--port-offset",
-                    str(i),
-                    "--params",
-                    str(params),
-                    "--no-viz",
-                    "--duration",
-                    "900",
-                    "--ros-args",
-                    "-p",
-                    f"real_time_factor:={RTF}",
-                ],
-                cwd=ROOT,
-                env=graph,
-                stdout=out,
-                stderr=err,
-            )
-            wait_for(
-                lambda: "Ctrl-C stops the twin" in t.out(ns) or t.ups[ns].poll() is not None,
-                f"up {ns}'s greeting",
-                120.0,
-            )
-            assert t.ups[ns].poll() is None, t.err(ns)
-        t.probe = GraphNode("twins_probe", timeout_s=60.0)
-        t.node, t.client = t.probe.node, t.probe.client
-        t.clocks = {topic: [] for topic in ("/line_a/clock", "/line_b/clock")}
-        for topic, samples in t.clocks.items():
-            t.node.create_subscription(
-                Clock, topic, lambda m, s=samples: s.append(stamp_s(m.clock)), 5000
-            )
-        t.restarts = []
-        t.node.create_subscription(
-            Log,
-            "/rosout",
-            lambda m: t.restarts.append(m.msg) if "restarts" in m.msg else None,
-            1000,
-        )
+    with running_twins(graph, tmp_path_factory.mktemp("twins")) as t:
         yield t
-    finally:
-        if t.probe is not None:
-            t.probe.close()
-        codes = {ns: stop_process(up, 60.0) for ns, up in t.ups.items()}
-        for f in files:
-            f.close()
-        for ns in t.ups:
-            assert "Traceback" not in t.err(ns), t.err(ns)
-        assert codes == {ns: 0 for ns in t.ups}, codes
-
-
-def spin(t, seconds):
-    t.client.spin_until(lambda: False, seconds)
 
 
 def test_a_second_twin_of_the_same_name_is_refused_in_one_line(twins):
@@ -259,14 +146,8 @@ def test_the_hints_up_prints_work_pasted_into_a_new_shell(twins):
     fresh = {
         k: v for k, v in os.environ.items() if not k.startswith("ROS_")
     }  # a new shell: no graph set
-    run = subprocess.run(
-        ["bash", "-c", f"{export}\n{hint.replace('--json', f'--json --timeout {TIMEOUT}')}"],
-        cwd=ROOT,
-        env=fresh,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    command = f"{export}\n{hint.replace('--json', f'--json --timeout {TIMEOUT}')}"
+    run = run_captured(["bash", "-c", command], fresh, 120)
     assert run.returncode == 0, run.stderr
     assert json.loads(run.stdout)["namespace"] == "/line_a"
 
