@@ -32,8 +32,11 @@ import sys
 import time
 from pathlib import Path
 
+from up_processes import node_processes
+
+from conveyor_twin.cli.up_nodes import NODES
+
 ROOT = Path(__file__).resolve().parent.parent
-NODES = ("sim_node", "drive_node", "analysis_node")
 SETPOINT_HZ = 50.93
 WARM_UP_S = 5.0
 SAMPLE_PERIOD_S = 0.1
@@ -70,13 +73,12 @@ def main(argv=None) -> int:
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     import numpy as np
     import psutil
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
-    from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
 
-    from conveyor_twin.nodes.client import TwinClient
+    from conveyor_twin.nodes import interface as I
+    from conveyor_twin.nodes.client import session
 
     log = open(os.devnull, "w")
     params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
@@ -87,7 +89,7 @@ def main(argv=None) -> int:
         if args.with_viz
         else ["--no-viz"]
     )
-    nodes = NODES + (("viz_node",) if args.with_viz else ())
+    nodes = [name for name, _ in NODES if args.with_viz or name != "viz_node"]
     # own TCP ports (Modbus, Rerun): twins of tests running beside it use the shipped ones
     ports = ["--port-offset", str(random.randint(100, 900))]
     up = subprocess.Popen(
@@ -96,84 +98,73 @@ def main(argv=None) -> int:
         stdout=log,
         stderr=subprocess.STDOUT,
     )
-    rclpy.init()
-    node = rclpy.create_node("realtime_benchmark")
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    client = TwinClient(node, executor, timeout_s=60.0)
-    latest = {}
-    diagnostics = []
-
-    camera = []
-    estimates = {"vibration": [], "transport": []}
-
-    def on_diagnostics(msg):
-        for s in msg.status:
-            if s.name == "/sim_node: simulation":
-                diagnostics.append({kv.key: kv.value for kv in s.values})
-            elif s.name == "/analysis_node: camera":
-                camera.append({kv.key: kv.value for kv in s.values})
-
-    def stamp(m):
-        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-
-    node.create_subscription(
-        Vector3Stamped,
-        "analysis/vibration",
-        lambda m: estimates["vibration"].append(
-            (stamp(m), m.vector.x, m.vector.y, np.degrees(m.vector.z))
-        ),
-        100,
-    )
-    node.create_subscription(
-        TwistStamped,
-        "analysis/transport_velocity",
-        lambda m: estimates["transport"].append((stamp(m), m.twist.linear.x)),
-        100,
-    )
-
-    node.create_subscription(
-        Clock, "/clock", lambda m: latest.update(t=m.clock.sec + m.clock.nanosec * 1e-9), 10
-    )
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
     try:
-        if not client.spin_until(lambda: "t" in latest, 120.0):
-            raise SystemExit("realtime: no /clock within 120 s")
-        if args.real_time_factor is not None:
-            result = client.set_parameter(
-                "sim_node", "real_time_factor", float(args.real_time_factor)
-            )
-            if not result.successful:
-                raise SystemExit(f"realtime: real_time_factor refused: {result.reason}")
-        if not client.trigger("drive/start").success:
-            raise SystemExit("realtime: the drive did not start")
-        client.send_setpoint(SETPOINT_HZ)
-        settled_from = latest["t"] + SETTLED_S
-        children = {}
-        for child in psutil.Process(up.pid).children():
-            for name in nodes:
-                if f"conveyor_twin.nodes.{name}" in " ".join(child.cmdline()):
-                    children[name] = child
-        client.spin_until(lambda: False, WARM_UP_S)
+        with session(timeout_s=60.0, name="realtime_benchmark") as client:
+            node = client.node
+            latest = {}
+            diagnostics = []
 
-        me = psutil.Process()
-        cpu0 = {name: p.cpu_times() for name, p in children.items()}
-        cpu0["benchmark"] = me.cpu_times()
-        restarts0 = int(camera[-1]["record_restarts"]) if camera else 0
-        samples = []
-        start = time.monotonic()
-        next_sample = start
-        while time.monotonic() < start + args.duration:
-            client.spin_until(lambda: time.monotonic() >= next_sample, SAMPLE_PERIOD_S)
-            samples.append((time.monotonic(), latest["t"]))
-            next_sample += SAMPLE_PERIOD_S
-        wall = time.monotonic() - start
-        cpu1 = {name: p.cpu_times() for name, p in children.items()}
-        cpu1["benchmark"] = me.cpu_times()
+            camera = []
+            estimates = {"vibration": [], "transport": []}
+
+            def on_diagnostics(msg):
+                for s in msg.status:
+                    if s.name == "/sim_node: simulation":
+                        diagnostics.append({kv.key: kv.value for kv in s.values})
+                    elif s.name == "/analysis_node: camera":
+                        camera.append({kv.key: kv.value for kv in s.values})
+
+            node.create_subscription(
+                Vector3Stamped,
+                "analysis/vibration",
+                lambda m: estimates["vibration"].append(
+                    (I.seconds(m.header.stamp), m.vector.x, m.vector.y, np.degrees(m.vector.z))
+                ),
+                100,
+            )
+            node.create_subscription(
+                TwistStamped,
+                "analysis/transport_velocity",
+                lambda m: estimates["transport"].append(
+                    (I.seconds(m.header.stamp), m.twist.linear.x)
+                ),
+                100,
+            )
+
+            node.create_subscription(
+                Clock, "/clock", lambda m: latest.update(t=I.seconds(m.clock)), 10
+            )
+            node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+            if not client.spin_until(lambda: "t" in latest, 120.0):
+                raise SystemExit("realtime: no /clock within 120 s")
+            if args.real_time_factor is not None:
+                result = client.set_parameter(
+                    "sim_node", "real_time_factor", float(args.real_time_factor)
+                )
+                if not result.successful:
+                    raise SystemExit(f"realtime: real_time_factor refused: {result.reason}")
+            if not client.trigger("drive/start").success:
+                raise SystemExit("realtime: the drive did not start")
+            client.send_setpoint(SETPOINT_HZ)
+            settled_from = latest["t"] + SETTLED_S
+            children = node_processes(up.pid, nodes)
+            client.spin_until(lambda: False, WARM_UP_S)
+
+            me = psutil.Process()
+            cpu0 = {name: p.cpu_times() for name, p in children.items()}
+            cpu0["benchmark"] = me.cpu_times()
+            restarts0 = int(camera[-1]["record_restarts"]) if camera else 0
+            samples = []
+            start = time.monotonic()
+            next_sample = start
+            while time.monotonic() < start + args.duration:
+                client.spin_until(lambda: time.monotonic() >= next_sample, SAMPLE_PERIOD_S)
+                samples.append((time.monotonic(), latest["t"]))
+                next_sample += SAMPLE_PERIOD_S
+            wall = time.monotonic() - start
+            cpu1 = {name: p.cpu_times() for name, p in children.items()}
+            cpu1["benchmark"] = me.cpu_times()
     finally:
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
         up.send_signal(signal.SIGINT)
         up.wait(timeout=60)
         log.close()

@@ -34,19 +34,19 @@ import time
 from pathlib import Path
 
 import numpy as np
+from soak_figures import MAX_HZ, POLE_PAIRS, ramp_check, rss_slopes, rtf_per_minute
+from up_processes import node_processes
+
+from conveyor_twin.cli.up_nodes import NODES
+from conveyor_twin.nodes import interface as I
 
 ROOT = Path(__file__).resolve().parent.parent
-NODES = ("sim_node", "drive_node", "analysis_node", "viz_node")
 SPEED_RAD_S = 160.0
-POLE_PAIRS = 2
 SETPOINT_HZ = SPEED_RAD_S * POLE_PAIRS / (2 * math.pi)
-MAX_HZ, ACCEL_S, DECEL_S = 60.0, 10.0, 10.0  # the shipped drive
 JOINT_RATE_HZ = 200.0  # the shipped joint_state_rate_hz
 RSS_PERIOD_S = 5.0
 STORM_RATE_HZ = 1000.0
 _STORM_SPIN_EVERY = 20
-#: slack on the ramp check: stamps are rounded to the ns and the drive steps on whole ticks
-RAMP_TOLERANCE = 1e-6
 
 
 def _params(tmp: Path) -> Path:
@@ -58,39 +58,33 @@ def _params(tmp: Path) -> Path:
 
 
 class Probe:
-    """The benchmark's node: clock, joint_states stamps, supply, diagnostics, setpoints."""
+    """The benchmark's subscriptions on a TwinClient's node: clock, joint_states stamps, supply,
+    diagnostics; and a plain volatile setpoint publisher."""
 
-    def __init__(self):
-        import rclpy
+    def __init__(self, client):
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64
 
-        from conveyor_twin.nodes.client import TwinClient
-
-        self.node = rclpy.create_node("soak_probe")
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.client = TwinClient(self.node, self.executor, timeout_s=60.0)
+        self.client = client
         self.clock = []  # (wall s, sim s)
         self.joints = []  # stamps
         self.supply = []  # (stamp, w_ss)
         self.sim = {}  # last sim_node diagnostics values
         self.drive = {}
-        n = self.node
+        n = client.node
         n.create_subscription(
             Clock,
-            "/clock",
-            lambda m: self.clock.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)),
+            I.CLOCK,
+            lambda m: self.clock.append((time.monotonic(), I.seconds(m.clock))),
             1000,
         )
         n.create_subscription(
             JointState,
-            "joint_states",
-            lambda m: self.joints.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9),
+            I.JOINT_STATES,
+            lambda m: self.joints.append(I.seconds(m.header.stamp)),
             1000,
         )
         latched = QoSProfile(
@@ -100,102 +94,86 @@ class Probe:
         )
         n.create_subscription(
             JointState,
-            "drive/motor_supply",
-            lambda m: self.supply.append(
-                (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.velocity[0])
-            ),
+            I.MOTOR_SUPPLY,
+            lambda m: self.supply.append((I.seconds(m.header.stamp), m.velocity[0])),
             latched,
         )
-        n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
-        self.setpoints = n.create_publisher(Float64, "drive/frequency_setpoint", 10)  # volatile
+        n.create_subscription(DiagnosticArray, I.DIAGNOSTICS, self._on_diagnostics, 100)
+        self.setpoints = n.create_publisher(Float64, I.FREQUENCY_SETPOINT, 10)  # volatile
         self.Float64 = Float64
 
     def _on_diagnostics(self, msg):
         for s in msg.status:
             values = {kv.key: kv.value for kv in s.values}
             node = s.name.split(":")[0].split("/")[-1]  # "/ns/node: what" -> node
-            if node == "sim_node":
+            if node == I.SIM_NODE:
                 self.sim = values
-            elif node == "drive_node":
+            elif node == I.DRIVE_NODE:
                 self.drive = values
 
     def spin_for(self, seconds: float) -> None:
         self.client.spin_until(lambda: False, seconds)
 
-    def close(self):
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
 
-
-def _family(up: subprocess.Popen) -> dict[str, object]:
-    import psutil
-
-    found = {}
-    for child in psutil.Process(up.pid).children():
-        cmd = " ".join(child.cmdline())
-        for name in NODES:
-            if f"conveyor_twin.nodes.{name}" in cmd:
-                found[name] = child
-    return found
-
-
-def _rss_slopes(samples: dict[str, list[tuple[float, float]]]) -> dict[str, dict[str, float]]:
-    out = {}
-    for name, pts in samples.items():
-        pts = pts[len(pts) // 5 :]  # after the start-up (JIT, first allocations)
-        if len(pts) < 3:
-            continue
-        t, rss = np.array(pts).T
-        slope = np.polyfit(t / 60.0, rss / 1024.0, 1)[0]
-        out[name] = {
-            "rss_mib_end": round(float(rss[-1]) / 2**20, 1),
-            "rss_slope_kib_per_min": round(float(slope), 1),
-        }
-    return out
-
-
-def _rtf_per_minute(clock: list[tuple[float, float]], t0: float, t1: float) -> list[float]:
-    out = []
-    pts = np.array([c for c in clock if t0 <= c[0] <= t1])
-    start = t0
-    while start + 60.0 <= t1 + 1e-9 and len(pts):
-        seg = pts[(pts[:, 0] >= start) & (pts[:, 0] <= start + 60.0)]
-        if len(seg) > 1:
-            out.append(round(float((seg[-1, 1] - seg[0, 1]) / (seg[-1, 0] - seg[0, 0])), 4))
-        start += 60.0
-    if not out and len(pts) > 1:  # a run shorter than a minute: its one figure
-        out.append(round(float((pts[-1, 1] - pts[0, 1]) / (pts[-1, 0] - pts[0, 0])), 4))
-    return out
-
-
-def _ramp_check(supply: list[tuple[float, float]]) -> dict[str, float]:
-    """Largest output-frequency rate between consecutive supply samples, against the ramps."""
-    s = sorted(set(supply))
-    t = np.array([p[0] for p in s])
-    f = np.array([p[1] for p in s]) * POLE_PAIRS / (2 * math.pi)
-    dt, df = np.diff(t), np.diff(f)
-    limit_up, limit_down = MAX_HZ / ACCEL_S, MAX_HZ / DECEL_S
-    ok = dt > 0
-    rising = df[ok] / dt[ok]
-    worst_up = float(rising.max()) if rising.size else 0.0
-    worst_down = float(-rising.min()) if rising.size else 0.0
-    broken = int(
-        np.sum(df[ok] > limit_up * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
-        + np.sum(-df[ok] > limit_down * dt[ok] * (1 + RAMP_TOLERANCE) + 1e-9)
-        + np.sum(np.abs(df[~ok]) > 1e-9)
-    )  # a change without simulation time passing
+def _soak(probe: Probe, up: subprocess.Popen, minutes: float) -> dict:
+    """Memory, real-time factor, slips and dropped samples over ``minutes`` of steady running."""
+    nodes = node_processes(up.pid, [name for name, _ in NODES])
+    rss: dict[str, list[tuple[float, float]]] = {n: [] for n in nodes}
+    sim0 = dict(probe.sim)
+    soak0 = time.monotonic()
+    joints0 = len(probe.joints)
+    next_rss = soak0
+    while time.monotonic() < soak0 + 60.0 * minutes:
+        if time.monotonic() >= next_rss:
+            for name, proc in nodes.items():
+                rss[name].append((time.monotonic() - soak0, proc.memory_info().rss))
+            next_rss += RSS_PERIOD_S
+        probe.spin_for(0.2)
+    soak1 = time.monotonic()
+    stamps = np.array(probe.joints[joints0:])
+    expected = int(round((stamps.max() - stamps.min()) * JOINT_RATE_HZ)) + 1 if len(stamps) else 0
+    sim1 = dict(probe.sim)
     return {
-        "samples": int(len(s)),
-        "max_rise_hz_s": round(worst_up, 4),
-        "max_fall_hz_s": round(worst_down, 4),
-        "limit_rise_hz_s": limit_up,
-        "limit_fall_hz_s": limit_down,
-        "violations": broken,
+        "rss": rss_slopes(rss),
+        "real_time_factor_per_minute": rtf_per_minute(probe.clock, soak0, soak1),
+        "slipped_s": round(float(sim1["slipped_s"]) - float(sim0["slipped_s"]), 3),
+        "chunk_overruns": int(sim1["chunk_overruns"]) - int(sim0["chunk_overruns"]),
+        "motor_supply_losses": int(sim1["motor_supply_losses"]) - int(sim0["motor_supply_losses"]),
+        "joint_states_received": int(len(stamps)),
+        "joint_states_dropped": max(0, expected - len(stamps)),
+    }
+
+
+def _storm(probe: Probe, storm_s: float) -> dict:
+    """Random setpoints at STORM_RATE_HZ for ``storm_s``: the drive's ramps and the clock."""
+    sim0 = dict(probe.sim)
+    supply0 = len(probe.supply)
+    storm0 = time.monotonic()
+    sent, rng = 0, random.Random(11)
+    while time.monotonic() < storm0 + storm_s:
+        probe.setpoints.publish(probe.Float64(data=rng.uniform(0.0, MAX_HZ)))
+        sent += 1
+        if sent % _STORM_SPIN_EVERY == 0:  # spinning after every message would cap the rate
+            probe.client.executor.spin_once(timeout_sec=0.0)
+        time.sleep(max(0.0, storm0 + sent / STORM_RATE_HZ - time.monotonic()))
+    storm1 = time.monotonic()
+    probe.spin_for(1.0)
+    clock = [c for c in probe.clock if storm0 <= c[0] <= storm1]
+    sim1 = dict(probe.sim)
+    return {
+        "setpoints_sent": sent,
+        "rate_hz": round(sent / (storm1 - storm0), 1),
+        "ramp": ramp_check(probe.supply[supply0:]),
+        "drive_state": probe.drive.get("state", ""),
+        "drive_fault": probe.drive.get("fault", ""),
+        "real_time_factor": rtf_per_minute(clock, storm0, storm1),
+        "slipped_s": round(float(sim1["slipped_s"]) - float(sim0["slipped_s"]), 3),
+        "clock_monotonic": bool(np.all(np.diff([c[1] for c in clock]) >= 0.0)),
     }
 
 
 def run(minutes: float, storm_s: float) -> dict:
-    import rclpy
+    from conveyor_twin.nodes.client import session
 
     tmp = Path(tempfile.mkdtemp(prefix="conveyor_soak_"))
     rrd = tmp / "soak.rrd"
@@ -218,69 +196,18 @@ def run(minutes: float, storm_s: float) -> dict:
         stderr=open(tmp / "up.err", "w"),
     )
     os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-    rclpy.init()
-    probe = Probe()
     result: dict = {"minutes": minutes, "storm_s": storm_s}
     try:
-        assert probe.client.trigger("drive/start").success
-        probe.client.send_setpoint(SETPOINT_HZ)
-        probe.spin_for(10.0)  # warm-up: discovery, JIT, the drive takes over
-        nodes = _family(up)
-        rss: dict[str, list[tuple[float, float]]] = {n: [] for n in nodes}
-        sim0 = dict(probe.sim)
-        soak0 = time.monotonic()
-        joints0 = len(probe.joints)
-        next_rss = soak0
-        while time.monotonic() < soak0 + 60.0 * minutes:
-            if time.monotonic() >= next_rss:
-                for name, proc in nodes.items():
-                    rss[name].append((time.monotonic() - soak0, proc.memory_info().rss))
-                next_rss += RSS_PERIOD_S
-            probe.spin_for(0.2)
-        soak1 = time.monotonic()
-        stamps = np.array(probe.joints[joints0:])
-        expected = (
-            int(round((stamps.max() - stamps.min()) * JOINT_RATE_HZ)) + 1 if len(stamps) else 0
-        )
-        sim1 = dict(probe.sim)
-        result["soak"] = {
-            "rss": _rss_slopes(rss),
-            "real_time_factor_per_minute": _rtf_per_minute(probe.clock, soak0, soak1),
-            "slipped_s": round(float(sim1["slipped_s"]) - float(sim0["slipped_s"]), 3),
-            "chunk_overruns": int(sim1["chunk_overruns"]) - int(sim0["chunk_overruns"]),
-            "motor_supply_losses": int(sim1["motor_supply_losses"])
-            - int(sim0["motor_supply_losses"]),
-            "joint_states_received": int(len(stamps)),
-            "joint_states_dropped": max(0, expected - len(stamps)),
-        }
-        supply0 = len(probe.supply)
-        storm0 = time.monotonic()
-        sent, rng = 0, random.Random(11)
-        while time.monotonic() < storm0 + storm_s:
-            probe.setpoints.publish(probe.Float64(data=rng.uniform(0.0, MAX_HZ)))
-            sent += 1
-            if sent % _STORM_SPIN_EVERY == 0:  # spinning after every message would cap the rate
-                probe.executor.spin_once(timeout_sec=0.0)
-            time.sleep(max(0.0, storm0 + sent / STORM_RATE_HZ - time.monotonic()))
-        storm1 = time.monotonic()
-        probe.spin_for(1.0)
-        clock = [c for c in probe.clock if storm0 <= c[0] <= storm1]
-        sim2 = dict(probe.sim)
-        result["storm"] = {
-            "setpoints_sent": sent,
-            "rate_hz": round(sent / (storm1 - storm0), 1),
-            "ramp": _ramp_check(probe.supply[supply0:]),
-            "drive_state": probe.drive.get("state", ""),
-            "drive_fault": probe.drive.get("fault", ""),
-            "real_time_factor": _rtf_per_minute(clock, storm0, storm1),
-            "slipped_s": round(float(sim2["slipped_s"]) - float(sim1["slipped_s"]), 3),
-            "clock_monotonic": bool(np.all(np.diff([c[1] for c in clock]) >= 0.0)),
-        }
+        with session(timeout_s=60.0, name="soak_probe") as client:
+            probe = Probe(client)
+            assert client.trigger(I.DRIVE_SERVICES["start"]).success
+            client.send_setpoint(SETPOINT_HZ)
+            probe.spin_for(10.0)  # warm-up: discovery, JIT, the drive takes over
+            result["soak"] = _soak(probe, up, minutes)
+            result["storm"] = _storm(probe, storm_s)
         result["recording_bytes"] = rrd.stat().st_size if rrd.exists() else 0
         result["load_average"] = os.getloadavg()
     finally:
-        probe.close()
-        rclpy.try_shutdown()
         up.send_signal(signal.SIGINT)
         result["up_exit_status"] = up.wait(timeout=120)
     return result
