@@ -1,11 +1,11 @@
 """Two twins on one ROS domain, each `conveyor-twin up --namespace`, driven and recorded apart.
 
-One pair of twins for the module (twin_pair.py; real processes, real DDS): /line_a and /line_b, each with its
-own clock (/line_a/clock, /line_b/clock; no /clock at the root). The tests drive them to different
-setpoints with the CLI, check that each twin's status and camera follow its own drive and that
-no clock ever goes backwards, then exercise every client verb on /line_a (ending with sim/reset,
-which sets that clock back on purpose) and record /line_b to a rosbag2 bag read back with a
-reader that did not write it (mcap-ros2-support; the writer is rosbags).
+One pair of twins for the module (twin_pair.py; real processes, real DDS): /line_a and /line_b,
+each with its own clock (/line_a/clock, /line_b/clock; no /clock at the root). The tests drive
+them to different setpoints with the CLI, check that each twin's status and camera follow its own
+drive and that no clock ever goes backwards, then exercise every client verb on /line_a (ending
+with sim/reset, which sets that clock back on purpose) and record /line_b to a rosbag2 bag read
+back with a reader that did not write it (mcap-ros2-support; the writer is rosbags).
 """
 
 import json
