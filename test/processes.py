@@ -48,3 +48,11 @@ def node_process(name: str, log_dir: Path, env: dict, *overrides: str, timeout_s
         log.close()
         text = (log_dir / f"{name}.log").read_text()
         assert "Traceback" not in text, text
+
+
+def run_captured(args: list[str], env: dict | None, timeout_s: float, cwd: Path = ROOT):
+    """Run ``args`` to its end with its stdout and stderr captured as text; the
+    CompletedProcess."""
+    return subprocess.run(
+        args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout_s
+    )
