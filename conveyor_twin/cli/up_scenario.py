@@ -47,7 +47,7 @@ class StagedScenario:
 
     def _play(self) -> None:
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
+        from conveyor_twin.nodes.executor import InlineExecutor
         from rclpy.signals import SignalHandlerOptions
 
         from conveyor_twin.nodes.client import TwinClient, TwinUnreachable
@@ -61,7 +61,7 @@ class StagedScenario:
         node = rclpy.create_node(
             "scenario_player", namespace=self.namespace or "/", context=context
         )
-        executor = SingleThreadedExecutor(context=context)
+        executor = InlineExecutor(context=context)
         executor.add_node(node)
         try:
             client = TwinClient(node, executor, timeout_s=PLAYER_TIMEOUT_S)

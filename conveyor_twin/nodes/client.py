@@ -148,7 +148,7 @@ def session(
 ) -> Iterator[TwinClient]:
     """rclpy context + a short-lived node in ``namespace`` for one command (no signal handlers)."""
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+    from conveyor_twin.nodes.executor import InlineExecutor
     from rclpy.signals import SignalHandlerOptions
 
     context = rclpy.Context()
@@ -157,7 +157,7 @@ def session(
         node = rclpy.create_node(
             f"{name}_{os.getpid()}", namespace=namespace or "/", context=context
         )
-        executor = SingleThreadedExecutor(context=context)
+        executor = InlineExecutor(context=context)
         executor.add_node(node)
         try:
             yield TwinClient(node, executor, timeout_s)
