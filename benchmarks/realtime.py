@@ -2,7 +2,7 @@
 them.
 
     .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--with-viz]
-        [--real-time-factor F] [--json]
+        [--real-time-factor F] [--presynchronised] [--json]
 
 ``--with-viz`` adds the visualisation node, recording to a temporary .rrd file (its default
 decimation), to measure what the viewer costs the twin. ``--real-time-factor 0`` measures the
@@ -18,12 +18,19 @@ the CPU each node used (psutil), in cores (1.0 = one core busy), the analysis no
 record restarts during the window (a restart means lost samples) and the median (and spread) of
 the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time
 after the setpoint was sent.
+
+``--presynchronised`` starts the twin at the working point instead (sim_node's
+``initial_synchronous_speed_rad_s`` 160 rad/s, drive_node's ``initial_frequency_hz`` 50.93 Hz, in
+a copy of the parameters file): after a ramp from rest the estimates' stretch is still in the
+vibrators' pull-in, whose course a few milliseconds of difference in the ramp shift, so only a
+settled machine shows whether fast-forward and real time estimate the same.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import random
 import signal
@@ -48,6 +55,24 @@ SETTLED_S = 20.0
 ESTIMATES_S = 10.0
 
 
+def _presynchronised_copy(params_file: str | None, directory: str) -> str:
+    """A copy of ``params_file`` (default: the shipped one) that starts at the working point."""
+    import yaml
+
+    from conveyor_twin.params.spec import default_params_path
+
+    source = Path(params_file) if params_file else default_params_path()
+    values = yaml.safe_load(source.read_text())
+    pole_pairs = values["drive_node"]["ros__parameters"]["pole_pairs"]
+    values["drive_node"]["ros__parameters"]["initial_frequency_hz"] = SETPOINT_HZ
+    values["sim_node"]["ros__parameters"]["initial_synchronous_speed_rad_s"] = (
+        2.0 * math.pi * SETPOINT_HZ / pole_pairs
+    )
+    out = Path(directory) / "presynchronised.yaml"
+    out.write_text(yaml.safe_dump(values))
+    return str(out)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -66,6 +91,11 @@ def main(argv=None) -> int:
         help="sim_node's real_time_factor for the run (0: as fast as possible; "
         "default: the shipped value)",
     )
+    parser.add_argument(
+        "--presynchronised",
+        action="store_true",
+        help="start at the working point (vibrators at speed, drive running) instead of at rest",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
 
@@ -80,9 +110,13 @@ def main(argv=None) -> int:
     from conveyor_twin.nodes import interface as I
     from conveyor_twin.nodes.client import session
 
-    log = open(os.devnull, "w")
-    params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
     import tempfile
+
+    log = open(os.devnull, "w")
+    params_file = args.params
+    if args.presynchronised:
+        params_file = _presynchronised_copy(params_file, tempfile.mkdtemp())
+    params = [] if params_file is None else ["--params", os.path.abspath(params_file)]
 
     viz = (
         ["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")]
@@ -207,6 +241,7 @@ def main(argv=None) -> int:
         "camera_record_restarts": (int(camera[-1]["record_restarts"]) - restarts0)
         if camera
         else None,
+        "presynchronised": args.presynchronised,
         "estimates_after_s": [SETTLED_S, SETTLED_S + ESTIMATES_S],
         "motor_supply_losses": int(last.get("motor_supply_losses", -1)),
         "vibration_estimates": len(vibration),
