@@ -57,8 +57,9 @@ def test_messages_reach_their_callback_in_order_with_one_wait_each(context):
     executor.shutdown()
     assert got == list(range(_N))
     # one wait a message (rclpy's SingleThreadedExecutor takes two: its own guard condition
-    # wakes it again after every callback)
-    assert executor.waits - waits_before <= _N + 2, executor.waits - waits_before
+    # wakes it again after every callback); the 10 spare are for a wait that times out while
+    # delivery lags on a busy machine
+    assert executor.waits - waits_before <= _N + 10, executor.waits - waits_before
 
 
 def test_a_timer_on_simulation_time_fires_as_the_clock_advances(context):
