@@ -45,7 +45,10 @@ class _Plan:
     services: dict = field(default_factory=dict)
     guards: dict = field(default_factory=dict)  # the nodes' guard conditions
     waitables: list = field(default_factory=list)
-    own_guards: tuple = ()  # the executor's guard and SIGINT guard
+    #: (the wait set's add method, handle) of every entity but the waitables, resolved once:
+    #: a wake-up then adds them without a property lookup each
+    adds: list = field(default_factory=list)
+    wake_pointer: int = 0  # the executor's own guard: the plan is to be made anew
 
 
 def _timeout_ns(timeout_sec) -> int:
@@ -94,7 +97,7 @@ class InlineExecutor(Executor):
         for pointer, gc in plan.guards.items():
             if pointer in guards and gc.callback is not None:
                 self._call(gc.callback)
-        if plan.own_guards[0].handle.pointer in guards:
+        if plan.wake_pointer in guards:
             self._drop_plan()
             return
         try:
@@ -117,16 +120,8 @@ class InlineExecutor(Executor):
     @staticmethod
     def _fill(plan: _Plan, ws) -> None:
         ws.clear_entities()
-        for pointer_map, add in (
-            (plan.subscriptions, ws.add_subscription),
-            (plan.timers, ws.add_timer),
-            (plan.clients, ws.add_client),
-            (plan.services, ws.add_service),
-        ):
-            for entity in pointer_map.values():
-                add(entity.handle)
-        for gc in (*plan.guards.values(), *plan.own_guards):
-            ws.add_guard_condition(gc.handle)
+        for add, handle in plan.adds:
+            add(handle)
         for waitable in plan.waitables:
             waitable.add_to_wait_set(ws)
 
@@ -169,9 +164,20 @@ class InlineExecutor(Executor):
         except InvalidHandle:
             handles.close()
             return None
-        plan = _Plan(handles, wait_set, waitables=waitables, own_guards=own)
+        plan = _Plan(handles, wait_set, waitables=waitables)
         for kind, entities in kinds.items():
             getattr(plan, kind).update((e.handle.pointer, e) for e in entities)
+        add_of = {
+            "subscriptions": wait_set.add_subscription,
+            "timers": wait_set.add_timer,
+            "clients": wait_set.add_client,
+            "services": wait_set.add_service,
+            "guards": wait_set.add_guard_condition,
+        }
+        plan.adds = [(add_of[kind], e.handle) for kind, es in kinds.items() for e in es]
+        # and the executor's own guard and SIGINT guard
+        plan.adds += [(wait_set.add_guard_condition, gc.handle) for gc in own]
+        plan.wake_pointer = self._guard.handle.pointer
         self._plan = plan
         return plan
 
@@ -250,6 +256,8 @@ class InlineExecutor(Executor):
             raise task.exception()
 
     def _run_tasks(self) -> None:
+        if not self._tasks:  # the usual wake-up: no lock, no list (a new task wakes the guard)
+            return
         with self._tasks_lock:
             tasks = [t for t, _, _ in self._tasks]
         for task in tasks:
