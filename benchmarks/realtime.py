@@ -19,10 +19,10 @@ record restarts during the window (a restart means lost samples) and the median 
 the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time
 after the setpoint was sent.
 
-``--presynchronised`` starts the twin at the working point instead (sim_node's
-``initial_synchronous_speed_rad_s`` 160 rad/s, drive_node's ``initial_frequency_hz`` 50.93 Hz, in
-a copy of the parameters file): after a ramp from rest the estimates' stretch is still in the
-vibrators' pull-in, whose course a few milliseconds of difference in the ramp shift, so only a
+``--presynchronised`` starts the twin at the working point instead (a scenario whose ``start``
+is the drive at 50.93 Hz, so ``up`` starts the vibrators at 160 rad/s with the drive running):
+after a ramp from rest the estimates' stretch is still in the vibrators' pull-in, whose course a
+few milliseconds of difference in the ramp shift, so only a
 settled machine shows whether fast-forward and real time estimate the same.
 """
 
@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import random
 import signal
@@ -55,21 +54,11 @@ SETTLED_S = 20.0
 ESTIMATES_S = 10.0
 
 
-def _presynchronised_copy(params_file: str | None, directory: str) -> str:
-    """A copy of ``params_file`` (default: the shipped one) that starts at the working point."""
-    import yaml
-
-    from conveyor_twin.params.spec import default_params_path
-
-    source = Path(params_file) if params_file else default_params_path()
-    values = yaml.safe_load(source.read_text())
-    pole_pairs = values["drive_node"]["ros__parameters"]["pole_pairs"]
-    values["drive_node"]["ros__parameters"]["initial_frequency_hz"] = SETPOINT_HZ
-    values["sim_node"]["ros__parameters"]["initial_synchronous_speed_rad_s"] = (
-        2.0 * math.pi * SETPOINT_HZ / pole_pairs
-    )
+def _presynchronised_scenario(directory: str) -> str:
+    """A scenario that only starts the twin at the working point (``up --scenario`` then sets
+    the nodes' initial speed and frequency as for any scenario's ``start``)."""
     out = Path(directory) / "presynchronised.yaml"
-    out.write_text(yaml.safe_dump(values))
+    out.write_text(f"name: working point\nstart: {{drive_hz: {SETPOINT_HZ}}}\nduration_s: 0.1\n")
     return str(out)
 
 
@@ -113,10 +102,12 @@ def main(argv=None) -> int:
     import tempfile
 
     log = open(os.devnull, "w")
-    params_file = args.params
-    if args.presynchronised:
-        params_file = _presynchronised_copy(params_file, tempfile.mkdtemp())
-    params = [] if params_file is None else ["--params", os.path.abspath(params_file)]
+    params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
+    start = (
+        ["--scenario", _presynchronised_scenario(tempfile.mkdtemp())]
+        if args.presynchronised
+        else ["--idle"]
+    )
 
     viz = (
         ["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")]
@@ -127,7 +118,7 @@ def main(argv=None) -> int:
     # own TCP ports (Modbus, Rerun): twins of tests running beside it use the shipped ones
     ports = ["--port-offset", str(random.randint(100, 900))]
     up = subprocess.Popen(
-        [sys.executable, "-m", "conveyor_twin.cli.main", "up", "--idle", *viz, *params, *ports],
+        [sys.executable, "-m", "conveyor_twin.cli.main", "up", *start, *viz, *params, *ports],
         cwd=ROOT,
         stdout=log,
         stderr=subprocess.STDOUT,
