@@ -14,6 +14,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 
 import pytest
 import yaml
@@ -54,6 +55,18 @@ def test_a_second_twin_of_the_same_name_is_refused_in_one_line(twins):
     assert one_line(run.stderr).startswith(
         "conveyor-twin up: error: /line_a/sim_node is already on the graph"
     )
+    assert f"run by conveyor-twin up pid {twins.ups['/line_a'].pid} on this machine" in run.stderr
+
+
+def test_the_graph_look_finds_a_twin_by_its_sim_node_without_the_lock(twins):
+    # the look for a twin up did not start here (another host, ros2 run); 6 s for discovery
+    code = (
+        "from conveyor_twin.cli.up_graph import twin_on_graph\n"
+        "print(twin_on_graph('/line_b', (6.0, 6.0)), twin_on_graph('/line_c', (1.0, 1.0)))\n"
+    )
+    run = run_captured([sys.executable, "-c", code], twins.env, 60)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["/line_b/sim_node", "None"]
 
 
 def test_two_twins_follow_their_own_drives_on_their_own_clocks(twins):

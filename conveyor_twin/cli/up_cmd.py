@@ -24,10 +24,11 @@ from conveyor_twin import lifetime
 from conveyor_twin.cli import dds_scope
 from conveyor_twin.cli.common import positive_float, ros_namespace
 from conveyor_twin.cli.up_children import Child, exit_text, stop_children
-from conveyor_twin.cli.up_graph import hints, twin_on_graph
+from conveyor_twin.cli.up_graph import TwinClaim, hints, twin_on_graph
 from conveyor_twin.cli.up_nodes import NODES, node_command, twin_ports
 from conveyor_twin.cli.up_scenario import DEMO, prepare_scenario
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.nodes import interface as I
 
 _POLL_S = 0.2
 
@@ -128,17 +129,32 @@ def run(args) -> int:
     user_environ = dict(os.environ)
     # up's own graph look-up and scenario player talk DDS as its nodes do
     os.environ.update(env)
-    running = twin_on_graph(args.namespace)
+    claim = TwinClaim(args.namespace, os.environ)
+    holder = claim.claim()
+    running = (
+        I.fully_qualified(args.namespace, I.SIM_NODE)
+        if holder is not None
+        else twin_on_graph(args.namespace)
+    )
     if running is not None:
         if staged is not None:
             staged.stop()
+        claim.release()
+        by = f", run by conveyor-twin up pid {holder} on this machine" if holder else ""
         print(
             f"conveyor-twin up: error: {running} is already on the graph (ROS_DOMAIN_ID="
-            f"{os.environ.get('ROS_DOMAIN_ID', '0')}): start this twin in another namespace "
+            f"{os.environ.get('ROS_DOMAIN_ID', '0')}{by}): start this twin in another namespace "
             "(--namespace NS) or stop that one",
             file=sys.stderr,
         )
         return 2
+    try:
+        return _run_twin(args, env, params, ports, staged, dds_note, user_environ)
+    finally:
+        claim.release()
+
+
+def _run_twin(args, env, params, ports, staged, dds_note, user_environ) -> int:
     stop_requested: list[str] = []
 
     def on_signal(signum, frame):
