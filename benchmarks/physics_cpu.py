@@ -5,7 +5,14 @@ for a core, and the wall time measures the load. The process's own CPU time does
 waits, so two versions run in turn compare better. Pre-synchronised start at the supply given,
 JIT warm-up, then one run of --duration simulated seconds with the default numerics.
 
+``--paced`` integrates as sim_node does at real time instead: chunks of --chunk simulated s, each
+started on a wall-clock schedule (real-time factor 1) with the process asleep in between. The CPU
+time per simulated second then includes what the host charges for work that comes in short bursts
+(on this project's 2-core machine about twice the continuous figure: the core runs slower after
+sleeping), which is what the live twin pays.
+
     .venv/bin/python benchmarks/physics_cpu.py --feed-mass 1 --omega-ss 160 --duration 30
+    .venv/bin/python benchmarks/physics_cpu.py --duration 10 --paced
 """
 
 from __future__ import annotations
@@ -23,12 +30,23 @@ def main(argv=None) -> int:
     ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
     ap.add_argument("--omega-ss", type=float, default=160.0, help="synchronous speed, rad/s")
     ap.add_argument("--duration", type=float, default=30.0, help="simulated s (default 30)")
+    ap.add_argument(
+        "--paced", action="store_true", help="in chunks on a real-time schedule, as sim_node"
+    )
+    ap.add_argument(
+        "--chunk", type=float, default=0.01, help="simulated s per paced chunk (default 0.01)"
+    )
     args = ap.parse_args(argv)
     sim = Simulation({"feed_mass_kg": args.feed_mass})
     sim.presynchronise(args.omega_ss, 0.9 * args.omega_ss)
     sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    sim.advance(args.duration, 1e-3)
+    if args.paced:
+        for n in range(1, int(round(args.duration / args.chunk)) + 1):
+            sim.advance(args.chunk, 1e-3)
+            time.sleep(max(0.0, wall0 + n * args.chunk - time.perf_counter()))
+    else:
+        sim.advance(args.duration, 1e-3)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     print(
         json.dumps(
@@ -36,6 +54,7 @@ def main(argv=None) -> int:
                 "feed_mass_kg": args.feed_mass,
                 "omega_ss_rad_s": args.omega_ss,
                 "duration_s": args.duration,
+                "paced_chunk_s": args.chunk if args.paced else None,
                 "cpu_s": cpu,
                 "wall_s": wall,
                 "cpu_real_time_factor": args.duration / cpu,

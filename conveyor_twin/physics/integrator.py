@@ -131,7 +131,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
 
 
 @kernel
-def _machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
+def machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
     """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
     ``trig0`` holds cos/sin of the angles at the step's start (``exact_trig``)."""
     for i in range(N_MACHINE):
@@ -189,7 +189,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
         # would then not repeat the unsplit run bit for bit. The cos/sin of the angles there serve
         # the surface and the next machine step alike.
         if step >= 0:
-            _machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
+            machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
         exact_trig(s, trig0)
         surface_from_trig(
             s[X],

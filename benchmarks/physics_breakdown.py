@@ -1,0 +1,171 @@
+"""Where a machine step of the default (multirate) physics spends its time, and how often the feed
+flies: the figures that decide which speed-up can pay.
+
+From a pre-synchronised start at the supply given, settled for --settle simulated s:
+
+* **parts**: each piece of one machine step of ``integrator.run_multirate``, timed alone in a
+  compiled loop on the settled state (ns per machine step, the best of --repeats): the machine's
+  RK4 step, cos/sin of its angles and the surface under the columns, the surface heights across
+  the step, their rates (contact steps only), and the feed's ``contact_substeps`` RK4 sub-steps
+  (contact steps only).
+* **flight**: over --window simulated s recorded at every step, the share of steps in which the
+  whole feed is apart from the trough and from itself at both ends of the step (then the step can
+  be exact free flight), and the same share per column. Judged from positions only, without the
+  margin ``feed_stays_free`` adds, so it is an upper bound of the exact-flight steps.
+
+A step then costs about machine + trig_surface + heights + (1 - flight) (rates + feed_substeps).
+
+    .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 1 --omega-ss 160
+    .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 4 --omega-ss 150   # resting feed
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+from numba import njit
+
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.feed import feed_constants, surface_from_trig
+from conveyor_twin.physics.feed_step import feed_rk4
+from conveyor_twin.physics.integrator import machine_rk4
+from conveyor_twin.physics.kernel import KERNEL_OPTIONS
+from conveyor_twin.physics.machine import machine_constants, machine_parameters
+from conveyor_twin.physics.rk4 import RK4_STAGES
+from conveyor_twin.physics.simulation import presynchronised, surface_under_columns
+from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
+from conveyor_twin.physics.trig import exact_trig
+from conveyor_twin.physics.workspace import (
+    N_FEED,
+    N_SURF,
+    N_TRIG,
+    N_W,
+    TRIG_C_ALPHA,
+    TRIG_S_ALPHA,
+    W_Y,
+)
+
+PARTS = ("machine", "trig_surface", "heights", "rates", "feed_substeps")
+_OPTIONS = {k: v for k, v in KERNEL_OPTIONS.items() if k != "inline"}
+
+
+@njit(**_OPTIONS)
+def _time_part(part, s, p, dt, n_sub, n):
+    """``n`` repetitions of one part of a machine step on the state ``s`` (its machine states
+    restored before each machine step); a checksum, so that nothing is optimised away."""
+    qdd = np.empty(L.N_Q)
+    km = np.empty((RK4_STAGES, L.N_MACHINE))
+    stage = np.empty(L.N_MACHINE)
+    trig0 = np.empty(N_TRIG)
+    trig = np.empty(N_TRIG)
+    surf0 = np.empty((N_SURF, L.N_COLUMNS))
+    surf1 = np.empty((N_SURF, L.N_COLUMNS))
+    samples = np.empty((2 * n_sub + 1, N_SURF, L.N_COLUMNS))
+    W = np.zeros(N_W)
+    mp = machine_parameters(p)
+    mc = machine_constants(p)
+    fc = feed_constants(p)
+    q_feed = np.zeros(3)
+    exact_trig(s, trig0)
+    ca, sa = trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA]
+    surface_from_trig(s[L.X], s[L.Y], ca, sa, s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf0)
+    surf1[:] = surf0
+    interpolate_heights(surf0, surf1, dt, n_sub, samples)
+    interpolate_rates(surf0, surf1, dt, n_sub, samples)
+    start = s.copy()
+    f = s[L.XI :]
+    total = 0.0
+    for _ in range(n):
+        if part == 0:
+            s[: L.N_MACHINE] = start[: L.N_MACHINE]
+            machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage, trig0, trig)
+        elif part == 1:
+            exact_trig(s, trig0)
+            ca, sa = trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA]
+            surface_from_trig(s[L.X], s[L.Y], ca, sa, s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf1)
+        elif part == 2:
+            interpolate_heights(surf0, surf1, dt, n_sub, samples)
+        elif part == 3:
+            interpolate_rates(surf0, surf1, dt, n_sub, samples)
+        else:
+            for i in range(N_FEED):
+                W[W_Y + i] = f[i]
+            for sub in range(n_sub):
+                feed_rk4(W, samples, 2 * sub, fc, dt / n_sub)
+        total += s[0] + surf1[1, 1] + samples[1, 1, 1] + W[W_Y]
+    return total
+
+
+def part_times_ns(sim, n: int, repeats: int) -> dict:
+    """ns per machine step of each of :data:`PARTS` (the best of ``repeats`` runs of ``n``)."""
+    out = {}
+    for part, name in enumerate(PARTS):
+        _time_part(part, sim.state.copy(), sim.p, sim.dt, sim.n_sub, 10)  # compile, warm up
+        best = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            _time_part(part, sim.state.copy(), sim.p, sim.dt, sim.n_sub, n)
+            best = min(best, time.perf_counter() - t0)
+        out[name] = best / n * 1e9
+    return out
+
+
+def flight_shares(sim, window_s: float) -> dict:
+    """Share of the steps of ``window_s`` in which the whole feed, and each column, is apart at
+    both ends of the step (positions only)."""
+    record = sim.advance(window_s, sim.dt)
+    surface, _ = surface_under_columns(record, sim.p)
+    eta = record.eta  # particle i is layer i // N_COLUMNS of column i % N_COLUMNS
+    below = np.concatenate([surface, eta[:, : -L.N_COLUMNS]], axis=1)
+    apart = eta - below > 0.0
+    column = np.stack([apart[:, k :: L.N_COLUMNS].all(axis=1) for k in range(L.N_COLUMNS)], axis=1)
+    step = column[1:] & column[:-1]
+    return {
+        "whole_feed": float(step.all(axis=1).mean()),
+        "per_column": [float(v) for v in step.mean(axis=0)],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
+    ap.add_argument("--omega-ss", type=float, default=160.0, help="synchronous speed, rad/s")
+    ap.add_argument("--settle", type=float, default=3.0, help="simulated s before measuring")
+    ap.add_argument("--window", type=float, default=0.3, help="simulated s for the flight share")
+    ap.add_argument("--steps", type=int, default=200_000, help="repetitions per timed part")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per part (best taken)")
+    args = ap.parse_args(argv)
+    sim = presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
+    sim.advance(args.settle, 1e-3)
+    parts = part_times_ns(sim, args.steps, args.repeats)
+    flight = flight_shares(sim, args.window)
+    contact = 1.0 - flight["whole_feed"]
+    step_ns = (
+        parts["machine"]
+        + parts["trig_surface"]
+        + parts["heights"]
+        + contact * (parts["rates"] + parts["feed_substeps"])
+    )
+    print(
+        json.dumps(
+            {
+                "feed_mass_kg": args.feed_mass,
+                "omega_ss_rad_s": args.omega_ss,
+                "contact_substeps": sim.n_sub,
+                "part_ns_per_step": {k: round(v, 1) for k, v in parts.items()},
+                "flight_share": flight,
+                "step_ns_estimate": round(step_ns, 1),
+                "real_time_factor_estimate": round(1e9 / step_ns * sim.dt, 2),
+                "load_average_1min": os.getloadavg()[0],
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
