@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +95,7 @@ def run(tmp_path_factory):
         "default": _viz(env, "viz_node", paths["default"]),
         "fast": _viz(env, "viz_fast", paths["fast"], "-p", "fast_topics:=true"),
     }
+    started = time.monotonic()
     try:
         twin = subprocess.run(
             [
@@ -117,6 +119,8 @@ def run(tmp_path_factory):
     for name, (code, err) in stopped.items():
         assert code == 0, f"{name}: exit {code}: {err}"
     truth = json.loads(twin.stdout.strip().splitlines()[-1])
+    # from the twin's start to the nodes' end: no sample reaches a node outside it
+    truth["wall_s"] = time.monotonic() - started
     return truth, {name: Recording(path) for name, path in paths.items()}
 
 
@@ -134,6 +138,16 @@ def test_every_documented_entity_is_recorded(run, which):
     assert set(E.TEMPORAL) <= rec.entities(), sorted(set(E.TEMPORAL) - rec.entities())
     assert set(E.STATIC) <= rec.static_entities()
     assert rec.blueprint_count >= 1  # the default layout travels with the recording
+
+
+def test_a_file_only_recording_is_sent_every_file_flush_period(run):
+    # save= alone: one chunk per entity every file_flush_period_s (2 s shipped), not every
+    # flush_period_s (0.2 s, for a watching viewer); the file sink keeps an index entry per chunk
+    truth, recordings = run
+    flushes = truth["wall_s"] / 2.0
+    for path in (E.TROUGH_X, E.FEED, E.TROUGH):
+        chunks = recordings["default"].chunk_count(path)
+        assert 1 <= chunks <= flushes + 2, (path, chunks, truth["wall_s"])
 
 
 def test_docs_name_every_entity():

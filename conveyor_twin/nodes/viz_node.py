@@ -53,6 +53,7 @@ class VizNode(TwinNode):
         # also with rerun_mode off: every request is judged (and refused naming the parameter)
         on_change(self, VIZ_PARAMS, self._update_params)
         outputs = parse_mode(self._p["rerun_mode"])
+        self._live = outputs.live
         self._recorder: TwinRecorder | None = None
         self._outputs = None
         if outputs.off:
@@ -152,9 +153,11 @@ class VizNode(TwinNode):
         self._subscribe(PolygonStamped, I.SPECTRUM, sensor, _polygon(r.on_spectrum))
         self._subscribe(PolygonStamped, I.CHARACTERISTIC, sensor, _polygon(r.on_characteristic))
         self._subscribe(DiagnosticArray, I.DIAGNOSTICS, sensor, self._on_diagnostics)
-        # flush on wall time, whatever the node's clock
+        # flush on wall time, whatever the node's clock; files alone need no latency, and fewer
+        # chunks keep the file sink's index (memory) and the file small
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(self._p["flush_period_s"], self._guard("flush", r.flush), clock=steady)
+        period = self._p["flush_period_s" if self._live else "file_flush_period_s"]
+        self.create_timer(period, self._guard("flush", r.flush), clock=steady)
         self._sim_parameters = SimParameters(
             self,
             self._sim_fqn,

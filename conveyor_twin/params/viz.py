@@ -120,9 +120,19 @@ RATE_PARAMS = (
     P(
         "flush_period_s",
         0.2,
-        "wall-clock period at which buffered samples are sent to Rerun",
+        "wall-clock period at which buffered samples are sent to Rerun while a viewer watches "
+        "(spawn, serve, connect)",
         0.01,
         10.0,
+    ),
+    P(
+        "file_flush_period_s",
+        2.0,
+        "wall-clock period at which buffered samples are sent to Rerun when every output is a "
+        "file (save=): each send is one chunk per entity, and a Rerun file sink keeps an index "
+        "entry of every chunk in memory until the file is closed",
+        0.01,
+        60.0,
     ),
     P(
         "velocity_average_window_s",

@@ -32,6 +32,10 @@ class Recording:
     def entities(self) -> set[str]:
         return set(self._temporal)
 
+    def chunk_count(self, entity: str) -> int:
+        """How many temporal chunks of ``entity`` the file holds."""
+        return len(self._temporal.get(entity, []))
+
     def static_entities(self) -> set[str]:
         return set(self._static)
 

@@ -52,6 +52,11 @@ class Outputs:
     def off(self) -> bool:
         return not (self.spawn or self.serve or self.connect or self.save)
 
+    @property
+    def live(self) -> bool:
+        """A viewer watches the recording as it is made (not only files)."""
+        return bool(self.spawn or self.serve or self.connect)
+
 
 def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
