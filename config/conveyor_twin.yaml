@@ -128,7 +128,7 @@ viz_node:
     analysis_rate_hz: 5.0  # highest rate of the spectrum and characteristic charts
     status_rate_hz: 2.0  # status text
     flush_period_s: 0.2  # wall-clock period at which buffered samples are sent to Rerun while a viewer watches (spawn, serve, connect)
-    file_flush_period_s: 2.0  # the same when every output is a file (save=): fewer, larger chunks keep the file sink's in-memory chunk index and the file small
+    file_flush_period_s: 2.0  # the same when every output is a file (save=): fewer, larger chunks keep the file sink's memory and the file small
     velocity_average_window_s: 1.0  # window of the moving average of the instantaneous feed velocity
     # --- Look
     displacement_magnification: 20.0  # factor on the vibration displacements in the schematic (shown on screen)

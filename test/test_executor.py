@@ -190,3 +190,35 @@ def test_an_entity_destroyed_between_two_spins_is_left_out_of_the_next_wait(cont
     _spin_until(executor, lambda: len(ticks) >= 5)
     executor.shutdown()
     assert list(node.subscriptions) == []
+
+
+def test_a_subscription_destroyed_by_another_callback_of_the_same_wake_up_is_not_called(context):
+    # BatchedInput drops its SPEC subscriptions in the first batch's callback: a SPEC message
+    # ready in the same wake-up must not be delivered after that (it would go back in time)
+    sender = rclpy.create_node("sender", context=context)
+    receiver = rclpy.create_node("receiver", context=context)
+    got = {"first": [], "second": []}
+    subs = {}
+
+    def on_first(msg):
+        got["first"].append(msg.data)
+        receiver.destroy_subscription(subs["second"])
+
+    subs["first"] = receiver.create_subscription(Int32, "first", on_first, 10)
+    subs["second"] = receiver.create_subscription(
+        Int32, "second", lambda m: got["second"].append(m.data), 10
+    )
+    pubs = {name: sender.create_publisher(Int32, name, 10) for name in got}
+    executor = InlineExecutor(context=context)
+    executor.add_node(receiver)
+    _spin_until(executor, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()))
+    for name, pub in pubs.items():
+        pub.publish(Int32(data=1))
+    time.sleep(0.5)  # both delivered: ready in one wait
+    waits = executor.waits
+    _spin_until(executor, lambda: got["first"])
+    for _ in range(5):
+        executor.spin_once(timeout_sec=0.05)
+    executor.shutdown()
+    assert executor.waits - waits >= 1
+    assert got == {"first": [1], "second": []}

@@ -140,7 +140,10 @@ def run(args) -> int:
         if staged is not None:
             staged.stop()
         claim.release()
-        by = f", run by conveyor-twin up pid {holder} on this machine" if holder else ""
+        by = ""
+        if holder is not None:  # -1: the holder had not written its pid yet
+            who = f"conveyor-twin up pid {holder}" if holder > 0 else "another conveyor-twin up"
+            by = f", run by {who} on this machine"
         print(
             f"conveyor-twin up: error: {running} is already on the graph (ROS_DOMAIN_ID="
             f"{os.environ.get('ROS_DOMAIN_ID', '0')}{by}): start this twin in another namespace "

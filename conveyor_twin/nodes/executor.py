@@ -15,7 +15,9 @@ Callbacks and tasks run in the spinning thread, one at a time, in rclpy's order 
 (timers, subscriptions, guard conditions, clients, services). A coroutine callback is run as a
 task, as rclpy does. Holding the handles defers a destruction until the next plan, so a wait
 never sees a freed entity; an entity whose destruction was asked for since the plan was made
-makes the plan anew before the next wait.
+makes the plan anew before the next wait. A callback that creates or destroys an entity ends the
+wake-up's serving there: the rest of what was ready is served from the new plan (still ready:
+messages stay queued, timers stay due), and nothing destroyed is called.
 """
 
 from __future__ import annotations
@@ -49,6 +51,9 @@ class _Plan:
     #: a wake-up then adds them without a property lookup each
     adds: list = field(default_factory=list)
     wake_pointer: int = 0  # the executor's own guard: the plan is to be made anew
+    #: an entity was created or destroyed since the plan was made: what is still to be served of
+    #: this wake-up waits for the next plan (a destroyed subscription's message is not delivered)
+    stale: bool = False
 
 
 def _timeout_ns(timeout_sec) -> int:
@@ -104,6 +109,11 @@ class InlineExecutor(Executor):
             self._serve(plan, ws)
         except InvalidHandle:
             self._drop_plan()
+
+    def wake(self) -> None:
+        if self._plan is not None:
+            self._plan.stale = True
+        super().wake()
 
     def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
         self.spin_once(timeout_sec)
@@ -189,12 +199,16 @@ class InlineExecutor(Executor):
     # --- serving what is ready ---------------------------------------------------------------
     def _serve(self, plan: _Plan, ws) -> None:
         for pointer in ws.get_ready_entities("timer"):
+            if plan.stale:
+                return
             timer = plan.timers.get(pointer)
             # rclpy's check: a cancelled timer can still be reported ready by rcl
             if timer is not None and timer.handle.is_timer_ready():
                 timer.handle.call_timer()
                 self._call(timer.callback)
         for pointer in ws.get_ready_entities("subscription"):
+            if plan.stale:
+                return
             sub = plan.subscriptions.get(pointer)
             if sub is None:
                 continue
@@ -203,14 +217,20 @@ class InlineExecutor(Executor):
                 with_info = sub._callback_type is Subscription.CallbackType.WithMessageInfo
                 self._call(sub.callback, *(taken if with_info else taken[:1]))
         for pointer in ws.get_ready_entities("client"):
+            if plan.stale:
+                return
             client = plan.clients.get(pointer)
             if client is not None:
                 self._answer(client)
         for pointer in ws.get_ready_entities("service"):
+            if plan.stale:
+                return
             service = plan.services.get(pointer)
             if service is not None:
                 self._respond(service)
         for waitable in plan.waitables:
+            if plan.stale:
+                return
             if waitable.is_ready(ws):
                 self._start(waitable.execute, waitable.take_data())
 

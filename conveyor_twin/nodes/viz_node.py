@@ -154,7 +154,7 @@ class VizNode(TwinNode):
         self._subscribe(PolygonStamped, I.CHARACTERISTIC, sensor, _polygon(r.on_characteristic))
         self._subscribe(DiagnosticArray, I.DIAGNOSTICS, sensor, self._on_diagnostics)
         # flush on wall time, whatever the node's clock; files alone need no latency, and fewer
-        # chunks keep the file sink's index (memory) and the file small
+        # chunks keep the file sink's memory and the file small
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         period = self._p["flush_period_s" if self._live else "file_flush_period_s"]
         self.create_timer(period, self._guard("flush", r.flush), clock=steady)

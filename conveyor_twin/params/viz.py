@@ -129,8 +129,8 @@ RATE_PARAMS = (
         "file_flush_period_s",
         2.0,
         "wall-clock period at which buffered samples are sent to Rerun when every output is a "
-        "file (save=): each send is one chunk per entity, and a Rerun file sink keeps an index "
-        "entry of every chunk in memory until the file is closed",
+        "file (save=): each send is one chunk per entity, and a Rerun file sink holds memory for "
+        "every chunk until the file is closed",
         0.01,
         60.0,
     ),
