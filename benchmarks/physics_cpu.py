@@ -22,6 +22,7 @@ import json
 import os
 import time
 
+from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.physics.simulation import Simulation
 
 
@@ -33,8 +34,12 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--paced", action="store_true", help="in chunks on a real-time schedule, as sim_node"
     )
+    shipped_chunk_s = next(p.default for p in SIM_PARAMS if p.name == "chunk_duration_s")
     ap.add_argument(
-        "--chunk", type=float, default=0.01, help="simulated s per paced chunk (default 0.01)"
+        "--chunk",
+        type=float,
+        default=shipped_chunk_s,
+        help=f"simulated s per paced chunk (default: sim_node's {shipped_chunk_s:g})",
     )
     args = ap.parse_args(argv)
     sim = Simulation({"feed_mass_kg": args.feed_mass})

@@ -56,7 +56,7 @@ sim_node:
     integrator: "multirate"  # 'multirate': machine RK4 + particle sub-steps; 'monolithic': one RK4 over all 92 states
     # --- Node
     real_time_factor: 1.0  # target simulated seconds per wall second (0 = as fast as possible)
-    chunk_duration_s: 0.01  # simulated time integrated per worker-thread chunk
+    chunk_duration_s: 0.02  # simulated time per worker-thread chunk: reaction time, burst length
     displacement_rate_hz: 1000.0  # rate (simulation time) of trough/displacement, eliminator/tau, feed/velocity
     joint_state_rate_hz: 200.0  # rate (simulation time) of joint_states
     particles_rate_hz: 200.0  # rate (simulation time) of feed/particles

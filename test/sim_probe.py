@@ -26,7 +26,7 @@ RATES = {
     "particles": _SHIPPED["particles_rate_hz"],
     "clock": _SHIPPED["clock_rate_hz"],
 }
-CHUNK_S = 0.01
+CHUNK_S = _SHIPPED["chunk_duration_s"]
 SENSOR = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
 #: every sample stream Probe.record_streams can record
 STREAMS = ("displacement", "tau", "feed_velocity", "joints", "particles")

@@ -19,7 +19,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = REPO / "launch" / "twin.launch.py"
 PACKAGE = "conveyor_twin"
-CLOCK_SOURCE = "sim_node"  # publishes /clock, so must not wait for it
+
 ARGUMENTS = {"params_file", "namespace", "use_viz", "rerun_mode"}
 
 
@@ -121,12 +121,13 @@ def test_every_node_executable_of_the_package_is_launched_and_nothing_else(
     assert all(kw["package"] == PACKAGE for kw in launched.values())
 
 
-def test_every_node_gets_the_params_file_and_the_clock_consumers_simulation_time(description):
+def test_every_node_gets_the_params_file_and_only_the_drive_follows_the_clock(description):
+    # analysis and viz take simulation time from their samples: no /clock wake-ups
     for executable, kw in nodes(description).items():
         params = kw["parameters"]
         assert params[0] == LaunchConfiguration("params_file"), executable
         overrides = {k: v for p in params[1:] for k, v in p.items()}
-        assert overrides.get("use_sim_time", False) is (executable != CLOCK_SOURCE), executable
+        assert overrides.get("use_sim_time", False) is (executable == "drive_node"), executable
 
 
 @pytest.mark.parametrize(

@@ -217,10 +217,10 @@ def test_pause_step_resume_set_rtf_and_reset_drive_the_right_simulation(twins):
     t1 = status(env, "/line_a")
     assert t1["sim_state"] == "paused" and t1["sim_time_s"] == pytest.approx(t0, abs=1e-9)
     assert status(env, "/line_b")["sim_state"] == "running"
-    stepped = ok(cli(env, "step", "--duration", "0.05", *ns))
-    assert "(5 chunks)" in stepped  # chunk_duration_s 0.01 (shipped)
+    stepped = ok(cli(env, "step", "--duration", "0.1", *ns))
+    assert "(5 chunks)" in stepped  # chunk_duration_s 0.02 (shipped)
     spin(twins, 1.5)
-    assert status(env, "/line_a")["sim_time_s"] == pytest.approx(t0 + 0.05, abs=1e-6)
+    assert status(env, "/line_a")["sim_time_s"] == pytest.approx(t0 + 0.1, abs=1e-6)
     run = cli(env, "set-rtf", "-1", *ns)
     assert run.returncode == 2 and "must be >= 0" in one_line(run.stderr)
     assert twins.client.get_parameters("/line_a/sim_node", ["real_time_factor"]) == {

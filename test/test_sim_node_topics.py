@@ -198,9 +198,12 @@ def test_published_samples_are_the_runners_bit_for_bit(sim):
     i, x, z = (np.array(c) for c in zip(*pairs))
     assert np.array_equal(x, q[i, L.X]) and np.array_equal(z, q[i, L.Y])
     core = sim.reference["record"]
-    # the runner's chunks are the unsplit core run, sample for sample
-    assert np.allclose(record.t, core.t[: len(record.t)], rtol=0, atol=1e-12)
-    assert np.array_equal(record.data, core.data[: len(record.t)])
+    # the runner's chunks are the unsplit core run, sample for sample (the runner stops at a
+    # whole chunk, at or after the core's end)
+    n = len(core.t)
+    assert len(record.t) >= n
+    assert np.allclose(record.t[:n], core.t, rtol=0, atol=1e-12)
+    assert np.array_equal(record.data[:n], core.data)
     joints = [
         (by_time[round(t * 1000)], pos, vel)
         for t, _, pos, vel in sim.recorded["joints"]

@@ -9,8 +9,10 @@ import sys
 
 from conveyor_twin.errors import ConfigError
 
-#: (executable module under conveyor_twin.nodes, runs on simulation time), the clock source first
-NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", True), ("viz_node", True))
+#: (executable module under conveyor_twin.nodes, follows /clock), the clock source first. Only the
+#: drive needs /clock (its ramp ticks on simulation time); analysis and viz take the time their
+#: samples carry, and a /clock subscription would wake them 100 times a second for nothing.
+NODES = (("sim_node", False), ("drive_node", True), ("analysis_node", False), ("viz_node", False))
 #: the twin's TCP ports, moved by --port-offset
 PORT_PARAMS = {
     "drive_node": ("modbus_port",),

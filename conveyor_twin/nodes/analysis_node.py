@@ -5,9 +5,13 @@ Subscribes ``trough/displacement`` and ``feed/particles`` (sensor-data QoS) unti
 sim_node sends their batched twins (``nodes/batched.BatchedInput``), and
 ``drive/output_frequency``; publishes ``analysis/vibration``, ``analysis/transport_velocity``,
 ``analysis/spectrum`` after every window, ``analysis/characteristic`` while a ramp-down is being
-measured (latched), and ``/diagnostics``. Outputs are stamped with the node clock (simulation time
-under use_sim_time); /diagnostics is STALE while simulation time stands still
-(``clock_timeout_s``).
+measured (latched), and ``/diagnostics``.
+
+Simulation time is what the samples carry: outputs (and the drive frequencies it hears) are stamped
+with the time of the newest sample received, and /diagnostics is STALE while that time stands still
+(``clock_timeout_s``). The node needs no /clock, so it wakes only for its inputs (a batch every
+``batch_period_s`` of the twin's sim) and its wall-clock timers; on this kind of host every wake-up
+costs far more than the work it does (README, Efficiency).
 Interfaces: docs/architecture.md.
 """
 
@@ -80,7 +84,11 @@ class AnalysisNode(TwinNode):
         self._restarts_reported: dict[str, int] = {}
         self._last_error = ""
         self._last_input_wall_s = math.nan
-        self._clock_watch = ClockWatchdog(self._values["clock_timeout_s"], time.monotonic())
+        self._sim_time_s = 0.0  # of the newest sample received (0: none yet)
+        source = f"samples on {I.TROUGH_DISPLACEMENT}"
+        self._clock_watch = ClockWatchdog(
+            self._values["clock_timeout_s"], time.monotonic(), source
+        )
         # Wall clock: processing and health reports must go on when simulation time stalls.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(_FLUSH_PERIOD_S, self._flush, clock=steady)
@@ -109,7 +117,8 @@ class AnalysisNode(TwinNode):
     # --- inputs ----------------------------------------------------------------------------------
     def _on_displacement(self, msg: Vector3Stamped) -> None:
         self._last_input_wall_s = time.monotonic()
-        self._trough_batch.append((I.seconds(msg.header.stamp), msg.vector.x, msg.vector.z))
+        self._sim_time_s = I.seconds(msg.header.stamp)
+        self._trough_batch.append((self._sim_time_s, msg.vector.x, msg.vector.z))
         if len(self._trough_batch) >= _BATCH:
             self._flush_trough()
 
@@ -125,6 +134,8 @@ class AnalysisNode(TwinNode):
 
     def _on_trough_table(self, table: np.ndarray) -> None:
         self._last_input_wall_s = time.monotonic()
+        if len(table):
+            self._sim_time_s = float(table[-1, 0])
         self._flush_trough()  # what came sample by sample goes first
         self._take_trough(table[:, 0], table[:, 1], table[:, 2])
 
@@ -173,7 +184,7 @@ class AnalysisNode(TwinNode):
         self._report_restart(I.FEED_PARTICLES, self._pipeline.feed.camera)
         for estimate in estimates:
             msg = TwistStamped()
-            msg.header.stamp = self.get_clock().now().to_msg()
+            I.stamp(msg.header.stamp, self._sim_time_s)
             msg.header.frame_id = I.FRAME_ID
             msg.twist.linear.x = estimate.velocity_m_s
             self._pub_transport.publish(msg)
@@ -197,13 +208,12 @@ class AnalysisNode(TwinNode):
 
     # --- outputs ---------------------------------------------------------------------------------
     def _now_s(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self._sim_time_s
 
     def _publish_vibration(self, estimates) -> None:
-        stamp = self.get_clock().now().to_msg()
         for e in estimates:
             msg = Vector3Stamped()
-            msg.header.stamp = stamp
+            I.stamp(msg.header.stamp, self._sim_time_s)
             # REP-103: the angle on the topic in radians
             msg.vector.x, msg.vector.y, msg.vector.z = (
                 e.frequency_hz,
@@ -213,7 +223,7 @@ class AnalysisNode(TwinNode):
             self._pub_vibration.publish(msg)
         last = estimates[-1]
         spectrum = PolygonStamped()
-        spectrum.header.stamp = stamp
+        I.stamp(spectrum.header.stamp, self._sim_time_s)
         spectrum.polygon.points = [
             Point32(x=float(f), y=float(a), z=0.0)
             for f, a in zip(last.spectrum_frequencies_hz, last.spectrum_amplitude_m)
@@ -226,7 +236,7 @@ class AnalysisNode(TwinNode):
         self._published_characteristic = self._pipeline.characteristic_version
         curve = self._pipeline.curve()
         msg = PolygonStamped()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        I.stamp(msg.header.stamp, self._sim_time_s)
         msg.polygon.points = [
             Point32(x=float(w), y=float(a), z=0.0)
             for w, a in zip(curve.speed_rad_s, curve.amplitude_m)
@@ -279,7 +289,15 @@ class AnalysisNode(TwinNode):
         )
         values["last_error"] = self._last_error
         self._pub_diagnostics.publish(
-            I.diagnostics(self, I.STATUS_WHAT[NODE_NAME], "camera", level, message, values.items())
+            I.diagnostics(
+                self,
+                I.STATUS_WHAT[NODE_NAME],
+                "camera",
+                level,
+                message,
+                values.items(),
+                self._sim_time_s,
+            )
         )
 
 

@@ -63,7 +63,14 @@ NODE_PARAMS = (
         1000.0,
         dynamic=True,
     ),
-    P("chunk_duration_s", 0.01, "simulated time integrated per worker-thread chunk", 1e-4, 1.0),
+    P(
+        "chunk_duration_s",
+        0.02,
+        "simulated time integrated per worker-thread chunk: how late the sim applies an input at "
+        "most, and the span of each burst of samples; each chunk is a wake-up of the sim",
+        1e-4,
+        1.0,
+    ),
     P(
         "displacement_rate_hz",
         1000.0,

@@ -26,10 +26,12 @@ class ClockState:
     went_back_from_s: float | None = None
     #: what changed since the last observation, for the log ('' if nothing)
     news: str = ""
+    #: where the node reads simulation time from
+    source: str = "/clock"
 
     def describe(self) -> str:
         if self.sim_time_s == 0.0:
-            return f"no simulation time (/clock) for {self.still_for_s:.1f} s"
+            return f"no simulation time ({self.source}) for {self.still_for_s:.1f} s"
         return (
             f"simulation time stopped at t = {self.sim_time_s:.3f} s for {self.still_for_s:.1f} s "
             "(wall clock): the sim is paused, stalled or gone"
@@ -39,12 +41,13 @@ class ClockState:
 class ClockWatchdog:
     """Watches one node's simulation time against the wall clock."""
 
-    def __init__(self, timeout_s: float, wall_s: float):
+    def __init__(self, timeout_s: float, wall_s: float, source: str = "/clock"):
         if not (math.isfinite(timeout_s) and timeout_s > 0.0):
             raise ConfigError(
                 f"clock timeout {timeout_s!r} s is not allowed; allowed: a finite value > 0"
             )
         self.timeout_s = timeout_s
+        self.source = source
         self._time_s = 0.0
         self._moved_wall_s = wall_s
         self._stale = False
@@ -61,7 +64,7 @@ class ClockWatchdog:
             self._time_s = sim_time_s
             self._moved_wall_s = wall_s
         still = wall_s - self._moved_wall_s
-        state = ClockState(still > self.timeout_s, sim_time_s, still, went_back)
+        state = ClockState(still > self.timeout_s, sim_time_s, still, went_back, "", self.source)
         news = ""
         if state.stale and not self._stale:
             news = state.describe()
@@ -77,4 +80,4 @@ class ClockWatchdog:
             logger.warning(news)
         elif logger is not None and news:
             logger.info(news)
-        return ClockState(state.stale, sim_time_s, still, went_back, news)
+        return ClockState(state.stale, sim_time_s, still, went_back, news, self.source)
