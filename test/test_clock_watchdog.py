@@ -39,6 +39,12 @@ def test_no_clock_at_all_is_stale_after_the_timeout():
     assert s.stale and s.describe() == "no simulation time (/clock) for 3.0 s"
 
 
+def test_a_node_that_reads_time_from_its_samples_names_them_when_none_came():
+    w = ClockWatchdog(TIMEOUT_S, wall_s=0.0, source="samples on trough/displacement")
+    s = w.observe(0.0, 3.0)
+    assert s.describe() == "no simulation time (samples on trough/displacement) for 3.0 s"
+
+
 def test_a_timeout_that_is_not_positive_is_refused():
     with pytest.raises(ConfigError, match="clock timeout"):
         ClockWatchdog(-1.0, 0.0)
