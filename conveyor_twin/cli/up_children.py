@@ -2,13 +2,15 @@
 
 A node whose rclpy is up gets SIGINT, as ros2 launch sends; one still starting gets SIGTERM (a
 SIGINT there is a KeyboardInterrupt traceback from the middle of its imports); one that hangs,
-SIGKILL.
+SIGKILL. A node that outlives its SIGINT's grace is first asked for the stacks of its threads
+(SIGUSR1, ``node_main``), so that the log shows where it hung.
 """
 
 from __future__ import annotations
 
 import signal
 import subprocess
+import sys
 import time
 from dataclasses import dataclass
 
@@ -30,15 +32,20 @@ class Child:
         return code == 0 or (self.stopped and code == -signal.SIGTERM)
 
 
-def _rclpy_handles_signals(pid: int) -> bool:
-    """Whether the process catches SIGTERM: rclpy.init installs that handler, Python alone does
-    not."""
+def _catches(pid: int, sig: signal.Signals) -> bool:
+    """Whether the process catches ``sig`` (True where /proc cannot tell: a running node)."""
     try:
         with open(f"/proc/{pid}/status") as f:
             caught = next(int(line.split()[1], 16) for line in f if line.startswith("SigCgt:"))
     except (OSError, StopIteration, ValueError):
-        return True  # no /proc: assume a running node
-    return bool(caught & (1 << (signal.SIGTERM - 1)))
+        return True
+    return bool(caught & (1 << (sig - 1)))
+
+
+def _rclpy_handles_signals(pid: int) -> bool:
+    """Whether the process catches SIGTERM: rclpy.init installs that handler, Python alone does
+    not."""
+    return _catches(pid, signal.SIGTERM)
 
 
 def exit_text(code: int) -> str:
@@ -69,6 +76,15 @@ def stop_children(children: list[Child]) -> list[str]:
         # SIGTERM too
         late = [c for c in running if c.process.poll() is None]
         for c in late:
+            if not c.stopped and _catches(c.process.pid, signal.SIGUSR1):
+                what = f"{c.name} did not stop within {_STOP_GRACE_S:g} s of SIGINT"
+                print(
+                    f"conveyor-twin up: {what}; the stacks of its threads follow",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                c.process.send_signal(signal.SIGUSR1)
+                time.sleep(0.5)  # the dump is written from the signal handler, at once
             c.stopped = True
             c.process.send_signal(signal.SIGTERM)
         _wait(late)

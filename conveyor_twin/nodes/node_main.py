@@ -21,6 +21,7 @@ where ``MyNode(defaults)`` declares ``node_main.with_defaults(MY_PARAMS, default
 from __future__ import annotations
 
 import dataclasses
+import faulthandler
 import signal
 import sys
 from pathlib import Path
@@ -152,6 +153,10 @@ def run(
     # even inside a finaliser ("Exception ignored in ... Future.__del__"). With this one, Ctrl-C
     # and `up`'s SIGINT end the node through the context alone.
     signal.signal(signal.SIGINT, lambda signum, frame: None)
+    # SIGUSR1 writes the stacks of every thread to stderr, from the signal handler itself (no
+    # Python code has to run, so also in a node hung inside rclpy or DDS); `up` asks for it when a
+    # node does not stop
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     try:
         rclpy.init(args=args)
     except RuntimeError as exc:  # rclpy's RCLError, e.g. a parameters file rcl cannot parse
