@@ -134,8 +134,9 @@ class AnalysisNode(TwinNode):
 
     def _on_trough_table(self, table: np.ndarray) -> None:
         self._last_input_wall_s = time.monotonic()
-        if len(table):
-            self._sim_time_s = float(table[-1, 0])
+        finite = table[np.isfinite(table[:, 0]), 0]  # a bad time is the pipeline's to refuse
+        if len(finite):
+            self._sim_time_s = float(finite[-1])
         self._flush_trough()  # what came sample by sample goes first
         self._take_trough(table[:, 0], table[:, 1], table[:, 2])
 
@@ -144,7 +145,7 @@ class AnalysisNode(TwinNode):
         self._take_particles(table[:, 0], table[:, 1 : 1 + N_PARTICLES])
 
     def _on_drive_frequency(self, msg: Float64) -> None:
-        event = self._guarded(self._pipeline.add_drive_frequency, self._now_s(), msg.data)
+        event = self._guarded(self._pipeline.add_drive_frequency, self._sim_time_s, msg.data)
         if event:
             self.get_logger().info(
                 f"ramp-down {event} at {msg.data:.3f} Hz output; characteristic has "
@@ -207,9 +208,6 @@ class AnalysisNode(TwinNode):
             return None
 
     # --- outputs ---------------------------------------------------------------------------------
-    def _now_s(self) -> float:
-        return self._sim_time_s
-
     def _publish_vibration(self, estimates) -> None:
         for e in estimates:
             msg = Vector3Stamped()
@@ -280,7 +278,7 @@ class AnalysisNode(TwinNode):
                 if v
                 else "ready"
             )
-        clock = self._clock_watch.observe(self._now_s(), time.monotonic(), self.get_logger())
+        clock = self._clock_watch.observe(self._sim_time_s, time.monotonic(), self.get_logger())
         if clock.stale:
             level, message = DiagnosticStatus.STALE, f"{clock.describe()}; results not current"
         values["clock_still_s"] = f"{clock.still_for_s:.1f}"
