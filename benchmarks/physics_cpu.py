@@ -23,6 +23,7 @@ import os
 import time
 
 from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.simulation import Simulation
 
 
@@ -34,7 +35,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--paced", action="store_true", help="in chunks on a real-time schedule, as sim_node"
     )
-    shipped_chunk_s = next(p.default for p in SIM_PARAMS if p.name == "chunk_duration_s")
+    shipped_chunk_s = load_node_params(SIM_PARAMS, "sim_node")["chunk_duration_s"]
     ap.add_argument(
         "--chunk",
         type=float,

@@ -83,8 +83,7 @@ def stop_children(children: list[Child]) -> list[str]:
                     file=sys.stderr,
                     flush=True,
                 )
-                c.process.send_signal(signal.SIGUSR1)
-                time.sleep(0.5)  # the dump is written from the signal handler, at once
+                c.process.send_signal(signal.SIGUSR1)  # dumped in its handler, before SIGTERM's
             c.stopped = True
             c.process.send_signal(signal.SIGTERM)
         _wait(late)

@@ -50,7 +50,7 @@ class Outputs:
 
     @property
     def off(self) -> bool:
-        return not (self.spawn or self.serve or self.connect or self.save)
+        return not (self.live or self.save)
 
     @property
     def live(self) -> bool:
