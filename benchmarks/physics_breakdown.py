@@ -14,6 +14,8 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
   margin ``feed_stays_free`` adds, so it is an upper bound of the exact-flight steps.
 
 A step then costs about machine + trig_surface + heights + (1 - flight) (rates + feed_substeps).
+A step in which every contact rests takes fewer sub-steps where the feed is heavy
+(``Simulation.n_rest``, contact_resolution.py); this breakdown times ``contact_substeps`` only.
 
     .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 1 --omega-ss 160
     .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 4 --omega-ss 150   # resting feed

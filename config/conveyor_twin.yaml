@@ -47,7 +47,8 @@ sim_node:
     excitation_n: 40  # nominal excitation (selects the unbalance mass)
     # --- Numerics
     time_step_s: 1.0e-05  # fixed RK4 step of the machine (the paper's 1e-5 s)
-    contact_substeps: 4  # RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain setting)
+    contact_substeps: 4  # RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the paper's plain setting); fewer where every contact rests (next line)
+    contact_steps_per_period: 30.0  # where every contact rests: the fewest sub-steps (up to contact_substeps) that hold this many per contact period 2 pi sqrt(m_n / k_s); 0 = off
     exact_free_flight: true  # multirate: in a machine step where no contact can close, move the feed by its exact free flight instead of the sub-steps (same result, fewer evaluations)
     integrator: "multirate"  # 'multirate': machine RK4 + particle sub-steps; 'monolithic': one RK4 over all 92 states
     # --- Node

@@ -51,18 +51,23 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
     assert np.abs(acc_eta).max() < 1e-9 * G  # vertical accelerations: round-off only
 
 
-@pytest.mark.parametrize("feed_mass", [0.3, 4.0])
+@pytest.mark.parametrize("feed_mass", [0.3, 1.0, 4.0])
 def test_seated_feed_stays_at_rest_on_a_still_trough(feed_mass):
     """Eq. 7 unloads along k R^2: round-off alone lets a resting contact creep deeper, but only
-    within its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest."""
+    within its rest set [load/k, load/(k R^2)] (nanometres), and the stack stays at rest.
+
+    With the default numerics (a resting feed takes the sub-steps its contact period needs) the
+    chatter of a contact's compression is 0.64 of its static compression at 0.3 kg (4 sub-steps),
+    0.46 at 1 kg (3) and 0.35 at 4 kg (2); 4 sub-steps everywhere gave 0.64, 0.33, 0.18."""
     sim = Simulation({**STILL, "feed_mass_kg": feed_mass})
     record = sim.advance(0.2, 1e-4)
     load_over_k = _load_over_k(feed_mass)
     compressions = _compressions(sim, record)
     c = compressions[-1]
     assert np.all(c > 0.99 * load_over_k) and np.all(c < load_over_k / R**2)
-    # at rest: what remains is sub-nanometre chatter at the contact frequency
-    assert np.ptp(compressions[-500:], axis=0).max() < 1e-8
+    # at rest: what remains is chatter at the contact frequency, smaller than each contact's
+    # static compression (nanometres)
+    assert np.all(np.ptp(compressions[-500:], axis=0) < load_over_k)
 
 
 def _drop(feed_mass, height, values):

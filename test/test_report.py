@@ -276,7 +276,8 @@ def _normalised(text: str, root: Path) -> str:
 
 def test_the_report_text_is_unchanged_from_the_same_sweep_data(sweeps, report):
     """test/data/report_synthetic.md was rendered by the code at bd895d0 from these sweeps
-    (re-rendered when the claims tables got their verdict column, which is all that changed)."""
+    (re-rendered when the claims tables got their verdict column, and when the numerics column
+    named the resting feed's sub-steps, which is all that changed)."""
     root, *_ = sweeps
     assert _normalised(report.read_text(), root) == GOLDEN.read_text()
 

@@ -221,6 +221,8 @@ def test_the_recorded_command_names_every_option_that_changes_the_result(tmp_pat
     assert (
         summary["sim_values"]["eliminator_stop_enabled"] is True
         and summary["sim_values"]["contact_substeps"] == 2
+        # --substeps N is N in every step, the resting feed's too
+        and summary["sim_values"]["contact_steps_per_period"] == 0.0
     )
     command = summary["command"]
     assert "--eliminator-stop" in command and "--substeps 2" in command

@@ -47,6 +47,13 @@ WORKING_POINTS = {
     ),
     # the empty machine (feed switched off), multirate
     "multirate_no_feed_40N_150": ({}, False, 150.0, 0.05),
+    # heavy feed resting on the trough: every step on the fewer sub-steps of a resting feed
+    "multirate_resting_4kg_40N_150": (
+        {"feed_mass_kg": 4.0, "contact_steps_per_period": 30.0},
+        True,
+        150.0,
+        0.05,
+    ),
 }
 #: one record every this many seconds
 RECORD_EVERY_S = 1e-3
@@ -57,7 +64,9 @@ def run(name: str) -> dict:
     from conveyor_twin.physics.simulation import Simulation
 
     values, feed, omega_ss, seconds = WORKING_POINTS[name]
-    sim = Simulation(values, feed=feed)
+    # fewer sub-steps where the feed rests came after the first points were written: they run
+    # without, and "multirate_resting_4kg_40N_150" with them
+    sim = Simulation({"contact_steps_per_period": 0.0, **values}, feed=feed)
     sim.presynchronise(omega_ss, 0.9 * omega_ss)
     record = sim.advance(seconds, RECORD_EVERY_S)
     return {"state": sim.state.copy(), "q_feed": sim.q_feed.copy(), "record": record.data.copy()}

@@ -42,8 +42,8 @@ def run(args) -> int:
     for label, r in (("default", result), ("plain (paper)", result["plain"])):
         print(
             f"{label:14s} {r['integrator']}, dt {r['time_step_s']:g} s, {r['contact_substeps']} "
-            f"sub-steps: real-time factor {r['real_time_factor']:.2f} (min "
-            f"{r['real_time_factor_min']:.2f}, max {r['real_time_factor_max']:.2f}), "
-            f"{r['steps_per_second']:.3g} steps/s"
+            f"sub-steps ({r['resting_substeps']} where the feed rests): real-time factor "
+            f"{r['real_time_factor']:.2f} (min {r['real_time_factor_min']:.2f}, max "
+            f"{r['real_time_factor_max']:.2f}), {r['steps_per_second']:.3g} steps/s"
         )
     return 0

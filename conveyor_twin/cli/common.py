@@ -75,7 +75,12 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--dt", type=positive_float, metavar="S", help="machine time step, s (default: file)"
     )
-    p.add_argument("--substeps", type=int, metavar="N", help="particle sub-steps per machine step")
+    p.add_argument(
+        "--substeps",
+        type=int,
+        metavar="N",
+        help="particle sub-steps in every machine step, resting feed or not (default: file)",
+    )
     p.add_argument("--integrator", choices=("multirate", "monolithic"), help="integration scheme")
     p.add_argument(
         "--plain",
@@ -145,6 +150,8 @@ def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:
         "integrator": args.integrator,
         "eliminator_stop_enabled": True if getattr(args, "eliminator_stop", False) else None,
     }
+    if args.substeps is not None:  # N everywhere: what a convergence check asks for
+        given["contact_steps_per_period"] = 0.0
     if args.plain:
         given.update(time_step_s=1.0e-5, contact_substeps=1, integrator="monolithic")
     given.update(overrides)

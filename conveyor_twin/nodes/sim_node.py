@@ -105,9 +105,10 @@ class SimNode(Node):
             else "at rest, motors unpowered until drive/motor_supply"
         )
         self.get_logger().info(
-            f"simulation ready: {sim.scheme}, dt {sim.dt:g} s, {sim.n_sub} sub-steps, chunks of "
-            f"{plan.chunk_s:g} s, real-time factor {runner.pacer.real_time_factor:g}, feed "
-            f"{sim.feed_mass_kg:g} kg, {sim.values['excitation_n']} N; {start}"
+            f"simulation ready: {sim.scheme}, dt {sim.dt:g} s, {sim.n_sub} sub-steps "
+            f"({sim.n_rest} where the feed rests), chunks of {plan.chunk_s:g} s, real-time "
+            f"factor {runner.pacer.real_time_factor:g}, feed {sim.feed_mass_kg:g} kg, "
+            f"{sim.values['excitation_n']} N; {start}"
         )
         self._worker = threading.Thread(target=self._work, name="sim_worker", daemon=True)
         self._worker.start()

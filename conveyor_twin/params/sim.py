@@ -35,9 +35,19 @@ NUMERICS_PARAMS = (
         "contact_substeps",
         4,
         "RK4 sub-steps of the feed particles inside each machine step (1 with 'monolithic' = the "
-        "paper's plain setting)",
+        "paper's plain setting); fewer where every contact rests: contact_steps_per_period",
         1,
         1000,
+    ),
+    P(
+        "contact_steps_per_period",
+        30.0,
+        "multirate: in a machine step where every contact rests (closed, compression and its rate "
+        "within 10 times those of its static load) the feed takes the fewest sub-steps, up to "
+        "contact_substeps, that hold this many in the contact period 2 pi sqrt(m_n / k_s); 0 = "
+        "always contact_substeps",
+        0.0,
+        10000.0,
     ),
     P(
         "exact_free_flight",

@@ -1,6 +1,7 @@
 """The feed's motion across one machine step of the multirate scheme, on the surface samples of
 surface_interpolation.py: ``n_sub`` RK4 sub-steps, or, where no contact can close during the
-step, its exact free flight (what the sub-steps would give, without their evaluations).
+step, its exact free flight (what the sub-steps would give, without their evaluations); and
+whether every contact rests, where fewer sub-steps do (contact_resolution.py).
 """
 
 from conveyor_twin.physics.feed import feed_acceleration, load_stage, set_surface
@@ -19,6 +20,8 @@ from conveyor_twin.physics.workspace import (
     FEED_XI_D,
     N_ACC,
     N_BLOCK,
+    REST_DELTA,
+    REST_RATE,
     SURF_ETA,
     SURF_ETA_D,
     W_A,
@@ -153,3 +156,29 @@ def free_flight(f, dt, g):
         f[FEED_XI + i] += dt * f[FEED_XI_D + i]
         f[FEED_ETA + i] += dt * (f[FEED_ETA_D + i] - 0.5 * g * dt)
         f[FEED_ETA_D + i] -= g * dt
+
+
+@kernel
+def feed_rests(f, surf, rest):
+    """True if every contact of the feed state ``f`` on the surface array ``surf`` rests: closed,
+    with its compression and the rate of it below the limits ``rest`` of its layer
+    (contact_resolution.rest_limits). Compression is the body below minus the particle, as in
+    feed.feed_acceleration."""
+    rests = True
+    for i in range(N_PARTICLES):
+        j = i // N_COLUMNS
+        if j == 0:
+            below = surf[SURF_ETA, i]
+            below_d = surf[SURF_ETA_D, i]
+        else:
+            below = f[FEED_ETA + i - N_COLUMNS]
+            below_d = f[FEED_ETA_D + i - N_COLUMNS]
+        delta = below - f[FEED_ETA + i]
+        rate = below_d - f[FEED_ETA_D + i]
+        rests = (
+            rests
+            & (delta > 0.0)
+            & (delta < rest[REST_DELTA, j])
+            & (abs(rate) < rest[REST_RATE, j])
+        )
+    return rests

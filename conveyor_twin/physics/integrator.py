@@ -12,6 +12,8 @@ Two schemes (``integrator`` parameter):
   RK4 weights, so the momentum the machine receives equals what the feed received, one step
   (1e-5 s) later. A step in which no contact can close moves the feed by its exact free flight
   instead (``exact_free_flight``): what the sub-steps would give, without their 16 evaluations.
+  A step in which every contact rests takes fewer sub-steps where the contact period allows
+  (``contact_steps_per_period``, contact_resolution.py).
 
 Both kernels release the GIL and check the state every ``CHECK_EVERY`` steps; at the first
 non-finite state they restore the last checked (good) state in ``s`` and return the number of steps
@@ -30,7 +32,7 @@ machine's time, since the compiler cannot tell the vector from the arrays the st
 import numpy as np
 
 from conveyor_twin.physics.feed import feed_constants, feed_reaction, surface_from_trig
-from conveyor_twin.physics.feed_step import feed_rk4, feed_stays_free, free_flight
+from conveyor_twin.physics.feed_step import feed_rests, feed_rk4, feed_stays_free, free_flight
 from conveyor_twin.physics.kernel import checked_kernel, kernel
 from conveyor_twin.physics.layout import (
     ALPHA,
@@ -158,10 +160,11 @@ def _copy_surface(src, dst):
 
 
 @kernel
-def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, out):
-    """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — or, with
-    ``exact_flight``, in one exact free-flight step where no contact can be active (see
-    :func:`feed_stays_free`).
+def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, decimation, out):
+    """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — ``n_rest``
+    (<= ``n_sub``) where every contact rests at the step's start (:func:`feed_rests`, limits
+    ``rest``) — or, with ``exact_flight``, in one exact free-flight step where no contact can be
+    active (see :func:`feed_stays_free`).
 
     ``q_feed`` (length 3) is the feed reaction carried from step to step (integrator state).
     """
@@ -178,7 +181,6 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
     last = s.copy()
     last_q_feed = q_feed.copy()
     good = 0
-    h = dt / n_sub
     mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)
@@ -205,19 +207,23 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, exact_flight, decimation, ou
         if step < 0:
             _copy_surface(surf1, surf0)
             continue
-        interpolate_heights(surf0, surf1, dt, n_sub, samples)
-        if exact_flight and feed_stays_free(f, samples, dt, n_sub, g):
+        # a resting feed is not free, so it needs no free-flight check either
+        resting = n_rest < n_sub and feed_rests(f, surf0, rest)
+        n = n_rest if resting else n_sub
+        interpolate_heights(surf0, surf1, dt, n, samples)
+        if exact_flight and not resting and feed_stays_free(f, samples, dt, n, g):
             free_flight(f, dt, g)
             for i in range(N_FEED_FORCE):
                 q_feed[i] = 0.0
         else:
-            interpolate_rates(surf0, surf1, dt, n_sub, samples)
+            interpolate_rates(surf0, surf1, dt, n, samples)
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]
             for k in range(N_COLUMNS):
                 W[W_IMPULSE_F + k] = 0.0
                 W[W_IMPULSE_T + k] = 0.0
-            for sub in range(n_sub):
+            h = dt / n
+            for sub in range(n):
                 feed_rk4(W, samples, 2 * sub, fc, h)
             for i in range(N_FEED):
                 f[i] = W[W_Y + i]

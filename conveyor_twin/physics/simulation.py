@@ -16,6 +16,7 @@ import numpy as np
 from conveyor_twin.errors import ConfigError, DivergenceError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate, validate_value
+from conveyor_twin.physics import contact_resolution
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.integrator import run_monolithic, run_multirate
@@ -178,6 +179,14 @@ class Simulation:
         return self.p[L.P_M_N] * L.N_PARTICLES
 
     @property
+    def n_rest(self) -> int:
+        """The feed's sub-steps in a machine step where every contact rests (at most
+        ``n_sub``; contact_resolution.py): from the feed mass, so chosen anew when it changes."""
+        return contact_resolution.resting_substeps(
+            self.p, self.dt, self.n_sub, self.values["contact_steps_per_period"]
+        )
+
+    @property
     def omega_ss(self) -> float:
         return self.p[L.P_OMEGA_SS]
 
@@ -256,6 +265,8 @@ class Simulation:
                 n_steps,
                 self.dt,
                 self.n_sub,
+                self.n_rest,
+                contact_resolution.rest_limits(self.p),
                 self.exact_flight,
                 decimation,
                 out,

@@ -47,3 +47,8 @@ W_T = W_F + N_PADDED
 W_IMPULSE_F = W_T + N_PADDED
 W_IMPULSE_T = W_IMPULSE_F + N_COLUMNS
 N_W = W_IMPULSE_T + N_COLUMNS
+
+# --- rest limits, shape (N_REST, N_LAYERS): for the contact under each layer, the largest
+# compression and rate of compression at which it counts as resting (contact_resolution.py)
+REST_DELTA, REST_RATE = 0, 1
+N_REST = REST_RATE + 1

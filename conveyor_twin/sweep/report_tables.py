@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from conveyor_twin.physics import contact_resolution
 from conveyor_twin.sweep.calibration import second_resonance
 from conveyor_twin.sweep.claim import format_value, peak_of
 from conveyor_twin.sweep.markdown import md_table, shown_path
@@ -28,8 +29,10 @@ def sweep_table(sets) -> list[str]:
                     f"{min(sp):g}-{max(sp):g} ({len(sp)})",
                     doc["mode"],
                     f"{st['settle_max_s']:g} / {st['measure_s']:g} / {st['tolerance']:g}",
-                    f"{num['integrator']}, dt {num['time_step_s']:g} s, {num['contact_substeps']} "
-                    "sub-steps",
+                    f"{num['integrator']}, dt {num['time_step_s']:g} s, "
+                    + contact_resolution.describe(
+                        num["contact_substeps"], num.get("contact_steps_per_period")
+                    ),
                     doc["points"],
                     f"{_compute_time(d):.0f} s",
                 )

@@ -1,0 +1,124 @@
+"""Fewer feed sub-steps where every contact rests (``contact_steps_per_period``)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.physics import contact_resolution as cr
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.feed import surface_kinematics
+from conveyor_twin.physics.feed_step import feed_rests
+from conveyor_twin.physics.simulation import Simulation, presynchronised
+from conveyor_twin.physics.steady import Window
+from conveyor_twin.physics.workspace import N_SURF, REST_DELTA, REST_RATE
+
+
+def test_contact_period_is_that_of_one_particle_on_the_contact_spring():
+    sim = Simulation({"feed_mass_kg": 0.3})
+    # 15 g on k_s = 1e8 N/m
+    assert cr.contact_period_s(sim.p) == pytest.approx(2 * math.pi * math.sqrt(0.015 / 1e8), 1e-12)
+
+
+@pytest.mark.parametrize("period_s", [1e-6, 3.3e-6, 7.695e-5, 1.405e-4, 2.81e-4, 1.0])
+@pytest.mark.parametrize("per_period", [1.0, 30.0, 77.7])
+def test_substeps_are_the_fewest_that_hold_the_resolution(period_s, per_period):
+    dt = 1e-5
+    n = cr.substeps_for(dt, period_s, per_period)
+    assert n >= 1
+    assert dt / n <= period_s / per_period * (1 + 1e-9)
+    assert n == 1 or dt / (n - 1) > period_s / per_period
+
+
+def test_a_whole_ratio_takes_no_extra_substep():
+    # dt holds exactly 2 sub-steps of period / 30: rounding must not make it 3
+    assert cr.substeps_for(1e-5, 30 * 0.5e-5, 30.0) == 2
+
+
+@pytest.mark.parametrize("feed_kg, expected", [(0.3, 4), (1.0, 3), (2.0, 2), (4.0, 2), (5.0, 1)])
+def test_a_resting_feed_keeps_the_proven_four_when_light_and_takes_fewer_when_heavier(
+    feed_kg, expected
+):
+    sim = Simulation({"feed_mass_kg": feed_kg})
+    assert (sim.n_sub, sim.n_rest) == (4, expected)
+
+
+def test_resting_substeps_never_exceed_contact_substeps_and_zero_switches_them_off():
+    assert Simulation({"feed_mass_kg": 0.01, "contact_substeps": 4}).n_rest == 4
+    assert Simulation({"feed_mass_kg": 4.0, "contact_steps_per_period": 0.0}).n_rest == 4
+
+
+def test_a_new_feed_mass_chooses_the_resting_substeps_again():
+    sim = Simulation({"feed_mass_kg": 0.3})
+    sim.set_feed_mass(4.0)
+    assert sim.n_rest == 2
+
+
+def test_rest_limits_are_ten_times_each_layers_static_compression_and_its_rate():
+    sim = Simulation({"feed_mass_kg": 4.0})
+    limits = cr.rest_limits(sim.p)
+    m_n, g, k = 0.2, 9.81, 1e8
+    static = np.array([4, 3, 2, 1]) * m_n * g / k
+    np.testing.assert_allclose(limits[REST_DELTA], 10 * static, rtol=1e-12)
+    np.testing.assert_allclose(limits[REST_RATE], 10 * static * math.sqrt(k / m_n), rtol=1e-12)
+
+
+def _rests(sim):
+    surf = np.zeros((N_SURF, L.N_COLUMNS))
+    s = sim.state
+    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, surf)
+    return feed_rests(s[L.XI :], surf, cr.rest_limits(sim.p))
+
+
+def test_a_seated_feed_rests_and_a_lifted_or_struck_particle_does_not():
+    sim = Simulation({"feed_mass_kg": 1.0})
+    assert _rests(sim)
+    top = L.particle_index(2, L.N_LAYERS - 1)
+    sim.state[L.ETA + top] += 1e-6  # off the particle below: an open contact
+    assert not _rests(sim)
+    sim.reset()
+    sim.state[L.ETA_DOT + L.particle_index(0, 0)] -= 0.05  # striking the trough at 5 cm/s
+    assert not _rests(sim)
+
+
+def test_heavy_feed_below_throw_one_rests_in_every_step_of_a_period():
+    # 4 kg at 150 rad/s, settled: the whole stack rides the trough (throw number < 1)
+    sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
+    sim.advance(1.0)
+    period_steps = int(2 * math.pi / 150.0 / sim.dt)
+    resting = 0
+    for _ in range(0, period_steps, 8):
+        resting += _rests(sim)
+        sim.advance(8 * sim.dt)
+    assert resting == len(range(0, period_steps, 8))
+
+
+def test_the_substep_setting_reads_as_what_it_does():
+    assert cr.describe(4, 0.0) == "4 sub-steps"
+    assert cr.describe(4, 30.0) == (
+        "4 sub-steps, fewer where the feed rests (30 per contact period)"
+    )
+
+
+@pytest.mark.parametrize(
+    "name, value", [("contact_substeps", 0), ("contact_steps_per_period", -1.0)]
+)
+def test_a_setting_out_of_range_is_refused_naming_what_is_allowed(name, value):
+    with pytest.raises(ConfigError, match=rf"'{name}'.*allowed"):
+        Simulation({name: value})
+
+
+def _steady_window(values):
+    sim = presynchronised({"feed_mass_kg": 4.0, **values}, 150.0, 0.1)
+    sim.advance(3.0)
+    return Window.of(sim.advance(1.0, 1e-4))
+
+
+def test_a_resting_feed_on_fewer_substeps_keeps_its_steady_state():
+    # docs/convergence.md, "heavy, resting feed": 2 sub-steps are +0.6 % in transport velocity and
+    # +0.06 % in amplitude from 8; here against 4
+    fewer = _steady_window({})
+    four = _steady_window({"contact_steps_per_period": 0.0})
+    assert fewer.trough.amplitude_m == pytest.approx(four.trough.amplitude_m, rel=1e-3)
+    assert fewer.transport_velocity_m_s == pytest.approx(four.transport_velocity_m_s, rel=0.01)
