@@ -24,8 +24,9 @@ SETTINGS = [
         "monolithic dt=1e-5 (paper's plain setting)",
         dict(integrator="monolithic", contact_substeps=1),
     ),
-    ("multirate x4 (default)", {}),
-    ("multirate x8 (reference)", dict(contact_substeps=8)),
+    # both with the same sub-steps in every step (as when docs/convergence.md's table was made)
+    ("multirate x4 (default)", dict(contact_steps_per_period=0.0)),
+    ("multirate x8 (reference)", dict(contact_substeps=8, contact_steps_per_period=0.0)),
 ]
 
 

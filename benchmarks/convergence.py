@@ -15,7 +15,9 @@ is checked by halving it twice at the default, and the exact free-flight step by
 
 import argparse
 import json
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -29,8 +31,12 @@ POINTS = [  # (label, feed kg, excitation N, omega_ss rad/s)
     ("mid, working point", 1.0, 40, 160.0),
     ("heavy, near resonance", 4.0, 40, 161.0),
     ("heavy, high throw", 4.0, 80, 161.0),
+    ("heavy, resting feed", 4.0, 40, 150.0),
 ]
 REFERENCE = "multirate dt=1e-5 x8 (reference, h=1.25e-6)"
+DEFAULT = "default: x4, fewer where the feed rests"
+#: the same sub-steps in every step, resting feed or not
+EVERYWHERE = dict(contact_steps_per_period=0.0)
 SETTINGS = [  # (label, overrides, perturbation of the start in m)
     (
         "monolithic dt=1e-5 (paper's plain setting)",
@@ -39,20 +45,29 @@ SETTINGS = [  # (label, overrides, perturbation of the start in m)
     ),
     (
         "multirate dt=1e-5 x2 (h=5e-6)",
-        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=2),
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=2, **EVERYWHERE),
         0.0,
     ),
-    ("multirate dt=1e-5 x4 (default, h=2.5e-6)", dict(), 0.0),
+    (
+        "multirate dt=1e-5 x4 everywhere (h=2.5e-6, the default before)",
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=4, **EVERYWHERE),
+        0.0,
+    ),
+    (DEFAULT, dict(), 0.0),
     ("default without the exact free-flight step", dict(exact_free_flight=False), 0.0),
-    (REFERENCE, dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8), 0.0),
+    (
+        REFERENCE,
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8, **EVERYWHERE),
+        0.0,
+    ),
     (
         "reference, start +1 nm",
-        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8),
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8, **EVERYWHERE),
         1e-9,
     ),
     (
         "reference, start -1 nm",
-        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8),
+        dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8, **EVERYWHERE),
         -1e-9,
     ),
     ("default, v_reg/2", dict(friction_regularisation_m_s=0.5), 0.0),
@@ -69,6 +84,8 @@ def run(values, omega_ss, settle_max, measure, perturbation):
     settled = settle(sim, settle_max)
     w = Window.of(sim.advance(measure, 1e-4))
     return {
+        "contact_substeps": sim.n_sub,
+        "resting_substeps": sim.n_rest if sim.scheme == "multirate" else sim.n_sub,
         "transport_velocity_m_s": w.transport_velocity_m_s,
         "trough_amplitude_m": w.trough.amplitude_m,
         "tau_amplitude_m": w.tau_amplitude_m,
@@ -87,6 +104,9 @@ def main():
     ap.add_argument("--measure", type=float, default=5.0)
     ap.add_argument("--out", default="docs/convergence.json")
     ap.add_argument(
+        "-j", "--jobs", type=int, default=os.cpu_count(), help="runs at once (default: all cores)"
+    )
+    ap.add_argument(
         "--table", action="store_true", help="only print the table of an existing --out file"
     )
     args = ap.parse_args()
@@ -96,11 +116,9 @@ def main():
         print_table(json.load(f))
 
 
-def study(args):
-    base = load_node_params(SIM_PARAMS, "sim_node")
-    results = []
+def _runs(base):
+    """(point, setting label, values, omega_ss, perturbation) of every run of the study."""
     for label, mass, exc, w in POINTS:
-        rows = {}
         for s_label, over, perturbation in SETTINGS:
             over = dict(over)
             if "friction_regularisation_m_s" in over:  # a fraction of the shipped regularisation
@@ -108,13 +126,32 @@ def study(args):
             values = load_node_params(
                 SIM_PARAMS, "sim_node", None, {"feed_mass_kg": mass, "excitation_n": exc, **over}
             )
-            r = rows[s_label] = run(values, w, args.settle, args.measure, perturbation)
+            yield label, s_label, values, w, perturbation
+
+
+def study(args):
+    base = load_node_params(SIM_PARAMS, "sim_node")
+    runs = list(_runs(base))
+    # independent runs, one per core: each is a separate process, so the results do not depend on
+    # how many run at once
+    with ProcessPoolExecutor(args.jobs) as pool:
+        futures = [
+            pool.submit(run, values, w, args.settle, args.measure, perturbation)
+            for _, _, values, w, perturbation in runs
+        ]
+        rows_of = {label: {} for label, *_ in POINTS}
+        for (label, s_label, *_), future in zip(runs, futures):
+            r = rows_of[label][s_label] = future.result()
             print(
-                f"{label:22s} {s_label:44s} v={r['transport_velocity_m_s']:.4f} "
+                f"{label:22s} {s_label:48s} x{_substeps(r, s_label)} "
+                f"v={r['transport_velocity_m_s']:.4f} "
                 f"A={r['trough_amplitude_m'] * 1e3:.4f} mm tau={r['tau_amplitude_m'] * 1e3:.4f} "
                 f"mm settled={r['settled']} at {r['settle_time_s']:.1f} s wall={r['wall_s']:.1f}s",
                 flush=True,
             )
+    results = []
+    for label, mass, exc, w in POINTS:
+        rows = rows_of[label]
         ref = rows[REFERENCE]
         for r in rows.values():
             r["velocity_error"] = r["transport_velocity_m_s"] / ref["transport_velocity_m_s"] - 1.0
@@ -143,6 +180,7 @@ def study(args):
                         "integrator",
                         "time_step_s",
                         "contact_substeps",
+                        "contact_steps_per_period",
                         "exact_free_flight",
                         "friction_regularisation_m_s",
                     )
@@ -154,26 +192,35 @@ def study(args):
         )
 
 
+def _substeps(r, s_label):
+    """The sub-steps a run took (and where the feed rested, if fewer); studies before the resting
+    feed's sub-steps did not record them."""
+    if "contact_substeps" in r:
+        n, rest = r["contact_substeps"], r.get("resting_substeps", r["contact_substeps"])
+        return str(n) if rest == n else f"{n}, resting {rest}"
+    return "1" if s_label.startswith("monolithic") else ""
+
+
 def print_table(doc):
     """The markdown table of docs/convergence.md; a run that did not become steady is marked."""
     print(
-        "| working point | setting | v (m/s) | v error | trough A (mm) | A error | tau A error | "
-        "steady |"
+        "| working point | setting | sub-steps | v (m/s) | v error | trough A (mm) | A error | "
+        "tau A error | steady |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for res in doc["results"]:
         for s_label, r in res["settings"].items():
             steady = "yes" if r["settled"] else f"**no** ({doc['settle_max_s']:g} s)"
             print(
                 f"| {res['point']} ({res['feed_mass_kg']:g} kg, {res['excitation_n']} N, "
-                f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | "
+                f"{res['omega_ss_rad_s']:g} rad/s) | {s_label} | {_substeps(r, s_label)} | "
                 f"{r['transport_velocity_m_s']:.4f} | {r['velocity_error']:+.1%} | "
                 f"{r['trough_amplitude_m'] * 1e3:.3f} | {r['amplitude_error']:+.2%} | "
                 f"{r['tau_error']:+.2%} | {steady} |"
             )
         s = res["chaotic_spread"]
         print(
-            f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | "
+            f"| {res['point']} | chaotic spread of the reference (1 nm starts) | | | "
             f"±{s['velocity_error']:.1%} | | ±{s['amplitude_error']:.2%} | | |"
         )
 
