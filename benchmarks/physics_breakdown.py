@@ -26,7 +26,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -38,7 +40,7 @@ from conveyor_twin.physics.integrator import machine_rk4
 from conveyor_twin.physics.kernel import KERNEL_OPTIONS
 from conveyor_twin.physics.machine import machine_constants, machine_parameters
 from conveyor_twin.physics.rk4 import RK4_STAGES
-from conveyor_twin.physics.simulation import presynchronised, surface_under_columns
+from conveyor_twin.physics.simulation import surface_under_columns
 from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
 from conveyor_twin.physics.trig import exact_trig
 from conveyor_twin.physics.workspace import (
@@ -50,6 +52,9 @@ from conveyor_twin.physics.workspace import (
     TRIG_S_ALPHA,
     W_Y,
 )
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import operating_point  # noqa: E402  (the settled point, shared with the other benchmarks)
 
 PARTS = ("machine", "trig_surface", "heights", "rates", "feed_substeps")
 _OPTIONS = {k: v for k, v in KERNEL_OPTIONS.items() if k != "inline"}
@@ -134,15 +139,12 @@ def flight_shares(sim, window_s: float) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
-    ap.add_argument("--omega-ss", type=float, default=160.0, help="synchronous speed, rad/s")
-    ap.add_argument("--settle", type=float, default=3.0, help="simulated s before measuring")
+    operating_point.add_arguments(ap, 1.0, 160.0)
     ap.add_argument("--window", type=float, default=0.3, help="simulated s for the flight share")
     ap.add_argument("--steps", type=int, default=200_000, help="repetitions per timed part")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per part (best taken)")
     args = ap.parse_args(argv)
-    sim = presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
-    sim.advance(args.settle, 1e-3)
+    sim = operating_point.settled(args)
     parts = part_times_ns(sim, args.steps, args.repeats)
     flight = flight_shares(sim, args.window)
     contact = 1.0 - flight["whole_feed"]

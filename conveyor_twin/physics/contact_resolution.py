@@ -12,9 +12,10 @@ sub-steps losing accuracy there: docs/convergence.md).
 
 A contact rests when it is closed and both its compression and the rate of it are within
 :data:`REST_FACTOR` times those of its static load: a resting stack under the trough's vibration
-stays within 2.8 and 0.2 times (4 kg, 150 rad/s: its load at most doubles where the throw number
-is below 1, and unloading along k R^2 lets it creep to about twice its static compression), while
-an impact at the working point (1 kg, 160 rad/s) compresses a contact up to 300 times. A machine
+stays within 2.8 and 0.17 times at 4 kg/150 rad/s, 3.9 and 0.26 times at 0.3 kg/159 rad/s (its
+load at most doubles where the throw number is below 1, and unloading along k R^2 lets it creep
+to about twice its static compression), while an impact at the working point (1 kg, 160 rad/s)
+compresses a contact up to 310 times (benchmarks/resting_contacts.py). A machine
 step takes the fewer sub-steps when every contact rests at its start: within the step (a tenth
 of T_c or less) a resting contact cannot open and close again.
 
