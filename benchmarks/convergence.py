@@ -85,7 +85,7 @@ def run(values, omega_ss, settle_max, measure, perturbation):
     w = Window.of(sim.advance(measure, 1e-4))
     return {
         "contact_substeps": sim.n_sub,
-        "resting_substeps": sim.n_rest if sim.scheme == "multirate" else sim.n_sub,
+        "resting_substeps": sim.n_rest,
         "transport_velocity_m_s": w.transport_velocity_m_s,
         "trough_amplitude_m": w.trough.amplitude_m,
         "tau_amplitude_m": w.tau_amplitude_m,

@@ -33,7 +33,7 @@ def measure(
         "integrator": sim.scheme,
         "time_step_s": sim.dt,
         "contact_substeps": sim.n_sub,
-        "resting_substeps": sim.n_rest if sim.scheme == "multirate" else sim.n_sub,
+        "resting_substeps": sim.n_rest,
         "feed_mass_kg": sim.feed_mass_kg,
         "omega_ss_rad_s": omega_ss,
         "load_average_1min": os.getloadavg()[0],

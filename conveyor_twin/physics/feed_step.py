@@ -165,20 +165,15 @@ def feed_rests(f, surf, rest):
     (contact_resolution.rest_limits). Compression is the body below minus the particle, as in
     feed.feed_acceleration."""
     rests = True
-    for i in range(N_PARTICLES):
+    for k in range(N_COLUMNS):  # layer 0 on the trough surface
+        delta = surf[SURF_ETA, k] - f[FEED_ETA + k]
+        rate = surf[SURF_ETA_D, k] - f[FEED_ETA_D + k]
+        rests = rests & (delta > 0.0) & (delta < rest[REST_DELTA, 0])
+        rests = rests & (abs(rate) < rest[REST_RATE, 0])
+    for i in range(N_COLUMNS, N_PARTICLES):  # every other particle on the one below it
         j = i // N_COLUMNS
-        if j == 0:
-            below = surf[SURF_ETA, i]
-            below_d = surf[SURF_ETA_D, i]
-        else:
-            below = f[FEED_ETA + i - N_COLUMNS]
-            below_d = f[FEED_ETA_D + i - N_COLUMNS]
-        delta = below - f[FEED_ETA + i]
-        rate = below_d - f[FEED_ETA_D + i]
-        rests = (
-            rests
-            & (delta > 0.0)
-            & (delta < rest[REST_DELTA, j])
-            & (abs(rate) < rest[REST_RATE, j])
-        )
+        delta = f[FEED_ETA + i - N_COLUMNS] - f[FEED_ETA + i]
+        rate = f[FEED_ETA_D + i - N_COLUMNS] - f[FEED_ETA_D + i]
+        rests = rests & (delta > 0.0) & (delta < rest[REST_DELTA, j])
+        rests = rests & (abs(rate) < rest[REST_RATE, j])
     return rests

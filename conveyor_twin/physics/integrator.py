@@ -181,6 +181,8 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, 
     last = s.copy()
     last_q_feed = q_feed.copy()
     good = 0
+    h_sub = dt / n_sub
+    h_rest = dt / n_rest
     mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)
@@ -222,7 +224,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, 
             for k in range(N_COLUMNS):
                 W[W_IMPULSE_F + k] = 0.0
                 W[W_IMPULSE_T + k] = 0.0
-            h = dt / n
+            h = h_rest if resting else h_sub
             for sub in range(n):
                 feed_rk4(W, samples, 2 * sub, fc, h)
             for i in range(N_FEED):

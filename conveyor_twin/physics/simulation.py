@@ -181,7 +181,10 @@ class Simulation:
     @property
     def n_rest(self) -> int:
         """The feed's sub-steps in a machine step where every contact rests (at most
-        ``n_sub``; contact_resolution.py): from the feed mass, so chosen anew when it changes."""
+        ``n_sub``; contact_resolution.py): from the feed mass, so chosen anew when it changes.
+        ``n_sub`` for the monolithic scheme, which has no steps of its own for the feed."""
+        if self.scheme != "multirate":
+            return self.n_sub
         return contact_resolution.resting_substeps(
             self.p, self.dt, self.n_sub, self.values["contact_steps_per_period"]
         )
