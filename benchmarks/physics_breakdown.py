@@ -40,7 +40,7 @@ from conveyor_twin.physics.integrator import machine_rk4
 from conveyor_twin.physics.kernel import KERNEL_OPTIONS
 from conveyor_twin.physics.machine import machine_constants, machine_parameters
 from conveyor_twin.physics.rk4 import RK4_STAGES
-from conveyor_twin.physics.simulation import surface_under_columns
+from conveyor_twin.physics.simulation import bodies_below, surface_under_columns
 from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
 from conveyor_twin.physics.trig import exact_trig
 from conveyor_twin.physics.workspace import (
@@ -126,9 +126,7 @@ def flight_shares(sim, window_s: float) -> dict:
     both ends of the step (positions only)."""
     record = sim.advance(window_s, sim.dt)
     surface, _ = surface_under_columns(record, sim.p)
-    eta = record.eta  # particle i is layer i // N_COLUMNS of column i % N_COLUMNS
-    below = np.concatenate([surface, eta[:, : -L.N_COLUMNS]], axis=1)
-    apart = eta - below > 0.0
+    apart = record.eta - bodies_below(surface, record.eta) > 0.0
     column = np.stack([apart[:, k :: L.N_COLUMNS].all(axis=1) for k in range(L.N_COLUMNS)], axis=1)
     step = column[1:] & column[:-1]
     return {

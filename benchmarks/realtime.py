@@ -40,6 +40,7 @@ from pathlib import Path
 
 from up_processes import node_processes
 
+from conveyor_twin import lifetime
 from conveyor_twin.cli.up_nodes import NODES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -117,8 +118,11 @@ def main(argv=None) -> int:
     nodes = [name for name, _ in NODES if args.with_viz or name != "viz_node"]
     # own TCP ports (Modbus, Rerun): twins of tests running beside it use the shipped ones
     ports = ["--port-offset", str(random.randint(100, 900))]
+    # started through lifetime: a benchmark killed outright takes its twin with it
     up = subprocess.Popen(
-        [sys.executable, "-m", "conveyor_twin.cli.main", "up", *start, *viz, *params, *ports],
+        lifetime.command(
+            [sys.executable, "-m", "conveyor_twin.cli.main", "up", *start, *viz, *params, *ports]
+        ),
         cwd=ROOT,
         stdout=log,
         stderr=subprocess.STDOUT,

@@ -25,6 +25,7 @@ from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.feed_step import feed_rests
+from conveyor_twin.physics.simulation import bodies_below
 from conveyor_twin.physics.workspace import (
     FEED_ETA,
     FEED_ETA_D,
@@ -41,11 +42,10 @@ import operating_point  # noqa: E402  (the settled point, shared with the other 
 
 def _ratios(f, surf, unit_delta, unit_rate):
     """Every contact's compression and its rate, in units of its static compression and rate."""
-    n_below = L.N_PARTICLES - L.N_COLUMNS
-    below = np.concatenate([surf[SURF_ETA], f[FEED_ETA : FEED_ETA + n_below]])
-    below_d = np.concatenate([surf[SURF_ETA_D], f[FEED_ETA_D : FEED_ETA_D + n_below]])
-    delta = below - f[FEED_ETA : FEED_ETA + L.N_PARTICLES]
-    rate = below_d - f[FEED_ETA_D : FEED_ETA_D + L.N_PARTICLES]
+    eta = f[FEED_ETA : FEED_ETA + L.N_PARTICLES]
+    eta_d = f[FEED_ETA_D : FEED_ETA_D + L.N_PARTICLES]
+    delta = bodies_below(surf[SURF_ETA], eta) - eta
+    rate = bodies_below(surf[SURF_ETA_D], eta_d) - eta_d
     return delta / unit_delta, np.abs(rate) / unit_rate
 
 

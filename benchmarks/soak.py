@@ -37,6 +37,7 @@ import numpy as np
 from soak_figures import MAX_HZ, POLE_PAIRS, ramp_check, rss_slopes, rtf_per_minute
 from up_processes import node_processes
 
+from conveyor_twin import lifetime
 from conveyor_twin.cli.up_nodes import NODES
 from conveyor_twin.nodes import interface as I
 
@@ -178,18 +179,21 @@ def run(minutes: float, storm_s: float) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="conveyor_soak_"))
     rrd = tmp / "soak.rrd"
     env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)))
+    # started through lifetime: a soak killed outright takes its twin with it
     up = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "conveyor_twin.cli.main",
-            "up",
-            "--idle",
-            "--params",
-            str(_params(tmp)),
-            "--rerun",
-            f"save={rrd}",
-        ],
+        lifetime.command(
+            [
+                sys.executable,
+                "-m",
+                "conveyor_twin.cli.main",
+                "up",
+                "--idle",
+                "--params",
+                str(_params(tmp)),
+                "--rerun",
+                f"save={rrd}",
+            ]
+        ),
         cwd=ROOT,
         env=env,
         stdout=subprocess.DEVNULL,

@@ -6,6 +6,8 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
+from conveyor_twin import lifetime
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -30,7 +32,10 @@ def start_node(name: str, log_dir: Path, env: dict, *overrides: str):
         args += ["-p", o]
     return (
         name,
-        subprocess.Popen(args, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT),
+        # through lifetime: a test run killed outright leaves no node behind
+        subprocess.Popen(
+            lifetime.command(args), cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT
+        ),
         log,
     )
 

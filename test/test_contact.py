@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Simulation, surface_under_columns
+from conveyor_twin.physics.simulation import Simulation, bodies_below, surface_under_columns
 
 G, K, R = 9.81, 1.0e8, 0.13
 STILL = {"breakdown_torque_n_m": 0.0}  # motors unpowered: the trough only moves under the feed
@@ -15,8 +15,7 @@ STILL = {"breakdown_torque_n_m": 0.0}  # motors unpowered: the trough only moves
 def _compressions(sim, record):
     """Contact compression of every particle on the body below it, (n, 20)."""
     surface, _ = surface_under_columns(record, sim.p)
-    below = np.concatenate([surface, record.eta[:, : L.N_PARTICLES - L.N_COLUMNS]], axis=1)
-    return below - record.eta
+    return bodies_below(surface, record.eta) - record.eta
 
 
 def _load_over_k(feed_mass):

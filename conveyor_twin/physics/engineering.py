@@ -25,7 +25,22 @@ import math
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.machine import suspension_spring, motor_torque
+from conveyor_twin.physics.kernel import kernel
+from conveyor_twin.physics.layout import (
+    ALPHA,
+    N_Q,
+    N_STATE,
+    P_B_X_NUM,
+    P_B_Y_NUM,
+    P_H,
+    P_K_X,
+    P_K_Y,
+    P_L1,
+    P_L2,
+    P_SPEED_FLOOR,
+    PHI1,
+)
+from conveyor_twin.physics.machine import motor_torque, suspension_spring
 from conveyor_twin.physics.simulation import Record, static_sag
 
 #: the foundation-force figures of :func:`summary` (N): per axis, the mean and the dynamic part's
@@ -45,11 +60,12 @@ def motor_signals(
     """
 
     out = {}
+    omega_ss = np.ascontiguousarray(omega_ss, dtype=float)
+    omega_ut = np.ascontiguousarray(omega_ut, dtype=float)
     for n, column in ((1, L.PHI1), (2, L.PHI2)):
-        speed = record.qd[:, column]
-        torque = np.array(
-            [motor_torque(p[L.P_M_UT], ss, ut, w) for ss, ut, w in zip(omega_ss, omega_ut, speed)]
-        )
+        speed = np.ascontiguousarray(record.qd[:, column])
+        torque = np.empty(len(speed))
+        motor_torques(p[L.P_M_UT], omega_ss, omega_ut, speed, torque)
         with np.errstate(divide="ignore", invalid="ignore"):
             slip = np.where(omega_ss > 0.0, (omega_ss - speed) / omega_ss, np.nan)
         out[f"motor_{n}_torque_n_m"] = torque
@@ -58,25 +74,38 @@ def motor_signals(
     return out
 
 
+@kernel
+def motor_torques(M_ut, omega_ss, omega_ut, phi_dot, torque):
+    """eq. 11 per sample into ``torque``: :func:`machine.motor_torque` over the arrays of a
+    record (a compiled loop: a sweep point's measurement has 20 000 samples)."""
+    for i in range(len(phi_dot)):
+        torque[i] = motor_torque(M_ut, omega_ss[i], omega_ut[i], phi_dot[i])
+
+
+@kernel
+def suspension_reaction(q, qd, p, fx, fz):
+    """Per row of ``q``, ``qd`` (machine coordinates and rates): the force (x, z) of both
+    suspension spring-dampers on the foundation, by :func:`machine.suspension_spring`."""
+    s = np.zeros(N_STATE)
+    k_x, k_y, h = p[P_K_X], p[P_K_Y], p[P_H]
+    for i in range(q.shape[0]):
+        for j in range(N_Q):
+            s[j] = q[i, j]
+            s[N_Q + j] = qd[i, j]
+        ca, sa = math.cos(q[i, ALPHA]), math.sin(q[i, ALPHA])
+        speed = max(abs(qd[i, PHI1]), p[P_SPEED_FLOOR])
+        b_x, b_y = p[P_B_X_NUM] / speed, p[P_B_Y_NUM] / speed
+        f1x, f1y, _ = suspension_spring(s, p[P_L1], -h, k_x, k_y, ca, sa, qd[i, ALPHA], b_x, b_y)
+        f2x, f2y, _ = suspension_spring(s, -p[P_L2], -h, k_x, k_y, ca, sa, qd[i, ALPHA], b_x, b_y)
+        fx[i] = -(f1x + f2x)  # the reaction: what the foundation carries
+        fz[i] = -(f1y + f2y)
+
+
 def foundation_force(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Force (x, z) of both suspension spring-dampers on the foundation, N, per sample."""
-
-    s = np.zeros(L.N_STATE)
     fx = np.empty(len(record.t))
     fz = np.empty(len(record.t))
-    for i, (q, qd) in enumerate(zip(record.q, record.qd)):
-        s[: L.N_Q], s[L.N_Q : 2 * L.N_Q] = q, qd
-        ca, sa = math.cos(q[L.ALPHA]), math.sin(q[L.ALPHA])
-        speed = max(abs(qd[L.PHI1]), p[L.P_SPEED_FLOOR])
-        b_x, b_y = p[L.P_B_X_NUM] / speed, p[L.P_B_Y_NUM] / speed
-        total_x = total_z = 0.0
-        for px in (p[L.P_L1], -p[L.P_L2]):
-            f_x, f_y, _ = suspension_spring(
-                s, px, -p[L.P_H], p[L.P_K_X], p[L.P_K_Y], ca, sa, qd[L.ALPHA], b_x, b_y
-            )
-            total_x += f_x
-            total_z += f_y
-        fx[i], fz[i] = -total_x, -total_z  # the reaction: what the foundation carries
+    suspension_reaction(np.ascontiguousarray(record.q), np.ascontiguousarray(record.qd), p, fx, fz)
     return fx, fz
 
 

@@ -35,6 +35,7 @@ KERNEL_MODULES = (
     "surface_interpolation.py",
     "feed_step.py",
     "integrator.py",
+    "engineering.py",
 )
 
 #: numba options of the physics kernels. ``fastmath`` lets LLVM contract and reassociate (the

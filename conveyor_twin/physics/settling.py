@@ -17,7 +17,12 @@ if TYPE_CHECKING:  # the blocks' measurements; steady.py imports this module
     from conveyor_twin.physics.steady import Window
 
 
-class _Settling:
+#: the largest block-to-block ratio believed: a slower approach counts as one whose change still to
+#: come is 19 times its last
+MAX_RATIO = 0.95
+
+
+class Settling:
     """Aitken extrapolation of a block-to-block sequence: how much change is still to come."""
 
     def __init__(self):
@@ -27,13 +32,19 @@ class _Settling:
         self.values.append(v)
 
     def remaining(self) -> float:
+        """The change still to come after the last value, extrapolated from the last two changes
+        as a geometric series (infinite before three values). The ratio's sign is dropped: a swing
+        about the limit counts as a slow approach to it, which keeps a run going through the
+        turning points of a slow beat or the scatter of a hopping feed (keeping the sign stops a
+        4 kg feed at 161 rad/s at 7 s instead of 27, where starts 1 nm apart still differ by 5 %
+        in transport velocity)."""
         if len(self.values) < 3:
             return math.inf
         d1 = self.values[-1] - self.values[-2]
         d0 = self.values[-2] - self.values[-3]
         if d1 == 0.0:
             return 0.0
-        ratio = min(abs(d1 / d0), 0.95) if d0 != 0.0 else 0.95
+        ratio = min(abs(d1 / d0), MAX_RATIO) if d0 != 0.0 else MAX_RATIO
         return abs(d1) * ratio / (1.0 - ratio)
 
 
@@ -44,7 +55,7 @@ class SteadyDetector:
 
     def __init__(self, tolerance: float = 0.005):
         self.tolerance = tolerance
-        self.checks = {"trough": _Settling(), "tau": _Settling(), "speed": _Settling()}
+        self.checks = {"trough": Settling(), "tau": Settling(), "speed": Settling()}
         self.steady_blocks = 0
 
     def add(self, w: Window) -> bool:

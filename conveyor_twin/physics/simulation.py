@@ -298,6 +298,15 @@ def presynchronised(
     return sim
 
 
+def bodies_below(surface: np.ndarray, particles: np.ndarray) -> np.ndarray:
+    """What each particle rests on, in the same quantity: ``particles`` (last axis: the 20 in
+    state order, layer j of column k at j * 5 + k) and ``surface`` (last axis: the trough surface
+    under the 5 columns) give, per particle, the surface under its column for layer 0 and the
+    particle below it otherwise. A contact's compression is
+    ``bodies_below(surface_eta, eta) - eta``."""
+    return np.concatenate([surface, particles[..., : L.N_PARTICLES - L.N_COLUMNS]], axis=-1)
+
+
 def surface_under_columns(record: Record, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Height and vertical velocity of the trough surface under each column, (n, 5) each."""
     surf = np.zeros((N_SURF, L.N_COLUMNS))

@@ -1,0 +1,88 @@
+"""The settling criterion (physics/settling.py): the change still to come, extrapolated from the
+blocks, and when a run counts as steady."""
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from conveyor_twin.physics.settling import MAX_RATIO, Settling, SteadyDetector
+
+LIMIT = 1.0e-3
+
+
+def _remaining(values):
+    s = Settling()
+    for v in values:
+        s.add(v)
+    return s.remaining()
+
+
+def _geometric(ratio, n, start=1e-4):
+    return [LIMIT + start * ratio**k for k in range(n)]
+
+
+@pytest.mark.parametrize("ratio", [0.3, 0.5, 0.9])
+def test_a_monotone_geometric_approach_has_exactly_its_distance_from_the_limit_to_come(ratio):
+    values = _geometric(ratio, 6)
+    assert _remaining(values) == pytest.approx(abs(values[-1] - LIMIT), rel=1e-9)
+
+
+@pytest.mark.parametrize("ratio", [-0.3, -0.5, -0.9])
+def test_a_swing_about_the_limit_counts_as_a_slow_approach_never_as_less(ratio):
+    values = _geometric(ratio, 6)
+    q = abs(ratio)
+    last = abs(values[-1] - values[-2])
+    assert _remaining(values) == pytest.approx(last * q / (1.0 - q), rel=1e-9)
+    assert _remaining(values) > abs(values[-1] - LIMIT)
+
+
+def test_fewer_than_three_blocks_give_no_estimate():
+    assert _remaining([]) == math.inf
+    assert _remaining(_geometric(0.5, 2)) == math.inf
+
+
+def test_a_monotone_approach_slower_than_the_cap_counts_19_last_changes():
+    values = _geometric(0.99, 5)
+    last = abs(values[-1] - values[-2])
+    assert MAX_RATIO / (1.0 - MAX_RATIO) == pytest.approx(19.0)
+    assert _remaining(values) == pytest.approx(19.0 * last, rel=1e-9)
+
+
+def test_a_sequence_that_stops_changing_has_nothing_to_come():
+    assert _remaining([1.0, 2.0, 2.0]) == 0.0
+    # a step after a pause is taken as the start of a slow approach
+    assert _remaining([2.0, 2.0, 2.5]) == pytest.approx(0.5 * 19.0)
+
+
+def _window(amplitude_m, tau_m=2e-3, speed=160.0):
+    return SimpleNamespace(
+        trough=SimpleNamespace(amplitude_m=amplitude_m), tau_amplitude_m=tau_m, speed_rad_s=speed
+    )
+
+
+def _blocks_until_steady(amplitudes, tolerance=0.005):
+    d = SteadyDetector(tolerance)
+    for n, a in enumerate(amplitudes, start=1):
+        if d.add(_window(a)):
+            return n
+    return None
+
+
+def test_a_trough_swinging_by_a_fortieth_of_the_tolerance_is_steady_at_the_fourth_block():
+    # +-0.0125 %: each change is 0.025 % of the amplitude, 19 of them 0.475 %, below the 0.5 %
+    swing = [LIMIT * (1.0 + 1.25e-4 * (-1) ** k) for k in range(10)]
+    assert _blocks_until_steady(swing) == 4
+
+
+def test_a_trough_swinging_by_a_tenth_of_the_tolerance_is_never_steady():
+    # +-0.05 %, the scatter seen at 2 kg / 135 rad/s: 19 changes of 0.1 % exceed the 0.5 %
+    swing = [LIMIT * (1.0 + 5e-4 * (-1) ** k) for k in range(40)]
+    assert _blocks_until_steady(swing) is None
+
+
+def test_a_monotone_approach_is_steady_once_its_tail_is_within_the_tolerance():
+    # 10 % off, halving per block: the tail after block n is 0.1 * 0.5**(n-1) of the limit,
+    # below 0.5 % from n = 6 on; two such blocks in a row: steady at block 7
+    approach = [LIMIT * (1.0 + 0.1 * 0.5**k) for k in range(20)]
+    assert _blocks_until_steady(approach) == 7
