@@ -23,6 +23,8 @@ import subprocess
 import sys
 import time
 
+from conveyor_twin import lifetime  # children end with this script
+
 EXECUTORS = ("rclpy", "inline")
 
 
@@ -90,7 +92,9 @@ def _one_run(executor_name: str, seconds: float, rate_hz: float, env: dict) -> d
     me = [sys.executable, os.path.abspath(__file__)]
     # the publisher outlasts the listener's wait for traffic and its measured stretch
     source = subprocess.Popen(
-        [*me, "--role", "publish", "--seconds", str(seconds + 8), "--rate-hz", str(rate_hz)],
+        lifetime.command(
+            [*me, "--role", "publish", "--seconds", str(seconds + 8), "--rate-hz", str(rate_hz)]
+        ),
         env=env,
     )
     try:

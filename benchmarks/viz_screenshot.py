@@ -33,6 +33,8 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "test"))
 from processes import stop_process  # noqa: E402  (SIGINT, then SIGKILL: as the tests stop nodes)
 
+from conveyor_twin import lifetime  # noqa: E402  (children end with this script)
+
 CHROMIUM_FLAGS = [
     "--headless",
     "--no-sandbox",
@@ -150,7 +152,7 @@ def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
         args = [sys.executable, "-m", f"conveyor_twin.nodes.{name}", "--ros-args"]
         for p in params:
             args += ["-p", p]
-        return subprocess.Popen(args, cwd=REPO, env=env)
+        return subprocess.Popen(lifetime.command(args), cwd=REPO, env=env)
 
     # a short ramp, so that the drive does not first pull the presynchronised machine down to 0 Hz
     procs = [
@@ -202,20 +204,22 @@ def main(argv=None) -> int:
     grpc_port, web_port = free_port(), free_port()
     mode = "serve" + (f",save={args.save}" if args.save else "")
     viz = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "conveyor_twin.nodes.viz_node",
-            "--ros-args",
-            "-p",
-            f"rerun_mode:={mode}",
-            "-p",
-            "bind_host:=127.0.0.1",
-            "-p",
-            f"serve_grpc_port:={grpc_port}",
-            "-p",
-            f"serve_web_port:={web_port}",
-        ],
+        lifetime.command(
+            [
+                sys.executable,
+                "-m",
+                "conveyor_twin.nodes.viz_node",
+                "--ros-args",
+                "-p",
+                f"rerun_mode:={mode}",
+                "-p",
+                "bind_host:=127.0.0.1",
+                "-p",
+                f"serve_grpc_port:={grpc_port}",
+                "-p",
+                f"serve_web_port:={web_port}",
+            ]
+        ),
         cwd=REPO,
         env=env,
         stderr=subprocess.PIPE,
