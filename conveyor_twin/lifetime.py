@@ -8,6 +8,8 @@ also safe from a process with threads (an rclpy node), where a ``preexec_fn`` is
 
 The kernel sends the signal when the *thread* that started the child ends, so start children from
 the main thread. Elsewhere than Linux there is no such setting and a child can outlive its parent.
+The signal comes once: a node checks :func:`orphaned` when its rclpy is set up, since a signal that
+lands during that set-up can be lost (``cli/up_children.py`` meets the same for SIGINT).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import signal
 import sys
 
 _PR_SET_PDEATHSIG = 1
+_PR_GET_PDEATHSIG = 2
 
 
 def die_with_parent(parent_pid: int, sig: int = signal.SIGTERM) -> None:
@@ -33,6 +36,25 @@ def die_with_parent(parent_pid: int, sig: int = signal.SIGTERM) -> None:
         return  # not Linux: nothing to set
     if os.getppid() != parent_pid:
         os.kill(os.getpid(), sig)
+
+
+def death_signal() -> int:
+    """The signal this process is set to get when its parent ends (0: none, or not Linux)."""
+    try:
+        import ctypes
+
+        sig = ctypes.c_int(0)
+        if ctypes.CDLL(None, use_errno=True).prctl(_PR_GET_PDEATHSIG, ctypes.byref(sig)) != 0:
+            return 0
+    except (OSError, AttributeError):
+        return 0
+    return sig.value
+
+
+def orphaned(parent_pid: int) -> bool:
+    """Whether this process, set to end with its parent, has lost ``parent_pid``: its death signal
+    came and did not end it (a node setting up rclpy can lose a signal), so it must end itself."""
+    return os.getppid() != parent_pid and death_signal() != 0
 
 
 def command(cmd: list[str], new_group: bool = False) -> list[str]:

@@ -26,6 +26,18 @@ def _gone(proc: psutil.Process) -> bool:
         return True
 
 
+def _survivors(family: list[psutil.Process]) -> list[str]:
+    """The processes of ``family`` still running: pid, status and command line, to say which."""
+    out = []
+    for p in family:
+        try:
+            if not _gone(p):
+                out.append(f"{p.pid} {p.status()} {' '.join(p.cmdline())[:160]}")
+        except psutil.NoSuchProcess:
+            pass
+    return out
+
+
 def _port_free(port: int) -> bool:
     """Whether a new server can listen on the port (as viz_node checks it: TIME_WAIT aside)."""
     with socket.socket() as s:
@@ -80,9 +92,12 @@ def test_up_killed_outright_takes_every_node_and_the_web_viewer_with_it(ros_env,
             assert f"conveyor_twin.nodes.{node}" in names
         up.send_signal(signal.SIGKILL)
         up.wait()
-        wait_for(
-            lambda: all(_gone(p) for p in family), "every node and the viewer to end with up", 60.0
-        )
+        deadline = time.monotonic() + 60.0
+        while not all(_gone(p) for p in family):
+            assert time.monotonic() < deadline, (
+                f"up's family outlived it by 60 s: {_survivors(family)}"
+            )
+            time.sleep(0.5)
         assert _port_free(web_port) and _port_free(grpc_port)
     finally:
         up.kill()

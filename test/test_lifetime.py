@@ -103,3 +103,56 @@ def test_the_sweeps_worker_processes_end_when_the_sweep_is_killed():
         parent.kill()
         parent.wait()
         parent.stdout.close()
+
+
+# A child set to end with its parent whose death signal is lost (ignored here, as rclpy's set-up
+# can lose one): lifetime.orphaned tells it that its parent is gone.
+_DEAF_CHILD = """
+import os, signal, sys, time
+from conveyor_twin import lifetime
+signal.signal(signal.SIGTERM, signal.SIG_IGN)
+parent = os.getppid()
+assert lifetime.death_signal() == signal.SIGTERM and not lifetime.orphaned(parent)
+print("ready", flush=True)
+deadline = time.monotonic() + 60.0
+while not lifetime.orphaned(parent):
+    assert time.monotonic() < deadline
+    time.sleep(0.05)
+open(sys.argv[1], "w").write("orphaned")
+"""
+_DEAF_PARENT = """
+import subprocess, sys, time
+from conveyor_twin import lifetime
+child = subprocess.Popen(
+    lifetime.command([sys.executable, "-c", sys.argv[1], sys.argv[2]]),
+    stdout=subprocess.PIPE,
+    text=True,
+)
+assert child.stdout.readline().strip() == "ready"
+print(child.pid, flush=True)
+time.sleep(300)
+"""
+
+
+def test_a_child_whose_death_signal_was_lost_knows_it_is_orphaned(tmp_path):
+    flag = tmp_path / "flag"
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _DEAF_PARENT, _DEAF_CHILD, str(flag)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        pid = int(parent.stdout.readline())
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        _wait_gone(pid)
+        assert flag.read_text() == "orphaned"
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
+
+
+def test_a_process_not_set_to_end_with_its_parent_is_never_orphaned():
+    assert lifetime.death_signal() == 0
+    assert not lifetime.orphaned(os.getppid() + 1)

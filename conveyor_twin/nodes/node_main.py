@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import dataclasses
 import faulthandler
+import os
 import signal
 import sys
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, NoReturn, Sequence
 
+from conveyor_twin import lifetime
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params import files
 from conveyor_twin.params.spec import ParamSpec, default_params_path, validate
@@ -140,6 +142,7 @@ def run(
 
     from conveyor_twin.nodes.executor import InlineExecutor
 
+    parent = os.getppid()
     argv = sys.argv if args is None else args
     namespace, name = resolved_name(node_name, argv)
     try:
@@ -166,7 +169,9 @@ def run(
     try:
         node = make_node(defaults)
         executor.add_node(node)
-        executor.spin()
+        # a parent that died while rclpy was being set up can have its death signal lost there
+        if not lifetime.orphaned(parent):
+            executor.spin()
     except ConfigError as exc:
         fail(node_name, str(exc))
     except (KeyboardInterrupt, ExternalShutdownException):
