@@ -101,6 +101,14 @@ def test_the_substep_setting_reads_as_what_it_does():
     )
 
 
+def test_the_parameter_description_states_the_rest_factor_the_kernels_use():
+    # params/ does not import physics/: this keeps the text and the constant together
+    from conveyor_twin.params.sim import SIM_PARAMS
+
+    spec = next(s for s in SIM_PARAMS if s.name == "contact_steps_per_period")
+    assert f"within {cr.REST_FACTOR:g} times those of its static load" in spec.description
+
+
 @pytest.mark.parametrize(
     "name, value", [("contact_substeps", 0), ("contact_steps_per_period", -1.0)]
 )
