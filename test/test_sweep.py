@@ -147,6 +147,21 @@ def test_points_of_other_settings_are_refused_not_mixed(tmp_path, capsys):
     assert len(err) == 1 and "other settings" in err[0]
 
 
+def test_points_computed_by_other_physics_code_are_refused_not_reused(
+    tmp_path, capsys, monkeypatch
+):
+    from conveyor_twin.sweep import continuation
+
+    out = tmp_path / "s"
+    assert main(_sweep(out, "-j", "1", *FAST)) == 0
+    capsys.readouterr()
+    # the same command after an upgrade that changed physics/
+    monkeypatch.setattr(continuation, "code_digest", lambda: "other code")
+    assert main(_sweep(out, "-j", "1", *FAST)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the physics code differ" in err[0]
+
+
 def test_ctrl_c_keeps_the_finished_points_and_the_rerun_takes_them_over(tmp_path, ros_env):
     out = tmp_path / "s"
     five = ["--feed-mass", "1", "--omega-ss", "150:152:0.5"]

@@ -81,3 +81,14 @@ def test_the_fingerprint_ignores_grid_coordinates_and_node_rates_but_not_physics
     )
     assert physics_fingerprint(base, steady={"settle": 2}) != fp
     assert np.all(np.isfinite(Simulation().state))
+
+
+def test_the_fingerprint_changes_with_the_code_that_computes_a_point(monkeypatch):
+    from conveyor_twin.sweep import continuation
+
+    files = {p.name for p in continuation.result_code_files()}
+    assert {"integrator.py", "feed.py", "settling.py", "steady.py", "continuation.py"} <= files
+    base = Simulation().values
+    fp = physics_fingerprint(base, steady={"settle": 1})
+    monkeypatch.setattr(continuation, "code_digest", lambda: "other code")
+    assert physics_fingerprint(base, steady={"settle": 1}) != fp

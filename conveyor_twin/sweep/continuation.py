@@ -8,11 +8,13 @@ chain over speed shows hysteresis the way a slowly turned drive would.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -20,6 +22,7 @@ import numpy as np
 from conveyor_twin.errors import ConfigError, ConveyorTwinError
 from conveyor_twin.params.machine import MODEL_PARAMS
 from conveyor_twin.params.sim import NUMERICS_PARAMS
+from conveyor_twin.physics.kernel import source_digest
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.steady import operating_point, run_steady, settle
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
@@ -54,15 +57,30 @@ class SteadySettings:
             )
 
 
+def result_code_files() -> list[Path]:
+    """The code that decides a point's result: every module of physics/ and this one."""
+    here = Path(__file__).resolve()
+    return sorted((here.parent.parent / "physics").glob("*.py")) + [here]
+
+
+@functools.cache
+def code_digest() -> str:
+    """Digest of :func:`result_code_files` (their contents): points computed by other code have
+    another fingerprint, so a sweep directory of them is refused rather than silently reused."""
+    return source_digest(result_code_files())[:16]
+
+
 def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:
     """Short hash of everything that decides a result except its grid coordinates.
 
-    Model and numerics parameters plus the run's ``settings`` (plain data); feed mass and
-    excitation are grid coordinates, and the node-only parameters (rates, real-time factor)
-    change nothing.
+    Model and numerics parameters, the run's ``settings`` (plain data) and the code that computes
+    it (:func:`code_digest`); feed mass and excitation are grid coordinates, and the node-only
+    parameters (rates, real-time factor) change nothing.
     """
     physics = {s.name: values[s.name] for s in MODEL_PARAMS + NUMERICS_PARAMS}
-    text = json.dumps({"physics": physics, **settings}, sort_keys=True, default=str)
+    text = json.dumps(
+        {"physics": physics, "code": code_digest(), **settings}, sort_keys=True, default=str
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

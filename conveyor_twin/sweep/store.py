@@ -69,9 +69,9 @@ class PointStore:
         other = {r.get("fingerprint") for r in self.records.values()} - {fingerprint}
         if other:
             raise ConfigError(
-                f"{self.path} holds points of other settings (model, numerics or "
-                f"--settle/--measure/--tolerance differ: fingerprint {sorted(map(str, other))[0]} "
-                f"vs {fingerprint}); use another --out or remove it"
+                f"{self.path} holds points of other settings (model, numerics, "
+                "--settle/--measure/--tolerance or the physics code differ: fingerprint "
+                f"{sorted(map(str, other))[0]} vs {fingerprint}); use another --out or remove it"
             )
 
     def done(self, spec, fingerprint: str) -> dict | None:
