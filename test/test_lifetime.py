@@ -156,3 +156,25 @@ def test_a_child_whose_death_signal_was_lost_knows_it_is_orphaned(tmp_path):
 def test_a_process_not_set_to_end_with_its_parent_is_never_orphaned():
     assert lifetime.death_signal() == 0
     assert not lifetime.orphaned(os.getppid() + 1)
+
+
+def test_a_node_whose_teardown_hangs_ends_after_the_deadline_with_its_stacks():
+    hang = (
+        "import time\n"
+        "from conveyor_twin.nodes import node_main\n"
+        "node_main.bound_teardown(0.5)\n"
+        "time.sleep(120)  # a teardown that never returns, as in Fast DDS's participant deletion\n"
+    )
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-c", hang], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1
+    assert time.monotonic() - t0 < 30.0  # not the 120 s of the hang
+    # faulthandler's dump: the timeout, then where the hang is (line 4: the sleep)
+    assert r.stderr.startswith("Timeout (0:00:00.500000)!")
+    assert 'File "<string>", line 4' in r.stderr
+
+
+def test_a_teardown_within_the_deadline_exits_as_it_would():
+    quick = "from conveyor_twin.nodes import node_main\nnode_main.bound_teardown(30.0)\n"
+    r = subprocess.run([sys.executable, "-c", quick], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stderr == ""

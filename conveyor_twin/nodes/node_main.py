@@ -123,6 +123,22 @@ def with_defaults(
     ]
 
 
+#: how long a node may take to tear down (destroy its entities, leave DDS) before it ends anyway
+TEARDOWN_DEADLINE_S = 20.0
+
+
+def bound_teardown(deadline_s: float = TEARDOWN_DEADLINE_S) -> None:
+    """End this process, with the stacks of its threads on stderr and exit status 1, if it is
+    still here ``deadline_s`` from now.
+
+    A drive_node whose parent was killed once spun at 94 % of a core for over an hour inside Fast
+    DDS (``DomainParticipant::set_listener`` in ``rmw_fastrtps_shared_cpp::destroy_participant``,
+    from ``destroy_node``): nobody was left to kill it. faulthandler's watchdog is a C thread, so
+    it fires however the teardown hangs, in DDS or in the interpreter's exit.
+    """
+    faulthandler.dump_traceback_later(deadline_s, exit=True)
+
+
 def fail(node_name: str, message: str) -> NoReturn:
     print(f"{node_name}: error: {message}", file=sys.stderr)
     sys.exit(2)
@@ -184,6 +200,7 @@ def run(
         if rclpy.ok():
             raise
     finally:
+        bound_teardown()
         executor.shutdown()
         if node is not None:
             node.destroy_node()
