@@ -28,8 +28,8 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import (
     ALPHA,
+    N_MACHINE,
     N_Q,
-    N_STATE,
     P_B_X_NUM,
     P_B_Y_NUM,
     P_H,
@@ -86,7 +86,7 @@ def motor_torques(M_ut, omega_ss, omega_ut, phi_dot, torque):
 def suspension_reaction(q, qd, p, fx, fz):
     """Per row of ``q``, ``qd`` (machine coordinates and rates): the force (x, z) of both
     suspension spring-dampers on the foundation, by :func:`machine.suspension_spring`."""
-    s = np.zeros(N_STATE)
+    s = np.zeros(N_MACHINE)  # the machine's states, all suspension_spring reads
     k_x, k_y, h = p[P_K_X], p[P_K_Y], p[P_H]
     for i in range(q.shape[0]):
         for j in range(N_Q):
