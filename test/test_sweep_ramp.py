@@ -61,3 +61,17 @@ def test_a_ramp_must_go_down_at_a_positive_rate():
         RampSettings(rate_rad_s2=0.0)
     assert parse_ramp("172:100") == (172.0, 100.0, None)
     assert parse_ramp("172:0:0.25") == (172.0, 0.0, 0.25)
+
+
+def test_a_stored_ramp_is_measured_again_after_the_camera_or_fft_code_changes(monkeypatch):
+    from conveyor_twin.sweep import ramp
+
+    files = {p.name for p in ramp.ramp_code_files()}
+    assert {"camera.py", "spectrum.py", "characteristic.py", "ramp.py"} <= files
+    values = Simulation().values
+    rs = RampSettings(start_rad_s=161.0, stop_rad_s=160.0)
+    fp = ramp.ramp_fingerprint(values, rs, {"frame_rate_hz": 100.0})
+    assert ramp.ramp_fingerprint(values, rs, {"frame_rate_hz": 100.0}) == fp
+    assert ramp.ramp_fingerprint(values, rs, {"frame_rate_hz": 50.0}) != fp
+    monkeypatch.setattr(ramp, "ramp_code_digest", lambda: "other code")
+    assert ramp.ramp_fingerprint(values, rs, {"frame_rate_hz": 100.0}) != fp

@@ -99,7 +99,7 @@ def run(args) -> int:
     from conveyor_twin.sweep.continuation import SteadySettings, physics_fingerprint
     from conveyor_twin.sweep.grid import build_chains, parse_masses, parse_speeds
     from conveyor_twin.sweep.outputs import ramp_file, write_outputs
-    from conveyor_twin.sweep.ramp import RampSettings, parse_ramp, run_ramp
+    from conveyor_twin.sweep.ramp import RampSettings, parse_ramp, ramp_fingerprint, run_ramp
     from conveyor_twin.sweep.runner import DaskBackend, Extra, ProcessBackend, run_grid
     from conveyor_twin.sweep.store import PointStore
 
@@ -129,7 +129,7 @@ def run(args) -> int:
             settle_max_s=args.settle,
         )
         analysis_values = load_node_params(ANALYSIS_PARAMS, "analysis_node", args.params)
-        ramp_fp = physics_fingerprint(values, ramp=asdict(rs), analysis=analysis_values)
+        ramp_fp = ramp_fingerprint(values, rs, analysis_values)
         path = out / ramp_file(excitation, rs.feed_mass_kg)
         if not _stored_ramp_matches(path, ramp_fp):
 

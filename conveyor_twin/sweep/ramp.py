@@ -14,9 +14,12 @@ says how quasi-stable the ramp was.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -26,8 +29,10 @@ from conveyor_twin.analysis.spectrum import sliding_analysis
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.analysis.pipeline import AnalysisConfig
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.kernel import source_digest
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.physics.steady import settle
+from conveyor_twin.sweep.continuation import physics_fingerprint
 
 
 @dataclass(frozen=True)
@@ -57,6 +62,30 @@ class RampSettings:
             f"ramp-down {self.excitation_n} N, {self.feed_mass_kg:g} kg, {self.start_rad_s:g} -> "
             f"{self.stop_rad_s:g} rad/s at {self.rate_rad_s2:g} rad/s^2"
         )
+
+
+def ramp_code_files() -> list[Path]:
+    """The code that decides a ramp's characteristic beyond a point's (whose code
+    ``physics_fingerprint`` covers): the camera and the FFT windows of analysis/, and this
+    module."""
+    here = Path(__file__).resolve()
+    return sorted((here.parent.parent / "analysis").glob("*.py")) + [here]
+
+
+@functools.cache
+def ramp_code_digest() -> str:
+    return source_digest(ramp_code_files())[:16]
+
+
+def ramp_fingerprint(
+    values: Mapping[str, Any], settings: RampSettings, analysis_values: Mapping[str, Any]
+) -> str:
+    """What decides a stored ramp: the physics (``physics_fingerprint``), the ramp's settings, the
+    analysis parameters and :func:`ramp_code_digest`, so that a ramp measured by other camera or
+    FFT code is measured again rather than reused."""
+    return physics_fingerprint(
+        values, ramp=asdict(settings), analysis=dict(analysis_values), ramp_code=ramp_code_digest()
+    )
 
 
 def parse_ramp(text: str) -> tuple[float, float, float | None]:
