@@ -8,6 +8,9 @@ Every point settles until detectably steady (at most --settle simulated s) and i
 
 Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
 the throughput, the machine's load, and whether the target (TARGET_S) was met.
+``floor_wall_time_s`` is the wall time at the same throughput if every point had settled as fast
+as the fastest one (the settling criterion's fewest blocks) and then been measured: what no
+settling rule can beat without faster physics.
 
     python benchmarks/fig3_sweep.py                   # the full sweep (minutes to tens of minutes)
     python benchmarks/fig3_sweep.py --smoke           # 2 points, to check that it runs
@@ -89,6 +92,10 @@ def main(argv=None) -> int:
         if line.strip()
     ]
     simulated = sum((r.get("settle_time_s") or 0.0) + (r.get("measure_s") or 0.0) for r in records)
+    # what no settling rule can go below at this run's throughput: every point settled as fast as
+    # the fastest one did (the criterion's fewest blocks), then measured
+    fastest = min((r.get("settle_time_s") or 0.0) + (r.get("measure_s") or 0.0) for r in records)
+    floor_s = wall * len(records) * fastest / simulated if simulated > 0 else None
     run = summary["run"]
     result = {
         "wall_time_s": wall,
@@ -100,6 +107,7 @@ def main(argv=None) -> int:
         "simulated_s": simulated,
         "simulated_s_per_point": simulated / max(1, len(records)),
         "simulated_s_per_wall_s": simulated / wall if run["reused"] == 0 else None,
+        "floor_wall_time_s": floor_s if run["reused"] == 0 else None,
         "workers": run["workers"],
         "cpu_count": os.cpu_count(),
         "load_average_before": load0[0],
