@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.feed import feed_constants, surface_from_trig
+from conveyor_twin.physics.feed import feed_constants, feed_workspace, surface_from_trig
 from conveyor_twin.physics.feed_step import feed_rk4
 from conveyor_twin.physics.integrator import machine_rk4
 from conveyor_twin.physics.kernel import KERNEL_OPTIONS
@@ -47,7 +47,6 @@ from conveyor_twin.physics.workspace import (
     N_FEED,
     N_SURF,
     N_TRIG,
-    N_W,
     TRIG_C_ALPHA,
     TRIG_S_ALPHA,
     W_Y,
@@ -72,7 +71,7 @@ def _time_part(part, s, p, dt, n_sub, n):
     surf0 = np.empty((N_SURF, L.N_COLUMNS))
     surf1 = np.empty((N_SURF, L.N_COLUMNS))
     samples = np.empty((2 * n_sub + 1, N_SURF, L.N_COLUMNS))
-    W = np.zeros(N_W)
+    W = feed_workspace()
     mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)

@@ -35,7 +35,7 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
     feed.surface_kinematics(
         s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, samples[0]
     )
-    W = np.zeros(workspace.N_W)
+    W = feed.feed_workspace()
     feed.load_stage(W, workspace.W_S, s, L.XI)
     feed.set_surface(W, workspace.W_S, samples, 0)
     feed.feed_acceleration(W, workspace.W_S, workspace.W_A, feed.feed_constants(p))
@@ -43,7 +43,7 @@ def test_seated_feed_is_in_static_equilibrium_with_each_contact_compressed_by_it
         workspace.W_S + workspace.B_ETA : workspace.W_S + workspace.B_ETA + workspace.N_PADDED
     ]
     compression = (
-        padded_eta[: L.N_PARTICLES] - padded_eta[L.N_COLUMNS :]
+        padded_eta[: L.N_PARTICLES] - padded_eta[L.N_COLUMNS : L.N_COLUMNS + L.N_PARTICLES]
     )  # body below minus particle
     np.testing.assert_allclose(compression, _load_over_k(feed_mass), rtol=1e-6)
     acc_eta = W[workspace.W_A + workspace.A_ETA : workspace.W_A + workspace.A_ETA + L.N_PARTICLES]
@@ -112,3 +112,44 @@ def test_plain_paper_step_overestimates_the_rebound_of_light_particles():
     default = _drop(0.3, 0.005, {})
     assert abs(plain / expected - 1) > 0.5
     assert abs(default / expected - 1) < abs(plain / expected - 1) / 5
+
+
+@pytest.mark.parametrize("contact_exponent", [1.0, 1.5])
+def test_each_particle_feels_its_own_contact_and_the_reaction_of_the_one_above(contact_exponent):
+    """Eq. 10 from the forces left in W: the linear law evaluates the contact above a particle a
+    second time (feed.feed_acceleration), which must be the same force to rounding; the top layer
+    has nothing above it, even flying high (the work array's phantom layer)."""
+    from conveyor_twin.physics import feed, workspace as WS
+
+    sim = Simulation({"feed_mass_kg": 2.0, "contact_exponent": contact_exponent})
+    p = sim.p
+    rng = np.random.default_rng(7)
+    W = feed.feed_workspace()
+    blk = WS.W_S
+    top = L.N_PARTICLES - L.N_COLUMNS
+    # a stack compressed by up to twice its load, sliding, with the top layer 2 mm up in flight
+    eta = -np.repeat(np.arange(1, L.N_LAYERS + 1), L.N_COLUMNS) * 2e-5 * rng.uniform(0, 2, 20)
+    eta[top:] = 2e-3
+    for i in range(L.N_PARTICLES):
+        W[blk + WS.B_ETA + L.N_COLUMNS + i] = eta[i]
+        W[blk + WS.B_ETA_D + L.N_COLUMNS + i] = 0.01 * rng.standard_normal()
+        W[blk + WS.B_XI_D + L.N_COLUMNS + i] = 0.01 * rng.standard_normal()
+    for k in range(L.N_COLUMNS):  # the surface, slightly above the bottom layer's base
+        W[blk + WS.B_ETA + k] = 1e-6 * rng.standard_normal()
+        W[blk + WS.B_ETA_D + k] = 0.01 * rng.standard_normal()
+        W[blk + WS.B_XI_D + k] = 0.01 * rng.standard_normal()
+    feed.feed_acceleration(W, blk, WS.W_A, feed.feed_constants(p))
+    normal = W[WS.W_F : WS.W_F + L.N_PARTICLES]
+    tangential = W[WS.W_T : WS.W_T + L.N_PARTICLES]
+    assert (normal[:top] > 0.0).sum() >= 10  # most contacts below the top layer are closed
+    above_n = np.append(normal[L.N_COLUMNS :], np.zeros(L.N_COLUMNS))
+    above_t = np.append(tangential[L.N_COLUMNS :], np.zeros(L.N_COLUMNS))
+    m_n, g = p[L.P_M_N], p[L.P_G]
+    acc_xi = W[WS.W_A + WS.A_XI : WS.W_A + WS.A_XI + L.N_PARTICLES]
+    acc_eta = W[WS.W_A + WS.A_ETA : WS.W_A + WS.A_ETA + L.N_PARTICLES]
+    scale = np.abs(normal).max() / m_n
+    np.testing.assert_allclose(acc_eta, (normal - above_n) / m_n - g, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(acc_xi, (tangential - above_t) / m_n, rtol=0, atol=1e-12 * scale)
+    # the flying top layer: gravity only
+    np.testing.assert_array_equal(normal[top:], 0.0)
+    np.testing.assert_allclose(acc_eta[top:], -g, rtol=1e-15)

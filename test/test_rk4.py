@@ -7,7 +7,7 @@ import pytest
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics import workspace as WS
-from conveyor_twin.physics.feed import feed_constants
+from conveyor_twin.physics.feed import feed_constants, feed_workspace
 from conveyor_twin.physics.feed_step import feed_rk4
 from conveyor_twin.physics.rk4 import (
     RK4_NODES,
@@ -84,7 +84,7 @@ def _chain_error(h: float, t_end: float = 2e-4) -> float:
     lam, V = np.linalg.eigh(k / m * A)
     u0 = 0.1 * eta_eq
     exact = eta_eq + V @ (np.cos(np.sqrt(lam) * t_end) * (V.T @ u0))
-    W = np.zeros(WS.N_W)
+    W = feed_workspace()
     for layer in range(layers):
         for column in range(L.N_COLUMNS):
             W[WS.W_Y + WS.FEED_ETA + L.particle_index(column, layer)] = eta_eq[layer] + u0[layer]

@@ -10,6 +10,8 @@ workspace.py.
 
 import math
 
+import numpy as np
+
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import (
     ALPHA,
@@ -28,6 +30,7 @@ from conveyor_twin.physics.layout import (
     X,
     Y,
 )
+from conveyor_twin.physics.rk4 import RK4_STAGES
 from conveyor_twin.physics.workspace import (
     A_ETA,
     A_XI,
@@ -37,6 +40,9 @@ from conveyor_twin.physics.workspace import (
     FEED_ETA,
     FEED_ETA_D,
     FEED_XI_D,
+    N_BLOCK,
+    N_W,
+    PHANTOM_ETA,
     SURF_ARM_X,
     SURF_ARM_Y,
     SURF_ETA,
@@ -44,6 +50,7 @@ from conveyor_twin.physics.workspace import (
     SURF_XI,
     SURF_XI_D,
     W_F,
+    W_S,
     W_T,
 )
 
@@ -130,6 +137,22 @@ def feed_constants(p):
 
 
 @kernel
+def _normal(W, blk, i, k_s, p_exp, R2):
+    """Normal force of contact i of stage block ``blk`` (particle i on the body N_COLUMNS entries
+    before it): eq. 7."""
+    below, on = blk + i, blk + N_COLUMNS + i
+    return contact_force(
+        W[below + B_ETA] - W[on + B_ETA], W[below + B_ETA_D] - W[on + B_ETA_D], k_s, p_exp, R2
+    )
+
+
+@kernel
+def _slip(W, blk, i):
+    """Sliding velocity of contact i of stage block ``blk``: the particle's on the body below."""
+    return W[blk + B_XI_D + N_COLUMNS + i] - W[blk + B_XI_D + i]
+
+
+@kernel
 def feed_acceleration(W, blk, acc, constants):
     """Eqs. 7-10: the particles' accelerations in stage block ``blk`` into acceleration block
     ``acc``.
@@ -138,41 +161,49 @@ def feed_acceleration(W, blk, acc, constants):
     layer 0. The contact forces are left in W[W_F:], W[W_T:] (the trough's share:
     :func:`feed_reaction`). ``constants``: :func:`feed_constants` (a tuple, so that nothing is
     reloaded or divided per call).
+
+    The linear law evaluates the contact above each particle again (on the block's phantom layer
+    for the top one: :func:`feed_workspace`) rather than reading it back from W[W_F:]: the
+    accelerations then come from registers and the loop vectorises; read back, LLVM left them
+    scalar, and a sub-step took 20 % longer (benchmarks/physics_breakdown.py). The two
+    evaluations of a contact are the same operations on the same numbers; fastmath may contract
+    them into the differences differently, so the pair can differ in the last bit. The power law
+    keeps one evaluation per contact: its pow costs more than the read-back.
     """
     k_s, p_exp, R2, mu, inv_v_reg, inv_m, g = constants
     up = N_COLUMNS  # from the body below to the particle on it
     if p_exp == 1.0:  # the linear law as its own loop: no pow in the common case
         for i in range(N_PARTICLES):
-            f = contact_force(
-                W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
-                W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i],
-                k_s,
-                1.0,
-                R2,
-            )
+            f = _normal(W, blk, i, k_s, 1.0, R2)
+            t = -mu * f * smooth_sign(_slip(W, blk, i), inv_v_reg)
+            f_above = _normal(W, blk, up + i, k_s, 1.0, R2)
+            t_above = -mu * f_above * smooth_sign(_slip(W, blk, up + i), inv_v_reg)
             W[W_F + i] = f
-            W[W_T + i] = (
-                -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i], inv_v_reg)
-            )
+            W[W_T + i] = t
+            W[acc + A_XI + i] = (t - t_above) * inv_m
+            W[acc + A_ETA + i] = (f - f_above) * inv_m - g
     else:
         for i in range(N_PARTICLES):
-            f = contact_force(
-                W[blk + B_ETA + i] - W[blk + B_ETA + up + i],
-                W[blk + B_ETA_D + i] - W[blk + B_ETA_D + up + i],
-                k_s,
-                p_exp,
-                R2,
-            )
+            f = _normal(W, blk, i, k_s, p_exp, R2)
             W[W_F + i] = f
-            W[W_T + i] = (
-                -mu * f * smooth_sign(W[blk + B_XI_D + up + i] - W[blk + B_XI_D + i], inv_v_reg)
-            )
-    for i in range(N_COLUMNS):
-        W[W_F + N_PARTICLES + i] = 0.0
-        W[W_T + N_PARTICLES + i] = 0.0
-    for i in range(N_PARTICLES):
-        W[acc + A_XI + i] = (W[W_T + i] - W[W_T + up + i]) * inv_m
-        W[acc + A_ETA + i] = (W[W_F + i] - W[W_F + up + i]) * inv_m - g
+            W[W_T + i] = -mu * f * smooth_sign(_slip(W, blk, i), inv_v_reg)
+        for i in range(N_COLUMNS):  # nothing rests on the top layer
+            W[W_F + N_PARTICLES + i] = 0.0
+            W[W_T + N_PARTICLES + i] = 0.0
+        for i in range(N_PARTICLES):
+            W[acc + A_XI + i] = (W[W_T + i] - W[W_T + up + i]) * inv_m
+            W[acc + A_ETA + i] = (W[W_F + i] - W[W_F + up + i]) * inv_m - g
+
+
+@kernel
+def feed_workspace():
+    """A work array W for the feed kernels: zeros, with the phantom layer of every stage block at
+    PHANTOM_ETA (workspace.py)."""
+    W = np.zeros(N_W)
+    for r in range(RK4_STAGES):
+        for k in range(N_COLUMNS):
+            W[W_S + r * N_BLOCK + B_ETA + N_COLUMNS + N_PARTICLES + k] = PHANTOM_ETA
+    return W
 
 
 @kernel

@@ -31,7 +31,12 @@ machine's time, since the compiler cannot tell the vector from the arrays the st
 
 import numpy as np
 
-from conveyor_twin.physics.feed import feed_constants, feed_reaction, surface_from_trig
+from conveyor_twin.physics.feed import (
+    feed_constants,
+    feed_reaction,
+    feed_workspace,
+    surface_from_trig,
+)
 from conveyor_twin.physics.feed_step import feed_rests, feed_rk4, feed_stays_free, free_flight
 from conveyor_twin.physics.kernel import checked_kernel, kernel
 from conveyor_twin.physics.layout import (
@@ -67,7 +72,6 @@ from conveyor_twin.physics.workspace import (
     N_FEED,
     N_SURF,
     N_TRIG,
-    N_W,
     TRIG_C_ALPHA,
     TRIG_S_ALPHA,
     W_IMPULSE_F,
@@ -109,7 +113,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)
-    W = np.zeros(N_W)
+    W = feed_workspace()
     q_feed = np.empty(N_FEED_FORCE)
     k = np.empty((RK4_STAGES, N_STATE))
     stage = np.empty(N_STATE)
@@ -177,7 +181,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, 
     surf1 = np.empty((N_SURF, N_COLUMNS))
     samples = np.empty((2 * n_sub + 1, N_SURF, N_COLUMNS))
     f = s[XI:]  # view: the particles are integrated in place
-    W = np.zeros(N_W)
+    W = feed_workspace()
     last = s.copy()
     last_q_feed = q_feed.copy()
     good = 0

@@ -23,9 +23,13 @@ N_FEED = 4 * N_PARTICLES
 # --- a stage block: what the forces depend on, eta, eta_dot and xi_dot, with the trough surface
 # under each column put in front of the particles, so that what particle i rests on (the surface
 # for layer 0, else particle i - N_COLUMNS) is always N_COLUMNS entries before it: the contact loop
-# reads both sides of every contact at fixed offsets, without gathering them first. No stage needs
-# xi (no force depends on it; its derivative is the stage's xi_dot).
-N_PADDED = N_COLUMNS + N_PARTICLES
+# reads both sides of every contact at fixed offsets, without gathering them first. Behind the
+# particles a phantom layer far above the top one (PHANTOM_ETA, set once by feed.feed_workspace;
+# never in contact), so that the contact above every particle is read the same way too. No stage
+# needs xi (no force depends on it; its derivative is the stage's xi_dot).
+N_PADDED = N_COLUMNS + N_PARTICLES + N_COLUMNS
+#: eta of the phantom layer, m: the contacts of the top layer with it never close
+PHANTOM_ETA = 1e30
 B_ETA = 0  # eta: the surface under the 5 columns, then the particles
 B_ETA_D = B_ETA + N_PADDED  # eta_dot, likewise
 B_XI_D = B_ETA_D + N_PADDED  # xi_dot, likewise
@@ -38,13 +42,14 @@ N_ACC = 2 * N_PARTICLES
 # --- W: the feed state being advanced, the RK4 stage blocks and their accelerations, and the
 # normal and tangential force of each contact on its upper body (padded with zeros: nothing rests
 # on the top layer)
+N_FORCES = N_PARTICLES + N_COLUMNS
 W_Y = 0
 W_S = W_Y + N_FEED  # stage block r at W_S + r * N_BLOCK
 W_A = W_S + RK4_STAGES * N_BLOCK  # acceleration block r at W_A + r * N_ACC
 W_F = W_A + RK4_STAGES * N_ACC
-W_T = W_F + N_PADDED
+W_T = W_F + N_FORCES
 #: the layer-0 forces summed over a step with the RK4 weights
-W_IMPULSE_F = W_T + N_PADDED
+W_IMPULSE_F = W_T + N_FORCES
 W_IMPULSE_T = W_IMPULSE_F + N_COLUMNS
 N_W = W_IMPULSE_T + N_COLUMNS
 
