@@ -75,13 +75,22 @@ SETTINGS = [  # (label, overrides, perturbation of the start in m)
 ]
 
 
-def run(values, omega_ss, settle_max, measure, perturbation):
+#: Settling before the criterion is asked, simulated s. At 4 kg, 40 N, 161 rad/s the feed's
+#: hopping pattern drifts for about 10 s after the start (transport velocity 199 -> 173 mm/s over
+#: 4-10 s) while the machine's amplitudes and speed, which the criterion watches, pause; asked from
+#: the start, it called two of the reference's three runs steady at 7 s, mid-drift, 7 % above the
+#: others, and the table then compared every setting with an unfinished reference.
+MIN_SETTLE_S = 12.0
+
+
+def run(values, omega_ss, settle_min, settle_max, measure, perturbation):
     sim = Simulation(values)
     sim.presynchronise(omega_ss, 0.9 * omega_ss)
     sim.state[XI] += perturbation
     sim.state[ETA] += perturbation
     t0 = time.perf_counter()
-    settled = settle(sim, settle_max)
+    sim.advance(settle_min, 1e-3)
+    settled = settle(sim, settle_max - settle_min)
     w = Window.of(sim.advance(measure, 1e-4))
     return {
         "contact_substeps": sim.n_sub,
@@ -100,6 +109,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument(
         "--settle", type=float, default=30.0, help="longest settling time, simulated s"
+    )
+    ap.add_argument(
+        "--settle-min",
+        type=float,
+        default=MIN_SETTLE_S,
+        help=f"simulated s before the settling criterion is asked (default {MIN_SETTLE_S:g})",
     )
     ap.add_argument("--measure", type=float, default=5.0)
     ap.add_argument("--out", default="docs/convergence.json")
@@ -136,7 +151,7 @@ def study(args):
     # how many run at once
     with ProcessPoolExecutor(args.jobs) as pool:
         futures = [
-            pool.submit(run, values, w, args.settle, args.measure, perturbation)
+            pool.submit(run, values, w, args.settle_min, args.settle, args.measure, perturbation)
             for _, _, values, w, perturbation in runs
         ]
         rows_of = {label: {} for label, *_ in POINTS}
@@ -172,6 +187,7 @@ def study(args):
     with open(args.out, "w") as f:
         json.dump(
             {
+                "settle_min_s": args.settle_min,
                 "settle_max_s": args.settle,
                 "measure_s": args.measure,
                 "defaults": {
