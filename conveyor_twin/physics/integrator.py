@@ -67,7 +67,7 @@ from conveyor_twin.physics.machine_solve import machine_acceleration, machine_ra
 from conveyor_twin.physics.model import full_derivative
 from conveyor_twin.physics.rk4 import RK4_STAGES, rk4_next_stage, rk4_update
 from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
-from conveyor_twin.physics.trig import exact_trig, shifted_trig
+from conveyor_twin.physics.trig import carried_trig, next_trig, shifted_trig, store_trig
 from conveyor_twin.physics.workspace import (
     N_FEED,
     N_SURF,
@@ -139,7 +139,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
 @kernel
 def machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
     """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
-    ``trig0`` holds cos/sin of the angles at the step's start (``exact_trig``)."""
+    ``trig0`` holds cos/sin of the angles at the step's start."""
     for i in range(N_MACHINE):
         stage[i] = s[i]
     for r in range(RK4_STAGES):
@@ -164,13 +164,16 @@ def _copy_surface(src, dst):
 
 
 @kernel
-def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, decimation, out):
+def run_multirate(
+    s, q_feed, trig_carry, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, decimation, out
+):
     """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — ``n_rest``
     (<= ``n_sub``) where every contact rests at the step's start (:func:`feed_rests`, limits
     ``rest``) — or, with ``exact_flight``, in one exact free-flight step where no contact can be
     active (see :func:`feed_stays_free`).
 
-    ``q_feed`` (length 3) is the feed reaction carried from step to step (integrator state).
+    ``q_feed`` (length 3) is the feed reaction carried from step to step, ``trig_carry`` the
+    cos/sin of the machine's angles (trig.carried_trig; NaN: none yet): integrator state.
     """
     qdd = np.empty(N_Q)
     km = np.empty((RK4_STAGES, N_MACHINE))
@@ -184,6 +187,7 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, 
     W = feed_workspace()
     last = s.copy()
     last_q_feed = q_feed.copy()
+    last_trig = trig_carry.copy()
     good = 0
     h_sub = dt / n_sub
     h_rest = dt / n_rest
@@ -191,14 +195,18 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, 
     mc = machine_constants(p)
     fc = feed_constants(p)
     g = p[P_G]
+    age = 0
     for step in range(-1, n_steps):
         # The surface is evaluated at one place only, at the end of each step (step -1: the start
         # of the chunk): inlined copies of it could round differently, and a run split into chunks
         # would then not repeat the unsplit run bit for bit. The cos/sin of the angles there serve
         # the surface and the next machine step alike.
         if step >= 0:
+            alpha0, phi10, phi20 = s[ALPHA], s[PHI1], s[PHI2]
             machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
-        exact_trig(s, trig0)
+            age = next_trig(s, alpha0, phi10, phi20, age, trig0, trig)
+        else:
+            age = carried_trig(s, trig_carry, trig0)
         surface_from_trig(
             s[X],
             s[Y],
@@ -241,11 +249,14 @@ def run_multirate(s, q_feed, p, n_steps, dt, n_sub, n_rest, rest, exact_flight, 
             if not _all_finite(s):
                 s[:] = last
                 q_feed[:] = last_q_feed
+                trig_carry[:] = last_trig
                 return good
             last[:] = s
             last_q_feed[:] = q_feed
+            store_trig(trig0, age, last_trig)
             good = step + 1
         _copy_surface(surf1, surf0)
         if (step + 1) % decimation == 0:
             _record(s, out, (step + 1) // decimation - 1)
+    store_trig(trig0, age, trig_carry)
     return n_steps

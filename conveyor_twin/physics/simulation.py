@@ -21,7 +21,14 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.integrator import run_monolithic, run_multirate
 from conveyor_twin.physics.modes import harmonic_response, linear_matrices
-from conveyor_twin.physics.workspace import N_SURF, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
+from conveyor_twin.physics.workspace import (
+    N_SURF,
+    N_TRIG_CARRY,
+    SURF_ETA,
+    SURF_ETA_D,
+    SURF_XI,
+    SURF_XI_D,
+)
 
 _SPECS = {s.name: s for s in SIM_PARAMS}
 
@@ -172,6 +179,8 @@ class Simulation:
         """Back to the machine at rest with the feed seated (the initial state)."""
         self.state = rest_state(self.p)
         self.q_feed = static_feed_reaction(self.p)
+        # the multirate scheme's cos/sin of the machine's angles (trig.carried_trig); NaN: none
+        self.trig_carry = np.full(N_TRIG_CARRY, np.nan)
         self.time_s = 0.0
 
     @property
@@ -264,6 +273,7 @@ class Simulation:
             done = run_multirate(
                 self.state,
                 self.q_feed,
+                self.trig_carry,
                 self.p,
                 n_steps,
                 self.dt,

@@ -11,6 +11,10 @@ from conveyor_twin.physics.rk4 import RK4_STAGES
 # --- trig: cos and sin of the three angles of the machine, as the machine kernels receive them
 TRIG_C_ALPHA, TRIG_S_ALPHA, TRIG_C_PHI1, TRIG_S_PHI1, TRIG_C_PHI2, TRIG_S_PHI2 = range(6)
 N_TRIG = TRIG_S_PHI2 + 1
+#: a trig carry (integrator state between chunks, trig.py): the trig entries, then the machine
+#: steps since they were last evaluated exactly
+TRIG_AGE = N_TRIG
+N_TRIG_CARRY = TRIG_AGE + 1
 
 # --- a surface array, shape (N_SURF, N_COLUMNS): the trough surface under each column
 SURF_XI, SURF_ETA, SURF_XI_D, SURF_ETA_D, SURF_ARM_X, SURF_ARM_Y = range(6)
