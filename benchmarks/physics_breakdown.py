@@ -5,9 +5,9 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
 
 * **parts**: each piece of one machine step of ``integrator.run_multirate``, timed alone in a
   compiled loop on the settled state (ns per machine step, the best of --repeats): the machine's
-  RK4 step, cos/sin of its angles and the surface under the columns, the surface heights across
-  the step, their rates (contact steps only), and the feed's ``contact_substeps`` RK4 sub-steps
-  (contact steps only).
+  RK4 step, cos/sin of its angles (carried as the integrator carries them) and the surface under
+  the columns, the surface heights across the step, their rates (contact steps only), and the
+  feed's ``contact_substeps`` RK4 sub-steps (contact steps only).
 * **flight**: over --window simulated s recorded at every step, the share of steps in which the
   whole feed is apart from the trough and from itself at both ends of the step (then the step can
   be exact free flight), and the same share per column. Judged from positions only, without the
@@ -42,7 +42,7 @@ from conveyor_twin.physics.machine import machine_constants, machine_parameters
 from conveyor_twin.physics.rk4 import RK4_STAGES
 from conveyor_twin.physics.simulation import bodies_below, surface_under_columns
 from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
-from conveyor_twin.physics.trig import exact_trig
+from conveyor_twin.physics.trig import exact_trig, next_trig
 from conveyor_twin.physics.workspace import (
     N_FEED,
     N_SURF,
@@ -77,6 +77,7 @@ def _time_part(part, s, p, dt, n_sub, n):
     fc = feed_constants(p)
     q_feed = np.zeros(3)
     exact_trig(s, trig0)
+    age = 0
     ca, sa = trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA]
     surface_from_trig(s[L.X], s[L.Y], ca, sa, s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf0)
     surf1[:] = surf0
@@ -90,7 +91,8 @@ def _time_part(part, s, p, dt, n_sub, n):
             s[: L.N_MACHINE] = start[: L.N_MACHINE]
             machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage, trig0, trig)
         elif part == 1:
-            exact_trig(s, trig0)
+            # as the integrator carries them: angle addition, exact every RESYNC_STEPS steps
+            age = next_trig(s, s[L.ALPHA], s[L.PHI1], s[L.PHI2], age, trig0, trig)
             ca, sa = trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA]
             surface_from_trig(s[L.X], s[L.Y], ca, sa, s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf1)
         elif part == 2:
