@@ -13,18 +13,26 @@ DT, N_SUB, G = 1e-5, 4, 9.81
 
 
 def _running(feed_mass, omega_ss, seconds):
-    sim = Simulation({"feed_mass_kg": feed_mass, "exact_free_flight": False})
+    # every step with the same sub-steps: where the feed rests a step takes fewer
+    # (contact_steps_per_period), and a contact at the rest limit could then switch a step between
+    # the two on a round-off difference, a jump of the discretisation's size (1 kg/160 rad/s: up
+    # to 5e-7 in the trough's velocities), not of the free-flight step's
+    sim = Simulation(
+        {"feed_mass_kg": feed_mass, "exact_free_flight": False, "contact_steps_per_period": 0.0}
+    )
     sim.presynchronise(omega_ss, 0.9 * omega_ss)
     sim.advance(seconds, 1e-3)
     return sim
 
 
 def _both_ways(sim, duration_s, record_every_s):
-    """Advance copies of ``sim``'s state with the sub-steps only and with the free-flight step."""
-    state, q_feed, t = sim.state.copy(), sim.q_feed.copy(), sim.time_s
+    """Advance copies of ``sim``'s state with the sub-steps only and with the free-flight step
+    (the whole integrator state: with the carried cos/sin of the angles too, so that the two runs
+    differ in nothing else)."""
+    state, q_feed, trig, t = sim.state.copy(), sim.q_feed.copy(), sim.trig_carry.copy(), sim.time_s
     out = {}
     for exact in (False, True):
-        sim.state[:], sim.q_feed[:], sim.time_s = state, q_feed, t
+        sim.state[:], sim.q_feed[:], sim.trig_carry[:], sim.time_s = state, q_feed, trig, t
         sim.exact_flight = exact
         out[exact] = (sim.advance(duration_s, record_every_s), sim.state.copy())
     return out
