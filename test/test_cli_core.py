@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 from dataclasses import fields
+from pathlib import Path
 
 import pytest
 
@@ -104,6 +105,10 @@ def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["real_time_factor"] > 0 and out["steps_per_second"] > 0
     assert out["plain"]["integrator"] == "monolithic" and out["plain"]["time_step_s"] == 1e-5
+    import conveyor_twin
+
+    # the code that ran, so that a comparison of two checkouts can tell them apart
+    assert Path(out["package_dir"]) == Path(conveyor_twin.__file__).resolve().parent
 
 
 def test_the_end_stop_option_reaches_the_model_only_where_a_command_has_it():

@@ -29,6 +29,9 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from pathlib import Path
+
+    import conveyor_twin
     from conveyor_twin.physics.benchmark import measure
 
     default = sim_values(args, feed_mass_kg=args.feed_mass)
@@ -36,6 +39,9 @@ def run(args) -> int:
     plain = sim_values(args, feed_mass_kg=args.feed_mass)
     result = measure(default, args.omega_ss, args.duration, args.repeats)
     result["plain"] = measure(plain, args.omega_ss, args.duration, args.repeats)
+    # which code ran: `python -m` from inside a checkout imports that checkout, whatever
+    # PYTHONPATH says, and an A/B comparison can then time one version twice
+    result["package_dir"] = str(Path(conveyor_twin.__file__).resolve().parent)
     if args.json:
         emit_json(result)
         return 0
@@ -46,4 +52,5 @@ def run(args) -> int:
             f"{r['real_time_factor']:.2f} (min {r['real_time_factor_min']:.2f}, max "
             f"{r['real_time_factor_max']:.2f}), {r['steps_per_second']:.3g} steps/s"
         )
+    print(f"code: {result['package_dir']}")
     return 0
