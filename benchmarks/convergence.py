@@ -125,6 +125,8 @@ def main():
         "--table", action="store_true", help="only print the table of an existing --out file"
     )
     args = ap.parse_args()
+    if not 0.0 <= args.settle_min <= args.settle:
+        ap.error(f"--settle-min {args.settle_min:g} must be >= 0 and <= --settle {args.settle:g}")
     if not args.table:
         study(args)
     with open(args.out) as f:
