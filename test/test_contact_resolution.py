@@ -12,7 +12,7 @@ from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.feed_step import feed_rests
 from conveyor_twin.physics.simulation import Simulation, presynchronised
 from conveyor_twin.physics.steady import Window
-from conveyor_twin.physics.workspace import N_SURF, REST_DELTA, REST_RATE
+from conveyor_twin.physics.workspace import N_SURF, REST_DELTA, REST_RATE, SURF_ETA, SURF_ETA_D
 
 
 def test_contact_period_is_that_of_one_particle_on_the_contact_spring():
@@ -80,6 +80,39 @@ def test_a_seated_feed_rests_and_a_lifted_or_struck_particle_does_not():
     sim.reset()
     sim.state[L.ETA_DOT + L.particle_index(0, 0)] -= 0.05  # striking the trough at 5 cm/s
     assert not _rests(sim)
+
+
+def _compression_and_rate(sim, i):
+    """Contact i's compression and its rate, as feed_rests takes them."""
+    s = sim.state
+    surf = np.zeros((N_SURF, L.N_COLUMNS))
+    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, surf)
+    if i < L.N_COLUMNS:
+        eta_below, rate_below = surf[SURF_ETA, i], surf[SURF_ETA_D, i]
+    else:
+        eta_below, rate_below = s[L.ETA + i - L.N_COLUMNS], s[L.ETA_DOT + i - L.N_COLUMNS]
+    return eta_below - s[L.ETA + i], rate_below - s[L.ETA_DOT + i]
+
+
+@pytest.mark.parametrize("layer", range(L.N_LAYERS))
+@pytest.mark.parametrize("row", [REST_DELTA, REST_RATE])
+def test_each_contact_is_judged_against_its_own_layers_limit(layer, row):
+    # Pressing the column down from this layer on (or moving it at a rate) changes this contact
+    # only: 1 % inside its limit it rests, 1 % beyond it not, whatever the other layers' limits.
+    column = 3
+    i = L.particle_index(column, layer)
+    above = [L.particle_index(column, j) for j in range(layer, L.N_LAYERS)]
+    for factor, rests in ((0.99, True), (1.01, False)):
+        sim = Simulation({"feed_mass_kg": 2.0})
+        limit = cr.rest_limits(sim.p)[row, layer]
+        delta, rate = _compression_and_rate(sim, i)
+        assert rate == 0.0 and 0.0 < delta < limit
+        for j in above:
+            if row == REST_DELTA:
+                sim.state[L.ETA + j] -= factor * limit - delta
+            else:
+                sim.state[L.ETA_DOT + j] -= factor * limit
+        assert _rests(sim) == rests, (factor, _compression_and_rate(sim, i), limit)
 
 
 def test_heavy_feed_below_throw_one_rests_in_every_step_of_a_period():
