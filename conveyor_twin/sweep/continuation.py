@@ -57,17 +57,28 @@ class SteadySettings:
             )
 
 
+def package_code_files(folder: str, module: str) -> list[Path]:
+    """Every module of the package's ``folder`` (e.g. ``physics``) and the file ``module``: the
+    code a stored result depends on."""
+    package = Path(__file__).resolve().parent.parent
+    return sorted((package / folder).glob("*.py")) + [Path(module).resolve()]
+
+
+def files_digest(files: list[Path]) -> str:
+    """A short digest of the contents of ``files``, for a fingerprint."""
+    return source_digest(files)[:16]
+
+
 def result_code_files() -> list[Path]:
     """The code that decides a point's result: every module of physics/ and this one."""
-    here = Path(__file__).resolve()
-    return sorted((here.parent.parent / "physics").glob("*.py")) + [here]
+    return package_code_files("physics", __file__)
 
 
 @functools.cache
 def code_digest() -> str:
     """Digest of :func:`result_code_files` (their contents): points computed by other code have
     another fingerprint, so a sweep directory of them is refused rather than silently reused."""
-    return source_digest(result_code_files())[:16]
+    return files_digest(result_code_files())
 
 
 def physics_fingerprint(values: Mapping[str, Any], **settings: Any) -> str:

@@ -29,10 +29,9 @@ from conveyor_twin.analysis.spectrum import sliding_analysis
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.analysis.pipeline import AnalysisConfig
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.kernel import source_digest
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.physics.steady import settle
-from conveyor_twin.sweep.continuation import physics_fingerprint
+from conveyor_twin.sweep.continuation import files_digest, package_code_files, physics_fingerprint
 
 
 @dataclass(frozen=True)
@@ -68,13 +67,12 @@ def ramp_code_files() -> list[Path]:
     """The code that decides a ramp's characteristic beyond a point's (whose code
     ``physics_fingerprint`` covers): the camera and the FFT windows of analysis/, and this
     module."""
-    here = Path(__file__).resolve()
-    return sorted((here.parent.parent / "analysis").glob("*.py")) + [here]
+    return package_code_files("analysis", __file__)
 
 
 @functools.cache
 def ramp_code_digest() -> str:
-    return source_digest(ramp_code_files())[:16]
+    return files_digest(ramp_code_files())
 
 
 def ramp_fingerprint(
