@@ -14,9 +14,9 @@ synchronous with 2 pole pairs; the shipped 10 s ramp, so most of the run is at t
 then samples /clock against the wall clock every 0.1 s for ``--duration`` seconds after a warm-up.
 Reports the achieved real-time factor (overall and per 10 s), the lag of simulation time behind
 the wall-clock schedule and its trend, sim_node's own diagnostics (overruns, schedule slips) and
-the CPU each node used (psutil), in cores (1.0 = one core busy), the analysis node's camera
-record restarts during the window (a restart means lost samples) and the median (and spread) of
-the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time
+the CPU each node used (psutil), in cores (1.0 = one core busy), which code the nodes ran (this
+checkout, its commit), the analysis node's camera record restarts during the window (a restart
+means lost samples) and the median (and spread) of the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time
 after the setpoint was sent.
 
 ``--presynchronised`` starts the twin at the working point instead (a scenario whose ``start``
@@ -61,6 +61,22 @@ def _presynchronised_scenario(directory: str) -> str:
     out = Path(directory) / "presynchronised.yaml"
     out.write_text(f"name: working point\nstart: {{drive_hz: {SETPOINT_HZ}}}\nduration_s: 0.1\n")
     return str(out)
+
+
+def _code_ran(children) -> dict:
+    """Which code the nodes ran: started with ``python -m`` in ROOT, they import conveyor_twin
+    from there whatever PYTHONPATH says (their working directories show it), at this commit."""
+    described = subprocess.run(
+        ["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    return {
+        "package_dir": str(ROOT / "conveyor_twin"),
+        "nodes_cwd": sorted({p.cwd() for p in children.values()}),
+        "commit": described.stdout.strip() or None,
+    }
 
 
 def main(argv=None) -> int:
@@ -177,6 +193,7 @@ def main(argv=None) -> int:
             client.send_setpoint(SETPOINT_HZ)
             settled_from = latest["t"] + SETTLED_S
             children = node_processes(up.pid, nodes)
+            code = _code_ran(children)
             client.spin_until(lambda: False, WARM_UP_S)
 
             me = psutil.Process()
@@ -256,6 +273,7 @@ def main(argv=None) -> int:
         }
         if t[-1] > t[0]
         else None,
+        "code": code,
         "machine_cores": psutil.cpu_count(),
         "load_average_1min": round(os.getloadavg()[0], 2),
     }
@@ -288,6 +306,7 @@ def main(argv=None) -> int:
             + f"; machine {r['machine_cores']} cores, load average {r['load_average_1min']}"
         )
         print(f"CPU core-seconds per simulated second: {r['cpu_core_s_per_sim_s']}")
+        print(f"code: {code['package_dir']} at {code['commit']} (nodes in {code['nodes_cwd']})")
     return 0
 
 
