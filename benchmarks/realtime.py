@@ -16,8 +16,8 @@ Reports the achieved real-time factor (overall and per 10 s), the lag of simulat
 the wall-clock schedule and its trend, sim_node's own diagnostics (overruns, schedule slips) and
 the CPU each node used (psutil), in cores (1.0 = one core busy), which code the nodes ran (this
 checkout, its commit), the analysis node's camera record restarts during the window (a restart
-means lost samples) and the median (and spread) of the analysis estimates stamped ``SETTLED_S`` to ``SETTLED_S + ESTIMATES_S`` of simulation time
-after the setpoint was sent.
+means lost samples) and the median (and spread) of the analysis estimates stamped ``SETTLED_S``
+to ``SETTLED_S + ESTIMATES_S`` of simulation time after the setpoint was sent.
 
 ``--presynchronised`` starts the twin at the working point instead (a scenario whose ``start``
 is the drive at 50.93 Hz, so ``up`` starts the vibrators at 160 rad/s with the drive running):
