@@ -75,15 +75,19 @@ class Chromium:
             os.dup2(b, 4)
 
         profile = Path(os.environ.get("TMPDIR", "/tmp")) / f"viz_screenshot_{os.getpid()}"
+        # through lifetime, like the twin's processes: a killed script takes its browser along
+        # (fds 3 and 4 survive the launcher's exec)
         self._proc = subprocess.Popen(
-            [
-                exe,
-                *CHROMIUM_FLAGS,
-                f"--window-size={width},{height}",
-                "--remote-debugging-pipe",
-                f"--user-data-dir={profile}",
-                "about:blank",
-            ],
+            lifetime.command(
+                [
+                    exe,
+                    *CHROMIUM_FLAGS,
+                    f"--window-size={width},{height}",
+                    "--remote-debugging-pipe",
+                    f"--user-data-dir={profile}",
+                    "about:blank",
+                ]
+            ),
             close_fds=False,
             preexec_fn=fds_3_4,
             stdin=subprocess.DEVNULL,
@@ -252,16 +256,18 @@ def main(argv=None) -> int:
                 stop_process(proc, timeout_s=15.0)
         else:
             synthetic = subprocess.Popen(
-                [
-                    sys.executable,
-                    str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
-                    "--duration",
-                    str(args.duration),
-                    "--rtf",
-                    str(args.rtf),
-                    "--omega",
-                    str(args.omega),
-                ],
+                lifetime.command(
+                    [
+                        sys.executable,
+                        str(REPO / "benchmarks" / "viz_synthetic_twin.py"),
+                        "--duration",
+                        str(args.duration),
+                        "--rtf",
+                        str(args.rtf),
+                        "--omega",
+                        str(args.omega),
+                    ]
+                ),
                 cwd=REPO,
                 env=env,
                 stdout=subprocess.DEVNULL,
