@@ -6,16 +6,19 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
 * **parts**: each piece of one machine step of ``integrator.run_multirate``, timed alone in a
   compiled loop on the settled state (ns per machine step, the best of --repeats): the machine's
   RK4 step, cos/sin of its angles (carried as the integrator carries them) and the surface under
-  the columns, the surface heights across the step, their rates (contact steps only), and the
-  feed's ``contact_substeps`` RK4 sub-steps (contact steps only).
+  the columns, the surface heights across the step, their rates (contact steps only), the
+  feed's ``contact_substeps`` RK4 sub-steps (contact steps only) and the test whether every
+  contact rests (``feed_rests``); and the three parts that depend on the sub-steps again with the
+  resting feed's fewer (``Simulation.n_rest``, contact_resolution.py), as ``resting_part``.
+* **resting**: over --rest-steps machine steps, one at a time, the share that start with every
+  contact resting (0 where the resting feed takes as many sub-steps as any other).
 * **flight**: over --window simulated s recorded at every step, the share of steps in which the
   whole feed is apart from the trough and from itself at both ends of the step (then the step can
   be exact free flight), and the same share per column. Judged from positions only, without the
   margin ``feed_stays_free`` adds, so it is an upper bound of the exact-flight steps.
 
-A step then costs about machine + trig_surface + heights + (1 - flight) (rates + feed_substeps).
-A step in which every contact rests takes fewer sub-steps where the feed is heavy
-(``Simulation.n_rest``, contact_resolution.py); this breakdown times ``contact_substeps`` only.
+A step then costs about machine + trig_surface + rest_check + (1 - resting) heights +
+contact (rates + feed_substeps) + resting (the resting parts), contact = 1 - flight - resting.
 
     .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 1 --omega-ss 160
     .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 4 --omega-ss 150   # resting feed
@@ -34,8 +37,14 @@ import numpy as np
 from numba import njit
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.feed import feed_constants, feed_workspace, surface_from_trig
-from conveyor_twin.physics.feed_step import feed_rk4
+from conveyor_twin.physics import contact_resolution
+from conveyor_twin.physics.feed import (
+    feed_constants,
+    feed_workspace,
+    surface_from_trig,
+    surface_kinematics,
+)
+from conveyor_twin.physics.feed_step import feed_rests, feed_rk4
 from conveyor_twin.physics.integrator import machine_rk4
 from conveyor_twin.physics.kernel import KERNEL_OPTIONS
 from conveyor_twin.physics.machine import machine_constants, machine_parameters
@@ -55,12 +64,14 @@ from conveyor_twin.physics.workspace import (
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import operating_point  # noqa: E402  (the settled point, shared with the other benchmarks)
 
-PARTS = ("machine", "trig_surface", "heights", "rates", "feed_substeps")
+PARTS = ("machine", "trig_surface", "heights", "rates", "feed_substeps", "rest_check")
+#: the parts that depend on the number of sub-steps, timed again with the resting feed's
+RESTING_PARTS = ("heights", "rates", "feed_substeps")
 _OPTIONS = {k: v for k, v in KERNEL_OPTIONS.items() if k != "inline"}
 
 
 @njit(**_OPTIONS)
-def _time_part(part, s, p, dt, n_sub, n):
+def _time_part(part, s, p, rest, dt, n_sub, n):
     """``n`` repetitions of one part of a machine step on the state ``s`` (its machine states
     restored before each machine step); a checksum, so that nothing is optimised away."""
     qdd = np.empty(L.N_Q)
@@ -99,24 +110,29 @@ def _time_part(part, s, p, dt, n_sub, n):
             interpolate_heights(surf0, surf1, dt, n_sub, samples)
         elif part == 3:
             interpolate_rates(surf0, surf1, dt, n_sub, samples)
-        else:
+        elif part == 4:
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]
             for sub in range(n_sub):
                 feed_rk4(W, samples, 2 * sub, fc, dt / n_sub)
+        else:
+            total += feed_rests(f, surf0, rest)
         total += s[0] + surf1[1, 1] + samples[1, 1, 1] + W[W_Y]
     return total
 
 
-def part_times_ns(sim, n: int, repeats: int) -> dict:
-    """ns per machine step of each of :data:`PARTS` (the best of ``repeats`` runs of ``n``)."""
+def part_times_ns(sim, n_sub: int, parts, n: int, repeats: int) -> dict:
+    """ns per machine step of each of ``parts`` (of :data:`PARTS`) with ``n_sub`` sub-steps (the
+    best of ``repeats`` runs of ``n``)."""
     out = {}
-    for part, name in enumerate(PARTS):
-        _time_part(part, sim.state.copy(), sim.p, sim.dt, sim.n_sub, 10)  # compile, warm up
+    rest = contact_resolution.rest_limits(sim.p)
+    for name in parts:
+        part = PARTS.index(name)
+        _time_part(part, sim.state.copy(), sim.p, rest, sim.dt, n_sub, 10)  # compile, warm up
         best = float("inf")
         for _ in range(repeats):
             t0 = time.perf_counter()
-            _time_part(part, sim.state.copy(), sim.p, sim.dt, sim.n_sub, n)
+            _time_part(part, sim.state.copy(), sim.p, rest, sim.dt, n_sub, n)
             best = min(best, time.perf_counter() - t0)
         out[name] = best / n * 1e9
     return out
@@ -136,22 +152,48 @@ def flight_shares(sim, window_s: float) -> dict:
     }
 
 
+def resting_share(sim, steps: int) -> float:
+    """Share of ``steps`` machine steps that start with every contact resting (``feed_rests``, as
+    the integrator judges it; 0 where the resting feed takes as many sub-steps as any other)."""
+    if sim.n_rest == sim.n_sub:
+        return 0.0
+    rest = contact_resolution.rest_limits(sim.p)
+    surf = np.zeros((N_SURF, L.N_COLUMNS))
+    resting = 0
+    for _ in range(steps):
+        s = sim.state
+        surface_kinematics(
+            s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, surf
+        )
+        resting += bool(feed_rests(s[L.XI :], surf, rest))
+        sim.advance(sim.dt)
+    return resting / steps
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     operating_point.add_arguments(ap, 1.0, 160.0)
     ap.add_argument("--window", type=float, default=0.3, help="simulated s for the flight share")
     ap.add_argument("--steps", type=int, default=200_000, help="repetitions per timed part")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per part (best taken)")
+    ap.add_argument(
+        "--rest-steps", type=int, default=4000, help="machine steps judged for the resting share"
+    )
     args = ap.parse_args(argv)
     sim = operating_point.settled(args)
-    parts = part_times_ns(sim, args.steps, args.repeats)
+    parts = part_times_ns(sim, sim.n_sub, PARTS, args.steps, args.repeats)
+    resting_parts = part_times_ns(sim, sim.n_rest, RESTING_PARTS, args.steps, args.repeats)
+    resting = resting_share(sim, args.rest_steps)
     flight = flight_shares(sim, args.window)
-    contact = 1.0 - flight["whole_feed"]
+    # a resting feed does not fly, so the three shares add up to one
+    contact = max(0.0, 1.0 - flight["whole_feed"] - resting)
     step_ns = (
         parts["machine"]
         + parts["trig_surface"]
-        + parts["heights"]
+        + (parts["rest_check"] if sim.n_rest < sim.n_sub else 0.0)
+        + (1.0 - resting) * parts["heights"]
         + contact * (parts["rates"] + parts["feed_substeps"])
+        + resting * sum(resting_parts.values())
     )
     print(
         json.dumps(
@@ -159,8 +201,11 @@ def main(argv=None) -> int:
                 "feed_mass_kg": args.feed_mass,
                 "omega_ss_rad_s": args.omega_ss,
                 "contact_substeps": sim.n_sub,
+                "resting_substeps": sim.n_rest,
                 "part_ns_per_step": {k: round(v, 1) for k, v in parts.items()},
+                "resting_part_ns_per_step": {k: round(v, 1) for k, v in resting_parts.items()},
                 "flight_share": flight,
+                "resting_share": resting,
                 "step_ns_estimate": round(step_ns, 1),
                 "real_time_factor_estimate": round(1e9 / step_ns * sim.dt, 2),
                 "load_average_1min": os.getloadavg()[0],
