@@ -155,3 +155,24 @@ def test_live_samples_become_a_record_with_unwrapped_angles_and_the_travel_gives
     # mean particle position 0.30 m -> 0.65 m over 1 s, samples lost in between
     assert transport_velocity({0: 0.30, 470: 0.5, 1000: 0.65}) == pytest.approx(0.35)
     assert transport_velocity({5: 0.3}) is None
+
+
+def test_a_playback_stopped_early_judges_only_the_phases_it_measured():
+    from conveyor_twin.nodes.scenario_player import playback_verdict
+
+    sc = load_scenario(ROOT / "config" / "scenarios" / "demo.yaml")
+    measured = {"0.3kg": {"transport_velocity_m_s": 0.37}}
+    assert playback_verdict(sc, measured, 36.08, finished=False) == (
+        "scenario 'demo - self-attuning conveyor' stopped at t = 36.08 s, before its end at 80 s "
+        "(1/4 phases measured): 1/1 expectations hold"
+    )
+    # at the scenario's end the phases it did not measure fail
+    assert playback_verdict(sc, measured, 80.0, finished=True) == (
+        "scenario 'demo - self-attuning conveyor' played to t = 80.00 s: "
+        "1/4 expectations hold; FAILED"
+    )
+    # a measured phase outside its band fails, stopped early or not
+    outside = {"0.3kg": {"transport_velocity_m_s": 0.1}}
+    assert playback_verdict(sc, outside, 20.1, finished=False).endswith(
+        ": 0/1 expectations hold; FAILED"
+    )

@@ -65,6 +65,25 @@ def transport_velocity(mean_x: dict) -> float | None:
     return (mean_x[last] - mean_x[first]) / ((last - first) * 1e-3)
 
 
+def playback_verdict(sc: Scenario, results: dict, clock_s: float, finished: bool) -> str:
+    """The one line that ends a playback. One stopped before its end (Ctrl-C, ``up --duration``)
+    judges the expectations of the phases it measured only: the others were not played, which is
+    not a failure."""
+    expectations = evaluate(sc, results, [])
+    if finished:
+        head = f"scenario '{sc.name}' played to t = {clock_s:.2f} s"
+    else:
+        expectations = [e for e in expectations if e.get("phase") in results]
+        head = (
+            f"scenario '{sc.name}' stopped at t = {clock_s:.2f} s, before its end at "
+            f"{sc.duration_s:g} s ({len(results)}/{len(sc.phases)} phases measured)"
+        )
+    held = sum(e["passed"] for e in expectations)
+    return f"{head}: {held}/{len(expectations)} expectations hold" + (
+        "" if held == len(expectations) else "; FAILED"
+    )
+
+
 class ScenarioPlayer:
     """One playback on the graph of ``node`` (the caller spins nothing else on it)."""
 
@@ -220,11 +239,6 @@ class ScenarioPlayer:
                 pending.remove(phase)
                 results[phase.name] = self._measure(phase)
                 self.report(f"phase {json.dumps(results[phase.name])}")
-        expectations = evaluate(sc, results, [])
-        passed = all(e["passed"] for e in expectations)
-        self.report(
-            f"scenario '{sc.name}' played to t = {self.clock_s:.2f} s: "
-            f"{sum(e['passed'] for e in expectations)}/{len(expectations)} expectations hold"
-            + ("" if passed else "; FAILED")
-        )
+        finished = not (events or pending) and self.clock_s >= sc.duration_s - 1e-9
+        self.report(playback_verdict(sc, results, self.clock_s, finished))
         return [results[p.name] for p in sc.phases if p.name in results]
