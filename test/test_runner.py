@@ -2,6 +2,7 @@
 loop."""
 
 import math
+import re
 import threading
 
 import numpy as np
@@ -156,6 +157,29 @@ def test_worker_runs_requests_between_chunks_and_stops_when_asked():
         r.wake()
         worker.join(10.0)
     assert not worker.is_alive() and len(seen) >= 1
+
+
+def test_the_worker_says_it_prepares_the_physics_before_its_first_chunk_and_moves_nothing():
+    r = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0)
+    start = r.sim.state.copy()
+    stopping = threading.Event()
+    said = []
+    r.on_info = said.append
+
+    def first(record):
+        said.append(f"chunk at {r.sim.time_s:g} s")
+        stopping.set()
+
+    r.on_record = first
+    r.work(stopping)
+    assert said[0].startswith("preparing the physics")
+    assert re.fullmatch(r"physics ready in \d+\.\d s; simulation time starts now", said[1])
+    # the preparation ran on a copy: the first chunk starts from the start state at t = 0
+    assert said[2] == f"chunk at {r.plan.chunk_s:g} s"
+    fresh = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0)
+    np.testing.assert_array_equal(fresh.sim.state, start)
+    fresh.chunk()
+    np.testing.assert_array_equal(fresh.sim.state, r.sim.state)
 
 
 def test_the_drive_in_the_loop_ramps_the_motors_through_the_skip_band_and_feeds_the_camera():

@@ -57,6 +57,7 @@ class SimNode(Node):
         self._runner = runner = TwinRunner(values)
         runner.on_record = self._publish
         runner.on_warning = lambda text: self.get_logger().warning(text, throttle_duration_sec=5.0)
+        runner.on_info = self.get_logger().info
         runner.on_supply_change = self._log_supply
         self._diagnostics_period_s = values["diagnostics_period_s"]
         self._worker_error = ""
@@ -105,7 +106,7 @@ class SimNode(Node):
             else "at rest, motors unpowered until drive/motor_supply"
         )
         self.get_logger().info(
-            f"simulation ready: {sim.scheme}, dt {sim.dt:g} s, {sim.n_sub} sub-steps "
+            f"simulation set up: {sim.scheme}, dt {sim.dt:g} s, {sim.n_sub} sub-steps "
             f"({sim.n_rest} where the feed rests), chunks of {plan.chunk_s:g} s, real-time "
             f"factor {runner.pacer.real_time_factor:g}, feed {sim.feed_mass_kg:g} kg, "
             f"{sim.values['excitation_n']} N; {start}"

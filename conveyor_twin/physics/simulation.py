@@ -7,7 +7,9 @@ jump in the machine state.
 
 from __future__ import annotations
 
+import copy
 import math
+import time
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -257,6 +259,14 @@ class Simulation:
         seat_feed(s, self.p)
 
     # --- integration
+    def prepare_kernels(self) -> float:
+        """Have numba compile this scheme's integrator, or load it from its cache, now, on a copy
+        advanced one step (this simulation does not move); the wall seconds it took. Compiling
+        takes about 20 s the first time in a checkout, loading well under one."""
+        started = time.perf_counter()
+        copy.deepcopy(self).advance(self.dt)
+        return time.perf_counter() - started
+
     def advance(self, duration_s: float, record_every_s: float | None = None) -> Record:
         """Integrate ``duration_s`` (rounded to whole steps); samples every ``record_every_s``.
 

@@ -67,7 +67,8 @@ class TwinRunner:
     motors and the vibrator speed fed back for stall supervision (None: the supply comes from
     :meth:`set_supply`). ``analysis``: the camera pipeline, fed with the displacement and particle
     samples of every chunk (None: none). ``on_record(record)`` is called with every integrated
-    chunk by :meth:`work` and :meth:`step`; ``on_warning(text)`` with every refused supply.
+    chunk by :meth:`work` and :meth:`step`; ``on_warning(text)`` with every refused supply;
+    ``on_info(text)`` with what the worker is doing before its first chunk.
     """
 
     def __init__(
@@ -86,6 +87,7 @@ class TwinRunner:
         self.analysis = analysis
         self.on_record: Callable[[Record], None] = lambda record: None
         self.on_warning: Callable[[str], None] = lambda text: None
+        self.on_info: Callable[[str], None] = lambda text: None
         #: called with what powers the motors whenever that changes (the supply watchdog's verdict)
         self.on_supply_change: Callable[[SupplyState, float], None] = lambda state, timeout_s: None
         self.paused = False
@@ -270,6 +272,13 @@ class TwinRunner:
         ``stopping`` is set. An exception other than a refused request ends it (the caller
         reports it).
         """
+        # said before the first chunk: a first run's compile would otherwise be a silent wait
+        self.on_info(
+            "preparing the physics: numba loads it from its cache, or compiles it on the first "
+            "run in a checkout (about 20 s)"
+        )
+        took = self.sim.prepare_kernels()
+        self.on_info(f"physics ready in {took:.1f} s; simulation time starts now")
         while not stopping.is_set():
             idle = self.paused or self.diverged_at is not None
             self._serve(_IDLE_WAIT_S if idle else 0.0)
