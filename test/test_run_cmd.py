@@ -4,6 +4,7 @@
 import csv
 import json
 import os
+import re
 
 import pytest
 import yaml
@@ -118,6 +119,15 @@ def test_a_failing_expectation_exits_1_and_a_used_directory_is_refused(
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["passed"] is False
     assert "FAILED: hold: transport_velocity_m_s" in capsys.readouterr().out
+
+
+def test_the_physics_is_prepared_before_the_progress_bar_starts(tmp_path, capsys):
+    # a first run's compile (~20 s) is then said, and kept out of the time left and the factor
+    assert main(["run", str(scenario_file(tmp_path, SHORT)), "--out", str(tmp_path / "o")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("conveyor-twin run: preparing the physics")
+    assert re.fullmatch(r"conveyor-twin run: physics ready in \d+\.\d s", err[1])
+    assert err[2].startswith("run short [") and "elapsed 0:00" in err[2]
 
 
 def test_a_broken_file_is_one_line_on_stderr_and_exit_2(tmp_path):

@@ -54,9 +54,6 @@ def run(args) -> int:
 
     scenario = load_scenario(args.scenario)
     total = int(math.ceil(scenario.duration_s))
-    progress = Progress(
-        total, enabled=not args.quiet, label=f"run {scenario.name}", unit="scenario s"
-    )
     playback = Playback(
         scenario,
         args.params,
@@ -65,6 +62,21 @@ def run(args) -> int:
         on_progress=lambda t, note: progress.update(int(t), note),
     )
     out = prepare_directory(args.out, args.overwrite)  # after every check of the input
+    # before the run's clock and its progress bar start: a first run's compile is neither in its
+    # real-time factor nor in its time left (the bar is made after it; the callback finds it)
+    if not args.quiet:
+        print(
+            "conveyor-twin run: preparing the physics (numba loads it from its cache, or compiles "
+            "it on the first run in a checkout: about 20 s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    took = playback.runner.sim.prepare_kernels()
+    if not args.quiet:
+        print(f"conveyor-twin run: physics ready in {took:.1f} s", file=sys.stderr, flush=True)
+    progress = Progress(
+        total, enabled=not args.quiet, label=f"run {scenario.name}", unit="scenario s"
+    )
     progress.start()
     result = playback.run()
     progress.update(total)
