@@ -42,7 +42,6 @@ from conveyor_twin.physics.feed import (
     feed_constants,
     feed_workspace,
     surface_from_trig,
-    surface_kinematics,
 )
 from conveyor_twin.physics.feed_step import feed_rests, feed_rk4
 from conveyor_twin.physics.integrator import machine_rk4
@@ -153,19 +152,14 @@ def flight_shares(sim, window_s: float) -> dict:
 
 
 def resting_share(sim, steps: int) -> float:
-    """Share of ``steps`` machine steps that start with every contact resting (``feed_rests``, as
-    the integrator judges it; 0 where the resting feed takes as many sub-steps as any other)."""
+    """Share of ``steps`` machine steps that start with every contact resting
+    (``Simulation.feed_rests``, as the integrator judges it; 0 where the resting feed takes as
+    many sub-steps as any other)."""
     if sim.n_rest == sim.n_sub:
         return 0.0
-    rest = contact_resolution.rest_limits(sim.p)
-    surf = np.zeros((N_SURF, L.N_COLUMNS))
     resting = 0
     for _ in range(steps):
-        s = sim.state
-        surface_kinematics(
-            s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, surf
-        )
-        resting += bool(feed_rests(s[L.XI :], surf, rest))
+        resting += sim.feed_rests()
         sim.advance(sim.dt)
     return resting / steps
 

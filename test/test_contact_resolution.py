@@ -9,7 +9,6 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
-from conveyor_twin.physics.feed_step import feed_rests
 from conveyor_twin.physics.simulation import Simulation, presynchronised
 from conveyor_twin.physics.steady import Window
 from conveyor_twin.physics.workspace import N_SURF, REST_DELTA, REST_RATE, SURF_ETA, SURF_ETA_D
@@ -64,22 +63,15 @@ def test_rest_limits_are_ten_times_each_layers_static_compression_and_its_rate()
     np.testing.assert_allclose(limits[REST_RATE], 10 * static * math.sqrt(k / m_n), rtol=1e-12)
 
 
-def _rests(sim):
-    surf = np.zeros((N_SURF, L.N_COLUMNS))
-    s = sim.state
-    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, surf)
-    return feed_rests(s[L.XI :], surf, cr.rest_limits(sim.p))
-
-
 def test_a_seated_feed_rests_and_a_lifted_or_struck_particle_does_not():
     sim = Simulation({"feed_mass_kg": 1.0})
-    assert _rests(sim)
+    assert sim.feed_rests()
     top = L.particle_index(2, L.N_LAYERS - 1)
     sim.state[L.ETA + top] += 1e-6  # off the particle below: an open contact
-    assert not _rests(sim)
+    assert not sim.feed_rests()
     sim.reset()
     sim.state[L.ETA_DOT + L.particle_index(0, 0)] -= 0.05  # striking the trough at 5 cm/s
-    assert not _rests(sim)
+    assert not sim.feed_rests()
 
 
 def _compression_and_rate(sim, i):
@@ -112,7 +104,7 @@ def test_each_contact_is_judged_against_its_own_layers_limit(layer, row):
                 sim.state[L.ETA + j] -= factor * limit - delta
             else:
                 sim.state[L.ETA_DOT + j] -= factor * limit
-        assert _rests(sim) == rests, (factor, _compression_and_rate(sim, i), limit)
+        assert sim.feed_rests() == rests, (factor, _compression_and_rate(sim, i), limit)
 
 
 def test_heavy_feed_below_throw_one_rests_in_every_step_of_a_period():
@@ -122,7 +114,7 @@ def test_heavy_feed_below_throw_one_rests_in_every_step_of_a_period():
     period_steps = int(2 * math.pi / 150.0 / sim.dt)
     resting = 0
     for _ in range(0, period_steps, 8):
-        resting += _rests(sim)
+        resting += sim.feed_rests()
         sim.advance(8 * sim.dt)
     assert resting == len(range(0, period_steps, 8))
 

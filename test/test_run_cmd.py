@@ -126,7 +126,9 @@ def test_the_physics_is_prepared_before_the_progress_bar_starts(tmp_path, capsys
     assert main(["run", str(scenario_file(tmp_path, SHORT)), "--out", str(tmp_path / "o")]) == 0
     err = capsys.readouterr().err.splitlines()
     assert err[0].startswith("conveyor-twin run: preparing the physics")
-    assert re.fullmatch(r"conveyor-twin run: physics ready in \d+\.\d s", err[1])
+    assert re.fullmatch(
+        r"conveyor-twin run: physics ready in \d+\.\d s; simulation time starts now", err[1]
+    )
     assert err[2].startswith("run short [") and "elapsed 0:00" in err[2]
 
 

@@ -64,16 +64,11 @@ def run(args) -> int:
     out = prepare_directory(args.out, args.overwrite)  # after every check of the input
     # before the run's clock and its progress bar start: a first run's compile is neither in its
     # real-time factor nor in its time left (the bar is made after it; the callback finds it)
-    if not args.quiet:
-        print(
-            "conveyor-twin run: preparing the physics (numba loads it from its cache, or compiles "
-            "it on the first run in a checkout: about 20 s)",
-            file=sys.stderr,
-            flush=True,
-        )
-    took = playback.runner.sim.prepare_kernels()
-    if not args.quiet:
-        print(f"conveyor-twin run: physics ready in {took:.1f} s", file=sys.stderr, flush=True)
+    playback.runner.prepare_physics(
+        (lambda text: None)
+        if args.quiet
+        else (lambda text: print(f"conveyor-twin run: {text}", file=sys.stderr, flush=True))
+    )
     progress = Progress(
         total, enabled=not args.quiet, label=f"run {scenario.name}", unit="scenario s"
     )

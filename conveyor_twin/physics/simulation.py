@@ -21,6 +21,7 @@ from conveyor_twin.params.spec import validate, validate_value
 from conveyor_twin.physics import contact_resolution
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
+from conveyor_twin.physics.feed_step import feed_rests
 from conveyor_twin.physics.integrator import run_monolithic, run_multirate
 from conveyor_twin.physics.modes import harmonic_response, linear_matrices
 from conveyor_twin.physics.workspace import (
@@ -257,6 +258,16 @@ class Simulation:
             s[idx] = sag[n] + z[n].real
             s[vidx] = (1j * omega * z[n]).real
         seat_feed(s, self.p)
+
+    def feed_rests(self) -> bool:
+        """Whether every contact of the feed rests now, as the multirate integrator judges the
+        start of a step (feed_step.feed_rests against contact_resolution.rest_limits)."""
+        s = self.state
+        surf = np.zeros((N_SURF, L.N_COLUMNS))
+        surface_kinematics(
+            s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], self.p, surf
+        )
+        return bool(feed_rests(s[L.XI :], surf, contact_resolution.rest_limits(self.p)))
 
     # --- integration
     def prepare_kernels(self) -> float:

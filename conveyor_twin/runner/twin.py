@@ -267,18 +267,23 @@ class TwinRunner:
                 self.analysis.add_drive_frequency(t_s, hz)
         self._unfilmed = []
 
+    def prepare_physics(self, say: Callable[[str], None]) -> None:
+        """Have the integrator compiled or loaded now (``Simulation.prepare_kernels``), saying so
+        before and after: a first run's compile (about 20 s) would otherwise be a silent wait
+        inside the first chunk."""
+        say(
+            "preparing the physics: numba loads it from its cache, or compiles it on the first "
+            "run in a checkout (about 20 s)"
+        )
+        took = self.sim.prepare_kernels()
+        say(f"physics ready in {took:.1f} s; simulation time starts now")
+
     def work(self, stopping: threading.Event) -> None:
         """The worker loop: serve requests, keep pace, integrate and hand on chunks until
         ``stopping`` is set. An exception other than a refused request ends it (the caller
         reports it).
         """
-        # said before the first chunk: a first run's compile would otherwise be a silent wait
-        self.on_info(
-            "preparing the physics: numba loads it from its cache, or compiles it on the first "
-            "run in a checkout (about 20 s)"
-        )
-        took = self.sim.prepare_kernels()
-        self.on_info(f"physics ready in {took:.1f} s; simulation time starts now")
+        self.prepare_physics(self.on_info)
         while not stopping.is_set():
             idle = self.paused or self.diverged_at is not None
             self._serve(_IDLE_WAIT_S if idle else 0.0)
