@@ -182,6 +182,16 @@ def test_the_worker_says_it_prepares_the_physics_before_its_first_chunk_and_move
     np.testing.assert_array_equal(fresh.sim.state, r.sim.state)
 
 
+def test_preparing_the_physics_of_a_diverging_state_leaves_the_divergence_to_the_run():
+    r = runner(real_time_factor=0.0)
+    r.sim.state[L.X] = math.nan
+    said = []
+    r.prepare_physics(said.append)
+    assert said[1].startswith("physics ready in")
+    assert math.isnan(r.sim.state[L.X]) and r.sim.time_s == 0.0
+    assert r.chunk() is None and r.diverged_at == 0.0
+
+
 def test_the_drive_in_the_loop_ramps_the_motors_through_the_skip_band_and_feeds_the_camera():
     vfd = Vfd(VfdConfig(accel_time_s=2.0))
     camera = AnalysisPipeline(AnalysisConfig(window_s=0.5))

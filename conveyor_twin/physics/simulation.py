@@ -275,7 +275,10 @@ class Simulation:
         advanced one step (this simulation does not move); the wall seconds it took. Compiling
         takes about 20 s the first time in a checkout, loading well under one."""
         started = time.perf_counter()
-        copy.deepcopy(self).advance(self.dt)
+        try:
+            copy.deepcopy(self).advance(self.dt)
+        except DivergenceError:
+            pass  # compiled all the same; the run itself meets the divergence and reports it
         return time.perf_counter() - started
 
     def advance(self, duration_s: float, record_every_s: float | None = None) -> Record:
