@@ -7,6 +7,7 @@ jump in the machine state.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
 import time
@@ -260,8 +261,7 @@ class Simulation:
         seat_feed(s, self.p)
 
     def feed_rests(self) -> bool:
-        """Whether every contact of the feed rests now, as the multirate integrator judges the
-        start of a step (feed_step.feed_rests against contact_resolution.rest_limits)."""
+        """Whether every contact rests now, as the multirate integrator judges a step's start."""
         s = self.state
         surf = np.zeros((N_SURF, L.N_COLUMNS))
         surface_kinematics(
@@ -271,14 +271,11 @@ class Simulation:
 
     # --- integration
     def prepare_kernels(self) -> float:
-        """Have numba compile this scheme's integrator, or load it from its cache, now, on a copy
-        advanced one step (this simulation does not move); the wall seconds it took. Compiling
-        takes about 20 s the first time in a checkout, loading well under one."""
+        """Have numba compile (about 20 s, once per checkout) or load the integrator now, on a
+        copy advanced one step (this simulation does not move); the wall seconds it took."""
         started = time.perf_counter()
-        try:
+        with contextlib.suppress(DivergenceError):  # compiled all the same; the run reports it
             copy.deepcopy(self).advance(self.dt)
-        except DivergenceError:
-            pass  # compiled all the same; the run itself meets the divergence and reports it
         return time.perf_counter() - started
 
     def advance(self, duration_s: float, record_every_s: float | None = None) -> Record:
