@@ -23,6 +23,21 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 20.0) -> int:
     return proc.returncode
 
 
+def assert_clean_exits(codes: dict[str, int | None], log_dir: Path, tail_lines: int = 60) -> None:
+    """No traceback in any node's log and exit status 0 for each; a node that broke either has
+    the end of its log in the message (a teardown stopped by node_main's deadline leaves only its
+    thread stacks there, and those are what tell where it hung)."""
+    bad = {}
+    for name, code in codes.items():
+        text = (log_dir / f"{name}.log").read_text()
+        if code != 0 or "Traceback" in text:
+            bad[name] = (code, "\n".join(text.splitlines()[-tail_lines:]))
+    assert not bad, "\n".join(
+        f"--- {name}: exit status {code}; the end of its log:\n{tail}"
+        for name, (code, tail) in bad.items()
+    )
+
+
 def start_node(name: str, log_dir: Path, env: dict, *overrides: str):
     """``python -m conveyor_twin.nodes.NAME --ros-args -p OVERRIDE...`` with its output in
     ``log_dir/NAME.log``; (name, process, open log file)."""

@@ -15,7 +15,7 @@ from geometry_msgs.msg import TwistStamped, Vector3Stamped
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
 from sim_probe import Probe
-from processes import start_node, stop_process
+from processes import assert_clean_exits, start_node, stop_process
 from ros_graph import stamp_s
 
 SPEED_RAD_S = 160.0
@@ -78,10 +78,9 @@ def filmed(graph, tmp_path_factory):
     finally:
         probe.close()
         codes = {name: stop_process(proc) for name, proc, _ in nodes}
-        for name, _, log in nodes:
+        for _, _, log in nodes:
             log.close()
-            assert "Traceback" not in (log_dir / f"{name}.log").read_text()
-        assert all(code == 0 for code in codes.values()), codes
+        assert_clean_exits(codes, log_dir)
 
 
 def _truth_window(samples, t_end):

@@ -10,6 +10,7 @@ import importlib.util
 import math
 import signal
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from std_msgs.msg import Float64
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
-from processes import start_node, stop_process
+from processes import assert_clean_exits, start_node, stop_process
 from ros_graph import stamp_s
 from sim_probe import Probe
 
@@ -106,11 +107,9 @@ def twin(graph, tmp_path_factory):
     finally:
         probe.close()
         codes = {name: stop_process(proc) for name, proc, _ in nodes}
-        for name, _, log in nodes:
+        for _, _, log in nodes:
             log.close()
-            text = (log_dir / f"{name}.log").read_text()
-            assert "Traceback" not in text, text
-        assert all(code == 0 for code in codes.values()), codes
+        assert_clean_exits(codes, log_dir)
 
 
 def supply_at(supply, t):
@@ -259,4 +258,5 @@ def test_twin_stops_cleanly_on_sigint_sim_first(twin):
         deadline = time.monotonic() + 30.0
         while any(proc.poll() is None for _, proc, _ in stage) and time.monotonic() < deadline:
             time.sleep(0.1)
-    assert {name: proc.returncode for name, proc, _ in nodes} == {name: 0 for name, _, _ in nodes}
+    log_dir = Path(nodes[0][2].name).parent
+    assert_clean_exits({name: proc.returncode for name, proc, _ in nodes}, log_dir)
