@@ -71,12 +71,10 @@ class GraphNode:
     def spin_for(self, seconds: float) -> None:
         self.client.spin_until(lambda: False, seconds)
 
-    def call(self, client, request):
-        """A service call on a client of this node; the response."""
-        self.spin_until(client.service_is_ready, what=f"service {client.srv_name}")
-        future = client.call_async(request)
-        self.spin_until(future.done, what=f"an answer from {client.srv_name}")
-        return future.result()
+    def call(self, client, request, repeatable: bool = True):
+        """A service call on a client of this node; the response (TwinClient.call: a repeatable
+        request whose answer is lost is sent again)."""
+        return self.client.call(client, request, repeatable)
 
     def close(self) -> None:
         self.executor.remove_node(self.node)

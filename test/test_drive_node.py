@@ -209,6 +209,7 @@ def test_drive_refuses_a_bad_runtime_parameter_with_the_reason(drive):
     result = drive.call(
         drive.set_parameters,
         SetParameters.Request(parameters=[Parameter(name="accel_time_s", value=value)]),
+        repeatable=False,
     ).results[0]
     assert not result.successful and "accel_time_s" in result.reason and "-1.0" in result.reason
 

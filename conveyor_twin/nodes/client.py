@@ -19,6 +19,17 @@ class TwinUnreachable(Exception):
     """The twin (or the part of it asked) did not answer in time."""
 
 
+#: how long a repeatable request waits for its answer before it is sent again. rmw_fastrtps drops
+#: a service's answer when the server has not matched the client's response reader within 100 ms
+#: of the request ("failed to send response (timeout)" in the server's log): the request is carried
+#: out but its answer is lost. That happens to a client just created, on a loaded host.
+RESEND_AFTER_S = 1.0
+#: how long a client waits, once it newly sees the service, before it sends a request that must
+#: not be repeated (sim/step, a parameter set), so that the server's side of the match has had
+#: time to follow
+FIRST_REQUEST_DELAY_S = 0.5
+
+
 class TwinClient:
     """Services, parameters and the setpoint of a twin, each with a timeout."""
 
@@ -27,6 +38,7 @@ class TwinClient:
         self.executor = executor
         self.timeout_s = timeout_s
         self._parameter_clients: dict[str, Any] = {}
+        self._trigger_clients: dict[str, Any] = {}
 
     @property
     def namespace(self) -> str:
@@ -49,25 +61,57 @@ class TwinClient:
             self.executor.spin_once(timeout_sec=min(left, 0.05))
         return True
 
-    def _result(self, future, what: str):
-        if not self.spin_until(future.done):
-            raise TwinUnreachable(f"{what} did not answer within {self.timeout_s:g} s")
-        return future.result()
+    def _await_service(self, is_ready: Callable[[], bool], missing: str, repeatable: bool) -> None:
+        """Wait until ``is_ready()``. A service newly seen (a new client, or its server came back:
+        a new match) is given :data:`FIRST_REQUEST_DELAY_S` before a request that must not be
+        repeated."""
+        if is_ready():
+            return
+        if not self.spin_until(is_ready):
+            raise TwinUnreachable(f"{missing} within {self.timeout_s:g} s")
+        if not repeatable:
+            self.spin_until(lambda: False, FIRST_REQUEST_DELAY_S)
+
+    def _result(self, send: Callable[[], Any], what: str, repeatable: bool = True):
+        """The answer to the request ``send()`` makes (it returns the future). A repeatable one,
+        whose second copy changes nothing, is sent again every :data:`RESEND_AFTER_S` without an
+        answer, and the first answer to arrive is taken."""
+        deadline = time.monotonic() + self.timeout_s
+        futures = []
+        while True:
+            futures.append(send())
+            left = deadline - time.monotonic()
+            if self.spin_until(
+                lambda: any(f.done() for f in futures),
+                min(left, RESEND_AFTER_S) if repeatable else left,
+            ):
+                return next(f for f in futures if f.done()).result()
+            if time.monotonic() >= deadline:
+                raise TwinUnreachable(f"{what} did not answer within {self.timeout_s:g} s")
 
     def trigger(self, service: str):
-        """Call a std_srvs/Trigger service; the response (success, message)."""
+        """Call a std_srvs/Trigger service; the response (success, message).
+
+        Every Trigger of the twin but sim/step is repeatable (a second drive/start changes
+        nothing). The service's client is kept for the next call, which then meets no new match.
+        """
         from std_srvs.srv import Trigger
 
-        client = self.node.create_client(Trigger, service)
         name = self.node.resolve_service_name(service)
-        try:
-            if not self.spin_until(client.service_is_ready):
-                raise TwinUnreachable(f"no {name} service within {self.timeout_s:g} s")
-            return self._result(client.call_async(Trigger.Request()), name)
-        finally:
-            self.node.destroy_client(client)
+        repeatable = not name.endswith("/" + I.SIM_SERVICES["step"])
+        client = self._trigger_clients.get(service)
+        if client is None:
+            client = self._trigger_clients[service] = self.node.create_client(Trigger, service)
+        return self.call(client, Trigger.Request(), repeatable)
 
-    def _parameters(self, node_name: str):
+    def call(self, client, request, repeatable: bool = True):
+        """The answer to ``request`` on ``client`` (a service client of this node), once its
+        service is there; a ``repeatable`` request is sent again as :meth:`_result` says."""
+        name = self.node.resolve_service_name(client.srv_name)
+        self._await_service(client.service_is_ready, f"no {name} service", repeatable)
+        return self._result(lambda: client.call_async(request), name, repeatable)
+
+    def _parameters(self, node_name: str, repeatable: bool = True):
         from rclpy.parameter_client import AsyncParameterClient
 
         client = self._parameter_clients.get(node_name)
@@ -75,33 +119,33 @@ class TwinClient:
             client = self._parameter_clients[node_name] = AsyncParameterClient(
                 self.node, node_name
             )
-        if not self.spin_until(client.services_are_ready):
-            raise TwinUnreachable(
-                f"{self.fqn(node_name)} has no parameter services within {self.timeout_s:g} s"
-            )
+        self._await_service(
+            client.services_are_ready,
+            f"{self.fqn(node_name)} has no parameter services",
+            repeatable,
+        )
         return client
 
     def get_parameters(self, node_name: str, names: list[str]) -> dict[str, Any]:
         """Values by name; an undeclared name is None."""
         from rclpy.parameter import parameter_value_to_python
 
+        client = self._parameters(node_name)
         response = self._result(
-            self._parameters(node_name).get_parameters(names),
-            f"{self.fqn(node_name)}/get_parameters",
+            lambda: client.get_parameters(names), f"{self.fqn(node_name)}/get_parameters"
         )
         return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
 
     def list_parameters(self, node_name: str) -> list[str]:
-        response = self._result(
-            self._parameters(node_name).list_parameters(), f"{self.fqn(node_name)}/list_parameters"
-        )
+        client = self._parameters(node_name)
+        response = self._result(client.list_parameters, f"{self.fqn(node_name)}/list_parameters")
         return sorted(response.result.names)
 
     def describe_parameters(self, node_name: str, names: list[str]) -> list:
         """rcl_interfaces/ParameterDescriptor of each name (type 0 for an undeclared one)."""
+        client = self._parameters(node_name)
         response = self._result(
-            self._parameters(node_name).describe_parameters(names),
-            f"{self.fqn(node_name)}/describe_parameters",
+            lambda: client.describe_parameters(names), f"{self.fqn(node_name)}/describe_parameters"
         )
         return list(response.descriptors)
 
@@ -109,9 +153,12 @@ class TwinClient:
         """Set one parameter; the SetParametersResult (successful, reason)."""
         from rclpy.parameter import Parameter
 
+        # not repeated: the node applies every set it is sent, a changed value or not
+        client = self._parameters(node_name, repeatable=False)
         response = self._result(
-            self._parameters(node_name).set_parameters([Parameter(name, value=value)]),
+            lambda: client.set_parameters([Parameter(name, value=value)]),
             f"{self.fqn(node_name)}/set_parameters",
+            repeatable=False,
         )
         return response.results[0]
 

@@ -1,0 +1,71 @@
+"""TwinClient against a server that loses the answer to the first request of each service (what
+rmw_fastrtps does to a client it has not matched yet): a repeatable Trigger is sent again and
+answered, sim/step is sent once only."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conveyor_twin import lifetime
+from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable
+from processes import ROOT
+from ros_graph import GraphNode
+
+TIMEOUT_S = 4.0
+
+
+@pytest.fixture(scope="module")
+def server(graph, tmp_path_factory):
+    log_path = tmp_path_factory.mktemp("lossy") / "server.log"
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen(
+            lifetime.command([sys.executable, str(ROOT / "test" / "lossy_trigger_server.py")]),
+            cwd=ROOT,
+            env=graph,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        try:
+            yield proc, log_path
+        finally:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+                proc.wait(timeout=20)
+
+
+@pytest.fixture(scope="module")
+def client(graph, server):
+    probe = GraphNode("resend_probe", timeout_s=TIMEOUT_S)
+    try:
+        yield probe.client
+    finally:
+        probe.node.destroy_node()
+
+
+def server_counts(server) -> dict[str, int]:
+    proc, log_path = server
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=20) == 0
+    lines = [line.split() for line in log_path.read_text().splitlines()]
+    return {words[0]: int(words[1]) for words in lines if len(words) == 2}
+
+
+def test_a_lost_answer_to_a_repeatable_trigger_is_asked_for_again(client):
+    started = time.monotonic()
+    reply = client.trigger("drive/start")
+    took = time.monotonic() - started
+    assert reply.success and reply.message == "request 2"
+    # the second request goes out RESEND_AFTER_S after the first (discovery comes before it)
+    assert took >= RESEND_AFTER_S
+    # the kept client is matched on both sides now: the next call is answered at its first try
+    assert client.trigger("drive/start").message == "request 3"
+
+
+def test_sim_step_is_never_sent_twice(client, server):
+    with pytest.raises(TwinUnreachable, match=f"sim/step did not answer within {TIMEOUT_S:g} s"):
+        client.trigger("sim/step")
+    assert client.trigger("sim/step").message == "request 2"
+    assert server_counts(server) == {"drive/start": 3, "sim/step": 2}
