@@ -1,25 +1,29 @@
-"""A server of drive/start and sim/step (std_srvs/Trigger) that carries out every request but
-loses the answer to the first of each, as rmw_fastrtps does when it has not yet matched the
-client's response reader ("failed to send response (timeout)"). Each answer says which request it
-is; at SIGINT the counts are printed, one ``SERVICE REQUESTS`` line each."""
+"""A server that carries out every request but loses the answer to the first of each service,
+as rmw_fastrtps does when it has not yet matched the client's response reader ("failed to send
+response (timeout)"): drive/start and sim/step (std_srvs/Trigger; each answer says which request
+it is) and /lossy_sim/get_parameters (every name a double: feed_mass_kg 1.5, the others 0.25). At
+SIGINT the counts are printed, one ``SERVICE REQUESTS`` line each."""
 
 import signal
 
 import rclpy
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters
 from std_srvs.srv import Trigger
 
 from conveyor_twin.nodes.executor import InlineExecutor
 
+SIM_FQN = "/lossy_sim"
 
-def lossy_service(node, name: str, counts: dict[str, int]):
+
+def lossy_service(node, srv_type, name: str, answer, counts: dict[str, int]):
     counts[name] = 0
 
     def callback(request, response):
         counts[name] += 1
-        response.success, response.message = True, f"request {counts[name]}"
-        return response
+        return answer(request, response, counts[name])
 
-    service = node.create_service(Trigger, name, callback)
+    service = node.create_service(srv_type, name, callback)
     send = service.send_response
 
     def send_all_but_the_first(response, header):
@@ -29,16 +33,32 @@ def lossy_service(node, name: str, counts: dict[str, int]):
     service.send_response = send_all_but_the_first
 
 
+def trigger_answer(request, response, n: int):
+    response.success, response.message = True, f"request {n}"
+    return response
+
+
+def parameters_answer(request, response, n: int):
+    response.values = [
+        ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE,
+            double_value=1.5 if name == "feed_mass_kg" else 0.25,
+        )
+        for name in request.names
+    ]
+    return response
+
+
 def main() -> None:
     signal.signal(signal.SIGINT, lambda signum, frame: None)  # rclpy's handler ends the spin
     rclpy.init()
     node = rclpy.create_node("lossy_trigger_server")
     counts: dict[str, int] = {}
     for name in ("drive/start", "sim/step"):
-        lossy_service(node, name, counts)
+        lossy_service(node, Trigger, name, trigger_answer, counts)
+    lossy_service(node, GetParameters, f"{SIM_FQN}/get_parameters", parameters_answer, counts)
     executor = InlineExecutor()
     executor.add_node(node)
-    print("serving", flush=True)
     try:
         executor.spin()
     except Exception:  # the context shut down by SIGINT

@@ -1,6 +1,6 @@
-"""TwinClient against a server that loses the answer to the first request of each service (what
-rmw_fastrtps does to a client it has not matched yet): a repeatable Trigger is sent again and
-answered, sim/step is sent once only."""
+"""TwinClient and viz_node's SimParameters against a server that loses the answer to the first
+request of each service (what rmw_fastrtps does to a client it has not matched yet): a repeatable
+request is sent again and answered, sim/step is sent once only."""
 
 import signal
 import subprocess
@@ -11,6 +11,8 @@ import pytest
 
 from conveyor_twin import lifetime
 from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable
+from conveyor_twin.nodes.sim_parameters import SimParameters
+from lossy_trigger_server import SIM_FQN
 from processes import ROOT
 from ros_graph import GraphNode
 
@@ -37,12 +39,17 @@ def server(graph, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def client(graph, server):
+def probe(graph, server):
     probe = GraphNode("resend_probe", timeout_s=TIMEOUT_S)
     try:
-        yield probe.client
+        yield probe
     finally:
         probe.node.destroy_node()
+
+
+@pytest.fixture(scope="module")
+def client(probe):
+    return probe.client
 
 
 def server_counts(server) -> dict[str, int]:
@@ -64,8 +71,21 @@ def test_a_lost_answer_to_a_repeatable_trigger_is_asked_for_again(client):
     assert client.trigger("drive/start").message == "request 3"
 
 
+def test_viz_asks_the_sim_parameters_again_until_answered(probe):
+    answers, feed = [], []
+    SimParameters(
+        probe.node, SIM_FQN, ["trough_length_m"], answers.append, feed.append, lambda what, f: f
+    )
+    probe.spin_until(lambda: answers, timeout_s=10.0, what="the sim parameters")
+    assert answers == [{"trough_length_m": 0.25}] and feed == [1.5]
+
+
 def test_sim_step_is_never_sent_twice(client, server):
     with pytest.raises(TwinUnreachable, match=f"sim/step did not answer within {TIMEOUT_S:g} s"):
         client.trigger("sim/step")
     assert client.trigger("sim/step").message == "request 2"
-    assert server_counts(server) == {"drive/start": 3, "sim/step": 2}
+    assert server_counts(server) == {
+        "drive/start": 3,
+        "sim/step": 2,
+        f"{SIM_FQN}/get_parameters": 2,
+    }

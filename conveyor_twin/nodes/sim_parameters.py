@@ -1,8 +1,8 @@
 """Following a running sim_node's parameters from another node (viz_node draws with them).
 
 The geometry is read-only on the sim, so it is asked once (``get_parameters``, as soon as the
-service is there), together with the feed mass; later feed mass changes come as parameter
-events.
+service is there, again while no answer comes), together with the feed mass; later feed mass
+changes come as parameter events.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import qos_profile_parameter_events
 
 from conveyor_twin.nodes import interface as I
+from conveyor_twin.nodes.client import RESEND_AFTER_S
 
 _POLL_S = 0.5
 _FEED_MASS = "feed_mass_kg"
@@ -49,10 +50,10 @@ class SimParameters:
         )
         # One client, dropped once answered: every entity makes each executor wait dearer.
         self._client = node.create_client(GetParameters, f"{sim_fqn}/get_parameters")
-        self._pending = False
-        self._timer = node.create_timer(
-            _POLL_S, self._ask, clock=Clock(clock_type=ClockType.STEADY_TIME)
-        )
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._asked_at_ns: int | None = None
+        self._answered = False
+        self._timer = node.create_timer(_POLL_S, self._ask, clock=self._steady)
 
     def _on_event(self, m: ParameterEvent) -> None:
         if m.node != self._sim_fqn:
@@ -62,18 +63,27 @@ class SimParameters:
                 self._on_feed_mass(float(parameter_value_to_python(p.value)))
 
     def _ask(self) -> None:
-        if self._pending or not self._client.service_is_ready():
+        """Ask, and ask again after RESEND_AFTER_S without an answer: the sim's answer to a
+        client it has only just matched can be lost (nodes/client.py says why)."""
+        now_ns = self._steady.now().nanoseconds
+        waited = (
+            self._asked_at_ns is not None and now_ns - self._asked_at_ns < RESEND_AFTER_S * 1e9
+        )
+        if waited or not self._client.service_is_ready():
             return
-        self._pending = True
+        self._asked_at_ns = now_ns
         self._client.call_async(GetParameters.Request(names=self._names)).add_done_callback(
-            self._guard("sim parameters", self._answered)
+            self._guard("sim parameters", self._take)
         )
 
-    def _answered(self, future) -> None:
-        self._pending = False
+    def _take(self, future) -> None:
+        if self._answered:
+            return  # the answer to an earlier copy of the question came after all
         result = future.result()
         if result is None or len(result.values) != len(self._names):
+            self._asked_at_ns = None  # ask again at the next poll
             return
+        self._answered = True
         values: dict[str, Any] = {
             n: parameter_value_to_python(v) for n, v in zip(self._names, result.values)
         }
