@@ -250,13 +250,12 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
 
 def test_twin_stops_cleanly_on_sigint_sim_first(twin):
     # The order `conveyor-twin up` uses: with the sim stopped no sample is in flight when the
-    # others stop.
+    # others stop; one at a time, as up_children.stop_children says why.
     _, nodes = twin
-    for stage in (nodes[:1], nodes[1:]):
-        for _, proc, _ in stage:
-            proc.send_signal(signal.SIGINT)
+    for _, proc, _ in nodes:
+        proc.send_signal(signal.SIGINT)
         deadline = time.monotonic() + 30.0
-        while any(proc.poll() is None for _, proc, _ in stage) and time.monotonic() < deadline:
+        while proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.1)
     log_dir = Path(nodes[0][2].name).parent
     assert_clean_exits({name: proc.returncode for name, proc, _ in nodes}, log_dir)

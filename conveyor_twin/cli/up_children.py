@@ -55,15 +55,19 @@ def exit_text(code: int) -> str:
 
 
 def stop_children(children: list[Child]) -> list[str]:
-    """Stop every running child, the sim first; the names of those that needed SIGKILL.
+    """Stop every running child, one after the other and the sim first; the names of those that
+    needed SIGKILL.
 
     With the sim gone no sample (and, on simulation time, no drive tick) is in flight, so the
     others are stopped idle: a signal during a busy rclpy message take can end a node with a
-    RuntimeError instead of a clean exit.
+    RuntimeError instead of a clean exit. One at a time, because Fast DDS 2.14 can livelock a
+    node deleting its participant while a peer's endpoints go away: the deletion spins holding
+    the lock that the discovery callback for the peer's removal needs to finish (seen in gdb, a
+    node tearing down while another did; node_main's deadline then ends it with status 1).
     """
     killed = []
     first = [c for c in children if c.name == NODES[0][0]]
-    for stage in (first, [c for c in children if c not in first]):
+    for stage in ([c] for c in first + [c for c in children if c not in first]):
         running = [c for c in stage if c.process.poll() is None]
         for c in running:
             if _rclpy_handles_signals(c.process.pid):
