@@ -45,6 +45,8 @@ setup(
         ],
         "test": [
             "pytest",
+            # run-tests runs the suite on two workers
+            "pytest-xdist",
             "sympy",
             "psutil",
             # test_packaging builds the package the way a ROS user does

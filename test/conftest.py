@@ -1,6 +1,8 @@
 """Fixtures shared by the whole suite."""
 
 import os
+import signal
+from pathlib import Path
 
 import pytest
 
@@ -12,11 +14,53 @@ os.environ.update(
     {k: private_env()[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
 )
 
+# Tests send SIGINT to the processes they start, as a user's Ctrl-C would. A suite started in the
+# background by a non-interactive shell (`./run-tests &` in a script) inherits SIGINT ignored, and
+# so would every process it starts (pytest-xdist's workers, and theirs): Python then raises no
+# KeyboardInterrupt in them, and a Ctrl-C test fails for a reason that is not the code's.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "slow: takes more than about 30 s (deselect with -m 'not slow')"
     )
+    if config.pluginmanager.hasplugin("xdist"):
+        config.pluginmanager.register(_ModuleScheduling())
+
+
+#: the test modules whose processes listen on the shipped TCP ports (`up`'s Modbus 5020 and Rerun
+#: ports, the installed nodes' defaults): under pytest-xdist they run on one worker, one after
+#: another, or two workers would contend for a port
+SHIPPED_PORT_MODULES = frozenset(
+    {
+        "test_cli_clients.py",
+        "test_dds_scope.py",
+        "test_fault_children.py",
+        "test_packaging.py",
+        "test_soak.py",
+        "test_up_scenario.py",
+    }
+)
+
+
+class _ModuleScheduling:
+    """pytest-xdist's ``--dist loadfile`` (run-tests) with :data:`SHIPPED_PORT_MODULES` as one
+    file: each module's tests stay on one worker, so its module-scoped fixtures (a running twin)
+    are set up once, and the modules on the shipped ports take turns."""
+
+    def pytest_xdist_make_scheduler(self, config, log):
+        if config.getvalue("dist") != "loadfile":
+            return None
+        from xdist.scheduler import LoadScopeScheduling
+
+        class Scheduling(LoadScopeScheduling):
+            def _split_scope(self, nodeid):
+                module = nodeid.split("::")[0]
+                return "shipped ports" if Path(module).name in SHIPPED_PORT_MODULES else module
+
+        return Scheduling(config, log)
 
 
 @pytest.fixture

@@ -33,9 +33,20 @@ def stamp_s(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+#: the domain ids the tests draw from: clear of 0, everybody's default; ids above 232 would need
+#: UDP ports beyond 65535
+DOMAIN_IDS = range(1, 201)
+
+
 def random_domain_id() -> str:
-    # clear of 0, everybody's default; ids above 232 would need UDP ports beyond 65535
-    return str(random.randint(1, 200))
+    """A domain id of this test process's share of :data:`DOMAIN_IDS`. Under pytest-xdist each
+    worker draws from a slice of its own: modules run side by side on the workers, and two that
+    drew the same domain would see each other's nodes."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    n_workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    i = int(worker.removeprefix("gw"))
+    share = DOMAIN_IDS[i * len(DOMAIN_IDS) // n_workers : (i + 1) * len(DOMAIN_IDS) // n_workers]
+    return str(random.choice(share))
 
 
 def private_env(**extra: str) -> dict[str, str]:

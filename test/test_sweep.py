@@ -165,7 +165,10 @@ def test_points_computed_by_other_physics_code_are_refused_not_reused(
 def test_ctrl_c_keeps_the_finished_points_and_the_rerun_takes_them_over(tmp_path, ros_env):
     out = tmp_path / "s"
     five = ["--feed-mass", "1", "--omega-ss", "150:152:0.5"]
-    sweep = _sweep(out, "-j", "1", *WINDOW, "--no-figures", point=five)  # with its progress bar
+    # points long enough (about 1 s each) that Ctrl-C lands while the sweep runs: with the usual
+    # 0.3 s the other four could be done before the signal arrives
+    long_points = ["--settle", "0", "--measure", "10"]
+    sweep = _sweep(out, "-j", "1", *long_points, "--no-figures", point=five)  # its progress bar
     cmd = [sys.executable, "-m", "conveyor_twin.cli.main", *sweep]
     proc = subprocess.Popen(
         cmd, cwd=REPO, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True

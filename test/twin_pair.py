@@ -18,6 +18,8 @@ from test_cli_clients import CLI
 NAMESPACES = ("/line_a", "/line_b")
 TIMEOUT = "30"  # client discovery on a busy machine
 RTF = 0.5
+#: the first twin's --port-offset (Modbus on 5120), the second's the next
+PORT_OFFSET = 100
 
 
 def cli(env, *args, timeout=120):
@@ -83,9 +85,10 @@ def running_twins(graph: dict, tmp: Path):
                     "--idle",
                     "--namespace",
                     ns,
-                    # each twin's own TCP ports (Modbus; Rerun is off)
+                    # each twin's own TCP ports (Modbus; Rerun is off), clear of the shipped
+                    # ones that twins of other modules, run beside these, listen on
                     "--port-offset",
-                    str(i),
+                    str(PORT_OFFSET + i),
                     "--params",
                     str(params),
                     "--no-viz",
