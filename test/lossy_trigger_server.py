@@ -1,14 +1,22 @@
 """A server that carries out every request but loses the answer to the first of each service,
 as rmw_fastrtps does when it has not yet matched the client's response reader ("failed to send
 response (timeout)"): drive/start and sim/step (std_srvs/Trigger; each answer says which request
-it is) and /lossy_sim/get_parameters (every name a double: feed_mass_kg 1.5, the others 0.25). At
+it is), and the parameter services of /lossy_sim, whose get_parameters and set_parameters lose
+their first answers (every name a double: feed_mass_kg 1.5 and the others 0.25 until set). At
 SIGINT the counts are printed, one ``SERVICE REQUESTS`` line each."""
 
 import signal
 
 import rclpy
-from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters
+from rcl_interfaces.msg import ParameterType, ParameterValue, SetParametersResult
+from rcl_interfaces.srv import (
+    DescribeParameters,
+    GetParameters,
+    GetParameterTypes,
+    ListParameters,
+    SetParameters,
+    SetParametersAtomically,
+)
 from std_srvs.srv import Trigger
 
 from conveyor_twin.nodes.executor import InlineExecutor
@@ -38,14 +46,30 @@ def trigger_answer(request, response, n: int):
     return response
 
 
+#: the parameters of /lossy_sim that were set, by name
+SET_VALUES: dict[str, ParameterValue] = {}
+
+
 def parameters_answer(request, response, n: int):
     response.values = [
-        ParameterValue(
+        SET_VALUES.get(name)
+        or ParameterValue(
             type=ParameterType.PARAMETER_DOUBLE,
             double_value=1.5 if name == "feed_mass_kg" else 0.25,
         )
         for name in request.names
     ]
+    return response
+
+
+def set_answer(request, response, n: int):
+    for parameter in request.parameters:
+        SET_VALUES[parameter.name] = parameter.value
+    response.results = [SetParametersResult(successful=True) for _ in request.parameters]
+    return response
+
+
+def _unused_answer(request, response):
     return response
 
 
@@ -57,6 +81,15 @@ def main() -> None:
     for name in ("drive/start", "sim/step"):
         lossy_service(node, Trigger, name, trigger_answer, counts)
     lossy_service(node, GetParameters, f"{SIM_FQN}/get_parameters", parameters_answer, counts)
+    lossy_service(node, SetParameters, f"{SIM_FQN}/set_parameters", set_answer, counts)
+    # the rest of a node's parameter services, for a parameter client to find them all
+    for srv_type, name in (
+        (ListParameters, "list_parameters"),
+        (DescribeParameters, "describe_parameters"),
+        (GetParameterTypes, "get_parameter_types"),
+        (SetParametersAtomically, "set_parameters_atomically"),
+    ):
+        node.create_service(srv_type, f"{SIM_FQN}/{name}", _unused_answer)
     executor = InlineExecutor()
     executor.add_node(node)
     try:

@@ -6,11 +6,12 @@ import signal
 import subprocess
 import sys
 import time
+from array import array
 
 import pytest
 
 from conveyor_twin import lifetime
-from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable
+from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable, same_parameter_value
 from conveyor_twin.nodes.sim_parameters import SimParameters
 from lossy_trigger_server import SIM_FQN
 from processes import ROOT
@@ -80,6 +81,30 @@ def test_viz_asks_the_sim_parameters_again_until_answered(probe):
     assert answers == [{"trough_length_m": 0.25}] and feed == [1.5]
 
 
+def test_a_set_whose_answer_is_lost_is_sent_once_and_its_value_read_back(client):
+    # get_parameters lost its first answer to the viz test above: it answers the read-back now
+    result = client.set_parameter(SIM_FQN, "feed_mass_kg", 2.5)
+    assert result.successful
+    assert client.get_parameters(SIM_FQN, ["feed_mass_kg"]) == {"feed_mass_kg": 2.5}
+    # the set's service answers from now on: the next set needs no read-back (counted below)
+    assert client.set_parameter(SIM_FQN, "feed_mass_kg", 3.0).successful
+
+
+@pytest.mark.parametrize(
+    "held, value, same",
+    [
+        (2.5, 2.5, True),
+        (2.0, 2, False),  # an int refused for a double parameter, whose value is 2.0
+        (1, True, False),
+        (array("d", [11.4, 16.3]), [11.4, 16.3], True),
+        (array("d", [11.4]), [11.4, 16.3], False),
+        ("11.4", [11.4], False),
+    ],
+)
+def test_a_value_read_back_stands_for_the_set_only_if_equal_in_type_too(held, value, same):
+    assert same_parameter_value(held, value) is same
+
+
 def test_sim_step_is_never_sent_twice(client, server):
     with pytest.raises(TwinUnreachable, match=f"sim/step did not answer within {TIMEOUT_S:g} s"):
         client.trigger("sim/step")
@@ -87,5 +112,8 @@ def test_sim_step_is_never_sent_twice(client, server):
     assert server_counts(server) == {
         "drive/start": 3,
         "sim/step": 2,
-        f"{SIM_FQN}/get_parameters": 2,
+        # the viz test's two asks, then the read-back and the check after each set
+        f"{SIM_FQN}/get_parameters": 4,
+        # each set sent once
+        f"{SIM_FQN}/set_parameters": 2,
     }

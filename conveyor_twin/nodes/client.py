@@ -72,22 +72,33 @@ class TwinClient:
         if not repeatable:
             self.spin_until(lambda: False, FIRST_REQUEST_DELAY_S)
 
-    def _result(self, send: Callable[[], Any], what: str, repeatable: bool = True):
+    def _result(
+        self,
+        send: Callable[[], Any],
+        what: str,
+        repeatable: bool = True,
+        read_back: Callable[[], Any] | None = None,
+    ):
         """The answer to the request ``send()`` makes (it returns the future). A repeatable one,
         whose second copy changes nothing, is sent again every :data:`RESEND_AFTER_S` without an
-        answer, and the first answer to arrive is taken."""
+        answer, and the first answer to arrive is taken. One sent once may instead be checked by
+        ``read_back()`` every :data:`RESEND_AFTER_S` without an answer: a future of the answer
+        its effect, once seen, stands for (or None while it is not seen)."""
         deadline = time.monotonic() + self.timeout_s
-        futures = []
+        futures = [send()]
         while True:
-            futures.append(send())
             left = deadline - time.monotonic()
             if self.spin_until(
                 lambda: any(f.done() for f in futures),
-                min(left, RESEND_AFTER_S) if repeatable else left,
+                min(left, RESEND_AFTER_S) if repeatable or read_back else left,
             ):
                 return next(f for f in futures if f.done()).result()
             if time.monotonic() >= deadline:
                 raise TwinUnreachable(f"{what} did not answer within {self.timeout_s:g} s")
+            if repeatable:
+                futures.append(send())
+            elif read_back is not None:
+                futures.append(read_back())
 
     def trigger(self, service: str):
         """Call a std_srvs/Trigger service; the response (success, message).
@@ -150,15 +161,40 @@ class TwinClient:
         return list(response.descriptors)
 
     def set_parameter(self, node_name: str, name: str, value: Any):
-        """Set one parameter; the SetParametersResult (successful, reason)."""
-        from rclpy.parameter import Parameter
+        """Set one parameter; the SetParametersResult (successful, reason).
 
-        # not repeated: the node applies every set it is sent, a changed value or not
+        Sent once: the node applies every set it is sent, a changed value or not. While its answer
+        is late (lost, as :data:`RESEND_AFTER_S` says), the value is read back: once the node holds
+        ``value``, the set took effect, and that is the answer.
+        """
+        from rcl_interfaces.msg import SetParametersResult
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter, parameter_value_to_python
+        from rclpy.task import Future
+
         client = self._parameters(node_name, repeatable=False)
+
+        def read_back():
+            # the value held, as the set's own answer would have said it; never done otherwise
+            answer = Future()
+            reading = client.get_parameters([name])
+
+            def compare(done):
+                result = done.result()
+                if result is None or len(result.values) != 1:
+                    return
+                if same_parameter_value(parameter_value_to_python(result.values[0]), value):
+                    ok = SetParametersResult(successful=True, reason="")
+                    answer.set_result(SetParameters.Response(results=[ok]))
+
+            reading.add_done_callback(compare)
+            return answer
+
         response = self._result(
             lambda: client.set_parameters([Parameter(name, value=value)]),
             f"{self.fqn(node_name)}/set_parameters",
             repeatable=False,
+            read_back=read_back,
         )
         return response.results[0]
 
@@ -187,6 +223,18 @@ class TwinClient:
         return {
             I.fully_qualified(ns, name) for name, ns in self.node.get_node_names_and_namespaces()
         }
+
+
+def same_parameter_value(held: Any, value: Any) -> bool:
+    """A parameter's value read back equals the one set, in type too (an array comes back as
+    a sequence of its own kind)."""
+    if isinstance(value, (list, tuple)):
+        return (
+            not isinstance(held, (str, bytes))
+            and hasattr(held, "__len__")
+            and (list(held) == list(value))
+        )
+    return type(held) is type(value) and held == value
 
 
 @contextlib.contextmanager
