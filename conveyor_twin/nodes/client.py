@@ -103,13 +103,14 @@ class TwinClient:
     def trigger(self, service: str):
         """Call a std_srvs/Trigger service; the response (success, message).
 
-        Every Trigger of the twin but sim/step is repeatable (a second drive/start changes
-        nothing). The service's client is kept for the next call, which then meets no new match.
+        Every Trigger of the twin but those of :data:`interface.SENT_ONCE` is repeatable (a
+        second drive/start changes nothing). The service's client is kept for the next call,
+        which then meets no new match.
         """
         from std_srvs.srv import Trigger
 
         name = self.node.resolve_service_name(service)
-        repeatable = not name.endswith("/" + I.SIM_SERVICES["step"])
+        repeatable = not any(name.endswith("/" + once) for once in I.SENT_ONCE)
         client = self._trigger_clients.get(service)
         if client is None:
             client = self._trigger_clients[service] = self.node.create_client(Trigger, service)

@@ -44,6 +44,9 @@ BATCHED = "batched/samples"
 BATCHED_STREAMS = ("displacement", "joint_state", "particles")
 DRIVE_SERVICES = {"start": "drive/start", "stop": "drive/stop", "reset-fault": "drive/reset_fault"}
 SIM_SERVICES = {name: f"sim/{name}" for name in ("pause", "resume", "step", "reset")}
+#: the services whose request must not be sent twice (a second sim/step steps again): a client
+#: sends every other request of the twin again while its answer is late (nodes/client.py)
+SENT_ONCE = frozenset({SIM_SERVICES["step"]})
 
 # --- node names and their diagnostics ----------------------------------------------------------
 SIM_NODE = "sim_node"
