@@ -178,6 +178,35 @@ def test_spin_ends_when_the_context_shuts_down_from_another_thread(context):
     node.destroy_node()
 
 
+def test_a_spin_woken_by_the_signal_guard_ends_once_the_signal_thread_shuts_the_context(context):
+    # rclpy's signal thread triggers the SIGINT guard, then shuts the context down at the C level,
+    # where no on-shutdown callback wakes the executor: a node without timers must not wait again
+    node = rclpy.create_node("signalled", context=context)
+    node.create_subscription(Int32, "nothing", lambda m: None, 1)
+    executor = InlineExecutor(context=context)
+    executor.add_node(node)
+    ended = threading.Event()
+
+    def spin():
+        with pytest.raises(ExternalShutdownException):
+            executor.spin()
+        ended.set()
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    time.sleep(0.3)  # in its wait
+    executor._sigint_gc.trigger()
+    time.sleep(0.05)  # woken, and found the context still up
+    context.handle.shutdown()
+    thread.join(timeout=3.0)
+    hung = thread.is_alive()
+    if hung:
+        executor.wake()  # what the signal did not do; the thread then ends
+        thread.join(timeout=3.0)
+    assert not hung and ended.is_set()
+    node.destroy_node()
+
+
 def test_an_entity_destroyed_between_two_spins_is_left_out_of_the_next_wait(context):
     node = rclpy.create_node("shrinking", context=context)
     sub = node.create_subscription(Int32, "numbers", lambda m: None, 10)

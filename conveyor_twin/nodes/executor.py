@@ -23,6 +23,7 @@ messages stay queued, timers stay due), and nothing destroyed is called.
 from __future__ import annotations
 
 import inspect
+import time
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 
@@ -32,6 +33,11 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 from rclpy.task import Task
 from rclpy.waitable import NumberOfEntities
+
+
+#: how long a spin woken by the SIGINT guard waits for rclpy's signal thread to shut the context
+#: down (it does so right after triggering the guard)
+SIGNAL_SHUTDOWN_WAIT_S = 1.0
 
 
 @dataclass
@@ -51,6 +57,7 @@ class _Plan:
     #: a wake-up then adds them without a property lookup each
     adds: list = field(default_factory=list)
     wake_pointer: int = 0  # the executor's own guard: the plan is to be made anew
+    sigint_pointer: int = 0  # the SIGINT guard (rclpy's signal handling triggers it)
     #: an entity was created or destroyed since the plan was made: what is still to be served of
     #: this wake-up waits for the next plan (a destroyed subscription's message is not delivered)
     stale: bool = False
@@ -94,9 +101,11 @@ class InlineExecutor(Executor):
         self.waits += 1
         if self._is_shutdown:
             return
+        guards = ws.get_ready_entities("guard_condition")
+        if plan.sigint_pointer in guards:
+            self._await_signal_shutdown()
         if not self._context.ok():
             raise ExternalShutdownException()
-        guards = ws.get_ready_entities("guard_condition")
         # Node guard conditions fire once (rcl takes them), so they are served even when the
         # plan is remade; everything else stays ready for the next wait.
         for pointer, gc in plan.guards.items():
@@ -109,6 +118,18 @@ class InlineExecutor(Executor):
             self._serve(plan, ws)
         except InvalidHandle:
             self._drop_plan()
+
+    def _await_signal_shutdown(self) -> None:
+        """After a SIGINT or SIGTERM: rclpy's signal thread triggers the SIGINT guard first and
+        shuts the contexts down after it, without their on-shutdown callbacks (which would wake
+        this executor). Woken in between, an executor that waited again would wait for an event
+        that may never come (a node without timers hangs); so the shutdown is waited for here,
+        and a signal that shuts nothing down in :data:`SIGNAL_SHUTDOWN_WAIT_S` ends the spin
+        anyway."""
+        deadline = time.monotonic() + SIGNAL_SHUTDOWN_WAIT_S
+        while self._context.ok() and time.monotonic() < deadline:
+            time.sleep(0.001)
+        raise ExternalShutdownException()
 
     def wake(self) -> None:
         if self._plan is not None:
@@ -188,6 +209,7 @@ class InlineExecutor(Executor):
         # and the executor's own guard and SIGINT guard
         plan.adds += [(wait_set.add_guard_condition, gc.handle) for gc in own]
         plan.wake_pointer = self._guard.handle.pointer
+        plan.sigint_pointer = self._sigint_gc.handle.pointer
         self._plan = plan
         return plan
 
