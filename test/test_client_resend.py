@@ -70,6 +70,10 @@ def test_a_lost_answer_to_a_repeatable_trigger_is_asked_for_again(client):
     assert took >= RESEND_AFTER_S
     # the kept client is matched on both sides now: the next call is answered at its first try
     assert client.trigger("drive/start").message == "request 3"
+    # the first request, never answered, is not left pending in the client (rclpy's own table;
+    # an answered one leaves it in a done-callback the executor runs at its next spin)
+    client.spin_until(lambda: False, 0.2)
+    assert client._trigger_clients["drive/start"]._pending_requests == {}
 
 
 def test_viz_asks_the_sim_parameters_again_until_answered(probe):

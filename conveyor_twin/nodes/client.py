@@ -86,19 +86,25 @@ class TwinClient:
         its effect, once seen, stands for (or None while it is not seen)."""
         deadline = time.monotonic() + self.timeout_s
         futures = [send()]
-        while True:
-            left = deadline - time.monotonic()
-            if self.spin_until(
-                lambda: any(f.done() for f in futures),
-                min(left, RESEND_AFTER_S) if repeatable or read_back else left,
-            ):
-                return next(f for f in futures if f.done()).result()
-            if time.monotonic() >= deadline:
-                raise TwinUnreachable(f"{what} did not answer within {self.timeout_s:g} s")
-            if repeatable:
-                futures.append(send())
-            elif read_back is not None:
-                futures.append(read_back())
+        try:
+            while True:
+                left = deadline - time.monotonic()
+                if self.spin_until(
+                    lambda: any(f.done() for f in futures),
+                    min(left, RESEND_AFTER_S) if repeatable or read_back else left,
+                ):
+                    return next(f for f in futures if f.done()).result()
+                if time.monotonic() >= deadline:
+                    raise TwinUnreachable(f"{what} did not answer within {self.timeout_s:g} s")
+                if repeatable:
+                    futures.append(send())
+                elif read_back is not None:
+                    futures.append(read_back())
+        finally:
+            # the requests still unanswered leave their client's table of pending requests (a
+            # late answer to one is then dropped)
+            for f in futures:
+                f.cancel()
 
     def trigger(self, service: str):
         """Call a std_srvs/Trigger service; the response (success, message).
