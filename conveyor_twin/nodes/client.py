@@ -82,8 +82,8 @@ class TwinClient:
         """The answer to the request ``send()`` makes (it returns the future). A repeatable one,
         whose second copy changes nothing, is sent again every :data:`RESEND_AFTER_S` without an
         answer, and the first answer to arrive is taken. One sent once may instead be checked by
-        ``read_back()`` every :data:`RESEND_AFTER_S` without an answer: a future of the answer
-        its effect, once seen, stands for (or None while it is not seen)."""
+        ``read_back()`` every :data:`RESEND_AFTER_S` without an answer: it returns a future that
+        is done, with the answer to take, once it sees the request's effect."""
         deadline = time.monotonic() + self.timeout_s
         futures = [send()]
         try:
