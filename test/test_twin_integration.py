@@ -8,8 +8,6 @@ speeds in joint_states up to the working point; then every kind of bad input, wh
 
 import importlib.util
 import math
-import signal
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +18,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from conveyor_twin.cli.up_children import Child, stop_children
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
 from processes import assert_clean_exits, start_node, stop_process
@@ -249,13 +248,9 @@ def test_every_bad_input_is_refused_while_the_twin_keeps_running(twin):
 
 
 def test_twin_stops_cleanly_on_sigint_sim_first(twin):
-    # The order `conveyor-twin up` uses: with the sim stopped no sample is in flight when the
-    # others stop; one at a time, as up_children.stop_children says why.
+    # as `conveyor-twin up` stops it (up_children.stop_children says why in that order)
     _, nodes = twin
-    for _, proc, _ in nodes:
-        proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 30.0
-        while proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.1)
+    killed = stop_children([Child(name, proc) for name, proc, _ in nodes])
     log_dir = Path(nodes[0][2].name).parent
     assert_clean_exits({name: proc.returncode for name, proc, _ in nodes}, log_dir)
+    assert killed == []
