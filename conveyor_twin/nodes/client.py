@@ -72,18 +72,13 @@ class TwinClient:
         if not repeatable:
             self.spin_until(lambda: False, FIRST_REQUEST_DELAY_S)
 
-    def _result(
-        self,
-        send: Callable[[], Any],
-        what: str,
-        repeatable: bool = True,
-        read_back: Callable[[], Any] | None = None,
-    ):
-        """The answer to the request ``send()`` makes (it returns the future). A repeatable one,
-        whose second copy changes nothing, is sent again every :data:`RESEND_AFTER_S` without an
-        answer, and the first answer to arrive is taken. One sent once may instead be checked by
-        ``read_back()`` every :data:`RESEND_AFTER_S` without an answer: it returns a future that
-        is done, with the answer to take, once it sees the request's effect."""
+    def _result(self, send: Callable[[], Any], what: str, again: Callable[[], Any] | None):
+        """The answer to the request ``send()`` makes (it returns the future). While it is late,
+        ``again()`` is called every :data:`RESEND_AFTER_S`: it returns one more future whose
+        answer is taken if it comes first. A repeatable request, whose second copy changes
+        nothing, passes ``send`` itself (it is sent again); one that can be checked passes a
+        read-back whose future is done once it sees the request's effect; None waits for the
+        one answer."""
         deadline = time.monotonic() + self.timeout_s
         futures = [send()]
         try:
@@ -91,20 +86,22 @@ class TwinClient:
                 left = deadline - time.monotonic()
                 if self.spin_until(
                     lambda: any(f.done() for f in futures),
-                    min(left, RESEND_AFTER_S) if repeatable or read_back else left,
+                    left if again is None else min(left, RESEND_AFTER_S),
                 ):
                     return next(f for f in futures if f.done()).result()
                 if time.monotonic() >= deadline:
                     raise TwinUnreachable(f"{what} did not answer within {self.timeout_s:g} s")
-                if repeatable:
-                    futures.append(send())
-                elif read_back is not None:
-                    futures.append(read_back())
+                if again is not None:
+                    futures.append(again())
         finally:
             # the requests still unanswered leave their client's table of pending requests (a
             # late answer to one is then dropped)
             for f in futures:
                 f.cancel()
+
+    def _repeated(self, send: Callable[[], Any], what: str):
+        """:meth:`_result` of a repeatable request: sent again while its answer is late."""
+        return self._result(send, what, send)
 
     def trigger(self, service: str):
         """Call a std_srvs/Trigger service; the response (success, message).
@@ -127,7 +124,11 @@ class TwinClient:
         service is there; a ``repeatable`` request is sent again as :meth:`_result` says."""
         name = self.node.resolve_service_name(client.srv_name)
         self._await_service(client.service_is_ready, f"no {name} service", repeatable)
-        return self._result(lambda: client.call_async(request), name, repeatable)
+
+        def send():
+            return client.call_async(request)
+
+        return self._result(send, name, send if repeatable else None)
 
     def _parameters(self, node_name: str, repeatable: bool = True):
         from rclpy.parameter_client import AsyncParameterClient
@@ -149,20 +150,20 @@ class TwinClient:
         from rclpy.parameter import parameter_value_to_python
 
         client = self._parameters(node_name)
-        response = self._result(
+        response = self._repeated(
             lambda: client.get_parameters(names), f"{self.fqn(node_name)}/get_parameters"
         )
         return {n: parameter_value_to_python(v) for n, v in zip(names, response.values)}
 
     def list_parameters(self, node_name: str) -> list[str]:
         client = self._parameters(node_name)
-        response = self._result(client.list_parameters, f"{self.fqn(node_name)}/list_parameters")
+        response = self._repeated(client.list_parameters, f"{self.fqn(node_name)}/list_parameters")
         return sorted(response.result.names)
 
     def describe_parameters(self, node_name: str, names: list[str]) -> list:
         """rcl_interfaces/ParameterDescriptor of each name (type 0 for an undeclared one)."""
         client = self._parameters(node_name)
-        response = self._result(
+        response = self._repeated(
             lambda: client.describe_parameters(names), f"{self.fqn(node_name)}/describe_parameters"
         )
         return list(response.descriptors)
@@ -200,8 +201,7 @@ class TwinClient:
         response = self._result(
             lambda: client.set_parameters([Parameter(name, value=value)]),
             f"{self.fqn(node_name)}/set_parameters",
-            repeatable=False,
-            read_back=read_back,
+            again=read_back,
         )
         return response.results[0]
 
