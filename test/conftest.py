@@ -48,10 +48,12 @@ SHIPPED_PORT_MODULES = frozenset(
 class _ModuleScheduling:
     """pytest-xdist's ``--dist loadfile`` (run-tests) with :data:`SHIPPED_PORT_MODULES` as one
     file: each module's tests stay on one worker, so its module-scoped fixtures (a running twin)
-    are set up once, and the modules on the shipped ports take turns."""
+    are set up once, and the modules on the shipped ports take turns. Also for ``--dist load``,
+    what a bare ``-n 2`` means: split test by test, a module would start its twin on each
+    worker."""
 
     def pytest_xdist_make_scheduler(self, config, log):
-        if config.getvalue("dist") != "loadfile":
+        if config.getvalue("dist") not in ("load", "loadfile"):
             return None
         from xdist.scheduler import LoadScopeScheduling
 
