@@ -74,16 +74,23 @@ from conveyor_twin.physics.layout import (
 )
 from conveyor_twin.physics.trig import angle_cos_sin
 
+#: the Kloss denominator's floor, (rad/s)^2: far below any slip in operation (s_k^2 ~ 1e2), so it
+#: only ever stands in for zero
+KLOSS_DENOMINATOR_FLOOR = 1e-300
+
 
 @kernel
 def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
-    """Kloss torque of an induction motor, eq. 11 (zero when the drive supplies nothing)."""
+    """Kloss torque of an induction motor, eq. 11 (zero when the drive supplies nothing).
+
+    Without a branch: the floor on the denominator gives 0 / tiny = 0 where both slips vanish.
+    A test for that case (``if den == 0``) kept LLVM from scheduling the two motors' divisions
+    with the rest of the stage: without it the machine's RK4 step takes 9 % less (294 -> 267 ns,
+    benchmarks/physics_breakdown.py), and the results are the same bit for bit."""
     slip = omega_ss - phi_dot
     s_k = omega_ss - omega_ut
     den = s_k * s_k + slip * slip
-    if den == 0.0:
-        return 0.0
-    return 2.0 * M_ut * slip * s_k / den
+    return 2.0 * M_ut * slip * s_k / max(den, KLOSS_DENOMINATOR_FLOOR)
 
 
 @kernel
