@@ -1,9 +1,9 @@
 """A server that carries out every request but loses the answer to the first of each service,
 as rmw_fastrtps does when it has not yet matched the client's response reader ("failed to send
-response (timeout)"): drive/start and sim/step (std_srvs/Trigger; each answer says which request
-it is), and the parameter services of /lossy_sim, whose get_parameters and set_parameters lose
-their first answers (every name a double: feed_mass_kg 1.5 and the others 0.25 until set). At
-SIGINT the counts are printed, one ``SERVICE REQUESTS`` line each."""
+response (timeout)"): the std_srvs/Trigger services of :data:`TRIGGERS` (each answer says which
+request it is), and the parameter services of /lossy_sim, whose get_parameters and
+set_parameters lose their first answers (every name a double: feed_mass_kg 1.5 and the others 0.25
+until set). At SIGINT the counts are printed, one ``SERVICE REQUESTS`` line each."""
 
 import signal
 
@@ -22,6 +22,8 @@ from std_srvs.srv import Trigger
 from conveyor_twin.nodes.executor import InlineExecutor
 
 SIM_FQN = "/lossy_sim"
+#: a repeatable Trigger first, then those whose repeat would change the twin again
+TRIGGERS = ("drive/start", "drive/reset_fault", "sim/reset", "sim/step")
 
 
 def lossy_service(node, srv_type, name: str, answer, counts: dict[str, int]):
@@ -78,7 +80,7 @@ def main() -> None:
     rclpy.init()
     node = rclpy.create_node("lossy_trigger_server")
     counts: dict[str, int] = {}
-    for name in ("drive/start", "sim/step"):
+    for name in TRIGGERS:
         lossy_service(node, Trigger, name, trigger_answer, counts)
     lossy_service(node, GetParameters, f"{SIM_FQN}/get_parameters", parameters_answer, counts)
     lossy_service(node, SetParameters, f"{SIM_FQN}/set_parameters", set_answer, counts)

@@ -1,6 +1,7 @@
 """TwinClient and viz_node's SimParameters against a server that loses the answer to the first
 request of each service (what rmw_fastrtps does to a client it has not matched yet): a repeatable
-request is sent again and answered, sim/step is sent once only."""
+request is sent again and answered; sim/step, sim/reset and drive/reset_fault are sent once
+only."""
 
 import signal
 import subprocess
@@ -13,7 +14,7 @@ import pytest
 from conveyor_twin import lifetime
 from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable, same_parameter_value
 from conveyor_twin.nodes.sim_parameters import SimParameters
-from lossy_trigger_server import SIM_FQN
+from lossy_trigger_server import SIM_FQN, TRIGGERS
 from processes import ROOT
 from ros_graph import GraphNode
 
@@ -109,13 +110,20 @@ def test_a_value_read_back_stands_for_the_set_only_if_equal_in_type_too(held, va
     assert same_parameter_value(held, value) is same
 
 
-def test_sim_step_is_never_sent_twice(client, server):
-    with pytest.raises(TwinUnreachable, match=f"sim/step did not answer within {TIMEOUT_S:g} s"):
-        client.trigger("sim/step")
-    assert client.trigger("sim/step").message == "request 2"
+@pytest.mark.parametrize("service", TRIGGERS[1:])
+def test_a_request_that_must_not_be_repeated_is_sent_once_even_when_its_answer_is_lost(
+    client, service
+):
+    with pytest.raises(TwinUnreachable, match=f"{service} did not answer within {TIMEOUT_S:g} s"):
+        client.trigger(service)
+    assert client.trigger(service).message == "request 2"
+
+
+def test_the_server_counts_each_request_as_sent(server):
     assert server_counts(server) == {
         "drive/start": 3,
-        "sim/step": 2,
+        # each of the two calls sent once
+        **{service: 2 for service in TRIGGERS[1:]},
         # the viz test's two asks, then the read-back and the check after each set
         f"{SIM_FQN}/get_parameters": 4,
         # each set sent once

@@ -44,9 +44,11 @@ BATCHED = "batched/samples"
 BATCHED_STREAMS = ("displacement", "joint_state", "particles")
 DRIVE_SERVICES = {"start": "drive/start", "stop": "drive/stop", "reset-fault": "drive/reset_fault"}
 SIM_SERVICES = {name: f"sim/{name}" for name in ("pause", "resume", "step", "reset")}
-#: the services whose request must not be sent twice (a second sim/step steps again): a client
-#: sends every other request of the twin again while its answer is late (nodes/client.py)
-SENT_ONCE = frozenset({SIM_SERVICES["step"]})
+#: the services whose request must not be sent twice: a second sim/step steps again, a second
+#: sim/reset restarts the run again from where the first left it, a second drive/reset_fault
+#: answers "no fault" for a fault the first one cleared. A client sends every other request of the
+#: twin again while its answer is late (nodes/client.py).
+SENT_ONCE = frozenset({SIM_SERVICES["step"], SIM_SERVICES["reset"], DRIVE_SERVICES["reset-fault"]})
 
 # --- node names and their diagnostics ----------------------------------------------------------
 SIM_NODE = "sim_node"
