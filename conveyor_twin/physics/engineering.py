@@ -40,7 +40,7 @@ from conveyor_twin.physics.layout import (
     P_SPEED_FLOOR,
     PHI1,
 )
-from conveyor_twin.physics.machine import motor_torque, suspension_spring
+from conveyor_twin.physics.machine import damping_speed, motor_torque, suspension_spring
 from conveyor_twin.physics.simulation import Record, static_sag
 
 #: the foundation-force figures of :func:`summary` (N): per axis, the mean and the dynamic part's
@@ -93,7 +93,7 @@ def suspension_reaction(q, qd, p, fx, fz):
             s[j] = q[i, j]
             s[N_Q + j] = qd[i, j]
         ca, sa = math.cos(q[i, ALPHA]), math.sin(q[i, ALPHA])
-        speed = max(abs(qd[i, PHI1]), p[P_SPEED_FLOOR])
+        speed = damping_speed(qd[i, PHI1], p[P_SPEED_FLOOR])
         b_x, b_y = p[P_B_X_NUM] / speed, p[P_B_Y_NUM] / speed
         f1x, f1y, _ = suspension_spring(s, p[P_L1], -h, k_x, k_y, ca, sa, qd[i, ALPHA], b_x, b_y)
         f2x, f2y, _ = suspension_spring(s, -p[P_L2], -h, k_x, k_y, ca, sa, qd[i, ALPHA], b_x, b_y)

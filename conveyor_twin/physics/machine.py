@@ -94,6 +94,14 @@ def motor_torque(M_ut, omega_ss, omega_ut, phi_dot):
 
 
 @kernel
+def damping_speed(phi1_dot, speed_floor):
+    """The speed the dampers' numerators are divided by: Table 1's damping is b = b_num /
+    |phi1_dot| (suspension and eliminator alike), with |phi1_dot| held at ``speed_floor`` or
+    above so that a start from rest stays finite."""
+    return max(abs(phi1_dot), speed_floor)
+
+
+@kernel
 def machine_parameters(p):
     """The machine's parameters as the kernels take them, gathered once per run (a tuple: the
     evaluations then read registers, not the parameter vector). Unpacked by name in
@@ -257,7 +265,7 @@ def machine_terms(s, mp, q_feed, trig):
     h_tau = -m_e * a2 * tau
 
     # suspension: springs and dampers (b = numerator / |phi1_dot|) at (l_1, -h) and (-l_2, -h)
-    inv_speed = 1.0 / max(abs(phi1_d), speed_floor)  # one division for the three dampers
+    inv_speed = 1.0 / damping_speed(phi1_d, speed_floor)  # one division for the three dampers
     b_x = b_x_num * inv_speed
     b_y = b_y_num * inv_speed
     b_tau = b_tau_num * inv_speed

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.machine import damping_speed
 
 FEED_COUPLINGS = ("vertical", "rigid", "none")
 
@@ -61,7 +62,7 @@ def linear_matrices(p: np.ndarray, speed_rad_s: float, feed_coupling: str = "ver
             M[2, 2] += per_column * L.N_COLUMNS * H**2
     M = np.triu(M) + np.triu(M, 1).T
 
-    speed = max(abs(speed_rad_s), p[L.P_SPEED_FLOOR])
+    speed = damping_speed(speed_rad_s, p[L.P_SPEED_FLOOR])
 
     def suspension(kx, ky, ktau):
         A = np.zeros((4, 4))
