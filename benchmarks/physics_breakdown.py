@@ -19,6 +19,9 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
 
 A step then costs about machine + trig_surface + rest_check + (1 - resting) heights +
 contact (rates + feed_substeps) + resting (the resting parts), contact = 1 - flight - resting.
+``substep_budget`` says what a real-time factor of --target-rtf leaves of that for the feed's
+sub-steps, with every other part as timed, and how much faster they would then have to be
+(null: the other parts alone exceed it).
 
     .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 1 --omega-ss 160
     .venv/bin/python benchmarks/physics_breakdown.py --feed-mass 4 --omega-ss 150   # resting feed
@@ -173,6 +176,12 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--rest-steps", type=int, default=4000, help="machine steps judged for the resting share"
     )
+    ap.add_argument(
+        "--target-rtf",
+        type=float,
+        default=20.0,
+        help="real-time factor whose budget for the feed's sub-steps is reported (default 20)",
+    )
     args = ap.parse_args(argv)
     sim = operating_point.settled(args)
     parts = part_times_ns(sim, sim.n_sub, PARTS, args.steps, args.repeats)
@@ -189,6 +198,8 @@ def main(argv=None) -> int:
         + contact * (parts["rates"] + parts["feed_substeps"])
         + resting * sum(resting_parts.values())
     )
+    substeps_ns = contact * parts["feed_substeps"] + resting * resting_parts["feed_substeps"]
+    allowed_ns = sim.dt / args.target_rtf * 1e9 - (step_ns - substeps_ns)
     print(
         json.dumps(
             {
@@ -202,6 +213,16 @@ def main(argv=None) -> int:
                 "resting_share": resting,
                 "step_ns_estimate": round(step_ns, 1),
                 "real_time_factor_estimate": round(1e9 / step_ns * sim.dt, 2),
+                "substeps_per_step": round(contact * sim.n_sub + resting * sim.n_rest, 3),
+                # what the target leaves for the feed's sub-steps with every other part as timed
+                "substep_budget": {
+                    "target_rtf": args.target_rtf,
+                    "substeps_ns_per_step": round(substeps_ns, 1),
+                    "allowed_ns_per_step": round(allowed_ns, 1),
+                    "speed_up_needed": round(substeps_ns / allowed_ns, 2)
+                    if allowed_ns > 0.0
+                    else None,
+                },
                 "load_average_1min": os.getloadavg()[0],
             }
         )
