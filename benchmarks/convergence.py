@@ -70,6 +70,12 @@ SETTINGS = [  # (label, overrides, perturbation of the start in m)
         dict(integrator="multirate", time_step_s=1e-5, contact_substeps=8, **EVERYWHERE),
         -1e-9,
     ),
+    # the resting feed's resolution one step coarser (contact_resolution.py): what it costs
+    (
+        "default, 20 sub-steps per contact period where the feed rests",
+        dict(contact_steps_per_period=20.0),
+        0.0,
+    ),
     ("default, v_reg/2", dict(friction_regularisation_m_s=0.5), 0.0),
     ("default, v_reg/4", dict(friction_regularisation_m_s=0.25), 0.0),
 ]
