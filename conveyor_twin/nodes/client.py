@@ -114,10 +114,25 @@ class TwinClient:
 
         name = self.node.resolve_service_name(service)
         repeatable = not any(name.endswith("/" + once) for once in I.SENT_ONCE)
+        return self.call(self._trigger_client(service), Trigger.Request(), repeatable)
+
+    def _trigger_client(self, service: str):
+        from std_srvs.srv import Trigger
+
         client = self._trigger_clients.get(service)
         if client is None:
             client = self._trigger_clients[service] = self.node.create_client(Trigger, service)
-        return self.call(client, Trigger.Request(), repeatable)
+        return client
+
+    def prepare_trigger(self, service: str) -> None:
+        """Make the client of the Trigger ``service`` ahead of its first call. A new client waits
+        for its match, and a request that is sent once :data:`FIRST_REQUEST_DELAY_S` more; one
+        made early has met its server by then, and its call goes out at once."""
+        self._trigger_client(service)
+
+    def prepare_parameters(self, node_name: str) -> None:
+        """:meth:`prepare_trigger` for the parameter services of ``node_name``."""
+        self._parameter_client(node_name)
 
     def call(self, client, request, repeatable: bool = True):
         """The answer to ``request`` on ``client`` (a service client of this node), once its
@@ -130,7 +145,7 @@ class TwinClient:
 
         return self._result(send, name, send if repeatable else None)
 
-    def _parameters(self, node_name: str, repeatable: bool = True):
+    def _parameter_client(self, node_name: str):
         from rclpy.parameter_client import AsyncParameterClient
 
         client = self._parameter_clients.get(node_name)
@@ -138,6 +153,10 @@ class TwinClient:
             client = self._parameter_clients[node_name] = AsyncParameterClient(
                 self.node, node_name
             )
+        return client
+
+    def _parameters(self, node_name: str, repeatable: bool = True):
+        client = self._parameter_client(node_name)
         self._await_service(
             client.services_are_ready,
             f"{self.fqn(node_name)} has no parameter services",

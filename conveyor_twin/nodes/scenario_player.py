@@ -27,6 +27,8 @@ from conveyor_twin.runner.scenario import Scenario
 
 #: how often a continuous loading sets the feed mass, simulated s
 FEED_RATE_PERIOD_S = 0.1
+#: the event actions that set the sim_node parameter of their name
+SIM_PARAMETER_ACTIONS = ("excitation_n", "eliminator_stop_enabled", "feed_mass_kg")
 
 
 def check_playable(scenario: Scenario) -> None:
@@ -106,6 +108,14 @@ class ScenarioPlayer:
         self._lock = threading.Lock()
         self._drive_hz: list[tuple[float, float]] = []
         self._subscribe(client.node)
+        # the clients the events call, made now: met by the time of their event, they send at
+        # once instead of waiting for the match (and, sent once, FIRST_REQUEST_DELAY_S more)
+        for event in scenario.events:
+            for action, value in event.actions:
+                if action in SIM_PARAMETER_ACTIONS or action == "feed_rate_kg_s":  # sets the mass
+                    client.prepare_parameters(I.SIM_NODE)
+                elif action == "drive":
+                    client.prepare_trigger(f"drive/{value}")
 
     def _keep(self, t: float) -> bool:
         return any(p.from_s - 1e-6 <= t <= p.to_s + 1e-6 for p in self.scenario.phases)
@@ -160,8 +170,8 @@ class ScenarioPlayer:
     def _apply(self, event) -> None:
         c = self.client
         for action, value in event.actions:
-            if action in ("excitation_n", "eliminator_stop_enabled", "feed_mass_kg"):
-                result = c.set_parameter("sim_node", action, value)
+            if action in SIM_PARAMETER_ACTIONS:
+                result = c.set_parameter(I.SIM_NODE, action, value)
                 ok, why = result.successful, result.reason
             elif action == "feed_rate_kg_s":
                 self._ramp = (value, event.until_kg, self.clock_s)
@@ -187,7 +197,7 @@ class ScenarioPlayer:
         mass = self._feed_kg + rate * (self.clock_s - since)
         done = (rate > 0 and mass >= until) or (rate < 0 and mass <= until)
         mass = until if done else mass
-        self.client.set_parameter("sim_node", "feed_mass_kg", float(mass))
+        self.client.set_parameter(I.SIM_NODE, "feed_mass_kg", float(mass))
         self._feed_kg = mass
         self._ramp = None if done else (rate, until, self.clock_s)
 
