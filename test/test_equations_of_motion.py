@@ -155,8 +155,9 @@ def test_kloss_torque_peaks_at_the_breakdown_speed_and_vanishes_at_synchronism()
     assert speeds[np.argmax(torques)] == pytest.approx(w_ut, abs=0.01)
     # above synchronism it brakes (generator region), symmetric in slip
     assert motor_torque(M_ut, w_ss, w_ut, w_ss + 16.0) == pytest.approx(-M_ut, rel=1e-12)
-    # unpowered drive: no torque
+    # unpowered drive: no torque, also standing still, where both slips and the denominator are 0
     assert motor_torque(M_ut, 0.0, 0.0, 100.0) == 0.0
+    assert motor_torque(M_ut, 0.0, 0.0, 0.0) == 0.0
 
 
 def test_eliminator_stop_pushes_back_only_beyond_the_stroke():
