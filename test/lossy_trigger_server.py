@@ -22,8 +22,10 @@ from std_srvs.srv import Trigger
 from conveyor_twin.nodes.executor import InlineExecutor
 
 SIM_FQN = "/lossy_sim"
-#: a repeatable Trigger first, then those whose repeat would change the twin again
-TRIGGERS = ("drive/start", "drive/reset_fault", "sim/reset", "sim/step")
+#: the Triggers whose repeat would change the twin again: a client must send them once
+NOT_REPEATABLE = ("drive/reset_fault", "sim/reset", "sim/step")
+#: every Trigger served: a repeatable one, then those
+TRIGGERS = ("drive/start", *NOT_REPEATABLE)
 
 
 def lossy_service(node, srv_type, name: str, answer, counts: dict[str, int]):

@@ -14,7 +14,7 @@ import pytest
 from conveyor_twin import lifetime
 from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable, same_parameter_value
 from conveyor_twin.nodes.sim_parameters import SimParameters
-from lossy_trigger_server import SIM_FQN, TRIGGERS
+from lossy_trigger_server import NOT_REPEATABLE, SIM_FQN
 from processes import ROOT
 from ros_graph import GraphNode
 
@@ -110,7 +110,7 @@ def test_a_value_read_back_stands_for_the_set_only_if_equal_in_type_too(held, va
     assert same_parameter_value(held, value) is same
 
 
-@pytest.mark.parametrize("service", TRIGGERS[1:])
+@pytest.mark.parametrize("service", NOT_REPEATABLE)
 def test_a_request_that_must_not_be_repeated_is_sent_once_even_when_its_answer_is_lost(
     client, service
 ):
@@ -123,7 +123,7 @@ def test_the_server_counts_each_request_as_sent(server):
     assert server_counts(server) == {
         "drive/start": 3,
         # each of the two calls sent once
-        **{service: 2 for service in TRIGGERS[1:]},
+        **{service: 2 for service in NOT_REPEATABLE},
         # the viz test's two asks, then the read-back and the check after each set
         f"{SIM_FQN}/get_parameters": 4,
         # each set sent once
