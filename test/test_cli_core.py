@@ -97,7 +97,19 @@ def test_steady_json_reports_the_specified_fields(capsys):
     assert set(out) == {f.name for f in fields(SteadyPoint)} | set(RUN_FIELDS)
     assert isinstance(out["synchronised"], bool)
     assert out["presynchronised"] is True
+    assert out["periodic_start"] is True
     assert 149.0 < out["speed_rad_s"] < 150.0
+
+
+def test_steady_harmonic_start_skips_the_shooting_and_says_so(capsys):
+    args = ["steady", "--omega-ss", "150", "--settle", "0", "--measure", "0.2", "--json"]
+    assert main(args + ["--harmonic-start"]) == 0
+    harmonic = json.loads(capsys.readouterr().out)
+    assert main(args) == 0
+    shot = json.loads(capsys.readouterr().out)
+    assert harmonic["periodic_start"] is False and shot["periodic_start"] is True
+    # with no settling time the shooting has no budget either: the same run, bit for bit
+    assert shot["trough_amplitude_m"] == harmonic["trough_amplitude_m"]
 
 
 def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):

@@ -174,9 +174,19 @@ def test_a_wait_holds_the_scenario_clock_and_a_timeout_fails_the_run():
 
 
 def test_a_phase_agrees_with_steady_at_the_same_point():
-    """`steady` at 160 rad/s with 1 kg and a scenario started there, measured over the same 2 s."""
+    """`steady` at 160 rad/s with 1 kg and a scenario started there, measured over the same 2 s
+    (steady without its periodic start, which a scenario's pre-synchronised start does not take,
+    so that both follow the same trajectory)."""
     values = load_node_params(SIM_PARAMS, "sim_node", overrides={"feed_mass_kg": 1.0})
-    point = run_steady(values, 160.0, 0.1, settle_max_s=3.0, measure_s=2.0, record_every_s=1e-3)
+    point = run_steady(
+        values,
+        160.0,
+        0.1,
+        settle_max_s=3.0,
+        measure_s=2.0,
+        record_every_s=1e-3,
+        periodic_start=False,
+    )
     t0 = point["settle_time_s"]
     doc = {
         "name": "at steady",

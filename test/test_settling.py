@@ -7,6 +7,8 @@ from types import SimpleNamespace
 import pytest
 
 from conveyor_twin.physics.settling import MAX_RATIO, Settling, SteadyDetector
+from conveyor_twin.physics.simulation import presynchronised
+from conveyor_twin.physics.steady import settle
 
 LIMIT = 1.0e-3
 
@@ -86,3 +88,11 @@ def test_a_monotone_approach_is_steady_once_its_tail_is_within_the_tolerance():
     # below 0.5 % from n = 6 on; two such blocks in a row: steady at block 7
     approach = [LIMIT * (1.0 + 0.1 * 0.5**k) for k in range(20)]
     assert _blocks_until_steady(approach) == 7
+
+
+def test_a_settling_time_that_is_not_whole_blocks_ends_on_it_without_a_sliver_of_a_block():
+    """1.02 s in 0.5 s blocks: the last block is 0.52 s, not a 0.02 s one shorter than a period
+    (the periodic start leaves settling times that are not whole blocks)."""
+    sim = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
+    assert not settle(sim, 1.02, tolerance=1e-12)
+    assert sim.time_s == pytest.approx(1.02, abs=1e-9)

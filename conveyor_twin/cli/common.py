@@ -123,11 +123,17 @@ def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
         help="relative change still to come that counts as steady (default 0.005)",
     )
     p.add_argument(
+        "--harmonic-start",
+        action="store_true",
+        help="start on the linear harmonic response only, without shooting the free transient "
+        "off first (slower to settle; the start before periodic_start.py)",
+    )
+    p.add_argument(
         "--eliminator-stop", action="store_true", help="model the eliminator's end stops"
     )
 
 
-def steady_keywords(args: argparse.Namespace) -> dict[str, float]:
+def steady_keywords(args: argparse.Namespace) -> dict[str, float | bool]:
     """The options of :func:`add_steady_arguments` and the drive's break-down slip, as the keywords
     of ``run_steady`` (the fields of a sweep's ``SteadySettings``)."""
     return {
@@ -135,6 +141,7 @@ def steady_keywords(args: argparse.Namespace) -> dict[str, float]:
         "settle_max_s": args.settle,
         "measure_s": args.measure,
         "tolerance": args.tolerance,
+        "periodic_start": not args.harmonic_start,
     }
 
 

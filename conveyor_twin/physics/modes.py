@@ -131,3 +131,18 @@ def harmonic_response(
         m1 * (p[L.P_A1] * r1y - p[L.P_H1] * r1x) + m2 * (p[L.P_A2] * r2y - p[L.P_H2] * r2x)
     ) - p[L.P_G] * (m1 * r1x + m2 * r2x)
     return np.linalg.solve(K - w2 * M + 1j * omega * C, F)
+
+
+def transition_matrix(
+    p: np.ndarray, speed_rad_s: float, duration_s: float, feed_coupling: str = "vertical"
+) -> np.ndarray:
+    """Phi (8x8) of the linearised free machine over ``duration_s``: the state (x, y, alpha, tau,
+    then their rates) of a free motion at ``duration_s`` is Phi times the state at 0. Dampers
+    evaluated at ``speed_rad_s``, as for :func:`harmonic_response`."""
+    M, C, K = linear_matrices(p, speed_rad_s, feed_coupling)
+    n = len(M)
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
+    # the damped modes are distinct (4 of them, each an underdamped pair), so A diagonalises
+    lam, V = np.linalg.eig(A)
+    return (V @ np.diag(np.exp(lam * duration_s)) @ np.linalg.inv(V)).real

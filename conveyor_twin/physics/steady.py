@@ -15,6 +15,7 @@ import numpy as np
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.periodic_start import shoot_periodic
 from conveyor_twin.physics.settling import SteadyDetector
 from conveyor_twin.physics.simulation import Record, Simulation, presynchronised
 
@@ -137,14 +138,16 @@ def settle(
     point."""
     detector = SteadyDetector(tolerance)
     end = sim.time_s + settle_max_s
-    while sim.time_s < end - 1e-9:
-        if detector.add(Window.of(sim.advance(min(block_s, end - sim.time_s), record_every_s))):
+    # a remainder shorter than half a block joins the last block: a sliver holds no period
+    while (left := end - sim.time_s) >= max(record_every_s, sim.dt):
+        length = left if left < 1.5 * block_s else block_s
+        if detector.add(Window.of(sim.advance(length, record_every_s))):
             return True
     return False
 
 
 #: what a run adds to a :class:`SteadyPoint` in its JSON (``run_steady``, a sweep's points)
-RUN_FIELDS = ("presynchronised", "wall_time_s")
+RUN_FIELDS = ("presynchronised", "periodic_start", "wall_time_s")
 
 
 @dataclass(frozen=True)
@@ -316,9 +319,11 @@ def run_steady(
     block_s: float = 0.5,
     tolerance: float = 0.005,
     record_every_s: float = 1e-4,
+    periodic_start: bool = True,
 ) -> dict:
-    """One steady-state run (pre-synchronised start); returns the measured operating point
-    (:func:`operating_point` and :data:`RUN_FIELDS`)."""
+    """One steady-state run (pre-synchronised start, then with ``periodic_start`` the free
+    transient shot off: ``physics.periodic_start.shoot_periodic``); returns the measured
+    operating point (:func:`operating_point` and :data:`RUN_FIELDS`)."""
     for name, v, lo in (
         ("omega_ss", omega_ss, 1.0),
         ("settle", settle_max_s, 0.0),
@@ -333,9 +338,12 @@ def run_steady(
         )
     wall0 = time.perf_counter()
     sim = presynchronised(values, omega_ss, breakdown_slip)
-    settled = settle(sim, settle_max_s, block_s, tolerance, record_every_s)
+    if periodic_start:
+        shoot_periodic(sim, settle_max_s)
+    settled = settle(sim, settle_max_s - sim.time_s, block_s, tolerance, record_every_s)
     settle_time = sim.time_s
     result = operating_point(sim, sim.advance(measure_s, record_every_s), settled, settle_time)
     result["presynchronised"] = True
+    result["periodic_start"] = periodic_start
     result["wall_time_s"] = time.perf_counter() - wall0
     return result

@@ -23,6 +23,7 @@ from conveyor_twin.errors import ConfigError, ConveyorTwinError
 from conveyor_twin.params.machine import MODEL_PARAMS
 from conveyor_twin.params.sim import NUMERICS_PARAMS
 from conveyor_twin.physics.kernel import source_digest
+from conveyor_twin.physics.periodic_start import shoot_periodic
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.steady import operating_point, run_steady, settle
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
@@ -38,6 +39,7 @@ class SteadySettings:
     block_s: float = 0.5
     tolerance: float = 0.005
     record_every_s: float = 1e-4
+    periodic_start: bool = True
 
     def __post_init__(self):
         for name, v, lo in (
@@ -108,13 +110,20 @@ def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchroni
     else:
         sim.set_supply(omega_ss, omega_ut)
     t0 = sim.time_s
+    if presynchronise and settings.periodic_start:
+        shoot_periodic(sim, settings.settle_max_s)
     settled = settle(
-        sim, settings.settle_max_s, settings.block_s, settings.tolerance, settings.record_every_s
+        sim,
+        settings.settle_max_s - (sim.time_s - t0),
+        settings.block_s,
+        settings.tolerance,
+        settings.record_every_s,
     )
     settle_time = sim.time_s - t0
     record = sim.advance(settings.measure_s, settings.record_every_s)
     result = operating_point(sim, record, settled, settle_time)
     result["presynchronised"] = presynchronise
+    result["periodic_start"] = presynchronise and settings.periodic_start
     result["wall_time_s"] = time.perf_counter() - wall0
     return result
 
@@ -160,6 +169,7 @@ def run_point(job: PointJob) -> dict:
                 block_s=s.block_s,
                 tolerance=s.tolerance,
                 record_every_s=s.record_every_s,
+                periodic_start=s.periodic_start,
             )
         else:
             sim = Simulation(values)
@@ -188,6 +198,7 @@ def run_point(job: PointJob) -> dict:
             "settled": False,
             "settle_time_s": nan,
             "presynchronised": job.start is None,
+            "periodic_start": job.start is None and s.periodic_start,
             "wall_time_s": time.perf_counter() - wall0,
         }
         record["error"] = str(exc)

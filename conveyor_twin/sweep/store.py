@@ -34,6 +34,7 @@ CSV_COLUMNS = (
     "settle_time_s",
     "measure_s",
     "presynchronised",
+    "periodic_start",
     "integrator",
     "time_step_s",
     "contact_substeps",

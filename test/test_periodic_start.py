@@ -1,0 +1,137 @@
+"""The periodic start: the linear machine's transition matrix, the shooting interval, the feed
+carried with the trough, and a start whose free transient is gone (physics/periodic_start.py)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from conveyor_twin.params.sim import SIM_PARAMS
+from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.feed import surface_kinematics
+from conveyor_twin.physics.modes import linear_matrices, transition_matrix
+from conveyor_twin.physics.periodic_start import (
+    MACHINE_STATE,
+    MIN_SEPARATION,
+    MIN_SHRINK,
+    move_machine_with_feed,
+    shoot_periodic,
+    shooting_interval,
+)
+from conveyor_twin.physics.simulation import bodies_below, presynchronised
+from conveyor_twin.physics.steady import Window, run_steady
+from conveyor_twin.physics.workspace import N_SURF, SURF_ETA
+
+
+def _values(**overrides):
+    return load_node_params(SIM_PARAMS, "sim_node", None, {"excitation_n": 40, **overrides})
+
+
+def test_the_transition_matrix_is_the_linear_machines_free_motion_within_1e_9():
+    p = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1).p
+    M, C, K = linear_matrices(p, 150.0)
+    Mi = np.linalg.inv(M)
+
+    def free(_t, s):
+        return np.concatenate([s[4:], -Mi @ (K @ s[:4] + C @ s[4:])])
+
+    s0 = np.array([1e-4, -2e-4, 3e-4, 5e-4, 0.01, -0.02, 0.005, 0.03])
+    end = solve_ivp(free, (0.0, 0.3), s0, method="DOP853", rtol=1e-12, atol=1e-15).y[:, -1]
+    assert transition_matrix(p, 150.0, 0.3) @ s0 == pytest.approx(end, rel=1e-9, abs=1e-12)
+
+
+def test_the_shooting_interval_keeps_every_free_mode_half_a_unit_from_a_whole_turn():
+    """At 2 kg and 150 rad/s the second mode (~162 rad/s) beats with the forcing every ~0.5 s:
+    over 12 periods it has turned nearly 13 times and is hard to tell from the forced response
+    (the first try of this start took 12 periods, and its correction doubled the transient); the
+    interval chosen is a few periods, whole steps long."""
+    p = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1).p
+    dt = 1e-5
+    n, interval, phi = shooting_interval(p, 150.0, dt)
+    assert 1 <= n <= 4
+    assert interval == pytest.approx(n * 2 * math.pi / 150.0, abs=dt / 2)
+    assert round(interval / dt) * dt == interval
+    assert np.min(np.abs(np.linalg.eigvals(phi) - 1.0)) >= MIN_SEPARATION
+    twelve = transition_matrix(p, 150.0, 12 * 2 * math.pi / 150.0)
+    assert np.min(np.abs(np.linalg.eigvals(twelve) - 1.0)) < MIN_SEPARATION
+
+
+def test_moving_the_machine_carries_the_feed_with_the_surface_so_no_contact_changes():
+    sim = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1)
+    sim.advance(0.05)
+
+    def compressions():
+        s, surf = sim.state, np.zeros((N_SURF, L.N_COLUMNS))
+        surface_kinematics(*s[[L.X, L.Y, L.ALPHA, L.V_X, L.V_Y, L.V_ALPHA]], sim.p, surf)
+        eta = s[L.ETA : L.ETA + L.N_PARTICLES]
+        return bodies_below(surf[SURF_ETA], eta) - eta
+
+    before = compressions()
+    machine = sim.state[list(MACHINE_STATE)]
+    moved = machine + np.array([2e-5, -3e-5, 4e-5, 1e-4, 1e-3, -2e-3, 3e-3, 5e-3])
+    move_machine_with_feed(sim, moved)
+    after = compressions()
+    assert sim.state[list(MACHINE_STATE)] == pytest.approx(moved, abs=0)
+    assert after == pytest.approx(before, abs=1e-15)
+
+
+def _block_amplitudes(sim, blocks):
+    return np.array([Window.of(sim.advance(0.25, 1e-4)).trough.amplitude_m for _ in range(blocks)])
+
+
+@pytest.mark.slow
+def test_a_periodic_start_beats_by_under_0_2_percent_where_the_harmonic_one_beats_by_5():
+    """2 kg at 150 rad/s: the harmonic start's trough amplitude swings by about +-6 % from one
+    quarter second to the next (the second mode ringing down, 3 s time constant); shot, by less
+    than 0.2 % over the same time from the start."""
+    values = _values(feed_mass_kg=2.0)
+    harmonic = presynchronised(values, 150.0, 0.1)
+    harmonic.advance(0.4)
+    shot = presynchronised(values, 150.0, 0.1)
+    result = shoot_periodic(shot, 60.0)
+    assert result.corrections >= 1 and result.defects[-1] < 1e-3
+    assert shot.time_s < 1.0
+    swing = _block_amplitudes(harmonic, 4)
+    shot_swing = _block_amplitudes(shot, 4)
+    assert np.ptp(swing) / np.mean(swing) > 0.05
+    assert np.ptp(shot_swing) / np.mean(shot_swing) < 0.002
+
+
+def test_a_correction_that_does_not_halve_the_change_is_undone_and_its_time_stays_spent():
+    """4 kg at 160.5 rad/s, a hopping feed: the linear machine's correction makes the change over
+    the next interval larger (0.54 -> 0.78), so the state goes back to the uncorrected one: that
+    of a start left alone for one interval, bit for bit."""
+    values = _values(feed_mass_kg=4.0)
+    shot = presynchronised(values, 160.5, 0.1)
+    result = shoot_periodic(shot, 60.0)
+    assert result.corrections == 0 and len(result.defects) == 2
+    assert result.defects[1] > MIN_SHRINK * result.defects[0]
+    alone = presynchronised(values, 160.5, 0.1)
+    alone.advance(shot.time_s / 2)
+    assert shot.time_s == pytest.approx(2 * alone.time_s, abs=1e-12)
+    np.testing.assert_array_equal(shot.state, alone.state)
+
+
+def test_shooting_advances_no_further_than_its_budget():
+    sim = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1)
+    assert shoot_periodic(sim, 0.0).defects == ()
+    assert sim.time_s == 0.0
+    shoot_periodic(sim, 0.2)
+    assert 0.0 < sim.time_s <= 0.2
+
+
+@pytest.mark.slow
+def test_a_periodic_start_settles_sooner_on_the_same_operating_point_within_0_05_percent():
+    values = _values(feed_mass_kg=2.0)
+    shot = run_steady(values, 150.0)
+    harmonic = run_steady(values, 150.0, periodic_start=False)
+    assert shot["periodic_start"] and not harmonic["periodic_start"]
+    assert shot["settled"] and harmonic["settled"]
+    assert shot["settle_time_s"] < 0.6 * harmonic["settle_time_s"]
+    for field in ("trough_amplitude_m", "tau_amplitude_m", "speed_rad_s"):
+        assert shot[field] == pytest.approx(harmonic[field], rel=5e-4), field
+    assert shot["transport_velocity_m_s"] == pytest.approx(
+        harmonic["transport_velocity_m_s"], rel=0.01
+    )
