@@ -30,6 +30,7 @@ COLUMNS = (
     "tau_amplitude_m",
     "synchronised",
     "settled",
+    "periodic_start",
 )
 
 
@@ -79,7 +80,13 @@ def render(rows: list[dict], command: str, source: str) -> str:
             if unsettled
             else "every point detectably steady"
         )
-        + "; started pre-synchronised; eliminator end stop off.",
+        + "; started pre-synchronised"
+        + (
+            ", on the periodic response (periodic_start.py)"
+            if all(r.get("periodic_start") == "true" for r in used)
+            else ""
+        )
+        + "; eliminator end stop off.",
         "",
         "| omega_ss rad/s | " + " | ".join(f"{m:g} kg" for m in MASSES) + " |",
         "|---|" + "---|" * len(MASSES),

@@ -1,10 +1,10 @@
 """The points of a sweep: feed masses x synchronous speeds, run independently or as chains.
 
 A point is fixed by excitation, feed mass, synchronous speed and how it is started:
-``independent`` (pre-synchronised on the linear response, as ``conveyor-twin steady``), or as part
-of a continuation chain ``up`` / ``down`` in speed, started from the previous point's end state so
-that hysteresis near the resonance shows. A chain point also names its predecessor: a stored point
-only counts as done when it was reached from the same predecessor.
+``independent`` (pre-synchronised, then shot onto the periodic response, as ``conveyor-twin
+steady``), or as part of a continuation chain ``up`` / ``down`` in speed, started from the previous
+point's end state so that hysteresis near the resonance shows. A chain point also names its
+predecessor: a stored point only counts as done when it was reached from the same predecessor.
 """
 
 from __future__ import annotations
