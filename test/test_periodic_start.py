@@ -32,10 +32,10 @@ def _values(**overrides):
 def test_the_transition_matrix_is_the_linear_machines_free_motion_within_1e_9():
     p = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1).p
     M, C, K = linear_matrices(p, 150.0)
-    Mi = np.linalg.inv(M)
+    Mi, n = np.linalg.inv(M), len(M)
 
     def free(_t, s):
-        return np.concatenate([s[4:], -Mi @ (K @ s[:4] + C @ s[4:])])
+        return np.concatenate([s[n:], -Mi @ (K @ s[:n] + C @ s[n:])])
 
     s0 = np.array([1e-4, -2e-4, 3e-4, 5e-4, 0.01, -0.02, 0.005, 0.03])
     end = solve_ivp(free, (0.0, 0.3), s0, method="DOP853", rtol=1e-12, atol=1e-15).y[:, -1]
@@ -69,11 +69,11 @@ def test_moving_the_machine_carries_the_feed_with_the_surface_so_no_contact_chan
         return bodies_below(surf[SURF_ETA], eta) - eta
 
     before = compressions()
-    machine = sim.state[list(MACHINE_STATE)]
+    machine = sim.state[MACHINE_STATE]
     moved = machine + np.array([2e-5, -3e-5, 4e-5, 1e-4, 1e-3, -2e-3, 3e-3, 5e-3])
     move_machine_with_feed(sim, moved)
     after = compressions()
-    assert sim.state[list(MACHINE_STATE)] == pytest.approx(moved, abs=0)
+    assert sim.state[MACHINE_STATE] == pytest.approx(moved, abs=0)
     assert after == pytest.approx(before, abs=1e-15)
 
 

@@ -12,9 +12,10 @@ e(0), with Phi the linearised machine's transition matrix over T (``modes.transi
 Solving for e(0) and taking Phi e(0) off s(T) is a step of Newton's method for the periodic
 response (shooting), with the linear machine's Phi for the full model's. The feed is carried along
 with the trough surface under it, so its contacts keep their compression. The steps repeat until
-the change over n periods is below ``tolerance`` of the vibration, or stop when it no longer
-shrinks (a hopping feed can be too far from linear); the settling criterion (``settle``) still
-decides when the run is steady, and the simulated time spent here counts as settling.
+the change over n periods is below ``tolerance`` of the vibration; a correction after which the
+change does not at least halve is undone and ends them (a hopping feed near the resonance is too
+far from linear). The settling criterion (``settle``) still decides when the run is steady, and
+the simulated time spent here counts as settling.
 """
 
 from __future__ import annotations
@@ -30,9 +31,10 @@ from conveyor_twin.physics.modes import transition_matrix
 from conveyor_twin.physics.simulation import Simulation, static_sag
 from conveyor_twin.physics.workspace import N_SURF, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
 
-#: the machine's linear coordinates and their rates, in transition_matrix's order
+#: the machine's linear coordinates, then their rates: the state of transition_matrix
 MACHINE_COORDINATES = (L.X, L.Y, L.ALPHA, L.TAU)
-MACHINE_STATE = MACHINE_COORDINATES + (L.V_X, L.V_Y, L.V_ALPHA, L.V_TAU)
+MACHINE_STATE = np.array(MACHINE_COORDINATES + (L.V_X, L.V_Y, L.V_ALPHA, L.V_TAU))
+N_COORDINATES = len(MACHINE_COORDINATES)
 #: the most whole periods one shooting interval may take
 MAX_PERIODS = 8
 #: a free mode is told from the forced response over an interval when its multiplier mu over the
@@ -45,8 +47,8 @@ MIN_SHRINK = 0.5
 
 @dataclass(frozen=True)
 class PeriodicStart:
-    """What :func:`shoot_periodic` did: its interval, how many corrections it applied, and the
-    change over the interval (relative to the vibration) before each correction."""
+    """What :func:`shoot_periodic` did: its interval in periods, how many corrections it kept, and
+    the change over each interval it ran (relative to the vibration)."""
 
     periods: int
     corrections: int
@@ -76,7 +78,7 @@ def move_machine_with_feed(sim: Simulation, new_machine: np.ndarray) -> None:
     before = np.zeros((N_SURF, L.N_COLUMNS))
     after = np.zeros_like(before)
     surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, before)
-    s[list(MACHINE_STATE)] = new_machine
+    s[MACHINE_STATE] = new_machine
     surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, after)
     shift = after - before
     columns = np.arange(L.N_PARTICLES) % L.N_COLUMNS
@@ -94,26 +96,29 @@ def shoot_periodic(
 ) -> PeriodicStart:
     """Advance ``sim`` (a pre-synchronised start) in intervals of whole vibrator periods, taking
     the free transient off its machine state after each (the module's docstring), until the change
-    over an interval is below ``tolerance`` of the vibration or stops shrinking. Advances at most
-    ``budget_s`` (part of a settling time)."""
+    over an interval is below ``tolerance`` of the vibration, ``max_corrections`` are made, or a
+    correction is undone. Advances at most ``budget_s`` (part of a settling time)."""
     p = sim.p
-    rest = np.concatenate([static_sag(p), [0.0, 0.0, 0.0, 0.0, 0.0]])
+    # static equilibrium: the sag of (x, y, alpha), the eliminator centred, nothing moving
+    sag = static_sag(p)
+    rest = np.concatenate([sag, np.zeros(len(MACHINE_STATE) - len(sag))])
+    k = N_COORDINATES
     omega = 0.5 * (sim.state[L.V_PHI1] + sim.state[L.V_PHI2])
     n, interval, phi = shooting_interval(p, omega, sim.dt)
     # the interval is whole steps, so the forced response moved on by lag = interval - n periods
     lag = interval - n * 2.0 * math.pi / omega
     # the rates in radians of vibration, so that a harmonic's state has its amplitude as norm
-    scale = np.concatenate([np.ones(4), np.full(4, 1.0 / omega)])
+    scale = np.concatenate([np.ones(k), np.full(k, 1.0 / omega)])
     defects: list[float] = []
     corrections = 0
     uncorrected = None
     end = sim.time_s + budget_s
     while sim.time_s + interval <= end:
-        s0 = sim.state[list(MACHINE_STATE)]
+        s0 = sim.state[MACHINE_STATE]
         sim.advance(interval)
-        s1 = sim.state[list(MACHINE_STATE)]
+        s1 = sim.state[MACHINE_STATE]
         # the forced response's rate at s1, harmonic: (velocities, -omega^2 displacements)
-        rate = np.concatenate([s1[4:], -omega * omega * (s1[:4] - rest[:4])])
+        rate = np.concatenate([s1[k:], -omega * omega * (s1[:k] - rest[:k])])
         change = s1 - lag * rate - s0
         vibration = float(np.linalg.norm(scale * (s1 - rest)))
         defect = float(np.linalg.norm(scale * change)) / max(vibration, 1e-12)
