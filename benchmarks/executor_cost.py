@@ -17,11 +17,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import random
 import statistics
 import subprocess
 import sys
 import time
+
+from private_domain import private_domain_id
 
 from conveyor_twin import lifetime  # children end with this script
 
@@ -128,7 +129,7 @@ def main(argv=None) -> int:
         return 0
     env = {
         **os.environ,
-        "ROS_DOMAIN_ID": str(random.randint(1, 200)),
+        "ROS_DOMAIN_ID": private_domain_id(),
         "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
     }
     runs = {name: [] for name in EXECUTORS}

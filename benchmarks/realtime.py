@@ -38,6 +38,7 @@ import sys
 import time
 from pathlib import Path
 
+from private_domain import private_domain_id
 from up_processes import node_processes
 
 from conveyor_twin import lifetime
@@ -105,7 +106,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
 
-    os.environ["ROS_DOMAIN_ID"] = os.environ.get("CT_BENCH_DOMAIN_ID", str(random.randint(1, 200)))
+    os.environ["ROS_DOMAIN_ID"] = private_domain_id()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     import numpy as np
     import psutil

@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from private_domain import private_domain_id
 from soak_figures import MAX_HZ, POLE_PAIRS, ramp_check, rss_slopes, rtf_per_minute
 from up_processes import node_processes
 
@@ -178,7 +179,7 @@ def run(minutes: float, storm_s: float) -> dict:
 
     tmp = Path(tempfile.mkdtemp(prefix="conveyor_soak_"))
     rrd = tmp / "soak.rrd"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(1, 200)))
+    env = dict(os.environ, ROS_DOMAIN_ID=private_domain_id())
     # started through lifetime: a soak killed outright takes its twin with it
     up = subprocess.Popen(
         lifetime.command(
@@ -200,7 +201,7 @@ def run(minutes: float, storm_s: float) -> dict:
         stderr=open(tmp / "up.err", "w"),
     )
     os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-    result: dict = {"minutes": minutes, "storm_s": storm_s}
+    result: dict = {"minutes": minutes, "storm_s": storm_s, "ros_domain_id": env["ROS_DOMAIN_ID"]}
     try:
         with session(timeout_s=60.0, name="soak_probe") as client:
             probe = Probe(client)

@@ -19,7 +19,6 @@ import argparse
 import base64
 import json
 import os
-import random
 import re
 import shutil
 import socket
@@ -31,6 +30,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "test"))
+from private_domain import private_domain_id  # noqa: E402
 from processes import stop_process  # noqa: E402  (SIGINT, then SIGKILL: as the tests stop nodes)
 
 from conveyor_twin import lifetime  # noqa: E402  (children end with this script)
@@ -201,7 +201,7 @@ def main(argv=None) -> int:
 
     env = dict(
         os.environ,
-        ROS_DOMAIN_ID=str(random.randint(1, 200)),
+        ROS_DOMAIN_ID=private_domain_id(),
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
         PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
     )

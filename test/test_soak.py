@@ -11,9 +11,13 @@ from processes import ROOT, run_captured
 @pytest.mark.slow
 def test_a_short_soak_and_storm_keep_the_ramps_and_the_clock_and_end_cleanly(ros_env):
     soak = [sys.executable, str(ROOT / "benchmarks" / "soak.py")]
-    run = run_captured([*soak, "--minutes", "0.25", "--storm-s", "10", "--json"], ros_env, 600)
+    # on this worker's domain: one the soak drew itself was once the other worker's, whose Modbus
+    # tests then read the soak's drive
+    env = {**ros_env, "CT_BENCH_DOMAIN_ID": ros_env["ROS_DOMAIN_ID"]}
+    run = run_captured([*soak, "--minutes", "0.25", "--storm-s", "10", "--json"], env, 600)
     assert run.returncode == 0, run.stderr
     r = json.loads(run.stdout.strip().splitlines()[-1])
+    assert r["ros_domain_id"] == ros_env["ROS_DOMAIN_ID"]
     ramp = r["storm"]["ramp"]
     assert ramp["violations"] == 0 and ramp["samples"] > 50, ramp
     # ramps of the shipped drive: 60 Hz in 10 s both ways, to the stamps' rounding
