@@ -137,11 +137,18 @@ def test_a_finished_sweep_run_again_computes_nothing(tmp_path, capsys):
     assert (s["run"]["reused"], s["run"]["computed"]) == (1, 0)
 
 
-def test_points_of_other_settings_are_refused_not_mixed(tmp_path, capsys):
+@pytest.mark.parametrize(
+    "other",
+    [
+        [a if a != "0.3" else "0.4" for a in FAST],  # another measurement window
+        [*FAST, "--harmonic-start"],  # another start
+    ],
+    ids=["measurement window", "start"],
+)
+def test_points_of_other_settings_are_refused_not_mixed(tmp_path, capsys, other):
     out = tmp_path / "s"
     assert main(_sweep(out, "-j", "1", *FAST)) == 0
     capsys.readouterr()
-    other = [a if a != "0.3" else "0.4" for a in FAST]  # another measurement window
     assert main(_sweep(out, "-j", "1", *other)) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "other settings" in err[0]

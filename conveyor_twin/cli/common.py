@@ -125,8 +125,8 @@ def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
     p.add_argument(
         "--harmonic-start",
         action="store_true",
-        help="start on the linear harmonic response only, without shooting the free transient "
-        "off first (slower to settle; the start before periodic_start.py)",
+        help="start on the linear harmonic response only, without first shooting the free "
+        "transient off (slower to settle; how steady runs started before the periodic start)",
     )
     p.add_argument(
         "--eliminator-stop", action="store_true", help="model the eliminator's end stops"

@@ -71,8 +71,9 @@ class PointStore:
         if other:
             raise ConfigError(
                 f"{self.path} holds points of other settings (model, numerics, "
-                "--settle/--measure/--tolerance or the physics code differ: fingerprint "
-                f"{sorted(map(str, other))[0]} vs {fingerprint}); use another --out or remove it"
+                "--settle/--measure/--tolerance/--harmonic-start or the physics code differ: "
+                f"fingerprint {sorted(map(str, other))[0]} vs {fingerprint}); use another --out "
+                "or remove it"
             )
 
     def done(self, spec, fingerprint: str) -> dict | None:
