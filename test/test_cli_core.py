@@ -110,6 +110,11 @@ def test_steady_harmonic_start_skips_the_shooting_and_says_so(capsys):
     assert harmonic["periodic_start"] is False and shot["periodic_start"] is True
     # with no settling time the shooting has no budget either: the same run, bit for bit
     assert shot["trough_amplitude_m"] == harmonic["trough_amplitude_m"]
+    # and the text output's first line says which start it took
+    assert main(args[:-1]) == 0
+    assert "started pre-synchronised, on the periodic response)" in capsys.readouterr().out
+    assert main(args[:-1] + ["--harmonic-start"]) == 0
+    assert capsys.readouterr().out.splitlines()[0].endswith("started pre-synchronised)")
 
 
 def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):

@@ -46,7 +46,8 @@ def run(args) -> int:
     print(
         f"omega_ss {r['omega_ss_rad_s']:.3f} rad/s, feed {r['feed_mass_kg']:g} kg, "
         f"{r['excitation_n']} N ({r['integrator']}, dt {r['time_step_s']:g} s, "
-        f"{r['contact_substeps']} sub-steps; started pre-synchronised)"
+        f"{r['contact_substeps']} sub-steps; started pre-synchronised"
+        f"{', on the periodic response' if r['periodic_start'] else ''})"
     )
     state = "steady" if r["settled"] else "NOT steady (settle limit reached)"
     print(f"  {state} after {r['settle_time_s']:.1f} s; measured over {r['measure_s']:g} s")
