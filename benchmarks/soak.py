@@ -13,6 +13,9 @@ at 160 rad/s with the drive running at the same speed (50.93 Hz), and watches it
   (wall clock) from a plain volatile publisher. The drive's output (from drive/motor_supply and its
   simulation-time stamps) must never change faster than its ramps allow; the twin must keep time.
 
+The twin's stderr and the recording go to a temporary directory, removed at the end unless the
+twin did not exit cleanly (then the summary names it).
+
 Prints a summary (stderr) and one JSON object (stdout) with ``--json``; ``--out FILE`` writes it
 (an existing file is refused unless ``--overwrite``). Exit status 1 if the storm broke a ramp
 limit,
@@ -26,6 +29,7 @@ import json
 import math
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -179,6 +183,7 @@ def run(minutes: float, storm_s: float) -> dict:
 
     tmp = Path(tempfile.mkdtemp(prefix="conveyor_soak_"))
     rrd = tmp / "soak.rrd"
+    up_err = open(tmp / "up.err", "w")
     env = dict(os.environ, ROS_DOMAIN_ID=private_domain_id())
     # started through lifetime: a soak killed outright takes its twin with it
     up = subprocess.Popen(
@@ -198,10 +203,15 @@ def run(minutes: float, storm_s: float) -> dict:
         cwd=ROOT,
         env=env,
         stdout=subprocess.DEVNULL,
-        stderr=open(tmp / "up.err", "w"),
+        stderr=up_err,
     )
     os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-    result: dict = {"minutes": minutes, "storm_s": storm_s, "ros_domain_id": env["ROS_DOMAIN_ID"]}
+    result: dict = {
+        "minutes": minutes,
+        "storm_s": storm_s,
+        "ros_domain_id": env["ROS_DOMAIN_ID"],
+        "directory": str(tmp),
+    }
     try:
         with session(timeout_s=60.0, name="soak_probe") as client:
             probe = Probe(client)
@@ -215,6 +225,11 @@ def run(minutes: float, storm_s: float) -> dict:
     finally:
         up.send_signal(signal.SIGINT)
         result["up_exit_status"] = up.wait(timeout=120)
+        up_err.close()
+    # the recording (MiBs a minute) and the twin's stderr are kept only when something went wrong
+    result["directory_kept"] = result["up_exit_status"] != 0
+    if not result["directory_kept"]:
+        shutil.rmtree(tmp, ignore_errors=True)
     return result
 
 
@@ -247,6 +262,7 @@ def _summary(r: dict) -> str:
     )
     lines.append(
         f"recording {r['recording_bytes'] / 2**20:.1f} MiB; up exit status {r['up_exit_status']}"
+        + (f"; its stderr and recording kept in {r['directory']}" if r["directory_kept"] else "")
     )
     return "\n".join(lines)
 

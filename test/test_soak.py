@@ -2,6 +2,7 @@
 
 import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -27,3 +28,5 @@ def test_a_short_soak_and_storm_keep_the_ramps_and_the_clock_and_end_cleanly(ros
     assert set(r["soak"]["rss"]) == {"sim_node", "drive_node", "analysis_node", "viz_node"}
     assert r["soak"]["joint_states_received"] > 0 and r["recording_bytes"] > 0
     assert r["up_exit_status"] == 0
+    # a clean run leaves nothing behind (the recording alone is MiBs a minute)
+    assert not r["directory_kept"] and not Path(r["directory"]).exists()
