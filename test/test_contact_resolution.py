@@ -8,10 +8,9 @@ import pytest
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.feed import surface_kinematics
-from conveyor_twin.physics.simulation import Simulation, presynchronised
+from conveyor_twin.physics.simulation import Simulation, presynchronised, surface_at
 from conveyor_twin.physics.steady import Window
-from conveyor_twin.physics.workspace import N_SURF, REST_DELTA, REST_RATE, SURF_ETA, SURF_ETA_D
+from conveyor_twin.physics.workspace import REST_DELTA, REST_RATE, SURF_ETA, SURF_ETA_D
 
 
 def test_contact_period_is_that_of_one_particle_on_the_contact_spring():
@@ -77,8 +76,7 @@ def test_a_seated_feed_rests_and_a_lifted_or_struck_particle_does_not():
 def _compression_and_rate(sim, i):
     """Contact i's compression and its rate, as feed_rests takes them."""
     s = sim.state
-    surf = np.zeros((N_SURF, L.N_COLUMNS))
-    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, surf)
+    surf = surface_at(s, sim.p)
     if i < L.N_COLUMNS:
         eta_below, rate_below = surf[SURF_ETA, i], surf[SURF_ETA_D, i]
     else:

@@ -10,7 +10,6 @@ from scipy.integrate import solve_ivp
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.modes import linear_matrices, transition_matrix
 from conveyor_twin.physics.periodic_start import (
     MACHINE_STATE,
@@ -20,9 +19,9 @@ from conveyor_twin.physics.periodic_start import (
     shoot_periodic,
     shooting_interval,
 )
-from conveyor_twin.physics.simulation import bodies_below, presynchronised
+from conveyor_twin.physics.simulation import bodies_below, presynchronised, surface_at
 from conveyor_twin.physics.steady import Window, run_steady
-from conveyor_twin.physics.workspace import N_SURF, SURF_ETA
+from conveyor_twin.physics.workspace import SURF_ETA
 
 
 def _values(**overrides):
@@ -63,10 +62,8 @@ def test_moving_the_machine_carries_the_feed_with_the_surface_so_no_contact_chan
     sim.advance(0.05)
 
     def compressions():
-        s, surf = sim.state, np.zeros((N_SURF, L.N_COLUMNS))
-        surface_kinematics(*s[[L.X, L.Y, L.ALPHA, L.V_X, L.V_Y, L.V_ALPHA]], sim.p, surf)
-        eta = s[L.ETA : L.ETA + L.N_PARTICLES]
-        return bodies_below(surf[SURF_ETA], eta) - eta
+        eta = sim.state[L.ETA : L.ETA + L.N_PARTICLES]
+        return bodies_below(surface_at(sim.state, sim.p)[SURF_ETA], eta) - eta
 
     before = compressions()
     machine = sim.state[MACHINE_STATE]

@@ -26,10 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.modes import transition_matrix
-from conveyor_twin.physics.simulation import Simulation, static_sag
-from conveyor_twin.physics.workspace import N_SURF, SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
+from conveyor_twin.physics.simulation import Simulation, rest_state, surface_at
+from conveyor_twin.physics.workspace import SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
 
 #: the machine's linear coordinates, then their rates: the state of transition_matrix
 MACHINE_COORDINATES = (L.X, L.Y, L.ALPHA, L.TAU)
@@ -74,13 +73,10 @@ def shooting_interval(p: np.ndarray, omega: float, dt: float) -> tuple[int, floa
 def move_machine_with_feed(sim: Simulation, new_machine: np.ndarray) -> None:
     """Set the machine's linear state to ``new_machine`` and move every particle by what the
     trough surface under its column moved (position and velocity)."""
-    s, p = sim.state, sim.p
-    before = np.zeros((N_SURF, L.N_COLUMNS))
-    after = np.zeros_like(before)
-    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, before)
+    s = sim.state
+    before = surface_at(s, sim.p)
     s[MACHINE_STATE] = new_machine
-    surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, after)
-    shift = after - before
+    shift = surface_at(s, sim.p) - before
     columns = np.arange(L.N_PARTICLES) % L.N_COLUMNS
     for block, row in (
         (L.XI, SURF_XI),
@@ -99,9 +95,7 @@ def shoot_periodic(
     over an interval is below ``tolerance`` of the vibration, ``max_corrections`` are made, or a
     correction is undone. Advances at most ``budget_s`` (part of a settling time)."""
     p = sim.p
-    # static equilibrium: the sag of (x, y, alpha), the eliminator centred, nothing moving
-    sag = static_sag(p)
-    rest = np.concatenate([sag, np.zeros(len(MACHINE_STATE) - len(sag))])
+    rest = rest_state(p)[MACHINE_STATE]  # sagged under the feed, eliminator centred, still
     k = N_COORDINATES
     omega = 0.5 * (sim.state[L.V_PHI1] + sim.state[L.V_PHI2])
     n, interval, phi = shooting_interval(p, omega, sim.dt)

@@ -100,10 +100,17 @@ def static_sag(p: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(K[:3, :3], weight, rcond=None)[0]
 
 
-def seat_feed(s: np.ndarray, p: np.ndarray) -> None:
-    """Put the particles at rest on the trough surface, each contact compressed by its load."""
+def surface_at(s: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """The trough surface under the columns in state ``s``: rows SURF_XI ... SURF_ARM_Y
+    (workspace.py), one column each."""
     surf = np.zeros((N_SURF, L.N_COLUMNS))
     surface_kinematics(s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf)
+    return surf
+
+
+def seat_feed(s: np.ndarray, p: np.ndarray) -> None:
+    """Put the particles at rest on the trough surface, each contact compressed by its load."""
+    surf = surface_at(s, p)
     weight = p[L.P_M_N] * p[L.P_G]
     for k in range(L.N_COLUMNS):
         eta = surf[SURF_ETA, k]
@@ -262,12 +269,8 @@ class Simulation:
 
     def feed_rests(self) -> bool:
         """Whether every contact rests now, as the multirate integrator judges a step's start."""
-        s = self.state
-        surf = np.zeros((N_SURF, L.N_COLUMNS))
-        surface_kinematics(
-            s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], self.p, surf
-        )
-        return bool(feed_rests(s[L.XI :], surf, contact_resolution.rest_limits(self.p)))
+        surf = surface_at(self.state, self.p)
+        return bool(feed_rests(self.state[L.XI :], surf, contact_resolution.rest_limits(self.p)))
 
     # --- integration
     def prepare_kernels(self) -> float:

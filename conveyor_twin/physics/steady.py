@@ -146,6 +146,18 @@ def settle(
     return False
 
 
+def settle_from_start(
+    sim: Simulation, periodic_start: bool, settle_max_s, block_s, tolerance, record_every_s
+) -> bool:
+    """:func:`settle` within ``settle_max_s`` from now; with ``periodic_start`` (a pre-synchronised
+    start) the free transient is shot off first (``periodic_start.shoot_periodic``), within the
+    same time."""
+    t0 = sim.time_s
+    if periodic_start:
+        shoot_periodic(sim, settle_max_s)
+    return settle(sim, settle_max_s - (sim.time_s - t0), block_s, tolerance, record_every_s)
+
+
 #: what a run adds to a :class:`SteadyPoint` in its JSON (``run_steady``, a sweep's points)
 RUN_FIELDS = ("presynchronised", "periodic_start", "wall_time_s")
 
@@ -322,7 +334,7 @@ def run_steady(
     periodic_start: bool = True,
 ) -> dict:
     """One steady-state run (pre-synchronised start, then with ``periodic_start`` the free
-    transient shot off: ``physics.periodic_start.shoot_periodic``); returns the measured
+    transient shot off: :func:`settle_from_start`); returns the measured
     operating point (:func:`operating_point` and :data:`RUN_FIELDS`)."""
     for name, v, lo in (
         ("omega_ss", omega_ss, 1.0),
@@ -338,9 +350,9 @@ def run_steady(
         )
     wall0 = time.perf_counter()
     sim = presynchronised(values, omega_ss, breakdown_slip)
-    if periodic_start:
-        shoot_periodic(sim, settle_max_s)
-    settled = settle(sim, settle_max_s - sim.time_s, block_s, tolerance, record_every_s)
+    settled = settle_from_start(
+        sim, periodic_start, settle_max_s, block_s, tolerance, record_every_s
+    )
     settle_time = sim.time_s
     result = operating_point(sim, sim.advance(measure_s, record_every_s), settled, settle_time)
     result["presynchronised"] = True

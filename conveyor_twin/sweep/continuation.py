@@ -23,9 +23,8 @@ from conveyor_twin.errors import ConfigError, ConveyorTwinError
 from conveyor_twin.params.machine import MODEL_PARAMS
 from conveyor_twin.params.sim import NUMERICS_PARAMS
 from conveyor_twin.physics.kernel import source_digest
-from conveyor_twin.physics.periodic_start import shoot_periodic
 from conveyor_twin.physics.simulation import Simulation
-from conveyor_twin.physics.steady import operating_point, run_steady, settle
+from conveyor_twin.physics.steady import operating_point, run_steady, settle_from_start
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
 
 
@@ -110,11 +109,10 @@ def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchroni
     else:
         sim.set_supply(omega_ss, omega_ut)
     t0 = sim.time_s
-    if presynchronise and settings.periodic_start:
-        shoot_periodic(sim, settings.settle_max_s)
-    settled = settle(
+    settled = settle_from_start(
         sim,
-        settings.settle_max_s - (sim.time_s - t0),
+        presynchronise and settings.periodic_start,
+        settings.settle_max_s,
         settings.block_s,
         settings.tolerance,
         settings.record_every_s,
