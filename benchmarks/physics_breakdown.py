@@ -51,7 +51,7 @@ from conveyor_twin.physics.integrator import machine_rk4
 from conveyor_twin.physics.kernel import KERNEL_OPTIONS
 from conveyor_twin.physics.machine import machine_constants, machine_parameters
 from conveyor_twin.physics.rk4 import RK4_STAGES
-from conveyor_twin.physics.simulation import bodies_below, surface_under_columns
+from conveyor_twin.physics.surface import bodies_below, surface_under_columns
 from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
 from conveyor_twin.physics.trig import exact_trig, next_trig
 from conveyor_twin.physics.workspace import (

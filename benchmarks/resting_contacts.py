@@ -25,7 +25,7 @@ from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
 from conveyor_twin.physics.feed_step import feed_rests
-from conveyor_twin.physics.simulation import bodies_below
+from conveyor_twin.physics.surface import bodies_below
 from conveyor_twin.physics.workspace import (
     FEED_ETA,
     FEED_ETA_D,

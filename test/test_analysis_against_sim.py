@@ -13,7 +13,7 @@ import pytest
 from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
+from conveyor_twin.physics.harmonics import harmonic, motion_ellipse, whole_periods
 from sim_probe import Probe
 from processes import assert_clean_exits, start_node, stop_process
 from ros_graph import stamp_s

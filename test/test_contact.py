@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.simulation import Simulation, bodies_below, surface_under_columns
+from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.surface import bodies_below, surface_under_columns
 
 G, K, R = 9.81, 1.0e8, 0.13
 STILL = {"breakdown_torque_n_m": 0.0}  # motors unpowered: the trough only moves under the feed

@@ -6,7 +6,8 @@ import pytest
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics import feed, workspace
 from conveyor_twin.physics.feed_step import feed_stays_free
-from conveyor_twin.physics.simulation import Simulation, surface_under_columns
+from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.surface import surface_under_columns
 from conveyor_twin.physics.steady import Window
 
 DT, N_SUB, G = 1e-5, 4, 9.81

@@ -19,7 +19,8 @@ from conveyor_twin.physics.periodic_start import (
     shoot_periodic,
     shooting_interval,
 )
-from conveyor_twin.physics.simulation import bodies_below, presynchronised, surface_at
+from conveyor_twin.physics.simulation import presynchronised
+from conveyor_twin.physics.surface import bodies_below, surface_at
 from conveyor_twin.physics.steady import Window, run_steady
 from conveyor_twin.physics.workspace import SURF_ETA
 

@@ -20,7 +20,7 @@ from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.runner.twin import TwinRunner
-from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
+from conveyor_twin.physics.harmonics import harmonic, motion_ellipse, whole_periods
 
 RECORD_S = 2.5  # simulation time recorded for the comparison with the core
 

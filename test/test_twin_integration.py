@@ -20,7 +20,7 @@ from std_msgs.msg import Float64
 
 from conveyor_twin.cli.up_children import Child, stop_children
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.steady import harmonic, motion_ellipse, whole_periods
+from conveyor_twin.physics.harmonics import harmonic, motion_ellipse, whole_periods
 from processes import assert_clean_exits, start_node, stop_process
 from ros_graph import stamp_s
 from sim_probe import Probe

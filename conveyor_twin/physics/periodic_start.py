@@ -27,7 +27,8 @@ import numpy as np
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.modes import transition_matrix
-from conveyor_twin.physics.simulation import Simulation, rest_state, surface_at
+from conveyor_twin.physics.simulation import Simulation, rest_state
+from conveyor_twin.physics.surface import surface_at
 from conveyor_twin.physics.workspace import SURF_ETA, SURF_ETA_D, SURF_XI, SURF_XI_D
 
 #: the machine's linear coordinates, then their rates: the state of transition_matrix

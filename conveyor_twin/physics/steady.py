@@ -15,30 +15,10 @@ import numpy as np
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.harmonics import Vibration, harmonic, motion_ellipse, whole_periods
 from conveyor_twin.physics.periodic_start import shoot_periodic
 from conveyor_twin.physics.settling import SteadyDetector
 from conveyor_twin.physics.simulation import Record, Simulation, presynchronised
-
-
-@dataclass
-class Vibration:
-    """Fundamental harmonic of the trough's planar motion (x horizontal, z vertical)."""
-
-    amplitude_m: float  # major semi-axis of the motion ellipse
-    direction_deg: float  # angle of the major axis from the horizontal, in (-90, 90]
-    minor_to_major: float  # 0 = rectilinear
-    x_amplitude_m: float
-    z_amplitude_m: float
-
-
-def whole_periods(t: np.ndarray, omega: float) -> slice:
-    """The longest tail of ``t`` that spans a whole number of periods of ``omega``."""
-    period = 2.0 * math.pi / omega
-    n = int((t[-1] - t[0]) / period)
-    if n < 1:
-        raise ConfigError("the measurement window is shorter than one vibration period")
-    start = np.searchsorted(t, t[-1] - n * period)
-    return slice(int(start), len(t))
 
 
 def holds_a_period(record: Record) -> bool:
@@ -52,30 +32,6 @@ def holds_a_period(record: Record) -> bool:
 def measured_slice(record: Record) -> slice:
     """The samples a :class:`Window` measures: whole periods at vibrator 1's mean speed."""
     return whole_periods(record.t, float(np.mean(record.qd[:, L.PHI1])))
-
-
-def harmonic(t: np.ndarray, signal: np.ndarray, omega: float) -> complex:
-    """Complex amplitude c of the fundamental, signal ~ Re(c e^{i omega t}) + const (least
-    squares)."""
-    A = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
-    a, b, _ = np.linalg.lstsq(A, signal, rcond=None)[0]
-    return complex(a, -b)
-
-
-def motion_ellipse(cx: complex, cz: complex) -> Vibration:
-    """Ellipse traced by (Re(cx e^{iwt}), Re(cz e^{iwt})): semi-axes and the major axis' angle."""
-    u = np.array([cx.real, cz.real])
-    w = np.array([-cx.imag, -cz.imag])
-    G = np.outer(u, u) + np.outer(w, w)
-    lam, vec = np.linalg.eigh(G)
-    major = math.sqrt(max(lam[1], 0.0))
-    minor = math.sqrt(max(lam[0], 0.0))
-    angle = math.degrees(math.atan2(vec[1, 1], vec[0, 1]))
-    if angle <= -90.0:
-        angle += 180.0
-    elif angle > 90.0:
-        angle -= 180.0
-    return Vibration(major, angle, minor / major if major > 0 else 0.0, abs(cx), abs(cz))
 
 
 @dataclass

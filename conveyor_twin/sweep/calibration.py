@@ -32,7 +32,7 @@ from conveyor_twin.params.machine import MODEL_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.modes import frahm_frequency, harmonic_response, natural_modes
 from conveyor_twin.physics.simulation import packed_parameters
-from conveyor_twin.physics.steady import motion_ellipse
+from conveyor_twin.physics.harmonics import motion_ellipse
 
 #: parameters worth fitting to the second resonance (the rest barely move it)
 RESONANCE_PARAMETERS = ("eliminator_stiffness_n_m", "eliminator_mass_kg", "trough_mass_kg")
