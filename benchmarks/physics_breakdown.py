@@ -47,12 +47,15 @@ from conveyor_twin.physics.feed import (
     surface_from_trig,
 )
 from conveyor_twin.physics.feed_step import feed_rests, feed_rk4
-from conveyor_twin.physics.integrator import machine_rk4
+from conveyor_twin.physics.machine_step import machine_rk4
 from conveyor_twin.physics.kernel import KERNEL_OPTIONS
 from conveyor_twin.physics.machine import machine_constants, machine_parameters
-from conveyor_twin.physics.rk4 import RK4_STAGES
 from conveyor_twin.physics.surface import bodies_below, surface_under_columns
-from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
+from conveyor_twin.physics.surface_interpolation import (
+    hermite_table,
+    interpolate_heights,
+    interpolate_rates,
+)
 from conveyor_twin.physics.trig import exact_trig, next_trig
 from conveyor_twin.physics.workspace import (
     N_FEED,
@@ -76,14 +79,11 @@ _OPTIONS = {k: v for k, v in KERNEL_OPTIONS.items() if k != "inline"}
 def _time_part(part, s, p, rest, dt, n_sub, n):
     """``n`` repetitions of one part of a machine step on the state ``s`` (its machine states
     restored before each machine step); a checksum, so that nothing is optimised away."""
-    qdd = np.empty(L.N_Q)
-    km = np.empty((RK4_STAGES, L.N_MACHINE))
-    stage = np.empty(L.N_MACHINE)
     trig0 = np.empty(N_TRIG)
-    trig = np.empty(N_TRIG)
     surf0 = np.empty((N_SURF, L.N_COLUMNS))
     surf1 = np.empty((N_SURF, L.N_COLUMNS))
     samples = np.empty((2 * n_sub + 1, N_SURF, L.N_COLUMNS))
+    table = hermite_table(dt, n_sub)
     W = feed_workspace()
     mp = machine_parameters(p)
     mc = machine_constants(p)
@@ -94,24 +94,24 @@ def _time_part(part, s, p, rest, dt, n_sub, n):
     ca, sa = trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA]
     surface_from_trig(s[L.X], s[L.Y], ca, sa, s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf0)
     surf1[:] = surf0
-    interpolate_heights(surf0, surf1, dt, n_sub, samples)
-    interpolate_rates(surf0, surf1, dt, n_sub, samples)
+    interpolate_heights(surf0, surf1, table, n_sub, samples)
+    interpolate_rates(surf0, surf1, table, n_sub, samples)
     start = s.copy()
     f = s[L.XI :]
     total = 0.0
     for _ in range(n):
         if part == 0:
             s[: L.N_MACHINE] = start[: L.N_MACHINE]
-            machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage, trig0, trig)
+            machine_rk4(s, mp, mc, q_feed, dt, trig0)
         elif part == 1:
             # as the integrator carries them: angle addition, exact every RESYNC_STEPS steps
-            age = next_trig(s, s[L.ALPHA], s[L.PHI1], s[L.PHI2], age, trig0, trig)
+            age = next_trig(s, s[L.ALPHA], s[L.PHI1], s[L.PHI2], age, trig0)
             ca, sa = trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA]
             surface_from_trig(s[L.X], s[L.Y], ca, sa, s[L.V_X], s[L.V_Y], s[L.V_ALPHA], p, surf1)
         elif part == 2:
-            interpolate_heights(surf0, surf1, dt, n_sub, samples)
+            interpolate_heights(surf0, surf1, table, n_sub, samples)
         elif part == 3:
-            interpolate_rates(surf0, surf1, dt, n_sub, samples)
+            interpolate_rates(surf0, surf1, table, n_sub, samples)
         elif part == 4:
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]

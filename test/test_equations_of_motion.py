@@ -11,7 +11,7 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.machine import machine_constants, machine_parameters, motor_torque
 from conveyor_twin.physics.machine_solve import machine_acceleration, mass_matrix_and_forces
 from conveyor_twin.physics.simulation import Simulation
-from conveyor_twin.physics.trig import exact_trig, shifted_trig
+from conveyor_twin.physics.trig import exact_trig, shifted_cos_sin
 from conveyor_twin.physics.workspace import N_TRIG
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
@@ -36,8 +36,7 @@ def test_shifted_trig_equals_exact_cos_sin_for_small_increments():
     for _ in range(100):
         s[L.ALPHA], s[L.PHI1], s[L.PHI2] = rng.uniform(-50, 50, 3)
         d = rng.uniform(-1e-2, 1e-2, 3)
-        shifted = np.zeros(N_TRIG)
-        shifted_trig(_trig(s), d[0], d[1], d[2], shifted)
+        shifted = np.array(shifted_cos_sin(_trig(s), d[0], d[1], d[2]))
         s[L.ALPHA] += d[0]
         s[L.PHI1] += d[1]
         s[L.PHI2] += d[2]
@@ -132,14 +131,14 @@ def test_mass_matrix_is_symmetric_positive_definite_and_the_reduced_solve_matche
         mass_matrix_and_forces(s, sim.p, np.zeros(L.N_FEED_FORCE), M, rhs, _trig(s))
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0.0
-        qdd = np.zeros(L.N_Q)
-        machine_acceleration(
-            s,
-            machine_parameters(sim.p),
-            machine_constants(sim.p),
-            np.zeros(L.N_FEED_FORCE),
-            _trig(s),
-            qdd,
+        qdd = np.array(
+            machine_acceleration(
+                s,
+                machine_parameters(sim.p),
+                machine_constants(sim.p),
+                np.zeros(L.N_FEED_FORCE),
+                _trig(s),
+            )
         )
         np.testing.assert_allclose(
             qdd, np.linalg.solve(M, rhs), rtol=1e-9, atol=1e-9 * np.abs(qdd).max()

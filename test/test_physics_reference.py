@@ -6,7 +6,7 @@ The fixture test/data/physics_reference.npz was written by
 issue 12 (they round differently: the surface's Hermite weights are formed once per sample, the
 cos/sin of the pitch are shared by the surface and the next machine step, the linear contact law
 evaluates the contact above each particle again instead of reading it back, the cos/sin of the
-angles are carried from step to step by angle addition).
+angles are carried from step to step by angle addition, the machine's RK4 stages are tuples).
 test/data/physics_reference_864d6d9.npz is the fixture as the code at 864d6d9 (and bd895d0, before
 the physics files were split by concept) wrote it. Each working point takes another path through
 the kernels (multirate with and without the free-flight step, the non-linear contact law and the

@@ -46,7 +46,6 @@ from conveyor_twin.physics.layout import (
     N_FEED_FORCE,
     N_MACHINE,
     N_PARTICLES,
-    N_Q,
     N_STATE,
     P_G,
     PHI1,
@@ -63,11 +62,15 @@ from conveyor_twin.physics.layout import (
     Y,
 )
 from conveyor_twin.physics.machine import machine_constants, machine_parameters
-from conveyor_twin.physics.machine_solve import machine_acceleration, machine_rates
+from conveyor_twin.physics.machine_step import machine_rk4
 from conveyor_twin.physics.model import full_derivative
 from conveyor_twin.physics.rk4 import RK4_STAGES, rk4_next_stage, rk4_update
-from conveyor_twin.physics.surface_interpolation import interpolate_heights, interpolate_rates
-from conveyor_twin.physics.trig import carried_trig, next_trig, shifted_trig, store_trig
+from conveyor_twin.physics.surface_interpolation import (
+    hermite_table,
+    interpolate_heights,
+    interpolate_rates,
+)
+from conveyor_twin.physics.trig import carried_trig, next_trig, store_trig
 from conveyor_twin.physics.workspace import (
     N_FEED,
     N_SURF,
@@ -106,7 +109,6 @@ def _all_finite(s):
 @kernel
 def run_monolithic(s, p, n_steps, dt, decimation, out):
     """``n_steps`` RK4 steps of all 92 states; a record every ``decimation`` steps into ``out``."""
-    qdd = np.empty(N_Q)
     trig = np.empty(N_TRIG)
     samples = np.empty((1, N_SURF, N_COLUMNS))
     surf = samples[0]
@@ -122,7 +124,7 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
     for step in range(n_steps):
         stage[:] = s
         for r in range(RK4_STAGES):
-            full_derivative(stage, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, k[r])
+            full_derivative(stage, p, mp, mc, fc, trig, samples, surf, W, q_feed, k[r])
             rk4_next_stage(s, k, r, dt, N_STATE, stage)
         rk4_update(s, k, dt, N_STATE)
         if (step + 1) % CHECK_EVERY == 0 or step + 1 == n_steps:
@@ -134,26 +136,6 @@ def run_monolithic(s, p, n_steps, dt, decimation, out):
         if (step + 1) % decimation == 0:
             _record(s, out, (step + 1) // decimation - 1)
     return n_steps
-
-
-@kernel
-def machine_rk4(s, mp, mc, q_feed, dt, qdd, k, stage, trig0, trig):
-    """One RK4 step of the 12 machine states with the feed reaction ``q_feed`` held constant;
-    ``trig0`` holds cos/sin of the angles at the step's start."""
-    for i in range(N_MACHINE):
-        stage[i] = s[i]
-    for r in range(RK4_STAGES):
-        if r == 0:
-            for i in range(N_TRIG):
-                trig[i] = trig0[i]
-        else:
-            shifted_trig(
-                trig0, stage[ALPHA] - s[ALPHA], stage[PHI1] - s[PHI1], stage[PHI2] - s[PHI2], trig
-            )
-        machine_acceleration(stage, mp, mc, q_feed, trig, qdd)
-        machine_rates(stage, qdd, k[r])
-        rk4_next_stage(s, k, r, dt, N_MACHINE, stage)
-    rk4_update(s, k, dt, N_MACHINE)
 
 
 @kernel
@@ -175,11 +157,7 @@ def run_multirate(
     ``q_feed`` (length 3) is the feed reaction carried from step to step, ``trig_carry`` the
     cos/sin of the machine's angles (trig.carried_trig; NaN: none yet): integrator state.
     """
-    qdd = np.empty(N_Q)
-    km = np.empty((RK4_STAGES, N_MACHINE))
-    stage_m = np.empty(N_MACHINE)
     trig0 = np.empty(N_TRIG)
-    trig = np.empty(N_TRIG)
     surf0 = np.empty((N_SURF, N_COLUMNS))
     surf1 = np.empty((N_SURF, N_COLUMNS))
     samples = np.empty((2 * n_sub + 1, N_SURF, N_COLUMNS))
@@ -191,6 +169,8 @@ def run_multirate(
     good = 0
     h_sub = dt / n_sub
     h_rest = dt / n_rest
+    table_sub = hermite_table(dt, n_sub)
+    table_rest = hermite_table(dt, n_rest)
     mp = machine_parameters(p)
     mc = machine_constants(p)
     fc = feed_constants(p)
@@ -203,8 +183,8 @@ def run_multirate(
         # the surface and the next machine step alike.
         if step >= 0:
             alpha0, phi10, phi20 = s[ALPHA], s[PHI1], s[PHI2]
-            machine_rk4(s, mp, mc, q_feed, dt, qdd, km, stage_m, trig0, trig)
-            age = next_trig(s, alpha0, phi10, phi20, age, trig0, trig)
+            machine_rk4(s, mp, mc, q_feed, dt, trig0)
+            age = next_trig(s, alpha0, phi10, phi20, age, trig0)
         else:
             age = carried_trig(s, trig_carry, trig0)
         surface_from_trig(
@@ -224,13 +204,14 @@ def run_multirate(
         # a resting feed is not free, so it needs no free-flight check either
         resting = n_rest < n_sub and feed_rests(f, surf0, rest)
         n = n_rest if resting else n_sub
-        interpolate_heights(surf0, surf1, dt, n, samples)
+        table = table_rest if resting else table_sub
+        interpolate_heights(surf0, surf1, table, n, samples)
         if exact_flight and not resting and feed_stays_free(f, samples, dt, n, g):
             free_flight(f, dt, g)
             for i in range(N_FEED_FORCE):
                 q_feed[i] = 0.0
         else:
-            interpolate_rates(surf0, surf1, dt, n, samples)
+            interpolate_rates(surf0, surf1, table, n, samples)
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]
             for k in range(N_COLUMNS):

@@ -32,6 +32,7 @@ KERNEL_MODULES = (
     "machine_solve.py",
     "feed.py",
     "model.py",
+    "machine_step.py",
     "surface_interpolation.py",
     "feed_step.py",
     "integrator.py",

@@ -8,7 +8,21 @@ system remains — no general 6x6 solve (:func:`machine_acceleration`).
 """
 
 from conveyor_twin.physics.kernel import kernel
-from conveyor_twin.physics.layout import ALPHA, N_Q, PHI1, PHI2, TAU, X, Y
+from conveyor_twin.physics.layout import (
+    ALPHA,
+    N_Q,
+    PHI1,
+    PHI2,
+    TAU,
+    V_ALPHA,
+    V_PHI1,
+    V_PHI2,
+    V_TAU,
+    V_X,
+    V_Y,
+    X,
+    Y,
+)
 from conveyor_twin.physics.machine import machine_constants, machine_parameters, machine_terms
 
 #: where the entries of M that :func:`machine_terms` returns first stand (the upper triangle;
@@ -55,9 +69,11 @@ def mass_matrix_and_forces(s, p, q_feed, M, rhs, trig):
 
 
 @kernel
-def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
-    """q_ddot of the machine into ``qdd``: M q_ddot = Q - h by the reduced 3x3 solve (``mp``,
-    ``mc``: :func:`machine_parameters`, :func:`machine_constants`)."""
+def machine_acceleration(s, mp, mc, q_feed, trig):
+    """q_ddot of the machine, as the tuple (x, y, alpha, phi1, phi2, tau): M q_ddot = Q - h by the
+    reduced 3x3 solve (``mp``, ``mc``: :func:`machine_parameters`, :func:`machine_constants`).
+    ``s`` and ``trig`` may be arrays or tuples of the same layout (the RK4 stages of
+    integrator.machine_rk4 keep theirs in tuples, that is in registers)."""
     (
         M_xa,
         M_ya,
@@ -102,17 +118,18 @@ def machine_acceleration(s, mp, mc, q_feed, trig, qdd):
     a0 = (C00 * b0 + C01 * b1 + C02 * b2) * inv_det
     a1 = (C01 * b0 + C11 * b1 + C12 * b2) * inv_det
     a2 = (C02 * b0 + C12 * b1 + C22 * b2) * inv_det
-    qdd[X] = a0
-    qdd[Y] = a1
-    qdd[ALPHA] = a2
-    qdd[PHI1] = (r_1 - M_x1 * a0 - M_y1 * a1 - M_a1 * a2) * i_1
-    qdd[PHI2] = (r_2 - M_x2 * a0 - M_y2 * a1 - M_a2 * a2) * i_2
-    qdd[TAU] = (r_t - M_xt * a0 - M_yt * a1) * i_t
+    return (
+        a0,
+        a1,
+        a2,
+        (r_1 - M_x1 * a0 - M_y1 * a1 - M_a1 * a2) * i_1,
+        (r_2 - M_x2 * a0 - M_y2 * a1 - M_a2 * a2) * i_2,
+        (r_t - M_xt * a0 - M_yt * a1) * i_t,
+    )
 
 
 @kernel
-def machine_rates(s, qdd, ds):
-    """ds/dt of the 12 machine states into ``ds``: the velocities in ``s``, then ``qdd``."""
-    for i in range(N_Q):
-        ds[i] = s[N_Q + i]
-        ds[N_Q + i] = qdd[i]
+def machine_rates(s, qdd):
+    """ds/dt of the 12 machine states of ``s`` (array or tuple) as a tuple: their velocities, then
+    ``qdd`` (:func:`machine_acceleration`)."""
+    return (s[V_X], s[V_Y], s[V_ALPHA], s[V_PHI1], s[V_PHI2], s[V_TAU]) + qdd

@@ -14,7 +14,7 @@ from conveyor_twin.physics.feed import (
     surface_from_trig,
 )
 from conveyor_twin.physics.kernel import kernel
-from conveyor_twin.physics.layout import N_PARTICLES, V_ALPHA, V_X, V_Y, X, XI, Y
+from conveyor_twin.physics.layout import N_MACHINE, N_PARTICLES, V_ALPHA, V_X, V_Y, X, XI, Y
 from conveyor_twin.physics.machine_solve import machine_acceleration, machine_rates
 from conveyor_twin.physics.trig import exact_trig
 from conveyor_twin.physics.workspace import (
@@ -34,7 +34,7 @@ from conveyor_twin.physics.workspace import (
 
 
 @kernel
-def full_derivative(s, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
+def full_derivative(s, p, mp, mc, fc, trig, samples, surf, W, q_feed, ds):
     """ds/dt of all 92 states with the feed coupled in the same evaluation (monolithic RK4).
 
     ``mp``, ``mc``, ``fc``: :func:`machine_parameters`, :func:`machine_constants`,
@@ -54,5 +54,6 @@ def full_derivative(s, p, mp, mc, fc, qdd, trig, samples, surf, W, q_feed, ds):
         ds[XI + FEED_ETA + i] = s[XI + FEED_ETA_D + i]
         ds[XI + FEED_XI_D + i] = W[W_A + A_XI + i]
         ds[XI + FEED_ETA_D + i] = W[W_A + A_ETA + i]
-    machine_acceleration(s, mp, mc, q_feed, trig, qdd)
-    machine_rates(s, qdd, ds)
+    rates = machine_rates(s, machine_acceleration(s, mp, mc, q_feed, trig))
+    for i in range(N_MACHINE):
+        ds[i] = rates[i]

@@ -49,20 +49,28 @@ def exact_trig(s, trig):
 
 
 @kernel
-def shifted_trig(trig0, d_alpha, d_phi1, d_phi2, trig):
-    """cos/sin of the angles moved by small increments (|d| < ~1e-2 rad), by angle addition.
+def _shifted(c0, s0, d):
+    """cos and sin of an angle moved by the small increment ``d``, from its cos ``c0`` and sin
+    ``s0``: angle addition with the series of cos d and sin d."""
+    d2 = d * d
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
+    return c0 * cd - s0 * sd, s0 * cd + c0 * sd
 
-    Within one RK4 step the angles move by < 2e-3 rad; the series below is then exact to
-    round-off, and the step needs 3 sin/cos pairs instead of 12.
+
+@kernel
+def shifted_cos_sin(trig0, d_alpha, d_phi1, d_phi2):
+    """cos/sin of the angles of ``trig0`` (array or tuple) moved by small increments
+    (|d| < ~1e-2 rad), by angle addition, as :func:`angle_cos_sin`'s tuple.
+
+    Within one RK4 step the angles move by < 2e-3 rad; the series is then exact to round-off, and
+    the step needs 3 sin/cos pairs instead of 12.
     """
-    for base, d in ((TRIG_C_ALPHA, d_alpha), (TRIG_C_PHI1, d_phi1), (TRIG_C_PHI2, d_phi2)):
-        d2 = d * d
-        cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
-        sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
-        c0 = trig0[base]
-        s0 = trig0[base + 1]
-        trig[base] = c0 * cd - s0 * sd
-        trig[base + 1] = s0 * cd + c0 * sd
+    return (
+        _shifted(trig0[TRIG_C_ALPHA], trig0[TRIG_S_ALPHA], d_alpha)
+        + _shifted(trig0[TRIG_C_PHI1], trig0[TRIG_S_PHI1], d_phi1)
+        + _shifted(trig0[TRIG_C_PHI2], trig0[TRIG_S_PHI2], d_phi2)
+    )
 
 
 @kernel
@@ -94,7 +102,7 @@ def carried_trig(s, carry, trig0):
 
 
 @kernel
-def next_trig(s, alpha0, phi10, phi20, age, trig0, scratch):
+def next_trig(s, alpha0, phi10, phi20, age, trig0):
     """cos/sin of the angles of ``s`` after a machine step from the angles (alpha0, phi10, phi20),
     whose cos/sin ``trig0`` holds, into ``trig0``: by angle addition, or exactly every
     :data:`RESYNC_STEPS` steps and after an increment beyond :data:`SHIFT_LIMIT_RAD`. ``age``:
@@ -106,9 +114,9 @@ def next_trig(s, alpha0, phi10, phi20, age, trig0, scratch):
     if age + 1 >= RESYNC_STEPS or not largest <= SHIFT_LIMIT_RAD:
         exact_trig(s, trig0)
         return 0
-    shifted_trig(trig0, d_alpha, d_phi1, d_phi2, scratch)
+    shifted = shifted_cos_sin(trig0, d_alpha, d_phi1, d_phi2)
     for i in range(N_TRIG):
-        trig0[i] = scratch[i]
+        trig0[i] = shifted[i]
     return age + 1
 
 

@@ -20,6 +20,14 @@ N_TRIG_CARRY = TRIG_AGE + 1
 SURF_XI, SURF_ETA, SURF_XI_D, SURF_ETA_D, SURF_ARM_X, SURF_ARM_Y = range(6)
 N_SURF = SURF_ARM_Y + 1
 
+# --- a Hermite table, shape (2 n_sub + 1, N_HERMITE_ROWS, N_HERMITE): the weights of the surface's
+# cubic Hermite interpolation at each sample time of a machine step (surface_interpolation.py), of
+# the value (row HERMITE_VALUE) and of the rate (row HERMITE_RATE); the four weights take the start
+# value, start rate, end value and end rate
+HERMITE_VALUE, HERMITE_RATE = 0, 1
+N_HERMITE_ROWS = HERMITE_RATE + 1
+N_HERMITE = 4
+
 # --- a feed state [xi, eta, xi_dot, eta_dot] x 20 (the particles' part of the state vector)
 FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = 0, N_PARTICLES, 2 * N_PARTICLES, 3 * N_PARTICLES
 N_FEED = 4 * N_PARTICLES
