@@ -1,0 +1,35 @@
+"""benchmarks/physics_pairs.py: two checkouts' physics timed chunk by chunk on the same work."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "benchmarks" / "physics_pairs.py"
+
+
+def _run(*args):
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def test_a_checkout_against_itself_integrates_the_same_motion_from_every_snapshot():
+    r = _run(
+        "--against", str(ROOT), "--settle", "0.05", "--chunks", "3", "--rounds", "2", "--json"
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    # both workers started from the same snapshots and computed the same bits
+    assert out["largest_state_difference"] == 0.0
+    assert out["chunks"] == 6
+    assert out["this"] == out["other"] == str(ROOT / "conveyor_twin" / "__init__.py")
+    assert out["real_time_factor_this"] > 0.0 and out["real_time_factor_other"] > 0.0
+
+
+def test_a_directory_without_the_package_is_refused_in_one_line(tmp_path):
+    r = _run("--against", str(tmp_path))
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines()[-1].endswith("no conveyor_twin package there")
+    assert "Traceback" not in r.stderr
