@@ -116,13 +116,17 @@ def compare(args) -> dict:
             this.ask("load", snapshots)
             times = {"this": [], "other": []}
             difference = 0.0
+            first_end = {}  # (worker, snapshot): the state its first chunk from there ended in
+            repeatable = True
             for _ in range(args.rounds):
                 for k in range(args.chunks):
                     ends = []
                     for name, worker in (("this", this), ("other", other)):
                         seconds, *state = worker.ask("chunk", k).split()
                         times[name].append(float(seconds))
-                        ends.append(np.array(state, dtype=float))
+                        end = np.array(state, dtype=float)
+                        ends.append(end)
+                        repeatable &= np.array_equal(first_end.setdefault((name, k), end), end)
                     difference = max(difference, float(np.max(np.abs(ends[0] - ends[1]))))
         finally:
             this.close()
@@ -143,6 +147,9 @@ def compare(args) -> dict:
         # 0.0 for code that computes the same bits; at a hopping point a rounding-level change
         # already shows as a difference of microns or more after one chunk
         "largest_state_difference": difference,
+        # every chunk from a snapshot ended in the same bits in every round: the snapshot restores
+        # all the integrator's state, so each round times the same work
+        "repeatable": bool(repeatable),
         "load_average_1min": os.getloadavg()[0],
     }
 

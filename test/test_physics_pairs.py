@@ -21,8 +21,10 @@ def test_a_checkout_against_itself_integrates_the_same_motion_from_every_snapsho
     )
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    # both workers started from the same snapshots and computed the same bits
+    # both workers started from the same snapshots and computed the same bits, and a chunk run
+    # again from its snapshot repeats itself (the snapshot restores the whole integrator state)
     assert out["largest_state_difference"] == 0.0
+    assert out["repeatable"] is True
     assert out["chunks"] == 6
     assert out["this"] == out["other"] == str(ROOT / "conveyor_twin" / "__init__.py")
     assert out["real_time_factor_this"] > 0.0 and out["real_time_factor_other"] > 0.0
