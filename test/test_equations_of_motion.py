@@ -30,7 +30,7 @@ def _trig(s):
     return trig
 
 
-def test_shifted_trig_equals_exact_cos_sin_for_small_increments():
+def test_shifted_cos_sin_equals_exact_cos_sin_for_small_increments():
     rng = np.random.default_rng(1)
     s = np.zeros(L.N_STATE)
     for _ in range(100):

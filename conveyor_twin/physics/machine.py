@@ -163,7 +163,7 @@ def machine_terms(s, mp, q_feed, trig):
     (:func:`machine_constants`) or zero. Scalars, not an array, so that the inlined solve keeps
     them in registers. ``mp``: :func:`machine_parameters`; ``q_feed`` is the feed's generalised
     reaction on (x, y, alpha); ``trig`` the cos/sin of alpha, phi1, phi2 in ``s`` (``exact_trig``
-    or ``shifted_trig``).
+    or ``shifted_cos_sin``).
     """
     (
         m_e,

@@ -1,9 +1,11 @@
 """One RK4 step of the machine's 12 states (multirate scheme, integrator.py), with the feed's
 reaction held over the step.
 
-The stages are tuples, which LLVM keeps in registers: through arrays (each stage's state, rates
-and accelerations stored and loaded again) the step took 25 % longer, 250 against 205 ns
-(benchmarks/physics_breakdown.py's ``machine``), for the same numbers bit for bit.
+The stages are tuples, which LLVM keeps in registers. Through arrays (each stage's state, rates
+and accelerations stored and loaded again) the step alone took 250 instead of 205 ns
+(benchmarks/physics_breakdown.py's ``machine``) and the whole multirate integrator 5-8 % longer
+(benchmarks/physics_pairs.py). The two forms round differently in the last bit (fastmath contracts
+them differently).
 """
 
 from conveyor_twin.physics.kernel import kernel

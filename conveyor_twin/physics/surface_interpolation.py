@@ -9,7 +9,6 @@ the sub-steps ran 2-4 % slower.
 
 import numpy as np
 
-
 from conveyor_twin.physics.kernel import kernel
 from conveyor_twin.physics.layout import N_COLUMNS
 from conveyor_twin.physics.workspace import (

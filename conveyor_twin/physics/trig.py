@@ -26,7 +26,8 @@ from conveyor_twin.physics.workspace import (
     TRIG_S_PHI2,
 )
 
-#: the largest angle increment for which :func:`shifted_trig`'s series is exact to round-off, rad
+#: the largest angle increment for which :func:`shifted_cos_sin`'s series is exact to round-off,
+#: rad
 SHIFT_LIMIT_RAD = 1e-2
 #: machine steps between exact evaluations of the carried cos/sin (:func:`next_trig`): every 16th
 #: keeps the multirate scheme within 1e-10 of exact evaluation in every step over
