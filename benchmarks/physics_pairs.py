@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -34,24 +35,30 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import operating_point  # noqa: E402  (the settled point, shared with the other benchmarks)
 
-REPO = Path(__file__).resolve().parent.parent
+from conveyor_twin.errors import ConfigError  # noqa: E402
+from conveyor_twin.physics.simulation import presynchronised  # noqa: E402
+
+BENCHMARKS = Path(__file__).resolve().parent
+REPO = BENCHMARKS.parent
 
 #: a worker: reads commands on stdin, one per line, answers one line each on stdout
 _WORKER = r"""
-import sys, time
+import argparse, sys, time
 import numpy as np
 import conveyor_twin
-from conveyor_twin.physics.simulation import presynchronised
+
+sys.path.insert(0, sys.argv[6])
+import operating_point  # this checkout's settled start, run on the worker's own conveyor_twin
 
 feed_mass, omega_ss, settle, chunk = (float(a) for a in sys.argv[1:5])
-sim = presynchronised({"feed_mass_kg": feed_mass}, omega_ss, 0.1)
-sim.advance(0.01, 1e-3)  # compile or load the kernels
+sim = operating_point.settled(
+    argparse.Namespace(feed_mass=feed_mass, omega_ss=omega_ss, settle=settle)
+)
 print(conveyor_twin.__file__, flush=True)
 snapshots = None
 for line in sys.stdin:
     command, arg = line.split()
     if command == "snapshots":  # take them along one trajectory, write them to file arg
-        sim.advance(settle, 1e-3)
         taken = []
         for _ in range(int(sys.argv[5])):
             sim.advance(chunk, 1e-3)
@@ -78,7 +85,7 @@ class Worker:
 
     def __init__(self, checkout: Path, args, cwd: str):
         env = dict(os.environ, PYTHONPATH=str(checkout))
-        argv = [args.feed_mass, args.omega_ss, args.settle, args.chunk, args.chunks]
+        argv = [args.feed_mass, args.omega_ss, args.settle, args.chunk, args.chunks, BENCHMARKS]
         self.proc = subprocess.Popen(
             [sys.executable, "-c", _WORKER, *map(str, argv)],
             stdin=subprocess.PIPE,
@@ -165,6 +172,18 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if not (Path(args.against) / "conveyor_twin").is_dir():
         ap.error(f"--against {args.against}: no conveyor_twin package there")
+    for name, value, ok, allowed in (
+        ("--chunk", args.chunk, args.chunk > 0.0, "> 0 simulated s"),
+        ("--chunks", args.chunks, args.chunks >= 1, "a whole number >= 1"),
+        ("--rounds", args.rounds, args.rounds >= 1, "a whole number >= 1"),
+        ("--settle", args.settle, args.settle >= 0.0, ">= 0 simulated s"),
+    ):
+        if not (ok and math.isfinite(value)):
+            ap.error(f"{name} {value!r} is not allowed; allowed: {allowed}")
+    try:  # the model's own checks of the point, before any worker starts
+        presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
+    except ConfigError as e:
+        ap.error(str(e))
     r = compare(args)
     if args.json:
         print(json.dumps(r))

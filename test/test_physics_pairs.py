@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "benchmarks" / "physics_pairs.py"
 
@@ -35,3 +37,22 @@ def test_a_directory_without_the_package_is_refused_in_one_line(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().splitlines()[-1].endswith("no conveyor_twin package there")
     assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    "option, value, named",
+    [
+        ("--chunks", "0", "--chunks 0 is not allowed"),
+        ("--rounds", "0", "--rounds 0 is not allowed"),
+        ("--chunk", "-1", "--chunk -1.0 is not allowed"),
+        ("--chunk", "nan", "--chunk nan is not allowed"),
+        ("--feed-mass", "-1", "feed_mass_kg"),
+        ("--omega-ss", "nan", "synchronous speed nan"),
+    ],
+)
+def test_bad_settings_are_refused_in_one_line_before_any_worker_starts(option, value, named):
+    r = _run("--against", str(ROOT), option, value)
+    assert r.returncode == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert named in last and "allowed" in last
+    assert "Traceback" not in r.stderr and r.stdout == ""

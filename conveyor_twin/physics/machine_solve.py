@@ -73,7 +73,7 @@ def machine_acceleration(s, mp, mc, q_feed, trig):
     """q_ddot of the machine, as the tuple (x, y, alpha, phi1, phi2, tau): M q_ddot = Q - h by the
     reduced 3x3 solve (``mp``, ``mc``: :func:`machine_parameters`, :func:`machine_constants`).
     ``s`` and ``trig`` may be arrays or tuples of the same layout (the RK4 stages of
-    integrator.machine_rk4 keep theirs in tuples, that is in registers)."""
+    machine_step.machine_rk4 keep theirs in tuples, that is in registers)."""
     (
         M_xa,
         M_ya,

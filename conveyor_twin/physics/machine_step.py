@@ -9,62 +9,49 @@ them differently).
 """
 
 from conveyor_twin.physics.kernel import kernel
-from conveyor_twin.physics.layout import (
-    ALPHA,
-    N_MACHINE,
-    PHI1,
-    PHI2,
-    TAU,
-    V_ALPHA,
-    V_PHI1,
-    V_PHI2,
-    V_TAU,
-    V_X,
-    V_Y,
-    X,
-    Y,
-)
+from conveyor_twin.physics.layout import ALPHA, N_MACHINE, N_Q, PHI1, PHI2, TAU, X, Y
 from conveyor_twin.physics.machine_solve import machine_acceleration, machine_rates
 from conveyor_twin.physics.rk4 import RK4_NODES, RK4_WEIGHT_SUM, rk4_combination
 from conveyor_twin.physics.trig import angle_cos_sin, shifted_cos_sin
 
 
 @kernel
+def _half(y, base):
+    """The entries base + (X, Y, ALPHA, PHI1, PHI2, TAU) of ``y`` as a tuple (base 0: the
+    coordinates, N_Q: their rates)."""
+    return (
+        y[base + X],
+        y[base + Y],
+        y[base + ALPHA],
+        y[base + PHI1],
+        y[base + PHI2],
+        y[base + TAU],
+    )
+
+
+@kernel
+def _stepped_half(y, h, k, base):
+    """:func:`_half` of the stage state y + h k."""
+    return (
+        y[base + X] + h * k[base + X],
+        y[base + Y] + h * k[base + Y],
+        y[base + ALPHA] + h * k[base + ALPHA],
+        y[base + PHI1] + h * k[base + PHI1],
+        y[base + PHI2] + h * k[base + PHI2],
+        y[base + TAU] + h * k[base + TAU],
+    )
+
+
+@kernel
 def _machine_state(s):
     """The 12 machine states of ``s`` as a tuple."""
-    return (
-        s[X],
-        s[Y],
-        s[ALPHA],
-        s[PHI1],
-        s[PHI2],
-        s[TAU],
-        s[V_X],
-        s[V_Y],
-        s[V_ALPHA],
-        s[V_PHI1],
-        s[V_PHI2],
-        s[V_TAU],
-    )
+    return _half(s, 0) + _half(s, N_Q)
 
 
 @kernel
 def _machine_stage(y, h, k):
     """The RK4 stage state y + h k of the machine (12-tuples)."""
-    return (
-        y[X] + h * k[X],
-        y[Y] + h * k[Y],
-        y[ALPHA] + h * k[ALPHA],
-        y[PHI1] + h * k[PHI1],
-        y[PHI2] + h * k[PHI2],
-        y[TAU] + h * k[TAU],
-        y[V_X] + h * k[V_X],
-        y[V_Y] + h * k[V_Y],
-        y[V_ALPHA] + h * k[V_ALPHA],
-        y[V_PHI1] + h * k[V_PHI1],
-        y[V_PHI2] + h * k[V_PHI2],
-        y[V_TAU] + h * k[V_TAU],
-    )
+    return _stepped_half(y, h, k, 0) + _stepped_half(y, h, k, N_Q)
 
 
 @kernel
