@@ -8,6 +8,7 @@ The player prints what it does and each phase's result as one ``phase {json}`` l
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import tempfile
@@ -18,6 +19,36 @@ from pathlib import Path
 DEMO = "demo.yaml"
 #: how long the player waits for the twin's services and topics (the first start compiles)
 PLAYER_TIMEOUT_S = 60.0
+#: an `up`'s staging directory is <tmp>/STAGING_PREFIX<its pid>_<random>
+STAGING_PREFIX = "conveyor_twin_up_"
+
+
+def remove_stale_staging(tmp: str | None = None) -> list[Path]:
+    """Remove the staging directories of `up`s that have ended (an `up` killed outright cannot
+    remove its own); those of running ones, other users' and unnamed ones are left. Returns the
+    removed."""
+    removed = []
+    for d in Path(tmp or tempfile.gettempdir()).glob(f"{STAGING_PREFIX}*_*"):
+        pid = d.name[len(STAGING_PREFIX) :].split("_", 1)[0]
+        if not pid.isdigit() or _alive(int(pid)):
+            continue
+        try:
+            if d.is_dir() and d.stat().st_uid == os.getuid():
+                shutil.rmtree(d)
+                removed.append(d)
+        except OSError:  # another `up` removed it first, or it is not ours to remove
+            continue
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
 
 
 def demo_path() -> Path:
@@ -111,7 +142,8 @@ def prepare_scenario(path: str | None, params: str | None, namespace: str = "") 
     for key in ("initial_synchronous_speed_rad_s", "feed_mass_kg", "excitation_n"):
         sim[key] = values["sim_node"][key]
     sections["drive_node"]["initial_frequency_hz"] = values["drive_node"]["initial_frequency_hz"]
-    directory = tempfile.mkdtemp(prefix="conveyor_twin_up_")
+    remove_stale_staging()
+    directory = tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}_")
     overlay = Path(directory) / "scenario_params.yaml"
     # '/**/node' reaches the node in any namespace (a plain 'node' section only the root one)
     doc = {
