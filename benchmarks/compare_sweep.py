@@ -9,9 +9,12 @@ absolute in units of the floor. Points are judged in two classes by the referenc
   deviation must be within ``--tolerance`` (default 1 %), else the exit status is 1.
 * hopping feed (throw number >= 1): may be chaotic, where runs from starts 1 nm apart differ by up
   to +-17 % in transport velocity and +-2.8 % in amplitude (docs/convergence.md, "chaotic spread");
-  their deviations are printed, with the number beyond the tolerance, and do not fail.
+  their deviations are printed, with the number beyond the tolerance, and do not fail. With
+  ``--spread`` (benchmarks/start_spread.py: each run again from starts a few nm apart) each is
+  judged against its own spread instead: within it if every quantity lies in the range of the
+  starts and the reference's run, widened by the tolerance.
 
-    python benchmarks/compare_sweep.py NEW/sweep.csv [--reference REF/sweep.csv]
+    python benchmarks/compare_sweep.py NEW/sweep.csv [--reference REF/sweep.csv] [--spread S.json]
 
 benchmarks/data/fig3_sweep_864d6d9.csv is the Fig. 3 sweep (benchmarks/fig3_sweep.py) as the code
 at 864d6d9 computed it, before the speed-ups of issue 12.
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 from pathlib import Path
@@ -66,6 +70,34 @@ def compare(new: dict[tuple, dict], ref: dict[tuple, dict]) -> dict:
     return classes
 
 
+def read_spread(path: Path) -> dict[tuple, dict]:
+    """The ranges of benchmarks/start_spread.py's output, by point key."""
+    doc = json.loads(path.read_text())
+    return {
+        (
+            float(p["excitation_n"]),
+            float(p["feed_mass_kg"]),
+            float(p["omega_ss_rad_s"]),
+            "independent",
+        ): p["range"]
+        for p in doc["points"]
+    }
+
+
+def outside_spread(row: dict, ranges: dict, tolerance: float) -> dict[str, float]:
+    """The quantities of ``row`` outside their range widened by ``tolerance`` (relative to the
+    range's larger end, or the quantity's floor), each with how far outside, in that unit."""
+    out = {}
+    for q, floor in QUANTITIES.items():
+        lo, hi = ranges[q]
+        scale = max(abs(lo), abs(hi), floor)
+        v = float(row[q])
+        beyond = max(lo - v, v - hi, 0.0) / scale if not math.isnan(v) else math.inf
+        if beyond > tolerance:
+            out[q] = beyond
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("new", type=Path, help="the sweep.csv to check")
@@ -74,9 +106,14 @@ def main(argv=None) -> int:
         "--tolerance", type=float, default=0.01, help="allowed deviation (default 0.01)"
     )
     ap.add_argument("--show", type=int, default=5, help="worst points to list per class")
+    ap.add_argument(
+        "--spread", type=Path, help="judge the hopping points by this start_spread.py output"
+    )
     args = ap.parse_args(argv)
     try:
-        classes = compare(read_points(args.new), read_points(args.reference))
+        new = read_points(args.new)
+        classes = compare(new, read_points(args.reference))
+        ranges = read_spread(args.spread) if args.spread else None
     except (OSError, KeyError, ValueError) as exc:
         print(f"compare_sweep: {exc}", file=sys.stderr)
         return 2
@@ -92,6 +129,20 @@ def main(argv=None) -> int:
             others = ", ".join(f"{k} {v:.2%}" for k, v in devs.items() if k != q)
             print(f"  {key[0]:g} N, {key[1]:g} kg, {key[2]:g} rad/s: {q} {dev:.3%} ({others})")
         failed |= cls == "resting" and bool(beyond)
+    if ranges is not None:
+        judged = [key for *_, key, _ in classes["hopping"] if key in ranges]
+        outside = {}
+        for key in judged:
+            off = outside_spread(new[key], ranges[key], args.tolerance)
+            if off:
+                outside[key] = off
+        print(
+            f"hopping feed against the start spread of {args.spread}: {len(judged)} points, "
+            f"{len(judged) - len(outside)} within it, {len(outside)} outside"
+        )
+        for key, off in list(outside.items())[: args.show]:
+            said = ", ".join(f"{q} {v:.2%} beyond" for q, v in off.items())
+            print(f"  {key[0]:g} N, {key[1]:g} kg, {key[2]:g} rad/s: {said}")
     print(
         "regular (resting-feed) points "
         + ("DIFFER beyond" if failed else "all within")

@@ -288,10 +288,13 @@ def run_steady(
     tolerance: float = 0.005,
     record_every_s: float = 1e-4,
     periodic_start: bool = True,
+    start_offset_m: float = 0.0,
 ) -> dict:
     """One steady-state run (pre-synchronised start, then with ``periodic_start`` the free
     transient shot off: :func:`settle_from_start`); returns the measured
-    operating point (:func:`operating_point` and :data:`RUN_FIELDS`)."""
+    operating point (:func:`operating_point` and :data:`RUN_FIELDS`). ``start_offset_m`` moves the
+    first particle's start by that much along and across the trough: starts a few nm apart show
+    how far a chaotic point's result depends on its start (benchmarks/start_spread.py)."""
     for name, v, lo in (
         ("omega_ss", omega_ss, 1.0),
         ("settle", settle_max_s, 0.0),
@@ -300,12 +303,18 @@ def run_steady(
     ):
         if not math.isfinite(v) or v < lo:
             raise ConfigError(f"{name} = {v!r} is not allowed; allowed: a finite value >= {lo:g}")
+    if not math.isfinite(start_offset_m) or abs(start_offset_m) > 1e-6:
+        raise ConfigError(
+            f"start offset {start_offset_m!r} m is not allowed; allowed: |offset| <= 1e-6 m"
+        )
     if not 0.0 < breakdown_slip < 1.0:
         raise ConfigError(
             f"breakdown slip {breakdown_slip!r} is not allowed; allowed: 0 < s_k < 1"
         )
     wall0 = time.perf_counter()
     sim = presynchronised(values, omega_ss, breakdown_slip)
+    sim.state[L.XI] += start_offset_m
+    sim.state[L.ETA] += start_offset_m
     settled = settle_from_start(
         sim, periodic_start, settle_max_s, block_s, tolerance, record_every_s
     )
