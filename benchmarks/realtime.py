@@ -183,6 +183,13 @@ def main(argv=None) -> int:
             node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
             if not client.spin_until(lambda: "t" in latest, 120.0):
                 raise SystemExit("realtime: no /clock within 120 s")
+            # fast-forwarding, the estimates' stretch passes within 2 s of wall time after the
+            # setpoint: a probe that has not met the analysis by then misses all of it
+            estimate_topics = ("analysis/vibration", "analysis/transport_velocity")
+            if not client.spin_until(
+                lambda: all(node.count_publishers(n) for n in estimate_topics), 60.0
+            ):
+                raise SystemExit("realtime: analysis_node's estimates not seen within 60 s")
             if args.real_time_factor is not None:
                 result = client.set_parameter(
                     "sim_node", "real_time_factor", float(args.real_time_factor)
@@ -257,6 +264,9 @@ def main(argv=None) -> int:
         "presynchronised": args.presynchronised,
         "estimates_after_s": [SETTLED_S, SETTLED_S + ESTIMATES_S],
         "motor_supply_losses": int(last.get("motor_supply_losses", -1)),
+        # fast-forwarding, the sim waits for a drive that falls behind (runner/drive_lead.py)
+        "sim_drive_waits": int(last.get("drive_waits", -1)),
+        "sim_drive_wait_s": float(last.get("drive_wait_s", "nan")),
         "vibration_estimates": len(vibration),
         "frequency_hz": spread(vibration[:, 0], 4),
         "amplitude_m": spread(vibration[:, 1], 8),
@@ -296,7 +306,9 @@ def main(argv=None) -> int:
         )
         print(
             f"camera record restarts in the window: {r['camera_record_restarts']}; motor supply "
-            f"losses {r['motor_supply_losses']}; estimates {r['estimates_after_s']} s after the "
+            f"losses {r['motor_supply_losses']} (the sim waited for the drive "
+            f"{r['sim_drive_waits']} times, {r['sim_drive_wait_s']:.3f} s); estimates "
+            f"{r['estimates_after_s']} s after the "
             f"setpoint (median, std): frequency "
             f"{r['frequency_hz']}, amplitude {r['amplitude_m']}, direction {r['direction_deg']}, "
             f"transport velocity {r['transport_velocity_m_s']}"

@@ -29,6 +29,7 @@ from conveyor_twin.errors import ConfigError, DivergenceError
 from conveyor_twin.params.drive import DRIVE_PARAMS
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation, static_sag
+from conveyor_twin.runner.drive_lead import DriveLead
 from conveyor_twin.runner.pacing import Pacer, SamplingPlan
 from conveyor_twin.watchdog.supply import SupplyState, SupplyWatchdog
 
@@ -90,6 +91,9 @@ class TwinRunner:
         self.on_info: Callable[[str], None] = lambda text: None
         #: called with what powers the motors whenever that changes (the supply watchdog's verdict)
         self.on_supply_change: Callable[[SupplyState, float], None] = lambda state, timeout_s: None
+        #: called before the worker waits for the drive (runner/drive_lead.py): what it holds
+        #: must go out, or the drive never hears the time it is to answer
+        self.on_drive_wait: Callable[[], None] = lambda: None
         self.paused = False
         self.diverged_at: float | None = None
         #: simulated seconds integrated since start (never goes back; the achieved-factor count)
@@ -106,6 +110,7 @@ class TwinRunner:
         )
         self.supply = SupplyWatchdog(values["supply_timeout_s"], initial)
         self.supply_state = self.supply.state(self.sim.time_s)
+        self.drive_lead = DriveLead(values["supply_timeout_s"])
 
     # --- state ------------------------------------------------------------------------------
     def start_state(self) -> None:
@@ -126,6 +131,9 @@ class TwinRunner:
         """The drive's synchronous and break-down speed (rad/s), stamped with simulation time
         ``stamp_s``: judged by the supply watchdog at the next chunk."""
         self._supply_in.append((float(stamp_s), float(omega_ss), float(omega_ut)))
+        # one stamped ahead of the sim (sent before a reset) is no sign of a drive keeping up
+        if stamp_s <= self.sim.time_s + 1e-6:
+            self.drive_lead.heard(float(stamp_s), time.monotonic())
 
     def ask(
         self, run: Callable[[], Reply], wait: bool = True, timeout_s: float = REQUEST_TIMEOUT_S
@@ -133,6 +141,7 @@ class TwinRunner:
         """Run ``run`` on the worker between chunks; its (success, message), or a time-out."""
         request = _Request(run, threading.Event())
         self._requests.put(request)
+        self.drive_lead.wake()
         if not wait:
             return True, ""
         if not request.done.wait(timeout_s):
@@ -188,6 +197,7 @@ class TwinRunner:
         self.start_state()
         self._supply_in.clear()
         self.supply.restart(self.sim.time_s)
+        self.drive_lead.restart(self.sim.time_s, time.monotonic())
         self._apply_supplies()
         cleared = self.diverged_at is not None
         self.diverged_at = None
@@ -293,6 +303,12 @@ class TwinRunner:
             if delay > 0.0:
                 self._serve(delay)  # a request (pause, reset, new factor) ends the wait early
                 continue
+            if self.drive is None and self.drive_lead.hold(
+                self.sim.time_s + self.plan.chunk_s,
+                self.pacer.real_time_factor,
+                self.on_drive_wait,
+            ):
+                continue
             started = time.monotonic()
             record = self.chunk()
             if record is not None:
@@ -302,6 +318,7 @@ class TwinRunner:
     def wake(self) -> None:
         """End an idle worker's wait (after setting its ``stopping`` event)."""
         self._requests.put(_Request(lambda: (True, ""), threading.Event()))
+        self.drive_lead.wake()
 
     def _serve(self, wait_s: float) -> None:
         """Run the queued requests; wait up to ``wait_s`` for the first one."""
@@ -389,6 +406,8 @@ class TwinRunner:
             ("motor_supply", self.supply_state.source),
             ("motor_supply_age_s", f"{self.supply_state.age_s:.3f}"),
             ("motor_supply_losses", str(self.supply.losses)),
+            ("drive_waits", str(self.drive_lead.waits)),
+            ("drive_wait_s", f"{self.drive_lead.waited_s:.3f}"),
         ]
 
     def health(
