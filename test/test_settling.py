@@ -8,7 +8,7 @@ import pytest
 
 from conveyor_twin.physics.settling import MAX_RATIO, Settling, SteadyDetector
 from conveyor_twin.physics.simulation import presynchronised
-from conveyor_twin.physics.steady import settle
+from conveyor_twin.physics.steady import run_steady, settle
 
 LIMIT = 1.0e-3
 
@@ -96,3 +96,33 @@ def test_a_settling_time_that_is_not_whole_blocks_ends_on_it_without_a_sliver_of
     sim = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
     assert not settle(sim, 1.02, tolerance=1e-12)
     assert sim.time_s == pytest.approx(1.02, abs=1e-9)
+
+
+def _block_lengths(feed_mass_kg, speed_rad_s, seconds):
+    sim = presynchronised({"feed_mass_kg": feed_mass_kg}, speed_rad_s, 0.1)
+    lengths = []
+    advance = sim.advance
+
+    def recorded(length, every):
+        lengths.append(round(length, 9))
+        return advance(length, every)
+
+    sim.advance = recorded
+    assert not settle(sim, seconds, tolerance=1e-12)  # never steady: every block taken
+    return lengths
+
+
+def test_a_resting_feed_settles_in_half_blocks_after_its_first_and_a_hopping_one_in_whole_ones():
+    # throw number 0.29 in the first block at 4 kg / 150 rad/s, 5.1 at 1 kg / 163 rad/s
+    assert _block_lengths(4.0, 150.0, 2.0) == [0.5] + [0.25] * 6
+    assert _block_lengths(1.0, 163.0, 2.0) == [0.5] * 4
+
+
+def test_a_resting_feed_settled_in_half_blocks_measures_what_a_10_s_settle_does():
+    values = {"feed_mass_kg": 4.0}
+    quick = run_steady(values, 150.0)
+    slow = run_steady(values, 150.0, settle_max_s=10.0, tolerance=1e-12)
+    assert quick["settled"]  # 2.17 s: the periodic start's 0.42 s, one block and five halves
+    assert not slow["settled"] and slow["settle_time_s"] == pytest.approx(10.0, abs=1e-3)
+    for name in ("trough_amplitude_m", "tau_amplitude_m", "transport_velocity_m_s"):
+        assert quick[name] == pytest.approx(slow[name], rel=2e-3), name

@@ -82,6 +82,11 @@ class Window:
         )
 
 
+#: a feed whose first block shows a throw number below this rests on the trough throughout with a
+#: margin (a vibration still 10 % short of its steady amplitude keeps it below 1)
+RESTING_THROW = 0.9
+
+
 def settle(
     sim: Simulation,
     settle_max_s: float = 60.0,
@@ -91,13 +96,30 @@ def settle(
 ) -> bool:
     """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
     passed (False). Works from any state: a fresh start or the end of a previous operating
-    point."""
+    point.
+
+    Blocks are ``block_s`` long, and half that when the first block shows a feed resting on the
+    trough (throw number below :data:`RESTING_THROW`): the machine then approaches its steady
+    state as a damped linear system does, smoothly, and the detector starts afresh on the shorter
+    blocks (a sequence of one block length is what its extrapolation assumes). A feed that can
+    leave the trough keeps the long blocks: short ones stop a hopping feed at a passing lull
+    (0.3 kg at 165 rad/s stopped at 2.5 s with a velocity 19.7 % from its late mean)."""
     detector = SteadyDetector(tolerance)
     end = sim.time_s + settle_max_s
+    length_now, first = block_s, True
     # a remainder shorter than half a block joins the last block: a sliver holds no period
     while (left := end - sim.time_s) >= max(record_every_s, sim.dt):
-        length = left if left < 1.5 * block_s else block_s
-        if detector.add(Window.of(sim.advance(length, record_every_s))):
+        length = left if left < 1.5 * length_now else length_now
+        window = Window.of(sim.advance(length, record_every_s))
+        if first:
+            first = False
+            throw = engineering.throw_number(
+                window.trough.z_amplitude_m, window.speed_rad_s, float(sim.p[L.P_G])
+            )
+            if throw < RESTING_THROW:
+                length_now = 0.5 * block_s
+                continue
+        if detector.add(window):
             return True
     return False
 

@@ -4,7 +4,8 @@ No ROS: the drive steps with simulation time after every chunk (as drive_node's 
 do) and the camera is fed the samples sim_node would publish. Phase results are measured the way
 ``conveyor-twin steady`` measures (``physics.steady.Window``: whole periods, the same transport
 velocity), so a phase and a steady state at the same point agree. Waits are judged on 0.5 s
-blocks, the blocks ``steady`` settles in. Over 350 lines because the run loop and its
+blocks, the blocks ``steady`` settles a hopping feed in (a resting one in halves, after the
+first: ``physics.steady.settle``). Over 350 lines because the run loop and its
 bookkeeping (events, waits, phases, series and camera estimates) share the loop's state.
 """
 
