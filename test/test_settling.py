@@ -6,7 +6,13 @@ from types import SimpleNamespace
 
 import pytest
 
-from conveyor_twin.physics.settling import MAX_RATIO, Settling, SteadyDetector
+from conveyor_twin.physics.settling import (
+    MAX_RATIO,
+    RESTING_THROW,
+    BlockLengths,
+    Settling,
+    SteadyDetector,
+)
 from conveyor_twin.physics.simulation import presynchronised
 from conveyor_twin.physics.steady import run_steady, settle
 
@@ -126,3 +132,15 @@ def test_a_resting_feed_settled_in_half_blocks_measures_what_a_10_s_settle_does(
     assert not slow["settled"] and slow["settle_time_s"] == pytest.approx(10.0, abs=1e-3)
     for name in ("trough_amplitude_m", "tau_amplitude_m", "transport_velocity_m_s"):
         assert quick[name] == pytest.approx(slow[name], rel=2e-3), name
+
+
+def test_half_blocks_while_the_first_block_rests_and_whole_ones_for_good_once_the_feed_hops():
+    resting, hopping = RESTING_THROW - 0.01, RESTING_THROW
+    blocks = BlockLengths(0.5)
+    assert blocks.after(resting) and blocks.length_s == 0.25  # the detector starts afresh
+    assert not blocks.after(resting) and blocks.length_s == 0.25
+    assert blocks.after(hopping) and blocks.length_s == 0.5  # afresh again, on whole blocks
+    assert not blocks.after(resting) and blocks.length_s == 0.5  # never back
+    blocks = BlockLengths(0.5)
+    assert not blocks.after(hopping) and blocks.length_s == 0.5  # the first block counts
+    assert not blocks.after(resting) and blocks.length_s == 0.5

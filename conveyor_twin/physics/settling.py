@@ -17,6 +17,10 @@ if TYPE_CHECKING:  # the blocks' measurements; steady.py imports this module
     from conveyor_twin.physics.steady import Window
 
 
+#: a feed whose block shows a throw number below this rests on the trough with a margin (a
+#: vibration still 10 % short of its steady amplitude keeps it below 1)
+RESTING_THROW = 0.9
+
 #: the largest block-to-block ratio believed: a slower approach counts as one whose change still to
 #: come is 19 times its last
 MAX_RATIO = 0.95
@@ -71,3 +75,34 @@ class SteadyDetector:
         )
         self.steady_blocks = self.steady_blocks + 1 if ok else 0
         return self.steady_blocks >= 2
+
+
+class BlockLengths:
+    """How long the settling blocks are: ``block_s``, and half that while the feed rests.
+
+    A resting feed (throw number below :data:`RESTING_THROW` in the first block) approaches its
+    steady state as a damped linear system does, smoothly, and half blocks show it steady sooner.
+    A hopping feed needs the long ones: half blocks for every point stopped one at a passing lull
+    (0.3 kg at 165 rad/s at 2.5 s, velocity 19.7 % off its late mean). A feed that starts to hop
+    while on half blocks (the eliminator's end stop can hold a vibration back at first) takes the
+    long blocks from then on. Each change of length starts the detector afresh: its extrapolation
+    assumes one block length.
+    """
+
+    def __init__(self, block_s: float):
+        self.block_s = block_s
+        self.length_s = block_s
+        self._first = True
+
+    def after(self, throw_number: float) -> bool:
+        """Take the throw number of the block just run; True if the length changes (the detector
+        starts afresh, without this block)."""
+        resting = throw_number < RESTING_THROW
+        first, self._first = self._first, False
+        if first and resting:
+            self.length_s = 0.5 * self.block_s
+            return True
+        if self.length_s < self.block_s and not resting:
+            self.length_s = self.block_s
+            return True
+        return False

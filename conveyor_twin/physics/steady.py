@@ -17,7 +17,7 @@ from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.harmonics import Vibration, harmonic, motion_ellipse, whole_periods
 from conveyor_twin.physics.periodic_start import shoot_periodic
-from conveyor_twin.physics.settling import SteadyDetector
+from conveyor_twin.physics.settling import BlockLengths, SteadyDetector
 from conveyor_twin.physics.simulation import Record, Simulation, presynchronised
 
 
@@ -82,11 +82,6 @@ class Window:
         )
 
 
-#: a feed whose first block shows a throw number below this rests on the trough throughout with a
-#: margin (a vibration still 10 % short of its steady amplitude keeps it below 1)
-RESTING_THROW = 0.9
-
-
 def settle(
     sim: Simulation,
     settle_max_s: float = 60.0,
@@ -96,30 +91,18 @@ def settle(
 ) -> bool:
     """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
     passed (False). Works from any state: a fresh start or the end of a previous operating
-    point.
-
-    Blocks are ``block_s`` long, and half that when the first block shows a feed resting on the
-    trough (throw number below :data:`RESTING_THROW`): the machine then approaches its steady
-    state as a damped linear system does, smoothly, and the detector starts afresh on the shorter
-    blocks (a sequence of one block length is what its extrapolation assumes). A feed that can
-    leave the trough keeps the long blocks: short ones stop a hopping feed at a passing lull
-    (0.3 kg at 165 rad/s stopped at 2.5 s with a velocity 19.7 % from its late mean)."""
-    detector = SteadyDetector(tolerance)
+    point. The blocks are ``block_s`` long, half that while the feed rests on the trough
+    (``settling.BlockLengths``)."""
+    detector, blocks = SteadyDetector(tolerance), BlockLengths(block_s)
+    gravity = float(sim.p[L.P_G])
     end = sim.time_s + settle_max_s
-    length_now, first = block_s, True
     # a remainder shorter than half a block joins the last block: a sliver holds no period
     while (left := end - sim.time_s) >= max(record_every_s, sim.dt):
-        length = left if left < 1.5 * length_now else length_now
-        window = Window.of(sim.advance(length, record_every_s))
-        if first:
-            first = False
-            throw = engineering.throw_number(
-                window.trough.z_amplitude_m, window.speed_rad_s, float(sim.p[L.P_G])
-            )
-            if throw < RESTING_THROW:
-                length_now = 0.5 * block_s
-                continue
-        if detector.add(window):
+        length = left if left < 1.5 * blocks.length_s else blocks.length_s
+        w = Window.of(sim.advance(length, record_every_s))
+        if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
+            detector = SteadyDetector(tolerance)  # one block length per sequence
+        elif detector.add(w):
             return True
     return False
 
