@@ -4,6 +4,7 @@ loop."""
 import math
 import re
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -240,3 +241,23 @@ def test_throw_number_is_the_vertical_acceleration_over_g():
 
     # 2 mm vertical at 162 rad/s: 52.5 m/s^2, 5.35 g: the feed flies (the README's high throw)
     assert throw_number(2e-3, 162.0, 9.81) == pytest.approx(5.35, abs=0.01)
+
+
+def test_a_runner_started_paused_holds_t_0_until_resumed():
+    r = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0, start_paused=True)
+    stopping = threading.Event()
+    worker = threading.Thread(target=r.work, args=(stopping,))
+    worker.start()
+    try:
+        assert r.ask(lambda: (True, ""))[0]  # the worker serves requests (its physics ready)
+        assert r.paused and r.time_s == 0.0
+        assert r.ask(r.resume) == (True, "resumed at t = 0.000000 s")
+        deadline = time.monotonic() + 30.0
+        while r.time_s < 0.1:
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+    finally:
+        stopping.set()
+        r.wake()
+        worker.join(10.0)
+    assert not worker.is_alive()

@@ -86,6 +86,10 @@ def test_live_phases_agree_with_the_headless_run_of_the_same_file(ros_env, tmp_p
                 )
             },
         )
+        # the sim starts paused until the player hears it: every sample of the phase is there
+        # (a player that met the twin late had measured from 2.1 s on, 1.5 % off)
+        phase = next(p for p in LIVE["phases"] if p["name"] == name)
+        assert a["samples"] == round((phase["to_s"] - phase["from_s"]) * 200)  # joint_states
         assert a["synchronised"] and b["synchronised"]
         assert a["drive_output_hz"] == pytest.approx(b["drive_output_hz"], rel=1e-9)
         # Before the step both integrate the same start with the same supply: only the sampling

@@ -142,6 +142,8 @@ def prepare_scenario(path: str | None, params: str | None, namespace: str = "") 
     for key in ("initial_synchronous_speed_rad_s", "feed_mass_kg", "excitation_n"):
         sim[key] = values["sim_node"][key]
     sections["drive_node"]["initial_frequency_hz"] = values["drive_node"]["initial_frequency_hz"]
+    # the player resumes it once it hears the twin: a phase from t = 0 then has all its samples
+    sim["start_paused"] = True
     remove_stale_staging()
     directory = tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}_")
     overlay = Path(directory) / "scenario_params.yaml"

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import threading
+import time
 from typing import Any, Callable
 
 import numpy as np
@@ -27,6 +28,9 @@ from conveyor_twin.runner.scenario import Scenario
 
 #: how often a continuous loading sets the feed mass, simulated s
 FEED_RATE_PERIOD_S = 0.1
+#: wall seconds the player waits, once it hears every stream it measures, before it resumes the
+#: sim: the sim publishes a stream only to readers it has met, and it meets them a moment later
+MATCH_MARGIN_S = 0.5
 #: the event actions that set the sim_node parameter of their name
 SIM_PARAMETER_ACTIONS = ("excitation_n", "eliminator_stop_enabled", "feed_mass_kg")
 
@@ -141,15 +145,17 @@ class ScenarioPlayer:
             self.clock_s = m.clock.sec + m.clock.nanosec * 1e-9
 
         # a namespaced twin keeps its own clock (/NS/clock)
-        node.create_subscription(Clock, I.clock_topic(self.client.namespace), on_clock, 100)
+        clock = node.create_subscription(
+            Clock, I.clock_topic(self.client.namespace), on_clock, 100
+        )
         # joint_states is reliable (all six coordinates and speeds); feed/particles best effort
-        node.create_subscription(
+        joints = node.create_subscription(
             JointState,
             "joint_states",
             lambda m: store("joints", stamp(m.header), (list(m.position), list(m.velocity))),
             1000,
         )
-        node.create_subscription(
+        feed = node.create_subscription(
             PoseArray,
             "feed/particles",
             lambda m: store(
@@ -157,7 +163,7 @@ class ScenarioPlayer:
             ),
             sensor,
         )
-        node.create_subscription(
+        drive = node.create_subscription(
             Float64,
             "drive/output_frequency",
             lambda m: (
@@ -165,6 +171,28 @@ class ScenarioPlayer:
             ),
             100,
         )
+        self._measured = (clock, joints, feed, drive)
+
+    def _start(self, spin_once: Callable[[], None], stopping: threading.Event) -> None:
+        """Resume the sim (``up --scenario`` starts it paused at t = 0) once every stream the
+        phases are measured from has a publisher here, so that no phase misses its first
+        samples (a phase from 1 s had missed up to 1.2 s of them while the player met the twin)."""
+        deadline = time.monotonic() + self.client.timeout_s
+        while not stopping.is_set() and not all(s.get_publisher_count() for s in self._measured):
+            if time.monotonic() > deadline:
+                self.report(
+                    "not every measured stream (/clock, joint_states, feed/particles, "
+                    f"drive/output_frequency) was heard within {self.client.timeout_s:g} s; "
+                    "resuming the sim anyway"
+                )
+                break
+            spin_once()
+        until = time.monotonic() + MATCH_MARGIN_S
+        while not stopping.is_set() and time.monotonic() < until:
+            spin_once()
+        reply = self.client.trigger("sim/resume")
+        if not reply.success:
+            self.report(f"sim/resume refused: {reply.message}")
 
     # --- events ---------------------------------------------------------------------------------
     def _apply(self, event) -> None:
@@ -227,6 +255,7 @@ class ScenarioPlayer:
     def play(self, spin_once: Callable[[], None], stopping: threading.Event) -> list[dict]:
         """Fire the events and measure the phases as /clock passes them; the phase results."""
         sc = self.scenario
+        self._start(spin_once, stopping)
         self._ramp = None
         self._feed_kg = self.sim.feed_mass_kg
         events = list(sc.events)

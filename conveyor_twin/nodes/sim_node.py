@@ -111,6 +111,7 @@ class SimNode(Node):
             f"({sim.n_rest} where the feed rests), chunks of {plan.chunk_s:g} s, real-time "
             f"factor {runner.pacer.real_time_factor:g}, feed {sim.feed_mass_kg:g} kg, "
             f"{sim.values['excitation_n']} N; {start}"
+            + ("; paused until sim/resume" if runner.paused else "")
         )
         self._worker = threading.Thread(target=self._work, name="sim_worker", daemon=True)
         self._worker.start()

@@ -109,6 +109,12 @@ NODE_PARAMS = (
         1000.0,
     ),
     P(
+        "start_paused",
+        False,
+        "start paused at t = 0 until sim/resume (how `up --scenario` lets its player meet the "
+        "twin before simulation time runs)",
+    ),
+    P(
         "supply_timeout_s",
         0.5,
         "simulation time after the stamp of the drive's last drive/motor_supply beyond which the "

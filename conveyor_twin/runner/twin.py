@@ -94,7 +94,7 @@ class TwinRunner:
         #: called before the worker waits for the drive (runner/drive_lead.py): what it holds
         #: must go out, or the drive never hears the time it is to answer
         self.on_drive_wait: Callable[[], None] = lambda: None
-        self.paused = False
+        self.paused = bool(values["start_paused"])
         self.diverged_at: float | None = None
         #: simulated seconds integrated since start (never goes back; the achieved-factor count)
         self.integrated_s = 0.0
