@@ -65,6 +65,7 @@ sim_node:
     batch_period_s: 0.1  # simulated time per batched/samples message (the twin's own nodes read it); fast-forwarding also the stretch every topic is published in at once, /clock once at its end
     diagnostics_period_s: 1.0  # wall-clock period of /diagnostics
     initial_synchronous_speed_rad_s: 0.0  # synchronous speed until the drive sends one (0 = motors unpowered)
+    start_paused: false  # start paused at t = 0 until sim/resume (up --scenario sets it: its player resumes the sim once it hears it)
     supply_timeout_s: 0.5  # motors unpowered when the drive's last motor supply is older than this (simulation time)
 drive_node:
   ros__parameters:
