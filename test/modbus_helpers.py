@@ -7,6 +7,8 @@ import time
 
 from pyModbusTCP.client import ModbusClient
 
+from polling import wait_until  # noqa: F401 - the Modbus tests take it from here
+
 from conveyor_twin.drive import modbus_map as M
 
 ILLEGAL_ADDRESS, ILLEGAL_VALUE = 2, 3
@@ -55,13 +57,6 @@ def wait_listening(port: int, timeout_s: float = 60.0, alive=lambda: True) -> Mo
         assert time.monotonic() < deadline, f"no Modbus server on port {port} after {timeout_s} s"
         time.sleep(0.2)
     return c
-
-
-def wait_until(condition, what: str, timeout_s: float = 30.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.02)
 
 
 def status(c: ModbusClient) -> M.Status:

@@ -5,6 +5,7 @@ import threading
 import time
 
 import pytest
+from polling import wait_until
 
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -38,13 +39,6 @@ def test_a_reset_before_the_drive_has_spoken_waits_for_nothing():
     assert lead.wait_s(5.0, 0.0, now_wall_s=100.0) == 0.0
 
 
-def _until(condition, timeout_s=20.0):
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.002)
-
-
 def test_fast_forwarding_the_worker_keeps_the_lead_of_a_slow_drive_and_runs_on_when_it_dies():
     r = TwinRunner({**SHIPPED, "real_time_factor": 0.0, "initial_synchronous_speed_rad_s": 160.0})
     chunk, lead = r.plan.chunk_s, r.drive_lead.lead_s
@@ -58,7 +52,7 @@ def test_fast_forwarding_the_worker_keeps_the_lead_of_a_slow_drive_and_runs_on_w
     try:
         assert ready.wait(60.0)
         r.set_supply(160.0, 144.0, r.time_s)  # the drive speaks at t = 0
-        _until(lambda: r.drive_lead.waits == 1)
+        wait_until(lambda: r.drive_lead.waits == 1, "the first hold")
         # it stops at the last chunk that ends within the lead of the supply, not 1e-9 s later
         assert lead - chunk < r.time_s <= lead + 1e-9
         assert flushed and flushed[0] == pytest.approx(r.time_s, abs=1e-12)
@@ -66,11 +60,11 @@ def test_fast_forwarding_the_worker_keeps_the_lead_of_a_slow_drive_and_runs_on_w
         assert r.time_s <= lead + 1e-9 and r.supply_state.source == "drive"
         stamp = r.time_s
         r.set_supply(160.0, 144.0, stamp)  # the drive catches up: as far again, no further
-        _until(lambda: r.drive_lead.waits == 2)
+        wait_until(lambda: r.drive_lead.waits == 2, "the second hold")
         held_at, heard_at = r.time_s, time.monotonic()
         assert stamp + lead - chunk < held_at <= stamp + lead + 1e-9
         # the drive says no more: after the timeout of wall time the sim runs on, unpowered
-        _until(lambda: r.supply_state.source == "none")
+        wait_until(lambda: r.supply_state.source == "none", "the supply to lapse")
         assert time.monotonic() - heard_at > 0.4
         assert r.supply.losses == 1 and r.drive_lead.waits == 2
         assert r.drive_lead.waited_s > 0.4

@@ -4,10 +4,10 @@ loop."""
 import math
 import re
 import threading
-import time
 
 import numpy as np
 import pytest
+from polling import wait_until
 
 from conveyor_twin.analysis.pipeline import AnalysisConfig, AnalysisPipeline
 from conveyor_twin.drive.vfd import Vfd
@@ -252,10 +252,7 @@ def test_a_runner_started_paused_holds_t_0_until_resumed():
         assert r.ask(lambda: (True, ""))[0]  # the worker serves requests (its physics ready)
         assert r.paused and r.time_s == 0.0
         assert r.ask(r.resume) == (True, "resumed at t = 0.000000 s")
-        deadline = time.monotonic() + 30.0
-        while r.time_s < 0.1:
-            assert time.monotonic() < deadline
-            time.sleep(0.01)
+        wait_until(lambda: r.time_s >= 0.1, "simulation time to run after resume")
     finally:
         stopping.set()
         r.wake()
