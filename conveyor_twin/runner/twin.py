@@ -94,7 +94,7 @@ class TwinRunner:
         #: called before the worker waits for the drive (runner/drive_lead.py): what it holds
         #: must go out, or the drive never hears the time it is to answer
         self.on_drive_wait: Callable[[], None] = lambda: None
-        self.paused = bool(values["start_paused"])
+        self.paused = values["start_paused"]
         self.diverged_at: float | None = None
         #: simulated seconds integrated since start (never goes back; the achieved-factor count)
         self.integrated_s = 0.0
@@ -317,8 +317,7 @@ class TwinRunner:
 
     def wake(self) -> None:
         """End an idle worker's wait (after setting its ``stopping`` event)."""
-        self._requests.put(_Request(lambda: (True, ""), threading.Event()))
-        self.drive_lead.wake()
+        self.ask(lambda: (True, ""), wait=False)
 
     def _serve(self, wait_s: float) -> None:
         """Run the queued requests; wait up to ``wait_s`` for the first one."""
