@@ -17,8 +17,11 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
   be exact free flight), and the same share per column. Judged from positions only, without the
   margin ``feed_stays_free`` adds, so it is an upper bound of the exact-flight steps.
 
-A step then costs about machine + trig_surface + rest_check + (1 - resting) heights +
-contact (rates + feed_substeps) + resting (the resting parts), contact = 1 - flight - resting.
+A step then costs about machine + trig_surface + (1 - flight) rest_check + contact (heights +
+rates + feed_substeps) + resting (the resting parts), contact = 1 - flight - resting: the rest
+test is skipped after a flying step. A flying step takes the free-flight tests and the flight
+itself, which are not timed (a few ns); its surface heights are formed only where its feed is near
+the trough (``feed_step.clear_of_trough_throughout``), and not counted either.
 ``substep_budget`` says what a real-time factor of --target-rtf leaves of that for the feed's
 sub-steps, with every other part as timed, and how much faster they would then have to be
 (null: the other parts alone exceed it).
@@ -193,9 +196,8 @@ def main(argv=None) -> int:
     step_ns = (
         parts["machine"]
         + parts["trig_surface"]
-        + (parts["rest_check"] if sim.n_rest < sim.n_sub else 0.0)
-        + (1.0 - resting) * parts["heights"]
-        + contact * (parts["rates"] + parts["feed_substeps"])
+        + (1.0 - flight["whole_feed"]) * (parts["rest_check"] if sim.n_rest < sim.n_sub else 0.0)
+        + contact * (parts["heights"] + parts["rates"] + parts["feed_substeps"])
         + resting * sum(resting_parts.values())
     )
     substeps_ns = contact * parts["feed_substeps"] + resting * resting_parts["feed_substeps"]

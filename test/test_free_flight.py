@@ -4,11 +4,18 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics import feed, workspace
-from conveyor_twin.physics.feed_step import feed_stays_free
+from conveyor_twin.physics import contact_resolution, feed, workspace
+from conveyor_twin.physics.feed_step import (
+    clear_of_trough_at_samples,
+    clear_of_trough_throughout,
+    feed_rests,
+    feed_stays_free,
+    free_flight,
+)
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.surface import surface_under_columns
 from conveyor_twin.physics.steady import Window
+from conveyor_twin.physics.surface_interpolation import hermite_table, interpolate_heights
 
 DT, N_SUB, G = 1e-5, 4, 9.81
 
@@ -126,3 +133,60 @@ def test_free_flight_check_refuses_a_resting_stack():
             s[L.X], s[L.Y], s[L.ALPHA], s[L.V_X], s[L.V_Y], s[L.V_ALPHA], sim.p, samples[j]
         )
     assert not feed_stays_free(sim.state[L.XI :].copy(), samples, DT, N_SUB, G)
+
+
+def _random_steps(n, seed):
+    """``n`` random machine steps near a contact: a trough surface (random heights and rates at
+    the step's ends, so accelerations up to ~100 g) under a feed whose bottom layer is from 1 nm
+    to 1 mm above it, the other layers 1 mm apart."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        surf0 = np.zeros((workspace.N_SURF, L.N_COLUMNS))
+        surf1 = np.zeros((workspace.N_SURF, L.N_COLUMNS))
+        surf0[workspace.SURF_ETA] = rng.uniform(-1e-3, 1e-3, L.N_COLUMNS)
+        surf0[workspace.SURF_ETA_D] = rng.uniform(-0.3, 0.3, L.N_COLUMNS)
+        surf1[workspace.SURF_ETA_D] = surf0[workspace.SURF_ETA_D] + rng.uniform(-1e-2, 1e-2)
+        surf1[workspace.SURF_ETA] = (
+            surf0[workspace.SURF_ETA]
+            + DT * 0.5 * (surf0[workspace.SURF_ETA_D] + surf1[workspace.SURF_ETA_D])
+            + rng.uniform(-1e-11, 1e-11, L.N_COLUMNS)
+        )
+        f = np.zeros(workspace.N_FEED)
+        for i in range(L.N_PARTICLES):
+            layer, k = divmod(i, L.N_COLUMNS)
+            lift = 10.0 ** rng.uniform(-9, -3) if layer == 0 else 1e-3 * layer
+            f[workspace.FEED_ETA + i] = surf0[workspace.SURF_ETA, k] + lift
+            f[workspace.FEED_ETA_D + i] = surf0[workspace.SURF_ETA_D, k] + rng.uniform(-0.3, 0.3)
+        yield f, surf0, surf1
+
+
+def _samples(surf0, surf1):
+    samples = np.zeros((2 * N_SUB + 1, workspace.N_SURF, L.N_COLUMNS))
+    interpolate_heights(surf0, surf1, hermite_table(DT, N_SUB), N_SUB, samples)
+    return samples
+
+
+def test_clearance_judged_at_the_step_ends_never_passes_a_step_the_samples_refuse():
+    quick = slow = 0
+    for f, surf0, surf1 in _random_steps(4000, seed=12):
+        at_samples = clear_of_trough_at_samples(f, _samples(surf0, surf1), DT, N_SUB, G)
+        throughout = clear_of_trough_throughout(f, surf0, surf1, DT, N_SUB, G)
+        assert at_samples or not throughout, (f[: L.N_COLUMNS], surf0, surf1)
+        quick += throughout
+        slow += at_samples
+    # not vacuous: of these steps near a contact the samples pass ~900, the end test ~420 of them
+    assert 0.3 * slow < quick < slow
+
+
+def test_a_feed_that_flew_through_a_step_does_not_rest_at_its_end():
+    """What lets the integrator skip the rest test after a free-flight step."""
+    sim = Simulation({"feed_mass_kg": 1.0})
+    rest = contact_resolution.rest_limits(sim.p)
+    flights = 0
+    for f, surf0, surf1 in _random_steps(4000, seed=13):
+        if not feed_stays_free(f, _samples(surf0, surf1), DT, N_SUB, G):
+            continue
+        flights += 1
+        free_flight(f, DT, G)
+        assert not feed_rests(f, surf1, rest)
+    assert flights > 500  # ~900 of the 4000

@@ -36,6 +36,9 @@ from conveyor_twin.physics.workspace import (
 #: the surface sample each RK4 stage of a feed sub-step is evaluated on: the samples are half a
 #: sub-step apart, stage r sits at c_r of the sub-step (RK4_NODES)
 _SAMPLE_OF_STAGE = tuple(int(2 * c) for c in RK4_NODES)
+#: what :func:`clear_of_trough_throughout` keeps above the samples' margin, m: far above the
+#: rounding of mm-sized heights (1e-19 m), far below a flying particle's clearance (um to mm)
+CLEARANCE_ROUNDING_M = 1e-9
 
 
 @kernel
@@ -108,45 +111,94 @@ def feed_rk4(W, samples, j0, fc, h):
 
 
 @kernel
-def feed_stays_free(f, samples, dt, n_sub, g):
-    """True if, moving freely (gravity only), no particle touches another or the trough during the
-    step: then free flight *is* the feed's motion over the step, and exact.
-
-    Particle on particle: both fall with g, the gap is linear in time, so its two ends decide.
-    Particle on trough: the gap (a parabola minus the surface's Hermite cubic) is checked at the
-    2 n_sub + 1 surface samples, with a margin ``dts^2 (g + |a_surface|)`` (dts = sample spacing)
-    that covers its curvature between samples and the offset of the RK4 stage states the sub-steps
-    would have evaluated the contacts at — so those would all have found zero force too.
-    """
+def particles_stay_apart(f, dt):
+    """True if, moving freely, no particle touches the one below it during the step: both fall
+    with g, so the gap is linear in time and its two ends decide."""
     top = N_PARTICLES - N_COLUMNS
-    free = True
+    apart = True
     for i in range(top):
         gap = f[FEED_ETA + N_COLUMNS + i] - f[FEED_ETA + i]
         end = gap + dt * (f[FEED_ETA_D + N_COLUMNS + i] - f[FEED_ETA_D + i])
-        free = free & (gap > 0.0) & (end > 0.0)
-    if not free:  # resting or colliding feed: decided without the surface
-        return False
+        apart = apart & (gap > 0.0) & (end > 0.0)
+    return apart
+
+
+@kernel
+def _flight_margin(eta0, v0, eta1, v1, dt, dts, g):
+    """``dts^2 (g + |a_surface|)``, the margin of :func:`clear_of_trough_at_samples` for the
+    surface's Hermite cubic from (eta0, v0) to (eta1, v1) over ``dt`` (samples ``dts`` apart),
+    and that largest |a_surface|: the cubic's acceleration is linear in time, so it is largest at
+    an end."""
+    rise = (eta1 - eta0) / dt
+    a0 = (6.0 * rise - 4.0 * v0 - 2.0 * v1) / dt
+    a1 = (-6.0 * rise + 2.0 * v0 + 4.0 * v1) / dt
+    a = max(abs(a0), abs(a1))
+    return dts * dts * (g + a), a
+
+
+@kernel
+def clear_of_trough_at_samples(f, samples, dt, n_sub, g):
+    """True if, moving freely, no particle of layer 0 touches the trough during the step: the gap
+    (a parabola minus the surface's Hermite cubic) is checked at the 2 n_sub + 1 surface samples,
+    with the margin of :func:`_flight_margin`, which covers its curvature between samples and the
+    offset of the RK4 stage states the sub-steps would have evaluated the contacts at — so those
+    would all have found zero force too."""
     n_times = 2 * n_sub + 1
-    dts = dt / (n_times - 1)
+    end = n_times - 1
+    dts = dt / end
     for k in range(N_COLUMNS):
-        # the Hermite cubic's acceleration is linear in time: its largest magnitude is at an end
-        end = n_times - 1
-        rise = (samples[end, SURF_ETA, k] - samples[0, SURF_ETA, k]) / dt
-        a0 = (
-            6.0 * rise - 4.0 * samples[0, SURF_ETA_D, k] - 2.0 * samples[end, SURF_ETA_D, k]
-        ) / dt
-        a1 = (
-            -6.0 * rise + 2.0 * samples[0, SURF_ETA_D, k] + 4.0 * samples[end, SURF_ETA_D, k]
-        ) / dt
-        margin = dts * dts * (g + max(abs(a0), abs(a1)))
+        margin, _ = _flight_margin(
+            samples[0, SURF_ETA, k],
+            samples[0, SURF_ETA_D, k],
+            samples[end, SURF_ETA, k],
+            samples[end, SURF_ETA_D, k],
+            dt,
+            dts,
+            g,
+        )
         eta0 = f[FEED_ETA + k]
         v0 = f[FEED_ETA_D + k]
+        free = True
         for j in range(n_times):
             t = j * dts
             free = free & (eta0 + t * (v0 - 0.5 * g * t) - samples[j, SURF_ETA, k] > margin)
         if not free:
             return False
     return True
+
+
+@kernel
+def clear_of_trough_throughout(f, surf0, surf1, dt, n_sub, g):
+    """True if layer 0 is so far above the trough that :func:`clear_of_trough_at_samples` is
+    sure to hold, judged from the surface arrays at the step's two ends only (no samples needed).
+
+    With |a_surface| <= a (:func:`_flight_margin`), the surface rises by at most
+    v_s t + a t^2 / 2 and the particle falls by at most -v t + g t^2 / 2 in a time t <= dt, so the
+    gap stays above gap_0 - dt max(v_s - v, 0) - (g + a) dt^2 / 2. If that exceeds the samples'
+    margin by :data:`CLEARANCE_ROUNDING_M`, every sample passes, rounding included: the decision,
+    and so the step, is the same as with the samples; a step this close to a contact is left to
+    them."""
+    dts = dt / (2 * n_sub)
+    clear = True
+    for k in range(N_COLUMNS):
+        v_s = surf0[SURF_ETA_D, k]
+        margin, a = _flight_margin(
+            surf0[SURF_ETA, k], v_s, surf1[SURF_ETA, k], surf1[SURF_ETA_D, k], dt, dts, g
+        )
+        v = f[FEED_ETA_D + k]
+        lowest = (
+            f[FEED_ETA + k] - surf0[SURF_ETA, k] - dt * max(v_s - v, 0.0) - 0.5 * (g + a) * dt * dt
+        )
+        clear = clear & (lowest > margin + CLEARANCE_ROUNDING_M)
+    return clear
+
+
+@kernel
+def feed_stays_free(f, samples, dt, n_sub, g):
+    """True if, moving freely (gravity only), no particle touches another or the trough during the
+    step (:func:`particles_stay_apart`, :func:`clear_of_trough_at_samples`): then free flight *is*
+    the feed's motion over the step, and exact."""
+    return particles_stay_apart(f, dt) and clear_of_trough_at_samples(f, samples, dt, n_sub, g)
 
 
 @kernel

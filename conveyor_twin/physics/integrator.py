@@ -12,6 +12,9 @@ Two schemes (``integrator`` parameter):
   RK4 weights, so the momentum the machine receives equals what the feed received, one step
   (1e-5 s) later. A step in which no contact can close moves the feed by its exact free flight
   instead (``exact_free_flight``): what the sub-steps would give, without their 16 evaluations.
+  Whether it can is judged from the surface at the step's two ends while the feed is well clear
+  of the trough, and from the surface's samples across the step near a contact; either way the
+  same steps fly.
   A step in which every contact rests takes fewer sub-steps where the contact period allows
   (``contact_steps_per_period``, contact_resolution.py).
 
@@ -37,7 +40,14 @@ from conveyor_twin.physics.feed import (
     feed_workspace,
     surface_from_trig,
 )
-from conveyor_twin.physics.feed_step import feed_rests, feed_rk4, feed_stays_free, free_flight
+from conveyor_twin.physics.feed_step import (
+    clear_of_trough_at_samples,
+    clear_of_trough_throughout,
+    feed_rests,
+    feed_rk4,
+    free_flight,
+    particles_stay_apart,
+)
 from conveyor_twin.physics.kernel import checked_kernel, kernel
 from conveyor_twin.physics.layout import (
     ALPHA,
@@ -152,7 +162,8 @@ def run_multirate(
     """``n_steps`` machine steps of ``dt``, each with ``n_sub`` particle sub-steps — ``n_rest``
     (<= ``n_sub``) where every contact rests at the step's start (:func:`feed_rests`, limits
     ``rest``) — or, with ``exact_flight``, in one exact free-flight step where no contact can be
-    active (see :func:`feed_stays_free`).
+    active (feed_step.py: :func:`particles_stay_apart`, then :func:`clear_of_trough_throughout`
+    or, near a contact, :func:`clear_of_trough_at_samples`).
 
     ``q_feed`` (length 3) is the feed reaction carried from step to step, ``trig_carry`` the
     cos/sin of the machine's angles (trig.carried_trig; NaN: none yet): integrator state.
@@ -176,6 +187,7 @@ def run_multirate(
     fc = feed_constants(p)
     g = p[P_G]
     age = 0
+    flew = False  # the last step was exact free flight (none yet in this chunk)
     for step in range(-1, n_steps):
         # The surface is evaluated at one place only, at the end of each step (step -1: the start
         # of the chunk): inlined copies of it could round differently, and a run split into chunks
@@ -201,16 +213,27 @@ def run_multirate(
         if step < 0:
             _copy_surface(surf1, surf0)
             continue
-        # a resting feed is not free, so it needs no free-flight check either
-        resting = n_rest < n_sub and feed_rests(f, surf0, rest)
+        # A feed that flew through the last step ends it clear of the trough by more than the
+        # flight margin, so it cannot rest now. A resting feed is not free, so it needs no
+        # free-flight check either.
+        resting = n_rest < n_sub and not flew and feed_rests(f, surf0, rest)
         n = n_rest if resting else n_sub
         table = table_rest if resting else table_sub
-        interpolate_heights(surf0, surf1, table, n, samples)
-        if exact_flight and not resting and feed_stays_free(f, samples, dt, n, g):
+        heights = False
+        flew = False
+        if exact_flight and not resting and particles_stay_apart(f, dt):
+            flew = clear_of_trough_throughout(f, surf0, surf1, dt, n, g)
+            if not flew:
+                interpolate_heights(surf0, surf1, table, n, samples)
+                heights = True
+                flew = clear_of_trough_at_samples(f, samples, dt, n, g)
+        if flew:
             free_flight(f, dt, g)
             for i in range(N_FEED_FORCE):
                 q_feed[i] = 0.0
         else:
+            if not heights:
+                interpolate_heights(surf0, surf1, table, n, samples)
             interpolate_rates(surf0, surf1, table, n, samples)
             for i in range(N_FEED):
                 W[W_Y + i] = f[i]
