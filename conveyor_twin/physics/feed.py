@@ -40,6 +40,7 @@ from conveyor_twin.physics.workspace import (
     FEED_ETA,
     FEED_ETA_D,
     FEED_XI_D,
+    LINE,
     N_BLOCK,
     N_W,
     PHANTOM_ETA,
@@ -198,8 +199,11 @@ def feed_acceleration(W, blk, acc, constants):
 @kernel
 def feed_workspace():
     """A work array W for the feed kernels: zeros, with the phantom layer of every stage block at
-    PHANTOM_ETA (workspace.py)."""
-    W = np.zeros(N_W)
+    PHANTOM_ETA, starting on a cache line (workspace.py)."""
+    # on a cache line (workspace.LINE): numba aligns its arrays to 32 bytes only
+    buf = np.zeros(N_W + LINE)
+    lead = (LINE - (buf.ctypes.data // buf.itemsize) % LINE) % LINE
+    W = buf[lead : lead + N_W]
     for r in range(RK4_STAGES):
         for k in range(N_COLUMNS):
             W[W_S + r * N_BLOCK + B_ETA + N_COLUMNS + N_PARTICLES + k] = PHANTOM_ETA

@@ -32,31 +32,48 @@ N_HERMITE = 4
 FEED_XI, FEED_ETA, FEED_XI_D, FEED_ETA_D = 0, N_PARTICLES, 2 * N_PARTICLES, 3 * N_PARTICLES
 N_FEED = 4 * N_PARTICLES
 
+# --- where the runs of W begin: every particle run (of a stage row, an acceleration block, the
+# forces) starts on a 64-byte cache line, and W itself does (feed.feed_workspace), so that the
+# particles' vector loads and stores do not straddle lines. Padded so (the layout alone: the same
+# arithmetic, the same bits), the multirate integrator ran 4-9 % faster at the working point and
+# 2-4 % with the feed resting (benchmarks/physics_pairs.py).
+#: doubles per cache line
+LINE = 8
+
+
+def lined_up(n: int) -> int:
+    """``n`` entries rounded up to whole cache lines."""
+    return -(-n // LINE) * LINE
+
+
 # --- a stage block: what the forces depend on, eta, eta_dot and xi_dot, with the trough surface
 # under each column put in front of the particles, so that what particle i rests on (the surface
 # for layer 0, else particle i - N_COLUMNS) is always N_COLUMNS entries before it: the contact loop
 # reads both sides of every contact at fixed offsets, without gathering them first. Behind the
 # particles a phantom layer far above the top one (PHANTOM_ETA, set once by feed.feed_workspace;
 # never in contact), so that the contact above every particle is read the same way too. No stage
-# needs xi (no force depends on it; its derivative is the stage's xi_dot).
+# needs xi (no force depends on it; its derivative is the stage's xi_dot). Each of the three rows
+# starts ROW_LEAD entries into its lines, so that its particles start on one.
 N_PADDED = N_COLUMNS + N_PARTICLES + N_COLUMNS
 #: eta of the phantom layer, m: the contacts of the top layer with it never close
 PHANTOM_ETA = 1e30
-B_ETA = 0  # eta: the surface under the 5 columns, then the particles
-B_ETA_D = B_ETA + N_PADDED  # eta_dot, likewise
-B_XI_D = B_ETA_D + N_PADDED  # xi_dot, likewise
-N_BLOCK = B_XI_D + N_PADDED
+ROW_LEAD = lined_up(N_COLUMNS) - N_COLUMNS
+N_ROW = lined_up(ROW_LEAD + N_PADDED)
+B_ETA = ROW_LEAD  # eta: the surface under the 5 columns, then the particles
+B_ETA_D = B_ETA + N_ROW  # eta_dot, likewise
+B_XI_D = B_ETA_D + N_ROW  # xi_dot, likewise
+N_BLOCK = 3 * N_ROW
 
 # --- an acceleration block: xi_ddot and eta_ddot of the 20 particles
-A_XI, A_ETA = 0, N_PARTICLES
-N_ACC = 2 * N_PARTICLES
+A_XI, A_ETA = 0, lined_up(N_PARTICLES)
+N_ACC = 2 * A_ETA
 
 # --- W: the feed state being advanced, the RK4 stage blocks and their accelerations, and the
 # normal and tangential force of each contact on its upper body (padded with zeros: nothing rests
 # on the top layer)
-N_FORCES = N_PARTICLES + N_COLUMNS
+N_FORCES = lined_up(N_PARTICLES + N_COLUMNS)
 W_Y = 0
-W_S = W_Y + N_FEED  # stage block r at W_S + r * N_BLOCK
+W_S = lined_up(W_Y + N_FEED)  # stage block r at W_S + r * N_BLOCK
 W_A = W_S + RK4_STAGES * N_BLOCK  # acceleration block r at W_A + r * N_ACC
 W_F = W_A + RK4_STAGES * N_ACC
 W_T = W_F + N_FORCES
