@@ -15,7 +15,8 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
 * **flight**: over --window simulated s recorded at every step, the share of steps in which the
   whole feed is apart from the trough and from itself at both ends of the step (then the step can
   be exact free flight), and the same share per column. Judged from positions only, without the
-  margin ``feed_stays_free`` adds, so it is an upper bound of the exact-flight steps.
+  margin ``feed_step.clear_of_trough_at_samples`` adds, so it is an upper bound of the
+  exact-flight steps.
 
 A step then costs about machine + trig_surface + (1 - flight) rest_check + contact (heights +
 rates + feed_substeps) + resting (the resting parts), contact = 1 - flight - resting: the rest

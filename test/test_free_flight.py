@@ -9,8 +9,8 @@ from conveyor_twin.physics.feed_step import (
     clear_of_trough_at_samples,
     clear_of_trough_throughout,
     feed_rests,
-    feed_stays_free,
     free_flight,
+    particles_stay_apart,
 )
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.surface import surface_under_columns
@@ -18,6 +18,12 @@ from conveyor_twin.physics.steady import Window
 from conveyor_twin.physics.surface_interpolation import hermite_table, interpolate_heights
 
 DT, N_SUB, G = 1e-5, 4, 9.81
+
+
+def feed_stays_free(f, samples, dt, n_sub, g):
+    """The integrator's free-flight rule as the surface samples decide it: no particle touches
+    another, nor the trough, during the step."""
+    return particles_stay_apart(f, dt) and clear_of_trough_at_samples(f, samples, dt, n_sub, g)
 
 
 def _running(feed_mass, omega_ss, seconds):

@@ -194,14 +194,6 @@ def clear_of_trough_throughout(f, surf0, surf1, dt, n_sub, g):
 
 
 @kernel
-def feed_stays_free(f, samples, dt, n_sub, g):
-    """True if, moving freely (gravity only), no particle touches another or the trough during the
-    step (:func:`particles_stay_apart`, :func:`clear_of_trough_at_samples`): then free flight *is*
-    the feed's motion over the step, and exact."""
-    return particles_stay_apart(f, dt) and clear_of_trough_at_samples(f, samples, dt, n_sub, g)
-
-
-@kernel
 def free_flight(f, dt, g):
     """The feed's exact motion over ``dt`` under gravity alone (what RK4 gives for it, too)."""
     for i in range(N_PARTICLES):

@@ -75,7 +75,8 @@ def interpolate_heights(s0, s1, table, n_sub, samples):
     """The height of the surface under each column at the 2*n_sub + 1 half-sub-step times of one
     machine step (``table``: :func:`hermite_table` of the step and ``n_sub``), into
     ``samples[j, SURF_ETA]``, and its rate at the step's two ends
-    (``samples[0 / 2 n_sub, SURF_ETA_D]``): all that ``feed_stays_free`` (feed_step.py) reads.
+    (``samples[0 / 2 n_sub, SURF_ETA_D]``): all that ``clear_of_trough_at_samples`` (feed_step.py)
+    reads.
 
     Cubic Hermite in time of the surface trajectory itself, from its displacement and velocity at
     the start (``s0``) and end (``s1``) of the step. The rates in between are left to
