@@ -51,13 +51,16 @@ def test_fast_forwarding_the_worker_keeps_the_lead_of_a_slow_drive_and_runs_on_w
     worker.start()
     try:
         assert ready.wait(60.0)
-        r.set_supply(160.0, 144.0, r.time_s)  # the drive speaks at t = 0
+        # the drive speaks with the sim's time (a chunk or two after 0 if the worker has already
+        # run on: until the drive has spoken nothing holds it)
+        first = r.time_s
+        r.set_supply(160.0, 144.0, first)
         wait_until(lambda: r.drive_lead.waits == 1, "the first hold")
         # it stops at the last chunk that ends within the lead of the supply, not 1e-9 s later
-        assert lead - chunk < r.time_s <= lead + 1e-9
+        assert first + lead - chunk < r.time_s <= first + lead + 1e-9
         assert flushed and flushed[0] == pytest.approx(r.time_s, abs=1e-12)
         time.sleep(0.1)
-        assert r.time_s <= lead + 1e-9 and r.supply_state.source == "drive"
+        assert r.time_s <= first + lead + 1e-9 and r.supply_state.source == "drive"
         stamp = r.time_s
         r.set_supply(160.0, 144.0, stamp)  # the drive catches up: as far again, no further
         wait_until(lambda: r.drive_lead.waits == 2, "the second hold")
