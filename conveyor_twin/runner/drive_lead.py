@@ -51,10 +51,14 @@ class DriveLead:
         """End a wait early (a request for the worker, or a stop)."""
         self._news.set()
 
+    def applies(self, real_time_factor: float) -> bool:
+        """Whether the sim may have to wait at all: faster than real time, its drive heard."""
+        return self._newest is not None and not 0.0 < real_time_factor <= 1.0
+
     def wait_s(self, chunk_end_s: float, real_time_factor: float, now_wall_s: float) -> float:
         """Wall seconds to wait for a newer supply before integrating the chunk that ends at
         ``chunk_end_s`` (0: integrate it now)."""
-        if self._newest is None or 0.0 < real_time_factor <= 1.0:
+        if not self.applies(real_time_factor):
             return 0.0
         stamp_s, arrived_s = self._newest
         if chunk_end_s - stamp_s <= self.lead_s:
@@ -64,6 +68,9 @@ class DriveLead:
     def hold(self, chunk_end_s: float, real_time_factor: float, before_wait) -> bool:
         """Wait (``before_wait()`` first) if the chunk must; True if it waited: the caller checks
         again, as the wait ends at any supply or request."""
+        if not self.applies(real_time_factor):  # at real time: no event or clock per chunk
+            self._holding = False
+            return False
         self._news.clear()  # before the check: a supply arriving after it ends the wait
         wait = self.wait_s(chunk_end_s, real_time_factor, time.monotonic())
         if wait <= 0.0:
