@@ -104,6 +104,18 @@ def test_a_settling_time_that_is_not_whole_blocks_ends_on_it_without_a_sliver_of
     assert sim.time_s == pytest.approx(1.02, abs=1e-9)
 
 
+def test_a_settling_time_the_periodic_start_leaves_shorter_than_a_period_is_spent_unjudged():
+    """--settle 0.2 at 4 kg/150 rad/s: the periodic start takes all but a sliver, which holds no
+    vibration period (the run used to end in "the measurement window is shorter than one
+    vibration period", naming the wrong window)."""
+    sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
+    assert not settle(sim, 0.02)
+    assert sim.time_s == pytest.approx(0.02, abs=1e-9)
+    point = run_steady({"feed_mass_kg": 4.0}, 150.0, settle_max_s=0.2, measure_s=0.5)
+    assert not point["settled"] and point["settle_time_s"] == pytest.approx(0.2, abs=1e-3)
+    assert point["trough_amplitude_m"] == pytest.approx(0.257e-3, rel=0.02)
+
+
 def _block_lengths(feed_mass_kg, speed_rad_s, seconds):
     sim = presynchronised({"feed_mass_kg": feed_mass_kg}, speed_rad_s, 0.1)
     lengths = []

@@ -99,7 +99,10 @@ def settle(
     # a remainder shorter than half a block joins the last block: a sliver holds no period
     while (left := end - sim.time_s) >= max(record_every_s, sim.dt):
         length = left if left < 1.5 * blocks.length_s else blocks.length_s
-        w = Window.of(sim.advance(length, record_every_s))
+        record = sim.advance(length, record_every_s)
+        if not holds_a_period(record):
+            continue  # what a periodic start left of a short settling time: too short to judge
+        w = Window.of(record)
         if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
             detector = SteadyDetector(tolerance)  # one block length per sequence
         elif detector.add(w):
