@@ -44,6 +44,10 @@ def test_help_is_fast_because_it_compiles_nothing():
             "feed_mass_kg' = 80.0 is above the maximum",
         ),
         (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
+        (
+            ["steady", "--omega-ss", "5", "--settle", "0", "--measure", "1"],
+            "window (1 s) is shorter than one vibration period (1.2",
+        ),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line_naming_the_problem(args, fragment):

@@ -28,7 +28,10 @@ def whole_periods(t: np.ndarray, omega: float) -> slice:
     period = 2.0 * math.pi / omega
     n = int((t[-1] - t[0]) / period)
     if n < 1:
-        raise ConfigError("the measurement window is shorter than one vibration period")
+        raise ConfigError(
+            f"the measurement window ({t[-1] - t[0]:.3g} s) is shorter than one vibration period"
+            f" ({period:.4g} s at {omega:.4g} rad/s); allowed: a window of at least one period"
+        )
     start = np.searchsorted(t, t[-1] - n * period)
     return slice(int(start), len(t))
 
