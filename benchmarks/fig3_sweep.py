@@ -8,6 +8,9 @@ Every point settles until detectably steady (at most --settle simulated s) and i
 
 Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
 the throughput, the machine's load, and whether the target (TARGET_S) was met.
+``host_bench_rtf`` is `conveyor-twin bench`'s figure (the working point, one process) measured
+just before and just after the sweep, outside its wall time: this host's speed moves by 30-40 %
+between hours, so a sweep's wall time means little without the speed the host had then.
 ``floor_wall_time_s`` is the wall time at the same throughput if every point had settled as fast
 as the fastest one (the settling criterion's fewest blocks) and then been measured: what no
 settling rule can beat without faster physics.
@@ -26,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -35,6 +39,25 @@ FIG3_SPEEDS = "100:145:5,111,146:158:1,158.5:166:0.5,167:175:1,177.5,180"
 FIG3_MASSES = "0.3,1,2,3,4"
 #: wall time on 2 cores asked for by issue 12 (it was 300 s before)
 TARGET_S = 45.0
+
+
+def host_bench_rtf(repeats: int = 3) -> float:
+    """`conveyor-twin bench`'s default real-time factor now (the median of ``repeats`` runs), in a
+    process of its own: run in this one, it would load the kernels that the sweep's own wall time
+    must include."""
+    import conveyor_twin
+
+    # started in the checkout the sweep imports: `python -m` takes the package of its directory
+    root = Path(conveyor_twin.__file__).resolve().parents[1]
+    out = subprocess.run(
+        [sys.executable, "-m", "conveyor_twin.cli.main", "bench", "--json"]
+        + ["--repeats", str(repeats)],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    return json.loads(out)["real_time_factor"]
 
 
 def main(argv=None) -> int:
@@ -52,6 +75,11 @@ def main(argv=None) -> int:
     ap.add_argument("-j", "--jobs", type=int, help="worker processes (default: all cores)")
     ap.add_argument(
         "--smoke", action="store_true", help="2 points with short settling: checks that it runs"
+    )
+    ap.add_argument(
+        "--no-host-bench",
+        action="store_true",
+        help="skip the bench before and after the sweep (host_bench_rtf: null)",
     )
     args = ap.parse_args(argv)
     if args.smoke:
@@ -79,12 +107,14 @@ def main(argv=None) -> int:
     ]
     if args.jobs:
         cmd += ["-j", str(args.jobs)]
+    bench_before = None if args.no_host_bench else host_bench_rtf()
     load0 = os.getloadavg()
     t0 = time.perf_counter()
     rc = cli(cmd)
     wall = time.perf_counter() - t0
     if rc != 0:
         return rc
+    bench_after = None if args.no_host_bench else host_bench_rtf()
     summary = json.loads((out / "summary.json").read_text())
     records = [
         json.loads(line)
@@ -112,6 +142,7 @@ def main(argv=None) -> int:
         "cpu_count": os.cpu_count(),
         "load_average_before": load0[0],
         "load_average_after": os.getloadavg()[0],
+        "host_bench_rtf": None if args.no_host_bench else [bench_before, bench_after],
         "target_s": TARGET_S,
         "target_met": None if args.smoke else wall < TARGET_S,
         "out": str(out),
