@@ -44,6 +44,8 @@ def test_help_is_fast_because_it_compiles_nothing():
             "feed_mass_kg' = 80.0 is above the maximum",
         ),
         (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
+        (["bench", "--repeats", "0"], "--repeats: '0' must be >= 1"),
+        (["bench", "--repeats", "2.5"], "--repeats: '2.5' is not a whole number"),
         (
             ["steady", "--omega-ss", "5", "--settle", "0", "--measure", "1"],
             "window (1 s) is shorter than one vibration period (1.2",

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from conveyor_twin.cli.common import add_model_arguments, emit_json, positive_float, sim_values
+from conveyor_twin.cli.common import (
+    add_model_arguments,
+    emit_json,
+    positive_float,
+    positive_int,
+    sim_values,
+)
 
 
 def add_parser(sub) -> None:
@@ -16,7 +22,9 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--duration", type=positive_float, default=2.0, metavar="S", help="simulated s per run"
     )
-    p.add_argument("--repeats", type=int, default=5, help="runs per setting (median reported)")
+    p.add_argument(
+        "--repeats", type=positive_int, default=5, help="runs per setting (median reported)"
+    )
     p.add_argument(
         "--omega-ss", type=positive_float, default=160.0, metavar="W", help="synchronous speed"
     )

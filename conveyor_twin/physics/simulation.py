@@ -306,7 +306,7 @@ class Simulation:
         if done < n_steps:
             raise DivergenceError(
                 f"the simulation diverged (non-finite state) after t = {self.time_s:.6f} s; "
-                "the last good state is kept; reset to continue",
+                "the last good state is kept",
                 self.time_s,
             )
         return Record(t, out[:n_rec])
