@@ -47,6 +47,10 @@ def test_help_is_fast_because_it_compiles_nothing():
         (["bench", "--repeats", "0"], "--repeats: '0' must be >= 1"),
         (["bench", "--repeats", "2.5"], "--repeats: '2.5' is not a whole number"),
         (
+            ["sweep", "--feed-mass", "1", "--omega-ss", "160", "-j", "0"],
+            "--jobs: '0' must be >= 1",
+        ),
+        (
             ["steady", "--omega-ss", "5", "--settle", "0", "--measure", "1"],
             "window (1 s) is shorter than one vibration period (1.2",
         ),

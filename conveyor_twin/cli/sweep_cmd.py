@@ -11,6 +11,7 @@ from conveyor_twin.cli.common import (
     add_steady_arguments,
     emit_json,
     positive_float,
+    positive_int,
     sim_values,
     steady_keywords,
 )
@@ -53,7 +54,11 @@ def add_parser(sub) -> None:
         help="write into an --out directory that is not a sweep's",
     )
     p.add_argument(
-        "-j", "--jobs", type=int, metavar="N", help="worker processes (default: all cores)"
+        "-j",
+        "--jobs",
+        type=positive_int,
+        metavar="N",
+        help="worker processes (default: all cores)",
     )
     p.add_argument(
         "--mode",
@@ -91,7 +96,6 @@ def run(args) -> int:
     from dataclasses import asdict
     from pathlib import Path
 
-    from conveyor_twin.errors import ConfigError
     from conveyor_twin.output_files import check_output_dir
     from conveyor_twin.params.analysis import ANALYSIS_PARAMS
     from conveyor_twin.params.spec import default_params_path, load_node_params
@@ -103,8 +107,6 @@ def run(args) -> int:
     from conveyor_twin.sweep.runner import DaskBackend, Extra, ProcessBackend, run_grid
     from conveyor_twin.sweep.store import PointStore
 
-    if args.jobs is not None and args.jobs < 1:
-        raise ConfigError(f"--jobs {args.jobs} must be >= 1")
     masses = parse_masses(args.feed_mass)
     speeds = parse_speeds(args.omega_ss)
     values = sim_values(args)
