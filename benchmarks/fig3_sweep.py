@@ -49,15 +49,19 @@ def host_bench_rtf(repeats: int = 3) -> float:
 
     # started in the checkout the sweep imports: `python -m` takes the package of its directory
     root = Path(conveyor_twin.__file__).resolve().parents[1]
-    out = subprocess.run(
+    run = subprocess.run(
         [sys.executable, "-m", "conveyor_twin.cli.main", "bench", "--json"]
         + ["--repeats", str(repeats)],
         cwd=root,
         capture_output=True,
         text=True,
-        check=True,
-    ).stdout
-    return json.loads(out)["real_time_factor"]
+    )
+    if run.returncode != 0:
+        last = (run.stderr.strip().splitlines() or ["no message"])[-1]
+        raise SystemExit(
+            f"fig3_sweep: error: the host bench failed ({last}); --no-host-bench skips it"
+        )
+    return json.loads(run.stdout)["real_time_factor"]
 
 
 def main(argv=None) -> int:
