@@ -74,7 +74,7 @@ def test_the_launch_command_names_this_process_as_the_parent():
 
 _SWEEP_PARENT = """
 import time
-from conveyor_twin.sweep.runner import ProcessBackend
+from conveyor_twin.sweep.backends import ProcessBackend
 backend = ProcessBackend(2)
 for _ in range(2):
     backend.submit(time.sleep, 300, lambda outcome: None)

@@ -128,6 +128,41 @@ def test_an_interrupted_continuation_resumes_from_the_stored_state_and_matches_a
     assert resumed[1]["presynchronised"] == "false"
 
 
+def test_a_new_sweep_starts_its_warm_workers_before_the_physics_is_imported_and_uses_them(
+    tmp_path, capsys, monkeypatch
+):
+    from conveyor_twin.sweep import backends
+
+    started = []
+
+    class Recorded(backends.ProcessBackend):
+        def __init__(self, workers=None, warm=False):
+            started.append((workers, warm))
+            super().__init__(workers, warm)
+
+    monkeypatch.setattr(backends, "ProcessBackend", Recorded)
+    out = tmp_path / "s"
+    assert main(_sweep(out, *FAST)) == 0
+    assert started == [(1, True)]  # one chain: one worker, warmed, and no second pool
+    assert main(_sweep(out, *FAST)) == 0  # resumed: nothing to compute, no pool at all
+    assert started == [(1, True)]
+
+
+def test_a_sweep_refused_after_its_workers_started_ends_them_itself(tmp_path, capsys):
+    import gc
+    import multiprocessing
+    import warnings
+
+    args = _sweep(tmp_path / "s", "--settle", "0", "--measure", "0.05", "--no-progress")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(args) == 2
+        gc.collect()  # a pool left running would be ended here, with a ResourceWarning
+    assert "measure = 0.05 is not allowed" in capsys.readouterr().err
+    assert multiprocessing.active_children() == []
+    assert not [w for w in caught if "pool" in str(w.message)], [str(w.message) for w in caught]
+
+
 def test_a_finished_sweep_run_again_computes_nothing(tmp_path, capsys):
     out = tmp_path / "s"
     args = _sweep(out, "-j", "1", *FAST)
@@ -219,7 +254,7 @@ def test_the_dask_path_gives_the_same_points_as_the_process_pool(tmp_path, capsy
 def test_an_unreachable_dask_scheduler_is_a_config_error_naming_it():
     pytest.importorskip("distributed")
     from conveyor_twin.errors import ConfigError
-    from conveyor_twin.sweep.runner import DaskBackend
+    from conveyor_twin.sweep.backends import DaskBackend
 
     with pytest.raises(ConfigError, match="dask scheduler at 'tcp://127.0.0.1:9'"):
         DaskBackend("tcp://127.0.0.1:9", timeout_s=1.0)

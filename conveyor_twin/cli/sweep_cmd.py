@@ -93,30 +93,56 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from dataclasses import asdict
-    from pathlib import Path
-
     from conveyor_twin.output_files import check_output_dir
-    from conveyor_twin.params.analysis import ANALYSIS_PARAMS
-    from conveyor_twin.params.spec import default_params_path, load_node_params
-    from conveyor_twin.sweep.calibrated_params import calibration_note
-    from conveyor_twin.sweep.continuation import SteadySettings, physics_fingerprint
+    from conveyor_twin.sweep.backends import DaskBackend, ProcessBackend
     from conveyor_twin.sweep.grid import build_chains, parse_masses, parse_speeds
-    from conveyor_twin.sweep.outputs import ramp_file, write_outputs
-    from conveyor_twin.sweep.ramp import RampSettings, parse_ramp, ramp_fingerprint, run_ramp
-    from conveyor_twin.sweep.runner import DaskBackend, Extra, ProcessBackend, run_grid
-    from conveyor_twin.sweep.store import PointStore
 
     masses = parse_masses(args.feed_mass)
     speeds = parse_speeds(args.omega_ss)
     values = sim_values(args)
     excitation = int(values["excitation_n"])
+    out = check_output_dir(args.out, args.overwrite, "pass --overwrite", "points.jsonl")
+    chains = build_chains([excitation], masses, speeds, args.mode)
+    early = None
+    if not args.dask and not (out / "points.jsonl").exists():
+        # a new sweep computes every chain: its workers start now, and warm up while this process
+        # imports the physics and the outputs (a resumed one starts them once it knows its work)
+        parallel = len(chains) + (1 if args.ramp_down else 0)
+        early = ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel), warm=True)
+    used = []
+
+    def make_backend(parallel: int):
+        if args.dask:
+            return DaskBackend(args.dask)
+        if early is not None:
+            used.append(early)
+            return early
+        return ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel))
+
+    try:
+        return _run(args, values, excitation, out, masses, speeds, chains, make_backend)
+    finally:
+        if early is not None and not used:  # refused before its grid ran: the workers go
+            early.abort()
+
+
+def _run(args, values, excitation, out, masses, speeds, chains, make_backend) -> int:
+    from dataclasses import asdict
+    from pathlib import Path
+
+    from conveyor_twin.params.analysis import ANALYSIS_PARAMS
+    from conveyor_twin.params.spec import default_params_path, load_node_params
+    from conveyor_twin.sweep.calibrated_params import calibration_note
+    from conveyor_twin.sweep.continuation import SteadySettings, physics_fingerprint
+    from conveyor_twin.sweep.outputs import ramp_file, write_outputs
+    from conveyor_twin.sweep.ramp import RampSettings, parse_ramp, ramp_fingerprint, run_ramp
+    from conveyor_twin.sweep.runner import Extra, run_grid
+    from conveyor_twin.sweep.store import PointStore
+
     settings = SteadySettings(**steady_keywords(args))
     slip = settings.breakdown_slip
     fingerprint = physics_fingerprint(values, steady=asdict(settings))
-    out = check_output_dir(args.out, args.overwrite, "pass --overwrite", "points.jsonl")
     store = PointStore(out)
-    chains = build_chains([excitation], masses, speeds, args.mode)
 
     extras = []
     if args.ramp_down:
@@ -142,11 +168,6 @@ def run(args) -> int:
                 _path.write_text(json.dumps({**result, "fingerprint": _fp}) + "\n")
 
             extras.append(Extra(rs.label, run_ramp, (values, analysis_values, rs), save))
-
-    def make_backend(parallel: int):
-        if args.dask:
-            return DaskBackend(args.dask)
-        return ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel))
 
     stats = run_grid(
         store,

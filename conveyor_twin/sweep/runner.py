@@ -1,4 +1,4 @@
-"""Runs a grid of points in parallel: worker processes on this machine, or a dask cluster.
+"""Runs a grid of points in parallel on a backend (backends.py): processes or a dask cluster.
 
 Every chain has at most one point in flight (a continuation point needs its predecessor's end
 state); independent points are single-point chains, so they all run at once. Each finished point is
@@ -7,83 +7,15 @@ stored before the next is handed out, so an interruption loses only the points b
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 import queue
-import signal
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from conveyor_twin.lifetime import die_with_parent
 from conveyor_twin.sweep.continuation import PointJob, SteadySettings, run_point
 from conveyor_twin.sweep.grid import PointSpec
 from conveyor_twin.sweep.progress import Progress
 from conveyor_twin.sweep.store import PointStore
-
-
-def _worker_setup(parent_pid: int) -> None:
-    # Ctrl+C reaches the whole process group; only the parent decides (it terminates the pool).
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # A parent killed outright leaves no one to terminate the pool: the kernel ends the workers.
-    die_with_parent(parent_pid)
-
-
-class ProcessBackend:
-    """A pool of worker processes (spawned: no forked threads; numba loads its cached kernels)."""
-
-    def __init__(self, workers: int | None = None):
-        self.workers = max(1, workers or os.cpu_count() or 1)
-        self.pool = multiprocessing.get_context("spawn").Pool(
-            self.workers, initializer=_worker_setup, initargs=(os.getpid(),)
-        )
-
-    def submit(self, fn: Callable, arg: Any, done: Callable) -> None:
-        def failed(exc, _done=done):
-            def raise_it():
-                raise exc
-
-            _done(raise_it)
-
-        self.pool.apply_async(
-            fn, (arg,), callback=lambda r, _done=done: _done(lambda: r), error_callback=failed
-        )
-
-    def close(self) -> None:
-        self.pool.close()
-        self.pool.join()
-
-    def abort(self) -> None:
-        self.pool.terminate()
-        self.pool.join()
-
-
-class DaskBackend:
-    """The points as tasks on an existing dask.distributed cluster (the scheduler's address)."""
-
-    def __init__(self, address: str, timeout_s: float = 10.0):
-        from distributed import Client
-
-        from conveyor_twin.errors import ConfigError
-
-        try:
-            self.client = Client(address, timeout=f"{timeout_s}s")
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(f"cannot reach the dask scheduler at {address!r}: {exc}") from None
-        self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
-        self.futures = []
-
-    def submit(self, fn: Callable, arg: Any, done: Callable) -> None:
-        fut = self.client.submit(fn, arg, pure=False)
-        self.futures.append(fut)
-        fut.add_done_callback(lambda f, _done=done: _done(f.result))
-
-    def close(self) -> None:
-        self.client.close()
-
-    def abort(self) -> None:
-        self.client.cancel(self.futures)
-        self.client.close()
 
 
 @dataclass
