@@ -101,14 +101,19 @@ def run(args) -> int:
     speeds = parse_speeds(args.omega_ss)
     values = sim_values(args)
     excitation = int(values["excitation_n"])
-    out = check_output_dir(args.out, args.overwrite, "pass --overwrite", "points.jsonl")
+    # store.POINTS_FILE, named here because the store imports the physics
+    points_file = "points.jsonl"
+    out = check_output_dir(args.out, args.overwrite, "pass --overwrite", points_file)
     chains = build_chains([excitation], masses, speeds, args.mode)
+
+    def processes(parallel: int, warm: bool = False):
+        return ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel), warm=warm)
+
     early = None
-    if not args.dask and not (out / "points.jsonl").exists():
+    if not args.dask and not (out / points_file).exists():
         # a new sweep computes every chain: its workers start now, and warm up while this process
         # imports the physics and the outputs (a resumed one starts them once it knows its work)
-        parallel = len(chains) + (1 if args.ramp_down else 0)
-        early = ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel), warm=True)
+        early = processes(len(chains) + (1 if args.ramp_down else 0), warm=True)
     used = []
 
     def make_backend(parallel: int):
@@ -117,7 +122,7 @@ def run(args) -> int:
         if early is not None:
             used.append(early)
             return early
-        return ProcessBackend(min(args.jobs or os.cpu_count() or 1, parallel))
+        return processes(parallel)
 
     try:
         return _run(args, values, excitation, out, masses, speeds, chains, make_backend)
