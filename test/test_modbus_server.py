@@ -174,12 +174,15 @@ def test_watchdog_ramps_to_stop_when_the_master_falls_silent(bench, caplog):
     time.sleep(0.2)  # a few watchdog periods (it polls every 50 ms)
     assert vfd.running
     clock.now += 0.6
-    deadline = time.monotonic() + 5.0
-    while vfd.running:  # not through Modbus: a request would feed the watchdog
-        assert time.monotonic() < deadline, "the watchdog did not act"
-        time.sleep(0.01)
+    # Waited for through the log, not through Modbus (a request would feed the watchdog), and
+    # not through vfd.running: the watchdog thread stops the drive before it logs why.
+    wait_until(
+        lambda: any("Modbus watchdog" in w and "ramping to stop" in w for w in warnings(caplog)),
+        "the watchdog's warning",
+        timeout_s=5.0,
+    )
+    assert not vfd.running
     assert vfd.fault is None and vfd.output_frequency_hz == 30.0  # ramping down, not coasting
-    assert any("Modbus watchdog" in w and "ramping to stop" in w for w in warnings(caplog))
 
 
 def test_watchdog_fault_trips_with_its_own_fault_code(caplog):
