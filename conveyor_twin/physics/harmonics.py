@@ -36,12 +36,18 @@ def whole_periods(t: np.ndarray, omega: float) -> slice:
     return slice(int(start), len(t))
 
 
-def harmonic(t: np.ndarray, signal: np.ndarray, omega: float) -> complex:
-    """Complex amplitude c of the fundamental, signal ~ Re(c e^{i omega t}) + const (least
-    squares)."""
+def harmonics(t: np.ndarray, signals: np.ndarray, omega: float) -> np.ndarray:
+    """Complex amplitudes c_j of the fundamental of each column of ``signals`` (samples x
+    signals), column j ~ Re(c_j e^{i omega t}) + const (least squares). One solve for all of
+    them: the design matrix and its factorisation are the same for every column."""
     A = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
-    a, b, _ = np.linalg.lstsq(A, signal, rcond=None)[0]
-    return complex(a, -b)
+    a, b, _ = np.linalg.lstsq(A, signals, rcond=None)[0]
+    return a - 1j * b
+
+
+def harmonic(t: np.ndarray, signal: np.ndarray, omega: float) -> complex:
+    """Complex amplitude c of the fundamental of one signal (:func:`harmonics`)."""
+    return complex(harmonics(t, signal[:, np.newaxis], omega)[0])
 
 
 def motion_ellipse(cx: complex, cz: complex) -> Vibration:

@@ -15,7 +15,7 @@ import numpy as np
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
-from conveyor_twin.physics.harmonics import Vibration, harmonic, motion_ellipse, whole_periods
+from conveyor_twin.physics.harmonics import Vibration, harmonics, motion_ellipse, whole_periods
 from conveyor_twin.physics.periodic_start import shoot_periodic
 from conveyor_twin.physics.settling import BlockLengths, SteadyDetector
 from conveyor_twin.physics.simulation import Record, Simulation, presynchronised
@@ -57,7 +57,7 @@ class Window:
         w1 = float(np.mean(qd[:, L.PHI1]))
         w2 = float(np.mean(qd[:, L.PHI2]))
         speed = 0.5 * (w1 + w2)
-        trough = motion_ellipse(harmonic(t, q[:, L.X], speed), harmonic(t, q[:, L.Y], speed))
+        c_x, c_z, c_tau = (complex(c) for c in harmonics(t, q[:, [L.X, L.Y, L.TAU]], speed))
         psi = q[:, L.PHI1] - q[:, L.PHI2]
         # resultant unbalance force along alpha + (phi1 - phi2)/2 (mod 180 deg)
         force_dir = math.degrees(0.5 * float(np.mean(psi))) % 180.0
@@ -68,8 +68,8 @@ class Window:
             speed_difference_rad_s=w1 - w2,
             phase_swing_rad=float(np.ptp(psi)),
             force_direction_deg=force_dir,
-            trough=trough,
-            tau_amplitude_m=abs(harmonic(t, q[:, L.TAU], speed)),
+            trough=motion_ellipse(c_x, c_z),
+            tau_amplitude_m=abs(c_tau),
             transport_velocity_m_s=float(np.mean(record.feed_velocity[sl])),
             duration_s=float(t[-1] - t[0]),
         )
