@@ -23,7 +23,7 @@ from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.layout import ETA, XI
-from conveyor_twin.physics.steady import Window, settle
+from conveyor_twin.physics.steady import Window, measurement, settle
 
 POINTS = [  # (label, feed kg, excitation N, omega_ss rad/s)
     ("light, moderate throw", 0.3, 40, 159.0),
@@ -97,7 +97,8 @@ def run(values, omega_ss, settle_min, settle_max, measure, perturbation):
     t0 = time.perf_counter()
     sim.advance(settle_min, 1e-3)
     settled = settle(sim, settle_max - settle_min)
-    w = Window.of(sim.advance(measure, 1e-4))
+    settle_time = sim.time_s
+    w = Window.of(measurement(sim, settled, measure, 1e-4))
     return {
         "contact_substeps": sim.n_sub,
         "resting_substeps": sim.n_rest,
@@ -105,8 +106,8 @@ def run(values, omega_ss, settle_min, settle_max, measure, perturbation):
         "trough_amplitude_m": w.trough.amplitude_m,
         "tau_amplitude_m": w.tau_amplitude_m,
         "speed_rad_s": w.speed_rad_s,
-        "settled": settled,
-        "settle_time_s": sim.time_s - measure,
+        "settled": settled.steady,
+        "settle_time_s": settle_time,
         "wall_s": time.perf_counter() - t0,
     }
 

@@ -125,10 +125,10 @@ def main(argv=None) -> int:
         for line in (out / "points.jsonl").read_text().splitlines()
         if line.strip()
     ]
-    simulated = sum((r.get("settle_time_s") or 0.0) + (r.get("measure_s") or 0.0) for r in records)
+    simulated = sum(r.get("simulated_s") or 0.0 for r in records)
     # what no settling rule can go below at this run's throughput: every point settled as fast as
     # the fastest one did (the criterion's fewest blocks), then measured
-    fastest = min((r.get("settle_time_s") or 0.0) + (r.get("measure_s") or 0.0) for r in records)
+    fastest = min(r.get("simulated_s") or 0.0 for r in records)
     floor_s = wall * len(records) * fastest / simulated if simulated > 0 else None
     run = summary["run"]
     result = {

@@ -187,7 +187,7 @@ def test_a_phase_agrees_with_steady_at_the_same_point():
         record_every_s=1e-3,
         periodic_start=False,
     )
-    t0 = point["settle_time_s"]
+    t0 = point["simulated_s"] - 2.0  # the window: the run's last 2 s
     doc = {
         "name": "at steady",
         "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},

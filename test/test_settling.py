@@ -4,6 +4,7 @@ blocks, and when a run counts as steady."""
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from conveyor_twin.physics.settling import (
@@ -14,7 +15,7 @@ from conveyor_twin.physics.settling import (
     SteadyDetector,
 )
 from conveyor_twin.physics.simulation import presynchronised
-from conveyor_twin.physics.steady import run_steady, settle
+from conveyor_twin.physics.steady import Settled, Window, measurement, run_steady, settle
 
 LIMIT = 1.0e-3
 
@@ -100,7 +101,7 @@ def test_a_settling_time_that_is_not_whole_blocks_ends_on_it_without_a_sliver_of
     """1.02 s in 0.5 s blocks: the last block is 0.52 s, not a 0.02 s one shorter than a period
     (the periodic start leaves settling times that are not whole blocks)."""
     sim = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
-    assert not settle(sim, 1.02, tolerance=1e-12)
+    assert not settle(sim, 1.02, tolerance=1e-12).steady
     assert sim.time_s == pytest.approx(1.02, abs=1e-9)
 
 
@@ -109,7 +110,7 @@ def test_a_settling_time_the_periodic_start_leaves_shorter_than_a_period_is_spen
     vibration period (the run used to end in "the measurement window is shorter than one
     vibration period", naming the wrong window)."""
     sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
-    assert not settle(sim, 0.02)
+    assert not settle(sim, 0.02).steady
     assert sim.time_s == pytest.approx(0.02, abs=1e-9)
     point = run_steady({"feed_mass_kg": 4.0}, 150.0, settle_max_s=0.2, measure_s=0.5)
     assert not point["settled"] and point["settle_time_s"] == pytest.approx(0.2, abs=1e-3)
@@ -126,7 +127,7 @@ def _block_lengths(feed_mass_kg, speed_rad_s, seconds):
         return advance(length, every)
 
     sim.advance = recorded
-    assert not settle(sim, seconds, tolerance=1e-12)  # never steady: every block taken
+    assert not settle(sim, seconds, tolerance=1e-12).steady  # never steady: every block taken
     return lengths
 
 
@@ -156,3 +157,36 @@ def test_half_blocks_while_the_first_block_rests_and_whole_ones_for_good_once_th
     blocks = BlockLengths(0.5)
     assert not blocks.after(hopping) and blocks.length_s == 0.5  # the first block counts
     assert not blocks.after(resting) and blocks.length_s == 0.5
+
+
+def test_a_steady_run_is_measured_from_the_two_blocks_that_proved_it_steady():
+    """The working point (whole blocks): the window is the two 0.5 s blocks the criterion judged
+    steady and 1 s more, and measures what the 2 s after them measure."""
+    sim = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
+    settled = settle(sim, 20.0)
+    assert settled.steady and settled.proof.t[-1] == pytest.approx(sim.time_s, abs=1e-12)
+    settle_time = sim.time_s
+    assert settled.proof.t[0] == pytest.approx(settle_time - 1.0 + 1e-4, abs=1e-9)
+    after = sim.advance(2.0, 1e-4)  # what a measurement after the settling time would take
+    sim2 = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
+    reused = measurement(sim2, settle(sim2, 20.0), 2.0, 1e-4)  # the same run, from its proof
+    assert sim2.time_s == pytest.approx(settle_time + 1.0, abs=1e-9)  # 1 s simulated, not 2
+    assert len(reused.t) == 20_000 and np.all(np.diff(reused.t) > 0)
+    assert reused.t[-1] - reused.t[0] == pytest.approx(2.0 - 1e-4, abs=1e-9)
+    a, b = Window.of(reused), Window.of(after)
+    for name in ("tau_amplitude_m", "transport_velocity_m_s", "speed_rad_s"):
+        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=5e-3), name
+    assert a.trough.amplitude_m == pytest.approx(b.trough.amplitude_m, rel=5e-3)
+
+
+def test_a_measurement_shorter_than_the_proof_takes_its_tail_and_an_unsteady_one_runs_in_full():
+    sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
+    proof = sim.advance(1.0, 1e-4)
+    t = sim.time_s
+    tail = measurement(sim, Settled(True, proof), 0.6, 1e-4)
+    assert sim.time_s == t  # nothing simulated
+    assert np.array_equal(tail.t, proof.t[-6000:]) and np.array_equal(
+        tail.data, proof.data[-6000:]
+    )
+    fresh = measurement(sim, Settled(False), 0.6, 1e-4)
+    assert sim.time_s == pytest.approx(t + 0.6, abs=1e-9) and len(fresh.t) == 6000

@@ -50,7 +50,10 @@ def run(args) -> int:
         f"{', on the periodic response' if r['periodic_start'] else ''})"
     )
     state = "steady" if r["settled"] else "NOT steady (settle limit reached)"
-    print(f"  {state} after {r['settle_time_s']:.1f} s; measured over {r['measure_s']:g} s")
+    print(
+        f"  {state} after {r['settle_time_s']:.1f} s; measured over the last "
+        f"{r['measure_s']:.3g} s of {r['simulated_s']:.1f} s"
+    )
     print(
         f"  speed               {r['speed_rad_s']:.3f} rad/s  "
         f"({'synchronised' if r['synchronised'] else 'NOT synchronised'})"

@@ -82,20 +82,30 @@ class Window:
         )
 
 
+@dataclass(frozen=True)
+class Settled:
+    """How settling ended: ``steady`` or not and, when steady, ``proof``: the blocks the criterion
+    judged steady, joined (:func:`measurement` starts with them)."""
+
+    steady: bool
+    proof: Record | None = None
+
+
 def settle(
     sim: Simulation,
     settle_max_s: float = 60.0,
     block_s: float = 0.5,
     tolerance: float = 0.005,
     record_every_s: float = 1e-4,
-) -> bool:
-    """Advance ``sim`` block by block until it is detectably steady (True) or ``settle_max_s`` has
-    passed (False). Works from any state: a fresh start or the end of a previous operating
-    point. The blocks are ``block_s`` long, half that while the feed rests on the trough
+) -> Settled:
+    """Advance ``sim`` block by block until it is detectably steady or ``settle_max_s`` has
+    passed. Works from any state: a fresh start or the end of a previous operating point. The
+    blocks are ``block_s`` long, half that while the feed rests on the trough
     (``settling.BlockLengths``)."""
     detector, blocks = SteadyDetector(tolerance), BlockLengths(block_s)
     gravity = float(sim.p[L.P_G])
     end = sim.time_s + settle_max_s
+    judged: list[Record] = []  # the detector's current sequence of blocks
     # a remainder shorter than half a block joins the last block: a sliver holds no period
     while (left := end - sim.time_s) >= max(record_every_s, sim.dt):
         length = left if left < 1.5 * blocks.length_s else blocks.length_s
@@ -104,15 +114,35 @@ def settle(
             continue  # what a periodic start left of a short settling time: too short to judge
         w = Window.of(record)
         if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
-            detector = SteadyDetector(tolerance)  # one block length per sequence
-        elif detector.add(w):
-            return True
-    return False
+            detector, judged = SteadyDetector(tolerance), []  # one block length per sequence
+            continue
+        judged.append(record)
+        if detector.add(w):
+            return Settled(True, Record.concatenate(judged[-detector.steady_blocks :]))
+    return Settled(False)
+
+
+def measurement(sim: Simulation, settled: Settled, measure_s: float, record_every_s: float):
+    """The stretch a point is measured over: the last ``measure_s`` of simulation. A steady run's
+    starts with the blocks that proved it steady, as much of them as ``measure_s`` holds, and
+    ``sim`` simulates the rest: they are steady state already, and simulating their length again
+    would cost it at every point (a second or more of the sweeps' three to seven). An unsteady
+    run's is simulated in full after the settling time."""
+    if settled.proof is None:
+        return sim.advance(measure_s, record_every_s)
+    proof = settled.proof
+    spacing = float(proof.t[1] - proof.t[0])  # each sample closes an interval of this length
+    kept = min(len(proof.t), int(round(measure_s / spacing)))
+    head = Record(proof.t[-kept:], proof.data[-kept:])
+    rest_s = measure_s - kept * spacing
+    if rest_s < 0.5 * spacing:
+        return head
+    return Record.concatenate([head, sim.advance(rest_s, record_every_s)])
 
 
 def settle_from_start(
     sim: Simulation, periodic_start: bool, settle_max_s, block_s, tolerance, record_every_s
-) -> bool:
+) -> Settled:
     """:func:`settle` within ``settle_max_s`` from now; with ``periodic_start`` (a pre-synchronised
     start) the free transient is shot off first (``periodic_start.shoot_periodic``), within the
     same time."""
@@ -122,8 +152,31 @@ def settle_from_start(
     return settle(sim, settle_max_s - (sim.time_s - t0), block_s, tolerance, record_every_s)
 
 
+def settled_point(
+    sim: Simulation,
+    periodic_start: bool,
+    settle_max_s: float,
+    measure_s: float,
+    block_s: float,
+    tolerance: float,
+    record_every_s: float,
+) -> dict:
+    """Settle ``sim`` from now (:func:`settle_from_start`), measure it (:func:`measurement`):
+    :func:`operating_point` and ``simulated_s``, the simulated time this took (the measurement
+    window is its last ``measure_s``)."""
+    t0 = sim.time_s
+    settled = settle_from_start(
+        sim, periodic_start, settle_max_s, block_s, tolerance, record_every_s
+    )
+    settle_time = sim.time_s - t0
+    record = measurement(sim, settled, measure_s, record_every_s)
+    result = operating_point(sim, record, settled.steady, settle_time)
+    result["simulated_s"] = sim.time_s - t0
+    return result
+
+
 #: what a run adds to a :class:`SteadyPoint` in its JSON (``run_steady``, a sweep's points)
-RUN_FIELDS = ("presynchronised", "periodic_start", "wall_time_s")
+RUN_FIELDS = ("presynchronised", "periodic_start", "simulated_s", "wall_time_s")
 
 
 @dataclass(frozen=True)
@@ -323,11 +376,9 @@ def run_steady(
     sim = presynchronised(values, omega_ss, breakdown_slip)
     sim.state[L.XI] += start_offset_m
     sim.state[L.ETA] += start_offset_m
-    settled = settle_from_start(
-        sim, periodic_start, settle_max_s, block_s, tolerance, record_every_s
+    result = settled_point(
+        sim, periodic_start, settle_max_s, measure_s, block_s, tolerance, record_every_s
     )
-    settle_time = sim.time_s
-    result = operating_point(sim, sim.advance(measure_s, record_every_s), settled, settle_time)
     result["presynchronised"] = True
     result["periodic_start"] = periodic_start
     result["wall_time_s"] = time.perf_counter() - wall0

@@ -1,7 +1,7 @@
 """One sweep point: a steady state reached fresh (pre-synchronised) or from a previous end state.
 
 Independent points are exactly ``physics.steady.run_steady`` (what ``conveyor-twin steady``
-prints). Continuation points use the same ``physics.steady.settle`` / ``operating_point`` on a
+prints). Continuation points use the same ``physics.steady.settled_point`` on a
 Simulation that starts from the previous point's end state, only the supply changed, so that a
 chain over speed shows hysteresis the way a slowly turned drive would.
 """
@@ -24,7 +24,7 @@ from conveyor_twin.params.machine import MODEL_PARAMS
 from conveyor_twin.params.sim import NUMERICS_PARAMS
 from conveyor_twin.physics.kernel import source_digest
 from conveyor_twin.physics.simulation import Simulation
-from conveyor_twin.physics.steady import operating_point, run_steady, settle_from_start
+from conveyor_twin.physics.steady import run_steady, settled_point
 from conveyor_twin.sweep.grid import INDEPENDENT, PointSpec
 
 
@@ -108,18 +108,15 @@ def continue_steady(sim, omega_ss: float, settings: SteadySettings, presynchroni
         sim.presynchronise(omega_ss, omega_ut)
     else:
         sim.set_supply(omega_ss, omega_ut)
-    t0 = sim.time_s
-    settled = settle_from_start(
+    result = settled_point(
         sim,
         presynchronise and settings.periodic_start,
         settings.settle_max_s,
+        settings.measure_s,
         settings.block_s,
         settings.tolerance,
         settings.record_every_s,
     )
-    settle_time = sim.time_s - t0
-    record = sim.advance(settings.measure_s, settings.record_every_s)
-    result = operating_point(sim, record, settled, settle_time)
     result["presynchronised"] = presynchronise
     result["periodic_start"] = presynchronise and settings.periodic_start
     result["wall_time_s"] = time.perf_counter() - wall0

@@ -107,7 +107,7 @@ def run_ramp(job: tuple[dict, dict, RampSettings]) -> dict:
         dict(values, feed_mass_kg=float(rs.feed_mass_kg), excitation_n=int(rs.excitation_n))
     )
     sim.presynchronise(rs.start_rad_s, (1.0 - rs.breakdown_slip) * rs.start_rad_s)
-    settled = settle(sim, rs.settle_max_s)
+    settled = settle(sim, rs.settle_max_s).steady
     t0 = settle_time = sim.time_s
     duration = (rs.start_rad_s - rs.stop_rad_s) / rs.rate_rad_s2
     n_chunks = int(math.ceil(duration / rs.chunk_s))

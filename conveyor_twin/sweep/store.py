@@ -38,6 +38,7 @@ CSV_COLUMNS = (
     "integrator",
     "time_step_s",
     "contact_substeps",
+    "simulated_s",
     "wall_time_s",
     "error",
 ) + ENGINEERING_FIELDS
