@@ -57,6 +57,9 @@ class SteadyDetector:
     trough amplitude, the eliminator amplitude and the speed below ``tolerance``, twice in a
     row."""
 
+    #: how many blocks in a row must show the change still to come below the tolerance
+    STEADY_BLOCKS = 2
+
     def __init__(self, tolerance: float = 0.005):
         self.tolerance = tolerance
         self.checks = {"trough": Settling(), "tau": Settling(), "speed": Settling()}
@@ -74,7 +77,7 @@ class SteadyDetector:
             and checks["speed"].remaining() < tolerance * 0.01 * w.speed_rad_s
         )
         self.steady_blocks = self.steady_blocks + 1 if ok else 0
-        return self.steady_blocks >= 2
+        return self.steady_blocks >= self.STEADY_BLOCKS
 
 
 class BlockLengths:

@@ -105,7 +105,7 @@ def settle(
     detector, blocks = SteadyDetector(tolerance), BlockLengths(block_s)
     gravity = float(sim.p[L.P_G])
     end = sim.time_s + settle_max_s
-    judged: list[Record] = []  # the detector's current sequence of blocks
+    judged: list[Record] = []  # the last blocks of the detector's current sequence
     # a remainder shorter than half a block joins the last block: a sliver holds no period
     while (left := end - sim.time_s) >= max(record_every_s, sim.dt):
         length = left if left < 1.5 * blocks.length_s else blocks.length_s
@@ -116,9 +116,9 @@ def settle(
         if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
             detector, judged = SteadyDetector(tolerance), []  # one block length per sequence
             continue
-        judged.append(record)
+        judged = judged[1 - SteadyDetector.STEADY_BLOCKS :] + [record]
         if detector.add(w):
-            return Settled(True, Record.concatenate(judged[-detector.steady_blocks :]))
+            return Settled(True, Record.concatenate(judged))
     return Settled(False)
 
 
