@@ -81,7 +81,12 @@ def _run(task: tuple) -> dict:
         start_offset_m=offset,
     )
     start = {q: r[q] for q in QUANTITIES}
-    start.update(offset_m=offset, settled=r["settled"], settle_time_s=r["settle_time_s"])
+    start.update(
+        offset_m=offset,
+        settled=r["settled"],
+        settle_time_s=r["settle_time_s"],
+        simulated_s=r["simulated_s"],
+    )
     return start
 
 
@@ -121,7 +126,7 @@ def spread(sweep: Path, offsets: list[float], chosen, jobs: int) -> dict:
         "offsets_m": offsets,
         "points": out,
         "wall_time_s": time.perf_counter() - t0,
-        "simulated_s": sum(s["settle_time_s"] + settings["measure_s"] for s in runs),
+        "simulated_s": sum(s["simulated_s"] for s in runs),
     }
 
 
