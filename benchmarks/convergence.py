@@ -23,7 +23,8 @@ from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.layout import ETA, XI
-from conveyor_twin.physics.steady import Window, measurement, settle
+from conveyor_twin.physics.steady import measurement, settle
+from conveyor_twin.physics.window import Window
 
 POINTS = [  # (label, feed kg, excitation N, omega_ss rad/s)
     ("light, moderate throw", 0.3, 40, 159.0),

@@ -10,7 +10,7 @@ from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Simulation, presynchronised
 from conveyor_twin.physics.surface import surface_at
-from conveyor_twin.physics.steady import Window
+from conveyor_twin.physics.window import Window
 from conveyor_twin.physics.workspace import REST_DELTA, REST_RATE, SURF_ETA, SURF_ETA_D
 
 

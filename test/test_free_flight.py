@@ -14,7 +14,7 @@ from conveyor_twin.physics.feed_step import (
 )
 from conveyor_twin.physics.simulation import Simulation
 from conveyor_twin.physics.surface import surface_under_columns
-from conveyor_twin.physics.steady import Window
+from conveyor_twin.physics.window import Window
 from conveyor_twin.physics.surface_interpolation import hermite_table, interpolate_heights
 
 DT, N_SUB, G = 1e-5, 4, 9.81

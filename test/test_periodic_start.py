@@ -21,7 +21,8 @@ from conveyor_twin.physics.periodic_start import (
 )
 from conveyor_twin.physics.simulation import presynchronised
 from conveyor_twin.physics.surface import bodies_below, surface_at
-from conveyor_twin.physics.steady import Window, run_steady
+from conveyor_twin.physics.steady import run_steady
+from conveyor_twin.physics.window import Window
 from conveyor_twin.physics.workspace import SURF_ETA
 
 

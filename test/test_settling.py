@@ -15,7 +15,8 @@ from conveyor_twin.physics.settling import (
     SteadyDetector,
 )
 from conveyor_twin.physics.simulation import presynchronised
-from conveyor_twin.physics.steady import Settled, Window, measurement, run_steady, settle
+from conveyor_twin.physics.steady import Settled, measurement, run_steady, settle
+from conveyor_twin.physics.window import Window
 
 LIMIT = 1.0e-3
 

@@ -3,7 +3,7 @@
 Events go where a user's would: the drive's setpoint topic and start/stop/reset_fault services,
 sim_node's parameters (feed mass, excitation, end stop). They fire when ``/clock`` reaches their
 time. Phases are measured from the published samples the way ``steady`` measures
-(``physics.steady.Window`` on the joint_states samples; the transport velocity from the particles'
+(``physics.window.Window`` on the joint_states samples; the transport velocity from the particles'
 travel between the first and last feed/particles sample), so the viewer's run and ``conveyor-twin
 run`` can be compared.
 Waits need the block-by-block judgement of the headless player: a scenario with waits is refused.

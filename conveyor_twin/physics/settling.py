@@ -11,10 +11,8 @@ the speed, twice in a row.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # the blocks' measurements; steady.py imports this module
-    from conveyor_twin.physics.steady import Window
+from conveyor_twin.physics.window import Window
 
 
 #: a feed whose block shows a throw number below this rests on the trough with a margin (a

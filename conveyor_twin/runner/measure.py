@@ -1,7 +1,7 @@
 """Phase measurement and expectations: what a stretch of simulation shows, and whether it holds.
 
 Phases and waits are measured the way ``conveyor-twin steady`` measures
-(``physics.steady.Window``, ``window_values`` and, for a phase's engineering outputs,
+(``physics.window.Window``, ``window_values`` and, for a phase's engineering outputs,
 ``engineering_figures``, as ``operating_point`` does), so a phase and a steady state at the same
 point agree; the headless player and the live one use the same functions.
 """
@@ -14,12 +14,8 @@ import numpy as np
 
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
-from conveyor_twin.physics.steady import (
-    Window,
-    engineering_figures,
-    holds_a_period,
-    window_values,
-)
+from conveyor_twin.physics.steady import engineering_figures
+from conveyor_twin.physics.window import Window, holds_a_period, window_values
 from conveyor_twin.runner.scenario import BOOLEAN_RESULTS, WAIT_RESULTS, Scenario
 
 #: the keys of ``steady``'s operating point that a phase reports as measured: those a wait may

@@ -2,7 +2,7 @@
 
 No ROS: the drive steps with simulation time after every chunk (as drive_node's ticks on /clock
 do) and the camera is fed the samples sim_node would publish. Phase results are measured the way
-``conveyor-twin steady`` measures (``physics.steady.Window``: whole periods, the same transport
+``conveyor-twin steady`` measures (``physics.window.Window``: whole periods, the same transport
 velocity), so a phase and a steady state at the same point agree. Waits are judged on 0.5 s
 blocks, the blocks ``steady`` settles a hopping feed in (a resting one in halves, after the
 first: ``physics.steady.settle``). Over 350 lines because the run loop and its
@@ -23,7 +23,7 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
 from conveyor_twin.physics.settling import SteadyDetector
-from conveyor_twin.physics.steady import Window
+from conveyor_twin.physics.window import Window
 from conveyor_twin.runner.measure import engineering_results, evaluate, window_results
 from conveyor_twin.runner.scenario import Event, Scenario, Wait
 from conveyor_twin.runner.start import build_runner

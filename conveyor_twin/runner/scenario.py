@@ -25,7 +25,7 @@ from conveyor_twin.params.files import read_yaml
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate_value
 from conveyor_twin.physics.engineering import FOUNDATION_FORCE_FIELDS
-from conveyor_twin.physics.steady import WINDOW_FIELDS
+from conveyor_twin.physics.window import WINDOW_FIELDS
 
 DRIVE_COMMANDS = ("start", "stop", "reset_fault")
 #: the order in which the actions of one event are applied

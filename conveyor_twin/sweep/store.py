@@ -16,7 +16,8 @@ import os
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.physics.steady import ENGINEERING_FIELDS, WINDOW_FIELDS
+from conveyor_twin.physics.steady import ENGINEERING_FIELDS
+from conveyor_twin.physics.window import WINDOW_FIELDS
 
 POINTS_FILE = "points.jsonl"
 CSV_FILE = "sweep.csv"
