@@ -180,7 +180,7 @@ def test_a_steady_run_is_measured_from_the_two_blocks_that_proved_it_steady():
     assert a.trough.amplitude_m == pytest.approx(b.trough.amplitude_m, rel=5e-3)
 
 
-def test_a_measurement_shorter_than_the_proof_takes_its_tail_and_an_unsteady_one_runs_in_full():
+def test_a_measurement_shorter_than_the_proof_takes_its_tail_and_an_unsteady_one_runs_whole():
     sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
     proof = sim.advance(1.0, 1e-4)
     t = sim.time_s
@@ -191,3 +191,6 @@ def test_a_measurement_shorter_than_the_proof_takes_its_tail_and_an_unsteady_one
     )
     fresh = measurement(sim, Settled(False), 0.6, 1e-4)
     assert sim.time_s == pytest.approx(t + 0.6, abs=1e-9) and len(fresh.t) == 6000
+    # a proof sampled at another interval than the window's is not mixed into it
+    coarse = measurement(sim, Settled(True, proof), 0.6, 2e-4)
+    assert sim.time_s == pytest.approx(t + 1.2, abs=1e-9) and len(coarse.t) == 3000

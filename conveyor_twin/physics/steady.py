@@ -61,16 +61,19 @@ def settle(
     return Settled(False)
 
 
-def measurement(sim: Simulation, settled: Settled, measure_s: float, record_every_s: float):
+def measurement(
+    sim: Simulation, settled: Settled, measure_s: float, record_every_s: float
+) -> Record:
     """The stretch a point is measured over: the last ``measure_s`` of simulation. A steady run's
     starts with the blocks that proved it steady, as much of them as ``measure_s`` holds, and
     ``sim`` simulates the rest: they are steady state already, and simulating their length again
-    would cost it at every point (a second or more of the sweeps' three to seven). An unsteady
-    run's is simulated in full after the settling time."""
-    if settled.proof is None:
-        return sim.advance(measure_s, record_every_s)
+    cost 0.5-1 s of a sweep point's 3.5-7. An unsteady run's is simulated in full after the
+    settling time, and so is a steady one's whose proof was sampled at another interval (a
+    window's mean weighs every sample alike)."""
     proof = settled.proof
-    spacing = float(proof.t[1] - proof.t[0])  # each sample closes an interval of this length
+    spacing = sim.dt * max(1, int(round(record_every_s / sim.dt)))  # what advance samples at
+    if proof is None or not math.isclose(float(proof.t[1] - proof.t[0]), spacing, rel_tol=1e-6):
+        return sim.advance(measure_s, record_every_s)
     kept = min(len(proof.t), int(round(measure_s / spacing)))
     head = Record(proof.t[-kept:], proof.data[-kept:])
     rest_s = measure_s - kept * spacing
