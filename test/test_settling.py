@@ -15,6 +15,7 @@ from conveyor_twin.physics.settling import (
     SteadyDetector,
 )
 from conveyor_twin.physics.simulation import presynchronised
+from conveyor_twin.physics import steady
 from conveyor_twin.physics.steady import Settled, measurement, run_steady, settle
 from conveyor_twin.physics.window import Window
 
@@ -136,6 +137,26 @@ def test_a_resting_feed_settles_in_half_blocks_after_its_first_and_a_hopping_one
     # throw number 0.29 in the first block at 4 kg / 150 rad/s, 5.1 at 1 kg / 163 rad/s
     assert _block_lengths(4.0, 150.0, 2.0) == [0.5] + [0.25] * 6
     assert _block_lengths(1.0, 163.0, 2.0) == [0.5] * 4
+
+
+def test_a_resting_feeds_half_blocks_start_with_the_first_blocks_second_half(monkeypatch):
+    """At 4 kg/150 rad/s the first 0.5 s block shows the feed resting: the detector starts afresh
+    on 0.25 s blocks, and the first of them is that block's second half, judged before anything
+    more is simulated."""
+    judged = []  # (simulated time when judged, window length)
+    sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
+
+    class Recording(steady.SteadyDetector):
+        def add(self, w):
+            judged.append((sim.time_s, w.duration_s))
+            return super().add(w)
+
+    monkeypatch.setattr(steady, "SteadyDetector", Recording)
+    assert not settle(sim, 1.5, tolerance=1e-12).steady
+    period = 2.0 * math.pi / 150.0
+    assert judged[0][0] == pytest.approx(0.5, abs=1e-9)
+    assert 0.25 - period - 1e-4 < judged[0][1] <= 0.25
+    assert [t for t, _ in judged] == pytest.approx([0.5, 0.75, 1.0, 1.25, 1.5], abs=1e-9)
 
 
 def test_a_resting_feed_settled_in_half_blocks_measures_what_a_10_s_settle_does():

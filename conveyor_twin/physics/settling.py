@@ -87,7 +87,8 @@ class BlockLengths:
     (0.3 kg at 165 rad/s at 2.5 s, velocity 19.7 % off its late mean). A feed that starts to hop
     while on half blocks (the eliminator's end stop can hold a vibration back at first) takes the
     long blocks from then on. Each change of length starts the detector afresh: its extrapolation
-    assumes one block length.
+    assumes one block length. Going to half blocks, the first block's second half is the new
+    sequence's first block (``steady.settle``): the first block is not spent on the criterion.
     """
 
     def __init__(self, block_s: float):
@@ -97,7 +98,7 @@ class BlockLengths:
 
     def after(self, throw_number: float) -> bool:
         """Take the throw number of the block just run; True if the length changes (the detector
-        starts afresh, without this block)."""
+        starts afresh, from this block's tail when the new length is shorter)."""
         resting = throw_number < RESTING_THROW
         first, self._first = self._first, False
         if first and resting:

@@ -152,6 +152,10 @@ class Record:
     def feed_velocity(self) -> np.ndarray:
         return self.data[:, L.REC_FEED_V]
 
+    def last(self, n: int) -> "Record":
+        """The last ``n`` samples (all of them if there are fewer)."""
+        return Record(self.t[-n:], self.data[-n:]) if n > 0 else Record(self.t[:0], self.data[:0])
+
     @staticmethod
     def concatenate(records: list["Record"]) -> "Record":
         return Record(

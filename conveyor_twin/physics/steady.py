@@ -21,6 +21,11 @@ from conveyor_twin.physics.simulation import Record, Simulation, presynchronised
 from conveyor_twin.physics.window import Window, holds_a_period, measured_slice, window_values
 
 
+def _spacing(record: Record) -> float:
+    """The interval between ``record``'s samples; each sample closes one such interval."""
+    return float(record.t[1] - record.t[0])
+
+
 @dataclass(frozen=True)
 class Settled:
     """How settling ended: ``steady`` or not and, when steady, ``proof``: the blocks the criterion
@@ -54,6 +59,11 @@ def settle(
         w = Window.of(record)
         if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
             detector, judged = SteadyDetector(tolerance), []  # one block length per sequence
+            # a block longer than the new length ends with a block of it: the sequence's first
+            first = record.last(int(round(blocks.length_s / _spacing(record))))
+            if blocks.length_s < length and holds_a_period(first):
+                judged = [first]
+                detector.add(Window.of(first))
             continue
         judged = judged[1 - SteadyDetector.STEADY_BLOCKS :] + [record]
         if detector.add(w):
@@ -72,10 +82,10 @@ def measurement(
     window's mean weighs every sample alike)."""
     proof = settled.proof
     spacing = sim.dt * max(1, int(round(record_every_s / sim.dt)))  # what advance samples at
-    if proof is None or not math.isclose(float(proof.t[1] - proof.t[0]), spacing, rel_tol=1e-6):
+    if proof is None or not math.isclose(_spacing(proof), spacing, rel_tol=1e-6):
         return sim.advance(measure_s, record_every_s)
     kept = min(len(proof.t), int(round(measure_s / spacing)))
-    head = Record(proof.t[-kept:], proof.data[-kept:])
+    head = proof.last(kept)
     rest_s = measure_s - kept * spacing
     if rest_s < 0.5 * spacing:
         return head
