@@ -14,7 +14,7 @@ from conveyor_twin.physics.settling import (
     Settling,
     SteadyDetector,
 )
-from conveyor_twin.physics.simulation import presynchronised
+from conveyor_twin.physics.simulation import Record, presynchronised
 from conveyor_twin.physics import steady
 from conveyor_twin.physics.steady import Settled, measurement, run_steady, settle
 from conveyor_twin.physics.window import Window
@@ -186,9 +186,9 @@ def test_a_steady_run_is_measured_from_the_two_blocks_that_proved_it_steady():
     steady and 1 s more, and measures what the 2 s after them measure."""
     sim = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
     settled = settle(sim, 20.0)
-    assert settled.steady and settled.proof.t[-1] == pytest.approx(sim.time_s, abs=1e-12)
+    assert settled.steady and settled.proof[-1].t[-1] == pytest.approx(sim.time_s, abs=1e-12)
     settle_time = sim.time_s
-    assert settled.proof.t[0] == pytest.approx(settle_time - 1.0 + 1e-4, abs=1e-9)
+    assert settled.proof[0].t[0] == pytest.approx(settle_time - 1.0 + 1e-4, abs=1e-9)
     after = sim.advance(2.0, 1e-4)  # what a measurement after the settling time would take
     sim2 = presynchronised({"feed_mass_kg": 1.0}, 160.0, 0.1)
     reused = measurement(sim2, settle(sim2, 20.0), 2.0, 1e-4)  # the same run, from its proof
@@ -205,13 +205,17 @@ def test_a_measurement_shorter_than_the_proof_takes_its_tail_and_an_unsteady_one
     sim = presynchronised({"feed_mass_kg": 4.0}, 150.0, 0.1)
     proof = sim.advance(1.0, 1e-4)
     t = sim.time_s
-    tail = measurement(sim, Settled(True, proof), 0.6, 1e-4)
+    tail = measurement(sim, Settled(True, (proof,)), 0.6, 1e-4)
     assert sim.time_s == t  # nothing simulated
     assert np.array_equal(tail.t, proof.t[-6000:]) and np.array_equal(
         tail.data, proof.data[-6000:]
     )
     fresh = measurement(sim, Settled(False), 0.6, 1e-4)
     assert sim.time_s == pytest.approx(t + 0.6, abs=1e-9) and len(fresh.t) == 6000
+    # the same proof in two blocks, the window's start in the first
+    split = (Record(proof.t[:7000], proof.data[:7000]), Record(proof.t[7000:], proof.data[7000:]))
+    assert np.array_equal(measurement(sim, Settled(True, split), 0.6, 1e-4).data, tail.data)
+    assert sim.time_s == pytest.approx(t + 0.6, abs=1e-9)  # nothing more simulated
     # a proof sampled at another interval than the window's is not mixed into it
-    coarse = measurement(sim, Settled(True, proof), 0.6, 2e-4)
+    coarse = measurement(sim, Settled(True, (proof,)), 0.6, 2e-4)
     assert sim.time_s == pytest.approx(t + 1.2, abs=1e-9) and len(coarse.t) == 3000

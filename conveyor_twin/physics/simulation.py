@@ -276,16 +276,33 @@ class Simulation:
             copy.deepcopy(self).advance(self.dt)
         return time.perf_counter() - started
 
-    def advance(self, duration_s: float, record_every_s: float | None = None) -> Record:
-        """Integrate ``duration_s`` (rounded to whole steps); samples every ``record_every_s``.
+    def _steps(self, duration_s: float, record_every_s: float | None) -> tuple[int, int]:
+        """(steps, steps per sample) that :meth:`advance` takes for ``duration_s``."""
+        decimation = max(1, int(round((record_every_s or self.dt) / self.dt)))
+        n_steps = int(round(duration_s / self.dt))
+        return n_steps - n_steps % decimation, decimation
+
+    def samples(self, duration_s: float, record_every_s: float | None = None) -> int:
+        """How many samples :meth:`advance` records over ``duration_s``."""
+        n_steps, decimation = self._steps(duration_s, record_every_s)
+        return n_steps // decimation
+
+    def advance(
+        self,
+        duration_s: float,
+        record_every_s: float | None = None,
+        out: np.ndarray | None = None,
+    ) -> Record:
+        """Integrate ``duration_s`` (rounded to whole steps); samples every ``record_every_s``,
+        into ``out`` if given (C-contiguous, :meth:`samples` rows or more; the record is a view
+        of it).
 
         Raises :class:`DivergenceError` if the state stops being finite; the state and time then
         stay at the last good step.
         """
-        n_steps = int(round(duration_s / self.dt))
-        decimation = max(1, int(round((record_every_s or self.dt) / self.dt)))
-        n_steps -= n_steps % decimation
-        out = np.empty((n_steps // decimation, L.N_REC))
+        n_steps, decimation = self._steps(duration_s, record_every_s)
+        if out is None:
+            out = np.empty((n_steps // decimation, L.N_REC))
         if self.scheme == "monolithic":
             done = run_monolithic(self.state, self.p, n_steps, self.dt, decimation, out)
         else:

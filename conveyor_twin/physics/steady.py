@@ -29,10 +29,10 @@ def _spacing(record: Record) -> float:
 @dataclass(frozen=True)
 class Settled:
     """How settling ended: ``steady`` or not and, when steady, ``proof``: the blocks the criterion
-    judged steady, joined (:func:`measurement` starts with them)."""
+    judged steady, in order (:func:`measurement` starts with them)."""
 
     steady: bool
-    proof: Record | None = None
+    proof: tuple[Record, ...] = ()
 
 
 def settle(
@@ -67,7 +67,7 @@ def settle(
             continue
         judged = judged[1 - SteadyDetector.STEADY_BLOCKS :] + [record]
         if detector.add(w):
-            return Settled(True, Record.concatenate(judged))
+            return Settled(True, tuple(judged))
     return Settled(False)
 
 
@@ -82,14 +82,24 @@ def measurement(
     window's mean weighs every sample alike)."""
     proof = settled.proof
     spacing = sim.dt * max(1, int(round(record_every_s / sim.dt)))  # what advance samples at
-    if proof is None or not math.isclose(_spacing(proof), spacing, rel_tol=1e-6):
+    if not proof or not math.isclose(_spacing(proof[0]), spacing, rel_tol=1e-6):
         return sim.advance(measure_s, record_every_s)
-    kept = min(len(proof.t), int(round(measure_s / spacing)))
-    head = proof.last(kept)
+    kept = min(sum(len(b.t) for b in proof), int(round(measure_s / spacing)))
     rest_s = measure_s - kept * spacing
-    if rest_s < 0.5 * spacing:
-        return head
-    return Record.concatenate([head, sim.advance(rest_s, record_every_s)])
+    rest = sim.samples(rest_s, record_every_s) if rest_s >= 0.5 * spacing else 0
+    # one array, the simulation writing into its tail: copies of megabytes into fresh memory
+    # cost 1-24 ms each on these hosts (page faults), as much as 0.1 s of simulation
+    t, data = np.empty(kept + rest), np.empty((kept + rest, L.N_REC))
+    end = kept
+    for block in reversed(proof):
+        n = min(end, len(block.t))
+        t[end - n : end], data[end - n : end] = block.t[-n:], block.data[-n:]
+        end -= n
+        if end == 0:
+            break
+    if rest:
+        t[kept:] = sim.advance(rest_s, record_every_s, out=data[kept:]).t
+    return Record(t, data)
 
 
 def settle_from_start(
