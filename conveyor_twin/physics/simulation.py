@@ -282,6 +282,10 @@ class Simulation:
         n_steps = int(round(duration_s / self.dt))
         return n_steps - n_steps % decimation, decimation
 
+    def sample_interval_s(self, record_every_s: float | None = None) -> float:
+        """The interval :meth:`advance` samples at for ``record_every_s`` (whole steps)."""
+        return self.dt * self._steps(0.0, record_every_s)[1]
+
     def samples(self, duration_s: float, record_every_s: float | None = None) -> int:
         """How many samples :meth:`advance` records over ``duration_s``."""
         n_steps, decimation = self._steps(duration_s, record_every_s)

@@ -59,11 +59,12 @@ def settle(
         w = Window.of(record)
         if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
             detector, judged = SteadyDetector(tolerance), []  # one block length per sequence
-            # a block longer than the new length ends with a block of it: the sequence's first
-            first = record.last(int(round(blocks.length_s / _spacing(record))))
-            if blocks.length_s < length and holds_a_period(first):
-                judged = [first]
-                detector.add(Window.of(first))
+            if blocks.length_s < length:
+                # the block ends with one of the new length: the new sequence's first
+                first = record.last(int(round(blocks.length_s / _spacing(record))))
+                if holds_a_period(first):
+                    judged = [first]
+                    detector.add(Window.of(first))
             continue
         judged = judged[1 - SteadyDetector.STEADY_BLOCKS :] + [record]
         if detector.add(w):
@@ -81,7 +82,7 @@ def measurement(
     settling time, and so is a steady one's whose proof was sampled at another interval (a
     window's mean weighs every sample alike)."""
     proof = settled.proof
-    spacing = sim.dt * max(1, int(round(record_every_s / sim.dt)))  # what advance samples at
+    spacing = sim.sample_interval_s(record_every_s)
     if not proof or not math.isclose(_spacing(proof[0]), spacing, rel_tol=1e-6):
         return sim.advance(measure_s, record_every_s)
     kept = min(sum(len(b.t) for b in proof), int(round(measure_s / spacing)))
