@@ -13,6 +13,7 @@ import importlib
 import sys
 
 from conveyor_twin.errors import ConveyorTwinError
+from conveyor_twin.process_exit import skip_final_collection
 
 #: subcommand -> module under conveyor_twin.cli
 COMMANDS = {
@@ -78,6 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    skip_final_collection()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

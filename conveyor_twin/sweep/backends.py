@@ -13,6 +13,7 @@ import signal
 from typing import Any, Callable
 
 from conveyor_twin.lifetime import die_with_parent
+from conveyor_twin.process_exit import skip_final_collection
 
 
 def _worker_setup(parent_pid: int, warm: bool) -> None:
@@ -20,6 +21,8 @@ def _worker_setup(parent_pid: int, warm: bool) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # A parent killed outright leaves no one to terminate the pool: the kernel ends the workers.
     die_with_parent(parent_pid)
+    # the sweep waits for its workers to end: without this, 0.4 s each after the physics ran
+    skip_final_collection()
     if warm:
         _warm_up()
 

@@ -1,0 +1,39 @@
+"""A process that ran the physics ends without the interpreter's last collection
+(conveyor_twin/process_exit.py): the objects alive at exit are frozen, so no cycle is walked."""
+
+import subprocess
+import sys
+
+# a reference cycle whose finalizer says so when the collector frees it
+CYCLE = """
+import sys
+class Node:
+    def __del__(self):
+        sys.stderr.write("collected\\n")
+a, b = Node(), Node()
+a.other, b.other = b, a
+del a, b
+"""
+
+
+def _stderr(code: str) -> str:
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    return run.stderr
+
+
+def test_without_it_the_last_collection_walks_the_cycles_left_at_exit():
+    assert "collected" in _stderr("import gc; gc.disable()" + CYCLE)
+
+
+def test_a_process_that_skips_it_leaves_them_to_the_operating_system():
+    code = "import gc; gc.disable()\nfrom conveyor_twin.process_exit import skip_final_collection"
+    assert "collected" not in _stderr(code + "\nskip_final_collection()" + CYCLE)
+
+
+def test_every_conveyor_twin_command_skips_it_and_still_says_its_piece():
+    code = "import gc; gc.disable()" + CYCLE + "\nfrom conveyor_twin.cli.main import main\n"
+    code += "sys.exit(main(['--version']))"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0 and run.stdout.startswith("conveyor-twin ")
+    assert "collected" not in run.stderr
