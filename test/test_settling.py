@@ -8,14 +8,11 @@ import numpy as np
 import pytest
 
 from conveyor_twin.physics.settling import (
-    DRIFT_SCATTER,
     MAX_RATIO,
     RESTING_THROW,
     BlockLengths,
     Settling,
     SteadyDetector,
-    drift_blocks,
-    line_drift,
 )
 from conveyor_twin.physics.simulation import Record, presynchronised
 from conveyor_twin.physics import steady
@@ -69,12 +66,9 @@ def test_a_sequence_that_stops_changing_has_nothing_to_come():
     assert _remaining([2.0, 2.0, 2.5]) == pytest.approx(0.5 * 19.0)
 
 
-def _window(amplitude_m, tau_m=2e-3, speed=160.0, velocity=0.3):
+def _window(amplitude_m, tau_m=2e-3, speed=160.0):
     return SimpleNamespace(
-        trough=SimpleNamespace(amplitude_m=amplitude_m),
-        tau_amplitude_m=tau_m,
-        speed_rad_s=speed,
-        transport_velocity_m_s=velocity,
+        trough=SimpleNamespace(amplitude_m=amplitude_m), tau_amplitude_m=tau_m, speed_rad_s=speed
     )
 
 
@@ -86,117 +80,16 @@ def _blocks_until_steady(amplitudes, tolerance=0.005):
     return None
 
 
-def _chaotic(n, trend=0.0, velocity_trend=0.0, seed=1):
-    """Block windows with a chaotic feed's scatter about steady means (the trough 0.5 %, the
-    eliminator 0.2 %, the speed 2e-6, the transport velocity 1 %, as at 2 kg/162 rad/s), the
-    vibration or the velocity drifting by ``trend``, ``velocity_trend`` a block."""
-    rng = np.random.default_rng(seed)
-
-    def scattered(mean, relative):
-        return mean * (1.0 + relative * rng.standard_normal(n))
-
-    k = np.arange(n)
-    return [
-        _window(a, tau, speed, v)
-        for a, tau, speed, v in zip(
-            scattered(LIMIT, 0.005) * (1.0 + trend * k),
-            scattered(2e-3, 0.002) * (1.0 + trend * k),
-            scattered(160.0, 2e-6),
-            scattered(0.3, 0.01) * (1.0 + velocity_trend * k),
-        )
-    ]
-
-
-def _windows_until_steady(windows, drift):
-    d = SteadyDetector(0.005, drift)
-    for n, w in enumerate(windows, start=1):
-        if d.add(w):
-            return n
-    return None
-
-
 def test_a_trough_swinging_by_a_fortieth_of_the_tolerance_is_steady_at_the_fourth_block():
     # +-0.0125 %: each change is 0.025 % of the amplitude, 19 of them 0.475 %, below the 0.5 %
     swing = [LIMIT * (1.0 + 1.25e-4 * (-1) ** k) for k in range(10)]
     assert _blocks_until_steady(swing) == 4
 
 
-def test_a_trough_swinging_by_a_tenth_of_the_tolerance_is_never_steady_by_extrapolation():
+def test_a_trough_swinging_by_a_tenth_of_the_tolerance_is_never_steady():
     # +-0.05 %, the scatter seen at 2 kg / 135 rad/s: 19 changes of 0.1 % exceed the 0.5 %
     swing = [LIMIT * (1.0 + 5e-4 * (-1) ** k) for k in range(40)]
     assert _blocks_until_steady(swing) is None
-
-
-def test_the_drift_test_spans_8_s_of_blocks_and_at_least_four():
-    assert drift_blocks(0.5) == 16
-    assert drift_blocks(0.25) == 32
-    assert drift_blocks(0.3) == 27  # 8.1 s: the span is never cut short
-    assert drift_blocks(4.0) == 4
-
-
-def test_the_line_through_the_blocks_gives_its_rise_over_their_span_and_the_scatter_about_it():
-    k = np.arange(16)
-    rise, scatter = line_drift(2.0 + 0.01 * k)
-    assert rise == pytest.approx(0.16, rel=1e-12) and scatter == pytest.approx(0.0, abs=1e-12)
-    # a zigzag about a level line: no rise, the scatter its size
-    zigzag = 2.0 + 0.01 * (-1.0) ** k
-    rise, scatter = line_drift(zigzag)
-    assert abs(rise) < 0.01 * 16 * 0.1
-    assert scatter == pytest.approx(0.01, rel=0.1)
-
-
-def test_a_chaotic_scatter_about_steady_means_is_steady_by_its_drift_and_not_by_extrapolation():
-    """Every extrapolation of such changes exceeds the 0.5 % tolerance within 100 blocks, while
-    the line through 16 blocks rises by less: steady from the 17th block on, two in a row."""
-    windows = _chaotic(100)
-    assert _windows_until_steady(windows, drift=0) is None
-    n = _windows_until_steady(windows, drift=16)
-    assert n is not None and 17 <= n <= 30
-
-
-def test_a_drift_hidden_in_the_same_scatter_is_never_steady():
-    # 0.2 % a block: 3.2 % over the 16 blocks, six times the tolerance
-    assert _windows_until_steady(_chaotic(100, trend=2e-3), drift=16) is None
-
-
-def test_a_transport_velocity_still_drifting_keeps_a_steady_vibration_from_counting_as_steady():
-    """At 1 kg/163.5 rad/s the feed's velocity still rises by 8 % over 10-30 s while the trough,
-    the eliminator and the speed are steady: the drift test takes the velocity too."""
-    assert _windows_until_steady(_chaotic(100, velocity_trend=2e-3), drift=16) is None
-
-
-def test_a_swing_through_a_minimum_is_no_steady_state_though_its_line_is_level():
-    # a transient down by 10 % and up again, symmetric in 16 blocks: the line's rise is 0, the
-    # scatter about it (3.6 %) beyond DRIFT_SCATTER tolerances
-    k = np.arange(16) - 7.5
-    swing = LIMIT * (1.0 + 0.1 * k**2 / 7.5**2)
-    rise, scatter = line_drift(swing)
-    assert abs(rise) < 1e-12 * LIMIT and scatter > DRIFT_SCATTER * 0.005 * LIMIT
-    check = Settling()
-    for v in swing:
-        check.add(v)
-    assert not check.drift_free(0.005 * LIMIT, 16)
-    level = Settling()
-    for v in np.full(16, LIMIT) + 1e-3 * 0.005 * LIMIT * (-1.0) ** np.arange(16):
-        level.add(v)
-    assert level.drift_free(0.005 * LIMIT, 16) and not level.drift_free(0.005 * LIMIT, 17)
-
-
-def test_the_drift_test_judges_whole_blocks_and_never_a_resting_feeds_half_blocks():
-    blocks = BlockLengths(0.5)
-    assert blocks.drift_blocks == 16
-    assert blocks.after(RESTING_THROW - 0.01) and blocks.drift_blocks == 0
-    assert blocks.after(RESTING_THROW) and blocks.drift_blocks == 16
-
-
-def test_a_chaotic_hopping_point_is_steady_by_its_drift_within_a_third_of_the_time():
-    """4 kg/160.5 rad/s (throw number 1.9): its trough scatters by 0.1-0.2 % from block to block
-    and the extrapolation alone took 41.6 s; with the drift test it is steady at 14.6 s, and
-    measures what the long run does within the point's scatter."""
-    point = run_steady({"feed_mass_kg": 4.0}, 160.5)
-    assert point["settled"] and 8.0 < point["settle_time_s"] < 20.0
-    assert point["trough_amplitude_m"] == pytest.approx(1.50e-3, rel=0.01)
-    assert point["transport_velocity_m_s"] == pytest.approx(0.1334, rel=0.01)
 
 
 def test_a_monotone_approach_is_steady_once_its_tail_is_within_the_tolerance():

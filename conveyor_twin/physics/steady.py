@@ -46,8 +46,7 @@ def settle(
     passed. Works from any state: a fresh start or the end of a previous operating point. The
     blocks are ``block_s`` long, half that while the feed rests on the trough
     (``settling.BlockLengths``)."""
-    blocks = BlockLengths(block_s)
-    detector = SteadyDetector(tolerance, blocks.drift_blocks)
+    detector, blocks = SteadyDetector(tolerance), BlockLengths(block_s)
     gravity = float(sim.p[L.P_G])
     end = sim.time_s + settle_max_s
     judged: list[Record] = []  # the last blocks of the detector's current sequence
@@ -59,8 +58,7 @@ def settle(
             continue  # what a periodic start left of a short settling time: too short to judge
         w = Window.of(record)
         if blocks.after(engineering.throw_number(w.trough.z_amplitude_m, w.speed_rad_s, gravity)):
-            # one block length per sequence; the drift test on whole blocks only (settling.py)
-            detector, judged = SteadyDetector(tolerance, blocks.drift_blocks), []
+            detector, judged = SteadyDetector(tolerance), []  # one block length per sequence
             if blocks.length_s < length:
                 # the block ends with one of the new length: the new sequence's first
                 first = record.last(int(round(blocks.length_s / _spacing(record))))

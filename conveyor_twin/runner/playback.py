@@ -5,9 +5,8 @@ do) and the camera is fed the samples sim_node would publish. Phase results are 
 ``conveyor-twin steady`` measures (``physics.window.Window``: whole periods, the same transport
 velocity), so a phase and a steady state at the same point agree. Waits are judged on 0.5 s
 blocks, the blocks ``steady`` settles a hopping feed in (a resting one in halves, after the
-first: ``physics.steady.settle``), with its drift test for a chaotic feed. Over 350 lines
-because the run loop and its bookkeeping (events, waits, phases, series and camera estimates)
-share the loop's state.
+first: ``physics.steady.settle``). Over 350 lines because the run loop and its
+bookkeeping (events, waits, phases, series and camera estimates) share the loop's state.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ from conveyor_twin.physics import engineering
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record
-from conveyor_twin.physics.settling import SteadyDetector, drift_blocks
+from conveyor_twin.physics.settling import SteadyDetector
 from conveyor_twin.physics.window import Window
 from conveyor_twin.runner.measure import engineering_results, evaluate, window_results
 from conveyor_twin.runner.scenario import Event, Scenario, Wait
@@ -310,8 +309,7 @@ class Playback:
                     wait = self._apply(events[ei])
                     ei += 1
                     if wait is not None:
-                        detector = SteadyDetector(drift_blocks=drift_blocks(BLOCK_S))
-                        state = _WaitState(wait, scenario_s, runner.time_s, detector)
+                        state = _WaitState(wait, scenario_s, runner.time_s, SteadyDetector())
                         break
             vfd = runner.drive
             supply = (
