@@ -37,3 +37,13 @@ def test_every_conveyor_twin_command_skips_it_and_still_says_its_piece():
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0 and run.stdout.startswith("conveyor-twin ")
     assert "collected" not in run.stderr
+
+
+def test_every_node_skips_it_even_when_it_ends_on_a_refused_parameter():
+    code = "import gc; gc.disable()" + CYCLE + "\nfrom conveyor_twin.nodes import node_main\n"
+    code += "from conveyor_twin.params.sim import SIM_PARAMS\n"
+    code += "node_main.run('sim_node', SIM_PARAMS, None, "
+    code += "['sim_node', '--ros-args', '--params-file', '/nonexistent/twin.yaml'])"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "sim_node: error:" in run.stderr
+    assert "collected" not in run.stderr

@@ -33,6 +33,7 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.params import files
 from conveyor_twin.params.spec import ParamSpec, default_params_path, validate
 from conveyor_twin.params.twin import parameter_names
+from conveyor_twin.process_exit import skip_final_collection
 
 #: ``check(validated_values)`` raises ConfigError for a combination the single-value ranges let
 #: through
@@ -158,6 +159,7 @@ def run(
 
     from conveyor_twin.nodes.executor import InlineExecutor
 
+    skip_final_collection()
     parent = os.getppid()
     argv = sys.argv if args is None else args
     namespace, name = resolved_name(node_name, argv)
