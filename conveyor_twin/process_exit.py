@@ -5,10 +5,10 @@ At exit the interpreter collects every object still alive, and after the physics
 numba's whole type system: 0.43-0.47 s per process on these hosts, in every sweep worker (the
 sweep waits for its workers to end), at the end of every ``conveyor-twin`` command, and in every
 node's shutdown (``up`` waits for all four). With the survivors frozen first (``gc.freeze``) that
-collection finds nothing to walk, and the process ends in 0.03-0.05 s. Nothing is lost by it: the modules are still torn down and their objects freed by
-reference counting, and the operating system takes back the memory of what sits in reference
-cycles. What this code writes is closed as it is written (``with`` blocks, ``write_text``), not by
-a cycle's finalizer at exit.
+collection finds nothing to walk, and the process ends in 0.03-0.05 s. Nothing is lost by it: the
+modules are still torn down and their objects freed by reference counting, and the operating
+system takes back the memory of what sits in reference cycles. What this code writes is closed as
+it is written (``with`` blocks, ``write_text``), not by a cycle's finalizer at exit.
 """
 
 from __future__ import annotations
