@@ -71,6 +71,16 @@ def _hermite_sum(weights, s0, s1, value, rate, k):
 
 
 @kernel
+def _copy_end(s0, s1, row, end, samples):
+    """Row ``row`` of the first and last samples: the step's ends themselves. The Hermite
+    weights there are exactly (1, 0, 0, 0) and (0, 0, 1, 0) (their rates' likewise), so the sums
+    they would form are these values, bit for bit."""
+    for k in range(N_COLUMNS):
+        samples[0, row, k] = s0[row, k]
+        samples[end, row, k] = s1[row, k]
+
+
+@kernel
 def interpolate_heights(s0, s1, table, n_sub, samples):
     """The height of the surface under each column at the 2*n_sub + 1 half-sub-step times of one
     machine step (``table``: :func:`hermite_table` of the step and ``n_sub``), into
@@ -83,13 +93,12 @@ def interpolate_heights(s0, s1, table, n_sub, samples):
     :func:`interpolate_rates`: a step of free flight does not need them.
     """
     end = 2 * n_sub
-    for j in range(end + 1):
+    for j in range(1, end):
         h = _weights(table, j, HERMITE_VALUE)
         for k in range(N_COLUMNS):
             samples[j, SURF_ETA, k] = _hermite_sum(h, s0, s1, SURF_ETA, SURF_ETA_D, k)
-    for k in range(N_COLUMNS):  # the Hermite rate at the ends is the end rate itself
-        samples[0, SURF_ETA_D, k] = s0[SURF_ETA_D, k]
-        samples[end, SURF_ETA_D, k] = s1[SURF_ETA_D, k]
+    _copy_end(s0, s1, SURF_ETA, end, samples)
+    _copy_end(s0, s1, SURF_ETA_D, end, samples)
 
 
 @kernel
@@ -97,8 +106,10 @@ def interpolate_rates(s0, s1, table, n_sub, samples):
     """The rest of the surface samples of :func:`interpolate_heights`: the vertical and
     horizontal velocity of the surface under each column (rows SURF_ETA_D, SURF_XI_D), the
     derivative of the same Hermite cubics."""
-    for j in range(2 * n_sub + 1):
+    end = 2 * n_sub
+    for j in range(1, end):
         d = _weights(table, j, HERMITE_RATE)
         for k in range(N_COLUMNS):
             samples[j, SURF_ETA_D, k] = _hermite_sum(d, s0, s1, SURF_ETA, SURF_ETA_D, k)
             samples[j, SURF_XI_D, k] = _hermite_sum(d, s0, s1, SURF_XI, SURF_XI_D, k)
+    _copy_end(s0, s1, SURF_XI_D, end, samples)  # the heights' call has the vertical rates
