@@ -8,8 +8,8 @@ import sys
 CYCLE = """
 import sys
 class Node:
-    def __del__(self):
-        sys.stderr.write("collected\\n")
+    def __del__(self, write=sys.stderr.write):  # bound now: at exit the module may be torn down
+        write("collected\\n")
 a, b = Node(), Node()
 a.other, b.other = b, a
 del a, b
@@ -46,4 +46,17 @@ def test_every_node_skips_it_even_when_it_ends_on_a_refused_parameter():
     code += "['sim_node', '--ros-args', '--params-file', '/nonexistent/twin.yaml'])"
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert run.returncode == 2 and "sim_node: error:" in run.stderr
+    assert "collected" not in run.stderr
+
+
+def test_a_sweep_worker_skips_it_so_that_its_pool_closes_at_once():
+    """The sweep waits for its workers to end; a worker's job leaves a cycle behind (the
+    collector off, so that only the exit could free it), and the worker's exit leaves it be."""
+    job = "import gc; gc.disable()" + CYCLE
+    code = "import functools\nfrom conveyor_twin.sweep.backends import ProcessBackend\n"
+    code += "backend = ProcessBackend(1)\n"
+    code += f"backend.submit(functools.partial(exec, {job!r}, {{}}), None, lambda get: get())\n"
+    code += "backend.close()\n"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
     assert "collected" not in run.stderr
