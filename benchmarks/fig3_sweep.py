@@ -119,6 +119,8 @@ def main(argv=None) -> int:
     if rc != 0:
         return rc
     bench_after = None if args.no_host_bench else host_bench_rtf()
+    from conveyor_twin.physics.kernel import compile_target  # after the timed sweep: numba
+
     summary = json.loads((out / "summary.json").read_text())
     records = [
         json.loads(line)
@@ -144,6 +146,7 @@ def main(argv=None) -> int:
         "floor_wall_time_s": floor_s if run["reused"] == 0 else None,
         "workers": run["workers"],
         "cpu_count": os.cpu_count(),
+        "cpu": compile_target()[1],
         "load_average_before": load0[0],
         "load_average_after": os.getloadavg()[0],
         "host_bench_rtf": None if args.no_host_bench else [bench_before, bench_after],

@@ -133,9 +133,12 @@ def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):
     assert out["real_time_factor"] > 0 and out["steps_per_second"] > 0
     assert out["plain"]["integrator"] == "monolithic" and out["plain"]["time_step_s"] == 1e-5
     import conveyor_twin
+    from conveyor_twin.physics.kernel import compile_target
 
     # the code that ran, so that a comparison of two checkouts can tell them apart
     assert Path(out["package_dir"]) == Path(conveyor_twin.__file__).resolve().parent
+    # and the CPU it was compiled for: figures of two CPU models differ by up to 2x
+    assert out["cpu"] == compile_target()[1] != ""
 
 
 def test_the_end_stop_option_reaches_the_model_only_where_a_command_has_it():

@@ -1,17 +1,21 @@
-"""The physics gives, bit for bit, the states of the stored reference; and the reference before
-the speed-ups of issue 12 within a stated tolerance.
+"""The physics gives, bit for bit, the states of the stored reference on the CPU it was written
+for; and the earlier references within a stated tolerance.
 
 The fixture test/data/physics_reference.npz was written by
-``python tools/physics_reference.py --out test/data/physics_reference.npz`` after the speed-ups of
-issue 12 (they round differently: the surface's Hermite weights are formed once per sample, the
-cos/sin of the pitch are shared by the surface and the next machine step, the linear contact law
-evaluates the contact above each particle again instead of reading it back, the cos/sin of the
-angles are carried from step to step by angle addition, the machine's RK4 stages are tuples).
-test/data/physics_reference_864d6d9.npz is the fixture as the code at 864d6d9 (and bd895d0, before
-the physics files were split by concept) wrote it. Each working point takes another path through
-the kernels (multirate with and without the free-flight step, the non-linear contact law and the
-eliminator's end stop, the monolithic scheme, the empty machine, the resting feed's fewer
-sub-steps; that last point was added with them, so the fixture of 864d6d9 has no such point).
+``python tools/physics_reference.py --out test/data/physics_reference.npz`` on an AMD EPYC
+(znver3, AVX2), with the compile target it names (physics/kernel.compile_target): numba compiles
+for the CPU it runs on, and another one vectorises and contracts differently, so exactness holds
+on that target only. test/data/physics_reference_8ec7b75.npz is the same code's fixture as the
+AVX-512 hosts of 2026-12-24 wrote it (from 8ec7b75, after the speed-ups of issue 12: the surface's
+Hermite weights formed once per sample, the cos/sin of the pitch shared by the surface and the
+next machine step, the linear contact law evaluating the contact above each particle again, the
+cos/sin of the angles carried by angle addition, the machine's RK4 stages as tuples), and
+test/data/physics_reference_864d6d9.npz the fixture as the code at 864d6d9 (and bd895d0, before
+the physics files were split by concept) wrote it, before those speed-ups. Each working point
+takes another path through the kernels (multirate with and without the free-flight step, the
+non-linear contact law and the eliminator's end stop, the monolithic scheme, the empty machine,
+the resting feed's fewer sub-steps; that last point was added with them, so the fixture of
+864d6d9 has no such point).
 """
 
 import sys
@@ -20,18 +24,26 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conveyor_twin.physics.kernel import compile_target
 from conveyor_twin.physics.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import physics_reference  # noqa: E402
 
-FIXTURE = np.load(ROOT / "test" / "data" / "physics_reference.npz")
-BEFORE_ISSUE_12 = np.load(ROOT / "test" / "data" / "physics_reference_864d6d9.npz")
-#: Largest allowed difference from the code at 864d6d9 over the fixture's runs (<= 0.05 s), in the
-#: units of each entry (m, rad, m/s, rad/s, N). The convergence study (docs/convergence.md) puts
-#: the discretisation error of the default numerics at ~1e-4 of the trough amplitude (~1e-7 m);
-#: a rounding change must stay far below that, and below a nanometre.
+DATA = ROOT / "test" / "data"
+FIXTURE = np.load(DATA / "physics_reference.npz")
+#: the earlier fixtures, by the commit that wrote them
+EARLIER = {
+    "8ec7b75": np.load(DATA / "physics_reference_8ec7b75.npz"),
+    "864d6d9": np.load(DATA / "physics_reference_864d6d9.npz"),
+}
+#: Largest allowed difference from an earlier fixture over its runs (<= 0.05 s), in the units of
+#: each entry (m, rad, m/s, rad/s, N) and relative to its size above 1 (a contact force of 32 N
+#: moves by 2e-9 N with a 5e-13 m change in its compression). The convergence study
+#: (docs/convergence.md) puts the discretisation error of the default numerics at ~1e-4 of the
+#: trough amplitude (~1e-7 m); a rounding change (other code, or another CPU) must stay far below
+#: that, and below a nanometre.
 ROUNDING_TOLERANCE = 1e-9
 
 
@@ -43,8 +55,19 @@ def _against(fixture, name):
         yield key, value, ref, np.max(np.abs(value - ref))
 
 
+def test_fixture_names_the_target_it_was_compiled_for():
+    triple, cpu, features = (str(v) for v in FIXTURE["compile_target"])
+    assert triple and cpu and features.startswith("+")
+
+
 @pytest.mark.parametrize("name", sorted(physics_reference.WORKING_POINTS))
 def test_state_after_n_steps_equals_the_stored_reference_exactly(name):
+    written_for = tuple(str(v) for v in FIXTURE["compile_target"])
+    if compile_target() != written_for:
+        pytest.skip(
+            f"the fixture is exact for {written_for[1]} only; this CPU compiles for "
+            f"{compile_target()[1]} (the rounding tests below hold here)"
+        )
     for key, value, ref, diff in _against(FIXTURE, name):
         # exact: not a tolerance; a reordered sum would already differ in the last bit
         assert np.array_equal(value, ref), f"{name}/{key}: max |diff| {diff:.3g}"
@@ -73,10 +96,18 @@ def test_reference_working_points_exercise_the_paths_they_are_named_after():
 
 
 @pytest.mark.parametrize(
-    "name",
-    # the points that code could run (its fixture has no resting-feed sub-steps)
-    sorted(n for n in physics_reference.WORKING_POINTS if f"{n}/state" in BEFORE_ISSUE_12),
+    "earlier, name",
+    # the points each earlier code could run (864d6d9 had no resting-feed sub-steps)
+    [
+        (earlier, name)
+        for earlier, fixture in EARLIER.items()
+        for name in sorted(physics_reference.WORKING_POINTS)
+        if f"{name}/state" in fixture
+    ],
 )
-def test_state_after_n_steps_agrees_with_the_code_before_issue_12_to_rounding(name):
-    for key, _, _, diff in _against(BEFORE_ISSUE_12, name):
-        assert diff <= ROUNDING_TOLERANCE, f"{name}/{key}: max |diff| {diff:.3g}"
+def test_state_after_n_steps_agrees_with_each_earlier_reference_to_rounding(earlier, name):
+    for key, value, ref, diff in _against(EARLIER[earlier], name):
+        allowed = ROUNDING_TOLERANCE * (1.0 + np.abs(ref))
+        assert np.all(np.abs(value - ref) <= allowed), (
+            f"{earlier}: {name}/{key}: max |diff| {diff:.3g}"
+        )

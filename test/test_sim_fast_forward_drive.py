@@ -39,7 +39,10 @@ def test_fast_forwarding_it_holds_for_a_silent_drive_then_runs_on_unpowered(sim)
         lambda: sim.diagnostics and sim.diagnostics[-1][3]["motor_supply"] == "none",
         what="the motors to lose the silent drive's supply",
     )
-    sim.spin_for(0.5)
+    # and then it runs on, fast-forwarding: how far it gets in a given wall time is the host's
+    # speed, so the test waits for the sim time it needs rather than for a wall time
+    ran_on = paused_at + 10 * TIMEOUT_S
+    sim.spin_until(lambda: sim.sim_time() > ran_on, what="the sim to run on")
     after = [c for c in sim.clock[heard:] if c[1] > paused_at + 1e-9]
     wall, t = (np.array(column) for column in zip(*after))
     # the longest wait between two /clock messages is the hold; its time is the last chunk
@@ -48,7 +51,6 @@ def test_fast_forwarding_it_holds_for_a_silent_drive_then_runs_on_unpowered(sim)
     print(f"held at {t[i]:.6f} s for {wall[i + 1] - wall[i]:.3f} s; supply at {paused_at:.6f} s")
     assert paused_at + LEAD_S - CHUNK_S < t[i] <= paused_at + LEAD_S + 1e-6
     assert 0.2 < wall[i + 1] - wall[i] < TIMEOUT_S + 0.3
-    assert t[-1] > paused_at + 10 * TIMEOUT_S  # and then ran on, fast-forwarding
     values = sim.diagnostics[-1][3]
     assert int(values["drive_waits"]) == 1 and float(values["drive_wait_s"]) > 0.2
     assert int(values["motor_supply_losses"]) == 1

@@ -3,10 +3,11 @@
     python tools/physics_reference.py --out test/data/physics_reference.npz
 
 test/test_physics_reference.py advances the same working points with the current kernels and
-compares every number exactly with the stored ones (test/data/physics_reference.npz was written
-after the speed-ups of issue 12; physics_reference_864d6d9.npz, by the code before them, is held to
-within a stated tolerance). A deliberate change of the numerics regenerates the fixture with this
-command, keeps the previous one for such a comparison, and says so in its commit.
+compares every number exactly with the stored ones where it runs on the CPU the fixture was
+written for (its ``compile_target`` entry: physics/kernel.compile_target), and within a stated
+tolerance with the earlier fixtures kept beside it. A deliberate change of the numerics
+regenerates the fixture with this command, keeps the previous one for such a comparison, and says
+so in its commit.
 """
 
 import argparse
@@ -76,7 +77,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="the .npz file to write")
     args = ap.parse_args()
-    arrays = {}
+    from conveyor_twin.physics.kernel import compile_target
+
+    arrays = {"compile_target": np.array(compile_target())}
     for name in WORKING_POINTS:
         for key, value in run(name).items():
             arrays[f"{name}/{key}"] = value

@@ -60,5 +60,5 @@ def run(args) -> int:
             f"{r['real_time_factor']:.2f} (min {r['real_time_factor_min']:.2f}, max "
             f"{r['real_time_factor_max']:.2f}), {r['steps_per_second']:.3g} steps/s"
         )
-    print(f"code: {result['package_dir']}")
+    print(f"code: {result['package_dir']}, compiled for {result['cpu']}")
     return 0

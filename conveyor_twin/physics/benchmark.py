@@ -6,6 +6,7 @@ import os
 import statistics
 import time
 
+from conveyor_twin.physics.kernel import compile_target
 from conveyor_twin.physics.simulation import presynchronised
 
 
@@ -37,4 +38,6 @@ def measure(
         "feed_mass_kg": sim.feed_mass_kg,
         "omega_ss_rad_s": omega_ss,
         "load_average_1min": os.getloadavg()[0],
+        # the figures of one CPU model are not those of another (vector units, clock)
+        "cpu": compile_target()[1],
     }

@@ -83,6 +83,19 @@ def kernel_decorator(files: Iterable[Path], options: dict) -> Callable:
     return decorate
 
 
+def compile_target() -> tuple[str, str, str]:
+    """What numba compiles the kernels for: (target triple, CPU name, CPU features), the key its
+    disk cache uses too.
+
+    On one target a run repeats bit for bit. Another target rounds differently in the last bits:
+    LLVM vectorises and contracts (fastmath) the loops for the vector units it is given, and the
+    same step on an AVX2 CPU (znver3) and on the AVX-512 one of earlier sessions differed by up
+    to 5e-13 after 0.05 s (test_physics_reference.py)."""
+    from numba.core.registry import cpu_target
+
+    return cpu_target.target_context.codegen().magic_tuple()
+
+
 _FILES = [Path(__file__).with_name(name) for name in KERNEL_MODULES]
 #: decorator of the physics kernels (:data:`KERNEL_OPTIONS`, cached per kernel-set digest)
 kernel = kernel_decorator(_FILES, KERNEL_OPTIONS)
