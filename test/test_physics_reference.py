@@ -33,6 +33,8 @@ import physics_reference  # noqa: E402
 
 DATA = ROOT / "test" / "data"
 FIXTURE = np.load(DATA / "physics_reference.npz")
+#: the compile target the fixture was written for (physics/kernel.compile_target)
+WRITTEN_FOR = tuple(str(v) for v in FIXTURE["compile_target"])
 #: the earlier fixtures, by the commit that wrote them
 EARLIER = {
     "8ec7b75": np.load(DATA / "physics_reference_8ec7b75.npz"),
@@ -56,17 +58,17 @@ def _against(fixture, name):
 
 
 def test_fixture_names_the_target_it_was_compiled_for():
-    triple, cpu, features = (str(v) for v in FIXTURE["compile_target"])
+    triple, cpu, features = WRITTEN_FOR
     assert triple and cpu and features.startswith("+")
 
 
 @pytest.mark.parametrize("name", sorted(physics_reference.WORKING_POINTS))
 def test_state_after_n_steps_equals_the_stored_reference_exactly(name):
-    written_for = tuple(str(v) for v in FIXTURE["compile_target"])
-    if compile_target() != written_for:
+    here = compile_target()
+    if here != WRITTEN_FOR:
         pytest.skip(
-            f"the fixture is exact for {written_for[1]} only; this CPU compiles for "
-            f"{compile_target()[1]} (the rounding tests below hold here)"
+            f"the fixture is exact for {WRITTEN_FOR[1]} only; this CPU compiles for {here[1]} "
+            "(the rounding tests below hold here)"
         )
     for key, value, ref, diff in _against(FIXTURE, name):
         # exact: not a tolerance; a reordered sum would already differ in the last bit
