@@ -12,6 +12,10 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
   resting feed's fewer (``Simulation.n_rest``, contact_resolution.py), as ``resting_part``.
 * **resting**: over --rest-steps machine steps, one at a time, the share that start with every
   contact resting (0 where the resting feed takes as many sub-steps as any other).
+* **whole**: the integrator itself (``Simulation.advance``) over --window simulated s, ns per
+  machine step (the best of --repeats); ``parts_share_of_whole`` is the estimate below over it:
+  what the parts timed alone leave out (their code and data together, the evolving state, the
+  integrator's bookkeeping).
 * **flight**: over --window simulated s recorded at every step, the share of steps in which the
   whole feed is apart from the trough and from itself at both ends of the step (then the step can
   be exact free flight), and the same share per column. Judged from positions only, without the
@@ -144,6 +148,17 @@ def part_times_ns(sim, n_sub: int, parts, n: int, repeats: int) -> dict:
     return out
 
 
+def whole_step_ns(sim, window_s: float, repeats: int) -> float:
+    """ns per machine step of ``Simulation.advance`` itself over ``window_s`` (recorded every
+    1e-3 s, as the bench records), the best of ``repeats`` runs; ``sim`` moves on by them."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim.advance(window_s, 1e-3)
+        best = min(best, time.perf_counter() - t0)
+    return best / window_s * sim.dt * 1e9
+
+
 def flight_shares(sim, window_s: float) -> dict:
     """Share of the steps of ``window_s`` in which the whole feed, and each column, is apart at
     both ends of the step (positions only)."""
@@ -174,7 +189,12 @@ def resting_share(sim, steps: int) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     operating_point.add_arguments(ap, 1.0, 160.0)
-    ap.add_argument("--window", type=float, default=0.3, help="simulated s for the flight share")
+    ap.add_argument(
+        "--window",
+        type=float,
+        default=0.3,
+        help="simulated s for the whole step and the flight share",
+    )
     ap.add_argument("--steps", type=int, default=200_000, help="repetitions per timed part")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per part (best taken)")
     ap.add_argument(
@@ -190,6 +210,7 @@ def main(argv=None) -> int:
     sim = operating_point.settled(args)
     parts = part_times_ns(sim, sim.n_sub, PARTS, args.steps, args.repeats)
     resting_parts = part_times_ns(sim, sim.n_rest, RESTING_PARTS, args.steps, args.repeats)
+    whole_ns = whole_step_ns(sim, args.window, args.repeats)
     resting = resting_share(sim, args.rest_steps)
     flight = flight_shares(sim, args.window)
     # a resting feed does not fly, so the three shares add up to one
@@ -216,6 +237,8 @@ def main(argv=None) -> int:
                 "resting_share": resting,
                 "step_ns_estimate": round(step_ns, 1),
                 "real_time_factor_estimate": round(1e9 / step_ns * sim.dt, 2),
+                "whole_step_ns": round(whole_ns, 1),
+                "parts_share_of_whole": round(step_ns / whole_ns, 3),
                 "substeps_per_step": round(contact * sim.n_sub + resting * sim.n_rest, 3),
                 # what the target leaves for the feed's sub-steps with every other part as timed
                 "substep_budget": {

@@ -11,7 +11,7 @@ Simulation time is what the samples carry: outputs (and the drive frequencies it
 with the time of the newest sample received, and /diagnostics is STALE while that time stands still
 (``clock_timeout_s``). The node needs no /clock, so it wakes only for its inputs (a batch every
 ``batch_period_s`` of the twin's sim) and its wall-clock timers; on this kind of host every wake-up
-costs far more than the work it does (README, "Live twin CPU").
+costs far more than the work it does (docs/efficiency.md, "Live twin CPU").
 Interfaces: docs/architecture.md.
 """
 

@@ -4,10 +4,10 @@ rclpy 7.1's SingleThreadedExecutor rebuilds its wait set in Python at every wake
 entity filtered, entered as a context, added), wraps every callback in a Task and a coroutine,
 and then triggers its own guard condition, so every message or timer costs a second full wait
 that finds nothing. Profiled on the twin at the working point, that bookkeeping was about two
-thirds of drive_node's CPU (README, Live twin CPU). This executor keeps one plan of the nodes'
-entities, with their handles held, and builds it anew only when its guard fires (a node added
-or removed, an entity created or destroyed, a task created), so a wake-up is the wait itself
-and the callbacks it found, called in place.
+thirds of drive_node's CPU (docs/efficiency.md, "Live twin CPU"). This executor keeps one plan
+of the nodes' entities, with their handles held, and builds it anew only when its guard fires (a
+node added or removed, an entity created or destroyed, a task created), so a wake-up is the wait
+itself and the callbacks it found, called in place.
 
 What it runs: subscriptions, timers (any clock), services, clients (their futures, and the
 futures' done-callbacks as tasks), guard conditions and waitables (QoS event handlers).

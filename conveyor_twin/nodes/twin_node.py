@@ -7,7 +7,7 @@ publishers and subscriptions made an idle wake-up about twice as dear, 0.9-1.1 m
 0.4-0.55 ms; nodes/executor.InlineExecutor still adds and checks each one). Those handlers
 only log a warning when a peer's QoS does not match. So the twin's nodes create their
 publishers and subscriptions without them unless a caller passes its own ``event_callbacks``;
-``ros2 topic info --verbose`` shows a QoS mismatch instead (README, Live twin CPU).
+``ros2 topic info --verbose`` shows a QoS mismatch instead (docs/efficiency.md, "Live twin CPU").
 
 sim_node stays a plain Node: its executor is nearly idle (its worker thread publishes), and as a
 TwinNode a newly started participant did not see its name on the graph within 8 s (not
