@@ -78,7 +78,7 @@ def test_a_passing_scenario_exits_0_and_writes_summary_series_and_figure(short_r
     hold, loading = doc["phases"]
     assert PHASE_KEYS <= set(hold)
     assert (hold["name"], hold["from_s"], hold["to_s"]) == ("hold", 0.5, 2.0)
-    # 160 rad/s synchronous at 2 pole pairs: 50.93 Hz; the motors slip 0.23 rad/s (README)
+    # 160 rad/s synchronous at 2 pole pairs: 50.93 Hz; with 1 kg the motors slip 0.23 rad/s
     assert hold["drive_output_hz"] == pytest.approx(160.0 * 2 / (2 * 3.141592653589793), rel=1e-9)
     assert hold["speed_rad_s"] == pytest.approx(159.77, abs=0.05)
     # the camera (one 2 s window fits neither phase) and the machine's own measurement
