@@ -119,7 +119,9 @@ def main(argv=None) -> int:
     if rc != 0:
         return rc
     bench_after = None if args.no_host_bench else host_bench_rtf()
-    from conveyor_twin.physics.kernel import compile_target  # after the timed sweep: numba
+    # imported only now: importing it (and numba with it) before the sweep would take that import
+    # out of the timed wall time, which a user's `conveyor-twin sweep` pays
+    from conveyor_twin.physics.kernel import compile_target
 
     summary = json.loads((out / "summary.json").read_text())
     records = [
