@@ -113,3 +113,12 @@ def test_state_after_n_steps_agrees_with_each_earlier_reference_to_rounding(earl
         assert np.all(np.abs(value - ref) <= allowed), (
             f"{earlier}: {name}/{key}: max |diff| {diff:.3g}"
         )
+
+
+def test_writing_the_fixture_refuses_an_existing_file_without_overwrite(tmp_path, capsys):
+    existing = tmp_path / "physics_reference.npz"
+    existing.write_bytes(b"the previous fixture")
+    assert physics_reference.main(["--out", str(existing)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exists" in err[0] and "--overwrite" in err[0], err
+    assert existing.read_bytes() == b"the previous fixture"

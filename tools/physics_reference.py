@@ -1,16 +1,18 @@
 """States after a fixed number of steps at a few working points: the physics' bit-for-bit fixture.
 
-    python tools/physics_reference.py --out test/data/physics_reference.npz
+    python tools/physics_reference.py --out test/data/physics_reference.npz [--overwrite]
 
 test/test_physics_reference.py advances the same working points with the current kernels and
 compares every number exactly with the stored ones where it runs on the CPU the fixture was
 written for (its ``compile_target`` entry: physics/kernel.compile_target), and within a stated
 tolerance with the earlier fixtures kept beside it. A deliberate change of the numerics
 regenerates the fixture with this command, keeps the previous one for such a comparison, and says
-so in its commit.
+so in its commit. An existing --out is refused (before any run) unless --overwrite is given: the
+fixture it would replace is the comparison's reference.
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -73,10 +75,19 @@ def run(name: str) -> dict:
     return {"state": sim.state.copy(), "q_feed": sim.q_feed.copy(), "record": record.data.copy()}
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="the .npz file to write")
-    args = ap.parse_args()
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    args = ap.parse_args(argv)
+    from conveyor_twin.errors import ConfigError
+    from conveyor_twin.output_files import check_replaceable
+
+    try:
+        check_replaceable(args.out, args.overwrite, "pass --overwrite")
+    except ConfigError as exc:
+        print(f"physics_reference: error: {exc}", file=sys.stderr)
+        return 2
     from conveyor_twin.physics.kernel import compile_target
 
     arrays = {"compile_target": np.array(compile_target())}
@@ -85,7 +96,8 @@ def main() -> None:
             arrays[f"{name}/{key}"] = value
     np.savez_compressed(args.out, **arrays)
     print(f"wrote {args.out} ({len(WORKING_POINTS)} working points)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
