@@ -63,6 +63,9 @@ def filmed(graph, tmp_path_factory):
         100,
     )
     try:
+        # The truth streams are best effort: on a loaded machine the probe can miss a stretch of
+        # them. An estimate is compared only with a truth window the probe received complete; a
+        # later estimate is waited for otherwise.
         probe.spin_until(
             lambda: (
                 probe.sim_time() > SETTLE_S
@@ -70,9 +73,10 @@ def filmed(graph, tmp_path_factory):
                 and vibration[-1][0] > SETTLE_S
                 and transport
                 and transport[-1][0] > SETTLE_S
+                and _truth_complete(probe.displacement, vibration[-1][0])
             ),
             timeout_s=180.0,
-            what="the camera's estimates after the settling time",
+            what="the camera's estimates after the settling time, with their truth complete",
         )
         yield probe, vibration[-1], transport[-1]
     finally:
@@ -85,6 +89,11 @@ def filmed(graph, tmp_path_factory):
 
 def _truth_window(samples, t_end):
     return [s for s in samples if t_end - WINDOW_S <= s[0] <= t_end]
+
+
+def _truth_complete(displacement, t_end) -> bool:
+    """The probe holds over 90 % of the displacement samples of the window ending at ``t_end``."""
+    return len(_truth_window(displacement, t_end)) > 0.9 * WINDOW_S * TRUTH_RATE_HZ
 
 
 def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(filmed):
@@ -105,7 +114,6 @@ def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(
         f"{truth.amplitude_m * 1e3:.4f} mm at "
         f"{truth.direction_deg:.2f} deg, {true_velocity:.4f} m/s"
     )
-    assert len(disp) > 0.9 * WINDOW_S * TRUTH_RATE_HZ  # the truth itself is complete
     assert frequency_hz == pytest.approx(speed / (2 * math.pi), rel=0.005)
     assert amplitude_m == pytest.approx(truth.amplitude_m, rel=0.05)
     assert direction_deg == pytest.approx(truth.direction_deg, abs=2.0)

@@ -160,7 +160,11 @@ def test_a_killed_drive_leaves_the_motors_unpowered_and_the_sim_says_why(twin):
         and float(values["breakdown_speed_rad_s"]) == 0.0
     )
     assert int(values["motor_supply_losses"]) == losses_before + 1
-    assert any(n == "sim_node" and "motors unpowered" in t for n, t in p.logs)
+    # /rosout is another topic than /diagnostics: the log may arrive after the report
+    p.spin_until(
+        lambda: any(n == "sim_node" and "motors unpowered" in t for n, t in p.logs),
+        what="the sim's log saying the motors are unpowered",
+    )
     # The bearings alone take a time constant J/b_s of about 1.1 s: the vibrators coast down.
     p.wait_status(
         "sim_node",
