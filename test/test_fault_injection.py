@@ -288,5 +288,12 @@ def test_a_latched_setpoint_reaches_both_of_the_drives_readers_but_is_taken_once
     p.wait_status(
         "drive_node", lambda lv, m, v: float(v["reference_hz"]) == 75.0, "the latched setpoint"
     )
+
+    def clamped():
+        return sum(n == "drive_node" and "75" in t and "clamped" in t for n, t in p.logs)
+
+    # the log is on /rosout, which may come after the report: wait for the first, then give a
+    # second one the time to show
+    p.spin_until(lambda: clamped() >= 1, what="the drive's log of the clamped setpoint")
     p.spin_for(1.0)
-    assert sum(n == "drive_node" and "75" in t and "clamped" in t for n, t in p.logs) == 1
+    assert clamped() == 1
