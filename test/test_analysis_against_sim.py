@@ -92,8 +92,17 @@ def _truth_window(samples, t_end):
 
 
 def _truth_complete(displacement, t_end) -> bool:
-    """The probe holds over 90 % of the displacement samples of the window ending at ``t_end``."""
-    return len(_truth_window(displacement, t_end)) > 0.9 * WINDOW_S * TRUTH_RATE_HZ
+    """The probe holds over 90 % of the displacement samples of the window ending at ``t_end``.
+
+    Asked after every message the probe takes: it counts back from the newest sample instead of
+    scanning the whole record as :func:`_truth_window` does (one writer's samples arrive in time
+    order), so that waiting costs the probe no more as the record grows."""
+    start, n = t_end - WINDOW_S, 0
+    for sample in reversed(displacement):
+        if sample[0] < start:
+            break
+        n += sample[0] <= t_end
+    return n > 0.9 * WINDOW_S * TRUTH_RATE_HZ
 
 
 def test_camera_frequency_amplitude_and_transport_velocity_match_the_simulation(filmed):

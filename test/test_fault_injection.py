@@ -51,6 +51,15 @@ class FaultProbe(Probe):
             1000,
         )
 
+    def logged(self, node, *words) -> int:
+        """How many of ``node``'s logs at WARN and above hold all of ``words``."""
+        return sum(n == node and all(w in t for w in words) for n, t in self.logs)
+
+    def wait_logged(self, node, *words, what):
+        """Spin until ``node`` has logged ``words``: /rosout is another topic than /diagnostics,
+        so a log may arrive after the report that follows it."""
+        self.spin_until(lambda: self.logged(node, *words) >= 1, what=what)
+
     def _on_status(self, msg):
         for s in msg.status:
             self.status[s.name.split(":")[0].split("/")[-1]] = (  # "/ns/node: what" -> node
@@ -160,11 +169,7 @@ def test_a_killed_drive_leaves_the_motors_unpowered_and_the_sim_says_why(twin):
         and float(values["breakdown_speed_rad_s"]) == 0.0
     )
     assert int(values["motor_supply_losses"]) == losses_before + 1
-    # /rosout is another topic than /diagnostics: the log may arrive after the report
-    p.spin_until(
-        lambda: any(n == "sim_node" and "motors unpowered" in t for n, t in p.logs),
-        what="the sim's log saying the motors are unpowered",
-    )
+    p.wait_logged("sim_node", "motors unpowered", what="the sim's log: motors unpowered")
     # The bearings alone take a time constant J/b_s of about 1.1 s: the vibrators coast down.
     p.wait_status(
         "sim_node",
@@ -229,11 +234,9 @@ def test_a_sim_restarted_from_rest_with_the_drive_dead_stays_at_rest_on_a_stale_
     assert level == WARN and "motors unpowered" in message
     assert values["motor_supply"] == "none" and float(values["synchronous_speed_rad_s"]) == 0.0
     assert abs(float(values["vibrator_1_speed_rad_s"])) < 0.01
-    p.spin_until(
-        lambda: any(
-            n == "sim_node" and "refused: stamped 30.000 s, ahead of simulation time" in t
-            for n, t in p.logs
-        ),
+    p.wait_logged(
+        "sim_node",
+        "refused: stamped 30.000 s, ahead of simulation time",
         what="the sim's log refusing the stale supply",
     )
     # the analysis's clock went back to the new run and moves: no longer stale
@@ -288,12 +291,7 @@ def test_a_latched_setpoint_reaches_both_of_the_drives_readers_but_is_taken_once
     p.wait_status(
         "drive_node", lambda lv, m, v: float(v["reference_hz"]) == 75.0, "the latched setpoint"
     )
-
-    def clamped():
-        return sum(n == "drive_node" and "75" in t and "clamped" in t for n, t in p.logs)
-
-    # the log is on /rosout, which may come after the report: wait for the first, then give a
-    # second one the time to show
-    p.spin_until(lambda: clamped() >= 1, what="the drive's log of the clamped setpoint")
+    # the first log waited for, then a second given the time to show
+    p.wait_logged("drive_node", "75", "clamped", what="the drive's log of the clamped setpoint")
     p.spin_for(1.0)
-    assert clamped() == 1
+    assert p.logged("drive_node", "75", "clamped") == 1
