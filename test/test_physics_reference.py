@@ -115,10 +115,12 @@ def test_state_after_n_steps_agrees_with_each_earlier_reference_to_rounding(earl
         )
 
 
-def test_writing_the_fixture_refuses_an_existing_file_without_overwrite(tmp_path, capsys):
+@pytest.mark.parametrize("given", ["physics_reference.npz", "physics_reference"])
+def test_writing_the_fixture_refuses_an_existing_file_without_overwrite(tmp_path, capsys, given):
+    # numpy adds .npz to a name without it: that file is the one that must not be replaced
     existing = tmp_path / "physics_reference.npz"
     existing.write_bytes(b"the previous fixture")
-    assert physics_reference.main(["--out", str(existing)]) == 2
+    assert physics_reference.main(["--out", str(tmp_path / given)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "exists" in err[0] and "--overwrite" in err[0], err
     assert existing.read_bytes() == b"the previous fixture"

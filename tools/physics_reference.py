@@ -83,8 +83,10 @@ def main(argv=None) -> int:
     from conveyor_twin.errors import ConfigError
     from conveyor_twin.output_files import check_replaceable
 
+    # numpy writes NAME.npz for a NAME without that suffix: the check is of the file written
+    out = args.out if args.out.suffix == ".npz" else args.out.with_name(args.out.name + ".npz")
     try:
-        check_replaceable(args.out, args.overwrite, "pass --overwrite")
+        check_replaceable(out, args.overwrite, "pass --overwrite")
     except ConfigError as exc:
         print(f"physics_reference: error: {exc}", file=sys.stderr)
         return 2
@@ -94,8 +96,8 @@ def main(argv=None) -> int:
     for name in WORKING_POINTS:
         for key, value in run(name).items():
             arrays[f"{name}/{key}"] = value
-    np.savez_compressed(args.out, **arrays)
-    print(f"wrote {args.out} ({len(WORKING_POINTS)} working points)")
+    np.savez_compressed(out, **arrays)
+    print(f"wrote {out} ({len(WORKING_POINTS)} working points)")
     return 0
 
 
