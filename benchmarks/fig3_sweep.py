@@ -7,7 +7,8 @@ Every point settles until detectably steady (at most --settle simulated s) and i
     100:145:5 (10) + 111 (Frahm) + 146:158:1 (13) + 158.5:166:0.5 (16) + 167:175:1 (9) + 177.5, 180
 
 Prints the sweep's own summary lines, then one JSON line: wall time, points, simulated seconds,
-the throughput, the machine's load, and whether the target (TARGET_S) was met.
+the throughput, the machine's load, and whether the target (TARGET_S) was met: judged only for
+the whole default sweep computed in this run on all cores (``no_verdict_because`` says why not).
 ``host_bench_rtf`` is `conveyor-twin bench`'s figure (the working point, one process) measured
 just before and just after the sweep, outside its wall time: this host's speed moves by 30-40 %
 between hours, so a sweep's wall time means little without the speed the host had then.
@@ -62,6 +63,31 @@ def host_bench_rtf(repeats: int = 3) -> float:
             f"fig3_sweep: error: the host bench failed ({last}); --no-host-bench skips it"
         )
     return json.loads(run.stdout)["real_time_factor"]
+
+
+def _why_no_verdict(args: argparse.Namespace, reused: int) -> str | None:
+    """Why this run's wall time says nothing about the target (None: it does). The target is the
+    whole Fig. 3 sweep computed in this run, on the machine's cores."""
+    if args.smoke:
+        return "a smoke run"
+    if reused:
+        return f"points taken over from an earlier run in --out ({reused})"
+    changed = [
+        option
+        for option, value, default in (
+            ("--speeds", args.speeds, FIG3_SPEEDS),
+            ("--masses", args.masses, FIG3_MASSES),
+            ("--mode", args.mode, "independent"),
+            ("--settle", args.settle, "60"),
+            ("--measure", args.measure, "2"),
+        )
+        if value != default
+    ]
+    if args.jobs and args.jobs != os.cpu_count():
+        changed.append("--jobs")
+    if changed:
+        return "not the Fig. 3 sweep as the target asks it (" + ", ".join(changed) + " given)"
+    return None
 
 
 def main(argv=None) -> int:
@@ -135,6 +161,7 @@ def main(argv=None) -> int:
     fastest = min(r.get("simulated_s") or 0.0 for r in records)
     floor_s = wall * len(records) * fastest / simulated if simulated > 0 else None
     run = summary["run"]
+    why_no_verdict = _why_no_verdict(args, run["reused"])
     result = {
         "wall_time_s": wall,
         "sweep_wall_time_s": run["wall_time_s"],
@@ -153,13 +180,12 @@ def main(argv=None) -> int:
         "load_average_after": os.getloadavg()[0],
         "host_bench_rtf": None if args.no_host_bench else [bench_before, bench_after],
         "target_s": TARGET_S,
-        "target_met": None if args.smoke else wall < TARGET_S,
+        "target_met": None if why_no_verdict else wall < TARGET_S,
+        "no_verdict_because": why_no_verdict,
         "out": str(out),
     }
-    verdict = (
-        "smoke run"
-        if args.smoke
-        else ("meets" if result["target_met"] else "misses") + f" the {TARGET_S:.0f} s target"
+    verdict = why_no_verdict or (
+        ("meets" if result["target_met"] else "misses") + f" the {TARGET_S:.0f} s target"
     )
     print(
         f"fig3 sweep: {result['points']} points in {wall:.1f} s wall ({verdict}), "

@@ -9,13 +9,14 @@ ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "benchmarks" / "fig3_sweep.py"
 
 
-def test_a_smoke_sweep_reports_its_wall_time_and_the_bench_before_and_after_it(tmp_path):
-    r = subprocess.run(
-        [sys.executable, str(SCRIPT), "--smoke", "--out", str(tmp_path / "sweep")],
-        capture_output=True,
-        text=True,
-        timeout=300,
+def _run(*args):
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300
     )
+
+
+def test_a_smoke_sweep_reports_its_wall_time_and_the_bench_before_and_after_it(tmp_path):
+    r = _run("--smoke", "--out", str(tmp_path / "sweep"))
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.splitlines()[-1])
     assert out["points"] == out["computed"] == 2
@@ -24,3 +25,24 @@ def test_a_smoke_sweep_reports_its_wall_time_and_the_bench_before_and_after_it(t
     before, after = out["host_bench_rtf"]
     assert before > 0.5 and after > 0.5
     assert out["target_met"] is None  # a smoke run is no verdict on the target
+    assert out["no_verdict_because"] == "a smoke run"
+
+
+def test_only_the_whole_sweep_computed_in_the_run_is_judged_against_the_target(tmp_path):
+    one_point = ["--speeds", "160", "--masses", "0.3", "--settle", "1", "--measure", "0.5"]
+    args = [*one_point, "--no-host-bench", "--out", str(tmp_path / "sweep")]
+    first = _run(*args)
+    assert first.returncode == 0, first.stderr
+    out = json.loads(first.stdout.splitlines()[-1])
+    assert out["computed"] == 1 and out["target_met"] is None
+    given = "--speeds, --masses, --settle, --measure"
+    because = f"not the Fig. 3 sweep as the target asks it ({given} given)"
+    assert out["no_verdict_because"] == because
+    assert f"({because})" in first.stderr.splitlines()[-1]
+    # resumed, the run's wall time covers none of the points' computation
+    again = _run(*args)
+    assert again.returncode == 0, again.stderr
+    out = json.loads(again.stdout.splitlines()[-1])
+    assert (out["computed"], out["reused"]) == (0, 1) and out["target_met"] is None
+    assert out["no_verdict_because"] == "points taken over from an earlier run in --out (1)"
+    assert out["simulated_s_per_wall_s"] is None and out["floor_wall_time_s"] is None
