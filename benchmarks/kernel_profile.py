@@ -35,6 +35,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import operating_point  # noqa: E402  (the settled point, shared with the other benchmarks)
 
+from conveyor_twin.cli.common import positive_float, positive_int  # noqa: E402
+
 REPO = Path(__file__).resolve().parent.parent
 #: bytes of code per region in the summary
 REGION_BYTES = 0x800
@@ -130,11 +132,14 @@ def profile(args, work: Path) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     operating_point.add_arguments(ap, 1.0, 160.0)
-    ap.add_argument("--duration", type=float, default=20.0, help="simulated s profiled")
-    ap.add_argument("--frequency", type=int, default=10_000, help="samples per s (perf -F)")
-    ap.add_argument("--top", type=int, default=20, help="hottest instructions listed")
+    ap.add_argument("--duration", type=positive_float, default=20.0, help="simulated s profiled")
+    ap.add_argument(
+        "--frequency", type=positive_int, default=10_000, help="samples per s (perf -F)"
+    )
+    ap.add_argument("--top", type=positive_int, default=20, help="hottest instructions listed")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
+    operating_point.check_point(ap, args)
     for tool in ("perf", "objdump"):
         if shutil.which(tool) is None:
             raise SystemExit(

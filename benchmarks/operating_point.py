@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import argparse
 
+from conveyor_twin.cli.common import non_negative_float
+from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics.simulation import Simulation, presynchronised
+
+#: the drive's break-down slip the benchmarks' supply is started with
+BREAKDOWN_SLIP = 0.1
 
 
 def add_arguments(ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: float) -> None:
-    """``--feed-mass``, ``--omega-ss`` and ``--settle``, with the defaults given."""
+    """``--feed-mass``, ``--omega-ss`` and ``--settle``, with the defaults given (the point's
+    values are the model's to check: :func:`check_point`)."""
     ap.add_argument(
         "--feed-mass",
         type=float,
@@ -21,11 +27,28 @@ def add_arguments(ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: fl
         default=omega_ss,
         help=f"synchronous speed, rad/s (default {omega_ss:g})",
     )
-    ap.add_argument("--settle", type=float, default=3.0, help="simulated s before measuring")
+    ap.add_argument(
+        "--settle", type=non_negative_float, default=3.0, help="simulated s before measuring"
+    )
+
+
+def started(args: argparse.Namespace) -> Simulation:
+    """The shipped model started pre-synchronised at ``args``' point (ConfigError: the model
+    refuses the point)."""
+    return presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, BREAKDOWN_SLIP)
+
+
+def check_point(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """The model's own checks of ``args``' point (the feed mass's range, the supply), as a usage
+    error of ``ap``: one line and exit status 2 before anything runs."""
+    try:
+        started(args)
+    except ConfigError as e:
+        ap.error(str(e))
 
 
 def settled(args: argparse.Namespace) -> Simulation:
-    """The shipped model started pre-synchronised at ``args``' point and run for --settle s."""
-    sim = presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
+    """:func:`started`, run for --settle s."""
+    sim = started(args)
     sim.advance(args.settle, 1e-3)
     return sim

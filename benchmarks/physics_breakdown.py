@@ -10,8 +10,10 @@ From a pre-synchronised start at the supply given, settled for --settle simulate
   feed's ``contact_substeps`` RK4 sub-steps (contact steps only) and the test whether every
   contact rests (``feed_rests``); and the three parts that depend on the sub-steps again with the
   resting feed's fewer (``Simulation.n_rest``, contact_resolution.py), as ``resting_part``.
-* **resting**: over --rest-steps machine steps, one at a time, the share that start with every
-  contact resting (0 where the resting feed takes as many sub-steps as any other).
+* **resting**: over the machine steps of the flight share's --window (the same steps, run one at
+  a time from the same state), the share that start with every contact resting (0 where the
+  resting feed takes as many sub-steps as any other). A flying step does not rest, so flight and
+  resting shares add up to at most one.
 * **whole**: the integrator itself (``Simulation.advance``) over --window simulated s, ns per
   machine step (the best of --repeats); ``parts_share_of_whole`` is the estimate below over it:
   what the parts timed alone leave out (their code and data together, the evolving state, the
@@ -38,6 +40,7 @@ sub-steps, with every other part as timed, and how much faster they would then h
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import sys
@@ -47,6 +50,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from conveyor_twin.cli.common import positive_float, positive_int
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics import contact_resolution
 from conveyor_twin.physics.feed import (
@@ -191,28 +195,33 @@ def main(argv=None) -> int:
     operating_point.add_arguments(ap, 1.0, 160.0)
     ap.add_argument(
         "--window",
-        type=float,
+        type=positive_float,
         default=0.3,
-        help="simulated s for the whole step and the flight share",
+        help="simulated s for the whole step and the flight and resting shares",
     )
-    ap.add_argument("--steps", type=int, default=200_000, help="repetitions per timed part")
-    ap.add_argument("--repeats", type=int, default=3, help="timed runs per part (best taken)")
     ap.add_argument(
-        "--rest-steps", type=int, default=4000, help="machine steps judged for the resting share"
+        "--steps", type=positive_int, default=200_000, help="repetitions per timed part"
+    )
+    ap.add_argument(
+        "--repeats", type=positive_int, default=3, help="timed runs per part (best taken)"
     )
     ap.add_argument(
         "--target-rtf",
-        type=float,
+        type=positive_float,
         default=20.0,
         help="real-time factor whose budget for the feed's sub-steps is reported (default 20)",
     )
     args = ap.parse_args(argv)
+    operating_point.check_point(ap, args)
     sim = operating_point.settled(args)
     parts = part_times_ns(sim, sim.n_sub, PARTS, args.steps, args.repeats)
     resting_parts = part_times_ns(sim, sim.n_rest, RESTING_PARTS, args.steps, args.repeats)
     whole_ns = whole_step_ns(sim, args.window, args.repeats)
-    resting = resting_share(sim, args.rest_steps)
-    flight = flight_shares(sim, args.window)
+    # both shares over the same steps: judged over different ones, the estimate below mixed
+    # phases of the hopping (at 1 kg/160 rad/s: 0.42 flying and 1.0 resting)
+    same_start = copy.deepcopy(sim)
+    resting = resting_share(sim, round(args.window / sim.dt))
+    flight = flight_shares(same_start, args.window)
     # a resting feed does not fly, so the three shares add up to one
     contact = max(0.0, 1.0 - flight["whole_feed"] - resting)
     step_ns = (

@@ -22,29 +22,35 @@ import json
 import os
 import time
 
+from conveyor_twin.cli.common import positive_float
+from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
-from conveyor_twin.physics.simulation import Simulation
+from conveyor_twin.physics.simulation import presynchronised
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
     ap.add_argument("--omega-ss", type=float, default=160.0, help="synchronous speed, rad/s")
-    ap.add_argument("--duration", type=float, default=30.0, help="simulated s (default 30)")
+    ap.add_argument(
+        "--duration", type=positive_float, default=30.0, help="simulated s (default 30)"
+    )
     ap.add_argument(
         "--paced", action="store_true", help="in chunks on a real-time schedule, as sim_node"
     )
     shipped_chunk_s = load_node_params(SIM_PARAMS, "sim_node")["chunk_duration_s"]
     ap.add_argument(
         "--chunk",
-        type=float,
+        type=positive_float,
         default=shipped_chunk_s,
         help=f"simulated s per paced chunk (default: sim_node's {shipped_chunk_s:g})",
     )
     args = ap.parse_args(argv)
-    sim = Simulation({"feed_mass_kg": args.feed_mass})
-    sim.presynchronise(args.omega_ss, 0.9 * args.omega_ss)
+    try:  # the model's own checks of the point: one line, before anything runs
+        sim = presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
+    except ConfigError as e:
+        ap.error(str(e))
     sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     if args.paced:

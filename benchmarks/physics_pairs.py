@@ -35,8 +35,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import operating_point  # noqa: E402  (the settled point, shared with the other benchmarks)
 
-from conveyor_twin.errors import ConfigError  # noqa: E402
-from conveyor_twin.physics.simulation import presynchronised  # noqa: E402
 
 BENCHMARKS = Path(__file__).resolve().parent
 REPO = BENCHMARKS.parent
@@ -176,14 +174,10 @@ def main(argv=None) -> int:
         ("--chunk", args.chunk, args.chunk > 0.0, "> 0 simulated s"),
         ("--chunks", args.chunks, args.chunks >= 1, "a whole number >= 1"),
         ("--rounds", args.rounds, args.rounds >= 1, "a whole number >= 1"),
-        ("--settle", args.settle, args.settle >= 0.0, ">= 0 simulated s"),
     ):
         if not (ok and math.isfinite(value)):
             ap.error(f"{name} {value!r} is not allowed; allowed: {allowed}")
-    try:  # the model's own checks of the point, before any worker starts
-        presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
-    except ConfigError as e:
-        ap.error(str(e))
+    operating_point.check_point(ap, args)  # before any worker starts
     r = compare(args)
     if args.json:
         print(json.dumps(r))

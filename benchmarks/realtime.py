@@ -39,9 +39,11 @@ import time
 from pathlib import Path
 
 from private_domain import private_domain_id
+from realtime_text import print_report
 from up_processes import node_processes
 
 from conveyor_twin import lifetime
+from conveyor_twin.cli.common import finite_float, non_negative_float
 from conveyor_twin.cli.up_nodes import NODES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,6 +56,8 @@ SEGMENT_S = 10.0
 #: (the machine is lightly damped and still drifts there)
 SETTLED_S = 20.0
 ESTIMATES_S = 10.0
+#: the shortest window measured: a rate needs samples (every SAMPLE_PERIOD_S) to span it
+MIN_DURATION_S = 1.0
 
 
 def _presynchronised_scenario(directory: str) -> str:
@@ -62,6 +66,16 @@ def _presynchronised_scenario(directory: str) -> str:
     out = Path(directory) / "presynchronised.yaml"
     out.write_text(f"name: working point\nstart: {{drive_hz: {SETPOINT_HZ}}}\nduration_s: 0.1\n")
     return str(out)
+
+
+def _twin_stopped(up, log, when: str) -> str:
+    """What to say when the twin (``up``) ended on its own: its status and its last line."""
+    log.flush()
+    log.seek(0)
+    lines = [line.strip() for line in log.read().splitlines() if line.strip()]
+    return f"the twin exited with status {up.returncode} {when}: " + (
+        lines[-1] if lines else "no output"
+    )
 
 
 def _code_ran(children) -> dict:
@@ -83,7 +97,10 @@ def _code_ran(children) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--duration", type=float, default=60.0, help="measured wall seconds (default 60)"
+        "--duration",
+        type=finite_float,
+        default=60.0,
+        help=f"measured wall seconds (default 60, at least {MIN_DURATION_S:g})",
     )
     parser.add_argument(
         "--params", metavar="FILE", help="parameters file passed to `conveyor-twin up`"
@@ -93,7 +110,7 @@ def main(argv=None) -> int:
     )
     parser.add_argument(
         "--real-time-factor",
-        type=float,
+        type=non_negative_float,
         metavar="F",
         help="sim_node's real_time_factor for the run (0: as fast as possible; "
         "default: the shipped value)",
@@ -105,6 +122,12 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
+    if args.duration < MIN_DURATION_S:
+        parser.error(
+            f"--duration {args.duration:g} is not allowed; allowed: >= {MIN_DURATION_S:g} wall s"
+        )
+    if args.params is not None and not os.path.isfile(args.params):
+        parser.error(f"--params {args.params}: no such file")
 
     os.environ["ROS_DOMAIN_ID"] = private_domain_id()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -119,7 +142,8 @@ def main(argv=None) -> int:
 
     import tempfile
 
-    log = open(os.devnull, "w")
+    # the twin's own output, for the one line that says why it stopped if it does
+    log = tempfile.NamedTemporaryFile("w+", prefix="realtime_up_", suffix=".log")
     params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
     start = (
         ["--scenario", _presynchronised_scenario(tempfile.mkdtemp())]
@@ -181,7 +205,10 @@ def main(argv=None) -> int:
                 Clock, "/clock", lambda m: latest.update(t=I.seconds(m.clock)), 10
             )
             node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
-            if not client.spin_until(lambda: "t" in latest, 120.0):
+            client.spin_until(lambda: "t" in latest or up.poll() is not None, 120.0)
+            if up.poll() is not None:
+                raise SystemExit(f"realtime: {_twin_stopped(up, log, 'before its /clock')}")
+            if "t" not in latest:
                 raise SystemExit("realtime: no /clock within 120 s")
             # fast-forwarding, the estimates' stretch passes within 2 s of wall time after the
             # setpoint: a probe that has not met the analysis by then misses all of it
@@ -215,6 +242,8 @@ def main(argv=None) -> int:
                 client.spin_until(lambda: time.monotonic() >= next_sample, SAMPLE_PERIOD_S)
                 samples.append((time.monotonic(), latest["t"]))
                 next_sample += SAMPLE_PERIOD_S
+                if up.poll() is not None:
+                    raise SystemExit(f"realtime: {_twin_stopped(up, log, 'while measured')}")
             wall = time.monotonic() - start
             cpu1 = {name: p.cpu_times() for name, p in children.items()}
             cpu1["benchmark"] = me.cpu_times()
@@ -292,34 +321,7 @@ def main(argv=None) -> int:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")
     else:
-        r = result
-        print(
-            f"{r['duration_s']:.0f} s wall, {r['sim_time_advanced_s']:.2f} s simulated: "
-            f"real-time factor {r['real_time_factor']:.4f} (per 10 s: "
-            f"{', '.join(f'{v:.3f}' for v in r['real_time_factor_per_10s'])})"
-        )
-        print(
-            f"lag behind the wall clock: {r['lag_end_s']:+.3f} s at the end, "
-            f"trend {r['lag_trend_s_per_s']:+.5f} s/s; "
-            f"sim_node: {r['sim_chunk_overruns']} chunk overruns, "
-            f"schedule slipped {r['sim_schedule_slipped_s']:.2f} s"
-        )
-        print(
-            f"camera record restarts in the window: {r['camera_record_restarts']}; motor supply "
-            f"losses {r['motor_supply_losses']} (the sim waited for the drive "
-            f"{r['sim_drive_waits']} times, {r['sim_drive_wait_s']:.3f} s); estimates "
-            f"{r['estimates_after_s']} s after the "
-            f"setpoint (median, std): frequency "
-            f"{r['frequency_hz']}, amplitude {r['amplitude_m']}, direction {r['direction_deg']}, "
-            f"transport velocity {r['transport_velocity_m_s']}"
-        )
-        print(
-            f"CPU (cores): twin {r['twin_cpu_cores']:.2f}: "
-            + ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_cores"].items())
-            + f"; machine {r['machine_cores']} cores, load average {r['load_average_1min']}"
-        )
-        print(f"CPU core-seconds per simulated second: {r['cpu_core_s_per_sim_s']}")
-        print(f"code: {code['package_dir']} at {code['commit']} (nodes in {code['nodes_cwd']})")
+        print_report(result)
     return 0
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from conveyor_twin.cli.common import positive_int
 from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed import surface_kinematics
@@ -60,8 +61,9 @@ def _summary(values: np.ndarray) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     operating_point.add_arguments(ap, 4.0, 150.0)
-    ap.add_argument("--steps", type=int, default=4000, help="machine steps judged")
+    ap.add_argument("--steps", type=positive_int, default=4000, help="machine steps judged")
     args = ap.parse_args(argv)
+    operating_point.check_point(ap, args)
     sim = operating_point.settled(args)
     limits = cr.rest_limits(sim.p)
     layer = np.arange(L.N_PARTICLES) // L.N_COLUMNS

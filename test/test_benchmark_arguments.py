@@ -1,0 +1,55 @@
+"""The benchmarks refuse bad settings in one line, with exit status 2, before anything runs."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(script, *args):
+    return subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+@pytest.mark.parametrize(
+    "script, args, named",
+    [
+        ("realtime.py", ["--duration", "-1"], "--duration -1 is not allowed; allowed: >= 1"),
+        ("realtime.py", ["--duration", "nan"], "argument --duration: 'nan' is not finite"),
+        ("realtime.py", ["--real-time-factor", "-2"], "'-2' must be >= 0"),
+        ("realtime.py", ["--params", "/nonexistent/p.yaml"], "/nonexistent/p.yaml: no such file"),
+        ("physics_breakdown.py", ["--steps", "0"], "argument --steps: '0' must be >= 1"),
+        ("physics_breakdown.py", ["--window", "nan"], "argument --window: 'nan' is not finite"),
+        ("physics_breakdown.py", ["--settle", "-1"], "argument --settle: '-1' must be >= 0"),
+        ("physics_breakdown.py", ["--feed-mass", "-1"], "'feed_mass_kg' = -1.0 is below"),
+        ("physics_cpu.py", ["--duration", "-1"], "argument --duration: '-1' must be > 0"),
+        ("physics_cpu.py", ["--omega-ss", "nan"], "synchronous speed nan rad/s is not allowed"),
+        ("resting_contacts.py", ["--steps", "0"], "argument --steps: '0' must be >= 1"),
+        ("resting_contacts.py", ["--feed-mass", "99"], "'feed_mass_kg' = 99.0 is above"),
+        ("kernel_profile.py", ["--top", "0"], "argument --top: '0' must be >= 1"),
+    ],
+)
+def test_a_bad_setting_is_named_in_one_line(script, args, named):
+    r = _run(script, *args)
+    assert r.returncode == 2, r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"{script}: error: ") and named in last, last
+    assert "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_a_params_file_the_twin_refuses_is_its_reason_in_one_line(tmp_path):
+    params = tmp_path / "bad.yaml"
+    params.write_text("sim_node:\n  ros__parameters:\n    feed_mass_kg: -3.0\n")
+    r = _run("realtime.py", "--params", str(params), "--duration", "2")
+    assert r.returncode == 1, r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("realtime: the twin exited with status 2 before its /clock: ")
+    assert "bad.yaml: sim_node: parameter 'feed_mass_kg' = -3.0 is below the minimum" in last
+    assert "Traceback" not in r.stderr and r.stdout == ""
