@@ -2,7 +2,10 @@
 them.
 
     .venv/bin/python benchmarks/realtime.py [--duration 60] [--params FILE] [--with-viz]
-        [--real-time-factor F] [--presynchronised] [--json]
+        [--real-time-factor F] [--presynchronised] [--runs N] [--json]
+
+``--runs N`` measures N runs in turn, each with a twin of its own, and adds their medians
+(realtime_report.median_of): with --json, ``{"runs": [report, ...], "median": {...}}``.
 
 ``--with-viz`` adds the visualisation node, recording to a temporary .rrd file (its default
 decimation), to measure what the viewer costs the twin. ``--real-time-factor 0`` measures the
@@ -39,11 +42,11 @@ import time
 from pathlib import Path
 
 from private_domain import private_domain_id
-from realtime_text import print_report
+from realtime_report import median_of, print_median, print_report
 from up_processes import node_processes
 
 from conveyor_twin import lifetime
-from conveyor_twin.cli.common import finite_float, non_negative_float
+from conveyor_twin.cli.common import finite_float, non_negative_float, positive_int
 from conveyor_twin.cli.up_nodes import NODES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -120,6 +123,12 @@ def main(argv=None) -> int:
         action="store_true",
         help="start at the working point (vibrators at speed, drive running) instead of at rest",
     )
+    parser.add_argument(
+        "--runs",
+        type=positive_int,
+        default=1,
+        help="runs, one twin each, in turn; more than one adds their medians (default 1)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
     if args.duration < MIN_DURATION_S:
@@ -128,9 +137,26 @@ def main(argv=None) -> int:
         )
     if args.params is not None and not os.path.isfile(args.params):
         parser.error(f"--params {args.params}: no such file")
-
     os.environ["ROS_DOMAIN_ID"] = private_domain_id()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # each run starts its own twin: one run's start-up or warm-up does not help the next
+    reports = [_measure(args) for _ in range(args.runs)]
+    if args.json:
+        out = reports[0] if args.runs == 1 else {"runs": reports, "median": median_of(reports)}
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        for n, report in enumerate(reports, 1):
+            if args.runs > 1:
+                print(f"run {n} of {args.runs}:")
+            print_report(report)
+        if args.runs > 1:
+            print_median(median_of(reports))
+    return 0
+
+
+def _measure(args: argparse.Namespace) -> dict:
+    """One run: the twin started, measured for --duration wall s and stopped; its report."""
     import numpy as np
     import psutil
     from diagnostic_msgs.msg import DiagnosticArray
@@ -309,7 +335,8 @@ def main(argv=None) -> int:
         ),
         # the cost of one simulated second: comparable between runs that reach different factors
         "cpu_core_s_per_sim_s": {
-            n: round((sum(cpu1[n][:2]) - sum(cpu0[n][:2])) / (t[-1] - t[0]), 3) for n in children
+            n: round(float(sum(cpu1[n][:2]) - sum(cpu0[n][:2])) / float(t[-1] - t[0]), 3)
+            for n in children
         }
         if t[-1] > t[0]
         else None,
@@ -317,12 +344,7 @@ def main(argv=None) -> int:
         "machine_cores": psutil.cpu_count(),
         "load_average_1min": round(os.getloadavg()[0], 2),
     }
-    if args.json:
-        json.dump(result, sys.stdout)
-        sys.stdout.write("\n")
-    else:
-        print_report(result)
-    return 0
+    return result
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
-"""benchmarks/realtime.py: the live twin's real-time factor, CPU per node and estimates, from a
-short fast-forward run of the whole twin (its figures are the benchmark's to quote, not checked
+"""benchmarks/realtime.py: the live twin's real-time factor, CPU per node and estimates, from two
+short fast-forward runs of the whole twin (its figures are the benchmark's to quote, not checked
 here; their meaning is)."""
 
 import json
 import math
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -11,75 +12,94 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from realtime_report import print_median, print_report  # noqa: E402
+
 NODES = ("sim_node", "drive_node", "analysis_node", "viz_node")
+ESTIMATES = ("frequency_hz", "amplitude_m", "direction_deg", "transport_velocity_m_s")
 #: the benchmark's setpoint on 2 pole pairs: the vibrators' synchronous speed, Hz
 SYNCHRONOUS_HZ = 50.93 / 2
+DURATION_S = 5.0
 
 
 @pytest.fixture(scope="module")
-def report():
-    # 8 s: the estimates' stretch (20-30 simulated s after the setpoint) is reached even at 3x
+def result():
+    # with the 5 s warm-up, the estimates' stretch (20-30 simulated s after the setpoint) is
+    # reached at 3x already
     r = subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "realtime.py")]
-        + ["--duration", "8", "--with-viz", "--presynchronised", "--real-time-factor", "0"]
-        + ["--json"],
+        + ["--duration", str(DURATION_S), "--with-viz", "--presynchronised"]
+        + ["--real-time-factor", "0", "--runs", "2", "--json"],
         capture_output=True,
         text=True,
-        timeout=240,
+        timeout=300,
     )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert len(lines) == 1, r.stdout
-    return json.loads(lines[0])
+    out = json.loads(lines[0])
+    assert set(out) == {"runs", "median"} and len(out["runs"]) == 2
+    return out
 
 
-def test_every_node_s_cpu_is_reported_and_the_twin_s_is_their_sum(report):
-    cores = report["cpu_cores"]
-    assert set(cores) == {*NODES, "benchmark"}
-    assert all(cores[n] > 0.0 for n in NODES)
-    # each figure rounded to 1e-3 core
-    assert report["twin_cpu_cores"] == pytest.approx(sum(cores[n] for n in NODES), abs=3e-3)
-    per_sim_s = report["cpu_core_s_per_sim_s"]
-    for n in NODES:
-        assert per_sim_s[n] == pytest.approx(
-            cores[n] / report["real_time_factor"], rel=0.05, abs=2e-3
+def test_every_node_s_cpu_is_reported_and_the_twin_s_is_their_sum(result):
+    for report in result["runs"]:
+        cores = report["cpu_cores"]
+        assert set(cores) == {*NODES, "benchmark"}
+        assert all(cores[n] > 0.0 for n in NODES)
+        # each figure rounded to 1e-3 core
+        assert report["twin_cpu_cores"] == pytest.approx(sum(cores[n] for n in NODES), abs=3e-3)
+        for n in NODES:
+            assert report["cpu_core_s_per_sim_s"][n] == pytest.approx(
+                cores[n] / report["real_time_factor"], rel=0.05, abs=2e-3
+            )
+        assert report["machine_cores"] >= 1
+        assert report["code"]["package_dir"] == str(ROOT / "conveyor_twin")
+
+
+def test_the_factor_is_simulated_over_wall_time_and_the_runs_went_faster_than_real_time(result):
+    for report in result["runs"]:
+        assert report["duration_s"] == pytest.approx(DURATION_S, abs=0.3)
+        assert report["real_time_factor"] == pytest.approx(
+            report["sim_time_advanced_s"] / report["duration_s"], rel=2e-3
         )
-    assert report["machine_cores"] >= 1
-    assert report["code"]["package_dir"] == str(ROOT / "conveyor_twin")
+        assert report["real_time_factor"] > 1.0
+        assert report["presynchronised"] is True
+        assert report["estimates_after_s"] == [20.0, 30.0]
+        assert isinstance(report["camera_record_restarts"], int)
+        assert report["camera_record_restarts"] >= 0
 
 
-def test_the_factor_is_simulated_over_wall_time_and_the_run_went_faster_than_real_time(report):
-    assert report["duration_s"] == pytest.approx(8.0, abs=0.3)
-    assert report["real_time_factor"] == pytest.approx(
-        report["sim_time_advanced_s"] / report["duration_s"], rel=2e-3
-    )
-    assert report["real_time_factor"] > 1.0
-    assert report["presynchronised"] is True
-    assert report["estimates_after_s"] == [20.0, 30.0]
-    assert isinstance(report["camera_record_restarts"], int)
-    assert report["camera_record_restarts"] >= 0
+def test_the_estimates_are_those_of_the_machine_at_its_working_point(result):
+    for report in result["runs"]:
+        assert report["vibration_estimates"] > 0
+        # the trough vibrates at the vibrators' speed, less their slip (< 1 %)
+        assert report["frequency_hz"]["median"] == pytest.approx(SYNCHRONOUS_HZ, rel=0.01)
+        assert report["frequency_hz"]["median"] < SYNCHRONOUS_HZ
+        # README: 1.092-1.098 mm and 0.07725 m/s ("What is published while fast-forwarding"),
+        # along 29.5 deg ("Measured results", at the same point)
+        assert report["amplitude_m"]["median"] == pytest.approx(1.097e-3, rel=0.03)
+        assert report["direction_deg"]["median"] == pytest.approx(29.5, abs=1.0)
+        assert report["transport_velocity_m_s"]["median"] == pytest.approx(0.0773, rel=0.03)
+        assert all(math.isfinite(report[k]["std"]) for k in ESTIMATES)
 
 
-def test_the_estimates_are_those_of_the_machine_at_its_working_point(report):
-    assert report["vibration_estimates"] > 0
-    # the trough vibrates at the vibrators' speed, less their slip (< 1 %)
-    assert report["frequency_hz"]["median"] == pytest.approx(SYNCHRONOUS_HZ, rel=0.01)
-    assert report["frequency_hz"]["median"] < SYNCHRONOUS_HZ
-    # README: 1.092-1.098 mm and 0.07725 m/s ("What is published while fast-forwarding"), along
-    # 29.5 deg ("Measured results", at the same point)
-    assert report["amplitude_m"]["median"] == pytest.approx(1.097e-3, rel=0.03)
-    assert report["direction_deg"]["median"] == pytest.approx(29.5, abs=1.0)
-    assert report["transport_velocity_m_s"]["median"] == pytest.approx(0.0773, rel=0.03)
-    assert all(
-        math.isfinite(report[k]["std"])
-        for k in ("frequency_hz", "amplitude_m", "direction_deg", "transport_velocity_m_s")
-    )
+def test_the_medians_are_those_of_the_runs(result):
+    runs, median = result["runs"], result["median"]
+    assert median["runs"] == 2
+    for key in ("real_time_factor", "twin_cpu_cores"):
+        values = [r[key] for r in runs]
+        assert median[key] == statistics.median(values)
+        assert median[f"{key}_range"] == [min(values), max(values)]
+    for n in (*NODES, "benchmark"):
+        assert median["cpu_cores"][n] == statistics.median(r["cpu_cores"][n] for r in runs)
+    for key in ESTIMATES:
+        assert median[key] == statistics.median(r[key]["median"] for r in runs)
+    assert median["camera_record_restarts"] == sum(r["camera_record_restarts"] for r in runs)
 
 
-def test_without_json_the_same_figures_are_six_lines_of_text(report, capsys):
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from realtime_text import print_report
-
+def test_without_json_the_same_figures_are_lines_of_text(result, capsys):
+    report = result["runs"][0]
     print_report(report)
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 6
@@ -88,3 +108,8 @@ def test_without_json_the_same_figures_are_six_lines_of_text(report, capsys):
     assert f"camera record restarts in the window: {report['camera_record_restarts']};" in lines[2]
     assert lines[3].startswith(f"CPU (cores): twin {report['twin_cpu_cores']:.2f}: sim_node ")
     assert lines[5].startswith(f"code: {ROOT / 'conveyor_twin'} at ")
+    median = result["median"]
+    print_median(median)
+    (line,) = capsys.readouterr().out.splitlines()
+    assert line.startswith(f"median of 2 runs: real-time factor {median['real_time_factor']:.4f} ")
+    assert f"twin {median['twin_cpu_cores']:.3f} cores" in line
