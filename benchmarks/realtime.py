@@ -42,7 +42,7 @@ import time
 from pathlib import Path
 
 from private_domain import private_domain_id
-from realtime_report import median_of, print_median, print_report
+from realtime_report import code_ran, median_of, print_median, print_report
 from up_processes import node_processes
 
 from conveyor_twin import lifetime
@@ -79,22 +79,6 @@ def _twin_stopped(up, log, when: str) -> str:
     return f"the twin exited with status {up.returncode} {when}: " + (
         lines[-1] if lines else "no output"
     )
-
-
-def _code_ran(children) -> dict:
-    """Which code the nodes ran: started with ``python -m`` in ROOT, they import conveyor_twin
-    from there whatever PYTHONPATH says (their working directories show it), at this commit."""
-    described = subprocess.run(
-        ["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    return {
-        "package_dir": str(ROOT / "conveyor_twin"),
-        "nodes_cwd": sorted({p.cwd() for p in children.values()}),
-        "commit": described.stdout.strip() or None,
-    }
 
 
 def main(argv=None) -> int:
@@ -254,7 +238,7 @@ def _measure(args: argparse.Namespace) -> dict:
             client.send_setpoint(SETPOINT_HZ)
             settled_from = latest["t"] + SETTLED_S
             children = node_processes(up.pid, nodes)
-            code = _code_ran(children)
+            code = code_ran(ROOT, children)
             client.spin_until(lambda: False, WARM_UP_S)
 
             me = psutil.Process()

@@ -1,14 +1,33 @@
-"""benchmarks/realtime.py's report: as lines of text (without --json), and the medians of several
-runs (--runs)."""
+"""benchmarks/realtime.py's report: which code it measured, the report as lines of text (without
+--json), and the medians of several runs (--runs)."""
 
 from __future__ import annotations
 
 import statistics
+import subprocess
+from pathlib import Path
 
 #: the figures whose median over runs is reported (from each run's report)
 MEDIAN_FIGURES = ("real_time_factor", "twin_cpu_cores")
 #: the estimates whose median over runs is reported (each run's own median)
 MEDIAN_ESTIMATES = ("frequency_hz", "amplitude_m", "direction_deg", "transport_velocity_m_s")
+
+
+def code_ran(root: Path, children: dict) -> dict:
+    """Which code the nodes (psutil processes by name) ran: started with ``python -m`` in
+    ``root``, they import conveyor_twin from there whatever PYTHONPATH says (their working
+    directories show it), at this commit."""
+    described = subprocess.run(
+        ["git", "-C", str(root), "describe", "--always", "--dirty"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    return {
+        "package_dir": str(root / "conveyor_twin"),
+        "nodes_cwd": sorted({p.cwd() for p in children.values()}),
+        "commit": described.stdout.strip() or None,
+    }
 
 
 def print_report(r: dict) -> None:
