@@ -163,6 +163,37 @@ def test_a_sweep_refused_after_its_workers_started_ends_them_itself(tmp_path, ca
     assert not [w for w in caught if "pool" in str(w.message)], [str(w.message) for w in caught]
 
 
+@pytest.mark.parametrize(
+    "masses, options, finished_then",
+    [
+        ("1", [], [0]),  # one point on two cores: a core is free from the start
+        ("0.3,1,2", ["-j", "2"], [2]),  # three on two: free once only the last is computed
+        ("1", ["--no-figures"], []),  # no figures: nothing to import
+    ],
+)
+def test_the_figures_import_starts_as_soon_as_the_grid_leaves_a_core_free(
+    tmp_path, capsys, monkeypatch, masses, options, finished_then
+):
+    import os
+
+    from conveyor_twin.sweep import figures
+
+    out = tmp_path / "s"
+    started = []  # the points finished when the import was started
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    points = out / POINTS_FILE  # written with the first point finished
+
+    def finished():
+        return len(points.read_text().splitlines()) if points.exists() else 0
+
+    monkeypatch.setattr(figures, "import_in_background", lambda: started.append(finished()))
+    args = [*WINDOW, "--no-progress", *options]
+    assert (
+        main(["sweep", "--feed-mass", masses, "--omega-ss", "150", "--out", str(out), *args]) == 0
+    )
+    assert started == finished_then
+
+
 def test_a_finished_sweep_run_again_computes_nothing(tmp_path, capsys):
     out = tmp_path / "s"
     args = _sweep(out, "-j", "1", *FAST)

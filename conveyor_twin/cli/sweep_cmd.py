@@ -139,6 +139,7 @@ def _run(args, values, excitation, out, masses, speeds, chains, make_backend) ->
     from conveyor_twin.params.spec import default_params_path, load_node_params
     from conveyor_twin.sweep.calibrated_params import calibration_note
     from conveyor_twin.sweep.continuation import SteadySettings, physics_fingerprint
+    from conveyor_twin.sweep.figures import import_in_background
     from conveyor_twin.sweep.outputs import ramp_file, write_outputs
     from conveyor_twin.sweep.ramp import RampSettings, parse_ramp, ramp_fingerprint, run_ramp
     from conveyor_twin.sweep.runner import Extra, run_grid
@@ -184,6 +185,8 @@ def _run(args, values, excitation, out, masses, speeds, chains, make_backend) ->
         sys.stderr,
         not args.no_progress,
         extras,
+        # a core the grid leaves free imports matplotlib for the figures meanwhile
+        None if args.no_figures else import_in_background,
     )
     params_path = Path(args.params) if args.params else default_params_path()
     meta = {

@@ -15,6 +15,7 @@ that did not settle are hollow, points that did not synchronise are crosses and 
 from __future__ import annotations
 
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,19 @@ from conveyor_twin.sweep.attune import curves
 from conveyor_twin.sweep.grid import DOWN, INDEPENDENT, UP
 
 STYLE = {INDEPENDENT: ("-", "o"), UP: ("-.", "^"), DOWN: ("--", "v")}
+
+
+def import_in_background() -> None:
+    """Start importing matplotlib (about 1 s) in a thread of its own, for a process that draws
+    later and has a core free now: drawing then waits for that import instead of making it."""
+    threading.Thread(target=_import_quietly, name="matplotlib import", daemon=True).start()
+
+
+def _import_quietly() -> None:
+    try:
+        _pyplot()
+    except ImportError:  # the drawing's own import then says what is missing
+        pass
 
 
 def _pyplot():

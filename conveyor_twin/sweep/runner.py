@@ -7,6 +7,7 @@ stored before the next is handed out, so an interruption loses only the points b
 
 from __future__ import annotations
 
+import os
 import queue
 import time
 from dataclasses import dataclass, field
@@ -70,12 +71,15 @@ def run_grid(
     progress_stream=None,
     show_progress: bool = True,
     extras: list[Extra] = (),
+    on_core_free: Callable[[], None] | None = None,
 ) -> RunStats:
     """Compute every point of ``chains`` not yet in ``store`` (and the ``extras``),
     storing as they finish.
 
     ``make_backend(n)`` is called only if there is work, with the number of jobs that can run at
-    once.
+    once. ``on_core_free()`` is called once, as soon as fewer jobs are in flight than this machine
+    has cores (at once for a grid narrower than the machine, else for its last points): work of
+    the caller's that can start before the grid ends (the figures' import).
     """
     store.check_fingerprint(fingerprint)
     state = []
@@ -110,6 +114,13 @@ def run_grid(
         return stats
     backend = make_backend(parallel)
     stats.workers = backend.workers
+    cores = os.cpu_count() or 1
+    hook = [on_core_free] if on_core_free is not None else []
+
+    def core_free() -> None:
+        if hook and len(in_flight) < cores:
+            hook.pop()()
+
     try:
         for i in range(len(state)):
             submit_next(i)
@@ -120,6 +131,7 @@ def run_grid(
                 extra.fn, extra.arg, lambda outcome, _t=token: results.put((_t, outcome))
             )
         while in_flight:
+            core_free()
             try:
                 token, outcome = results.get(timeout=0.5)
             except queue.Empty:
