@@ -19,6 +19,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+from conveyor_twin.cli.common import non_negative_float, positive_float, positive_int
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.simulation import Simulation
@@ -116,25 +117,31 @@ def run(values, omega_ss, settle_min, settle_max, measure, perturbation):
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument(
-        "--settle", type=float, default=30.0, help="longest settling time, simulated s"
+        "--settle", type=positive_float, default=30.0, help="longest settling time, simulated s"
     )
     ap.add_argument(
         "--settle-min",
-        type=float,
+        type=non_negative_float,
         default=MIN_SETTLE_S,
         help=f"simulated s before the settling criterion is asked (default {MIN_SETTLE_S:g})",
     )
-    ap.add_argument("--measure", type=float, default=5.0)
+    ap.add_argument(
+        "--measure", type=positive_float, default=5.0, help="measurement window, simulated s"
+    )
     ap.add_argument("--out", default="docs/convergence.json")
     ap.add_argument(
-        "-j", "--jobs", type=int, default=os.cpu_count(), help="runs at once (default: all cores)"
+        "-j",
+        "--jobs",
+        type=positive_int,
+        default=os.cpu_count(),
+        help="runs at once (default: all cores)",
     )
     ap.add_argument(
         "--table", action="store_true", help="only print the table of an existing --out file"
     )
     args = ap.parse_args()
-    if not 0.0 <= args.settle_min <= args.settle:
-        ap.error(f"--settle-min {args.settle_min:g} must be >= 0 and <= --settle {args.settle:g}")
+    if args.settle_min > args.settle:
+        ap.error(f"--settle-min {args.settle_min:g} is not allowed; allowed: <= --settle")
     if not args.table:
         study(args)
     with open(args.out) as f:

@@ -25,6 +25,7 @@ import time
 from private_domain import private_domain_id
 
 from conveyor_twin import lifetime  # children end with this script
+from conveyor_twin.cli.common import positive_float, positive_int
 
 EXECUTORS = ("rclpy", "inline")
 
@@ -115,9 +116,11 @@ def _one_run(executor_name: str, seconds: float, rate_hz: float, env: dict) -> d
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=10.0, help="measured s per run")
-    parser.add_argument("--rate-hz", type=float, default=200.0, help="/clock messages per s")
-    parser.add_argument("--repeats", type=int, default=3, help="runs per executor")
+    parser.add_argument("--seconds", type=positive_float, default=10.0, help="measured s per run")
+    parser.add_argument(
+        "--rate-hz", type=positive_float, default=200.0, help="/clock messages per s"
+    )
+    parser.add_argument("--repeats", type=positive_int, default=3, help="runs per executor")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--role", choices=("publish", *EXECUTORS), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)

@@ -5,30 +5,44 @@
 
 import argparse
 import json
+import sys
 
+from conveyor_twin.cli.common import finite_float, positive_float
+from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.synchronisation import phase_drift
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--feed-mass", type=float, default=1.0)
-    ap.add_argument("--excitation", type=int, default=40)
+def _speeds(text: str) -> list[float]:
+    """A comma list of synchronous speeds, rad/s, each finite and > 0."""
+    return [positive_float(s) for s in text.split(",")]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--feed-mass", type=finite_float, default=1.0, help="feed mass, kg")
+    ap.add_argument("--excitation", type=int, choices=(40, 80), default=40, help="N")
     ap.add_argument(
-        "--speeds", default="60,90,105,115,130,145,155,158,160,161,162,163,165,170,180"
+        "--speeds",
+        type=_speeds,
+        default="60,90,105,115,130,145,155,158,160,161,162,163,165,170,180",
+        help="synchronous speeds, rad/s, comma-separated",
     )
-    ap.add_argument("--duration", type=float, default=5.0)
-    args = ap.parse_args()
-    values = load_node_params(
-        SIM_PARAMS,
-        "sim_node",
-        None,
-        {"feed_mass_kg": args.feed_mass, "excitation_n": args.excitation},
-    )
+    ap.add_argument("--duration", type=positive_float, default=5.0, help="simulated s per speed")
+    args = ap.parse_args(argv)
+    try:  # the model's own checks of the feed mass
+        values = load_node_params(
+            SIM_PARAMS,
+            "sim_node",
+            None,
+            {"feed_mass_kg": args.feed_mass, "excitation_n": args.excitation},
+        )
+    except ConfigError as e:
+        ap.error(str(e))
     rows = []
     print(f"{'omega_ss':>9} {'speed':>9} {'rate 1/s':>10} {'time const s':>13} stable")
-    for w in (float(s) for s in args.speeds.split(",")):
+    for w in args.speeds:
         d = phase_drift(values, w, duration_s=args.duration)
         rows.append(
             {
@@ -44,7 +58,8 @@ def main():
             flush=True,
         )
     print(json.dumps(rows))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -43,6 +43,7 @@ from soak_figures import MAX_HZ, POLE_PAIRS, ramp_check, rss_slopes, rtf_per_min
 from up_processes import node_processes
 
 from conveyor_twin import lifetime
+from conveyor_twin.cli.common import positive_float
 from conveyor_twin.cli.up_nodes import NODES
 from conveyor_twin.nodes import interface as I
 
@@ -270,18 +271,21 @@ def _summary(r: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--minutes", type=float, default=10.0, help="soak length, wall minutes (default 10)"
+        "--minutes",
+        type=positive_float,
+        default=10.0,
+        help="soak length, wall minutes (default 10)",
     )
     parser.add_argument(
-        "--storm-s", type=float, default=60.0, help="storm length, wall seconds (default 60)"
+        "--storm-s",
+        type=positive_float,
+        default=60.0,
+        help="storm length, wall seconds (default 60)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("--out", metavar="FILE", help="also write the JSON object to FILE")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out FILE")
     args = parser.parse_args(argv)
-    if args.minutes <= 0 or args.storm_s <= 0:
-        print("soak: error: --minutes and --storm-s must be > 0", file=sys.stderr)
-        return 2
     if args.out:
         from conveyor_twin.errors import ConfigError
         from conveyor_twin.output_files import check_replaceable

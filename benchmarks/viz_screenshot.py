@@ -34,6 +34,11 @@ from private_domain import private_domain_id  # noqa: E402
 from processes import stop_process  # noqa: E402  (SIGINT, then SIGKILL: as the tests stop nodes)
 
 from conveyor_twin import lifetime  # noqa: E402  (children end with this script)
+from conveyor_twin.cli.common import (  # noqa: E402
+    non_negative_float,
+    positive_float,
+    positive_int,
+)
 
 CHROMIUM_FLAGS = [
     "--headless",
@@ -173,31 +178,46 @@ def start_real_twin(env, omega_rad_s: float) -> list[subprocess.Popen]:
     return procs
 
 
+def _size(text: str) -> tuple[int, int]:
+    """WIDTHxHEIGHT, whole numbers of pixels >= 1."""
+    try:
+        width, height = (positive_int(v) for v in text.split("x"))
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; allowed: WIDTHxHEIGHT in pixels, e.g. 1600x1000"
+        ) from None
+    return width, height
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n", 1)[0])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
     parser.add_argument(
         "--sim", action="store_true", help="the real sim_node, drive_node and analysis_node"
     )
-    parser.add_argument("--omega", type=float, default=166.0, help="vibrator speed, rad/s")
+    parser.add_argument(
+        "--omega", type=positive_float, default=166.0, help="vibrator speed, rad/s"
+    )
     parser.add_argument(
         "--duration",
-        type=float,
+        type=positive_float,
         default=10.0,
         help="synthetic twin: simulated seconds; --sim: wall seconds the twin runs",
     )
-    parser.add_argument("--rtf", type=float, default=1.0, help="synthetic twin: real-time factor")
+    parser.add_argument(
+        "--rtf", type=positive_float, default=1.0, help="synthetic twin: real-time factor"
+    )
     parser.add_argument(
         "--settle",
-        type=float,
+        type=non_negative_float,
         default=60.0,
         help="seconds between the end of the twin's data and the shot (the software-rendered "
         "viewer lags behind)",
     )
-    parser.add_argument("--size", default="1600x1000", help="viewport, WIDTHxHEIGHT")
+    parser.add_argument("--size", type=_size, default="1600x1000", help="viewport, WIDTHxHEIGHT")
     parser.add_argument("--save", type=Path, help="also save the recording to this .rrd")
     args = parser.parse_args(argv)
-    width, height = (int(v) for v in args.size.split("x"))
+    width, height = args.size
 
     env = dict(
         os.environ,

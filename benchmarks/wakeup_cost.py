@@ -19,6 +19,8 @@ import os
 import statistics
 import time
 
+from conveyor_twin.cli.common import positive_int
+
 SLEEPS_S = (0.0, 0.001, 0.01)
 
 
@@ -36,7 +38,9 @@ def _median_us(work, sleep_s: float, count: int) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--count", type=int, default=300, help="repetitions per figure (default 300)")
+    ap.add_argument(
+        "--count", type=positive_int, default=300, help="repetitions per figure (default 300)"
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
 

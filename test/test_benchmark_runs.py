@@ -1,0 +1,58 @@
+"""The benchmarks without a test of their own run on tiny settings and print what they promise
+(their figures are for the benchmarks to quote; here, that they still run against the code they
+measure: bistable_80N.py once fell behind a change of convergence.run's arguments)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(script, *args):
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    return r.stdout.splitlines()
+
+
+def test_bistable_80N_tabulates_every_setting_from_every_start():
+    lines = _run(
+        "bistable_80N.py",
+        *("--starts", "2", "--settle", "0.3", "--settle-min", "0.1", "--measure", "0.2"),
+    )
+    assert lines[0] == "| setting | start offset | steady | trough A (mm) | v (m/s) |"
+    rows = [line.strip("|").split("|") for line in lines[2:]]
+    assert len(rows) == 6  # three settings, two starts each
+    assert [r[1].strip() for r in rows] == ["+0 nm", "+1 nm"] * 3
+    assert {r[0].strip() for r in rows} == {
+        "monolithic dt=1e-5 (paper's plain setting)",
+        "multirate x4 (default)",
+        "multirate x8 (reference)",
+    }
+    assert all(float(r[3]) > 0.0 for r in rows)
+
+
+def test_phase_lock_gives_a_pull_in_rate_per_speed():
+    lines = _run("phase_lock.py", "--speeds", "160,60", "--duration", "0.5")
+    rows = json.loads(lines[-1])
+    assert [r["omega_ss_rad_s"] for r in rows] == [160.0, 60.0]
+    for r in rows:
+        # the vibrators turn below their synchronous speed by their slip (< 1 %)
+        assert 0.99 * r["omega_ss_rad_s"] < r["speed_rad_s"] < r["omega_ss_rad_s"]
+    # at the working point the lock along beta pulls in (README: every sweep point synchronises)
+    assert rows[0]["stable"] is True and rows[0]["rate_per_s"] < 0.0
+
+
+def test_wakeup_cost_reports_each_figure_after_each_sleep():
+    out = json.loads(_run("wakeup_cost.py", "--count", "5", "--json")[-1])
+    assert out["count"] == 5
+    for figure in ("publish_us", "python_loop_us"):
+        assert set(out[figure]) == {"after_0_ms", "after_1_ms", "after_10_ms"}
+        assert all(v > 0.0 for v in out[figure].values())
