@@ -1,4 +1,5 @@
-"""The benchmarks refuse bad settings in one line, with exit status 2, before anything runs."""
+"""The benchmarks and tools refuse bad settings in one line, with exit status 2, before anything
+runs."""
 
 import subprocess
 import sys
@@ -10,8 +11,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(script, *args):
+    """Run ``script`` (under benchmarks/, or a path from the repository's root)."""
+    path = ROOT / script if "/" in script else ROOT / "benchmarks" / script
     return subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / script), *args],
+        [sys.executable, str(path), *args],
         capture_output=True,
         text=True,
         timeout=120,
@@ -47,13 +50,15 @@ def _run(script, *args):
         ("viz_screenshot.py", ["--size", "10"], "argument --size: '10' is not allowed; allowed"),
         ("viz_screenshot.py", ["--omega", "nan"], "argument --omega: 'nan' is not finite"),
         ("soak.py", ["--minutes", "nan"], "argument --minutes: 'nan' is not finite"),
+        ("tools/param_table.py", ["--bogus"], "unrecognized arguments: --bogus"),
+        ("tools/steady_table.py", ["/nonexistent"], "/nonexistent: no such file"),
     ],
 )
 def test_a_bad_setting_is_named_in_one_line(script, args, named):
     r = _run(script, *args)
     assert r.returncode == 2, r.stderr
     last = r.stderr.strip().splitlines()[-1]
-    assert last.startswith(f"{script}: error: ") and named in last, last
+    assert last.startswith(f"{Path(script).name}: error: ") and named in last, last
     assert "Traceback" not in r.stderr and r.stdout == ""
 
 

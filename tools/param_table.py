@@ -4,6 +4,7 @@ python tools/param_table.py            # rewrite docs/parameters.md
 python tools/param_table.py --check    # exit 1 if it is out of date
 """
 
+import argparse
 import importlib
 import sys
 from pathlib import Path
@@ -49,8 +50,16 @@ def render() -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help=f"exit 1 if {OUT.name} is out of date")
+    args = ap.parse_args(argv)
     text = render()
-    if "--check" in sys.argv:
-        sys.exit(0 if OUT.exists() and OUT.read_text() == text else 1)
+    if args.check:
+        return 0 if OUT.exists() and OUT.read_text() == text else 1
     OUT.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

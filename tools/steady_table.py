@@ -123,6 +123,9 @@ def main() -> int:
     ap.add_argument("--check", action="store_true", help="exit 1 if --out is not what it renders")
     ap.add_argument("--data", type=Path, help="also write the compact CSV of the points used")
     args = ap.parse_args()
+    wanted = args.source / "sweep.csv" if args.source.is_dir() else args.source
+    if not wanted.is_file():
+        ap.error(f"{wanted}: no such file (a sweep directory, or the compact CSV of docs/data/)")
     rows, command = load(args.source)
     text = render(rows, command, _shown(args.source))
     if args.data:
