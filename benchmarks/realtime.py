@@ -8,9 +8,10 @@ them.
 (realtime_report.median_of): with --json, ``{"runs": [report, ...], "median": {...}}``.
 
 ``--with-viz`` adds the visualisation node, recording to a temporary .rrd file (its default
-decimation), to measure what the viewer costs the twin. ``--real-time-factor 0`` measures the
-fast-forward: sim_node's ``real_time_factor`` is set (through its parameter service) before the
-drive starts, and the achieved factor is what the twin reached.
+decimation; removed with the run), to measure what the viewer costs the twin.
+``--real-time-factor 0`` measures the fast-forward: sim_node's ``real_time_factor`` is set
+(through its parameter service) before the drive starts, and the achieved factor is what the twin
+reached.
 
 Starts the twin on a private ROS domain (localhost), starts the drive and sends 50.93 Hz (160 rad/s
 synchronous with 2 pole pairs; the shipped 10 s ramp, so most of the run is at the working point),
@@ -35,9 +36,11 @@ import argparse
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -150,19 +153,14 @@ def _measure(args: argparse.Namespace) -> dict:
     from conveyor_twin.nodes import interface as I
     from conveyor_twin.nodes.client import session
 
-    import tempfile
-
+    # the run's scenario and recording (megabytes a run), removed with the run
+    work = tempfile.mkdtemp(prefix="realtime_")
     # the twin's own output, for the one line that says why it stopped if it does
     log = tempfile.NamedTemporaryFile("w+", prefix="realtime_up_", suffix=".log")
     params = [] if args.params is None else ["--params", os.path.abspath(args.params)]
-    start = (
-        ["--scenario", _presynchronised_scenario(tempfile.mkdtemp())]
-        if args.presynchronised
-        else ["--idle"]
-    )
-
+    start = ["--scenario", _presynchronised_scenario(work)] if args.presynchronised else ["--idle"]
     viz = (
-        ["--rerun", "save=" + os.path.join(tempfile.mkdtemp(), "realtime.rrd")]
+        ["--rerun", "save=" + os.path.join(work, "realtime.rrd")]
         if args.with_viz
         else ["--no-viz"]
     )
@@ -261,6 +259,7 @@ def _measure(args: argparse.Namespace) -> dict:
         up.send_signal(signal.SIGINT)
         up.wait(timeout=60)
         log.close()
+        shutil.rmtree(work, ignore_errors=True)
 
     w, t = (np.array(c) for c in zip(*samples))
     w -= w[0]

@@ -4,6 +4,7 @@ here; their meaning is)."""
 
 import json
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -23,7 +24,13 @@ DURATION_S = 5.0
 
 
 @pytest.fixture(scope="module")
-def result():
+def scratch(tmp_path_factory):
+    """The runs' temporary directory (TMPDIR)."""
+    return tmp_path_factory.mktemp("realtime_tmp")
+
+
+@pytest.fixture(scope="module")
+def result(scratch):
     # fast-forwarding, the estimates' stretch (20-30 simulated s after the setpoint) passes within
     # the 5 s window on a host that reaches 6x (15x on the 2-core hosts of 2026-12-25)
     r = subprocess.run(
@@ -33,6 +40,7 @@ def result():
         capture_output=True,
         text=True,
         timeout=300,
+        env={**os.environ, "TMPDIR": str(scratch)},
     )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
@@ -55,6 +63,11 @@ def test_every_node_s_cpu_is_reported_and_the_twin_s_is_their_sum(result):
             )
         assert report["machine_cores"] >= 1
         assert report["code"]["package_dir"] == str(ROOT / "conveyor_twin")
+
+
+def test_each_run_removes_its_scenario_recording_and_log(result, scratch):
+    # all that stays is the twins' shared directory of domain locks (cli/up_graph.py)
+    assert {p.name for p in scratch.iterdir()} <= {"conveyor-twin"}
 
 
 def test_the_factor_is_simulated_over_wall_time(result):
