@@ -65,23 +65,23 @@ def host_bench_rtf(repeats: int = 3) -> float:
     return json.loads(run.stdout)["real_time_factor"]
 
 
-def _why_no_verdict(args: argparse.Namespace, reused: int) -> str | None:
+#: the options that define the sweep the target asks for (their defaults are that sweep)
+GRID_OPTIONS = ("--speeds", "--masses", "--mode", "--settle", "--measure")
+
+
+def _why_no_verdict(
+    ap: argparse.ArgumentParser, args: argparse.Namespace, reused: int
+) -> str | None:
     """Why this run's wall time says nothing about the target (None: it does). The target is the
-    whole Fig. 3 sweep computed in this run, on the machine's cores."""
+    whole Fig. 3 sweep (``ap``'s defaults) computed in this run, on the machine's cores."""
     if args.smoke:
         return "a smoke run"
     if reused:
         return f"points taken over from an earlier run in --out ({reused})"
     changed = [
         option
-        for option, value, default in (
-            ("--speeds", args.speeds, FIG3_SPEEDS),
-            ("--masses", args.masses, FIG3_MASSES),
-            ("--mode", args.mode, "independent"),
-            ("--settle", args.settle, "60"),
-            ("--measure", args.measure, "2"),
-        )
-        if value != default
+        for option in GRID_OPTIONS
+        if getattr(args, option[2:]) != ap.get_default(option[2:])
     ]
     if args.jobs and args.jobs != os.cpu_count():
         changed.append("--jobs")
@@ -161,7 +161,7 @@ def main(argv=None) -> int:
     fastest = min(r.get("simulated_s") or 0.0 for r in records)
     floor_s = wall * len(records) * fastest / simulated if simulated > 0 else None
     run = summary["run"]
-    why_no_verdict = _why_no_verdict(args, run["reused"])
+    why_no_verdict = _why_no_verdict(ap, args, run["reused"])
     result = {
         "wall_time_s": wall,
         "sweep_wall_time_s": run["wall_time_s"],

@@ -139,7 +139,7 @@ def main(argv=None) -> int:
     ap.add_argument("--top", type=positive_int, default=20, help="hottest instructions listed")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
-    operating_point.check_point(ap, args)
+    operating_point.started(args, ap)  # the point checked before perf starts
     for tool in ("perf", "objdump"):
         if shutil.which(tool) is None:
             raise SystemExit(

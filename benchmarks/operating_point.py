@@ -14,7 +14,7 @@ BREAKDOWN_SLIP = 0.1
 
 def add_arguments(ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: float) -> None:
     """``--feed-mass``, ``--omega-ss`` and ``--settle``, with the defaults given (the point's
-    values are the model's to check: :func:`check_point`)."""
+    values are the model's to check: :func:`started`)."""
     ap.add_argument(
         "--feed-mass",
         type=float,
@@ -32,23 +32,20 @@ def add_arguments(ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: fl
     )
 
 
-def started(args: argparse.Namespace) -> Simulation:
-    """The shipped model started pre-synchronised at ``args``' point (ConfigError: the model
-    refuses the point)."""
-    return presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, BREAKDOWN_SLIP)
-
-
-def check_point(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
-    """The model's own checks of ``args``' point (the feed mass's range, the supply), as a usage
-    error of ``ap``: one line and exit status 2 before anything runs."""
+def started(args: argparse.Namespace, ap: argparse.ArgumentParser | None = None) -> Simulation:
+    """The shipped model started pre-synchronised at ``args``' point. A point the model refuses
+    (the feed mass's range, the supply) is a usage error of ``ap`` (one line, exit status 2,
+    before anything runs), or the ConfigError itself without one."""
     try:
-        started(args)
+        return presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, BREAKDOWN_SLIP)
     except ConfigError as e:
+        if ap is None:
+            raise
         ap.error(str(e))
 
 
-def settled(args: argparse.Namespace) -> Simulation:
+def settled(args: argparse.Namespace, ap: argparse.ArgumentParser | None = None) -> Simulation:
     """:func:`started`, run for --settle s."""
-    sim = started(args)
+    sim = started(args, ap)
     sim.advance(args.settle, 1e-3)
     return sim

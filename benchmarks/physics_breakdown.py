@@ -212,8 +212,7 @@ def main(argv=None) -> int:
         help="real-time factor whose budget for the feed's sub-steps is reported (default 20)",
     )
     args = ap.parse_args(argv)
-    operating_point.check_point(ap, args)
-    sim = operating_point.settled(args)
+    sim = operating_point.settled(args, ap)
     parts = part_times_ns(sim, sim.n_sub, PARTS, args.steps, args.repeats)
     resting_parts = part_times_ns(sim, sim.n_rest, RESTING_PARTS, args.steps, args.repeats)
     whole_ns = whole_step_ns(sim, args.window, args.repeats)

@@ -20,13 +20,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
+from pathlib import Path
 
-from conveyor_twin.cli.common import positive_float
-from conveyor_twin.errors import ConfigError
-from conveyor_twin.params.sim import SIM_PARAMS
-from conveyor_twin.params.spec import load_node_params
-from conveyor_twin.physics.simulation import presynchronised
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import operating_point  # noqa: E402  (the benchmarks' start of the point)
+
+from conveyor_twin.cli.common import positive_float  # noqa: E402
+from conveyor_twin.params.sim import SIM_PARAMS  # noqa: E402
+from conveyor_twin.params.spec import load_node_params  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -47,10 +50,7 @@ def main(argv=None) -> int:
         help=f"simulated s per paced chunk (default: sim_node's {shipped_chunk_s:g})",
     )
     args = ap.parse_args(argv)
-    try:  # the model's own checks of the point: one line, before anything runs
-        sim = presynchronised({"feed_mass_kg": args.feed_mass}, args.omega_ss, 0.1)
-    except ConfigError as e:
-        ap.error(str(e))
+    sim = operating_point.started(args, ap)
     sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     if args.paced:

@@ -177,7 +177,7 @@ def main(argv=None) -> int:
     ):
         if not (ok and math.isfinite(value)):
             ap.error(f"{name} {value!r} is not allowed; allowed: {allowed}")
-    operating_point.check_point(ap, args)  # before any worker starts
+    operating_point.started(args, ap)  # the point checked before any worker starts
     r = compare(args)
     if args.json:
         print(json.dumps(r))

@@ -63,8 +63,7 @@ def main(argv=None) -> int:
     operating_point.add_arguments(ap, 4.0, 150.0)
     ap.add_argument("--steps", type=positive_int, default=4000, help="machine steps judged")
     args = ap.parse_args(argv)
-    operating_point.check_point(ap, args)
-    sim = operating_point.settled(args)
+    sim = operating_point.settled(args, ap)
     limits = cr.rest_limits(sim.p)
     layer = np.arange(L.N_PARTICLES) // L.N_COLUMNS
     unit_delta = limits[REST_DELTA, layer] / cr.REST_FACTOR

@@ -115,11 +115,12 @@ def run_grid(
     backend = make_backend(parallel)
     stats.workers = backend.workers
     cores = os.cpu_count() or 1
-    hook = [on_core_free] if on_core_free is not None else []
 
     def core_free() -> None:
-        if hook and len(in_flight) < cores:
-            hook.pop()()
+        nonlocal on_core_free
+        if on_core_free is not None and len(in_flight) < cores:
+            call, on_core_free = on_core_free, None
+            call()
 
     try:
         for i in range(len(state)):
