@@ -6,20 +6,12 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 
-from conveyor_twin.nodes import batched
 from conveyor_twin.nodes import interface as I
-from conveyor_twin.runner.samples import COLUMNS
 from processes import node_process
 from ros_graph import GraphNode, stamp_s
+from test_batched import displacement_batch
 
 T0 = 50.0  # s of simulation time of the good batch
-
-
-def _batch(t: np.ndarray) -> Float64MultiArray:
-    table = np.zeros((len(t), len(COLUMNS["displacement"])))
-    table[:, 0] = t
-    table[:, 1] = 1e-3 * np.sin(2 * np.pi * 25.0 * t)
-    return batched.fill(Float64MultiArray(), {"displacement": table})
 
 
 def test_a_batch_with_a_non_finite_time_leaves_the_time_at_the_last_finite_sample(graph, tmp_path):
@@ -35,8 +27,8 @@ def test_a_batch_with_a_non_finite_time_leaves_the_time_at_the_last_finite_sampl
     try:
         with node_process("analysis_node", tmp_path, graph, "diagnostics_period_s:=0.2") as proc:
             probe.spin_until(lambda: pub.get_subscription_count() > 0, 30.0, "analysis_node")
-            pub.publish(_batch(T0 + np.arange(100) * 1e-3))
-            pub.publish(_batch(np.array([T0 + 0.1, np.nan])))
+            for t in (T0 + np.arange(100) * 1e-3, np.array([T0 + 0.1, np.nan])):
+                pub.publish(displacement_batch(t, 1e-3 * np.sin(2 * np.pi * 25.0 * t)))
             probe.spin_for(1.5)
             assert proc.poll() is None, (tmp_path / "analysis_node.log").read_text()
             probe.spin_until(lambda: len(stamps) >= 3, 10.0, "the camera's diagnostics")

@@ -102,3 +102,73 @@ def test_a_batch_whose_layout_does_not_fit_its_data_is_refused_in_one_line(chunk
     msg.data.append(0.0)
     with pytest.raises(ValueError, match=f"^the tables hold {rows * 13} of the {rows * 13 + 1} "):
         batched.read(msg)
+
+
+class _Node:
+    """What BatchedInput asks of a node: its subscriptions, kept to be fed by hand."""
+
+    def __init__(self):
+        self.callbacks, self.destroyed = {}, []
+
+    def create_subscription(self, msg_type, topic, callback, qos):
+        self.callbacks[topic] = callback
+        return topic
+
+    def destroy_subscription(self, subscription):
+        self.destroyed.append(subscription)
+
+
+def _stamped(t_s: float):
+    from geometry_msgs.msg import Vector3Stamped
+
+    msg = Vector3Stamped()
+    batched.I.stamp(msg.header.stamp, t_s)
+    return msg
+
+
+def displacement_batch(t_s: np.ndarray, x_m=0.0):
+    """A batched/samples message of trough displacements at ``t_s`` (x ``x_m``, the rest 0)."""
+    from std_msgs.msg import Float64MultiArray
+
+    table = np.zeros((len(t_s), len(samples.COLUMNS["displacement"])))
+    table[:, 0] = t_s
+    table[:, 1] = x_m
+    return batched.fill(Float64MultiArray(), {"displacement": table})
+
+
+def test_the_hand_over_from_spec_samples_run_ahead_neither_repeats_a_sample_nor_goes_back():
+    # The SPEC samples reached 1.120 s before the batch of 1.081-1.100 s was taken (topics keep
+    # no order between them), then a SPEC sample comes late, then batches of 20 samples go on.
+    node, taken = _Node(), []
+    inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
+    inputs.spec(
+        "displacement",
+        None,
+        "trough/displacement",
+        None,
+        lambda m: taken.append(batched.I.seconds(m.header.stamp)),
+    )
+    spec, batch = node.callbacks["trough/displacement"], node.callbacks[batched.I.BATCHED]
+    ms = np.arange(1001, 1181) * 1e-3
+    for t in ms[ms <= 1.1205]:
+        spec(_stamped(t))
+    for first in (1.081, 1.101, 1.121, 1.141):
+        batch(displacement_batch(first + np.arange(20) * 1e-3))
+        if first == 1.081:
+            spec(_stamped(1.121))
+    assert node.destroyed == ["trough/displacement"]
+    np.testing.assert_allclose(taken, ms[ms <= 1.1605], atol=1e-9)
+    assert np.all(np.diff(taken) > 0)
+
+
+def test_a_reset_while_handing_over_passes_the_new_batches_uncut():
+    # SPEC samples reached 2.0 s, the first batch (1.900-1.999 s) held only those, then the
+    # simulation was reset: its batches from 0 s are new samples, not repeats of the SPEC ones
+    node, taken = _Node(), []
+    inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
+    inputs.spec("displacement", None, "trough/displacement", None, lambda m: None)
+    node.callbacks["trough/displacement"](_stamped(2.0))
+    batch = node.callbacks[batched.I.BATCHED]
+    for first in (1.9, 0.001, 0.101):
+        batch(displacement_batch(first + np.arange(100) * 1e-3))
+    np.testing.assert_allclose(taken, np.arange(1, 201) * 1e-3, atol=1e-9)

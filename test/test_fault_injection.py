@@ -16,11 +16,11 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from sim_probe import Probe
 from processes import start_node, stop_process
+from ros_graph import latched
 
 SPEED_RAD_S = 160.0
 SETPOINT_HZ = SPEED_RAD_S * 2 / (2 * math.pi)  # 2 pole pairs
@@ -33,9 +33,6 @@ DRIVE_ARGS = (
     "modbus_enabled:=false",  # not the point here, and 5020 may be another twin's
 )
 OK, WARN, STALE = 0, 1, 3  # diagnostic_msgs/DiagnosticStatus levels
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
 
 
 class FaultProbe(Probe):
@@ -44,11 +41,13 @@ class FaultProbe(Probe):
         self.status = {}  # node -> (wall s, level, message, values) of its last /diagnostics
         self.logs = []  # (node, text) at WARN and above
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, 100)
+        # transient local, as /rosout's writers offer it (with a 10 s lifespan): a node started
+        # after the probe logs at once, before the two have matched, and its first logs still come
         self.node.create_subscription(
             Log,
             "/rosout",
             lambda m: self.logs.append((m.name, m.msg)) if m.level >= Log.WARN else None,
-            1000,
+            latched(1000),
         )
 
     def logged(self, node, *words) -> int:
@@ -223,7 +222,7 @@ def test_a_sim_restarted_from_rest_with_the_drive_dead_stays_at_rest_on_a_stale_
         name=["synchronous_speed", "breakdown_speed"], velocity=[SPEED_RAD_S, 0.9 * SPEED_RAD_S]
     )
     stale.header.stamp = rclpy.time.Time(seconds=30.0).to_msg()
-    p.node.create_publisher(JointState, "drive/motor_supply", LATCHED).publish(stale)
+    p.node.create_publisher(JointState, "drive/motor_supply", latched()).publish(stale)
     twin.start("sim_node", "diagnostics_period_s:=0.5")
     _, level, message, values = p.wait_status(
         "sim_node",

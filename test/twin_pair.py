@@ -12,7 +12,7 @@ from rcl_interfaces.msg import Log
 from rosgraph_msgs.msg import Clock
 
 from processes import ROOT, run_captured, stop_process
-from ros_graph import GraphNode, stamp_s
+from ros_graph import GraphNode, latched, stamp_s
 from test_cli_clients import CLI
 
 NAMESPACES = ("/line_a", "/line_b")
@@ -120,8 +120,8 @@ def running_twins(graph: dict, tmp: Path):
         t.node.create_subscription(
             Log,
             "/rosout",
-            lambda m: t.restarts.append(m.msg) if "restarts" in m.msg else None,
-            1000,
+            lambda m: t.restarts.append(f"{m.name}: {m.msg}") if "restarts" in m.msg else None,
+            latched(1000),  # the twins' logs of the 10 s before the probe too (/rosout's lifespan)
         )
         yield t
     finally:

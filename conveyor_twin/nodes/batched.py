@@ -71,13 +71,17 @@ class BatchedInput:
     publishes a SPEC topic only while somebody reads it, so the twin's own nodes then cost it
     (and themselves) one message per chunk instead of one per sample and topic. Until then
     (another source, a bag replay, a test publisher) the SPEC topics are read as they always
-    were. The batches start after the last SPEC sample taken, so no sample arrives twice.
+    were. Topics keep no order between them: the SPEC samples may have run several batches ahead
+    of the first batch taken, or be delivered after it. So a stream's batches are cut to what
+    follows its last SPEC sample until one reaches past it, and SPEC samples delivered after the
+    first batch are dropped: no sample arrives twice and time never goes back at the hand-over.
     """
 
     def __init__(self, node, on_table: Mapping[str, Callable[[np.ndarray], None]]):
         self._node, self._on_table = node, dict(on_table)
         self._spec: list = []
-        self._latest_s = {s: -math.inf for s in on_table}
+        self._latest_s = {s: -math.inf for s in on_table}  # of the SPEC samples, until handed over
+        self._batch_end_s: dict[str, float] = {}  # the last row's time, while handing over
         self.batched = False
         node.create_subscription(Float64MultiArray, I.BATCHED, self._on_batch, I.batched_qos())
 
@@ -85,9 +89,10 @@ class BatchedInput:
         """Read ``topic`` (stamped messages of ``stream``) with ``callback`` until batches come."""
 
         def taken(msg) -> None:
-            stamp = msg.header.stamp
+            if self.batched:  # taken off the wire before its subscription went
+                return
             latest = self._latest_s
-            latest[stream] = max(latest[stream], stamp.sec + stamp.nanosec * 1e-9)
+            latest[stream] = max(latest[stream], I.seconds(msg.header.stamp))
             callback(msg)
 
         self._spec.append(self._node.create_subscription(msg_type, topic, taken, qos))
@@ -105,10 +110,30 @@ class BatchedInput:
             for subscription in self._spec:
                 self._node.destroy_subscription(subscription)
             self._spec = []
-            tables = {
-                s: t[t[:, 0] > self._latest_s[s]] for s, t in tables.items() if s in self._latest_s
-            }
+        if self._latest_s:
+            tables = self._after_spec(tables)
         for stream, on_table in self._on_table.items():
             table = tables.get(stream)
             if table is not None and len(table):
                 on_table(table)
+
+    def _after_spec(self, tables: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """``tables`` without the rows the SPEC topics already gave; a stream whose batch reaches
+        past its last SPEC sample is handed over (later batches follow it, uncut), and so is one
+        whose batch starts before the previous batch's end (the simulation was reset: its rows
+        are new, whatever their time)."""
+        out = dict(tables)
+        for stream, latest in list(self._latest_s.items()):
+            table = tables.get(stream)
+            if table is None or not len(table):
+                continue
+            previous_end = self._batch_end_s.get(stream, -math.inf)
+            self._batch_end_s[stream] = table[-1, 0]
+            if table[0, 0] < previous_end:
+                del self._latest_s[stream]
+                continue
+            after = table[:, 0] > latest
+            out[stream] = table[after]
+            if after.any():
+                del self._latest_s[stream]
+        return out
