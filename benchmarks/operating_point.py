@@ -12,7 +12,9 @@ from conveyor_twin.physics.simulation import Simulation, presynchronised
 BREAKDOWN_SLIP = 0.1
 
 
-def add_arguments(ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: float) -> None:
+def add_arguments(
+    ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: float, settle_s: float = 3.0
+) -> None:
     """``--feed-mass``, ``--omega-ss`` and ``--settle``, with the defaults given (the point's
     values are the model's to check: :func:`started`)."""
     ap.add_argument(
@@ -28,7 +30,10 @@ def add_arguments(ap: argparse.ArgumentParser, feed_mass_kg: float, omega_ss: fl
         help=f"synchronous speed, rad/s (default {omega_ss:g})",
     )
     ap.add_argument(
-        "--settle", type=non_negative_float, default=3.0, help="simulated s before measuring"
+        "--settle",
+        type=non_negative_float,
+        default=settle_s,
+        help=f"simulated s before measuring (default {settle_s:g})",
     )
 
 

@@ -3,7 +3,8 @@
 `conveyor-twin bench` divides by wall time; on a machine shared with other work a process waits
 for a core, and the wall time measures the load. The process's own CPU time does not count those
 waits, so two versions run in turn compare better. Pre-synchronised start at the supply given,
-JIT warm-up, then one run of --duration simulated seconds with the default numerics.
+--settle simulated s (default none), JIT warm-up, then one run of --duration simulated seconds
+with the default numerics.
 
 ``--paced`` integrates as sim_node does at real time instead: chunks of --chunk simulated s, each
 started on a wall-clock schedule (real-time factor 1) with the process asleep in between. The CPU
@@ -34,8 +35,7 @@ from conveyor_twin.params.spec import load_node_params  # noqa: E402
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
-    ap.add_argument("--omega-ss", type=float, default=160.0, help="synchronous speed, rad/s")
+    operating_point.add_arguments(ap, 1.0, 160.0, settle_s=0.0)
     ap.add_argument(
         "--duration", type=positive_float, default=30.0, help="simulated s (default 30)"
     )
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
         help=f"simulated s per paced chunk (default: sim_node's {shipped_chunk_s:g})",
     )
     args = ap.parse_args(argv)
-    sim = operating_point.started(args, ap)
+    sim = operating_point.settled(args, ap)
     sim.advance(0.01, 1e-3)  # JIT warm-up (or cache load)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     if args.paced:
@@ -65,12 +65,14 @@ def main(argv=None) -> int:
             {
                 "feed_mass_kg": args.feed_mass,
                 "omega_ss_rad_s": args.omega_ss,
+                "settle_s": args.settle,
                 "duration_s": args.duration,
                 "paced_chunk_s": args.chunk if args.paced else None,
                 "cpu_s": cpu,
                 "wall_s": wall,
                 "cpu_real_time_factor": args.duration / cpu,
                 "real_time_factor": args.duration / wall,
+                "end_time_s": sim.time_s,  # settle + 0.01 s of warm-up + duration
                 "load_average_1min": os.getloadavg()[0],
             }
         )

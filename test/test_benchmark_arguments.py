@@ -1,24 +1,15 @@
 """The benchmarks and tools refuse bad settings in one line, with exit status 2, before anything
 runs."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from script_helpers import run_script
 
 
 def _run(script, *args):
     """Run ``script`` (under benchmarks/, or a path from the repository's root)."""
-    path = ROOT / script if "/" in script else ROOT / "benchmarks" / script
-    return subprocess.run(
-        [sys.executable, str(path), *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    return run_script(script if "/" in script else f"benchmarks/{script}", *args, timeout=120)
 
 
 @pytest.mark.parametrize(
@@ -34,6 +25,7 @@ def _run(script, *args):
         ("physics_breakdown.py", ["--feed-mass", "-1"], "'feed_mass_kg' = -1.0 is below"),
         ("physics_cpu.py", ["--duration", "-1"], "argument --duration: '-1' must be > 0"),
         ("physics_cpu.py", ["--omega-ss", "nan"], "synchronous speed nan rad/s is not allowed"),
+        ("physics_cpu.py", ["--settle", "-1"], "argument --settle: '-1' must be >= 0"),
         ("resting_contacts.py", ["--steps", "0"], "argument --steps: '0' must be >= 1"),
         ("resting_contacts.py", ["--feed-mass", "99"], "'feed_mass_kg' = 99.0 is above"),
         ("kernel_profile.py", ["--top", "0"], "argument --top: '0' must be >= 1"),
@@ -51,6 +43,7 @@ def _run(script, *args):
         ("viz_screenshot.py", ["--omega", "nan"], "argument --omega: 'nan' is not finite"),
         ("soak.py", ["--minutes", "nan"], "argument --minutes: 'nan' is not finite"),
         ("tools/param_table.py", ["--bogus"], "unrecognized arguments: --bogus"),
+        ("tools/derive_eom.py", ["--bogus"], "unrecognized arguments: --bogus"),
         ("tools/steady_table.py", ["/nonexistent"], "/nonexistent: no such file"),
     ],
 )

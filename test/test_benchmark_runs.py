@@ -3,20 +3,12 @@
 measure: bistable_80N.py once fell behind a change of convergence.run's arguments)."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from script_helpers import run_script
 
 
 def _run(script, *args):
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / script), *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = run_script(f"benchmarks/{script}", *args)
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     return r.stdout.splitlines()
@@ -56,3 +48,12 @@ def test_wakeup_cost_reports_each_figure_after_each_sleep():
     for figure in ("publish_us", "python_loop_us"):
         assert set(out[figure]) == {"after_0_ms", "after_1_ms", "after_10_ms"}
         assert all(v > 0.0 for v in out[figure].values())
+
+
+def test_physics_cpu_settles_then_times_the_duration_in_process_cpu():
+    out = json.loads(_run("physics_cpu.py", "--settle", "0.02", "--duration", "0.05")[-1])
+    assert (out["settle_s"], out["duration_s"]) == (0.02, 0.05)
+    # the run ends after the settling, the 0.01 s warm-up and the timed duration (1 ms steps)
+    assert abs(out["end_time_s"] - 0.08) < 1e-9
+    assert out["cpu_s"] > 0.0
+    assert abs(out["cpu_real_time_factor"] * out["cpu_s"] - 0.05) < 1e-12

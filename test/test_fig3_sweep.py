@@ -1,18 +1,12 @@
 """benchmarks/fig3_sweep.py: the sweep's wall time beside the host's speed at the time."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "benchmarks" / "fig3_sweep.py"
+from script_helpers import run_script
 
 
 def _run(*args):
-    return subprocess.run(
-        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300
-    )
+    return run_script("benchmarks/fig3_sweep.py", *args)
 
 
 def test_a_smoke_sweep_reports_its_wall_time_and_the_bench_before_and_after_it(tmp_path):

@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
+from conveyor_twin.physics import engineering
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.modes import linear_matrices, transition_matrix
 from conveyor_twin.physics.periodic_start import (
@@ -19,6 +20,7 @@ from conveyor_twin.physics.periodic_start import (
     shoot_periodic,
     shooting_interval,
 )
+from conveyor_twin.physics.settling import RESTING_THROW
 from conveyor_twin.physics.simulation import presynchronised
 from conveyor_twin.physics.surface import bodies_below, surface_at
 from conveyor_twin.physics.steady import run_steady
@@ -113,8 +115,31 @@ def test_a_correction_that_does_not_halve_the_change_is_undone_and_its_time_stay
     np.testing.assert_array_equal(shot.state, alone.state)
 
 
+def _told_and_shown_throw(feed_mass_kg, omega_ss):
+    """The throw number a periodic start tells the settling, and the one its next block shows."""
+    sim = presynchronised(_values(feed_mass_kg=feed_mass_kg), omega_ss, 0.1)
+    told = shoot_periodic(sim, 60.0).throw_number
+    w = Window.of(sim.advance(0.5, 1e-4))
+    return told, engineering.throw_number(
+        w.trough.z_amplitude_m, w.speed_rad_s, float(sim.p[L.P_G])
+    )
+
+
+def test_the_periodic_start_tells_a_resting_feeds_throw_number_within_1_percent():
+    told, shown = _told_and_shown_throw(4.0, 150.0)
+    assert told == pytest.approx(shown, rel=0.01) and shown < RESTING_THROW  # 0.29
+
+
+def test_a_hopping_feed_is_told_hopping_by_the_periodic_start():
+    """1 kg/163 rad/s: its transient is still large after the start (6.8 told, 5.1 shown), but
+    both are far above the resting feed's."""
+    told, shown = _told_and_shown_throw(1.0, 163.0)
+    assert told > 4.0 and shown > 4.0
+
+
 def test_shooting_advances_no_further_than_its_budget():
     sim = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1)
+    assert math.isnan(shoot_periodic(sim, 0.0).throw_number)  # nothing run, nothing told
     assert shoot_periodic(sim, 0.0).defects == ()
     assert sim.time_s == 0.0
     shoot_periodic(sim, 0.2)

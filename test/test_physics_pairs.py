@@ -1,20 +1,13 @@
 """benchmarks/physics_pairs.py: two checkouts' physics timed chunk by chunk on the same work."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "benchmarks" / "physics_pairs.py"
+from script_helpers import ROOT, run_script
 
 
 def _run(*args):
-    return subprocess.run(
-        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300
-    )
+    return run_script("benchmarks/physics_pairs.py", *args)
 
 
 def test_a_checkout_against_itself_integrates_the_same_motion_from_every_snapshot():

@@ -6,11 +6,11 @@ import json
 import math
 import os
 import statistics
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from script_helpers import run_script
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -33,13 +33,10 @@ def scratch(tmp_path_factory):
 def result(scratch):
     # fast-forwarding, the estimates' stretch (20-30 simulated s after the setpoint) passes within
     # the 5 s window on a host that reaches 6x (15x on the 2-core hosts of 2026-12-25)
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "realtime.py")]
-        + ["--duration", str(DURATION_S), "--with-viz", "--presynchronised"]
-        + ["--real-time-factor", "0", "--runs", "2", "--json"],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    r = run_script(
+        "benchmarks/realtime.py",
+        *("--duration", str(DURATION_S), "--with-viz", "--presynchronised"),
+        *("--real-time-factor", "0", "--runs", "2", "--json"),
         env={**os.environ, "TMPDIR": str(scratch)},
     )
     assert r.returncode == 0, r.stderr

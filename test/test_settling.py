@@ -119,7 +119,7 @@ def test_a_settling_time_the_periodic_start_leaves_shorter_than_a_period_is_spen
     assert point["trough_amplitude_m"] == pytest.approx(0.257e-3, rel=0.02)
 
 
-def _block_lengths(feed_mass_kg, speed_rad_s, seconds):
+def _block_lengths(feed_mass_kg, speed_rad_s, seconds, start_throw_number=math.nan):
     sim = presynchronised({"feed_mass_kg": feed_mass_kg}, speed_rad_s, 0.1)
     lengths = []
     advance = sim.advance
@@ -129,7 +129,8 @@ def _block_lengths(feed_mass_kg, speed_rad_s, seconds):
         return advance(length, every)
 
     sim.advance = recorded
-    assert not settle(sim, seconds, tolerance=1e-12).steady  # never steady: every block taken
+    never = settle(sim, seconds, tolerance=1e-12, start_throw_number=start_throw_number)
+    assert not never.steady  # every block taken
     return lengths
 
 
@@ -137,6 +138,12 @@ def test_a_resting_feed_settles_in_half_blocks_after_its_first_and_a_hopping_one
     # throw number 0.29 in the first block at 4 kg / 150 rad/s, 5.1 at 1 kg / 163 rad/s
     assert _block_lengths(4.0, 150.0, 2.0) == [0.5] + [0.25] * 6
     assert _block_lengths(1.0, 163.0, 2.0) == [0.5] * 4
+
+
+def test_a_start_known_to_rest_is_judged_on_half_blocks_from_its_first_until_the_feed_hops():
+    assert _block_lengths(4.0, 150.0, 2.0, start_throw_number=0.3) == [0.25] * 8
+    # told wrongly: at 1 kg / 163 rad/s the first half block shows the feed hopping
+    assert _block_lengths(1.0, 163.0, 2.0, start_throw_number=0.3) == [0.25] + [0.5] * 3 + [0.25]
 
 
 def test_a_resting_feeds_half_blocks_start_with_the_first_blocks_second_half(monkeypatch):
@@ -163,7 +170,8 @@ def test_a_resting_feed_settled_in_half_blocks_measures_what_a_10_s_settle_does(
     values = {"feed_mass_kg": 4.0}
     quick = run_steady(values, 150.0)
     slow = run_steady(values, 150.0, settle_max_s=10.0, tolerance=1e-12)
-    assert quick["settled"]  # 2.17 s: the periodic start's 0.42 s, one block and five halves
+    assert quick["settled"]  # 1.42 s: the periodic start's 0.42 s and four half blocks
+    assert quick["settle_time_s"] == pytest.approx(1.419, abs=1e-3)
     assert not slow["settled"] and slow["settle_time_s"] == pytest.approx(10.0, abs=1e-3)
     for name in ("trough_amplitude_m", "tau_amplitude_m", "transport_velocity_m_s"):
         assert quick[name] == pytest.approx(slow[name], rel=2e-3), name
@@ -179,6 +187,18 @@ def test_half_blocks_while_the_first_block_rests_and_whole_ones_for_good_once_th
     blocks = BlockLengths(0.5)
     assert not blocks.after(hopping) and blocks.length_s == 0.5  # the first block counts
     assert not blocks.after(resting) and blocks.length_s == 0.5
+
+
+def test_a_start_known_to_rest_takes_half_blocks_from_the_first_and_whole_ones_once_it_hops():
+    resting, hopping = RESTING_THROW - 0.01, RESTING_THROW
+    blocks = BlockLengths(0.5, start_throw_number=resting)
+    assert blocks.length_s == 0.25
+    assert not blocks.after(resting) and blocks.length_s == 0.25  # nothing starts afresh
+    assert blocks.after(hopping) and blocks.length_s == 0.5
+    for unknown_or_hopping in (math.nan, hopping):
+        blocks = BlockLengths(0.5, start_throw_number=unknown_or_hopping)
+        assert blocks.length_s == 0.5  # a whole first block, judged as without a start
+        assert blocks.after(resting) and blocks.length_s == 0.25
 
 
 def test_a_steady_run_is_measured_from_the_two_blocks_that_proved_it_steady():

@@ -17,6 +17,8 @@ Run ``python tools/derive_eom.py`` to print M and rhs.
 
 from __future__ import annotations
 
+import argparse
+
 import sympy as sp
 
 Q_NAMES = ("x", "y", "alpha", "phi1", "phi2", "tau")
@@ -133,8 +135,17 @@ def lambdified():
     return (sp.lambdify([q, params], M, "numpy"), sp.lambdify([q, qd, params], rhs, "numpy"))
 
 
-if __name__ == "__main__":
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        description="Print the machine's M(q) and rhs, derived symbolically."
+    )
+    ap.parse_args(argv)  # no options: anything given is refused, in one line, exit status 2
     q, qd, P, M, rhs = derive()
     sp.pprint(sp.simplify(M))
     for i, r in enumerate(rhs):
         print(f"rhs[{Q_NAMES[i]}] =", sp.simplify(r))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -62,7 +62,9 @@ def linear_matrices(p: np.ndarray, speed_rad_s: float, feed_coupling: str = "ver
             M[2, 2] += per_column * L.N_COLUMNS * H**2
     M = np.triu(M) + np.triu(M, 1).T
 
-    speed = damping_speed(speed_rad_s, p[L.P_SPEED_FLOOR])
+    # the kernel's Python function: a first call of the compiled one costs a process that has run
+    # no kernel yet (a sweep's parent, writing its summary) 0.4 s of numba's set-up
+    speed = damping_speed.py_func(speed_rad_s, p[L.P_SPEED_FLOOR])
 
     def suspension(kx, ky, ktau):
         A = np.zeros((4, 4))

@@ -15,7 +15,8 @@ with the trough surface under it, so its contacts keep their compression. The st
 the change over n periods is below ``tolerance`` of the vibration; a correction after which the
 change does not at least halve is undone and ends them (a hopping feed near the resonance is too
 far from linear). The settling criterion (``settle``) still decides when the run is steady, and
-the simulated time spent here counts as settling.
+the simulated time spent here counts as settling. The throw number over the last interval run
+tells the settling whether the feed rests (``PeriodicStart.throw_number``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from conveyor_twin.physics import layout as L
+from conveyor_twin.physics.engineering import throw_number
+from conveyor_twin.physics.harmonics import harmonic
 from conveyor_twin.physics.modes import transition_matrix
 from conveyor_twin.physics.simulation import Simulation, rest_state
 from conveyor_twin.physics.surface import surface_at
@@ -47,12 +50,14 @@ MIN_SHRINK = 0.5
 
 @dataclass(frozen=True)
 class PeriodicStart:
-    """What :func:`shoot_periodic` did: its interval in periods, how many corrections it kept, and
-    the change over each interval it ran (relative to the vibration)."""
+    """What :func:`shoot_periodic` did: its interval in periods, how many corrections it kept, the
+    change over each interval it ran (relative to the vibration), and the throw number over the
+    last of them (nan if it ran none)."""
 
     periods: int
     corrections: int
     defects: tuple[float, ...]
+    throw_number: float = math.nan
 
 
 def shooting_interval(p: np.ndarray, omega: float, dt: float) -> tuple[int, float, np.ndarray]:
@@ -107,10 +112,11 @@ def shoot_periodic(
     defects: list[float] = []
     corrections = 0
     uncorrected = None
+    record = None
     end = sim.time_s + budget_s
     while sim.time_s + interval <= end:
         s0 = sim.state[MACHINE_STATE]
-        sim.advance(interval)
+        record = sim.advance(interval)
         s1 = sim.state[MACHINE_STATE]
         # the forced response's rate at s1, harmonic: (velocities, -omega^2 displacements)
         rate = np.concatenate([s1[k:], -omega * omega * (s1[:k] - rest[:k])])
@@ -130,4 +136,8 @@ def shoot_periodic(
         free = phi @ np.linalg.solve(phi - np.eye(len(phi)), change)
         move_machine_with_feed(sim, s1 - free)
         corrections += 1
-    return PeriodicStart(n, corrections, tuple(defects))
+    throw = math.nan
+    if record is not None:  # whole periods, sampled every step: the fit needs no window
+        z = abs(harmonic(record.t, record.q[:, L.Y], omega))
+        throw = throw_number(z, omega, float(p[L.P_G]))
+    return PeriodicStart(n, corrections, tuple(defects), throw)

@@ -81,20 +81,26 @@ class SteadyDetector:
 class BlockLengths:
     """How long the settling blocks are: ``block_s``, and half that while the feed rests.
 
-    A resting feed (throw number below :data:`RESTING_THROW` in the first block) approaches its
-    steady state as a damped linear system does, smoothly, and half blocks show it steady sooner.
+    A resting feed (throw number below :data:`RESTING_THROW`) approaches its steady state as a
+    damped linear system does, smoothly, and half blocks show it steady sooner.
     A hopping feed needs the long ones: half blocks for every point stopped one at a passing lull
     (0.3 kg at 165 rad/s at 2.5 s, velocity 19.7 % off its late mean). A feed that starts to hop
     while on half blocks (the eliminator's end stop can hold a vibration back at first) takes the
     long blocks from then on. Each change of length starts the detector afresh: its extrapolation
     assumes one block length. Going to half blocks, the first block's second half is the new
     sequence's first block (``steady.settle``): the first block is not spent on the criterion.
+    Where the throw number is known before the first block (``start_throw_number``: a periodic
+    start measures it over its last interval) and below :data:`RESTING_THROW`, the blocks are half
+    length from the first on, and its first half is judged too (in the Fig. 3 sweep 114 of the 188
+    resting points then settle 0.25-0.75 s sooner); a start not known to rest takes a whole first
+    block, as before, so a hopping feed's blocks are the same.
     """
 
-    def __init__(self, block_s: float):
+    def __init__(self, block_s: float, start_throw_number: float = math.nan):
         self.block_s = block_s
-        self.length_s = block_s
-        self._first = True
+        resting = start_throw_number < RESTING_THROW  # False for nan: not known to rest
+        self.length_s = 0.5 * block_s if resting else block_s
+        self._first = not resting
 
     def after(self, throw_number: float) -> bool:
         """Take the throw number of the block just run; True if the length changes (the detector

@@ -41,12 +41,14 @@ def settle(
     block_s: float = 0.5,
     tolerance: float = 0.005,
     record_every_s: float = 1e-4,
+    start_throw_number: float = math.nan,
 ) -> Settled:
     """Advance ``sim`` block by block until it is detectably steady or ``settle_max_s`` has
     passed. Works from any state: a fresh start or the end of a previous operating point. The
     blocks are ``block_s`` long, half that while the feed rests on the trough
-    (``settling.BlockLengths``)."""
-    detector, blocks = SteadyDetector(tolerance), BlockLengths(block_s)
+    (``settling.BlockLengths``; ``start_throw_number``: the throw number just before now, if
+    known, as a periodic start measures it)."""
+    detector, blocks = SteadyDetector(tolerance), BlockLengths(block_s, start_throw_number)
     gravity = float(sim.p[L.P_G])
     end = sim.time_s + settle_max_s
     judged: list[Record] = []  # the last blocks of the detector's current sequence
@@ -108,11 +110,11 @@ def settle_from_start(
 ) -> Settled:
     """:func:`settle` within ``settle_max_s`` from now; with ``periodic_start`` (a pre-synchronised
     start) the free transient is shot off first (``periodic_start.shoot_periodic``), within the
-    same time."""
+    same time, and tells the settling whether the feed rests."""
     t0 = sim.time_s
-    if periodic_start:
-        shoot_periodic(sim, settle_max_s)
-    return settle(sim, settle_max_s - (sim.time_s - t0), block_s, tolerance, record_every_s)
+    throw = shoot_periodic(sim, settle_max_s).throw_number if periodic_start else math.nan
+    left = settle_max_s - (sim.time_s - t0)
+    return settle(sim, left, block_s, tolerance, record_every_s, start_throw_number=throw)
 
 
 def settled_point(
