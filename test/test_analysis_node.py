@@ -70,7 +70,7 @@ class Rig(GraphNode):
             PolygonStamped, "analysis/characteristic", self._keep("characteristic"), LATCHED
         )
         n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
-        n.create_subscription(Log, "/rosout", self._on_log, 100)
+        n.create_subscription(Log, "/rosout", self._on_log, latched(100))
         self.set_parameters = n.create_client(SetParameters, "analysis_node/set_parameters")
         self.phase = "start"
         # The vibration phase is integrated chunk by chunk from the drive's frequency, as in a

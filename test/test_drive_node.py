@@ -45,7 +45,7 @@ class Probe(GraphNode):
             Float64, "drive/output_frequency", lambda m: self.output.append(m.data), 100
         )
         n.create_subscription(JointState, "drive/motor_supply", self._on_supply, LATCHED_HISTORY)
-        n.create_subscription(Log, "/rosout", self._on_log, 100)
+        n.create_subscription(Log, "/rosout", self._on_log, latched(100))
         n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self.setpoint = n.create_publisher(Float64, "drive/frequency_setpoint", LATCHED)
         self.clock = n.create_publisher(Clock, "/clock", 10)

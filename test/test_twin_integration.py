@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import Log
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -22,7 +21,7 @@ from conveyor_twin.cli.up_children import Child, stop_children
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.harmonics import harmonic, motion_ellipse, whole_periods
 from processes import assert_clean_exits, start_node, stop_process
-from ros_graph import stamp_s
+from ros_graph import latched, stamp_s
 from sim_probe import Probe
 
 SETPOINT_HZ = 50.93
@@ -34,12 +33,8 @@ SLIP = 0.1  # the drive's breakdown_slip (shipped)
 #: on /clock, the sim takes the new supply at its next chunk
 SUPPLY_LATENCY_S = 0.1
 HAS_ANALYSIS = importlib.util.find_spec("conveyor_twin.nodes.analysis_node") is not None
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
-LATCHED_HISTORY = QoSProfile(
-    depth=5000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
+LATCHED = latched()
+LATCHED_HISTORY = latched(5000)
 
 
 class TwinProbe(Probe):
@@ -71,7 +66,7 @@ class TwinProbe(Probe):
             Log,
             "/rosout",
             lambda m: self.logs.append((m.name, m.level, m.msg)) if m.level >= Log.WARN else None,
-            1000,
+            latched(1000),  # as /rosout's writers offer it: a node's logs from before the match
         )
         # the QoS of the topics' subscribers (a volatile publisher would not reach them)
         self.bad_supply = n.create_publisher(JointState, "drive/motor_supply", LATCHED)
