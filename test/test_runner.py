@@ -160,6 +160,71 @@ def test_worker_runs_requests_between_chunks_and_stops_when_asked():
     assert not worker.is_alive() and len(seen) >= 1
 
 
+def test_a_worker_that_has_ended_answers_waiting_and_later_requests_at_once():
+    # a signal shuts sim_node's context down: the worker's next publish raises and ends it, while
+    # a service callback waits in ask; a wait of REQUEST_TIMEOUT_S there kept the node from
+    # stopping (`up` killed it after 10 s)
+    r = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0)
+    publishing, release = threading.Event(), threading.Event()
+
+    def publish(record):
+        publishing.set()
+        release.wait(10.0)
+        raise RuntimeError("publisher's context is invalid")
+
+    r.on_record = publish
+    ended = []
+
+    def work():
+        try:
+            r.work(threading.Event())
+        except RuntimeError as exc:
+            ended.append(str(exc))
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    assert publishing.wait(30.0)
+    answers = []
+    waiting = threading.Thread(target=lambda: answers.append(r.ask(r.pause, timeout_s=20.0)))
+    waiting.start()  # queued behind the chunk being handed on, or made after the worker ended
+    release.set()
+    worker.join(10.0)
+    waiting.join(5.0)  # 20 s if it waited out its time-out
+    assert not worker.is_alive() and not waiting.is_alive()
+    assert ended == ["publisher's context is invalid"]
+    assert answers == [(False, "the simulation worker has stopped")]
+    assert r.ask(r.pause, timeout_s=20.0) == (False, "the simulation worker has stopped")
+
+
+def test_a_request_waits_out_the_physics_preparation_and_its_time_out_counts_from_then():
+    # a first run compiles for 20-30 s, longer than a request's time-out, on a slow host
+    r = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0, start_paused=True)
+    prepare = r.sim.prepare_kernels
+
+    def slow_compile():
+        threading.Event().wait(0.6)
+        return prepare()
+
+    r.sim.prepare_kernels = slow_compile
+    stopping = threading.Event()
+    worker = threading.Thread(target=r.work, args=(stopping,))
+    worker.start()
+    try:
+        assert r.ask(lambda: (True, "served"), timeout_s=0.2) == (True, "served")
+    finally:
+        stopping.set()
+        r.wake()
+        worker.join(10.0)
+
+
+def test_a_request_is_given_up_when_its_caller_shuts_down():
+    r = runner(real_time_factor=0.0)  # no worker: nothing would ever answer
+    shutting_down = threading.Event()
+    threading.Timer(0.2, shutting_down.set).start()
+    reply = r.ask(lambda: (True, ""), give_up=shutting_down.is_set)
+    assert reply == (False, "the simulation is shutting down")
+
+
 def test_the_worker_says_it_prepares_the_physics_before_its_first_chunk_and_moves_nothing():
     r = runner(real_time_factor=0.0, initial_synchronous_speed_rad_s=160.0)
     start = r.sim.state.copy()

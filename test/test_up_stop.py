@@ -8,7 +8,7 @@ import time
 
 from conveyor_twin.cli import up_children
 from conveyor_twin.cli.up_children import Child, stop_children
-from processes import node_process
+from processes import node_process, start_node
 
 #: a process that catches SIGTERM (so `up` takes it for a node with rclpy up and sends SIGINT
 #: first), ignores SIGINT and SIGTERM, and dumps its stacks on SIGUSR1 as node_main arranges
@@ -67,3 +67,40 @@ def test_a_node_that_ignores_sigint_is_asked_for_its_stacks_then_killed(
     assert "drive_node did not stop within 1 s of SIGINT; the stacks of its threads follow" in said
     dump = (tmp_path / "hung.log").read_text()
     assert "most recent call first" in dump and "hung_in_teardown" in dump, dump
+
+
+def test_a_sim_node_stopped_while_its_first_run_compiles_ends_within_ups_grace(ros_env, tmp_path):
+    # A first run in a checkout compiles the physics for 20-30 s. A service call then waits in
+    # the sim's executor for the worker; stopped then, the node used to wait out the request
+    # (30 s) and then the compile, and `up` killed it.
+    env = {**ros_env, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}  # empty: the first run's compile
+    name, proc, log = start_node("sim_node", tmp_path, env, "start_paused:=true")
+    client = None
+    try:
+        client = subprocess.Popen(
+            [sys.executable, "-m", "conveyor_twin.cli.main", "resume", "--timeout", "60"],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        end = time.monotonic() + 30.0
+        while (
+            "sim/resume: answered once the physics is ready"
+            not in (tmp_path / f"{name}.log").read_text()
+        ):  # the request waits in the executor
+            assert time.monotonic() < end, "the resume never reached the sim"
+            time.sleep(0.1)
+        assert "physics ready in" not in (tmp_path / f"{name}.log").read_text()  # still compiling
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(timeout=up_children._STOP_GRACE_S)
+        said = client.communicate(timeout=30)[0]
+    finally:
+        for p in (proc, client):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait()
+        log.close()
+    text = (tmp_path / f"{name}.log").read_text()
+    assert code == 0 and "Traceback" not in text, text
+    assert "refused: the simulation is shutting down" in said, said

@@ -146,12 +146,19 @@ class SimNode(Node):
             self._flush()
             return run()
 
-        return self._runner.ask(published_first, wait)
+        # a signal shuts the context down while this callback waits: it must return, or the
+        # executor never sees the shutdown and the node outlives its stop
+        return self._runner.ask(published_first, wait, give_up=lambda: not self.context.ok())
 
     def _service(self, name, handler):
         def callback(request, response):
+            if not self._runner.physics_ready:
+                self.get_logger().info(
+                    f"sim/{name}: answered once the physics is ready (being prepared)"
+                )
             response.success, response.message = self._ask(handler)
-            self.get_logger().info(f"sim/{name}: {response.message}")
+            if self.context.ok():  # else rcl says it cannot publish the log to /rosout
+                self.get_logger().info(f"sim/{name}: {response.message}")
             return response
 
         return callback
@@ -275,7 +282,9 @@ class SimNode(Node):
     def destroy_node(self) -> None:
         self._stopping.set()
         self._runner.wake()
-        self._worker.join(timeout=10.0)
+        # a chunk ends in milliseconds; a first run's compile (20-30 s) cannot be cut short, and
+        # waiting for it would outlast `up`'s grace: the daemon thread ends with the process
+        self._worker.join(timeout=10.0 if self._runner.physics_ready else 0.5)
         super().destroy_node()
 
 

@@ -37,8 +37,11 @@ from conveyor_twin.watchdog.supply import SupplyState, SupplyWatchdog
 DRIVE_BREAKDOWN_SLIP = next(s.default for s in DRIVE_PARAMS if s.name == "breakdown_slip")
 #: feed/particles: layer j is drawn j * this above the particle's eta (docs/architecture.md)
 DISPLAY_LAYER_SPACING_M = 0.01
-#: how long :meth:`TwinRunner.ask` waits for the worker (its first chunk may include the JIT)
+#: how long :meth:`TwinRunner.ask` waits for the worker once its physics is ready (a first run's
+#: compile, 20-30 s or more on a slow host, is waited for on top)
 REQUEST_TIMEOUT_S = 30.0
+#: how often a waiting :meth:`TwinRunner.ask` looks whether the worker is gone or the caller quits
+_ASK_POLL_S = 0.05
 #: chunks filmed at once: the camera is vectorised and a batch costs far less per sample than
 #: single chunks (analysis_node batches its input the same way)
 FILM_BATCH_CHUNKS = 10
@@ -101,6 +104,8 @@ class TwinRunner:
         # bounded: a paused twin keeps receiving the drive's supplies
         self._supply_in: collections.deque = collections.deque(maxlen=100)
         self._requests: queue.Queue[_Request] = queue.Queue()
+        self._ready = threading.Event()  # the worker's physics is compiled or loaded
+        self._ended = threading.Event()  # the worker loop has ended: nobody serves requests
         self._unfilmed: list[tuple[Record, float, float]] = []  # (record, end s, drive Hz)
         self.start_state()
         # An external drive's supply is a heartbeat (watchdog/supply.py); the pre-synchronised
@@ -126,6 +131,11 @@ class TwinRunner:
     def time_s(self) -> float:
         return self.sim.time_s
 
+    @property
+    def physics_ready(self) -> bool:
+        """Whether the worker has its physics compiled or loaded (:meth:`prepare_physics`)."""
+        return self._ready.is_set()
+
     # --- inputs (any thread) ------------------------------------------------------------------
     def set_supply(self, omega_ss: float, omega_ut: float, stamp_s: float) -> None:
         """The drive's synchronous and break-down speed (rad/s), stamped with simulation time
@@ -136,16 +146,31 @@ class TwinRunner:
             self.drive_lead.heard(float(stamp_s), time.monotonic())
 
     def ask(
-        self, run: Callable[[], Reply], wait: bool = True, timeout_s: float = REQUEST_TIMEOUT_S
+        self,
+        run: Callable[[], Reply],
+        wait: bool = True,
+        timeout_s: float = REQUEST_TIMEOUT_S,
+        give_up: Callable[[], bool] = lambda: False,
     ) -> Reply:
-        """Run ``run`` on the worker between chunks; its (success, message), or a time-out."""
+        """Run ``run`` on the worker between chunks; its (success, message), or why not: a
+        worker that has ended, ``give_up()`` true (the caller is shutting down) or ``timeout_s``
+        after the worker's physics is ready. A caller waiting here (a service callback) must not
+        outlive a worker that will never answer: its process would not stop."""
         request = _Request(run, threading.Event())
         self._requests.put(request)
         self.drive_lead.wake()
         if not wait:
             return True, ""
-        if not request.done.wait(timeout_s):
-            return False, f"the simulation worker did not answer within {timeout_s:g} s"
+        deadline = None
+        while not request.done.wait(_ASK_POLL_S):
+            if self._ended.is_set():
+                return False, "the simulation worker has stopped"
+            if give_up():
+                return False, "the simulation is shutting down"
+            if deadline is None and self._ready.is_set():
+                deadline = time.monotonic() + timeout_s
+            if deadline is not None and time.monotonic() > deadline:
+                return False, f"the simulation worker did not answer within {timeout_s:g} s"
         return request.result
 
     # --- changes (worker thread, between chunks) ------------------------------------------------
@@ -291,29 +316,37 @@ class TwinRunner:
     def work(self, stopping: threading.Event) -> None:
         """The worker loop: serve requests, keep pace, integrate and hand on chunks until
         ``stopping`` is set. An exception other than a refused request ends it (the caller
-        reports it).
+        reports it); a request waiting then, or made later, is answered that the worker stopped.
         """
-        self.prepare_physics(self.on_info)
-        while not stopping.is_set():
-            idle = self.paused or self.diverged_at is not None
-            self._serve(_IDLE_WAIT_S if idle else 0.0)
-            if self.paused or self.diverged_at is not None:
-                continue
-            delay = self.pacer.delay_s(self.sim.time_s + self.plan.chunk_s, time.monotonic())
-            if delay > 0.0:
-                self._serve(delay)  # a request (pause, reset, new factor) ends the wait early
-                continue
-            if self.drive is None and self.drive_lead.hold(
-                self.sim.time_s + self.plan.chunk_s,
-                self.pacer.real_time_factor,
-                self.on_drive_wait,
-            ):
-                continue
-            started = time.monotonic()
-            record = self.chunk()
-            if record is not None:
-                self.on_record(record)
-            self.pacer.chunk_done(self.plan.chunk_s, self.sim.time_s, started, time.monotonic())
+        try:
+            self.prepare_physics(self.on_info)
+            self._ready.set()
+            while not stopping.is_set():
+                self._work_once()
+        finally:
+            self._ended.set()
+
+    def _work_once(self) -> None:
+        """Serve the requests, then wait for the schedule or the drive, or integrate a chunk."""
+        idle = self.paused or self.diverged_at is not None
+        self._serve(_IDLE_WAIT_S if idle else 0.0)
+        if self.paused or self.diverged_at is not None:
+            return
+        delay = self.pacer.delay_s(self.sim.time_s + self.plan.chunk_s, time.monotonic())
+        if delay > 0.0:
+            self._serve(delay)  # a request (pause, reset, new factor) ends the wait early
+            return
+        if self.drive is None and self.drive_lead.hold(
+            self.sim.time_s + self.plan.chunk_s,
+            self.pacer.real_time_factor,
+            self.on_drive_wait,
+        ):
+            return
+        started = time.monotonic()
+        record = self.chunk()
+        if record is not None:
+            self.on_record(record)
+        self.pacer.chunk_done(self.plan.chunk_s, self.sim.time_s, started, time.monotonic())
 
     def wake(self) -> None:
         """End an idle worker's wait (after setting its ``stopping`` event)."""
