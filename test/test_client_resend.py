@@ -119,6 +119,21 @@ def test_a_request_that_must_not_be_repeated_is_sent_once_even_when_its_answer_i
     assert client.trigger(service).message == "request 2"
 
 
+def test_a_client_whose_owner_stops_ends_its_wait_at_once_not_at_its_timeout(probe):
+    # `up`'s scenario player waits up to 60 s for the sim, which compiles on a first run; `up`
+    # joins the player before it stops the nodes, and used to wait 10 s for it
+    import threading
+
+    from conveyor_twin.nodes.client import ClientStopped, TwinClient
+
+    stopping = threading.Event()
+    client = TwinClient(probe.node, probe.executor, timeout_s=60.0, stopping=stopping.is_set)
+    threading.Timer(0.3, stopping.set).start()
+    # a timeout would be TwinUnreachable("... within 60 s"), after a minute
+    with pytest.raises(ClientStopped, match="stopped while waiting for the twin"):
+        client.trigger("sim/nobody_serves_this")
+
+
 def test_the_server_counts_each_request_as_sent(server):
     assert server_counts(server) == {
         "drive/start": 3,

@@ -175,8 +175,39 @@ def test_a_playback_stopped_early_judges_only_the_phases_it_measured():
         "scenario 'demo - self-attuning conveyor' played to t = 80.00 s: "
         "1/4 expectations hold; FAILED"
     )
+    # stopped while the sim still prepared its physics: no simulation time yet
+    assert playback_verdict(sc, {}, -1.0, finished=False) == (
+        "scenario 'demo - self-attuning conveyor' stopped before its first /clock, before its end "
+        "at 80 s (0/4 phases measured): 0/0 expectations hold"
+    )
     # a measured phase outside its band fails, stopped early or not
     outside = {"0.3kg": {"transport_velocity_m_s": 0.1}}
     assert playback_verdict(sc, outside, 20.1, finished=False).endswith(
         ": 0/1 expectations hold; FAILED"
     )
+
+
+def test_up_stopped_while_a_first_run_compiles_the_physics_stops_every_node_cleanly(
+    ros_env, tmp_path
+):
+    # a fresh clone's `./run-twin --duration 25` ended "nodes that did not end cleanly: sim_node
+    # (-9)": the sim's executor waited in the player's sim/resume until killed
+    env = {**ros_env, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}  # empty: the first run's compile
+    out, err = tmp_path / "up.out", tmp_path / "up.err"
+    with open(out, "w") as o, open(err, "w") as e:
+        up = subprocess.Popen(
+            [*CLI, "up", "--no-viz", "--duration", "600"], cwd=ROOT, env=env, stdout=o, stderr=e
+        )
+        try:
+            wait_for_line(err, "sim/resume: answered once the physics is ready", up, 60.0)
+            up.send_signal(signal.SIGINT)
+            code = up.wait(timeout=60)
+        finally:
+            if up.poll() is None:
+                up.kill()
+                up.wait()
+    said, logged = out.read_text(), err.read_text()
+    assert "physics ready in" not in logged  # stopped while it compiled
+    assert code == 0 and "all nodes stopped" in said, said + logged
+    assert "(0/4 phases measured): 0/0 expectations hold" in said
+    assert "Traceback" not in logged and "did not stop" not in logged, logged

@@ -95,7 +95,10 @@ class StagedScenario:
         executor = InlineExecutor(context=context)
         executor.add_node(node)
         try:
-            client = TwinClient(node, executor, timeout_s=PLAYER_TIMEOUT_S)
+            # a stop ends the player's waits at once: `up` joins it before it stops the nodes
+            client = TwinClient(
+                node, executor, timeout_s=PLAYER_TIMEOUT_S, stopping=self._stopping.is_set
+            )
             player = ScenarioPlayer(
                 self.scenario,
                 self.values["sim_node"],

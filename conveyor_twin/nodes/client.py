@@ -19,6 +19,10 @@ class TwinUnreachable(Exception):
     """The twin (or the part of it asked) did not answer in time."""
 
 
+class ClientStopped(TwinUnreachable):
+    """The client's owner is stopping (``TwinClient(stopping=...)``): no answer is waited for."""
+
+
 #: how long a repeatable request waits for its answer before it is sent again. rmw_fastrtps drops
 #: a service's answer when the server has not matched the client's response reader within 100 ms
 #: of the request ("failed to send response (timeout)" in the server's log): the request is carried
@@ -33,10 +37,14 @@ FIRST_REQUEST_DELAY_S = 0.5
 class TwinClient:
     """Services, parameters and the setpoint of a twin, each with a timeout."""
 
-    def __init__(self, node, executor, timeout_s: float = 5.0):
+    def __init__(
+        self, node, executor, timeout_s: float = 5.0, stopping: Callable[[], bool] = lambda: False
+    ):
         self.node = node
         self.executor = executor
         self.timeout_s = timeout_s
+        #: true once the owner stops: every wait ends at once (ClientStopped), not at its timeout
+        self.stopping = stopping
         self._parameter_clients: dict[str, Any] = {}
         self._trigger_clients: dict[str, Any] = {}
 
@@ -55,6 +63,8 @@ class TwinClient:
     def spin_until(self, condition: Callable[[], bool], timeout_s: float | None = None) -> bool:
         deadline = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
         while not condition():
+            if self.stopping():
+                raise ClientStopped("stopped while waiting for the twin")
             left = deadline - time.monotonic()
             if left <= 0.0:
                 return False

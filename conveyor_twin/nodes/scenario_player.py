@@ -21,6 +21,7 @@ import numpy as np
 
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.nodes import interface as I
+from conveyor_twin.nodes.client import ClientStopped
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.runner.measure import evaluate, window_results
@@ -80,8 +81,9 @@ def playback_verdict(sc: Scenario, results: dict, clock_s: float, finished: bool
         head = f"scenario '{sc.name}' played to t = {clock_s:.2f} s"
     else:
         expectations = [e for e in expectations if e.get("phase") in results]
+        when = f"at t = {clock_s:.2f} s" if clock_s >= 0.0 else "before its first /clock"
         head = (
-            f"scenario '{sc.name}' stopped at t = {clock_s:.2f} s, before its end at "
+            f"scenario '{sc.name}' stopped {when}, before its end at "
             f"{sc.duration_s:g} s ({len(results)}/{len(sc.phases)} phases measured)"
         )
     held = sum(e["passed"] for e in expectations)
@@ -255,12 +257,23 @@ class ScenarioPlayer:
     def play(self, spin_once: Callable[[], None], stopping: threading.Event) -> list[dict]:
         """Fire the events and measure the phases as /clock passes them; the phase results."""
         sc = self.scenario
-        self._start(spin_once, stopping)
-        self._ramp = None
-        self._feed_kg = self.sim.feed_mass_kg
         events = list(sc.events)
         pending = list(sc.phases)
         results: dict[str, dict] = {}
+        try:
+            self._start(spin_once, stopping)
+            self._fire(spin_once, stopping, events, pending, results)
+        except ClientStopped:  # stopped while a call waited (the sim compiling its physics)
+            pass
+        finished = not (events or pending) and self.clock_s >= sc.duration_s - 1e-9
+        self.report(playback_verdict(sc, results, self.clock_s, finished))
+        return [results[p.name] for p in sc.phases if p.name in results]
+
+    def _fire(self, spin_once, stopping, events: list, pending: list, results: dict) -> None:
+        """Take ``events`` and ``pending`` phases off as /clock passes them, into ``results``."""
+        sc = self.scenario
+        self._ramp = None
+        self._feed_kg = self.sim.feed_mass_kg
         while not stopping.is_set() and (events or pending or self.clock_s < sc.duration_s):
             spin_once()
             t = self.clock_s
@@ -278,6 +291,3 @@ class ScenarioPlayer:
                 pending.remove(phase)
                 results[phase.name] = self._measure(phase)
                 self.report(f"phase {json.dumps(results[phase.name])}")
-        finished = not (events or pending) and self.clock_s >= sc.duration_s - 1e-9
-        self.report(playback_verdict(sc, results, self.clock_s, finished))
-        return [results[p.name] for p in sc.phases if p.name in results]
