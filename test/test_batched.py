@@ -172,3 +172,40 @@ def test_a_reset_while_handing_over_passes_the_new_batches_uncut():
     for first in (1.9, 0.001, 0.101):
         batch(displacement_batch(first + np.arange(100) * 1e-3))
     np.testing.assert_allclose(taken, np.arange(1, 201) * 1e-3, atol=1e-9)
+
+
+def test_the_hand_over_on_the_sample_grid_gives_each_sample_once_whatever_its_stamp_rounding():
+    # a stamp is whole nanoseconds: for about a quarter of the 10 kHz grid's times the stamp read
+    # back in seconds lies below the row's own time, which then passed as newer and came twice
+    grid = 1e-5 * 10 * np.arange(10000, 10200)  # 1.0000-1.0199 s, as the sim's records make it
+    rounded_down = 0
+    for k in range(5, 180):
+        node, taken = _Node(), []
+        inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
+        inputs.spec(
+            "displacement",
+            None,
+            "trough/displacement",
+            None,
+            lambda m: taken.append(batched.I.seconds(m.header.stamp)),
+        )
+        for t in grid[: k + 1]:
+            node.callbacks["trough/displacement"](_stamped(t))
+        rounded_down += batched.I.seconds(_stamped(grid[k]).header.stamp) < grid[k]
+        node.callbacks[batched.I.BATCHED](displacement_batch(grid[k - 4 : k + 16]))
+        assert len(taken) == k + 16, k
+        np.testing.assert_allclose(taken, grid[: k + 16], atol=1e-9)
+    assert rounded_down > 10  # the grid holds the case
+
+
+def test_a_reset_inside_the_first_batch_passes_the_rows_after_it_uncut():
+    # SPEC samples reached 2.0 s; the first batch holds 1.951-2.0 s (repeats), then the reset's
+    # 0.001-0.050 s (new samples, below the last SPEC time)
+    node, taken = _Node(), []
+    inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
+    inputs.spec("displacement", None, "trough/displacement", None, lambda m: None)
+    node.callbacks["trough/displacement"](_stamped(2.0))
+    before, after = 1.951 + np.arange(50) * 1e-3, 0.001 + np.arange(50) * 1e-3
+    node.callbacks[batched.I.BATCHED](displacement_batch(np.concatenate([before, after])))
+    node.callbacks[batched.I.BATCHED](displacement_batch(0.051 + np.arange(50) * 1e-3))
+    np.testing.assert_allclose(taken, np.arange(1, 101) * 1e-3, atol=1e-9)

@@ -127,9 +127,9 @@ def test_a_client_whose_owner_stops_ends_its_wait_at_once_not_at_its_timeout(pro
     from conveyor_twin.nodes.client import ClientStopped, TwinClient
 
     stopping = threading.Event()
-    client = TwinClient(probe.node, probe.executor, timeout_s=60.0, stopping=stopping.is_set)
+    client = TwinClient(probe.node, probe.executor, timeout_s=5.0, stopping=stopping.is_set)
     threading.Timer(0.3, stopping.set).start()
-    # a timeout would be TwinUnreachable("... within 60 s"), after a minute
+    # a timeout would be TwinUnreachable("... within 5 s")
     with pytest.raises(ClientStopped, match="stopped while waiting for the twin"):
         client.trigger("sim/nobody_serves_this")
 

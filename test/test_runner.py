@@ -4,6 +4,7 @@ loop."""
 import math
 import re
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -192,8 +193,10 @@ def test_a_worker_that_has_ended_answers_waiting_and_later_requests_at_once():
     waiting.join(5.0)  # 20 s if it waited out its time-out
     assert not worker.is_alive() and not waiting.is_alive()
     assert ended == ["publisher's context is invalid"]
-    assert answers == [(False, "the simulation worker has stopped")]
-    assert r.ask(r.pause, timeout_s=20.0) == (False, "the simulation worker has stopped")
+    why = "RuntimeError: publisher's context is invalid"
+    stopped = (False, f"the simulation worker stopped: {why}")
+    assert answers == [stopped]
+    assert r.ask(r.pause, timeout_s=20.0) == stopped
 
 
 def test_a_request_waits_out_the_physics_preparation_and_its_time_out_counts_from_then():
@@ -202,7 +205,7 @@ def test_a_request_waits_out_the_physics_preparation_and_its_time_out_counts_fro
     prepare = r.sim.prepare_kernels
 
     def slow_compile():
-        threading.Event().wait(0.6)
+        time.sleep(0.6)
         return prepare()
 
     r.sim.prepare_kernels = slow_compile
@@ -217,12 +220,17 @@ def test_a_request_waits_out_the_physics_preparation_and_its_time_out_counts_fro
         worker.join(10.0)
 
 
-def test_a_request_is_given_up_when_its_caller_shuts_down():
+def test_a_request_is_given_up_when_its_caller_shuts_down_and_times_out_without_a_worker():
     r = runner(real_time_factor=0.0)  # no worker: nothing would ever answer
     shutting_down = threading.Event()
     threading.Timer(0.2, shutting_down.set).start()
-    reply = r.ask(lambda: (True, ""), give_up=shutting_down.is_set)
+    reply = r.ask(lambda: (True, ""), timeout_s=20.0, give_up=shutting_down.is_set)
     assert reply == (False, "the simulation is shutting down")
+    # no worker preparing its physics: the time-out counts from the call
+    assert r.ask(lambda: (True, ""), timeout_s=0.2) == (
+        False,
+        "the simulation worker did not answer within 0.2 s",
+    )
 
 
 def test_the_worker_says_it_prepares_the_physics_before_its_first_chunk_and_moves_nothing():

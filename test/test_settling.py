@@ -143,6 +143,7 @@ def test_a_resting_feed_settles_in_half_blocks_after_its_first_and_a_hopping_one
 def test_a_start_known_to_rest_is_judged_on_half_blocks_from_its_first_until_the_feed_hops():
     assert _block_lengths(4.0, 150.0, 2.0, start_throw_number=0.3) == [0.25] * 8
     # told wrongly: at 1 kg / 163 rad/s the first half block shows the feed hopping
+    # (the last 0.25 s: what the 2 s leave after 0.25 + 3 x 0.5, not a half block)
     assert _block_lengths(1.0, 163.0, 2.0, start_throw_number=0.3) == [0.25] + [0.5] * 3 + [0.25]
 
 

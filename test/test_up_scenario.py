@@ -199,7 +199,7 @@ def test_up_stopped_while_a_first_run_compiles_the_physics_stops_every_node_clea
             [*CLI, "up", "--no-viz", "--duration", "600"], cwd=ROOT, env=env, stdout=o, stderr=e
         )
         try:
-            wait_for_line(err, "sim/resume: answered once the physics is ready", up, 60.0)
+            wait_for_line(err, "sim/resume: waits for the physics, being prepared", up, 60.0)
             up.send_signal(signal.SIGINT)
             code = up.wait(timeout=60)
         finally:

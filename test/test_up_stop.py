@@ -6,8 +6,10 @@ import subprocess
 import sys
 import time
 
+from conveyor_twin import lifetime
 from conveyor_twin.cli import up_children
 from conveyor_twin.cli.up_children import Child, stop_children
+from polling import wait_until
 from processes import node_process, start_node
 
 #: a process that catches SIGTERM (so `up` takes it for a node with rclpy up and sends SIGINT
@@ -78,20 +80,20 @@ def test_a_sim_node_stopped_while_its_first_run_compiles_ends_within_ups_grace(r
     client = None
     try:
         client = subprocess.Popen(
-            [sys.executable, "-m", "conveyor_twin.cli.main", "resume", "--timeout", "60"],
+            lifetime.command(
+                [sys.executable, "-m", "conveyor_twin.cli.main", "resume", "--timeout", "60"]
+            ),
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
         )
-        end = time.monotonic() + 30.0
-        while (
-            "sim/resume: answered once the physics is ready"
-            not in (tmp_path / f"{name}.log").read_text()
-        ):  # the request waits in the executor
-            assert time.monotonic() < end, "the resume never reached the sim"
-            time.sleep(0.1)
-        assert "physics ready in" not in (tmp_path / f"{name}.log").read_text()  # still compiling
+        log_path = tmp_path / f"{name}.log"
+        wait_until(
+            lambda: "sim/resume: waits for the physics, being prepared" in log_path.read_text(),
+            "the resume to wait in the sim's executor",
+        )
+        assert "physics ready in" not in log_path.read_text()  # still compiling
         proc.send_signal(signal.SIGINT)
         code = proc.wait(timeout=up_children._STOP_GRACE_S)
         said = client.communicate(timeout=30)[0]

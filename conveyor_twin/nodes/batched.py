@@ -80,8 +80,10 @@ class BatchedInput:
     def __init__(self, node, on_table: Mapping[str, Callable[[np.ndarray], None]]):
         self._node, self._on_table = node, dict(on_table)
         self._spec: list = []
-        self._latest_s = {s: -math.inf for s in on_table}  # of the SPEC samples, until handed over
-        self._batch_end_s: dict[str, float] = {}  # the last row's time, while handing over
+        # the newest SPEC sample's stamp in whole nanoseconds, as sent: a row's time compared in
+        # seconds can come back from the stamp a rounding below itself and pass as newer
+        self._latest_ns = {s: -math.inf for s in on_table}  # until the stream is handed over
+        self._batch_end_s: dict[str, float] = {}  # the last row's time, until handed over
         self.batched = False
         node.create_subscription(Float64MultiArray, I.BATCHED, self._on_batch, I.batched_qos())
 
@@ -91,8 +93,8 @@ class BatchedInput:
         def taken(msg) -> None:
             if self.batched:  # taken off the wire before its subscription went
                 return
-            latest = self._latest_s
-            latest[stream] = max(latest[stream], I.seconds(msg.header.stamp))
+            latest, t = self._latest_ns, msg.header.stamp
+            latest[stream] = max(latest[stream], t.sec * 1_000_000_000 + t.nanosec)
             callback(msg)
 
         self._spec.append(self._node.create_subscription(msg_type, topic, taken, qos))
@@ -110,7 +112,7 @@ class BatchedInput:
             for subscription in self._spec:
                 self._node.destroy_subscription(subscription)
             self._spec = []
-        if self._latest_s:
+        if self._latest_ns:
             tables = self._after_spec(tables)
         for stream, on_table in self._on_table.items():
             table = tables.get(stream)
@@ -120,20 +122,32 @@ class BatchedInput:
     def _after_spec(self, tables: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """``tables`` without the rows the SPEC topics already gave; a stream whose batch reaches
         past its last SPEC sample is handed over (later batches follow it, uncut), and so is one
-        whose batch starts before the previous batch's end (the simulation was reset: its rows
-        are new, whatever their time)."""
+        whose time goes back, from the previous batch's end or within the batch (the simulation
+        was reset: its rows are new, whatever their time)."""
         out = dict(tables)
-        for stream, latest in list(self._latest_s.items()):
+        for stream, latest_ns in list(self._latest_ns.items()):
             table = tables.get(stream)
             if table is None or not len(table):
                 continue
-            previous_end = self._batch_end_s.get(stream, -math.inf)
-            self._batch_end_s[stream] = table[-1, 0]
-            if table[0, 0] < previous_end:
-                del self._latest_s[stream]
-                continue
-            after = table[:, 0] > latest
-            out[stream] = table[after]
-            if after.any():
-                del self._latest_s[stream]
+            t = table[:, 0]
+            reset = _first_reset(t, self._batch_end_s.get(stream, -math.inf))
+            self._batch_end_s[stream] = t[-1]
+            keep = np.rint(t * 1e9) > latest_ns  # in the rounding of interface.stamp
+            keep[reset:] = True
+            out[stream] = table[keep]
+            if keep.any():
+                self._handed_over(stream)
         return out
+
+    def _handed_over(self, stream: str) -> None:
+        del self._latest_ns[stream]
+        del self._batch_end_s[stream]
+
+
+def _first_reset(t: np.ndarray, previous_end_s: float) -> int:
+    """The index of the first row of ``t`` whose time goes back (from ``previous_end_s`` or
+    within ``t``: a reset), or ``len(t)`` if none does."""
+    if t[0] < previous_end_s:
+        return 0
+    back = np.flatnonzero(np.diff(t) < 0.0)
+    return int(back[0]) + 1 if len(back) else len(t)

@@ -192,6 +192,8 @@ class ScenarioPlayer:
         until = time.monotonic() + MATCH_MARGIN_S
         while not stopping.is_set() and time.monotonic() < until:
             spin_once()
+        if stopping.is_set():  # a stopping twin is not to be started
+            return
         reply = self.client.trigger("sim/resume")
         if not reply.success:
             self.report(f"sim/resume refused: {reply.message}")

@@ -153,9 +153,7 @@ class SimNode(Node):
     def _service(self, name, handler):
         def callback(request, response):
             if not self._runner.physics_ready:
-                self.get_logger().info(
-                    f"sim/{name}: answered once the physics is ready (being prepared)"
-                )
+                self.get_logger().info(f"sim/{name}: waits for the physics, being prepared")
             response.success, response.message = self._ask(handler)
             if self.context.ok():  # else rcl says it cannot publish the log to /rosout
                 self.get_logger().info(f"sim/{name}: {response.message}")
@@ -172,9 +170,10 @@ class SimNode(Node):
                 throttle_duration_sec=5.0,
             )
             return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         self._runner.set_supply(
-            float(speeds[SUPPLY_NAMES[0]]), float(speeds[SUPPLY_NAMES[1]]), stamp
+            float(speeds[SUPPLY_NAMES[0]]),
+            float(speeds[SUPPLY_NAMES[1]]),
+            I.seconds(msg.header.stamp),
         )
 
     def _on_parameters(self, changes: Mapping[str, Any]) -> None:

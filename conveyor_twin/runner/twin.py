@@ -104,8 +104,11 @@ class TwinRunner:
         # bounded: a paused twin keeps receiving the drive's supplies
         self._supply_in: collections.deque = collections.deque(maxlen=100)
         self._requests: queue.Queue[_Request] = queue.Queue()
+        self._started = threading.Event()  # a worker runs (or ran) work()
         self._ready = threading.Event()  # the worker's physics is compiled or loaded
         self._ended = threading.Event()  # the worker loop has ended: nobody serves requests
+        #: why the worker loop ended, if an exception ended it ("" otherwise)
+        self.failure = ""
         self._unfilmed: list[tuple[Record, float, float]] = []  # (record, end s, drive Hz)
         self.start_state()
         # An external drive's supply is a heartbeat (watchdog/supply.py); the pre-synchronised
@@ -154,8 +157,9 @@ class TwinRunner:
     ) -> Reply:
         """Run ``run`` on the worker between chunks; its (success, message), or why not: a
         worker that has ended, ``give_up()`` true (the caller is shutting down) or ``timeout_s``
-        after the worker's physics is ready. A caller waiting here (a service callback) must not
-        outlive a worker that will never answer: its process would not stop."""
+        (counted from the physics being ready while a worker prepares it). A caller waiting here
+        (a service callback) must not outlive a worker that will never answer: its process would
+        not stop."""
         request = _Request(run, threading.Event())
         self._requests.put(request)
         self.drive_lead.wake()
@@ -164,10 +168,15 @@ class TwinRunner:
         deadline = None
         while not request.done.wait(_ASK_POLL_S):
             if self._ended.is_set():
-                return False, "the simulation worker has stopped"
+                if request.done.is_set():  # served just before the worker ended
+                    break
+                return False, "the simulation worker stopped" + (
+                    f": {self.failure}" if self.failure else ""
+                )
             if give_up():
                 return False, "the simulation is shutting down"
-            if deadline is None and self._ready.is_set():
+            preparing = self._started.is_set() and not self._ready.is_set()
+            if deadline is None and not preparing:
                 deadline = time.monotonic() + timeout_s
             if deadline is not None and time.monotonic() > deadline:
                 return False, f"the simulation worker did not answer within {timeout_s:g} s"
@@ -318,11 +327,15 @@ class TwinRunner:
         ``stopping`` is set. An exception other than a refused request ends it (the caller
         reports it); a request waiting then, or made later, is answered that the worker stopped.
         """
+        self._started.set()
         try:
             self.prepare_physics(self.on_info)
             self._ready.set()
             while not stopping.is_set():
                 self._work_once()
+        except Exception as exc:
+            self.failure = f"{type(exc).__name__}: {exc}"
+            raise
         finally:
             self._ended.set()
 
