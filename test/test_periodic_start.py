@@ -139,8 +139,8 @@ def test_a_hopping_feed_is_told_hopping_by_the_periodic_start():
 
 def test_shooting_advances_no_further_than_its_budget():
     sim = presynchronised(_values(feed_mass_kg=2.0), 150.0, 0.1)
-    assert math.isnan(shoot_periodic(sim, 0.0).throw_number)  # nothing run, nothing told
-    assert shoot_periodic(sim, 0.0).defects == ()
+    nothing = shoot_periodic(sim, 0.0)
+    assert nothing.defects == () and math.isnan(nothing.throw_number)  # nothing run, nothing told
     assert sim.time_s == 0.0
     shoot_periodic(sim, 0.2)
     assert 0.0 < sim.time_s <= 0.2
@@ -159,3 +159,17 @@ def test_a_periodic_start_settles_sooner_on_the_same_operating_point_within_0_05
     assert shot["transport_velocity_m_s"] == pytest.approx(
         harmonic["transport_velocity_m_s"], rel=0.01
     )
+
+
+def test_an_undone_correction_leaves_the_kept_intervals_state_and_throw_number():
+    # 0.3 kg at 163 rad/s hops: the first correction does not halve the change and is undone.
+    # The settling then starts from the first interval's end, and its blocks follow that
+    # interval's throw number, not that of the interval run after the correction.
+    undone = presynchronised(_values(feed_mass_kg=0.3), 163.0, 0.1)
+    start = shoot_periodic(undone, 5.0)
+    assert start.corrections == 0 and len(start.defects) == 2
+    kept = presynchronised(_values(feed_mass_kg=0.3), 163.0, 0.1)
+    first = shoot_periodic(kept, 5.0, max_corrections=0)  # the first interval only
+    assert len(first.defects) == 1
+    np.testing.assert_array_equal(undone.state, kept.state)
+    assert start.throw_number == first.throw_number

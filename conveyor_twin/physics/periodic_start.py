@@ -126,13 +126,14 @@ def shoot_periodic(
         defects.append(defect)
         if uncorrected is not None and defect > MIN_SHRINK * defects[-2]:
             # the linear machine is too far from this one (a hopping feed): the last correction
-            # is undone, its interval's simulated time stays spent
-            sim.state, sim.q_feed, sim.trig_carry = uncorrected
+            # is undone, its interval's simulated time stays spent, and the throw number is the
+            # kept interval's
+            sim.state, sim.q_feed, sim.trig_carry, record = uncorrected
             corrections -= 1
             break
         if defect < tolerance or corrections == max_corrections:
             break
-        uncorrected = (sim.state.copy(), sim.q_feed.copy(), sim.trig_carry.copy())
+        uncorrected = (sim.state.copy(), sim.q_feed.copy(), sim.trig_carry.copy(), record)
         free = phi @ np.linalg.solve(phi - np.eye(len(phi)), change)
         move_machine_with_feed(sim, s1 - free)
         corrections += 1
