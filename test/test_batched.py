@@ -136,9 +136,9 @@ def displacement_batch(t_s: np.ndarray, x_m=0.0):
     return batched.fill(Float64MultiArray(), {"displacement": table})
 
 
-def test_the_hand_over_from_spec_samples_run_ahead_neither_repeats_a_sample_nor_goes_back():
-    # The SPEC samples reached 1.120 s before the batch of 1.081-1.100 s was taken (topics keep
-    # no order between them), then a SPEC sample comes late, then batches of 20 samples go on.
+def _handing_over(spec_taken: bool = True):
+    """A BatchedInput of displacements on a stand-in node: (node, the times taken, SPEC sample
+    callback, batch callback); SPEC samples count as taken (their stamp) unless told not to."""
     node, taken = _Node(), []
     inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
     inputs.spec(
@@ -146,9 +146,15 @@ def test_the_hand_over_from_spec_samples_run_ahead_neither_repeats_a_sample_nor_
         None,
         "trough/displacement",
         None,
-        lambda m: taken.append(batched.I.seconds(m.header.stamp)),
+        lambda m: taken.append(batched.I.seconds(m.header.stamp)) if spec_taken else None,
     )
-    spec, batch = node.callbacks["trough/displacement"], node.callbacks[batched.I.BATCHED]
+    return node, taken, node.callbacks["trough/displacement"], node.callbacks[batched.I.BATCHED]
+
+
+def test_the_hand_over_from_spec_samples_run_ahead_neither_repeats_a_sample_nor_goes_back():
+    # The SPEC samples reached 1.120 s before the batch of 1.081-1.100 s was taken (topics keep
+    # no order between them), then a SPEC sample comes late, then batches of 20 samples go on.
+    node, taken, spec, batch = _handing_over()
     ms = np.arange(1001, 1181) * 1e-3
     for t in ms[ms <= 1.1205]:
         spec(_stamped(t))
@@ -164,11 +170,8 @@ def test_the_hand_over_from_spec_samples_run_ahead_neither_repeats_a_sample_nor_
 def test_a_reset_while_handing_over_passes_the_new_batches_uncut():
     # SPEC samples reached 2.0 s, the first batch (1.900-1.999 s) held only those, then the
     # simulation was reset: its batches from 0 s are new samples, not repeats of the SPEC ones
-    node, taken = _Node(), []
-    inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
-    inputs.spec("displacement", None, "trough/displacement", None, lambda m: None)
-    node.callbacks["trough/displacement"](_stamped(2.0))
-    batch = node.callbacks[batched.I.BATCHED]
+    _, taken, spec, batch = _handing_over(spec_taken=False)
+    spec(_stamped(2.0))
     for first in (1.9, 0.001, 0.101):
         batch(displacement_batch(first + np.arange(100) * 1e-3))
     np.testing.assert_allclose(taken, np.arange(1, 201) * 1e-3, atol=1e-9)
@@ -180,19 +183,11 @@ def test_the_hand_over_on_the_sample_grid_gives_each_sample_once_whatever_its_st
     grid = 1e-5 * 10 * np.arange(10000, 10200)  # 1.0000-1.0199 s, as the sim's records make it
     rounded_down = 0
     for k in range(5, 180):
-        node, taken = _Node(), []
-        inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
-        inputs.spec(
-            "displacement",
-            None,
-            "trough/displacement",
-            None,
-            lambda m: taken.append(batched.I.seconds(m.header.stamp)),
-        )
+        _, taken, spec, batch = _handing_over()
         for t in grid[: k + 1]:
-            node.callbacks["trough/displacement"](_stamped(t))
+            spec(_stamped(t))
         rounded_down += batched.I.seconds(_stamped(grid[k]).header.stamp) < grid[k]
-        node.callbacks[batched.I.BATCHED](displacement_batch(grid[k - 4 : k + 16]))
+        batch(displacement_batch(grid[k - 4 : k + 16]))
         assert len(taken) == k + 16, k
         np.testing.assert_allclose(taken, grid[: k + 16], atol=1e-9)
     assert rounded_down > 10  # the grid holds the case
@@ -201,11 +196,9 @@ def test_the_hand_over_on_the_sample_grid_gives_each_sample_once_whatever_its_st
 def test_a_reset_inside_the_first_batch_passes_the_rows_after_it_uncut():
     # SPEC samples reached 2.0 s; the first batch holds 1.951-2.0 s (repeats), then the reset's
     # 0.001-0.050 s (new samples, below the last SPEC time)
-    node, taken = _Node(), []
-    inputs = batched.BatchedInput(node, {"displacement": lambda t: taken.extend(t[:, 0])})
-    inputs.spec("displacement", None, "trough/displacement", None, lambda m: None)
-    node.callbacks["trough/displacement"](_stamped(2.0))
+    _, taken, spec, batch = _handing_over(spec_taken=False)
+    spec(_stamped(2.0))
     before, after = 1.951 + np.arange(50) * 1e-3, 0.001 + np.arange(50) * 1e-3
-    node.callbacks[batched.I.BATCHED](displacement_batch(np.concatenate([before, after])))
-    node.callbacks[batched.I.BATCHED](displacement_batch(0.051 + np.arange(50) * 1e-3))
+    batch(displacement_batch(np.concatenate([before, after])))
+    batch(displacement_batch(0.051 + np.arange(50) * 1e-3))
     np.testing.assert_allclose(taken, np.arange(1, 101) * 1e-3, atol=1e-9)
