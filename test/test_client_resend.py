@@ -6,13 +6,20 @@ only."""
 import signal
 import subprocess
 import sys
+import threading
 import time
 from array import array
 
 import pytest
 
 from conveyor_twin import lifetime
-from conveyor_twin.nodes.client import RESEND_AFTER_S, TwinUnreachable, same_parameter_value
+from conveyor_twin.nodes.client import (
+    RESEND_AFTER_S,
+    ClientStopped,
+    TwinClient,
+    TwinUnreachable,
+    same_parameter_value,
+)
 from conveyor_twin.nodes.sim_parameters import SimParameters
 from lossy_trigger_server import NOT_REPEATABLE, SIM_FQN
 from processes import ROOT
@@ -122,10 +129,6 @@ def test_a_request_that_must_not_be_repeated_is_sent_once_even_when_its_answer_i
 def test_a_client_whose_owner_stops_ends_its_wait_at_once_not_at_its_timeout(probe):
     # `up`'s scenario player waits up to 60 s for the sim, which compiles on a first run; `up`
     # joins the player before it stops the nodes, and used to wait 10 s for it
-    import threading
-
-    from conveyor_twin.nodes.client import ClientStopped, TwinClient
-
     stopping = threading.Event()
     client = TwinClient(probe.node, probe.executor, timeout_s=5.0, stopping=stopping.is_set)
     threading.Timer(0.3, stopping.set).start()

@@ -119,10 +119,10 @@ class SimNode(Node):
     def _work(self) -> None:
         try:
             self._runner.work(self._stopping)
-        except Exception as exc:  # noqa: BLE001 - reported in /diagnostics; the node stays up
+        except Exception:  # noqa: BLE001 - reported in /diagnostics; the node stays up
             # a signal shuts the context down before destroy_node stops the worker: not a failure
             if not self._stopping.is_set() and self.context.ok():
-                self._worker_error = f"{type(exc).__name__}: {exc}"
+                self._worker_error = self._runner.failure
                 self.get_logger().error(f"the simulation worker stopped: {self._worker_error}")
 
     def _log_supply(self, state, timeout_s: float) -> None:
