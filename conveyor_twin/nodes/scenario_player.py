@@ -200,27 +200,35 @@ class ScenarioPlayer:
 
     # --- events ---------------------------------------------------------------------------------
     def _apply(self, event) -> None:
-        c = self.client
         for action, value in event.actions:
-            if action in SIM_PARAMETER_ACTIONS:
-                result = c.set_parameter(I.SIM_NODE, action, value)
-                ok, why = result.successful, result.reason
-            elif action == "feed_rate_kg_s":
-                self._ramp = (value, event.until_kg, self.clock_s)
-                ok, why = True, ""
-            elif action in ("setpoint_hz", "setpoint_rad_s"):
-                hz = (
-                    value if action == "setpoint_hz" else value * self.pole_pairs / (2.0 * math.pi)
+            try:
+                ok, why = self._act(event, action, value)
+            except ClientStopped:
+                self.report(
+                    f"t = {self.clock_s:.2f} s: {action} {value!r} cut short: the playback stopped"
                 )
-                c.send_setpoint(hz)
-                ok, why = True, ""
-            else:
-                reply = c.trigger(f"drive/{value}")
-                ok, why = reply.success, reply.message
+                raise
             self.report(
                 f"t = {self.clock_s:.2f} s: {action} {value!r}"
                 + ("" if ok else f" refused: {why}")
             )
+
+    def _act(self, event, action: str, value) -> tuple[bool, str]:
+        """One action of ``event``: whether it was taken, and why not."""
+        c = self.client
+        if action in SIM_PARAMETER_ACTIONS:
+            result = c.set_parameter(I.SIM_NODE, action, value)
+            return result.successful, result.reason
+        if action == "feed_rate_kg_s":
+            self._ramp = (value, event.until_kg, self.clock_s)
+            return True, ""
+        if action in ("setpoint_hz", "setpoint_rad_s"):
+            c.send_setpoint(
+                value if action == "setpoint_hz" else value * self.pole_pairs / (2.0 * math.pi)
+            )
+            return True, ""
+        reply = c.trigger(f"drive/{value}")
+        return reply.success, reply.message
 
     def _ramp_feed(self) -> None:
         rate, until, since = self._ramp
