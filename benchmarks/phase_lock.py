@@ -1,6 +1,6 @@
 """Where is the vibrators' phase lock along beta stable? Pull-in rate of a 0.3 rad offset vs speed.
 
-.venv/bin/python benchmarks/phase_lock.py [--feed-mass 1.0] [--speeds 100,120,...]
+.venv/bin/python benchmarks/phase_lock.py [--feed-mass 1.0] [--speeds 100,120,150:165:5,...]
 """
 
 import argparse
@@ -12,11 +12,7 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.synchronisation import phase_drift
-
-
-def _speeds(text: str) -> list[float]:
-    """A comma list of synchronous speeds, rad/s, each finite and > 0."""
-    return [positive_float(s) for s in text.split(",")]
+from conveyor_twin.sweep.grid import parse_speeds
 
 
 def main(argv=None) -> int:
@@ -25,12 +21,16 @@ def main(argv=None) -> int:
     ap.add_argument("--excitation", type=int, choices=(40, 80), default=40, help="N")
     ap.add_argument(
         "--speeds",
-        type=_speeds,
-        default="60,90,105,115,130,145,155,158,160,161,162,163,165,170,180",
-        help="synchronous speeds, rad/s, comma-separated",
+        default="60,90,105,115,130,145,155,158,160:163:1,165,170,180",
+        help="synchronous speeds, rad/s, as the sweep takes them: numbers and START:STOP:STEP, "
+        "comma-separated (run in ascending order)",
     )
     ap.add_argument("--duration", type=positive_float, default=5.0, help="simulated s per speed")
     args = ap.parse_args(argv)
+    try:
+        speeds = parse_speeds(args.speeds)
+    except ConfigError as e:
+        ap.error(f"argument --speeds: {e}")
     try:  # the model's own checks of the feed mass
         values = load_node_params(
             SIM_PARAMS,
@@ -42,7 +42,7 @@ def main(argv=None) -> int:
         ap.error(str(e))
     rows = []
     print(f"{'omega_ss':>9} {'speed':>9} {'rate 1/s':>10} {'time const s':>13} stable")
-    for w in args.speeds:
+    for w in speeds:
         d = phase_drift(values, w, duration_s=args.duration)
         rows.append(
             {

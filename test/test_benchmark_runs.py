@@ -34,12 +34,12 @@ def test_bistable_80N_tabulates_every_setting_from_every_start():
 def test_phase_lock_gives_a_pull_in_rate_per_speed():
     lines = _run("phase_lock.py", "--speeds", "160,60", "--duration", "0.5")
     rows = json.loads(lines[-1])
-    assert [r["omega_ss_rad_s"] for r in rows] == [160.0, 60.0]
+    assert [r["omega_ss_rad_s"] for r in rows] == [60.0, 160.0]
     for r in rows:
         # the vibrators turn below their synchronous speed by their slip (< 1 %)
         assert 0.99 * r["omega_ss_rad_s"] < r["speed_rad_s"] < r["omega_ss_rad_s"]
     # at the working point the lock along beta pulls in (README: every sweep point synchronises)
-    assert rows[0]["stable"] is True and rows[0]["rate_per_s"] < 0.0
+    assert rows[1]["stable"] is True and rows[1]["rate_per_s"] < 0.0
 
 
 def test_wakeup_cost_reports_each_figure_after_each_sleep():
