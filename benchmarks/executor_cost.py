@@ -32,9 +32,11 @@ EXECUTORS = ("rclpy", "inline")
 
 def _publish(seconds: float, rate_hz: float) -> None:
     import rclpy
+    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
 
-    rclpy.init()
+    # no handlers of rclpy's: the SIGTERM that ends this source after the listener ends it at once
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("clock_source")
     pub = node.create_publisher(Clock, "/clock", 10)
     msg = Clock()
@@ -92,7 +94,8 @@ def _listen(executor_name: str, seconds: float) -> None:
 
 def _one_run(executor_name: str, seconds: float, rate_hz: float, env: dict) -> dict:
     me = [sys.executable, os.path.abspath(__file__)]
-    # the publisher outlasts the listener's wait for traffic and its measured stretch
+    # the publisher outlasts the listener's wait for traffic and its measured stretch, and is
+    # ended when the listener has reported
     source = subprocess.Popen(
         lifetime.command(
             [*me, "--role", "publish", "--seconds", str(seconds + 8), "--rate-hz", str(rate_hz)]
@@ -108,7 +111,8 @@ def _one_run(executor_name: str, seconds: float, rate_hz: float, env: dict) -> d
             timeout=seconds + 60,
         )
     finally:
-        source.wait(timeout=seconds + 60)
+        source.terminate()
+        source.wait(timeout=10)
     if out.returncode != 0:
         raise SystemExit(f"executor_cost: the {executor_name} listener failed: {out.stderr}")
     return json.loads(out.stdout.strip().splitlines()[-1])

@@ -57,3 +57,13 @@ def test_physics_cpu_settles_then_times_the_duration_in_process_cpu():
     assert abs(out["end_time_s"] - 0.08) < 1e-9
     assert out["cpu_s"] > 0.0
     assert abs(out["cpu_real_time_factor"] * out["cpu_s"] - 0.05) < 1e-12
+
+
+def test_executor_cost_measures_both_executors_on_the_same_traffic():
+    out = json.loads(_run("executor_cost.py", "--seconds", "1", "--repeats", "1", "--json")[-1])
+    for name in ("rclpy", "inline"):
+        r = out[name]
+        # /clock at 200 Hz and the 100 Hz timer on simulation time: 300 callbacks a second, within
+        # a third for a loaded machine's late or lost wake-ups
+        assert 200.0 < r["callbacks_per_s"] < 400.0, (name, r)
+        assert r["cpu_cores"] > 0.0 and len(r["cpu_cores_runs"]) == 1
