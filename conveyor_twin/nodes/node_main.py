@@ -25,6 +25,7 @@ import faulthandler
 import os
 import signal
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, NoReturn, Sequence
 
@@ -140,6 +141,30 @@ def bound_teardown(deadline_s: float = TEARDOWN_DEADLINE_S) -> None:
     faulthandler.dump_traceback_later(deadline_s, exit=True)
 
 
+#: how rclpy's RuntimeWarning begins when rmw_fastrtps drops a service's answer (nodes/client.py,
+#: RESEND_AFTER_S)
+LOST_ANSWER = "failed to send response"
+
+
+def log_lost_answers(logger) -> None:
+    """Each answer rmw_fastrtps drops as one WARN line of ``logger`` instead of Python's two lines
+    (rclpy's warning and its source line); other warnings are shown as before."""
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RuntimeWarning) and str(message).startswith(LOST_ANSWER):
+            logger.warning(
+                f"a service's answer was lost ({message}): the client had not been matched yet; "
+                "the twin's clients ask again or read the value back"
+            )
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    # every loss, not only the first from rclpy's line
+    warnings.filterwarnings("always", message=LOST_ANSWER, category=RuntimeWarning)
+    warnings.showwarning = show
+
+
 def fail(node_name: str, message: str) -> NoReturn:
     print(f"{node_name}: error: {message}", file=sys.stderr)
     sys.exit(2)
@@ -186,6 +211,7 @@ def run(
     executor = InlineExecutor()
     try:
         node = make_node(defaults)
+        log_lost_answers(node.get_logger())
         executor.add_node(node)
         # a parent that died while rclpy was being set up can have its death signal lost there
         if not lifetime.orphaned(parent):
