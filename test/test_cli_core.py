@@ -43,6 +43,13 @@ def test_help_is_fast_because_it_compiles_nothing():
             ["steady", "--omega-ss", "160", "--feed-mass", "80"],
             "feed_mass_kg' = 80.0 is above the maximum",
         ),
+        (
+            # the vibrator period under 100 steps of 1e-5 s (it ran into a numpy traceback)
+            ["steady", "--omega-ss", "3e5", "--settle", "0", "--measure", "0.1"],
+            "synchronous speed 300000 rad/s is not allowed with machine steps of 1e-05 s; "
+            "allowed: up to 6283.19 rad/s",
+        ),
+        (["bench", "--omega-ss", "1e6"], "allowed: up to 6283.19 rad/s"),
         (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
         (["bench", "--repeats", "0"], "--repeats: '0' must be >= 1"),
         (["bench", "--repeats", "2.5"], "--repeats: '2.5' is not a whole number"),

@@ -337,6 +337,17 @@ class Simulation:
         return Record(t, out[:n_rec])
 
 
+#: the fewest machine steps in a vibrator period that a start at speed accepts: RK4 resolves a
+#: period so (the working point has 3900 at the paper's step); the drive's highest output, 1000 Hz
+#: on one pole pair, gets 100 at that step
+MIN_STEPS_PER_PERIOD = 100
+
+
+def max_speed_rad_s(dt: float) -> float:
+    """The highest synchronous speed a start at speed takes with machine steps of ``dt``."""
+    return 2.0 * math.pi / (MIN_STEPS_PER_PERIOD * dt)
+
+
 def presynchronised(
     values: Mapping[str, Any], omega_ss: float, breakdown_slip: float
 ) -> Simulation:
@@ -344,5 +355,12 @@ def presynchronised(
     (:meth:`Simulation.presynchronise`) on a supply of ``omega_ss`` and the drive's break-down
     speed ``(1 - breakdown_slip) omega_ss``."""
     sim = Simulation(values)
+    top = max_speed_rad_s(sim.dt) * (1.0 + 1e-12)  # 1000 Hz on one pole pair is allowed
+    if omega_ss > top:
+        raise ConfigError(
+            f"synchronous speed {omega_ss:g} rad/s is not allowed with machine steps of "
+            f"{sim.dt:g} s; allowed: up to {max_speed_rad_s(sim.dt):.6g} rad/s (a vibrator "
+            f"period of {MIN_STEPS_PER_PERIOD} steps or more)"
+        )
     sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
     return sim
