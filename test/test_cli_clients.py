@@ -191,6 +191,22 @@ def test_up_stops_the_twin_and_exits_1_when_a_node_fails(ros_env):
             ["--port-offset", "60000"],
             "conveyor-twin up: error: --port-offset 60000 moves serve_grpc_port to 69876",
         ),
+        (
+            "/**:\n  ros__parameters:\n    use_sim_time: false\n",
+            ["--rerun", "bogus"],
+            "conveyor-twin up: error: rerun_mode item 'bogus' is unknown; allowed: spawn, serve",
+        ),
+        (
+            "/**:\n  ros__parameters:\n    use_sim_time: false\n",
+            ["--rerun", "save=", "--no-viz"],
+            "conveyor-twin up: error: rerun_mode item 'save=' needs a path",
+        ),
+        (
+            "viz_node:\n  ros__parameters:\n    rerun_mode: 'spawn,serve'\n",
+            [],
+            "conveyor-twin up: error: spawn and serve need different ports (spawn_port = "
+            "serve_grpc_port = 9876)",
+        ),
     ],
 )
 def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(

@@ -20,7 +20,7 @@ from conveyor_twin.viz.readback import Recording
 from conveyor_twin.viz.recorder import TwinRecorder
 from conveyor_twin.viz.scene import SERIES_STYLE
 from conveyor_twin.viz.schematic import FEED_LAYER_SPACING_M, N_FEED_LAYERS, Geometry
-from conveyor_twin.viz.sinks import DEFAULT_CONNECT_URL, Outputs, parse_mode
+from conveyor_twin.viz.rerun_mode import DEFAULT_CONNECT_URL, Outputs, parse_mode
 
 ROOT = Path(__file__).resolve().parents[1]
 

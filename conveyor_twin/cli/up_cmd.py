@@ -104,6 +104,22 @@ def _nodes(args) -> list[tuple[str, bool]]:
     ]
 
 
+def _check_viz(rerun: str | None, params: str | None, namespace: str) -> None:
+    """viz_node's values as it will get them (spec, shipped file, ``params``, ``--rerun``),
+    checked as the node checks them, so that a bad ``--rerun`` stops ``up`` before any node."""
+    from conveyor_twin.nodes.node_main import file_values, shipped_defaults
+    from conveyor_twin.params.viz import VIZ_PARAMS
+    from conveyor_twin.viz.rerun_mode import check_viz_values
+
+    values = {s.name: s.default for s in VIZ_PARAMS}
+    values.update(shipped_defaults(I.VIZ_NODE, VIZ_PARAMS))
+    if params is not None:
+        values.update(file_values(params, I.VIZ_NODE, VIZ_PARAMS, namespace=namespace))
+    if rerun is not None:
+        values["rerun_mode"] = rerun
+    check_viz_values(values)
+
+
 def run(args) -> int:
     if args.params is not None and not os.path.isfile(args.params):
         print(
@@ -119,6 +135,12 @@ def run(args) -> int:
             check_twin_file(params, args.namespace, [name for name, _ in _nodes(args)])
         for name, _ in _nodes(args):
             ports[name] = twin_ports(name, params, args.namespace, args.port_offset)
+        if not args.no_viz:
+            _check_viz(args.rerun, params, args.namespace)
+        elif args.rerun is not None:
+            from conveyor_twin.viz.rerun_mode import parse_mode
+
+            parse_mode(args.rerun)
         staged = None if args.idle else prepare_scenario(args.scenario, params, args.namespace)
     except ConfigError as exc:
         print(f"conveyor-twin up: error: {exc}", file=sys.stderr)

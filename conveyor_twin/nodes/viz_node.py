@@ -38,7 +38,8 @@ from conveyor_twin.viz import entities as E
 from conveyor_twin.viz.blueprint import build_blueprint
 from conveyor_twin.viz.recorder import TwinRecorder
 from conveyor_twin.viz.schematic import Geometry
-from conveyor_twin.viz.sinks import open_outputs, parse_mode
+from conveyor_twin.viz.rerun_mode import check_viz_values, parse_mode
+from conveyor_twin.viz.sinks import open_outputs
 
 NODE_NAME = I.VIZ_NODE
 _WARN_THROTTLE_S = 10.0
@@ -49,7 +50,7 @@ class VizNode(TwinNode):
     def __init__(self, defaults: dict[str, Any] | None = None):
         super().__init__(NODE_NAME)
         self._p = declare_and_read(self, node_main.with_defaults(VIZ_PARAMS, defaults))
-        check(self._p)  # -p overrides have not been through node_main's check
+        check_viz_values(self._p)  # -p overrides have not been through node_main's check
         # also with rerun_mode off: every request is judged (and refused naming the parameter)
         on_change(self, VIZ_PARAMS, self._update_params)
         outputs = parse_mode(self._p["rerun_mode"])
@@ -300,19 +301,8 @@ def _polygon(on_chart: Callable) -> Callable[[PolygonStamped], None]:
     )
 
 
-def check(values: Mapping[str, Any]) -> None:
-    """The combinations single-value ranges let through (run before rclpy, so a bad file fails
-    fast)."""
-    outputs = parse_mode(values["rerun_mode"])
-    if outputs.spawn and outputs.serve and values["spawn_port"] == values["serve_grpc_port"]:
-        raise ConfigError(
-            f"spawn and serve need different ports (spawn_port = serve_grpc_port = "
-            f"{values['spawn_port']})"
-        )
-
-
 def main(args=None):
-    node_main.run(NODE_NAME, VIZ_PARAMS, VizNode, args, check=check)
+    node_main.run(NODE_NAME, VIZ_PARAMS, VizNode, args, check=check_viz_values)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from conveyor_twin.errors import ConfigError, DivergenceError
+from conveyor_twin.errors import DivergenceError
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import validate, validate_value
 from conveyor_twin.physics import contact_resolution
@@ -24,6 +24,7 @@ from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.feed_step import feed_rests
 from conveyor_twin.physics.integrator import run_monolithic, run_multirate
 from conveyor_twin.physics.modes import harmonic_response, linear_matrices
+from conveyor_twin.physics.supply_limits import check_start_speed, check_supply
 from conveyor_twin.physics.surface import surface_at
 from conveyor_twin.physics.workspace import (
     N_TRIG_CARRY,
@@ -118,17 +119,6 @@ def seat_feed(s: np.ndarray, p: np.ndarray) -> None:
 def static_feed_reaction(p: np.ndarray) -> np.ndarray:
     """The feed's reaction on (x, y, alpha) at rest: its weight (symmetric columns: no moment)."""
     return np.array([0.0, -L.N_PARTICLES * p[L.P_M_N] * p[L.P_G] * p[L.P_FEED_ON], 0.0])
-
-
-def check_supply(omega_ss: float, omega_ut: float) -> None:
-    """Raise :class:`ConfigError` unless (synchronous, break-down speed) is a possible supply."""
-    for name, v in (("synchronous speed", omega_ss), ("break-down speed", omega_ut)):
-        if not math.isfinite(v) or v < 0.0:
-            raise ConfigError(f"{name} {v!r} rad/s is not allowed; allowed: a finite value >= 0")
-    if omega_ut > omega_ss:
-        raise ConfigError(
-            f"break-down speed {omega_ut!r} rad/s is above the synchronous speed {omega_ss!r}"
-        )
 
 
 def _record_columns(start: int, n: int) -> property:
@@ -337,17 +327,6 @@ class Simulation:
         return Record(t, out[:n_rec])
 
 
-#: the fewest machine steps in a vibrator period that a start at speed accepts: RK4 resolves a
-#: period so (the working point has 3900 at the paper's step); the drive's highest output, 1000 Hz
-#: on one pole pair, gets 100 at that step
-MIN_STEPS_PER_PERIOD = 100
-
-
-def max_speed_rad_s(dt: float) -> float:
-    """The highest synchronous speed a start at speed takes with machine steps of ``dt``."""
-    return 2.0 * math.pi / (MIN_STEPS_PER_PERIOD * dt)
-
-
 def presynchronised(
     values: Mapping[str, Any], omega_ss: float, breakdown_slip: float
 ) -> Simulation:
@@ -355,12 +334,6 @@ def presynchronised(
     (:meth:`Simulation.presynchronise`) on a supply of ``omega_ss`` and the drive's break-down
     speed ``(1 - breakdown_slip) omega_ss``."""
     sim = Simulation(values)
-    top = max_speed_rad_s(sim.dt) * (1.0 + 1e-12)  # 1000 Hz on one pole pair is allowed
-    if omega_ss > top:
-        raise ConfigError(
-            f"synchronous speed {omega_ss:g} rad/s is not allowed with machine steps of "
-            f"{sim.dt:g} s; allowed: up to {max_speed_rad_s(sim.dt):.6g} rad/s (a vibrator "
-            f"period of {MIN_STEPS_PER_PERIOD} steps or more)"
-        )
+    check_start_speed(omega_ss, sim.dt)
     sim.presynchronise(omega_ss, (1.0 - breakdown_slip) * omega_ss)
     return sim

@@ -1,4 +1,4 @@
-"""Where the recording goes: parse ``rerun_mode`` and open the Rerun sinks it names.
+"""Where the recording goes: open the Rerun sinks ``rerun_mode`` names (viz/rerun_mode.py).
 
 Rerun's own serve helpers bind every interface (``rr.serve_web_viewer`` takes no address and
 ``GrpcServerSink`` defaults to 0.0.0.0), so serve mode here binds explicitly: the gRPC server is a
@@ -28,92 +28,11 @@ import rerun as rr
 from conveyor_twin import lifetime
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.output_files import claim_new
+from conveyor_twin.viz.rerun_mode import Outputs
 
-_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
-DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 _PORT_WAIT_S = 10.0
 ANALYTICS_OPT_IN = "CONVEYOR_TWIN_RERUN_ANALYTICS"
 _ANALYTICS_OFF_DIR = "rerun_analytics_off"
-_ITEMS = "spawn, serve, connect[=URL], save=PATH, overwrite (with save), off, auto"
-
-
-@dataclass(frozen=True)
-class Outputs:
-    """The outputs ``rerun_mode`` asks for."""
-
-    spawn: bool = False
-    serve: bool = False
-    connect: tuple[str, ...] = ()
-    save: tuple[str, ...] = ()
-    #: a save=PATH may replace an existing file (asked for with the item 'overwrite')
-    overwrite: bool = False
-
-    @property
-    def off(self) -> bool:
-        return not (self.live or self.save)
-
-    @property
-    def live(self) -> bool:
-        """A viewer watches the recording as it is made (not only files)."""
-        return bool(self.spawn or self.serve or self.connect)
-
-
-def display_available() -> bool:
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-def parse_mode(text: str, display: bool | None = None) -> Outputs:
-    """``rerun_mode`` -> :class:`Outputs`; :class:`ConfigError` names a bad item."""
-    if display is None:
-        display = display_available()
-    spawn = serve = off = overwrite = False
-    connect: list[str] = []
-    save: list[str] = []
-    items = [item.strip() for item in text.split(",") if item.strip()]
-    if not items:
-        raise ConfigError(f"parameter 'rerun_mode' is empty; allowed: {_ITEMS}")
-    for item in items:
-        key, sep, value = item.partition("=")
-        key = key.strip().lower()
-        value = value.strip()
-        if key in ("spawn", "serve", "off", "auto", "overwrite") and sep:
-            raise ConfigError(f"rerun_mode item '{item}' takes no value")
-        if key == "auto":
-            spawn, serve = (spawn or display), (serve or not display)
-        elif key == "spawn":
-            spawn = True
-        elif key == "serve":
-            serve = True
-        elif key == "off":
-            off = True
-        elif key == "overwrite":
-            overwrite = True
-        elif key == "connect":
-            url = value or DEFAULT_CONNECT_URL
-            if not url.startswith(_URL_SCHEMES) or not url.rstrip("/").endswith("/proxy"):
-                raise ConfigError(
-                    f"rerun_mode item '{item}': the URL must start with one of "
-                    f"{', '.join(_URL_SCHEMES)} and end with /proxy"
-                )
-            if url in connect:
-                raise ConfigError(f"rerun_mode names '{item}' twice")
-            connect.append(url)
-        elif key == "save":
-            if not value:
-                raise ConfigError(f"rerun_mode item '{item}' needs a path: save=PATH.rrd")
-            if value in save:
-                raise ConfigError(f"rerun_mode names '{item}' twice")
-            save.append(value)
-        else:
-            raise ConfigError(f"rerun_mode item '{item}' is unknown; allowed: {_ITEMS}")
-    if overwrite and not save:
-        raise ConfigError("rerun_mode item 'overwrite' applies to save=PATH, and there is none")
-    outputs = Outputs(
-        spawn=spawn, serve=serve, connect=tuple(connect), save=tuple(save), overwrite=overwrite
-    )
-    if off and not outputs.off:
-        raise ConfigError("rerun_mode 'off' cannot be combined with other outputs")
-    return outputs
 
 
 def rerun_executable() -> str:

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from conveyor_twin.errors import ConfigError
-from conveyor_twin.physics.simulation import check_supply
+from conveyor_twin.physics.supply_limits import check_supply
 
 UNPOWERED = (0.0, 0.0)
 #: how far a stamp may lie ahead of the sim's time: the drive stamps with the last /clock it got,
