@@ -29,6 +29,8 @@ import math
 import sys
 from pathlib import Path
 
+from conveyor_twin.cli.common import non_negative_float, positive_int
+
 REFERENCE = Path(__file__).with_name("data") / "fig3_sweep_864d6d9.csv"
 #: compared quantity -> floor below which a reference value counts as zero (its unit)
 QUANTITIES = {
@@ -45,6 +47,9 @@ HOPPING_THROW = 1.0
 def read_points(path: Path) -> dict[tuple, dict]:
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
+    needed = set(KEY) | set(QUANTITIES) | {"throw_number"}
+    if not rows or not needed <= set(rows[0]):
+        raise ValueError(f"{path} is not a sweep's sweep.csv (no rows with {', '.join(KEY)}, ...)")
     return {tuple(float(r[k]) if k != "continuation" else r[k] for k in KEY): r for r in rows}
 
 
@@ -103,9 +108,12 @@ def main(argv=None) -> int:
     ap.add_argument("new", type=Path, help="the sweep.csv to check")
     ap.add_argument("--reference", type=Path, default=REFERENCE, help=f"default {REFERENCE}")
     ap.add_argument(
-        "--tolerance", type=float, default=0.01, help="allowed deviation (default 0.01)"
+        "--tolerance",
+        type=non_negative_float,
+        default=0.01,
+        help="allowed deviation, relative (default 0.01)",
     )
-    ap.add_argument("--show", type=int, default=5, help="worst points to list per class")
+    ap.add_argument("--show", type=positive_int, default=5, help="worst points to list per class")
     ap.add_argument(
         "--spread", type=Path, help="judge the hopping points by this start_spread.py output"
     )

@@ -43,6 +43,17 @@ def _run(script, *args):
         ("viz_screenshot.py", ["--size", "10"], "argument --size: '10' is not allowed; allowed"),
         ("viz_screenshot.py", ["--omega", "nan"], "argument --omega: 'nan' is not finite"),
         ("soak.py", ["--minutes", "nan"], "argument --minutes: 'nan' is not finite"),
+        (
+            # a NaN tolerance passed every point
+            "compare_sweep.py",
+            ["benchmarks/data/fig3_sweep_864d6d9.csv", "--tolerance", "nan"],
+            "argument --tolerance: 'nan' is not finite",
+        ),
+        (
+            "compare_sweep.py",
+            ["benchmarks/data/fig3_sweep_864d6d9.csv", "--show", "-5"],
+            "argument --show: '-5' must be >= 1",
+        ),
         ("tools/param_table.py", ["--bogus"], "unrecognized arguments: --bogus"),
         ("tools/derive_eom.py", ["--bogus"], "unrecognized arguments: --bogus"),
         ("tools/steady_table.py", ["/nonexistent"], "/nonexistent: no such file"),

@@ -77,3 +77,13 @@ def test_a_missing_point_or_a_broken_file_is_a_one_line_error(tmp_path, capsys):
     assert "missing from the new sweep" in capsys.readouterr().err
     assert compare_sweep.main([str(tmp_path / "absent.csv")]) == 2
     assert capsys.readouterr().err.startswith("compare_sweep: ")
+
+
+def test_a_file_that_is_not_a_sweep_csv_is_refused_by_name(tmp_path, capsys):
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    assert compare_sweep.main([str(other)]) == 2
+    assert capsys.readouterr().err == (
+        f"compare_sweep: {other} is not a sweep's sweep.csv (no rows with excitation_n, "
+        "feed_mass_kg, omega_ss_rad_s, continuation, ...)\n"
+    )
