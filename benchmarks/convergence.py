@@ -10,7 +10,7 @@ is therefore repeated from starts perturbed by 1 nm, and the spread of those run
 is checked by halving it twice at the default, and the exact free-flight step by switching it off.
 
     .venv/bin/python benchmarks/convergence.py [--settle 6 --measure 3]
-        [--out docs/convergence.json]
+        [--out docs/convergence.json --overwrite]
 """
 
 import argparse
@@ -20,6 +20,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 from conveyor_twin.cli.common import non_negative_float, positive_float, positive_int
+from conveyor_twin.errors import ConfigError
+from conveyor_twin.output_files import check_replaceable
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.physics.simulation import Simulation
@@ -128,7 +130,8 @@ def main():
     ap.add_argument(
         "--measure", type=positive_float, default=5.0, help="measurement window, simulated s"
     )
-    ap.add_argument("--out", default="docs/convergence.json")
+    ap.add_argument("--out", default="docs/convergence.json", help="the study's JSON file")
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     ap.add_argument(
         "-j",
         "--jobs",
@@ -143,9 +146,17 @@ def main():
     if args.settle_min > args.settle:
         ap.error(f"--settle-min {args.settle_min:g} is not allowed; allowed: <= --settle")
     if not args.table:
+        try:  # before the study, not after its minutes
+            check_replaceable(args.out, args.overwrite, "pass --overwrite")
+        except ConfigError as exc:
+            ap.error(str(exc))
         study(args)
-    with open(args.out) as f:
-        print_table(json.load(f))
+    try:
+        with open(args.out) as f:
+            doc = json.load(f)
+    except (OSError, ValueError) as exc:
+        ap.error(f"--out {args.out} cannot be read as the study's JSON: {exc}")
+    print_table(doc)
 
 
 def _runs(base):

@@ -17,6 +17,8 @@ import json
 import os
 import time
 
+from conveyor_twin.cli.common import positive_float
+from conveyor_twin.errors import ConfigError
 from conveyor_twin.runner.playback import Playback
 from conveyor_twin.runner.start import build_runner
 from conveyor_twin.runner.scenario import parse_scenario
@@ -38,15 +40,25 @@ def scenario(duration_s: float, feed_mass_kg: float):
     )
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=30.0, help="simulated seconds (default 30)")
-    ap.add_argument("--feed-mass", type=float, default=1.0, help="feed mass, kg (default 1)")
+    ap.add_argument(
+        "--duration", type=positive_float, default=30.0, help="simulated seconds (default 30)"
+    )
+    ap.add_argument(
+        "--feed-mass", type=positive_float, default=1.0, help="feed mass, kg (default 1)"
+    )
     ap.add_argument("--json", action="store_true")
-    args = ap.parse_args()
-    Playback(scenario(1.0, args.feed_mass)).run()  # warm-up: JIT cache, imports
+    args = ap.parse_args(argv)
+    try:  # the scenario's and the model's own checks
+        Playback(scenario(1.0, args.feed_mass)).run()  # warm-up: JIT cache, imports
+        scenario(args.duration, args.feed_mass)
+    except ConfigError as exc:
+        ap.error(str(exc))
     load_before = os.getloadavg()
     result = Playback(scenario(args.duration, args.feed_mass)).run()
+    if not result.phases:
+        ap.error(f"--duration {args.duration:g} s is too short for its second half to be measured")
     full = result.simulated_s / result.wall_s
     runner = build_runner(scenario(args.duration, args.feed_mass))
     runner.analysis = None

@@ -39,12 +39,14 @@ from geometry_msgs.msg import (
     Vector3,
     Vector3Stamped,
 )
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Header
 
+from conveyor_twin.cli.common import non_negative_float, positive_float
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
@@ -265,21 +267,31 @@ def _vec(x, y, z) -> Vector3:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=4.0, help="simulated seconds to publish")
-    parser.add_argument("--rtf", type=float, default=0.5, help="simulated seconds per wall second")
     parser.add_argument(
-        "--amplitude", type=float, default=2.5e-3, help="trough amplitude A along beta, m"
+        "--duration", type=positive_float, default=4.0, help="simulated seconds to publish"
     )
     parser.add_argument(
-        "--omega", type=float, default=166.0, help="vibration (vibrator) speed w, rad/s"
-    )
-    parser.add_argument("--feed-mass", type=float, default=1.0)
-    parser.add_argument("--feed-mass-2", type=float, default=2.0)
-    parser.add_argument(
-        "--change-at", type=float, default=2.0, help="simulation time of the feed mass change, s"
+        "--rtf", type=positive_float, default=0.5, help="simulated seconds per wall second"
     )
     parser.add_argument(
-        "--wait-subscribers", type=float, default=30.0, help="give up after this many wall seconds"
+        "--amplitude", type=positive_float, default=2.5e-3, help="trough amplitude A along beta, m"
+    )
+    parser.add_argument(
+        "--omega", type=positive_float, default=166.0, help="vibration (vibrator) speed w, rad/s"
+    )
+    parser.add_argument("--feed-mass", type=positive_float, default=1.0)
+    parser.add_argument("--feed-mass-2", type=positive_float, default=2.0)
+    parser.add_argument(
+        "--change-at",
+        type=non_negative_float,
+        default=2.0,
+        help="simulation time of the feed mass change, s",
+    )
+    parser.add_argument(
+        "--wait-subscribers",
+        type=positive_float,
+        default=30.0,
+        help="give up after this many wall seconds",
     )
     parser.add_argument(
         "--wait-fast-topics",
@@ -288,12 +300,15 @@ def main(argv=None) -> int:
     )
     parser.add_argument(
         "--match-delay",
-        type=float,
+        type=non_negative_float,
         default=1.0,
         help="wall seconds between every topic having its subscriber and the first sample",
     )
     parser.add_argument(
-        "--hold", type=float, default=1.0, help="wall seconds to stay up after the last sample"
+        "--hold",
+        type=non_negative_float,
+        default=1.0,
+        help="wall seconds to stay up after the last sample",
     )
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])
@@ -301,7 +316,7 @@ def main(argv=None) -> int:
     deadline = time.monotonic() + args.wait_subscribers
     try:
         return _run(node, args, deadline)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
         node.destroy_node()

@@ -54,6 +54,10 @@ def _run(script, *args):
             ["benchmarks/data/fig3_sweep_864d6d9.csv", "--show", "-5"],
             "argument --show: '-5' must be >= 1",
         ),
+        ("headless_run.py", ["--duration", "-1"], "argument --duration: '-1' must be > 0"),
+        ("headless_run.py", ["--feed-mass", "99"], "'feed_mass_kg' = 99.0 is above the maximum"),
+        ("viz_synthetic_twin.py", ["--duration", "nan"], "argument --duration: 'nan' is not"),
+        ("viz_synthetic_twin.py", ["--rtf", "-1"], "argument --rtf: '-1' must be > 0"),
         ("tools/param_table.py", ["--bogus"], "unrecognized arguments: --bogus"),
         ("tools/derive_eom.py", ["--bogus"], "unrecognized arguments: --bogus"),
         ("tools/steady_table.py", ["/nonexistent"], "/nonexistent: no such file"),
@@ -76,3 +80,16 @@ def test_a_params_file_the_twin_refuses_is_its_reason_in_one_line(tmp_path):
     assert last.startswith("realtime: the twin exited with status 2 before its /clock: ")
     assert "bad.yaml: sim_node: parameter 'feed_mass_kg' = -3.0 is below the minimum" in last
     assert "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_the_convergence_study_refuses_to_replace_its_json_unasked_before_it_runs(tmp_path):
+    out = tmp_path / "conv.json"
+    out.write_text("{}")
+    r = _run("convergence.py", "--out", str(out))
+    assert r.returncode == 2 and out.read_text() == "{}"
+    assert r.stderr.strip().splitlines()[-1] == (
+        f"convergence.py: error: '{out}' exists; pass --overwrite to replace it"
+    )
+    r = _run("convergence.py", "--table", "--out", str(tmp_path / "none.json"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "cannot be read as the study's JSON: [Errno 2] No such file" in r.stderr
