@@ -50,6 +50,18 @@ def test_help_is_fast_because_it_compiles_nothing():
             "allowed: up to 6283.19 rad/s",
         ),
         (["bench", "--omega-ss", "1e6"], "allowed: up to 6283.19 rad/s"),
+        (
+            # the options were dropped for the plain setting without a word
+            [
+                "steady",
+                "--omega-ss",
+                "160",
+                "--plain",
+                *("--dt", "1e-6", "--integrator", "multirate"),
+            ],
+            "--plain is the paper's plain setting (monolithic RK4, dt = 1e-5 s, no sub-steps) "
+            "and cannot be combined with --dt, --integrator",
+        ),
         (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
         (["bench", "--repeats", "0"], "--repeats: '0' must be >= 1"),
         (["bench", "--repeats", "2.5"], "--repeats: '2.5' is not a whole number"),

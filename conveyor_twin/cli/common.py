@@ -11,6 +11,8 @@ import re
 import sys
 from typing import Any
 
+from conveyor_twin.errors import ConfigError
+
 
 def finite_float(text: str) -> float:
     try:
@@ -170,6 +172,12 @@ def sim_values(args: argparse.Namespace, **overrides: Any) -> dict[str, Any]:
     if args.substeps is not None:  # N everywhere: what a convergence check asks for
         given["contact_steps_per_period"] = 0.0
     if args.plain:
+        numerics = [f"--{o}" for o in ("dt", "substeps", "integrator") if getattr(args, o)]
+        if numerics:
+            raise ConfigError(
+                f"--plain is the paper's plain setting (monolithic RK4, dt = 1e-5 s, no "
+                f"sub-steps) and cannot be combined with {', '.join(numerics)}"
+            )
         given.update(time_step_s=1.0e-5, contact_substeps=1, integrator="monolithic")
     given.update(overrides)
     return load_node_params(
