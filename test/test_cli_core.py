@@ -160,6 +160,15 @@ def test_bench_json_reports_real_time_factor_for_default_and_plain(capsys):
     assert out["cpu"] == compile_target()[1] != ""
 
 
+def test_bench_compares_the_given_numerics_with_the_papers_plain_ones(capsys):
+    assert (
+        main(["bench", "--substeps", "2", "--duration", "0.05", "--repeats", "1", "--json"]) == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert (out["integrator"], out["contact_substeps"]) == ("multirate", 2)
+    assert (out["plain"]["integrator"], out["plain"]["contact_substeps"]) == ("monolithic", 1)
+
+
 def test_the_end_stop_option_reaches_the_model_only_where_a_command_has_it():
     import argparse
 

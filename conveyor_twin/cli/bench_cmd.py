@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from conveyor_twin.cli.common import (
     add_model_arguments,
     emit_json,
@@ -43,8 +45,9 @@ def run(args) -> int:
     from conveyor_twin.physics.benchmark import measure
 
     default = sim_values(args, feed_mass_kg=args.feed_mass)
-    args.plain = True
-    plain = sim_values(args, feed_mass_kg=args.feed_mass)
+    # beside it, the paper's plain numerics on the same machine and feed
+    paper = {"plain": True, "dt": None, "substeps": None, "integrator": None}
+    plain = sim_values(argparse.Namespace(**{**vars(args), **paper}), feed_mass_kg=args.feed_mass)
     result = measure(default, args.omega_ss, args.duration, args.repeats)
     result["plain"] = measure(plain, args.omega_ss, args.duration, args.repeats)
     # which code ran: `python -m` from inside a checkout imports that checkout, whatever
