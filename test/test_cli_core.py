@@ -63,6 +63,10 @@ def test_help_is_fast_because_it_compiles_nothing():
             "and cannot be combined with --dt, --integrator",
         ),
         (["modes", "--params", "/nonexistent.yaml"], "cannot read parameters file"),
+        (
+            ["steady", "--omega-ss", "160", "--bogus"],
+            "conveyor-twin steady: error: unrecognized arguments: --bogus",
+        ),
         (["bench", "--repeats", "0"], "--repeats: '0' must be >= 1"),
         (["bench", "--repeats", "2.5"], "--repeats: '2.5' is not a whole number"),
         (

@@ -75,13 +75,16 @@ def build_parser() -> argparse.ArgumentParser:
             continue  # not built yet
         loaded[module] = mod
         mod.add_parser(sub)
+    parser.subcommands = sub.choices  # each command's parser, to name it in an error
     return parser
 
 
 def main(argv=None) -> int:
     skip_final_collection()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # refused by the command's parser, so that the message names the command
+        parser.subcommands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args.run(args) or 0)
     except ConveyorTwinError as exc:
