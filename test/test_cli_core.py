@@ -67,6 +67,7 @@ def test_help_is_fast_because_it_compiles_nothing():
             ["steady", "--omega-ss", "160", "--bogus"],
             "conveyor-twin steady: error: unrecognized arguments: --bogus",
         ),
+        (["steady", "--omega-ss", "160", "--measure", "0.05"], "--measure: '0.05' must be >= 0.1"),
         (["bench", "--repeats", "0"], "--repeats: '0' must be >= 1"),
         (["bench", "--repeats", "2.5"], "--repeats: '2.5' is not a whole number"),
         (

@@ -148,17 +148,26 @@ def test_a_new_sweep_starts_its_warm_workers_before_the_physics_is_imported_and_
     assert started == [(1, True)]
 
 
-def test_a_sweep_refused_after_its_workers_started_ends_them_itself(tmp_path, capsys):
+def test_a_sweep_refused_after_its_workers_started_ends_them_itself(
+    tmp_path, capsys, monkeypatch
+):
     import gc
     import multiprocessing
     import warnings
 
-    args = _sweep(tmp_path / "s", "--settle", "0", "--measure", "0.05", "--no-progress")
+    from conveyor_twin.errors import ConfigError
+    from conveyor_twin.sweep import runner
+
+    def refuse(*args, **kwargs):  # what the grid may still refuse once the workers are up
+        raise ConfigError("refused by the grid")
+
+    monkeypatch.setattr(runner, "run_grid", refuse)
+    args = _sweep(tmp_path / "s", *WINDOW, "--no-progress")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         assert main(args) == 2
         gc.collect()  # a pool left running would be ended here, with a ResourceWarning
-    assert "measure = 0.05 is not allowed" in capsys.readouterr().err
+    assert "refused by the grid" in capsys.readouterr().err
     assert multiprocessing.active_children() == []
     assert not [w for w in caught if "pool" in str(w.message)], [str(w.message) for w in caught]
 

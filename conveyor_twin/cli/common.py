@@ -109,6 +109,13 @@ def add_feed_mass_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _measure_s(text: str) -> float:
+    value = finite_float(text)
+    if value < 0.1:  # physics.steady.run_steady's own floor, said in the option's terms
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0.1")
+    return value
+
+
 def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
     """How a steady state is reached and measured, and the end stop (``steady``, ``sweep``).
 
@@ -123,10 +130,10 @@ def add_steady_arguments(p: argparse.ArgumentParser, scope: str = "") -> None:
     )
     p.add_argument(
         "--measure",
-        type=positive_float,
+        type=_measure_s,
         default=2.0,
         metavar="S",
-        help=f"measurement window{scope}, simulated s (default 2)",
+        help=f"measurement window{scope}, simulated s, >= 0.1 (default 2)",
     )
     p.add_argument(
         "--tolerance",
