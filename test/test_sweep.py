@@ -148,9 +148,7 @@ def test_a_new_sweep_starts_its_warm_workers_before_the_physics_is_imported_and_
     assert started == [(1, True)]
 
 
-def test_a_sweep_refused_after_its_workers_started_ends_them_itself(
-    tmp_path, capsys, monkeypatch
-):
+def test_a_sweep_refused_after_its_workers_started_ends_them_itself(tmp_path, capsys, monkeypatch):
     import gc
     import multiprocessing
     import warnings
