@@ -219,6 +219,14 @@ def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(
     assert one_line(run.stderr).startswith(message)
 
 
+def test_up_names_a_directory_given_as_its_parameters_file(ros_env, tmp_path):
+    run = cli(ros_env, "up", "--params", str(tmp_path), "--duration", "5", timeout=60)
+    assert run.returncode == 2 and run.stdout == ""
+    assert one_line(run.stderr) == (
+        f"conveyor-twin up: error: parameters file '{tmp_path}' is a directory"
+    )
+
+
 def test_up_with_a_duration_ends_by_itself(ros_env):
     run = cli(ros_env, "up", "--idle", "--no-viz", "--duration", "6", timeout=120)
     assert run.returncode == 0, run.stderr

@@ -122,9 +122,8 @@ def _check_viz(rerun: str | None, params: str | None, namespace: str) -> None:
 
 def run(args) -> int:
     if args.params is not None and not os.path.isfile(args.params):
-        print(
-            f"conveyor-twin up: error: parameters file '{args.params}' not found", file=sys.stderr
-        )
+        why = "is a directory" if os.path.isdir(args.params) else "not found"
+        print(f"conveyor-twin up: error: parameters file '{args.params}' {why}", file=sys.stderr)
         return 2
     params = os.path.abspath(args.params) if args.params is not None else None
     ports = {}
