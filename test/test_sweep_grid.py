@@ -19,6 +19,20 @@ def test_bad_speed_lists_are_refused_with_a_reason(text):
         parse_speeds(text)
 
 
+@pytest.mark.parametrize(
+    "text, reason",
+    [
+        ("1,,2", "empty item in the feed mass list '1,,2'"),
+        ("", "no feed mass in ''"),
+        ("1,x", "feed mass 'x' is not a number"),
+        ("0,1", "feed masses must be > 0 kg, got 0"),
+    ],
+)
+def test_bad_mass_lists_are_refused_with_a_reason(text, reason):
+    with pytest.raises(ConfigError, match=f"^{reason}$"):
+        parse_masses(text)
+
+
 def test_continuation_chains_run_in_speed_order_and_name_their_predecessor():
     chains = build_chains([40], [1.0, 2.0], [160.0, 161.0, 162.0], "both")
     assert len(chains) == 4

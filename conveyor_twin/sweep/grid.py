@@ -62,11 +62,12 @@ def parse_speeds(text: str) -> list[float]:
 
 def parse_masses(text: str) -> list[float]:
     """A comma list of feed masses, kg (> 0); sorted, unique."""
-    masses = sorted(
-        {round(_number(t.strip(), "feed mass"), _DECIMALS) for t in text.split(",") if t.strip()}
-    )
-    if not masses:
+    items = [t.strip() for t in text.split(",")]
+    if not any(items):
         raise ConfigError(f"no feed mass in {text!r}")
+    if not all(items):
+        raise ConfigError(f"empty item in the feed mass list {text!r}")
+    masses = sorted({round(_number(t, "feed mass"), _DECIMALS) for t in items})
     if masses[0] <= 0.0:
         raise ConfigError(f"feed masses must be > 0 kg, got {masses[0]:g}")
     return masses
