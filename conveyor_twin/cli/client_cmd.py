@@ -8,6 +8,7 @@ import math
 
 from conveyor_twin.cli.client_session import add_client_command, refused
 from conveyor_twin.cli.common import non_negative_float, positive_float
+from conveyor_twin.cli.param_cmd import spec_refusal, twin_spec
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.client import TwinClient
 
@@ -107,6 +108,10 @@ def _step(args, client: TwinClient) -> int:
 
 
 def _set_sim_parameter(args, client: TwinClient, name: str, value: float, unit: str = "") -> int:
+    # judged here first, by the spec the node judges it with: a bad value needs no twin
+    reason = spec_refusal(twin_spec(I.SIM_NODE, name), value)
+    if reason is not None:
+        return refused(args, reason)
     result = client.set_parameter(I.SIM_NODE, name, value)
     if not result.successful:
         return refused(args, result.reason)

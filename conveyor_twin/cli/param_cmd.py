@@ -21,6 +21,8 @@ _TYPE_NAMES = {
     9: "string array",
 }
 _DOUBLE, _DOUBLE_ARRAY = 3, 8
+#: ParamSpec kind -> the declared type _typed widens integers for
+_DECLARED_TYPES = {float: _DOUBLE, list: _DOUBLE_ARRAY}
 
 
 def add_parser(sub) -> None:
@@ -43,7 +45,50 @@ def add_parser(sub) -> None:
     p.add_argument("value", nargs="?", metavar="VALUE", help="new value (set)")
 
 
+def node_name_error(node: str, namespace: str) -> str | None:
+    """Why ``node`` (relative to ``namespace``, or absolute) cannot name a node, or None."""
+    # rclpy's public validators raise a three-line message (the name, a caret under the fault);
+    # the implementation they call gives the rule alone
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+    error = _rclpy.rclpy_get_validation_error_for_node_name(node.rpartition("/")[2])
+    if error is None and "/" in node:  # the namespace part: as rcl checks a full name
+        fqn = node if node.startswith("/") else f"{namespace}/{node}"
+        error = _rclpy.rclpy_get_validation_error_for_full_topic_name(fqn)
+    return None if error is None else error[0]
+
+
+def twin_spec(node: str, name: str):
+    """The ParamSpec of parameter ``name`` of the twin's node ``node`` (sim_node, /line2/sim_node,
+    ...), or None for a node or name not of the twin."""
+    from conveyor_twin.params.twin import TWIN_PARAMS
+
+    specs = TWIN_PARAMS.get(node.rpartition("/")[2], ())
+    return next((s for s in specs if s.name == name), None)
+
+
+def spec_refusal(spec, value: Any) -> str | None:
+    """Why the twin's node refuses ``value`` for ``spec``'s parameter, judged here as the node
+    judges it, so that a bad value needs no running twin; None where the spec alone does not
+    refuse it: a read-only parameter (the node says so first), a value allowed alone (the node
+    may still refuse the combination)."""
+    from conveyor_twin.errors import ConfigError
+    from conveyor_twin.params.spec import validate_value
+
+    if not spec.dynamic:
+        return None
+    try:
+        validate_value(spec, value)
+    except ConfigError as exc:
+        return str(exc)
+    return None
+
+
 def _param(args, client: TwinClient) -> int:
+    # first: rclpy would refuse the name of the node's parameter services with a traceback
+    error = node_name_error(args.node, args.namespace)
+    if error is not None:
+        return usage_error(args, f"node name {args.node!r} is not valid: {error}")
     if args.verb == "list":
         if args.name is not None:
             return usage_error(args, "param list takes only NODE")
@@ -59,6 +104,11 @@ def _param(args, client: TwinClient) -> int:
             if args.verb == "set"
             else f"param {args.verb} takes NODE NAME only",
         )
+    spec = twin_spec(args.node, args.name) if args.verb == "set" else None
+    if spec is not None:
+        reason = spec_refusal(spec, _typed(args.value, _DECLARED_TYPES.get(spec.kind, 0)))
+        if reason is not None:
+            return refused(args, reason)
     # rclpy answers an undeclared name with no descriptor at all (or one of type NOT_SET)
     descriptor = next(iter(client.describe_parameters(args.node, [args.name])), None)
     if descriptor is None or descriptor.type == 0:

@@ -11,7 +11,6 @@ The writer is conveyor_twin.recording.bag (ROS-free).
 from __future__ import annotations
 
 import importlib
-import shutil
 import signal
 import time
 
@@ -117,6 +116,28 @@ class _Recorder:
         return list(self._subscriptions)
 
 
+def check_topic_names(topics: list[str], namespace: str) -> None:
+    """Refuse (ConfigError) a ``--topics`` name that rclpy would not resolve, naming the rule it
+    breaks: checked before the bag exists, so a refused record leaves nothing behind."""
+    # rclpy's public validators raise a three-line message (the name, a caret under the fault);
+    # the implementation they call gives the rule alone
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+    for topic in topics:
+        error = _rclpy.rclpy_get_validation_error_for_topic_name(topic)
+        if error is None:
+            try:  # any node name does: '~' expands to this command's node
+                full = _rclpy.rclpy_expand_topic_name(topic, "record", namespace or "/")
+            except ValueError as exc:
+                # an unknown substitution ('{foo}'): rcl's text names the topic again, then the
+                # rule, then its own source line
+                error = (str(exc).split(" is invalid: ", 1)[-1].rsplit(", at ", 1)[0],)
+            else:
+                error = _rclpy.rclpy_get_validation_error_for_full_topic_name(full)
+        if error is not None:
+            raise ConfigError(f"--topics: {topic!r} is not a valid topic name: {error[0]}")
+
+
 def wanted_topics(client, topics: list[str] | None) -> list[str]:
     from conveyor_twin.nodes import interface as I
 
@@ -130,7 +151,9 @@ def run(args) -> int:
     from conveyor_twin.nodes.client import session
     from conveyor_twin.recording.bag import BagWriter
 
-    bag = BagWriter(args.out)  # first: an existing PATH is refused before anything else happens
+    if args.topics:
+        check_topic_names(args.topics, args.namespace)
+    bag = BagWriter(args.out)  # an existing PATH is refused before anything else happens
     stop: list[int] = []
     # A flag, not KeyboardInterrupt: a signal must not land in the middle of a write to the bag.
     previous = {
@@ -145,8 +168,8 @@ def run(args) -> int:
                 client.spin_until(lambda: bool(stop), 0.2)
                 recorder.subscribe_new()
             if not recorder.topics:
-                bag.close()
-                shutil.rmtree(args.out)  # created by this command, and empty
+                if stop:
+                    raise KeyboardInterrupt  # before anything was recorded
                 raise ConfigError(
                     f"none of the topics appeared within {args.timeout:g} s: "
                     f"{', '.join(recorder.wanted)} (is the twin running?)"
@@ -161,6 +184,12 @@ def run(args) -> int:
                 left = _GRAPH_POLL_S if end is None else min(_GRAPH_POLL_S, end - time.monotonic())
                 client.spin_until(lambda: bool(stop), max(0.0, left))
                 recorder.subscribe_new()
+    except BaseException:
+        # a record that failed before its first message leaves nothing, so PATH can be given
+        # again; one that recorded some keeps them (closed, readable)
+        if not any(bag.counts.values()):
+            bag.discard()
+        raise
     finally:
         bag.close()
         for s, handler in previous.items():

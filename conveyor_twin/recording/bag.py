@@ -14,6 +14,7 @@ Message types come from the ROS 2 Jazzy type store that rosbags ships.
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,19 +38,34 @@ class BagWriter:
     """One new bag; refuses an existing path. A context manager (closing writes the metadata)."""
 
     def __init__(self, path: str | Path):
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
         from rosbags.typesys import Stores, get_typestore
 
         self.path = Path(path)
         if self.path.exists():
-            raise ConfigError(
-                f"{self.path} exists already; not overwriting it (choose another --out)"
-            )
+            raise self._exists()
+        # the writer makes the missing parents too: discard() removes what this bag made
+        self._made = [p for p in (self.path, *self.path.parents) if not p.exists()]
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
-        self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
-        self._writer.open()
         self._connections: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
+        self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+        try:
+            self._writer.open()
+        except WriterError:  # made by someone else since the check: theirs, left alone
+            self._writer = None
+            raise self._exists() from None
+        except OSError as exc:
+            self._writer = None
+            self._remove_made()
+            raise ConfigError(
+                f"cannot create {self.path}: {exc.strerror or exc} (choose another --out)"
+            ) from None
+
+    def _exists(self) -> ConfigError:
+        return ConfigError(
+            f"{self.path} exists already; not overwriting it (choose another --out)"
+        )
 
     @property
     def types(self) -> dict[str, type]:
@@ -111,6 +127,21 @@ class BagWriter:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
+
+    def discard(self) -> None:
+        """Close and remove the bag, and the parent directories it made that are still empty:
+        a bag that holds nothing leaves nothing behind, so the same path can be given again."""
+        self.close()
+        self._remove_made()
+
+    def _remove_made(self) -> None:
+        # the bag's own directory is this writer's (an existing path is refused): all of it goes
+        shutil.rmtree(self.path, ignore_errors=True)
+        for directory in self._made[1:]:  # the parents, deepest first
+            try:
+                directory.rmdir()
+            except OSError:  # something else was put there meanwhile
+                pass
 
     def __enter__(self) -> "BagWriter":
         return self

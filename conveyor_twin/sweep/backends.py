@@ -70,6 +70,37 @@ class ProcessBackend:
         self.pool.join()
 
 
+#: distributed's address schemes but inproc, which only the scheduler's own process can reach
+_DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
+def check_dask_address(address: str) -> None:
+    """:class:`ConfigError` saying why, unless ``address`` reads as a dask scheduler's
+    ``[SCHEME://]HOST:PORT``: distributed refuses a malformed one with a ValueError from inside
+    its connection attempt, which would end the sweep in a traceback."""
+    from conveyor_twin.errors import ConfigError
+
+    scheme, sep, location = address.rpartition("://")
+    host, colon, port = location.rpartition(":")
+    why = None
+    if sep and scheme not in _DASK_SCHEMES:
+        why = f"unknown scheme {scheme!r}"
+    elif not colon:
+        why = "no port"
+    elif not (port.isascii() and port.isdigit()) or not 1 <= int(port) <= 65535:
+        why = f"port {port!r} is not a number in 1-65535"
+    elif host in ("", "[]"):
+        why = "no host"
+    elif ":" in host and not (host.startswith("[") and host.endswith("]")):
+        why = "an IPv6 host needs brackets, as in [::1]:8786"
+    if why is not None:
+        raise ConfigError(
+            f"--dask {address!r} is not HOST:PORT ({why}); allowed: [SCHEME://]HOST:PORT of a "
+            f"dask scheduler, SCHEME one of {', '.join(_DASK_SCHEMES)} (default tcp), "
+            "e.g. 127.0.0.1:8786"
+        )
+
+
 class DaskBackend:
     """The points as tasks on an existing dask.distributed cluster (the scheduler's address)."""
 
@@ -78,6 +109,7 @@ class DaskBackend:
 
         from conveyor_twin.errors import ConfigError
 
+        check_dask_address(address)
         try:
             self.client = Client(address, timeout=f"{timeout_s}s")
         except (OSError, TimeoutError) as exc:
