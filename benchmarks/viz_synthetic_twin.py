@@ -267,48 +267,28 @@ def _vec(x, y, z) -> Vector3:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--duration", type=positive_float, default=4.0, help="simulated seconds to publish"
-    )
-    parser.add_argument(
-        "--rtf", type=positive_float, default=0.5, help="simulated seconds per wall second"
-    )
-    parser.add_argument(
-        "--amplitude", type=positive_float, default=2.5e-3, help="trough amplitude A along beta, m"
-    )
-    parser.add_argument(
-        "--omega", type=positive_float, default=166.0, help="vibration (vibrator) speed w, rad/s"
-    )
-    parser.add_argument("--feed-mass", type=positive_float, default=1.0)
-    parser.add_argument("--feed-mass-2", type=positive_float, default=2.0)
-    parser.add_argument(
-        "--change-at",
-        type=non_negative_float,
-        default=2.0,
-        help="simulation time of the feed mass change, s",
-    )
-    parser.add_argument(
-        "--wait-subscribers",
-        type=positive_float,
-        default=30.0,
-        help="give up after this many wall seconds",
-    )
+    for flag, kind, default, text in (
+        ("--duration", positive_float, 4.0, "simulated seconds to publish"),
+        ("--rtf", positive_float, 0.5, "simulated seconds per wall second"),
+        ("--amplitude", positive_float, 2.5e-3, "trough amplitude A along beta, m"),
+        ("--omega", positive_float, 166.0, "vibration (vibrator) speed w, rad/s"),
+        ("--feed-mass", positive_float, 1.0, "feed mass before the change, kg"),
+        ("--feed-mass-2", positive_float, 2.0, "feed mass after the change, kg"),
+        ("--change-at", non_negative_float, 2.0, "simulation time of the feed mass change, s"),
+        ("--wait-subscribers", positive_float, 30.0, "give up after this many wall seconds"),
+        (
+            "--match-delay",
+            non_negative_float,
+            1.0,
+            "wall seconds between every topic having its subscriber and the first sample",
+        ),
+        ("--hold", non_negative_float, 1.0, "wall seconds to stay up after the last sample"),
+    ):
+        parser.add_argument(flag, type=kind, default=default, help=text)
     parser.add_argument(
         "--wait-fast-topics",
         action="store_true",
         help="also wait for subscribers of " + " and ".join(OPTIONAL_TOPICS),
-    )
-    parser.add_argument(
-        "--match-delay",
-        type=non_negative_float,
-        default=1.0,
-        help="wall seconds between every topic having its subscriber and the first sample",
-    )
-    parser.add_argument(
-        "--hold",
-        type=non_negative_float,
-        default=1.0,
-        help="wall seconds to stay up after the last sample",
     )
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])

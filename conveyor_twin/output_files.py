@@ -3,11 +3,14 @@
 A file a command made itself carries its mark (the report's "Generated ... by `conveyor-twin
 report", the calibrated file's header), so running the command again regenerates it; anything
 else at the path is refused with one line unless the user passes the command's overwrite option.
+An output the process cannot write is refused by the same checks, before the work that would
+fill it (a sweep's points, a scenario's run) rather than when its results are saved.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
@@ -16,7 +19,8 @@ from conveyor_twin.errors import ConfigError
 _MARK_SEARCH_BYTES = 4096
 
 
-def _made_by(path: Path, mark: str) -> bool:
+def made_by(path: str | Path, mark: str) -> bool:
+    """Whether the file ``path`` carries ``mark`` near its top (was made by the command)."""
     try:
         with open(path, "rb") as f:
             return mark.encode() in f.read(_MARK_SEARCH_BYTES)
@@ -31,9 +35,9 @@ def check_replaceable(
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"'{path}' is a directory; give a file path")
-    if path.exists() and not overwrite and (mark is None or not _made_by(path, mark)):
+    if path.exists() and not overwrite and (mark is None or not made_by(path, mark)):
         raise ConfigError(f"'{path}' exists; {how} to replace it")
-    return path
+    return check_writable(path)
 
 
 def claim_new(path: str | Path, overwrite: bool, how: str) -> Path:
@@ -62,4 +66,34 @@ def check_output_dir(path: str | Path, overwrite: bool, how: str, own_file: str)
             f"'{path}' holds files but no {own_file} (not an output directory of this "
             f"command); {how} to write into it"
         )
+    return check_writable(path, directory=True)
+
+
+def check_writable(path: str | Path, directory: bool = False) -> Path:
+    """``path`` if this process can create or replace it (a file, or a ``directory`` to write
+    into), else ConfigError ``cannot write '<path>': <reason>``. Nothing is left behind: the
+    nearest directory that exists is tried with a temporary file, since permission bits say
+    nothing for root, and a read-only or virtual file system (/proc) only answers an attempt."""
+    path = Path(path)
+    if not directory and _exists(path):
+        if not os.access(path, os.W_OK):
+            raise ConfigError(f"cannot write '{path}': Permission denied")
+        return path
+    # the missing directories are made by the writer, in the nearest one that exists
+    tried = (path if directory else path.parent, *path.parents)
+    existing = next((p for p in tried if _exists(p)), Path(path.anchor or "."))
+    if not existing.is_dir():
+        raise ConfigError(f"cannot write '{path}': '{existing}' is not a directory")
+    try:
+        tempfile.TemporaryFile(dir=existing).close()
+    except OSError as exc:
+        where = "" if existing == path else f" (creating a file in '{existing}')"
+        raise ConfigError(f"cannot write '{path}': {exc.strerror or exc}{where}") from None
     return path
+
+
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:  # a directory on the way that may not be searched: the attempt will tell
+        return False

@@ -61,15 +61,14 @@ def add_parser(sub) -> None:
 
 def _read_points(path):
     import csv
+    import io
 
     from conveyor_twin.errors import ConfigError
+    from conveyor_twin.params.files import read_text
     from conveyor_twin.sweep.calibration import AmplitudeTarget
 
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as exc:
-        raise ConfigError(f"cannot read points file {path!r}: {exc.strerror or exc}") from None
+    text = read_text(path, f"cannot read points file {path!r}")
+    rows = list(csv.DictReader(io.StringIO(text, newline="")))
     try:
         return [
             AmplitudeTarget(

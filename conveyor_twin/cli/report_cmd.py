@@ -10,9 +10,12 @@ def add_parser(sub) -> None:
         help="write the validation report (Markdown + figures) from sweep directories",
         description="Reads the stored points of one or more `conveyor-twin sweep` directories "
         "(e.g. one at 40 N and one at 80 N, and optionally sweeps of a calibrated "
-        "parameters file), redraws the figures into the report's figure directory and "
-        "writes the claims of SPEC §3 beside the twin's numbers, the linear modal "
-        "analysis and the calibration options.",
+        "parameters file) and writes the claims of SPEC §3 beside the twin's numbers, the "
+        "linear modal analysis and the calibration options. Beside the report it writes the "
+        "redrawn figures (figures/, or --figures DIR) and a compact copy of each sweep "
+        "(data/<sweep>/) to regenerate it from; an existing one of those files is replaced only "
+        "if the report already at --out was made by report and refers to it, or with "
+        "--overwrite.",
     )
     p.add_argument(
         "--sweep",
@@ -29,7 +32,10 @@ def add_parser(sub) -> None:
         "refused)",
     )
     p.add_argument(
-        "--overwrite", action="store_true", help="replace an existing --out file whatever made it"
+        "--overwrite",
+        action="store_true",
+        help="replace an existing --out file, and the figures and data files in the way, "
+        "whatever made them",
     )
     p.add_argument(
         "--figures", metavar="DIR", help="where the PNGs go (default: figures/ beside the report)"
@@ -43,17 +49,21 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from conveyor_twin.output_files import check_replaceable
     from conveyor_twin.sweep.report import generate
 
-    check_replaceable(
-        args.out, args.overwrite, "pass --overwrite", mark="by `conveyor-twin report"
-    )
     parts = ["conveyor-twin report"] + [f"--sweep {d}" for d in args.sweep] + [f"--out {args.out}"]
     if args.figures:
         parts.append(f"--figures {args.figures}")
     if args.calibrated:
         parts.append(f"--calibrated {args.calibrated}")
-    path = generate(args.sweep, args.out, args.figures, args.calibrated, " ".join(parts))
+    path = generate(
+        args.sweep,
+        args.out,
+        args.figures,
+        args.calibrated,
+        " ".join(parts),
+        overwrite=args.overwrite,
+        how="pass --overwrite",
+    )
     print(f"report: wrote {path}")
     return 0

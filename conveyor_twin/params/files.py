@@ -68,16 +68,30 @@ def _flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def read_yaml(path: Path, unreadable: str, invalid: str) -> Any:
-    """The YAML document in ``path``. ConfigError, one line: ``unreadable: <reason>`` when the
-    file cannot be read, ``invalid[ at line N]`` when it is not YAML (the files of the twin:
-    parameters, scenarios)."""
-    import yaml
-
+def read_text(path: str | Path, unreadable: str) -> str:
+    """The text of a file the user gave. ConfigError, one line, ``unreadable: <reason>`` when it
+    cannot be read or is not UTF-8 (the parameters, scenario and points files are UTF-8 whatever
+    the locale, so that a file reads the same on every machine)."""
     try:
-        text = path.read_text()
+        data = Path(path).read_bytes()
     except OSError as exc:
         raise ConfigError(f"{unreadable}: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ConfigError(
+            f"{unreadable}: not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line})"
+        ) from None
+
+
+def read_yaml(path: Path, unreadable: str, invalid: str) -> Any:
+    """The YAML document in ``path``. ConfigError, one line: ``unreadable: <reason>`` when the
+    file cannot be read (:func:`read_text`), ``invalid[ at line N]`` when it is not YAML (the
+    files of the twin: parameters, scenarios)."""
+    import yaml
+
+    text = read_text(path, unreadable)
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:

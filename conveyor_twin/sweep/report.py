@@ -6,22 +6,32 @@ this module puts the report together: the claims, the tables of the analysis (re
 report_calibration.py), the figures and the commands that regenerate it. The figures are redrawn
 from the records into the report's figure directory, so the report and its figures always come
 from one set of data.
+
+Besides the report it writes the figures (``figures/`` beside it) and a compact copy of each
+sweep (``data/<sweep>/``). An existing one of those files is replaced only when the report at the
+same path was made by report and refers to it (a regeneration) or when told to: the figures are
+drawn into a temporary directory first, so every file the report writes is known, and checked,
+before any is written.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import os
+import re
+import shutil
+import tempfile
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.output_files import check_replaceable, check_writable, made_by
 from conveyor_twin.params.sim import SIM_PARAMS
 from conveyor_twin.params.spec import load_node_params
 from conveyor_twin.sweep import summary as S
 from conveyor_twin.sweep.claim import coarse
 from conveyor_twin.sweep.claims import claims
 from conveyor_twin.sweep.markdown import md_table, shown_command, shown_path
-from conveyor_twin.sweep.outputs import draw_figures, keep_compact
+from conveyor_twin.sweep.outputs import SUMMARY_FILE, draw_figures, keep_compact
 from conveyor_twin.sweep.parameter_sets import load_sweeps
 from conveyor_twin.sweep.report_calibration import calibration_section
 from conveyor_twin.sweep.report_tables import (
@@ -31,6 +41,10 @@ from conveyor_twin.sweep.report_tables import (
     sweep_table,
     unsettled_points,
 )
+from conveyor_twin.sweep.store import POINTS_FILE
+
+#: what the report's "Generated ... by `conveyor-twin report ...`" line marks it with
+REPORT_MARK = "by `conveyor-twin report"
 
 #: the sweeps behind a complete report (hours of CPU on 2 cores; minutes on a cluster with --dask)
 FULL_RUN = (
@@ -62,19 +76,48 @@ def _figure_block(figs, out_dir: Path, names) -> list[str]:
     return lines
 
 
-def keep_data(sets, data_dir: Path) -> list[Path]:
-    """Compact copies of the sweeps in ``data_dir`` (one directory each, by the sweep's name), so
-    that the report regenerates from the repository; a sweep read from there stays as it is."""
-    kept = []
+def data_copies(sets, data_dir: Path) -> list[tuple[Path, Path]]:
+    """(sweep directory, its compact copy in ``data_dir``: one directory each, by the sweep's
+    name) of every sweep, so that the report regenerates from the repository; a sweep read from
+    there is its own copy."""
+    copies: list[tuple[Path, Path]] = []
     for ps in sets:
         for d in ps.directories:
             dest = data_dir / d.name
-            while dest in kept:
+            while dest in (c for _, c in copies):
                 dest = dest.with_name(dest.name + "_")
-            if dest.resolve() != d.resolve():
-                keep_compact(d, dest)
-            kept.append(dest)
-    return kept
+            copies.append((d, dest))
+    return copies
+
+
+def _copied_files(source: Path, dest: Path) -> list[Path]:
+    """The files :func:`keep_compact` writes into ``dest`` (none for a sweep that is its copy)."""
+    if dest.resolve() == source.resolve():
+        return []
+    ramps = [dest / r.name for r in sorted(source.glob("ramp_*.json"))]
+    return [dest / SUMMARY_FILE, dest / POINTS_FILE, *ramps]
+
+
+def _check_replaced(out: Path, figures, data, overwrite: bool, how: str) -> None:
+    """Refuse a figure or data file of the user's in the way: one the report at ``out`` (if made
+    by report) neither links (a figure) nor names in its regenerate command (a data copy)."""
+    previous = ""
+    if out.is_file() and made_by(out, REPORT_MARK):
+        previous = out.read_text(errors="replace")
+
+    def previous_made(path: Path, data_copy: bool) -> bool:
+        if data_copy:  # shown relative to the working directory of its day, or as its tail
+            tail = re.escape(f"{path.parent.parent.name}/{path.parent.name}")
+            return re.search(rf"--sweep (\S*/)?{tail}(\s|$)", previous) is not None
+        return f"]({_rel(path, out.parent)})" in previous
+
+    for path, data_copy in [*((f, False) for f in figures), *((f, True) for f in data)]:
+        if path.is_dir():
+            raise ConfigError(f"'{path}' is a directory where the report writes a file")
+        if path.exists() and not overwrite and not previous_made(path, data_copy):
+            raise ConfigError(
+                f"'{path}' exists and was not written by a report at '{out}'; {how} to replace it"
+            )
 
 
 def generate(
@@ -84,16 +127,57 @@ def generate(
     calibrated_file: str | None = None,
     command: str = "",
     data_dir: str | Path | None = None,
+    overwrite: bool = False,
+    how: str = "pass --overwrite",
 ) -> Path:
     """Write the report ``out`` (figures into ``figures_dir``, default beside it), and keep the
-    sweeps' data in ``data_dir`` (default: ``data/`` beside it)."""
+    sweeps' data in ``data_dir`` (default: ``data/`` beside it). ConfigError before anything is
+    written if one of those files exists and is not the previous report's (unless
+    ``overwrite``; ``how`` says how to ask for it) or cannot be written."""
     out = Path(out)
     out_dir = out.parent
     fig_dir = Path(figures_dir) if figures_dir else out_dir / "figures"
+    data_root = Path(data_dir) if data_dir else out_dir / "data"
+    check_replaceable(out, overwrite, how, mark=REPORT_MARK)
+    check_writable(fig_dir, directory=True)
+    check_writable(data_root, directory=True)
     sets = load_sweeps(directories)
     if not sets:
         raise ConfigError("give at least one --sweep DIR")
-    kept = keep_data(sets, Path(data_dir) if data_dir else out_dir / "data")
+    copies = data_copies(sets, data_root)
+    for _, dest in copies:
+        check_writable(dest, directory=True)
+    with tempfile.TemporaryDirectory(prefix="conveyor-twin-report-") as staging:
+        drawn = {
+            ps.label: draw_figures(
+                list(ps.records.values()), ps.values, ps.analysis, ps.ramps, Path(staging), ps.tag
+            )
+            for ps in sets
+        }
+        figs_by_set = {label: [fig_dir / f.name for f in figs] for label, figs in drawn.items()}
+        kept = [dest for _, dest in copies]
+        text = _text(sets, out, figs_by_set, kept, calibrated_file, command)
+        _check_replaced(
+            out,
+            [f for figs in figs_by_set.values() for f in figs],
+            [f for source, dest in copies for f in _copied_files(source, dest)],
+            overwrite,
+            how,
+        )
+        for source, dest in copies:
+            if _copied_files(source, dest):
+                keep_compact(source, dest)
+        fig_dir.mkdir(parents=True, exist_ok=True)
+        for f in dict.fromkeys(f for figs in drawn.values() for f in figs):
+            shutil.move(f, fig_dir / f.name)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    return out
+
+
+def _text(sets, out: Path, figs_by_set, kept, calibrated_file, command) -> str:
+    """The report's Markdown (reads parameters files only; writes nothing)."""
+    out_dir = out.parent
     table1 = next((ps.values for ps in sets if ps.label == "Table 1"), None)
     if table1 is None:
         table1 = load_node_params(SIM_PARAMS, "sim_node")
@@ -133,11 +217,7 @@ def generate(
     L += ["## Sweeps", ""]
     L += sweep_table(sets)
     L += ["", "## Claims at a glance", ""]
-    figs_by_set = {}
     for ps in sets:
-        figs_by_set[ps.label] = draw_figures(
-            list(ps.records.values()), ps.values, ps.analysis, ps.ramps, fig_dir, ps.tag
-        )
         L += [f"### {ps.label}", ""]
         L += md_table(
             (
@@ -219,6 +299,4 @@ def generate(
         "```",
         "",
     ]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(L))
-    return out
+    return "\n".join(L)

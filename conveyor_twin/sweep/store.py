@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.params.files import read_text
 from conveyor_twin.physics.steady import ENGINEERING_FIELDS
 from conveyor_twin.physics.window import WINDOW_FIELDS
 
@@ -55,18 +56,20 @@ class PointStore:
             self._load()
 
     def _load(self) -> None:
-        with self.path.open() as f:
-            for line in f:
-                line = line.strip()
-                if not line:
-                    continue
-                try:
-                    rec = json.loads(line)
-                except json.JSONDecodeError:
-                    self.skipped_lines += 1  # cut short by an interruption
-                    continue
-                if isinstance(rec, dict) and "key" in rec:
-                    self.records[rec["key"]] = rec
+        # the store writes ASCII (json.dumps escapes the rest), so a line cut short by a kill
+        # still decodes: a file that is not UTF-8 is none of a sweep's
+        text = read_text(self.path, f"cannot read the stored points '{self.path}'")
+        for line in text.splitlines():
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                self.skipped_lines += 1  # cut short by an interruption
+                continue
+            if isinstance(rec, dict) and "key" in rec:
+                self.records[rec["key"]] = rec
 
     def check_fingerprint(self, fingerprint: str) -> None:
         other = {r.get("fingerprint") for r in self.records.values()} - {fingerprint}
