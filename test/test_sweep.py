@@ -328,3 +328,23 @@ def test_the_recorded_command_names_every_option_that_changes_the_result(tmp_pat
     capsys.readouterr()
     assert main(command.split()[1:] + ["-j", "1", "--no-figures", "--no-progress"]) == 0
     assert len(_rows(out)) == 1 and "0 computed now" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "point, reason",
+    [
+        (
+            ["--feed-mass", "1,60", "--omega-ss", "150"],
+            "--feed-mass: parameter 'feed_mass_kg' = 60.0 is above the maximum",
+        ),
+        (["--feed-mass", "1", "--omega-ss", "0.5,150"], "--omega-ss 0.5 is not allowed"),
+        (["--feed-mass", "1", "--omega-ss", "150,7000"], "allowed: up to 6283.19 rad/s"),
+    ],
+)
+def test_a_grid_point_the_model_refuses_stops_the_sweep_before_any_point(
+    tmp_path, capsys, point, reason
+):
+    # the 1 kg point was computed and stored before the 60 kg one was refused
+    assert main(_sweep(tmp_path / "s", *FAST, point=point)) == 2
+    assert reason in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()

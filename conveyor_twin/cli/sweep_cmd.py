@@ -92,6 +92,23 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _check_grid(masses: list[float], speeds: list[float], values: dict) -> None:
+    """The grid's ends judged as every point would judge them, before a worker starts or a
+    point is stored: a mass out of the model's range, a speed too slow or too fast for the
+    machine step."""
+    from conveyor_twin.errors import ConfigError
+    from conveyor_twin.params.sim import SIM_PARAMS
+    from conveyor_twin.params.spec import validate_value
+    from conveyor_twin.physics.supply_limits import check_start_speed
+
+    feed = next(s for s in SIM_PARAMS if s.name == "feed_mass_kg")
+    for m in (masses[0], masses[-1]):
+        validate_value(feed, m, where="--feed-mass: ")
+    if speeds[0] < 1.0:  # physics.steady.run_steady's floor
+        raise ConfigError(f"--omega-ss {speeds[0]:g} is not allowed; allowed: >= 1 rad/s")
+    check_start_speed(speeds[-1], values["time_step_s"])
+
+
 def run(args) -> int:
     from conveyor_twin.output_files import check_output_dir
     from conveyor_twin.sweep.backends import DaskBackend, ProcessBackend
@@ -100,6 +117,7 @@ def run(args) -> int:
     masses = parse_masses(args.feed_mass)
     speeds = parse_speeds(args.omega_ss)
     values = sim_values(args)
+    _check_grid(masses, speeds, values)
     excitation = int(values["excitation_n"])
     # store.POINTS_FILE, named here because the store imports the physics
     points_file = "points.jsonl"
