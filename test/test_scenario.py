@@ -201,3 +201,55 @@ def test_bands_hold_inside_and_refuse_missing_values():
     assert Band(minimum=1.0).holds(5.0) and not Band(maximum=1.0).holds(None)
     assert not Band(0.0, 1.0).holds(float("nan"))
     assert Band(equals=True).holds(True) and not Band(equals=True).holds(False)
+
+
+def _ramps(events: str, start: str = "{synchronous_speed_rad_s: 160.0, feed_mass_kg: 1.0}"):
+    doc = f"name: r\nduration_s: 5.0\nstart: {start}\nevents:\n{events}"
+    return parse_scenario(__import__("yaml").safe_load(doc), "r.yaml")
+
+
+@pytest.mark.parametrize(
+    "events, expected",
+    [
+        (
+            # it jumped to 2 kg at once
+            "  - {at_s: 0.5, feed_rate_kg_s: -1.0, until_kg: 2.0}",
+            "r.yaml: events[0]: feed_rate_kg_s -1 from 1 kg never reaches until_kg 2; allowed: "
+            "a rate > 0 to a larger mass, < 0 to a smaller one",
+        ),
+        (
+            # the first ramp has reached its 2 kg by then
+            "  - {at_s: 0.5, feed_rate_kg_s: 1.0, until_kg: 2.0}\n"
+            "  - {at_s: 2.0, feed_rate_kg_s: 1.0, until_kg: 1.5}",
+            "r.yaml: events[1]: feed_rate_kg_s 1 from 2 kg never reaches until_kg 1.5",
+        ),
+        (
+            "  - {at_s: 0.5, feed_mass_kg: 3.0}\n"
+            "  - {at_s: 1.0, feed_rate_kg_s: 0.5, until_kg: 3.0}",
+            "r.yaml: events[1]: feed_rate_kg_s 0.5 from 3 kg never reaches until_kg 3",
+        ),
+    ],
+)
+def test_a_feed_ramp_that_runs_away_from_its_mass_is_refused(events, expected):
+    with pytest.raises(ConfigError) as exc:
+        _ramps(events)
+    assert str(exc.value).startswith(expected)
+
+
+def test_a_feed_ramp_from_a_mass_the_file_cannot_know_is_left_to_the_run():
+    # cut short by the next ramp at 1 s (1.5 kg), or from the parameters file's mass
+    _ramps(
+        "  - {at_s: 0.5, feed_rate_kg_s: 1.0, until_kg: 2.0}\n"
+        "  - {at_s: 1.0, feed_rate_kg_s: -1.0, until_kg: 0.5}\n"
+        "  - {at_s: 3.0, feed_rate_kg_s: -1.0, until_kg: 0.6}"
+    )
+    _ramps("  - {at_s: 0.5, feed_rate_kg_s: -1.0, until_kg: 2.0}", start="{}")
+
+
+def test_a_run_does_not_jump_to_a_ramps_mass_that_lies_behind_it():
+    from conveyor_twin.runner.playback import Playback
+
+    # the file does not know the mass it starts from (the parameters file's, 1 kg)
+    sc = _ramps("  - {at_s: 0.1, feed_rate_kg_s: -1.0, until_kg: 2.0}", start="{}")
+    series = Playback(sc).run().series
+    assert set(series["feed_mass_kg"]) == {1.0}  # it was 2 kg from 0.1 s on

@@ -232,6 +232,9 @@ class ScenarioPlayer:
 
     def _ramp_feed(self) -> None:
         rate, until, since = self._ramp
+        if (until - self._feed_kg) * rate <= 0.0:  # at or past its mass already: nothing to ramp
+            self._ramp = None
+            return
         if self.clock_s - since < FEED_RATE_PERIOD_S:
             return
         mass = self._feed_kg + rate * (self.clock_s - since)

@@ -152,6 +152,10 @@ class Playback:
         if not self._ramps:
             return
         rate, until = self._ramps[0]
+        if (until - self.runner.sim.feed_mass_kg) * rate <= 0.0:
+            # already at or past its mass (the scenario could not know the mass it started from)
+            self._ramps = []
+            return
         mass = self.runner.sim.feed_mass_kg + rate * chunk_s
         if (rate > 0 and mass >= until) or (rate < 0 and mass <= until):
             mass, self._ramps = until, []

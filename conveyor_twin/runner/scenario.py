@@ -384,6 +384,31 @@ def _event(w: _Where, value: Any, i: int, duration_s: float) -> Event:
     return Event(at_s, tuple(actions), until, i)
 
 
+def _check_feed_ramps(w: _Where, events: tuple[Event, ...], feed_kg: float | None) -> None:
+    """Refuse a ``feed_rate_kg_s`` that runs away from its ``until_kg``, wherever the feed mass
+    it starts from is known: the start's or the last set, or the end of a ramp that ran to its
+    end before the next change (a wait or a later change in the middle leaves it unknown)."""
+    ramp_end_s = None  # when the ramp in course reaches its until_kg
+    for e in events:
+        if ramp_end_s is not None and (e.wait is not None or e.at_s < ramp_end_s):
+            feed_kg = None  # a ramp cut short, or held by the wait: its mass depends on the run
+        names = dict(e.actions)
+        if "feed_mass_kg" in names:
+            feed_kg, ramp_end_s = names["feed_mass_kg"], None
+        if "feed_rate_kg_s" not in names:
+            continue
+        rate, until = names["feed_rate_kg_s"], e.until_kg
+        if feed_kg is not None and (until - feed_kg) * rate <= 0.0:
+            raise w.error(
+                f"events[{e.index}]",
+                f"feed_rate_kg_s {rate:g} from {feed_kg:g} kg never reaches until_kg {until:g}; "
+                "allowed: a rate > 0 to a larger mass, < 0 to a smaller one",
+            )
+        # from an unknown mass its end is unknown too, and with it what the next change finds
+        ramp_end_s = None if feed_kg is None else e.at_s + (until - feed_kg) / rate
+        feed_kg = None if feed_kg is None else until
+
+
 def _expectation(w: _Where, value: Any, i: int, phases: set[str], waits: set[str]) -> Expectation:
     entry = f"expect[{i}]"
     if not isinstance(value, dict) or ("phase" in value) == ("wait" in value):
@@ -444,6 +469,8 @@ def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
                 f"{b.at_s:g} is before events[{a.index}] at "
                 f"{a.at_s:g}; allowed: events in time order",
             )
+    feed_kg = start.feed_mass_kg or parameters.get("sim_node", {}).get("feed_mass_kg")
+    _check_feed_ramps(w, events, feed_kg)
     phases = []
     for i, ph in enumerate(doc.get("phases") or []):
         entry = f"phases[{i}]"
