@@ -253,3 +253,11 @@ def test_a_run_does_not_jump_to_a_ramps_mass_that_lies_behind_it():
     sc = _ramps("  - {at_s: 0.1, feed_rate_kg_s: -1.0, until_kg: 2.0}", start="{}")
     series = Playback(sc).run().series
     assert set(series["feed_mass_kg"]) == {1.0}  # it was 2 kg from 0.1 s on
+
+
+def test_a_key_given_twice_is_refused_naming_it_and_its_line(tmp_path):
+    # PyYAML keeps the last of the two: the scenario ran as 'y'
+    path = write(tmp_path, "name: x\nduration_s: 3.0\nname: y\n")
+    with pytest.raises(ConfigError) as exc:
+        load_scenario(path)
+    assert str(exc.value) == f"{path}: not valid YAML at line 3: key 'name' given twice"

@@ -16,6 +16,8 @@ no node it applies to declares.
 
 from __future__ import annotations
 
+import functools
+
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,19 +87,41 @@ def read_text(path: str | Path, unreadable: str) -> str:
         ) from None
 
 
+@functools.cache
+def _unique_key_loader():
+    """PyYAML's safe loader, refusing a key given twice in one mapping (it keeps the last, so a
+    second ``name:`` or ``feed_mass_kg:`` would silently win)."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        problem=f"key {key!r} given twice", problem_mark=key_node.start_mark
+                    )
+                seen.add(key)
+            return super().construct_mapping(node, deep)
+
+    return UniqueKeyLoader
+
+
 def read_yaml(path: Path, unreadable: str, invalid: str) -> Any:
     """The YAML document in ``path``. ConfigError, one line: ``unreadable: <reason>`` when the
-    file cannot be read (:func:`read_text`), ``invalid[ at line N]`` when it is not YAML (the
-    files of the twin: parameters, scenarios)."""
+    file cannot be read (:func:`read_text`), ``invalid[ at line N][: key 'k' given twice]`` when
+    it is not YAML or gives a key twice (the files of the twin: parameters, scenarios)."""
     import yaml
 
     text = read_text(path, unreadable)
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_unique_key_loader())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"{invalid}{at}") from None
+        twice = getattr(exc, "problem", "") or ""
+        raise ConfigError(f"{invalid}{at}" + (f": {twice}" if "twice" in twice else "")) from None
 
 
 def read_sections(path: str | Path) -> list[Section]:
