@@ -27,9 +27,14 @@ _ROS_TYPES = {
 
 
 def _from_ros(spec: ParamSpec, value: Any) -> Any:
-    """rclpy hands an empty YAML list over untyped (None) and arrays as array('d')."""
+    """rclpy hands an empty YAML list over untyped (None) and arrays as array('d'). Any other
+    value is passed on as it came, for the validator to refuse by its type (a string array set
+    with `ros2 param set`, say)."""
     if spec.kind is list:
-        return [] if value is None else [float(v) for v in value]
+        if value is None:
+            return []
+        if isinstance(value, (list, tuple)) or hasattr(value, "typecode"):
+            return list(value)
     return value
 
 
