@@ -120,7 +120,9 @@ def test_a_file_gives_each_node_what_rclpy_gives_it(tmp_path, namespace):
         ),
         (
             "/**/drive_node:\n  ros__parameters:\n    max_frequency: 10.0\n",
-            "p.yaml: unknown parameter 'max_frequency' in section '/**/drive_node'; known: ",
+            # the one close name, not the node's whole list
+            "p.yaml: unknown parameter 'max_frequency' in section '/**/drive_node'; did you mean "
+            "'max_frequency_hz'?",
         ),
         (
             "/**:\n  ros__parameters:\n    no_such_parameter_kg: 1.0\n",

@@ -201,7 +201,8 @@ def test_parameters_list_get_set_and_describe_with_ranges_and_named_refusals(twi
     result = twins.client.set_parameter("/line_a/sim_node", "feed_mas_kg", 1.0)
     assert not result.successful
     assert result.reason.startswith(
-        "parameter 'feed_mas_kg' is not a parameter of /line_a/sim_node; known: "
+        "parameter 'feed_mas_kg' is not a parameter of /line_a/sim_node; did you mean "
+        "'feed_mass_kg'?"
     )
     # the other twin is untouched
     assert twins.client.get_parameters("/line_b/sim_node", ["feed_mass_kg"]) == {

@@ -15,7 +15,7 @@ from rclpy.node import Node
 
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.files import ROS_OWNED
-from conveyor_twin.params.spec import ParamSpec, validate_value
+from conveyor_twin.params.spec import ParamSpec, known_names, validate_value
 
 _ROS_TYPES = {
     float: ParameterType.PARAMETER_DOUBLE,
@@ -90,8 +90,8 @@ def refusal(node_fqn: str, by_name: Mapping[str, ParamSpec], params) -> str | No
             if p.name in ROS_OWNED:
                 continue
             return (
-                f"parameter '{p.name}' is not a parameter of {node_fqn}; known: "
-                f"{', '.join(sorted(by_name))}"
+                f"parameter '{p.name}' is not a parameter of {node_fqn}; "
+                f"{known_names(p.name, by_name)}"
             )
         if not spec.dynamic:
             return f"parameter '{p.name}' cannot change while the node runs (read-only)"

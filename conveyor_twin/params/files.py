@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.params.spec import known_names
 
 #: rclpy-owned parameters a parameters file may set for any node
 ROS_OWNED = ("use_sim_time",)
@@ -188,8 +189,8 @@ def check_names(
         unknown = sorted(set(section.parameters) - declared)
         if unknown:
             raise ConfigError(
-                f"{where}unknown parameter '{unknown[0]}' in section '{section.key}'; known: "
-                f"{', '.join(sorted(declared - set(ROS_OWNED)))}"
+                f"{where}unknown parameter '{unknown[0]}' in section '{section.key}'; "
+                f"{known_names(unknown[0], declared - set(ROS_OWNED))}"
             )
 
 

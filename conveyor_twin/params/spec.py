@@ -9,6 +9,7 @@ line or ``ros2 param set``.
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,6 +122,16 @@ def validate_value(spec: ParamSpec, value: Any, where: str = "") -> Any:
     return value
 
 
+def known_names(name: str, known: Iterable[str]) -> str:
+    """What an unknown parameter ``name`` is told: the known names it is a misspelling of, or all
+    of them (a node of the twin declares up to 40: the whole list buries a typo's answer)."""
+    known = sorted(known)
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.8)
+    if close:
+        return "did you mean " + " or ".join(f"'{c}'" for c in close) + "?"
+    return f"known: {', '.join(known)}"
+
+
 def validate(
     specs: Iterable[ParamSpec], values: Mapping[str, Any], where: str = ""
 ) -> dict[str, Any]:
@@ -130,7 +141,7 @@ def validate(
     unknown = sorted(set(values) - set(by_name))
     if unknown:
         raise ConfigError(
-            f"{where}unknown parameter '{unknown[0]}'; known: {', '.join(sorted(by_name))}"
+            f"{where}unknown parameter '{unknown[0]}'; {known_names(unknown[0], by_name)}"
         )
     out = {name: spec.default for name, spec in by_name.items()}
     for name, value in values.items():
