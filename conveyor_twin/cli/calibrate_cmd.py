@@ -59,31 +59,47 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+#: the columns of a --points CSV, in AmplitudeTarget's order
+POINT_COLUMNS = ("omega_rad_s", "amplitude_m", "feed_mass_kg", "excitation_n")
+
+
 def _read_points(path):
     import csv
     import io
+    import math
 
     from conveyor_twin.errors import ConfigError
     from conveyor_twin.params.files import read_text
     from conveyor_twin.sweep.calibration import AmplitudeTarget
 
     text = read_text(path, f"cannot read points file {path!r}")
-    rows = list(csv.DictReader(io.StringIO(text, newline="")))
-    try:
-        return [
-            AmplitudeTarget(
-                float(r["omega_rad_s"]),
-                float(r["amplitude_m"]),
-                float(r["feed_mass_kg"]),
-                int(float(r["excitation_n"])),
-            )
-            for r in rows
-        ]
-    except (KeyError, ValueError, TypeError):
+    # a byte-order mark, as spreadsheets write "CSV UTF-8", is no part of the first column name
+    reader = csv.DictReader(io.StringIO(text.removeprefix("\ufeff"), newline=""))
+    missing = [c for c in POINT_COLUMNS if c not in (reader.fieldnames or ())]
+    if missing:
         raise ConfigError(
-            f"{path}: needs columns omega_rad_s, amplitude_m, feed_mass_kg, excitation_n "
-            "with numbers"
-        ) from None
+            f"{path}: no column {', '.join(missing)}; needs a header row "
+            f"{','.join(POINT_COLUMNS)} and one row a measured point"
+        )
+    points = []
+    for row, r in enumerate(reader, start=2):  # the file's line: the header is line 1
+        numbers = []
+        for column in POINT_COLUMNS:
+            try:
+                v = float(r[column])
+            except (TypeError, ValueError):
+                v = math.nan
+            if not (math.isfinite(v) and v > 0.0):
+                raise ConfigError(
+                    f"{path}: line {row}: {column} {r[column]!r} is not allowed; allowed: a "
+                    "finite number > 0"
+                )
+            numbers.append(v)
+        omega, amplitude, mass, excitation = numbers
+        points.append(AmplitudeTarget(omega, amplitude, mass, int(excitation)))
+    if not points:
+        raise ConfigError(f"{path}: no points below the header row")
+    return points
 
 
 def run(args) -> int:
