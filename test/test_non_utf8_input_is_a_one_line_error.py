@@ -130,3 +130,22 @@ def test_a_calibrated_file_not_utf8_is_refused_before_the_report_writes_anything
     )
     _one_line(capsys, "report", f"cannot read parameters file '{calibrated}': {REASON}")
     assert not (tmp_path / "rep").exists()
+
+
+def test_a_summary_or_ramp_not_utf8_is_no_finished_sweep_or_ramp(sweep_dir, tmp_path, capsys):
+    foreign = tmp_path / "sw"
+    shutil.copytree(sweep_dir, foreign)
+    (foreign / "ramp_40N_1kg.json").write_bytes(b'{"label": "caf\xe9"}\n')
+    out = tmp_path / "rep" / "r.md"
+    # a ramp that does not read is left out, as one cut short is (it raised UnicodeDecodeError)
+    assert main(["report", "--sweep", str(foreign), "--out", str(out)]) == 0
+    assert not (tmp_path / "rep" / "data" / "sw" / "ramp_40N_1kg.json").exists()
+    capsys.readouterr()
+    (foreign / "summary.json").write_bytes(b'{"caf\xe9": 1}\n')
+    assert main(["report", "--sweep", str(foreign), "--out", str(tmp_path / "r2.md")]) == 2
+    _one_line(
+        capsys,
+        "report",
+        f"{foreign} is not a finished sweep directory (no readable summary.json); run "
+        "`conveyor-twin sweep --out DIR` first",
+    )

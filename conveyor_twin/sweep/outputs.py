@@ -214,19 +214,25 @@ def keep_compact(directory: Path, dest: Path) -> None:
         for r in PointStore(directory).sorted_records()
     ]
     (dest / POINTS_FILE).write_text("".join(json.dumps(r) + "\n" for r in records))
-    for p in sorted(directory.glob("ramp_*.json")):
-        ramp = {k: v for k, v in json.loads(p.read_text()).items() if k != "trace"}
+    for p, doc in _readable_ramps(directory):
+        ramp = {k: v for k, v in doc.items() if k != "trace"}
         (dest / p.name).write_text(json.dumps(ramp) + "\n")
 
 
-def load_ramps(directory: Path) -> list[dict]:
+def _readable_ramps(directory: Path) -> list[tuple[Path, dict]]:
+    """The ramp files of ``directory`` that read as JSON (one cut short or not UTF-8 is none of a
+    finished ramp's: the ramp is run again by a resumed sweep)."""
     out = []
     for p in sorted(directory.glob("ramp_*.json")):
         try:
-            out.append(json.loads(p.read_text()))
-        except (OSError, json.JSONDecodeError):
+            out.append((p, json.loads(p.read_bytes().decode("utf-8"))))
+        except (OSError, ValueError):  # JSONDecodeError and UnicodeDecodeError are ValueErrors
             continue
     return out
+
+
+def load_ramps(directory: Path) -> list[dict]:
+    return [doc for _, doc in _readable_ramps(directory)]
 
 
 def write_outputs(

@@ -36,8 +36,8 @@ def load_sweeps(directories) -> list[ParameterSet]:
     for d in directories:
         d = Path(d)
         try:
-            doc = json.loads((d / SUMMARY_FILE).read_text())
-        except (OSError, json.JSONDecodeError):
+            doc = json.loads((d / SUMMARY_FILE).read_bytes().decode("utf-8"))
+        except (OSError, ValueError):  # not JSON, or not UTF-8
             raise ConfigError(
                 f"{d} is not a finished sweep directory (no readable "
                 f"{SUMMARY_FILE}); "
