@@ -6,7 +6,7 @@ sim_node (presynchronised), drive_node and analysis_node instead, the drive set 
 the ``conveyor-twin`` clients. Everything binds to loopback and runs in a random ROS domain
 limited to localhost.
 
-    python benchmarks/viz_screenshot.py --out docs/rerun_screenshot.png
+    python benchmarks/viz_screenshot.py --out docs/rerun_screenshot.png --overwrite
 
 Needs Debian's ``chromium`` (apt-get install chromium). Chromium is driven over the DevTools
 protocol on a pipe (``--remote-debugging-pipe``), so no extra Python package and no debugging port.
@@ -39,6 +39,8 @@ from conveyor_twin.cli.common import (  # noqa: E402
     positive_float,
     positive_int,
 )
+from conveyor_twin.errors import ConfigError  # noqa: E402
+from conveyor_twin.output_files import check_replaceable  # noqa: E402
 
 CHROMIUM_FLAGS = [
     "--headless",
@@ -192,6 +194,7 @@ def _size(text: str) -> tuple[int, int]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n", 1)[0])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing --out PNG")
     parser.add_argument(
         "--sim", action="store_true", help="the real sim_node, drive_node and analysis_node"
     )
@@ -218,6 +221,10 @@ def main(argv=None) -> int:
     parser.add_argument("--save", type=Path, help="also save the recording to this .rrd")
     args = parser.parse_args(argv)
     width, height = args.size
+    try:  # before a minute of twin and browser, not after
+        check_replaceable(args.out, args.overwrite, "pass --overwrite")
+    except ConfigError as exc:
+        parser.error(str(exc))
 
     env = dict(
         os.environ,

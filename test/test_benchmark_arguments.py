@@ -42,6 +42,12 @@ def _run(script, *args):
         ("wakeup_cost.py", ["--count", "0"], "argument --count: '0' must be >= 1"),
         ("viz_screenshot.py", ["--size", "10"], "argument --size: '10' is not allowed; allowed"),
         ("viz_screenshot.py", ["--omega", "nan"], "argument --omega: 'nan' is not finite"),
+        (
+            # it replaced the README's screenshot unasked
+            "viz_screenshot.py",
+            [],
+            "docs/rerun_screenshot.png' exists; pass --overwrite to replace it",
+        ),
         ("soak.py", ["--minutes", "nan"], "argument --minutes: 'nan' is not finite"),
         (
             # a NaN tolerance passed every point
