@@ -2,6 +2,8 @@
 
 import os
 import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -90,3 +92,21 @@ def graph():
         rclpy.try_shutdown()
         os.environ.clear()
         os.environ.update(saved)
+
+
+@pytest.fixture(scope="session")
+def sweep_dir(tmp_path_factory):
+    """A finished sweep of one point (no settling, 0.1 s measured, no figures), for the tests of
+    the commands that read one; tests that change it work on a copy."""
+    d = tmp_path_factory.mktemp("sweep") / "sw"
+    point = ["--feed-mass", "1", "--omega-ss", "160", "--settle", "0", "--measure", "0.1"]
+    run = subprocess.run(
+        [sys.executable, "-m", "conveyor_twin.cli.main", "sweep", *point, "--out", str(d)]
+        + ["--no-figures", "--no-progress"],
+        cwd=Path(__file__).resolve().parents[1],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    return d

@@ -2,8 +2,6 @@
 stderr naming the file and where it stops being text, exit status 2 (no UnicodeDecodeError)."""
 
 import shutil
-import subprocess
-import sys
 
 import pytest
 import yaml
@@ -11,9 +9,7 @@ import yaml
 from conveyor_twin.cli.main import main
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.params.files import read_text
-from processes import ROOT
 
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 
 #: Latin-1 'é' on the second line: a file saved in another encoding
 LATIN1 = b"sim_node:\n  caf\xe9: 1\n"
@@ -28,22 +24,6 @@ SCENARIO = {
 def _one_line(capsys, command: str, message: str) -> None:
     err = capsys.readouterr().err
     assert err == f"conveyor-twin {command}: error: {message}\n"
-
-
-@pytest.fixture(scope="module")
-def sweep_dir(tmp_path_factory):
-    """A finished sweep of one point (no figures), for the commands that read one."""
-    d = tmp_path_factory.mktemp("sweep") / "sw"
-    args = ["sweep", "--feed-mass", "1", "--omega-ss", "160", "--settle", "0", "--measure", "0.1"]
-    run = subprocess.run(
-        [*CLI, *args, "--out", str(d), "--no-figures", "--no-progress"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert run.returncode == 0, run.stderr
-    return d
 
 
 def test_the_shared_reader_names_the_byte_and_line_where_the_text_stops(tmp_path):

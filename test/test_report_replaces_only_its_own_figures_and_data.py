@@ -12,21 +12,6 @@ from conveyor_twin.cli.main import main
 from processes import ROOT
 
 CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
-POINT = ["--feed-mass", "1", "--omega-ss", "160", "--settle", "0", "--measure", "0.1"]
-
-
-@pytest.fixture(scope="module")
-def sweep_dir(tmp_path_factory):
-    d = tmp_path_factory.mktemp("sweep") / "sw"
-    run = subprocess.run(
-        [*CLI, "sweep", *POINT, "--out", str(d), "--no-figures", "--no-progress"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert run.returncode == 0, run.stderr
-    return d
 
 
 def _refused(capsys, message: str) -> None:

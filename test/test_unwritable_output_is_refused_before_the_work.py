@@ -3,8 +3,6 @@ command computes anything: a path under a regular file, and one on /proc (a test
 rely on permission bits)."""
 
 import os
-import subprocess
-import sys
 
 import pytest
 import yaml
@@ -12,29 +10,13 @@ import yaml
 from conveyor_twin.cli.main import main
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.output_files import check_writable
-from processes import ROOT
 
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 POINT = ["--feed-mass", "1", "--omega-ss", "160", "--settle", "0", "--measure", "0.1"]
 SCENARIO = {
     "name": "short",
     "start": {"synchronous_speed_rad_s": 160.0, "feed_mass_kg": 1.0},
     "duration_s": 1.0,
 }
-
-
-@pytest.fixture(scope="module")
-def sweep_dir(tmp_path_factory):
-    d = tmp_path_factory.mktemp("sweep") / "sw"
-    run = subprocess.run(
-        [*CLI, "sweep", *POINT, "--out", str(d), "--no-figures", "--no-progress"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert run.returncode == 0, run.stderr
-    return d
 
 
 #: the work of each command, which a refused output must not reach
