@@ -1,4 +1,5 @@
-"""Fewer feed sub-steps where every contact rests (``contact_steps_per_period``)."""
+"""Fewer feed sub-steps where every contact rests, more where a light feed's contacts need them
+(``contact_steps_per_period``)."""
 
 import math
 
@@ -9,6 +10,7 @@ from conveyor_twin.errors import ConfigError
 from conveyor_twin.physics import contact_resolution as cr
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Simulation, presynchronised
+from conveyor_twin.physics.steady import run_steady
 from conveyor_twin.physics.surface import surface_at
 from conveyor_twin.physics.window import Window
 from conveyor_twin.physics.workspace import REST_DELTA, REST_RATE, SURF_ETA, SURF_ETA_D
@@ -43,9 +45,33 @@ def test_a_resting_feed_keeps_the_proven_four_when_light_and_takes_fewer_when_he
     assert (sim.n_sub, sim.n_rest) == (4, expected)
 
 
-def test_resting_substeps_never_exceed_contact_substeps_and_zero_switches_them_off():
-    assert Simulation({"feed_mass_kg": 0.01, "contact_substeps": 4}).n_rest == 4
-    assert Simulation({"feed_mass_kg": 4.0, "contact_steps_per_period": 0.0}).n_rest == 4
+def test_resting_substeps_never_exceed_the_impacts_and_zero_switches_both_off():
+    light = Simulation({"feed_mass_kg": 0.01, "contact_substeps": 4})
+    assert light.n_rest == light.n_impact == 22
+    heavy = Simulation({"feed_mass_kg": 4.0, "contact_steps_per_period": 0.0})
+    assert heavy.n_rest == heavy.n_impact == 4
+    assert Simulation({"feed_mass_kg": 0.002, "contact_steps_per_period": 0.0}).n_impact == 4
+
+
+@pytest.mark.parametrize(
+    "feed_kg, expected", [(4.0, 4), (0.3, 4), (0.1, 7), (0.01, 22), (0.002, 48), (1e-4, 214)]
+)
+def test_a_feed_lighter_than_the_proven_one_takes_as_many_substeps_per_contact_period(
+    feed_kg, expected
+):
+    sim = Simulation({"feed_mass_kg": feed_kg})
+    assert sim.n_impact == expected
+    # the resolution 4 sub-steps give at 0.3 kg (30.8 a contact period), kept
+    assert cr.contact_period_s(sim.p) / (sim.dt / sim.n_impact) >= 30.0
+
+
+def test_a_light_hopping_feed_moves_forward_as_with_finer_substeps():
+    # with 4 sub-steps (2.8 a contact period) this feed ran backwards: -0.17 m/s against
+    # +0.14 m/s with 16 (chaotic: starts 1 nm apart differ by up to 17 %)
+    values = Simulation({"feed_mass_kg": 0.002}).values
+    point = run_steady(values, 162.0, settle_max_s=5.0, measure_s=1.0)
+    assert point["contact_substeps"] == 48
+    assert 0.1 < point["transport_velocity_m_s"] < 0.2
 
 
 def test_a_new_feed_mass_chooses_the_resting_substeps_again():

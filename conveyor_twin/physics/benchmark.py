@@ -28,12 +28,12 @@ def measure(
         "steps_per_second": rtf / sim.dt,
         "particle_substeps_per_second": rtf
         / sim.dt
-        * (sim.n_sub if sim.scheme == "multirate" else 1),
+        * (sim.n_impact if sim.scheme == "multirate" else 1),
         "repeats": len(factors),
         "duration_s": duration_s,
         "integrator": sim.scheme,
         "time_step_s": sim.dt,
-        "contact_substeps": sim.n_sub,
+        "contact_substeps": sim.n_impact,
         "resting_substeps": sim.n_rest,
         "feed_mass_kg": sim.feed_mass_kg,
         "omega_ss_rad_s": omega_ss,

@@ -1,5 +1,5 @@
-"""Fewer feed sub-steps where the feed rests (``contact_steps_per_period``): how many, and what
-counts as resting.
+"""Fewer feed sub-steps where the feed rests, more where a light feed's contacts need them
+(``contact_steps_per_period``): how many, and what counts as resting.
 
 The stiff part of the feed is its contacts. A particle of mass m_n on a contact spring k_s
 (eq. 7) swings with the period T_c = 2 pi sqrt(m_n / k_s); a resting contact only follows the
@@ -45,6 +45,17 @@ def substeps_for(dt: float, period_s: float, steps_per_period: float) -> int:
     ``period_s`` (at least 1)."""
     # the relative 1e-12 keeps a ratio that is whole up to rounding from taking one more
     return max(1, math.ceil(dt * steps_per_period / period_s * (1.0 - 1e-12)))
+
+
+def impact_substeps(p, dt: float, n_sub: int, steps_per_period: float) -> int:
+    """The sub-steps of a machine step with a contact that does not rest: ``n_sub``, or more
+    where a light feed's contact period would hold fewer than ``steps_per_period`` of them
+    (``n_sub`` with 0 per period). The resolution the convergence study proved at 0.3 kg holds so
+    for any feed: with 4 sub-steps a 0.002 kg feed at 162 rad/s took 2.8 per period and ran
+    backwards (-0.17 m/s against +0.14 m/s with 16)."""
+    if steps_per_period == 0.0:
+        return n_sub
+    return max(n_sub, substeps_for(dt, contact_period_s(p), steps_per_period))
 
 
 def resting_substeps(p, dt: float, n_sub: int, steps_per_period: float) -> int:

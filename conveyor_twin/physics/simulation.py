@@ -184,14 +184,25 @@ class Simulation:
         return self.p[L.P_M_N] * L.N_PARTICLES
 
     @property
+    def n_impact(self) -> int:
+        """The feed's sub-steps in a machine step with a contact that does not rest:
+        ``contact_substeps``, more for a feed too light for them (contact_resolution.py); from the
+        feed mass, so chosen anew when it changes. ``n_sub`` for the monolithic scheme, which has
+        no steps of its own for the feed."""
+        if self.scheme != "multirate":
+            return self.n_sub
+        return contact_resolution.impact_substeps(
+            self.p, self.dt, self.n_sub, self.values["contact_steps_per_period"]
+        )
+
+    @property
     def n_rest(self) -> int:
         """The feed's sub-steps in a machine step where every contact rests (at most
-        ``n_sub``; contact_resolution.py): from the feed mass, so chosen anew when it changes.
-        ``n_sub`` for the monolithic scheme, which has no steps of its own for the feed."""
+        :attr:`n_impact`; contact_resolution.py), chosen anew as it is."""
         if self.scheme != "multirate":
             return self.n_sub
         return contact_resolution.resting_substeps(
-            self.p, self.dt, self.n_sub, self.values["contact_steps_per_period"]
+            self.p, self.dt, self.n_impact, self.values["contact_steps_per_period"]
         )
 
     @property
@@ -307,7 +318,7 @@ class Simulation:
                 self.p,
                 n_steps,
                 self.dt,
-                self.n_sub,
+                self.n_impact,
                 self.n_rest,
                 contact_resolution.rest_limits(self.p),
                 self.exact_flight,

@@ -256,7 +256,7 @@ def steady_point(
         measure_s=w.duration_s,
         integrator=sim.scheme,
         time_step_s=sim.dt,
-        contact_substeps=sim.n_sub,
+        contact_substeps=sim.n_impact,
         **{k: figures[k] for k in ENGINEERING_FIELDS},
     )
 

@@ -393,7 +393,7 @@ class Playback:
         settings = {
             "integrator": s.scheme,
             "time_step_s": s.dt,
-            "contact_substeps": s.n_sub,
+            "contact_substeps": s.n_impact,
             "chunk_s": chunk_s,
             "series_rate_hz": self.series_rate_hz,
             "target_real_time_factor": runner.pacer.real_time_factor,

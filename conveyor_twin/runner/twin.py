@@ -443,6 +443,7 @@ class TwinRunner:
             ("last_good_time_s", "" if self.diverged_at is None else f"{self.diverged_at:.6f}"),
             ("feed_mass_kg", f"{sim.feed_mass_kg:.6g}"),
             ("excitation_n", str(sim.values["excitation_n"])),
+            ("contact_substeps", str(sim.n_impact)),
             ("resting_substeps", str(sim.n_rest)),
             ("synchronous_speed_rad_s", f"{sim.omega_ss:.6g}"),
             ("breakdown_speed_rad_s", f"{sim.p[L.P_OMEGA_UT]:.6g}"),
