@@ -135,10 +135,10 @@ class Probe(GraphNode):
 
 
 @contextmanager
-def started_sim(graph, log_dir, streams=()):
-    """sim_node presynchronised at SPEED with FEED_KG (diagnostics every 0.5 s) and a Probe on it
-    recording ``streams``, once its first /clock has arrived; at the end the node must exit 0
-    without a traceback."""
+def started_sim(graph, log_dir, streams=(), params=()):
+    """sim_node presynchronised at SPEED with FEED_KG (diagnostics every 0.5 s, and ``params``,
+    each NAME:=VALUE) and a Probe on it recording ``streams``, once its first /clock has arrived;
+    at the end the node must exit 0 without a traceback."""
     with node_process(
         "sim_node",
         log_dir,
@@ -146,6 +146,7 @@ def started_sim(graph, log_dir, streams=()):
         f"initial_synchronous_speed_rad_s:={SPEED}",
         f"feed_mass_kg:={FEED_KG}",
         "diagnostics_period_s:=0.5",
+        *params,
     ) as proc:
         probe = Probe()
         try:

@@ -15,7 +15,11 @@ from sim_probe import CHUNK_S, FEED_KG, started_sim
 
 @pytest.fixture(scope="module")
 def sim(graph, tmp_path_factory):
-    with started_sim(graph, tmp_path_factory.mktemp("sim")) as probe:
+    log_dir = tmp_path_factory.mktemp("sim")
+    # the feed's sub-steps fixed at 4 (the default gives a 0.1 g feed 214 and it stays finite),
+    # so that the divergence test can make the node diverge
+    with started_sim(graph, log_dir, params=["contact_steps_per_period:=0.0"]) as probe:
+        probe.log = log_dir / "sim_node.log"
         yield probe
 
 
@@ -140,8 +144,8 @@ def test_pause_step_and_resume(sim):
 
 @pytest.mark.usefixtures("running")
 def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
-    # 0.1 g of feed is allowed but far too light for the contact at the default numerics: the
-    # particles' contact frequency is beyond the stability of the RK4 sub-steps.
+    # 0.1 g of feed is allowed but far too light for 4 sub-steps (this node's fixed numerics):
+    # the particles' contact frequency is beyond the stability of the RK4 sub-steps.
     subscribed_at = sim.sim_time()
     sim.record_streams(["displacement"])
     sim.spin_until(
@@ -161,6 +165,9 @@ def test_divergence_stops_integration_with_an_error_and_reset_recovers(sim):
     assert "diverged" in message and values["state"] == "diverged"
     last_good = float(values["last_good_time_s"])
     assert last_good > 0
+    # and once in the node's log, as an error that names the state it diverged from
+    logged = [line for line in sim.log.read_text().splitlines() if "diverged after" in line]
+    assert len(logged) == 1 and "[ERROR]" in logged[0] and "feed 0.0001 kg" in logged[0], logged
     sim.spin_for(0.5)
     stopped_at = sim.sim_time()
     sim.spin_for(0.5)

@@ -58,6 +58,7 @@ class SimNode(Node):
         runner.on_record = self._publish
         runner.on_warning = lambda text: self.get_logger().warning(text, throttle_duration_sec=5.0)
         runner.on_info = self.get_logger().info
+        runner.on_error = self.get_logger().error
         runner.on_supply_change = self._log_supply
         runner.on_drive_wait = self._flush
         self._diagnostics_period_s = values["diagnostics_period_s"]

@@ -72,7 +72,8 @@ class TwinRunner:
     :meth:`set_supply`). ``analysis``: the camera pipeline, fed with the displacement and particle
     samples of every chunk (None: none). ``on_record(record)`` is called with every integrated
     chunk by :meth:`work` and :meth:`step`; ``on_warning(text)`` with every refused supply;
-    ``on_info(text)`` with what the worker is doing before its first chunk.
+    ``on_info(text)`` with what the worker is doing before its first chunk; ``on_error(text)``
+    once when the simulation diverges.
     """
 
     def __init__(
@@ -92,6 +93,7 @@ class TwinRunner:
         self.on_record: Callable[[Record], None] = lambda record: None
         self.on_warning: Callable[[str], None] = lambda text: None
         self.on_info: Callable[[str], None] = lambda text: None
+        self.on_error: Callable[[str], None] = lambda text: None
         #: called with what powers the motors whenever that changes (the supply watchdog's verdict)
         self.on_supply_change: Callable[[SupplyState, float], None] = lambda state, timeout_s: None
         #: called before the worker waits for the drive (runner/drive_lead.py): what it holds
@@ -275,6 +277,11 @@ class TwinRunner:
         except DivergenceError as exc:
             self.integrated_s += sim.time_s - t0
             self.diverged_at = exc.last_good_time_s
+            self.on_error(
+                f"{self._diverged_message()} (feed {sim.feed_mass_kg:g} kg, excitation "
+                f"{sim.values['excitation_n']} N, synchronous speed {sim.omega_ss:g} rad/s); "
+                "integration stopped, the last good state kept"
+            )
             return None
         self.integrated_s += sim.time_s - t0
         if self.drive is not None:
