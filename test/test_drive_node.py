@@ -7,6 +7,7 @@ checks do not depend on how fast this machine runs.
 
 import math
 import os
+import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -241,3 +242,22 @@ def test_drive_with_sim_time_ramps_in_simulation_time(tmp_path):
         probe.close()
         text = stop_drive(proc, log, tmp_path)
     assert "Traceback" not in text, text
+
+
+def test_a_flood_of_refused_setpoints_is_a_few_warn_lines_and_a_count(drive):
+    # 1000 refusals in 1.2 s were 1000 WARN lines (the Modbus path had its burst limit already)
+    flood = drive.node.create_publisher(Float64, "drive/frequency_setpoint", latched(100))
+    for _ in range(60):
+        flood.publish(Float64(data=math.nan))
+    drive.spin_until(
+        lambda: sum("nan" in w for w in drive.warnings) >= 5, what="the first refusals"
+    )
+    drive.spin_for(0.3)
+    assert sum("nan" in w for w in drive.warnings) == 5  # log_throttle.BURST in its 1 s window
+    time.sleep(1.0)  # the window ends: the next refusal carries the count of those left out
+    drive.publish_setpoint(-7.0)
+    drive.spin_until(
+        lambda: any("-7.0" in w for w in drive.warnings), what="the refusal after the window"
+    )
+    (counted,) = [w for w in drive.warnings if "-7.0" in w]
+    assert "more not logged: more than 5 in 1 s" in counted, counted

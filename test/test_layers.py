@@ -15,9 +15,10 @@ ALLOWED = {
     "lifetime": set(),
     "process_exit": set(),
     "output_files": {"errors"},
+    "log_throttle": set(),
     "params": {"errors"},
     "physics": {"errors", "params"},
-    "drive": {"errors", "params"},
+    "drive": {"errors", "params", "log_throttle"},
     "analysis": {"errors", "params"},
     "sweep": {
         "errors",

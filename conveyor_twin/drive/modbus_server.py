@@ -7,8 +7,9 @@ lock: a write is checked and applied, or refused with exception 2 or 3, inside t
 The whole 0-65535 range of every table is handed to pymodbus as valid so that every request comes
 here and is refused with a reason this module can log; the map alone decides what exists.
 
-Every refused request is one WARN line; a client that floods gets at most ``_LOG_BURST`` lines per
-``_LOG_WINDOW_S`` and then a count of those left out (input register 26 counts them all).
+Every refused request is one WARN line; a client that floods gets at most
+``log_throttle.BURST`` lines per ``log_throttle.WINDOW_S`` and then a count of those left out
+(input register 26 counts them all).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from conveyor_twin.drive.modbus_registers import DriveRegisters
 from conveyor_twin.drive.modbus_watchdog import CommunicationWatchdog
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.log_throttle import ThrottledWarnings
 
 _TABLES = {
     1: Table.COILS,
@@ -45,8 +47,6 @@ _TABLES = {
 }
 _START_TIMEOUT_S = 10.0
 _STOP_TIMEOUT_S = 5.0
-_LOG_BURST = 5
-_LOG_WINDOW_S = 1.0
 #: how often the watchdog looks (wall clock); a timeout acts at most this late
 _WATCHDOG_PERIOD_S = 0.05
 
@@ -61,37 +61,10 @@ class Logger(Protocol):
     def error(self, message: str) -> Any: ...
 
 
-class _ThrottledWarnings:
-    """WARN lines with a burst limit, so a flooding client cannot flood the log."""
-
-    def __init__(self, logger: Logger, clock=time.monotonic):
-        self._logger = logger
-        self._clock = clock
-        self._window_start = -float("inf")
-        self._in_window = 0
-        self._left_out = 0
-
-    def warning(self, message: str) -> None:
-        now = self._clock()
-        if now - self._window_start >= _LOG_WINDOW_S:
-            self._window_start, self._in_window = now, 0
-        if self._in_window >= _LOG_BURST:
-            self._left_out += 1
-            return
-        self._in_window += 1
-        if self._left_out:
-            message += (
-                f" ({self._left_out} more not logged: more than {_LOG_BURST} in "
-                f"{_LOG_WINDOW_S:g} s)"
-            )
-            self._left_out = 0
-        self._logger.warning(message)
-
-
 class _PymodbusToLogger(logging.Handler):
     """pymodbus' own warnings (a malformed frame, say) as one throttled line each."""
 
-    def __init__(self, warnings: _ThrottledWarnings):
+    def __init__(self, warnings: ThrottledWarnings):
         super().__init__(logging.WARNING)
         self._warnings = warnings
 
@@ -142,7 +115,7 @@ class ModbusDriveServer:
         self.host, self.port = host, port
         self._vfd = vfd
         self._logger = logger
-        self._warnings = _ThrottledWarnings(logger, clock)
+        self._warnings = ThrottledWarnings(logger, clock)
         self.registers = DriveRegisters(vfd, timeout_s, clock)
         self._watchdog = CommunicationWatchdog(
             vfd, self.registers, timeout_s, timeout_action, clock

@@ -30,6 +30,7 @@ from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.drive.setpoint import SetpointError
 from conveyor_twin.drive.vfd import DriveState, Vfd
 from conveyor_twin.drive.vfd_config import VfdConfig
+from conveyor_twin.log_throttle import ThrottledWarnings
 from conveyor_twin.nodes import interface as I
 from conveyor_twin.nodes.batched import BatchedInput
 from conveyor_twin.nodes import node_main
@@ -67,6 +68,8 @@ class DriveNode(TwinNode):
         self._pub_supply = self.create_publisher(JointState, I.MOTOR_SUPPLY, I.latched_qos())
         self._pub_diagnostics = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS, 10)
         self._seen_setpoints: collections.deque = collections.deque(maxlen=_SEEN_SETPOINTS)
+        # a publisher may send refused setpoints as fast as it likes: as Modbus requests, throttled
+        self._setpoint_warnings = ThrottledWarnings(self.get_logger())
         # A latched reader does not match a volatile writer (what `ros2 topic pub`, a PLC bridge
         # and a plain publisher use), so the setpoint has a second, volatile reader; a latched
         # writer matches both.
@@ -113,11 +116,11 @@ class DriveNode(TwinNode):
         try:
             result = self._vfd.set_reference(msg.data)
         except SetpointError as exc:
-            self.get_logger().warn(str(exc))
+            self._setpoint_warnings.warning(str(exc))
             return
         c = self._vfd.config
         if result.clamped:
-            self.get_logger().warn(
+            self._setpoint_warnings.warning(
                 f"frequency setpoint {result.requested_hz:g} Hz is above max_frequency_hz "
                 f"{c.max_frequency_hz:g} Hz; clamped to {result.reference_hz:g} Hz"
             )
