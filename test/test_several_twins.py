@@ -219,7 +219,10 @@ def test_pause_step_resume_set_rtf_and_reset_drive_the_right_simulation(twins):
     assert t1["sim_state"] == "paused" and t1["sim_time_s"] == pytest.approx(t0, abs=1e-9)
     assert status(env, "/line_b")["sim_state"] == "running"
     stepped = ok(cli(env, "step", "--duration", "0.1", *ns))
-    assert "(5 chunks)" in stepped  # chunk_duration_s 0.02 (shipped)
+    # chunk_duration_s 0.02 (shipped); the stretch, not the last chunk's 0.02 s as it said
+    assert stepped.startswith(f"stepped 0.1 s (5 chunks of 0.02 s) to t = {t0 + 0.1:.6f} s")
+    too_long = cli(env, "step", "--duration", "1e6", *ns)
+    assert too_long.returncode == 2 and "allowed: at most 3000 (60 s)" in one_line(too_long.stderr)
     spin(twins, 1.5)
     assert status(env, "/line_a")["sim_time_s"] == pytest.approx(t0 + 0.1, abs=1e-6)
     run = cli(env, "set-rtf", "-1", *ns)

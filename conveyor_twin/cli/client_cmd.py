@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from conveyor_twin.cli.client_session import add_client_command, refused
+from conveyor_twin.cli.client_session import add_client_command, refused, usage_error
 from conveyor_twin.cli.common import non_negative_float, positive_float
 from conveyor_twin.cli.param_cmd import spec_refusal, twin_spec
 from conveyor_twin.nodes import interface as I
@@ -94,16 +94,37 @@ def _trigger(args, client: TwinClient) -> int:
     return 0
 
 
+#: the most chunks one `step --duration` asks for, one service call each (60 s of 20 ms chunks)
+MAX_STEP_CHUNKS = 3000
+
+
 def _step(args, client: TwinClient) -> int:
-    chunks = 1
-    if args.duration is not None:
-        chunk_s = client.get_parameters(I.SIM_NODE, ["chunk_duration_s"])["chunk_duration_s"]
-        chunks = max(1, round(args.duration / chunk_s))
+    if args.duration is None:
+        response = client.trigger(I.SIM_SERVICES["step"])
+        if not response.success:
+            return refused(args, response.message)
+        print(response.message)
+        return 0
+    chunk_s = client.get_parameters(I.SIM_NODE, ["chunk_duration_s"])["chunk_duration_s"]
+    chunks = max(1, round(args.duration / chunk_s))
+    if chunks > MAX_STEP_CHUNKS:
+        return usage_error(
+            args,
+            f"--duration {args.duration:g} s is {chunks} chunks of {chunk_s:g} s; allowed: at "
+            f"most {MAX_STEP_CHUNKS} ({MAX_STEP_CHUNKS * chunk_s:g} s); to run longer, resume "
+            "(set-rtf 0 fast-forwards)",
+        )
     for _ in range(chunks):
         response = client.trigger(I.SIM_SERVICES["step"])
         if not response.success:
             return refused(args, response.message)
-    print(response.message + (f" ({chunks} chunks)" if chunks > 1 else ""))
+    # the sim's answer tells the last chunk's step; the command's is the whole stretch
+    end = response.message.partition(" to ")[2]
+    rounded = abs(chunks * chunk_s - args.duration) > 1e-9
+    print(
+        f"stepped {chunks * chunk_s:g} s ({chunks} chunk{'s' if chunks > 1 else ''} of "
+        f"{chunk_s:g} s{', --duration rounded to whole chunks' if rounded else ''}) to {end}"
+    )
     return 0
 
 

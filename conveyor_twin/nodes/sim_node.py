@@ -156,7 +156,11 @@ class SimNode(Node):
             if not self._runner.physics_ready:
                 self.get_logger().info(f"sim/{name}: waits for the physics, being prepared")
             response.success, response.message = self._ask(handler)
-            if self.context.ok():  # else rcl says it cannot publish the log to /rosout
+            if not self.context.ok():  # rcl would say it cannot publish the log to /rosout
+                return response
+            if name == "step":  # `conveyor-twin step --duration` calls it once per chunk
+                self.get_logger().info(f"sim/step: {response.message}", throttle_duration_sec=1.0)
+            else:
                 self.get_logger().info(f"sim/{name}: {response.message}")
             return response
 
