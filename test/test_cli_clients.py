@@ -228,7 +228,11 @@ def test_up_names_a_directory_given_as_its_parameters_file(ros_env, tmp_path):
 
 
 def test_up_with_a_duration_ends_by_itself(ros_env):
-    run = cli(ros_env, "up", "--idle", "--no-viz", "--duration", "6", timeout=120)
+    # the shipped file, whose viz_node section --no-viz leaves unused (it was refused)
+    shipped = str(ROOT / "config" / "conveyor_twin.yaml")
+    run = cli(
+        ros_env, "up", "--idle", "--no-viz", "--params", shipped, "--duration", "6", timeout=120
+    )
     assert run.returncode == 0, run.stderr
     assert "all nodes stopped" in run.stdout and "Traceback" not in run.stderr
 

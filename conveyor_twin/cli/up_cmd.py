@@ -131,7 +131,9 @@ def run(args) -> int:
         if params is not None:
             from conveyor_twin.params.twin import check_twin_file
 
-            check_twin_file(params, args.namespace, [name for name, _ in _nodes(args)])
+            # every node of the twin, started or not: a file for the whole twin (the shipped one)
+            # has a viz_node section, which --no-viz leaves unused
+            check_twin_file(params, args.namespace, [name for name, _ in NODES])
         for name, _ in _nodes(args):
             ports[name] = twin_ports(name, params, args.namespace, args.port_offset)
         if not args.no_viz:
