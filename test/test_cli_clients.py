@@ -219,6 +219,23 @@ def test_up_refuses_a_bad_parameters_file_in_one_line_before_starting_anything(
     assert one_line(run.stderr).startswith(message)
 
 
+def test_up_refuses_a_port_in_use_before_it_starts_a_node(ros_env):
+    import socket
+
+    # the drive started beside the sim and the analysis, found the port taken and stopped them
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        offset = str(port - 5020)  # the shipped modbus_port moved onto the taken one
+        run = cli(ros_env, "up", "--idle", "--no-viz", "--port-offset", offset, "--duration", "5")
+    assert run.returncode == 2 and run.stdout == ""
+    assert one_line(run.stderr) == (
+        f"conveyor-twin up: error: drive_node's modbus_port 127.0.0.1:{port} is in use (another "
+        "twin or program listens there); give --port-offset N or stop that one"
+    )
+
+
 def test_up_names_a_directory_given_as_its_parameters_file(ros_env, tmp_path):
     run = cli(ros_env, "up", "--params", str(tmp_path), "--duration", "5", timeout=60)
     assert run.returncode == 2 and run.stdout == ""

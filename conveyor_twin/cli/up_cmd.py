@@ -25,7 +25,14 @@ from conveyor_twin.cli import dds_scope
 from conveyor_twin.cli.common import positive_float, ros_namespace
 from conveyor_twin.cli.up_children import Child, exit_text, stop_children
 from conveyor_twin.cli.up_graph import TwinClaim, hints, twin_on_graph
-from conveyor_twin.cli.up_nodes import NODES, node_command, twin_ports
+from conveyor_twin.cli.up_nodes import (
+    NODES,
+    check_ports_free,
+    listening_ports,
+    node_command,
+    node_values,
+    twin_ports,
+)
 from conveyor_twin.cli.up_scenario import DEMO, prepare_scenario
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.nodes import interface as I
@@ -104,20 +111,16 @@ def _nodes(args) -> list[tuple[str, bool]]:
     ]
 
 
-def _check_viz(rerun: str | None, params: str | None, namespace: str) -> None:
-    """viz_node's values as it will get them (spec, shipped file, ``params``, ``--rerun``),
+def _check_viz(rerun: str | None, params: str | None, namespace: str):
+    """viz_node's outputs as it will get them (spec, shipped file, ``params``, ``--rerun``),
     checked as the node checks them, so that a bad ``--rerun`` stops ``up`` before any node."""
-    from conveyor_twin.nodes.node_main import file_values, shipped_defaults
-    from conveyor_twin.params.viz import VIZ_PARAMS
-    from conveyor_twin.viz.rerun_mode import check_viz_values
+    from conveyor_twin.viz.rerun_mode import check_viz_values, parse_mode
 
-    values = {s.name: s.default for s in VIZ_PARAMS}
-    values.update(shipped_defaults(I.VIZ_NODE, VIZ_PARAMS))
-    if params is not None:
-        values.update(file_values(params, I.VIZ_NODE, VIZ_PARAMS, namespace=namespace))
+    values = node_values(I.VIZ_NODE, params, namespace)
     if rerun is not None:
         values["rerun_mode"] = rerun
     check_viz_values(values)
+    return parse_mode(values["rerun_mode"])
 
 
 def run(args) -> int:
@@ -136,12 +139,14 @@ def run(args) -> int:
             check_twin_file(params, args.namespace, [name for name, _ in NODES])
         for name, _ in _nodes(args):
             ports[name] = twin_ports(name, params, args.namespace, args.port_offset)
+        viz_outputs = None
         if not args.no_viz:
-            _check_viz(args.rerun, params, args.namespace)
+            viz_outputs = _check_viz(args.rerun, params, args.namespace)
         elif args.rerun is not None:
             from conveyor_twin.viz.rerun_mode import parse_mode
 
             parse_mode(args.rerun)
+        check_ports_free(listening_ports(viz_outputs, params, args.namespace, ports))
         staged = None if args.idle else prepare_scenario(args.scenario, params, args.namespace)
     except ConfigError as exc:
         print(f"conveyor-twin up: error: {exc}", file=sys.stderr)

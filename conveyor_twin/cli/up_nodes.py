@@ -74,3 +74,58 @@ def twin_ports(name: str, params: str | None, namespace: str, offset: int) -> di
             "allowed: ports in [1, 65535]"
         )
     return ports
+
+
+def node_values(name: str, params: str | None, namespace: str) -> dict:
+    """The node's parameter values as it will start with them: its spec, the shipped file, then
+    ``params`` (as node_main reads them; ``--ros-args -p`` overrides are the node's own)."""
+    from conveyor_twin.nodes.node_main import file_values, shipped_defaults
+    from conveyor_twin.params.twin import TWIN_PARAMS
+
+    specs = TWIN_PARAMS[name]
+    values = {s.name: s.default for s in specs}
+    values.update(shipped_defaults(name, specs))
+    if params is not None:
+        values.update(file_values(params, name, specs, namespace=namespace))
+    return values
+
+
+def listening_ports(
+    viz_outputs, params: str | None, namespace: str, ports: dict[str, dict[str, int]]
+) -> list[tuple[str, str, str, int]]:
+    """(node, parameter, host, port) of every TCP port the twin's nodes will listen on: the
+    drive's Modbus server if enabled, the viewer's per ``viz_outputs`` (None: no viz_node);
+    ``ports``: the --port-offset moves (:func:`twin_ports`)."""
+    drive = {**node_values("drive_node", params, namespace), **ports.get("drive_node", {})}
+    out = []
+    if drive["modbus_enabled"]:
+        out.append(
+            ("drive_node", "modbus_port", drive["modbus_bind_address"], drive["modbus_port"])
+        )
+    if viz_outputs is not None:
+        viz = {**node_values("viz_node", params, namespace), **ports.get("viz_node", {})}
+        names = ("serve_grpc_port", "serve_web_port") if viz_outputs.serve else ()
+        names += ("spawn_port",) if viz_outputs.spawn else ()
+        out += [("viz_node", n, viz["bind_host"], viz[n]) for n in names]
+    return out
+
+
+def check_ports_free(listening: list[tuple[str, str, str, int]]) -> None:
+    """ConfigError naming the first port another program already listens on (a bind attempt, as
+    the node's server makes it): refused before any node starts, not by the node after the rest
+    are up."""
+    import errno
+    import socket
+
+    for node, name, host, port in listening:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a closed one's TIME_WAIT
+            try:
+                s.bind((host, port))
+            except OSError as exc:
+                if exc.errno != errno.EADDRINUSE:
+                    continue  # the node's own start says what else is wrong with the address
+                raise ConfigError(
+                    f"{node}'s {name} {host}:{port} is in use (another twin or program listens "
+                    "there); give --port-offset N or stop that one"
+                ) from None
