@@ -269,3 +269,33 @@ def test_a_taken_port_is_one_clear_error_naming_address_port_and_parameter():
             server.start()
     message = str(err.value)
     assert f"127.0.0.1:{port}" in message and "modbus_port" in message and "\n" not in message
+
+
+def _raw_request(port: int, pdu: bytes) -> bytes:
+    """One Modbus TCP frame of ``pdu`` (unit 1, transaction 7); the answer's PDU."""
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+        s.sendall(b"\x00\x07\x00\x00" + (len(pdu) + 1).to_bytes(2, "big") + b"\x01" + pdu)
+        head = s.recv(7)
+        return s.recv(int.from_bytes(head[4:6], "big") - 1)
+
+
+def test_requests_the_protocol_refuses_are_counted_and_logged_as_the_maps_own(bench, caplog):
+    _, server, c, _ = bench
+    caplog.clear()
+    before = inputs(c)["Modbus refused requests"]
+    # FC 3 of 0 registers and an unknown FC 0x41 (frames pymodbus cannot decode: it answers FC 0,
+    # exception 1, and logs them), FC 16 whose byte count disagrees with its count: register 26
+    # missed all three, and the last had no WARN line
+    for pdu, answer in (
+        (b"\x03\x00\x00\x00\x00", b"\x80\x01"),
+        (b"\x41", b"\x80\x01"),
+        (b"\x10\x00\x00\x00\x02\x02\x00\x01\x00\x02", b"\x90\x03"),
+    ):
+        assert _raw_request(server.port, pdu) == answer
+    assert inputs(c)["Modbus refused requests"] == before + 3
+    logged = warnings(caplog)
+    assert sum(w.startswith("Modbus: pymodbus: Unable to decode frame") for w in logged) == 2
+    assert [w for w in logged if "refused by the protocol" in w] == [
+        "Modbus: FC 16 request refused by the protocol (a count or byte count out of range); "
+        "answered exception 3"
+    ]

@@ -125,6 +125,11 @@ class DriveRegisters:
         self.requests += 1
         self.last_request_s = self._clock()
 
+    def count_protocol_refusal(self) -> None:
+        """A request the protocol layer answered with an exception before the map saw it."""
+        self._count_request()
+        self.refused += 1
+
     def _refuse(self, code: int, message: str) -> NoReturn:
         self.refused += 1
         raise ModbusRefusal(code, message)

@@ -22,6 +22,7 @@ import time
 from typing import Any, Protocol
 
 from pymodbus.constants import ExcCodes
+from pymodbus.pdu import ExceptionResponse
 from pymodbus.pdu.device import ModbusDeviceIdentification
 from pymodbus.server import ModbusTcpServer
 from pymodbus.simulator import DataType, SimData, SimDevice
@@ -126,6 +127,8 @@ class ModbusDriveServer:
         self._stop_requested: asyncio.Event | None = None
         self._ready = threading.Event()
         self._error: ConfigError | None = None
+        # exception answers _on_request gave and counted, not yet seen leaving by _on_pdu
+        self._own_exceptions = 0
 
     # --- lifetime -------------------------------------------------------------------------------
     def start(self) -> None:
@@ -196,7 +199,12 @@ class ModbusDriveServer:
                 "ProductName": "conveyor_twin drive",
             }
         )
-        server = ModbusTcpServer(device, address=(self.host, self.port), identity=identity)
+        server = ModbusTcpServer(
+            device,
+            address=(self.host, self.port),
+            identity=identity,
+            trace_pdu=self._on_pdu,
+        )
         try:
             await server.serve_forever(background=True)
         except RuntimeError:
@@ -249,14 +257,34 @@ class ModbusDriveServer:
                     self._warnings.warning(f"Modbus: {outcome.message}")
         except ModbusRefusal as exc:
             self._warnings.warning(f"Modbus: {exc}; answered exception {exc.code}")
+            self._own_exceptions += 1
             return ExcCodes(exc.code)
         except Exception as exc:  # noqa: BLE001 - nothing a client sends may end the server
             self._logger.error(
                 f"Modbus: request FC {function_code} at {address} failed: "
                 f"{type(exc).__name__}: {exc}; answered exception 4"
             )
+            self._own_exceptions += 1
             return ExcCodes.DEVICE_FAILURE
         return None
+
+    def _on_pdu(self, sending: bool, pdu):
+        """pymodbus' trace of every PDU: an exception it answered itself, before a request
+        reached :meth:`_on_request` (a count or byte count out of range, a function it does not
+        serve), is counted and logged as the map's own refusals are."""
+        if not (sending and isinstance(pdu, ExceptionResponse)):
+            return pdu
+        if self._own_exceptions:
+            self._own_exceptions -= 1  # counted and logged where it was refused
+            return pdu
+        self.registers.count_protocol_refusal()
+        code = pdu.function_code & 0x7F
+        if code:  # a frame pymodbus could not decode (FC 0 here) it has logged itself
+            self._warnings.warning(
+                f"Modbus: FC {code} request refused by the protocol (a count or byte count out of "
+                f"range); answered exception {pdu.exception_code}"
+            )
+        return pdu
 
 
 def start_from_params(
