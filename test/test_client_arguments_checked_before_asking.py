@@ -78,6 +78,12 @@ def test_a_bad_node_name_is_refused_naming_it_and_the_rule(ros_env, args, node, 
             "array in [0, 1000]",
         ),
         (
+            # it said "'nan' must be a double": YAML reads nan as a string
+            ["param", "set", "drive_node", "max_frequency_hz", "NaN"],
+            "parameter 'max_frequency_hz' = nan is not finite; allowed: a finite double in "
+            "[0.1, 1000]",
+        ),
+        (
             ["param", "set", "analysis_node", "taper", "box"],
             "parameter 'taper' = 'box' is not allowed; allowed: one of 'hann', 'flattop', 'rect'",
         ),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
 from conveyor_twin.cli.client_session import add_client_command, refused, usage_error
@@ -21,6 +22,8 @@ _TYPE_NAMES = {
     9: "string array",
 }
 _DOUBLE, _DOUBLE_ARRAY = 3, 8
+#: how a user writes a double that is no finite number
+_NOT_FINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
 #: ParamSpec kind -> the declared type _typed widens integers for
 _DECLARED_TYPES = {float: _DOUBLE, list: _DOUBLE_ARRAY}
 
@@ -144,6 +147,8 @@ def _typed(text: str, declared_type: int) -> Any:
         value = text
     if declared_type == _DOUBLE and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
+    if declared_type == _DOUBLE and isinstance(value, str) and _NOT_FINITE.fullmatch(value):
+        return float(value)  # refused as not finite, not as a string (YAML spells them .nan)
     if declared_type == _DOUBLE_ARRAY and isinstance(value, list):
         return [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
     return value
