@@ -7,7 +7,13 @@ from conveyor_twin.errors import DivergenceError
 from conveyor_twin.physics.simulation import Simulation
 
 # RK4 is unstable for omega*dt > 2.8: a 1e12 N/m contact on 15 g particles at dt = 1e-4 s diverges
-UNSTABLE = {"contact_stiffness_n_m": 1.0e12, "time_step_s": 1.0e-4, "feed_mass_kg": 0.3}
+# with the sub-steps fixed (contact_steps_per_period 0; else the feed takes 3900 a step)
+UNSTABLE = {
+    "contact_stiffness_n_m": 1.0e12,
+    "time_step_s": 1.0e-4,
+    "feed_mass_kg": 0.3,
+    "contact_steps_per_period": 0.0,
+}
 
 
 @pytest.mark.parametrize("integrator, substeps", [("multirate", 1), ("monolithic", 1)])

@@ -146,7 +146,7 @@ def run(args) -> int:
             from conveyor_twin.viz.rerun_mode import parse_mode
 
             parse_mode(args.rerun)
-        check_ports_free(listening_ports(viz_outputs, params, args.namespace, ports))
+        listening = listening_ports(viz_outputs, params, args.namespace, ports)
         staged = None if args.idle else prepare_scenario(args.scenario, params, args.namespace)
     except ConfigError as exc:
         print(f"conveyor-twin up: error: {exc}", file=sys.stderr)
@@ -178,6 +178,15 @@ def run(args) -> int:
             "(--namespace NS) or stop that one",
             file=sys.stderr,
         )
+        return 2
+    try:
+        # after the look for a twin of this name: its ports are taken, and it is the better answer
+        check_ports_free(listening)
+    except ConfigError as exc:
+        if staged is not None:
+            staged.stop()
+        claim.release()
+        print(f"conveyor-twin up: error: {exc}", file=sys.stderr)
         return 2
     try:
         return _run_twin(args, env, params, ports, staged, dds_note, user_environ)
