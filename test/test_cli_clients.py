@@ -285,3 +285,14 @@ def test_up_puts_each_node_in_the_namespace_on_its_clock_with_moved_ports():
     ]  # the user's --ros-args last: they win
     root = node_command("sim_node", False, None, None)
     assert root[root.index("--ros-args") + 1 :] == []  # the root twin keeps /clock
+
+
+def test_up_reuses_a_viewer_on_spawn_port_and_checks_only_the_ports_it_serves():
+    from conveyor_twin.cli.up_nodes import listening_ports
+    from conveyor_twin.viz.rerun_mode import parse_mode
+
+    # a viewer left by an earlier twin listens on spawn_port: viz_node reuses it
+    spawn = [p for _, p, _, _ in listening_ports(parse_mode("spawn"), None, "", {})]
+    assert spawn == ["modbus_port"]
+    served = [p for _, p, _, _ in listening_ports(parse_mode("serve"), None, "", {})]
+    assert served == ["modbus_port", "serve_grpc_port", "serve_web_port"]

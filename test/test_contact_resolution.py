@@ -65,6 +65,12 @@ def test_a_feed_lighter_than_the_proven_one_takes_as_many_substeps_per_contact_p
     assert cr.contact_period_s(sim.p) / (sim.dt / sim.n_impact) >= 30.0
 
 
+def test_the_added_substeps_stop_at_their_cap():
+    # 1e-4 kg at a 1e-3 s step would need 21353 a step: the run would all but stop
+    sim = Simulation({"feed_mass_kg": 1e-4, "time_step_s": 1e-3})
+    assert sim.n_impact == cr.MAX_IMPACT_SUBSTEPS == 256
+
+
 def test_a_light_hopping_feed_moves_forward_as_with_finer_substeps():
     # with 4 sub-steps (2.8 a contact period) this feed ran backwards: -0.17 m/s against
     # +0.14 m/s with 16 (chaotic: starts 1 nm apart differ by up to 17 %)

@@ -261,3 +261,14 @@ def test_a_key_given_twice_is_refused_naming_it_and_its_line(tmp_path):
     with pytest.raises(ConfigError) as exc:
         load_scenario(path)
     assert str(exc.value) == f"{path}: not valid YAML at line 3: key 'name' given twice"
+
+
+def test_a_merge_key_is_yaml_and_no_key_given_twice(tmp_path):
+    # the duplicate-key check refused <<: *base, which PyYAML's safe loader merges
+    path = write(
+        tmp_path,
+        "defaults: &start {synchronous_speed_rad_s: 160.0, feed_mass_kg: 1.0}\n"
+        "name: merged\nduration_s: 3.0\nstart:\n  <<: *start\n  feed_mass_kg: 2.0\n",
+    )
+    with pytest.raises(ConfigError, match="unknown key 'defaults'"):
+        load_scenario(path)  # read as YAML; the scenario format knows no 'defaults'

@@ -93,9 +93,9 @@ def node_values(name: str, params: str | None, namespace: str) -> dict:
 def listening_ports(
     viz_outputs, params: str | None, namespace: str, ports: dict[str, dict[str, int]]
 ) -> list[tuple[str, str, str, int]]:
-    """(node, parameter, host, port) of every TCP port the twin's nodes will listen on: the
-    drive's Modbus server if enabled, the viewer's per ``viz_outputs`` (None: no viz_node);
-    ``ports``: the --port-offset moves (:func:`twin_ports`)."""
+    """(node, parameter, host, port) of every TCP port the twin's nodes will open a server on:
+    the drive's Modbus server if enabled, the viewer's serve ports per ``viz_outputs`` (None: no
+    viz_node); ``ports``: the --port-offset moves (:func:`twin_ports`)."""
     drive = {**node_values("drive_node", params, namespace), **ports.get("drive_node", {})}
     out = []
     if drive["modbus_enabled"]:
@@ -104,8 +104,8 @@ def listening_ports(
         )
     if viz_outputs is not None:
         viz = {**node_values("viz_node", params, namespace), **ports.get("viz_node", {})}
+        # spawn_port is not checked: a viewer already listening there is reused (viz/sinks.py)
         names = ("serve_grpc_port", "serve_web_port") if viz_outputs.serve else ()
-        names += ("spawn_port",) if viz_outputs.spawn else ()
         out += [("viz_node", n, viz["bind_host"], viz[n]) for n in names]
     return out
 

@@ -108,7 +108,7 @@ class SimNode(Node):
             else "at rest, motors unpowered until drive/motor_supply"
         )
         self.get_logger().info(
-            f"simulation set up: {sim.scheme}, dt {sim.dt:g} s, {sim.n_sub} sub-steps "
+            f"simulation set up: {sim.scheme}, dt {sim.dt:g} s, {sim.n_impact} sub-steps "
             f"({sim.n_rest} where the feed rests), chunks of {plan.chunk_s:g} s, real-time "
             f"factor {runner.pacer.real_time_factor:g}, feed {sim.feed_mass_kg:g} kg, "
             f"{sim.values['excitation_n']} N; {start}"

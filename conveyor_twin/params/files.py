@@ -98,8 +98,14 @@ def _unique_key_loader():
         def construct_mapping(self, node, deep=False):
             seen = set()
             for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # <<: *base merges its keys, which the mapping's own may override
                 key = self.construct_object(key_node, deep=deep)
-                if key in seen:
+                try:
+                    twice = key in seen
+                except TypeError:  # unhashable: PyYAML's own error says so
+                    break
+                if twice:
                     raise yaml.constructor.ConstructorError(
                         problem=f"key {key!r} given twice", problem_mark=key_node.start_mark
                     )

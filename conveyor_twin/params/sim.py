@@ -45,8 +45,8 @@ NUMERICS_PARAMS = (
         "multirate: in a machine step where every contact rests (closed, compression and its rate "
         "within 10 times those of its static load) the feed takes the fewest sub-steps, up to "
         "contact_substeps, that hold this many in the contact period 2 pi sqrt(m_n / k_s), and in "
-        "any other step at least as many (more than contact_substeps for a feed under 0.3 kg); "
-        "0 = always contact_substeps",
+        "any other step at least as many, up to 256 (more than contact_substeps for a feed under "
+        "0.3 kg at the shipped step and stiffness); 0 = always contact_substeps",
         0.0,
         10000.0,
     ),

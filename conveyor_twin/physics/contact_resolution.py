@@ -47,15 +47,22 @@ def substeps_for(dt: float, period_s: float, steps_per_period: float) -> int:
     return max(1, math.ceil(dt * steps_per_period / period_s * (1.0 - 1e-12)))
 
 
+#: the most sub-steps :func:`impact_substeps` adds up to (the smallest feed, 1e-4 kg, takes 214 at
+#: the paper's step): a feed or a step beyond it runs under-resolved, and a divergence says so
+MAX_IMPACT_SUBSTEPS = 256
+
+
 def impact_substeps(p, dt: float, n_sub: int, steps_per_period: float) -> int:
     """The sub-steps of a machine step with a contact that does not rest: ``n_sub``, or more
-    where a light feed's contact period would hold fewer than ``steps_per_period`` of them
-    (``n_sub`` with 0 per period). The resolution the convergence study proved at 0.3 kg holds so
-    for any feed: with 4 sub-steps a 0.002 kg feed at 162 rad/s took 2.8 per period and ran
-    backwards (-0.17 m/s against +0.14 m/s with 16)."""
+    where the contact period would hold fewer than ``steps_per_period`` of them (a feed lighter
+    than 0.3 kg at the shipped step and stiffness; a coarser step or a stiffer contact at any
+    mass), up to :data:`MAX_IMPACT_SUBSTEPS`; ``n_sub`` with 0 per period. The resolution the
+    convergence study proved at 0.3 kg holds so: with 4 sub-steps a 0.002 kg feed at 162 rad/s
+    took 2.8 per period and ran backwards (-0.17 m/s against +0.14 m/s with 16)."""
     if steps_per_period == 0.0:
         return n_sub
-    return max(n_sub, substeps_for(dt, contact_period_s(p), steps_per_period))
+    needed = substeps_for(dt, contact_period_s(p), steps_per_period)
+    return max(n_sub, min(needed, MAX_IMPACT_SUBSTEPS))
 
 
 def resting_substeps(p, dt: float, n_sub: int, steps_per_period: float) -> int:
