@@ -51,8 +51,8 @@ def main(argv=None) -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     try:  # the scenario's and the model's own checks
-        Playback(scenario(1.0, args.feed_mass)).run()  # warm-up: JIT cache, imports
         scenario(args.duration, args.feed_mass)
+        Playback(scenario(1.0, args.feed_mass)).run()  # warm-up: JIT cache, imports
     except ConfigError as exc:
         ap.error(str(exc))
     load_before = os.getloadavg()

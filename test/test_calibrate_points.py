@@ -25,6 +25,8 @@ HEADER = "omega_rad_s,amplitude_m,feed_mass_kg,excitation_n\n"
             "line 3: amplitude_m 'nan' is not allowed; allowed: a finite number > 0",
         ),
         (HEADER + "160,,1,40\n", "line 2: amplitude_m '' is not allowed"),
+        # the file's own line, past a blank one (it counted rows)
+        (HEADER + "160,0.001,1,40\n\n161,-1,1,40\n", "line 4: amplitude_m '-1' is not allowed"),
     ],
 )
 def test_a_points_file_without_points_or_with_a_bad_row_is_named(tmp_path, text, reason):

@@ -296,3 +296,22 @@ def test_up_reuses_a_viewer_on_spawn_port_and_checks_only_the_ports_it_serves():
     assert spawn == ["modbus_port"]
     served = [p for _, p, _, _ in listening_ports(parse_mode("serve"), None, "", {})]
     assert served == ["modbus_port", "serve_grpc_port", "serve_web_port"]
+
+
+def test_up_judges_the_ports_with_the_scenarios_drive_parameters(ros_env, tmp_path):
+    import socket
+
+    # the scenario switches the drive's Modbus server off: its taken port is none of the twin's
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(
+        "name: no_modbus\nduration_s: 1.0\nstart: {synchronous_speed_rad_s: 160.0}\n"
+        "parameters: {drive_node: {modbus_enabled: false}}\n"
+    )
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        offset = str(busy.getsockname()[1] - 5020)
+        args = ("--no-viz", "--scenario", str(scenario), "--port-offset", offset)
+        run = cli(ros_env, "up", *args, "--duration", "4", timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "is in use" not in run.stderr

@@ -29,7 +29,7 @@ ALLOWED = {
         "process_exit",
         "output_files",
     },
-    "runner": {"errors", "params", "physics", "drive", "analysis", "watchdog"},
+    "runner": {"errors", "params", "physics", "drive", "analysis", "watchdog", "output_files"},
     "watchdog": {"errors", "params", "physics"},
     "recording": {"errors"},
 }

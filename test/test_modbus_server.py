@@ -275,8 +275,17 @@ def _raw_request(port: int, pdu: bytes) -> bytes:
     """One Modbus TCP frame of ``pdu`` (unit 1, transaction 7); the answer's PDU."""
     with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
         s.sendall(b"\x00\x07\x00\x00" + (len(pdu) + 1).to_bytes(2, "big") + b"\x01" + pdu)
-        head = s.recv(7)
-        return s.recv(int.from_bytes(head[4:6], "big") - 1)
+        head = _received(s, 7)
+        return _received(s, int.from_bytes(head[4:6], "big") - 1)
+
+
+def _received(s: socket.socket, n: int) -> bytes:
+    data = b""
+    while len(data) < n:  # TCP may hand a frame over in parts
+        part = s.recv(n - len(data))
+        assert part, "the server closed the connection"
+        data += part
+    return data
 
 
 def test_requests_the_protocol_refuses_are_counted_and_logged_as_the_maps_own(bench, caplog):
@@ -296,6 +305,6 @@ def test_requests_the_protocol_refuses_are_counted_and_logged_as_the_maps_own(be
     logged = warnings(caplog)
     assert sum(w.startswith("Modbus: pymodbus: Unable to decode frame") for w in logged) == 2
     assert [w for w in logged if "refused by the protocol" in w] == [
-        "Modbus: FC 16 request refused by the protocol (a count or byte count out of range); "
+        "Modbus: FC 16 request refused by the protocol layer before the register map saw it; "
         "answered exception 3"
     ]

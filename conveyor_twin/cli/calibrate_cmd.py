@@ -82,7 +82,8 @@ def _read_points(path):
             f"{','.join(POINT_COLUMNS)} and one row a measured point"
         )
     points = []
-    for row, r in enumerate(reader, start=2):  # the file's line: the header is line 1
+    for r in reader:
+        row = reader.line_num  # the file's line the row ended on (blank lines are skipped)
         numbers = []
         for column in POINT_COLUMNS:
             try:

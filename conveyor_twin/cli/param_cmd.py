@@ -48,19 +48,6 @@ def add_parser(sub) -> None:
     p.add_argument("value", nargs="?", metavar="VALUE", help="new value (set)")
 
 
-def node_name_error(node: str, namespace: str) -> str | None:
-    """Why ``node`` (relative to ``namespace``, or absolute) cannot name a node, or None."""
-    # rclpy's public validators raise a three-line message (the name, a caret under the fault);
-    # the implementation they call gives the rule alone
-    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-
-    error = _rclpy.rclpy_get_validation_error_for_node_name(node.rpartition("/")[2])
-    if error is None and "/" in node:  # the namespace part: as rcl checks a full name
-        fqn = node if node.startswith("/") else f"{namespace}/{node}"
-        error = _rclpy.rclpy_get_validation_error_for_full_topic_name(fqn)
-    return None if error is None else error[0]
-
-
 def twin_spec(node: str, name: str):
     """The ParamSpec of parameter ``name`` of the twin's node ``node`` (sim_node, /line2/sim_node,
     ...), or None for a node or name not of the twin."""
@@ -88,6 +75,8 @@ def spec_refusal(spec, value: Any) -> str | None:
 
 
 def _param(args, client: TwinClient) -> int:
+    from conveyor_twin.nodes.names import node_name_error
+
     # first: rclpy would refuse the name of the node's parameter services with a traceback
     error = node_name_error(args.node, args.namespace)
     if error is not None:

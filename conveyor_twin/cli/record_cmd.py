@@ -119,23 +119,12 @@ class _Recorder:
 def check_topic_names(topics: list[str], namespace: str) -> None:
     """Refuse (ConfigError) a ``--topics`` name that rclpy would not resolve, naming the rule it
     breaks: checked before the bag exists, so a refused record leaves nothing behind."""
-    # rclpy's public validators raise a three-line message (the name, a caret under the fault);
-    # the implementation they call gives the rule alone
-    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from conveyor_twin.nodes.names import topic_name_error
 
     for topic in topics:
-        error = _rclpy.rclpy_get_validation_error_for_topic_name(topic)
-        if error is None:
-            try:  # any node name does: '~' expands to this command's node
-                full = _rclpy.rclpy_expand_topic_name(topic, "record", namespace or "/")
-            except ValueError as exc:
-                # an unknown substitution ('{foo}'): rcl's text names the topic again, then the
-                # rule, then its own source line
-                error = (str(exc).split(" is invalid: ", 1)[-1].rsplit(", at ", 1)[0],)
-            else:
-                error = _rclpy.rclpy_get_validation_error_for_full_topic_name(full)
+        error = topic_name_error(topic, namespace)
         if error is not None:
-            raise ConfigError(f"--topics: {topic!r} is not a valid topic name: {error[0]}")
+            raise ConfigError(f"--topics: {topic!r} is not a valid topic name: {error}")
 
 
 def wanted_topics(client, topics: list[str] | None) -> list[str]:

@@ -47,7 +47,6 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from conveyor_twin.output_files import check_writable
     from conveyor_twin.runner.outputs import prepare_directory, write_all
     from conveyor_twin.runner.playback import Playback
     from conveyor_twin.runner.scenario import load_scenario
@@ -62,8 +61,7 @@ def run(args) -> int:
         args.series_rate,
         on_progress=lambda t, note: progress.update(int(t), note),
     )
-    # after every check of the input; the run's results are only saved at its end
-    out = prepare_directory(check_writable(args.out, directory=True), args.overwrite)
+    out = prepare_directory(args.out, args.overwrite)  # after every check of the input
     # before the run's clock and its progress bar start: a first run's compile is neither in its
     # real-time factor nor in its time left (the bar is made after it; the callback finds it)
     playback.runner.prepare_physics(

@@ -130,6 +130,7 @@ def run(args) -> int:
         return 2
     params = os.path.abspath(args.params) if args.params is not None else None
     ports = {}
+    staged = None
     try:
         if params is not None:
             from conveyor_twin.params.twin import check_twin_file
@@ -146,9 +147,13 @@ def run(args) -> int:
             from conveyor_twin.viz.rerun_mode import parse_mode
 
             parse_mode(args.rerun)
-        listening = listening_ports(viz_outputs, params, args.namespace, ports)
         staged = None if args.idle else prepare_scenario(args.scenario, params, args.namespace)
+        # a scenario's parameters may move or switch off the drive's Modbus server
+        overlay = staged.overlay if staged is not None else None
+        listening = listening_ports(viz_outputs, params, args.namespace, ports, overlay)
     except ConfigError as exc:
+        if staged is not None:
+            staged.stop()
         print(f"conveyor-twin up: error: {exc}", file=sys.stderr)
         return 2
     env, dds_note = dds_scope.node_environment(

@@ -76,33 +76,43 @@ def twin_ports(name: str, params: str | None, namespace: str, offset: int) -> di
     return ports
 
 
-def node_values(name: str, params: str | None, namespace: str) -> dict:
-    """The node's parameter values as it will start with them: its spec, the shipped file, then
-    ``params`` (as node_main reads them; ``--ros-args -p`` overrides are the node's own)."""
+def node_values(name: str, params: str | None, namespace: str, overlay: str | None = None) -> dict:
+    """The node's parameter values as it will start with them: its spec, the shipped file,
+    ``params``, then a scenario's ``overlay`` (as node_main reads them; ``--ros-args -p``
+    overrides are the node's own)."""
     from conveyor_twin.nodes.node_main import file_values, shipped_defaults
     from conveyor_twin.params.twin import TWIN_PARAMS
 
     specs = TWIN_PARAMS[name]
     values = {s.name: s.default for s in specs}
     values.update(shipped_defaults(name, specs))
-    if params is not None:
-        values.update(file_values(params, name, specs, namespace=namespace))
+    for path in (params, overlay):
+        if path is not None:
+            values.update(file_values(path, name, specs, namespace=namespace))
     return values
 
 
 def listening_ports(
-    viz_outputs, params: str | None, namespace: str, ports: dict[str, dict[str, int]]
+    viz_outputs,
+    params: str | None,
+    namespace: str,
+    ports: dict[str, dict[str, int]],
+    overlay: str | None = None,
 ) -> list[tuple[str, str, str, int]]:
     """(node, parameter, host, port) of every TCP port the twin's nodes will open a server on:
     the drive's Modbus server if enabled, the viewer's serve ports per ``viz_outputs`` (None: no
     viz_node); ``ports``: the --port-offset moves (:func:`twin_ports`)."""
-    drive = {**node_values("drive_node", params, namespace), **ports.get("drive_node", {})}
+    drive = {
+        **node_values("drive_node", params, namespace, overlay),
+        **ports.get("drive_node", {}),
+    }
     out = []
     if drive["modbus_enabled"]:
         out.append(
             ("drive_node", "modbus_port", drive["modbus_bind_address"], drive["modbus_port"])
         )
     if viz_outputs is not None:
+        # the overlay is not the viewer's (node_command passes it to the other nodes only)
         viz = {**node_values("viz_node", params, namespace), **ports.get("viz_node", {})}
         # spawn_port is not checked: a viewer already listening there is reused (viz/sinks.py)
         names = ("serve_grpc_port", "serve_web_port") if viz_outputs.serve else ()

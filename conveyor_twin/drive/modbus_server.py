@@ -281,8 +281,8 @@ class ModbusDriveServer:
         code = pdu.function_code & 0x7F
         if code:  # a frame pymodbus could not decode (FC 0 here) it has logged itself
             self._warnings.warning(
-                f"Modbus: FC {code} request refused by the protocol (a count or byte count out of "
-                f"range); answered exception {pdu.exception_code}"
+                f"Modbus: FC {code} request refused by the protocol layer before the register map "
+                f"saw it; answered exception {pdu.exception_code}"
             )
         return pdu
 

@@ -25,7 +25,7 @@ from conveyor_twin.nodes.client import ClientStopped
 from conveyor_twin.physics import layout as L
 from conveyor_twin.physics.simulation import Record, Simulation
 from conveyor_twin.runner.measure import evaluate, window_results
-from conveyor_twin.runner.scenario import Scenario
+from conveyor_twin.runner.scenario import Scenario, ramp_reaches
 
 #: how often a continuous loading sets the feed mass, simulated s
 FEED_RATE_PERIOD_S = 0.1
@@ -232,7 +232,7 @@ class ScenarioPlayer:
 
     def _ramp_feed(self) -> None:
         rate, until, since = self._ramp
-        if (until - self._feed_kg) * rate <= 0.0:  # at or past its mass already: nothing to ramp
+        if not ramp_reaches(rate, until, self._feed_kg):  # at or past its mass: nothing to ramp
             self._ramp = None
             return
         if self.clock_s - since < FEED_RATE_PERIOD_S:

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from conveyor_twin.errors import ConfigError
+from conveyor_twin.output_files import check_writable
 from conveyor_twin.runner.playback import RunResult
 
 SUMMARY = "summary.json"
@@ -27,6 +28,7 @@ def prepare_directory(out: str | Path, overwrite: bool) -> Path:
         raise ConfigError(
             f"--out {out}: the directory is not empty; pass --overwrite to replace its run files"
         )
+    check_writable(out, directory=True)  # before the run, whose results are saved at its end
     out.mkdir(parents=True, exist_ok=True)
     return out
 

@@ -25,7 +25,7 @@ from conveyor_twin.physics.simulation import Record
 from conveyor_twin.physics.settling import SteadyDetector
 from conveyor_twin.physics.window import Window
 from conveyor_twin.runner.measure import engineering_results, evaluate, window_results
-from conveyor_twin.runner.scenario import Event, Scenario, Wait
+from conveyor_twin.runner.scenario import Event, Scenario, Wait, ramp_reaches
 from conveyor_twin.runner.start import build_runner
 
 BLOCK_S = 0.5
@@ -152,7 +152,7 @@ class Playback:
         if not self._ramps:
             return
         rate, until = self._ramps[0]
-        if (until - self.runner.sim.feed_mass_kg) * rate <= 0.0:
+        if not ramp_reaches(rate, until, self.runner.sim.feed_mass_kg):
             # already at or past its mass (the scenario could not know the mass it started from)
             self._ramps = []
             return

@@ -384,6 +384,11 @@ def _event(w: _Where, value: Any, i: int, duration_s: float) -> Event:
     return Event(at_s, tuple(actions), until, i)
 
 
+def ramp_reaches(rate_kg_s: float, until_kg: float, feed_kg: float) -> bool:
+    """Whether a feed ramp at ``rate_kg_s`` from ``feed_kg`` ever reaches ``until_kg``."""
+    return (until_kg - feed_kg) * rate_kg_s > 0.0
+
+
 def _check_feed_ramps(w: _Where, events: tuple[Event, ...], feed_kg: float | None) -> None:
     """Refuse a ``feed_rate_kg_s`` that runs away from its ``until_kg``, wherever the feed mass
     it starts from is known: the start's or the last set, or the end of a ramp that ran to its
@@ -398,7 +403,7 @@ def _check_feed_ramps(w: _Where, events: tuple[Event, ...], feed_kg: float | Non
         if "feed_rate_kg_s" not in names:
             continue
         rate, until = names["feed_rate_kg_s"], e.until_kg
-        if feed_kg is not None and (until - feed_kg) * rate <= 0.0:
+        if feed_kg is not None and not ramp_reaches(rate, until, feed_kg):
             raise w.error(
                 f"events[{e.index}]",
                 f"feed_rate_kg_s {rate:g} from {feed_kg:g} kg never reaches until_kg {until:g}; "

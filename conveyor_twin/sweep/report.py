@@ -140,13 +140,13 @@ def generate(
     data_root = Path(data_dir) if data_dir else out_dir / "data"
     check_replaceable(out, overwrite, how, mark=REPORT_MARK)
     check_writable(fig_dir, directory=True)
-    check_writable(data_root, directory=True)
     sets = load_sweeps(directories)
     if not sets:
         raise ConfigError("give at least one --sweep DIR")
     copies = data_copies(sets, data_root)
-    for _, dest in copies:
-        check_writable(dest, directory=True)
+    for source, dest in copies:
+        if _copied_files(source, dest):  # a sweep read from its copy writes nothing there
+            check_writable(dest, directory=True)
     with tempfile.TemporaryDirectory(prefix="conveyor-twin-report-") as staging:
         drawn = {
             ps.label: draw_figures(
