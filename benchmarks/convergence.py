@@ -104,7 +104,7 @@ def run(values, omega_ss, settle_min, settle_max, measure, perturbation):
     settle_time = sim.time_s
     w = Window.of(measurement(sim, settled, measure, 1e-4))
     return {
-        "contact_substeps": sim.n_sub,
+        "contact_substeps": sim.n_impact,
         "resting_substeps": sim.n_rest,
         "transport_velocity_m_s": w.transport_velocity_m_s,
         "trough_amplitude_m": w.trough.amplitude_m,

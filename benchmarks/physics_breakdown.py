@@ -181,7 +181,7 @@ def resting_share(sim, steps: int) -> float:
     """Share of ``steps`` machine steps that start with every contact resting
     (``Simulation.feed_rests``, as the integrator judges it; 0 where the resting feed takes as
     many sub-steps as any other)."""
-    if sim.n_rest == sim.n_sub:
+    if sim.n_rest == sim.n_impact:
         return 0.0
     resting = 0
     for _ in range(steps):
@@ -213,7 +213,7 @@ def main(argv=None) -> int:
     )
     args = ap.parse_args(argv)
     sim = operating_point.settled(args, ap)
-    parts = part_times_ns(sim, sim.n_sub, PARTS, args.steps, args.repeats)
+    parts = part_times_ns(sim, sim.n_impact, PARTS, args.steps, args.repeats)
     resting_parts = part_times_ns(sim, sim.n_rest, RESTING_PARTS, args.steps, args.repeats)
     whole_ns = whole_step_ns(sim, args.window, args.repeats)
     # both shares over the same steps: judged over different ones, the estimate below mixed
@@ -223,10 +223,11 @@ def main(argv=None) -> int:
     flight = flight_shares(same_start, args.window)
     # a resting feed does not fly, so the three shares add up to one
     contact = max(0.0, 1.0 - flight["whole_feed"] - resting)
+    rest_check = parts["rest_check"] if sim.n_rest < sim.n_impact else 0.0
     step_ns = (
         parts["machine"]
         + parts["trig_surface"]
-        + (1.0 - flight["whole_feed"]) * (parts["rest_check"] if sim.n_rest < sim.n_sub else 0.0)
+        + (1.0 - flight["whole_feed"]) * rest_check
         + contact * (parts["heights"] + parts["rates"] + parts["feed_substeps"])
         + resting * sum(resting_parts.values())
     )
@@ -237,7 +238,7 @@ def main(argv=None) -> int:
             {
                 "feed_mass_kg": args.feed_mass,
                 "omega_ss_rad_s": args.omega_ss,
-                "contact_substeps": sim.n_sub,
+                "contact_substeps": sim.n_impact,
                 "resting_substeps": sim.n_rest,
                 "part_ns_per_step": {k: round(v, 1) for k, v in parts.items()},
                 "resting_part_ns_per_step": {k: round(v, 1) for k, v in resting_parts.items()},
@@ -247,7 +248,7 @@ def main(argv=None) -> int:
                 "real_time_factor_estimate": round(1e9 / step_ns * sim.dt, 2),
                 "whole_step_ns": round(whole_ns, 1),
                 "parts_share_of_whole": round(step_ns / whole_ns, 3),
-                "substeps_per_step": round(contact * sim.n_sub + resting * sim.n_rest, 3),
+                "substeps_per_step": round(contact * sim.n_impact + resting * sim.n_rest, 3),
                 # what the target leaves for the feed's sub-steps with every other part as timed
                 "substep_budget": {
                     "target_rtf": args.target_rtf,
