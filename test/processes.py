@@ -9,6 +9,8 @@ from pathlib import Path
 from conveyor_twin import lifetime
 
 ROOT = Path(__file__).resolve().parent.parent
+#: the command line of `conveyor-twin` with this interpreter
+CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 
 
 def stop_process(proc: subprocess.Popen, timeout_s: float = 20.0) -> int:
@@ -76,3 +78,10 @@ def run_captured(args: list[str], env: dict | None, timeout_s: float, cwd: Path 
     return subprocess.run(
         args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout_s
     )
+
+
+def one_line(stream: str) -> str:
+    """The one line ``stream`` holds (a user error's message); fails on more or none."""
+    lines = stream.strip().splitlines()
+    assert len(lines) == 1, stream
+    return lines[0]

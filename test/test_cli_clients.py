@@ -2,26 +2,18 @@
 
 import signal
 import subprocess
-import sys
 import time
 
 import psutil
 import pytest
 
-from processes import ROOT, run_captured
+from processes import CLI, ROOT, one_line, run_captured
 
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 CLIENT_TIMEOUT_S = "20"  # discovery on a busy machine; an absent twin is tested with a short one
 
 
 def cli(env, *args, timeout=90):
     return run_captured([*CLI, *args], env, timeout)
-
-
-def one_line(stream):
-    lines = stream.strip().splitlines()
-    assert len(lines) == 1, stream
-    return lines[0]
 
 
 @pytest.mark.parametrize(

@@ -2,24 +2,15 @@
 and what is allowed, exit status 2, with no twin running (it used to be a traceback, or a wait
 for the twin ending in "is the twin running?")."""
 
-import sys
-
 import pytest
 
-from processes import run_captured
+from processes import CLI, one_line, run_captured
 
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
 FEED_MASS_ALLOWED = "allowed: a finite double in [0.0001, 50]"
 
 
 def cli(env, *args):
     return run_captured([*CLI, *args, "--timeout", "1"], env, 60)
-
-
-def one_line(stream):
-    lines = stream.strip().splitlines()
-    assert len(lines) == 1, stream
-    return lines[0]
 
 
 @pytest.mark.parametrize(

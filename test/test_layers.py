@@ -16,9 +16,10 @@ ALLOWED = {
     "process_exit": set(),
     "output_files": {"errors"},
     "log_throttle": set(),
+    "tcp_ports": set(),
     "params": {"errors"},
     "physics": {"errors", "params"},
-    "drive": {"errors", "params", "log_throttle"},
+    "drive": {"errors", "params", "log_throttle", "tcp_ports"},
     "analysis": {"errors", "params"},
     "sweep": {
         "errors",

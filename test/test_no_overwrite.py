@@ -2,8 +2,7 @@
 
 import subprocess
 
-from test_cli_clients import CLI
-from processes import ROOT
+from processes import CLI, ROOT
 from test_viz_serve_loopback import _env, _viz
 
 

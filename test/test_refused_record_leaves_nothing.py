@@ -1,24 +1,14 @@
 """`conveyor-twin record` refused or failed: one line, exit status 2, and nothing on disk (the same
 --out can be given again)."""
 
-import sys
-
 import pytest
 
 from conveyor_twin.recording.bag import BagWriter
-from processes import run_captured
-
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
+from processes import CLI, one_line, run_captured
 
 
 def record(env, *args):
     return run_captured([*CLI, "record", "--timeout", "1", *args], env, 60)
-
-
-def one_line(stream):
-    lines = stream.strip().splitlines()
-    assert len(lines) == 1, stream
-    return lines[0]
 
 
 @pytest.mark.parametrize(

@@ -3,15 +3,12 @@ is refused in one line (exit status 2) before anything is written, unless --over
 figures and data of the report it regenerates are its own."""
 
 import subprocess
-import sys
 from pathlib import PurePosixPath
 
 import pytest
 
 from conveyor_twin.cli.main import main
-from processes import ROOT
-
-CLI = [sys.executable, "-m", "conveyor_twin.cli.main"]
+from processes import CLI, ROOT
 
 
 def _refused(capsys, message: str) -> None:

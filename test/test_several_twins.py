@@ -21,9 +21,8 @@ import yaml
 from sensor_msgs.msg import JointState
 
 from conveyor_twin.nodes import interface as I
-from processes import ROOT, run_captured
+from processes import CLI, ROOT, one_line, run_captured
 from ros_graph import stamp_s
-from test_cli_clients import CLI, one_line
 from twin_pair import NAMESPACES, RTF, TIMEOUT, cli, ok, running_twins, spin, status, wait_for
 
 SETPOINT_HZ = {"/line_a": 45.0, "/line_b": 50.93}

@@ -11,9 +11,8 @@ from pathlib import Path
 from rcl_interfaces.msg import Log
 from rosgraph_msgs.msg import Clock
 
-from processes import ROOT, run_captured, stop_process
+from processes import CLI, ROOT, run_captured, stop_process
 from ros_graph import GraphNode, latched, stamp_s
-from test_cli_clients import CLI
 
 NAMESPACES = ("/line_a", "/line_b")
 TIMEOUT = "30"  # client discovery on a busy machine

@@ -125,17 +125,14 @@ def check_ports_free(listening: list[tuple[str, str, str, int]]) -> None:
     the node's server makes it): refused before any node starts, not by the node after the rest
     are up."""
     import errno
-    import socket
+
+    from conveyor_twin.tcp_ports import bind_refusal
 
     for node, name, host, port in listening:
-        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
-            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a closed one's TIME_WAIT
-            try:
-                s.bind((host, port))
-            except OSError as exc:
-                if exc.errno != errno.EADDRINUSE:
-                    continue  # the node's own start says what else is wrong with the address
-                raise ConfigError(
-                    f"{node}'s {name} {host}:{port} is in use (another twin or program listens "
-                    "there); give --port-offset N or stop that one"
-                ) from None
+        exc = bind_refusal(host, port)
+        # anything else wrong with the address is said by the node's own start
+        if exc is not None and exc.errno == errno.EADDRINUSE:
+            raise ConfigError(
+                f"{node}'s {name} {host}:{port} is in use (another twin or program listens "
+                "there); give --port-offset N or stop that one"
+            )

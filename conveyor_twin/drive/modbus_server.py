@@ -33,6 +33,7 @@ from conveyor_twin.drive.modbus_watchdog import CommunicationWatchdog
 from conveyor_twin.drive.shared_vfd import SharedVfd
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.log_throttle import ThrottledWarnings
+from conveyor_twin.tcp_ports import bind_refusal
 
 _TABLES = {
     1: Table.COILS,
@@ -85,18 +86,11 @@ def _cannot_listen(host: str, port: int, reason: str) -> ConfigError:
 def _check_can_listen(host: str, port: int) -> None:
     """Raise ConfigError naming address, port and the parameters if ``host:port`` cannot be bound
     (pymodbus only logs such a failure)."""
-    try:
-        found = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
-        family, kind, proto, _, address = found[0]
-    except socket.gaierror as exc:
-        raise _cannot_listen(host, port, f"modbus_bind_address: {exc.strerror}") from None
-    with socket.socket(family, kind, proto) as probe:
-        # As asyncio's server does: a port left in TIME_WAIT by a previous run is free.
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            probe.bind(address)
-        except OSError as exc:
-            raise _cannot_listen(host, port, exc.strerror or str(exc)) from None
+    exc = bind_refusal(host, port)
+    if isinstance(exc, socket.gaierror):
+        raise _cannot_listen(host, port, f"modbus_bind_address: {exc.strerror}")
+    if exc is not None:
+        raise _cannot_listen(host, port, exc.strerror or str(exc))
 
 
 class ModbusDriveServer:

@@ -28,6 +28,7 @@ import rerun as rr
 from conveyor_twin import lifetime
 from conveyor_twin.errors import ConfigError
 from conveyor_twin.output_files import claim_new
+from conveyor_twin.tcp_ports import bind_refusal
 from conveyor_twin.viz.rerun_mode import Outputs
 
 _PORT_WAIT_S = 10.0
@@ -94,15 +95,9 @@ def _accepting(host: str, port: int) -> bool:
 
 
 def _check_free(host: str, port: int, what: str) -> None:
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    with socket.socket(family, socket.SOCK_STREAM) as s:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            s.bind((host, port))
-        except OSError as exc:
-            raise ConfigError(
-                f"{what} {host}:{port} cannot be used: {exc.strerror or exc}"
-            ) from None
+    exc = bind_refusal(host, port)
+    if exc is not None:
+        raise ConfigError(f"{what} {host}:{port} cannot be used: {exc.strerror or exc}")
 
 
 def _wait_listening(proc: subprocess.Popen, host: str, port: int, what: str) -> None:
